@@ -1,0 +1,2 @@
+//! `granular`: the user's command line.
+fn main() {}

@@ -1,0 +1,178 @@
+//! iceoryx2 payloads and service names. Every payload is `#[repr(C)]`, [`ZeroCopySend`], has an
+//! explicit type name, and holds no heap data or pointers.
+//!
+//! Two services per run, their names carrying the run id so that concurrent runs and stale
+//! resources of crashed runs never meet:
+//! - `granular/<run>/work`: request–response. A worker sends [`WorkRequest::hello`] once (the
+//!   reply carries the plan or a refusal), then [`WorkRequest::next`] whenever it is idle; the
+//!   reply is a lease on one unit or "done". A unit has exactly one owner at a time.
+//! - `granular/<run>/samples`: publish–subscribe from all workers to the coordinator, lossless:
+//!   no safe overflow, publishers retry until delivered, so a slow coordinator throttles the
+//!   workers instead of losing data. Messages of one publisher arrive in order.
+#![allow(unsafe_code)] // the ZeroCopySend derive emits `unsafe impl`
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Capacity of [`WorkResponse::plan`]: the postcard-encoded plan must fit.
+pub const PLAN_CAPACITY: usize = 16 * 1024;
+/// Values carried by one [`SampleBatch`].
+pub const BATCH_VALUES: usize = 512;
+/// Capacity of a refusal message.
+pub const MESSAGE_CAPACITY: usize = 256;
+/// Sentinel for "no value" in a bin (e.g. a first-passage level a lattice never reached).
+pub const ABSENT: i64 = i64::MIN;
+
+/// Name of the work (request–response) service of a run.
+pub fn work_service(run_id: &str) -> String {
+    format!("granular/{run_id}/work")
+}
+
+/// Name of the samples (publish–subscribe) service of a run.
+pub fn samples_service(run_id: &str) -> String {
+    format!("granular/{run_id}/samples")
+}
+
+/// Kinds of [`WorkRequest`].
+pub mod request_kind {
+    /// First message of a worker: protocol version check, asks for the plan.
+    pub const HELLO: u32 = 0;
+    /// Asks for the next unit.
+    pub const NEXT: u32 = 1;
+}
+
+/// Kinds of [`WorkResponse`].
+pub mod response_kind {
+    /// Hello accepted: `plan[..plan_len]` is the postcard-encoded plan.
+    pub const PLAN: u32 = 0;
+    /// A lease on a unit.
+    pub const UNIT: u32 = 1;
+    /// No more units: the worker should exit.
+    pub const DONE: u32 = 2;
+    /// Hello refused: `message[..message_len]` says why (UTF-8).
+    pub const REFUSED: u32 = 3;
+    /// Nothing to hand out right now (all remaining units are leased): ask again shortly.
+    pub const WAIT: u32 = 4;
+}
+
+/// A worker's request on the work service.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[type_name("granular::WorkRequest")]
+#[repr(C)]
+pub struct WorkRequest {
+    /// One of [`request_kind`].
+    pub kind: u32,
+    /// The protocol version the worker speaks.
+    pub protocol_version: u32,
+    /// Worker index given on its command line.
+    pub worker: u32,
+    /// The worker's process id.
+    pub pid: u32,
+}
+
+impl WorkRequest {
+    /// The hello of worker `worker`.
+    pub fn hello(worker: u32, protocol_version: u32) -> Self {
+        Self { kind: request_kind::HELLO, protocol_version, worker, pid: std::process::id() }
+    }
+
+    /// "Give me the next unit."
+    pub fn next(worker: u32) -> Self {
+        Self {
+            kind: request_kind::NEXT,
+            protocol_version: crate::PROTOCOL_VERSION,
+            worker,
+            pid: std::process::id(),
+        }
+    }
+}
+
+/// The coordinator's reply on the work service.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[type_name("granular::WorkResponse")]
+#[repr(C)]
+pub struct WorkResponse {
+    /// One of [`response_kind`].
+    pub kind: u32,
+    /// Parameter point of the unit.
+    pub point: u32,
+    /// Lease id (unique within the run); every sample of the unit carries it.
+    pub lease: u64,
+    /// Unit id.
+    pub unit: u64,
+    /// First realization index of the unit.
+    pub first_realization: u64,
+    /// Number of realizations in the unit.
+    pub realizations: u64,
+    /// Valid bytes of `plan`.
+    pub plan_len: u32,
+    /// Valid bytes of `message`.
+    pub message_len: u32,
+    /// Postcard-encoded [`crate::Plan`] (kind PLAN).
+    pub plan: [u8; PLAN_CAPACITY],
+    /// Refusal reason (kind REFUSED).
+    pub message: [u8; MESSAGE_CAPACITY],
+}
+
+impl WorkResponse {
+    /// An empty response of `kind`.
+    pub fn of_kind(kind: u32) -> Self {
+        Self {
+            kind,
+            point: 0,
+            lease: 0,
+            unit: 0,
+            first_realization: 0,
+            realizations: 0,
+            plan_len: 0,
+            message_len: 0,
+            plan: [0; PLAN_CAPACITY],
+            message: [0; MESSAGE_CAPACITY],
+        }
+    }
+
+    /// A refusal with a reason (truncated to [`MESSAGE_CAPACITY`] bytes).
+    pub fn refused(reason: &str) -> Self {
+        let mut r = Self::of_kind(response_kind::REFUSED);
+        let n = reason.len().min(MESSAGE_CAPACITY);
+        r.message[..n].copy_from_slice(&reason.as_bytes()[..n]);
+        r.message_len = n as u32;
+        r
+    }
+
+    /// The refusal reason.
+    pub fn message(&self) -> String {
+        String::from_utf8_lossy(&self.message[..self.message_len as usize]).into_owned()
+    }
+}
+
+/// Kinds of [`SampleBatch`].
+pub mod batch_kind {
+    /// `values[..len]` are quantised values of `observable` for bins `first_bin..`.
+    pub const VALUES: u32 = 0;
+    /// Realization `realization` is complete; `values[0]` is its digest (as i64 bits),
+    /// `values[1]` its compute time in nanoseconds.
+    pub const REALIZATION_DONE: u32 = 1;
+    /// The unit of `lease` is complete; `values[0]` is its compute time in nanoseconds.
+    pub const UNIT_DONE: u32 = 2;
+}
+
+/// A batch of binned values, or a completion mark, from a worker.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[type_name("granular::SampleBatch")]
+#[repr(C)]
+pub struct SampleBatch {
+    /// One of [`batch_kind`].
+    pub kind: u32,
+    /// Observable index within the point's model.
+    pub observable: u32,
+    /// Lease the values belong to.
+    pub lease: u64,
+    /// Realization index.
+    pub realization: u64,
+    /// Index of the first bin of `values`.
+    pub first_bin: u32,
+    /// Valid entries of `values`.
+    pub len: u32,
+    /// Quantised values (see the model's observable quantum); [`ABSENT`] for none.
+    pub values: [i64; BATCH_VALUES],
+}

@@ -1,0 +1,225 @@
+//! The fractional two-state compaction model (SPEC §1, thesis ch. 8).
+//!
+//! N non-interacting objects, each up (length a) or down (length b); the state is the number
+//! N_d of down objects, so a Monte-Carlo step is O(1). Steps happen at the renewal epochs of a
+//! Mittag-Leffler renewal process: the clock first advances by a waiting time τ ~ ML(α, ν), then
+//! one object picked uniformly is set up with probability p_ud (if it was down) or down with
+//! probability p_du (if it was up). With the step at the epoch, the number of steps by time t is
+//! the fractional Poisson count n(t), and E[ρ(t)] = ρ_∞ − (ρ_∞ − ρ_0)·E_α(−(t/τ_r)^α) exactly.
+//!
+//! Intensity switch (thesis §8.3): the parameters of a waiting time are those of the clock at
+//! its start (the wait that straddles t_w is drawn with γ_1's α and ν); the flip at an epoch
+//! uses the γ of the epoch's time (γ_2 once the epoch is past t_w).
+
+use super::{ModelError, Observable, SampleSink};
+use crate::numerics::waiting_time::MittagLefflerWaitingTime;
+use crate::uniform::{below, half_open01};
+use proto::{Estimator, FractionalParams, LogBins};
+use rand_chacha::ChaCha20Rng;
+
+/// Fixed-point scale of the thesis estimator: a bin's mean N_d is sent as round(mean · 2^24).
+pub const THESIS_SCALE: f64 = 16_777_216.0;
+
+/// Order α = γ/(1 + γ) of the waiting times at intensity γ (eq. 8.1.30).
+pub fn alpha_of_gamma(gamma: f64) -> f64 {
+    gamma / (1.0 + gamma)
+}
+
+/// Waiting-time scale ν = (N·ω)^(−1/α) (eq. 8.2.4).
+pub fn nu(objects: u32, omega: f64, alpha: f64) -> f64 {
+    (f64::from(objects) * omega).powf(-1.0 / alpha)
+}
+
+/// Relaxation time τ_r = ω^(−1/α) of the ensemble mean.
+pub fn relaxation_time(omega: f64, alpha: f64) -> f64 {
+    omega.powf(-1.0 / alpha)
+}
+
+/// Initial density ρ_0 = ρ_u = a/b (all objects up).
+pub fn initial_density(p: &FractionalParams) -> f64 {
+    p.ratio
+}
+
+/// Stationary density ρ_∞ = (ρ_d + ρ_u·γ)/(1 + γ) at intensity γ (eq. 8.1.29).
+pub fn stationary_density(ratio: f64, gamma: f64) -> f64 {
+    (1.0 + ratio * gamma) / (1.0 + gamma)
+}
+
+/// The exact ensemble mean E[ρ(t)] for a point without a switch, given the Mittag-Leffler
+/// function `ml(α, x) = E_α(−x)`.
+pub fn exact_mean_density(p: &FractionalParams, t: f64, ml: impl Fn(f64, f64) -> f64) -> f64 {
+    let alpha = alpha_of_gamma(p.gamma);
+    let rho_inf = stationary_density(p.ratio, p.gamma);
+    let rho_0 = initial_density(p);
+    let x = (t / relaxation_time(p.omega, alpha)).powf(alpha);
+    rho_inf - (rho_inf - rho_0) * ml(alpha, x)
+}
+
+/// The one observable, `density`, on the point's time bins.
+pub fn observables(p: &FractionalParams, bins: &LogBins) -> Vec<Observable> {
+    let per_down = (1.0 - p.ratio) / f64::from(p.objects);
+    let quantum = match p.estimator {
+        Estimator::Point => per_down,
+        Estimator::Thesis => per_down / THESIS_SCALE,
+    };
+    vec![Observable {
+        name: "density",
+        axis_name: "t",
+        axis: bins.centres(),
+        quantum,
+        offset: p.ratio,
+    }]
+}
+
+/// The intensity in force at clock time `t`.
+#[derive(Debug, Clone, Copy)]
+struct Regime {
+    waiting: MittagLefflerWaitingTime,
+    /// p_ud = γ/(1+γ): probability that a step attempts down → up.
+    p_up: f64,
+}
+
+impl Regime {
+    fn new(p: &FractionalParams, gamma: f64) -> Self {
+        let alpha = alpha_of_gamma(gamma);
+        Self {
+            waiting: MittagLefflerWaitingTime::new(alpha, nu(p.objects, p.omega, alpha)),
+            p_up: gamma / (1.0 + gamma),
+        }
+    }
+}
+
+/// The model's state and clock, advanced epoch by epoch.
+struct Chain<'a> {
+    p: &'a FractionalParams,
+    before: Regime,
+    after: Option<(Regime, f64)>,
+    down: u32,
+    t: f64,
+}
+
+impl Chain<'_> {
+    fn regime_at(&self, t: f64) -> &Regime {
+        match &self.after {
+            Some((r, t_w)) if t > *t_w => r,
+            _ => &self.before,
+        }
+    }
+
+    /// Advances to the next epoch and performs its step.
+    #[inline]
+    fn step(&mut self, rng: &mut ChaCha20Rng) {
+        let tau = self.regime_at(self.t).waiting.sample(rng);
+        self.t += tau;
+        let p_up = self.regime_at(self.t).p_up;
+        let objects = self.p.objects;
+        let picked_down = below(rng, u64::from(objects)) < u64::from(self.down);
+        if half_open01(rng) < p_up {
+            if picked_down {
+                self.down -= 1;
+            }
+        } else if !picked_down {
+            self.down += 1;
+        }
+    }
+}
+
+/// Runs one realization over `bins`, writing the `density` series (quanta of N_d for `point`,
+/// of N_d/2^24 for `thesis`).
+pub fn run(
+    p: &FractionalParams,
+    bins: &LogBins,
+    rng: &mut ChaCha20Rng,
+    sink: &mut dyn SampleSink,
+) -> Result<(), ModelError> {
+    if p.objects == 0 || !(p.gamma > 0.0) || !(p.omega > 0.0) {
+        return Err(ModelError::InvalidParameters(format!("{p:?}")));
+    }
+    let mut chain = Chain {
+        p,
+        before: Regime::new(p, p.gamma),
+        after: p.switch.map(|s| (Regime::new(p, s.gamma_to), s.t_w)),
+        down: 0,
+        t: 0.0,
+    };
+    let m = bins.count as usize;
+    let mut values = Vec::with_capacity(m);
+    match p.estimator {
+        Estimator::Point => {
+            let centres = bins.centres();
+            let mut next = 0;
+            while next < m {
+                // The state just before the step about to happen holds on [t, t + τ).
+                let state = chain.down;
+                chain.step(rng);
+                while next < m && centres[next] < chain.t {
+                    values.push(i64::from(state));
+                    next += 1;
+                }
+            }
+        }
+        Estimator::Thesis => {
+            let edges = bins.edges();
+            let mut last = 0i64; // ρ_0 ↔ N_d = 0
+            let (mut sum, mut count) = (0u64, 0u64);
+            let mut bin = 0usize;
+            // events before the first edge do not enter any bin
+            loop {
+                chain.step(rng);
+                while bin < m && chain.t >= edges[bin + 1] {
+                    if count > 0 {
+                        last = ((sum as f64 / count as f64) * THESIS_SCALE).round() as i64;
+                    }
+                    values.push(last);
+                    sum = 0;
+                    count = 0;
+                    bin += 1;
+                }
+                if bin >= m {
+                    break;
+                }
+                if chain.t >= edges[bin] {
+                    sum += u64::from(chain.down);
+                    count += 1;
+                }
+            }
+        }
+    }
+    sink.series(0, &values);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::SeriesVec;
+
+    fn params(gamma: f64, estimator: Estimator) -> FractionalParams {
+        FractionalParams { objects: 100, ratio: 1.0 / 3.0, omega: 1e-2, gamma, switch: None, estimator }
+    }
+
+    #[test]
+    fn starts_all_up_and_stays_within_zero_and_n() {
+        let bins = LogBins { t_min: 1.0, t_max: 1e6, count: 50 };
+        for est in [Estimator::Point, Estimator::Thesis] {
+            let p = params(1.5, est);
+            let mut rng = proto::seed::realization_rng(1, 2, 3);
+            let mut s = SeriesVec::default();
+            run(&p, &bins, &mut rng, &mut s).unwrap();
+            let v = &s.0[0].1;
+            assert_eq!(v.len(), 50);
+            let top = if est == Estimator::Point { 100 } else { 100 * THESIS_SCALE as i64 };
+            assert!(v.iter().all(|&q| (0..=top).contains(&q)), "{v:?}");
+            assert!(v[49] > top / 4, "density did not rise: {v:?}");
+        }
+    }
+
+    #[test]
+    fn alpha_and_scales_follow_the_thesis() {
+        assert!((alpha_of_gamma(3.0 / 7.0) - 0.3).abs() < 1e-15);
+        assert!((alpha_of_gamma(1.5) - 0.6).abs() < 1e-15);
+        assert!((nu(100, 1e-2, 0.4) - 1.0).abs() < 1e-15);
+        assert!((relaxation_time(1e-2, 0.5) - 1e4).abs() < 1e-9);
+        assert!((stationary_density(1.0 / 3.0, 1.0) - 2.0 / 3.0).abs() < 1e-15);
+    }
+}

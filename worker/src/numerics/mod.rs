@@ -1,0 +1,6 @@
+//! Numerical methods: the Mittag-Leffler function on the negative real axis, Mittag-Leffler
+//! waiting times, and weighted nonlinear least-squares fits.
+
+pub mod fit;
+pub mod mittag_leffler;
+pub mod waiting_time;

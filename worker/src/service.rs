@@ -1,0 +1,1 @@
+//! The worker loop over iceoryx2. PLACEHOLDER: filled in by the runtime work.
