@@ -2,6 +2,10 @@
 //! the ledger and exact accumulators, the MCAP log, reports and fits.
 #![deny(missing_docs)]
 
+pub mod accumulate;
 pub mod cli;
+pub mod ledger;
 pub mod mcaplog;
 pub mod plot;
+pub mod run;
+pub mod transport;

@@ -64,7 +64,7 @@ pub struct RsaParams {
 
 /// The model and its parameters at one parameter point.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "model", rename_all = "lowercase")]
+#[serde(rename_all = "lowercase")]
 pub enum ModelSpec {
     /// Fractional two-state model.
     Fractional(FractionalParams),

@@ -173,6 +173,33 @@ pub struct SampleBatch {
     pub first_bin: u32,
     /// Valid entries of `values`.
     pub len: u32,
+    /// Worker's wall clock when the batch was sent (ns since the Unix epoch): the coordinator
+    /// measures delivery latency from it.
+    pub sent_unix_ns: u64,
     /// Quantised values (see the model's observable quantum); [`ABSENT`] for none.
     pub values: [i64; BATCH_VALUES],
+}
+
+impl SampleBatch {
+    /// An empty batch of `kind` for `lease` and `realization`.
+    pub fn new(kind: u32, lease: u64, realization: u64) -> Self {
+        Self {
+            kind,
+            observable: 0,
+            lease,
+            realization,
+            first_bin: 0,
+            len: 0,
+            sent_unix_ns: 0,
+            values: [0; BATCH_VALUES],
+        }
+    }
+}
+
+/// Nanoseconds since the Unix epoch (0 if the clock is before it).
+pub fn unix_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos() as u64)
+        .unwrap_or(0)
 }

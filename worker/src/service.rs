@@ -1,1 +1,269 @@
-//! The worker loop over iceoryx2. PLACEHOLDER: filled in by the runtime work.
+//! The worker loop: hello, then pull units and stream their samples until told "done".
+//!
+//! The loop is written against [`WorkerLink`], so the same code runs over iceoryx2 (the
+//! `granular-worker` process, [`IpcLink`]) and over in-process channels (the coordinator's
+//! unit tests and `--workers 0`).
+
+use crate::models::{self, SampleSink};
+use iceoryx2::port::BackpressureAction;
+use iceoryx2::prelude::*;
+use proto::Plan;
+use proto::wire::{
+    BATCH_VALUES, SampleBatch, WorkRequest, WorkResponse, batch_kind, response_kind, unix_ns,
+};
+use std::time::{Duration, Instant};
+
+/// Errors of the worker loop.
+#[derive(Debug, thiserror::Error)]
+pub enum WorkerError {
+    /// The coordinator refused the hello (e.g. protocol version mismatch).
+    #[error("coordinator refused this worker: {0}")]
+    Refused(String),
+    /// The coordinator is gone (its process died or it closed the services).
+    #[error("coordinator is gone")]
+    CoordinatorGone,
+    /// The plan in the hello reply could not be decoded.
+    #[error("cannot decode the plan: {0}")]
+    BadPlan(String),
+    /// A model failed.
+    #[error(transparent)]
+    Model(#[from] models::ModelError),
+    /// The transport failed.
+    #[error("transport: {0}")]
+    Transport(String),
+}
+
+/// A worker's side of the transport.
+pub trait WorkerLink {
+    /// Sends a request and waits for its reply.
+    fn request(&mut self, request: WorkRequest) -> Result<Box<WorkResponse>, WorkerError>;
+    /// Sends one batch; returns only once it is delivered (lossless).
+    fn send(&mut self, batch: &SampleBatch) -> Result<(), WorkerError>;
+}
+
+/// Forwards a realization's series to the link in batches of [`BATCH_VALUES`], and keeps its
+/// first error.
+struct BatchingSink<'a> {
+    link: &'a mut dyn WorkerLink,
+    lease: u64,
+    realization: u64,
+    error: Option<WorkerError>,
+}
+
+impl SampleSink for BatchingSink<'_> {
+    fn series(&mut self, observable: u32, values: &[i64]) {
+        if self.error.is_some() {
+            return;
+        }
+        let mut batch = SampleBatch::new(batch_kind::VALUES, self.lease, self.realization);
+        batch.observable = observable;
+        for (i, chunk) in values.chunks(BATCH_VALUES).enumerate() {
+            batch.first_bin = (i * BATCH_VALUES) as u32;
+            batch.len = chunk.len() as u32;
+            batch.values[..chunk.len()].copy_from_slice(chunk);
+            batch.sent_unix_ns = unix_ns();
+            if let Err(e) = self.link.send(&batch) {
+                self.error = Some(e);
+                return;
+            }
+        }
+    }
+}
+
+/// Digest-computing sink wrapper: feeds the same bytes as the coordinator's ledger.
+struct DigestSink<'a, S: SampleSink> {
+    inner: &'a mut S,
+    digest: proto::digest::Digest,
+}
+
+impl<S: SampleSink> SampleSink for DigestSink<'_, S> {
+    fn series(&mut self, observable: u32, values: &[i64]) {
+        self.digest.bytes(&observable.to_le_bytes());
+        for &v in values {
+            self.digest.value(v);
+        }
+        self.inner.series(observable, values);
+    }
+}
+
+/// What a worker did before it stopped.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct WorkerSummary {
+    /// Units completed.
+    pub units: u64,
+    /// Realizations completed.
+    pub realizations: u64,
+}
+
+/// Runs one realization into `sink` and returns its digest.
+pub fn run_with_digest(
+    plan: &Plan,
+    point: usize,
+    realization: u64,
+    sink: &mut impl SampleSink,
+) -> Result<u64, models::ModelError> {
+    let mut d = DigestSink { inner: sink, digest: Default::default() };
+    models::run_realization(plan, point, realization, &mut d)?;
+    Ok(d.digest.finish())
+}
+
+/// The worker loop: hello, then units until "done".
+pub fn work_loop(link: &mut dyn WorkerLink, worker: u32) -> Result<WorkerSummary, WorkerError> {
+    let hello = link.request(WorkRequest::hello(worker, proto::PROTOCOL_VERSION))?;
+    let plan = match hello.kind {
+        response_kind::PLAN => Plan::from_bytes(&hello.plan[..hello.plan_len as usize])
+            .map_err(|e| WorkerError::BadPlan(e.to_string()))?,
+        response_kind::REFUSED => return Err(WorkerError::Refused(hello.message())),
+        k => return Err(WorkerError::Transport(format!("unexpected reply kind {k} to hello"))),
+    };
+    drop(hello);
+    let mut summary = WorkerSummary::default();
+    loop {
+        let reply = link.request(WorkRequest::next(worker))?;
+        match reply.kind {
+            response_kind::UNIT => {}
+            response_kind::DONE => return Ok(summary),
+            response_kind::WAIT => {
+                std::thread::sleep(Duration::from_millis(2));
+                continue;
+            }
+            k => return Err(WorkerError::Transport(format!("unexpected reply kind {k}"))),
+        }
+        let (lease, point) = (reply.lease, reply.point as usize);
+        let unit_start = Instant::now();
+        for r in reply.first_realization..reply.first_realization + reply.realizations {
+            let start = Instant::now();
+            let mut sink = BatchingSink { link, lease, realization: r, error: None };
+            let digest = run_with_digest(&plan, point, r, &mut sink)?;
+            if let Some(e) = sink.error {
+                return Err(e);
+            }
+            let mut done = SampleBatch::new(batch_kind::REALIZATION_DONE, lease, r);
+            done.len = 2;
+            done.values[0] = digest as i64;
+            done.values[1] = start.elapsed().as_nanos() as i64;
+            done.sent_unix_ns = unix_ns();
+            link.send(&done)?;
+            summary.realizations += 1;
+        }
+        let mut done = SampleBatch::new(batch_kind::UNIT_DONE, lease, reply.first_realization);
+        done.len = 1;
+        done.values[0] = unit_start.elapsed().as_nanos() as i64;
+        done.sent_unix_ns = unix_ns();
+        link.send(&done)?;
+        summary.units += 1;
+    }
+}
+
+/// Is the process that started us still our parent? (A coordinator that dies re-parents us.)
+fn parent_alive(coordinator_pid: u32) -> bool {
+    std::os::unix::process::parent_id() == coordinator_pid
+}
+
+/// The worker's side of the iceoryx2 services of a run.
+pub struct IpcLink {
+    node: Node<ipc::Service>,
+    client: iceoryx2::port::client::Client<ipc::Service, WorkRequest, (), WorkResponse, ()>,
+    publisher: iceoryx2::port::publisher::Publisher<ipc::Service, SampleBatch, ()>,
+    coordinator_pid: u32,
+    timeout: Duration,
+}
+
+impl IpcLink {
+    /// Opens the run's services (waiting up to `timeout` for the coordinator to create them).
+    pub fn open(run_id: &str, coordinator_pid: u32, timeout: Duration) -> Result<Self, WorkerError> {
+        let t = |e: &dyn std::fmt::Debug| WorkerError::Transport(format!("{e:?}"));
+        let node = NodeBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| t(&e))?;
+        let work_name: ServiceName =
+            proto::wire::work_service(run_id).as_str().try_into().map_err(|e| t(&e))?;
+        let samples_name: ServiceName =
+            proto::wire::samples_service(run_id).as_str().try_into().map_err(|e| t(&e))?;
+        let start = Instant::now();
+        let (work, samples) = loop {
+            let work = node
+                .service_builder(&work_name)
+                .request_response::<WorkRequest, WorkResponse>()
+                .open();
+            let samples =
+                node.service_builder(&samples_name).publish_subscribe::<SampleBatch>().open();
+            match (work, samples) {
+                (Ok(w), Ok(s)) => break (w, s),
+                (w, s) => {
+                    if start.elapsed() > timeout || !parent_alive(coordinator_pid) {
+                        return Err(WorkerError::Transport(format!(
+                            "cannot open the run's services: {:?} / {:?}",
+                            w.err(),
+                            s.err()
+                        )));
+                    }
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+            }
+        };
+        let client = work.client_builder().create().map_err(|e| t(&e))?;
+        let publisher = samples
+            .publisher_builder()
+            .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
+            .set_backpressure_handler(move |_info| {
+                // Keep retrying while the coordinator lives; give up when it is gone.
+                if parent_alive(coordinator_pid) {
+                    std::thread::sleep(Duration::from_micros(50));
+                    BackpressureAction::Retry
+                } else {
+                    BackpressureAction::DiscardDataAndFail
+                }
+            })
+            .create()
+            .map_err(|e| t(&e))?;
+        Ok(Self { node, client, publisher, coordinator_pid, timeout })
+    }
+}
+
+impl WorkerLink for IpcLink {
+    fn request(&mut self, request: WorkRequest) -> Result<Box<WorkResponse>, WorkerError> {
+        let t = |e: &dyn std::fmt::Debug| WorkerError::Transport(format!("{e:?}"));
+        let pending = self.client.send_copy(request).map_err(|e| t(&e))?;
+        let start = Instant::now();
+        let mut spins = 0u32;
+        loop {
+            if let Some(resp) = pending.receive().map_err(|e| t(&e))? {
+                return Ok(Box::new(*resp));
+            }
+            if !parent_alive(self.coordinator_pid) {
+                return Err(WorkerError::CoordinatorGone);
+            }
+            if start.elapsed() > self.timeout {
+                return Err(WorkerError::Transport("no reply from the coordinator".into()));
+            }
+            spins += 1;
+            if spins < 200 {
+                std::hint::spin_loop();
+                std::thread::yield_now();
+            } else {
+                let _ = self.node.wait(Duration::from_micros(100));
+            }
+        }
+    }
+
+    fn send(&mut self, batch: &SampleBatch) -> Result<(), WorkerError> {
+        if !parent_alive(self.coordinator_pid) {
+            return Err(WorkerError::CoordinatorGone);
+        }
+        let sample = self
+            .publisher
+            .loan_uninit()
+            .map_err(|e| WorkerError::Transport(format!("{e:?}")))?;
+        let sample = sample.write_payload(*batch);
+        sample.send().map_err(|_| {
+            if parent_alive(self.coordinator_pid) {
+                WorkerError::Transport("sample not delivered".into())
+            } else {
+                WorkerError::CoordinatorGone
+            }
+        })?;
+        Ok(())
+    }
+}

@@ -1,0 +1,371 @@
+//! The ledger: every unit is pending → leased(worker) → committed, and each realization is
+//! counted exactly once.
+//!
+//! Samples of a lease go to its staging accumulators; only the unit's completion mark merges
+//! them into the ensemble. A worker that dies loses its leases: staging is dropped, the units go
+//! back to the front of the queue, and any of its samples still in flight are ignored (they
+//! carry the revoked lease id).
+
+use crate::accumulate::BinSums;
+use proto::digest::Digest;
+use proto::wire::{SampleBatch, batch_kind};
+use std::collections::{HashMap, VecDeque};
+
+/// A work unit: a range of realizations of one parameter point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Unit {
+    /// Unit id (index in the ledger).
+    pub id: u64,
+    /// Parameter point.
+    pub point: u32,
+    /// First realization index.
+    pub first_realization: u64,
+    /// Number of realizations.
+    pub realizations: u64,
+}
+
+/// Splits each point's realizations into units of at most `unit_size`, point by point.
+pub fn plan_units(realizations_per_point: &[u64], unit_size: u64) -> Vec<Unit> {
+    let mut units = Vec::new();
+    for (p, &n) in realizations_per_point.iter().enumerate() {
+        let mut first = 0;
+        while first < n {
+            let count = unit_size.min(n - first);
+            units.push(Unit {
+                id: units.len() as u64,
+                point: p as u32,
+                first_realization: first,
+                realizations: count,
+            });
+            first += count;
+        }
+    }
+    units
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum UnitState {
+    Pending,
+    Leased(u64),
+    Committed,
+}
+
+/// A lease in progress.
+#[derive(Debug)]
+struct Lease {
+    unit: u64,
+    worker: u32,
+    staging: Vec<BinSums>,
+    /// Digest of the realization being received, and the next expected realization.
+    digest: Digest,
+    next_realization: u64,
+    digests: Vec<u64>,
+    compute_ns: u64,
+    traces: Vec<(u64, Vec<(u32, Vec<i64>)>)>,
+    current_trace: Vec<(u32, Vec<i64>)>,
+}
+
+/// A unit whose samples are all in: ready to be logged.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Committed {
+    /// The unit.
+    pub unit: Unit,
+    /// Worker that computed it.
+    pub worker: u32,
+    /// Lease id.
+    pub lease: u64,
+    /// Per-realization digests in realization order.
+    pub digests: Vec<u64>,
+    /// Worker-side compute time of the unit (ns).
+    pub wall_ns: u64,
+    /// Sum of the realizations' compute times (ns): time spent in the model kernel.
+    pub kernel_ns: u64,
+    /// Per-realization series (only when traces are kept).
+    pub traces: Vec<(u64, Vec<(u32, Vec<i64>)>)>,
+}
+
+/// Protocol violations and corruption detected by the ledger.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LedgerError {
+    /// A realization's digest computed here differs from the worker's.
+    #[error("digest mismatch in unit {unit}, realization {realization}")]
+    DigestMismatch {
+        /// Unit id.
+        unit: u64,
+        /// Realization index.
+        realization: u64,
+    },
+    /// Samples out of order or of the wrong shape.
+    #[error("malformed samples in unit {unit}: {reason}")]
+    Malformed {
+        /// Unit id.
+        unit: u64,
+        /// What was wrong.
+        reason: String,
+    },
+}
+
+/// The ledger of a run and its exact ensemble accumulators.
+#[derive(Debug)]
+pub struct Ledger {
+    units: Vec<Unit>,
+    state: Vec<UnitState>,
+    pending: VecDeque<u64>,
+    leases: HashMap<u64, Lease>,
+    next_lease: u64,
+    /// Bins per observable of each point.
+    shapes: Vec<Vec<usize>>,
+    /// Ensemble sums per point and observable.
+    ensemble: Vec<Vec<BinSums>>,
+    committed: usize,
+    keep_traces: bool,
+    realizations_received: u64,
+}
+
+impl Ledger {
+    /// A ledger over `units`, with `shapes[point][observable]` bins.
+    pub fn new(units: Vec<Unit>, shapes: Vec<Vec<usize>>, keep_traces: bool) -> Self {
+        let ensemble = shapes.iter().map(|s| s.iter().map(|&b| BinSums::new(b)).collect()).collect();
+        Self {
+            state: vec![UnitState::Pending; units.len()],
+            pending: (0..units.len() as u64).collect(),
+            units,
+            leases: HashMap::new(),
+            next_lease: 1,
+            shapes,
+            ensemble,
+            committed: 0,
+            keep_traces,
+            realizations_received: 0,
+        }
+    }
+
+    /// Leases the next pending unit to `worker`: (lease id, unit), or None if nothing is pending.
+    pub fn lease(&mut self, worker: u32) -> Option<(u64, Unit)> {
+        let id = self.pending.pop_front()?;
+        let unit = self.units[id as usize];
+        let lease = self.next_lease;
+        self.next_lease += 1;
+        self.state[id as usize] = UnitState::Leased(lease);
+        let staging = self.shapes[unit.point as usize].iter().map(|&b| BinSums::new(b)).collect();
+        self.leases.insert(
+            lease,
+            Lease {
+                unit: id,
+                worker,
+                staging,
+                digest: Digest::default(),
+                next_realization: unit.first_realization,
+                digests: Vec::with_capacity(unit.realizations as usize),
+                compute_ns: 0,
+                traces: Vec::new(),
+                current_trace: Vec::new(),
+            },
+        );
+        Some((lease, unit))
+    }
+
+    /// Drops every lease of `worker` (it died): its units go back to the front of the queue.
+    /// Returns how many units were returned.
+    pub fn worker_lost(&mut self, worker: u32) -> usize {
+        let lost: Vec<u64> =
+            self.leases.iter().filter(|(_, l)| l.worker == worker).map(|(&k, _)| k).collect();
+        for lease in &lost {
+            let l = self.leases.remove(lease).expect("listed above");
+            self.realizations_received -= l.digests.len() as u64;
+            self.state[l.unit as usize] = UnitState::Pending;
+            self.pending.push_front(l.unit);
+        }
+        lost.len()
+    }
+
+    /// Handles one batch. Samples of unknown (revoked) leases are ignored. Returns the
+    /// committed unit when the batch completes one.
+    pub fn on_batch(&mut self, b: &SampleBatch) -> Result<Option<Committed>, LedgerError> {
+        let Some(l) = self.leases.get_mut(&b.lease) else {
+            return Ok(None);
+        };
+        let unit = self.units[l.unit as usize];
+        let bad = |reason: String| LedgerError::Malformed { unit: unit.id, reason };
+        match b.kind {
+            batch_kind::VALUES => {
+                if b.realization != l.next_realization {
+                    return Err(bad(format!(
+                        "values of realization {} while expecting {}",
+                        b.realization, l.next_realization
+                    )));
+                }
+                let obs = b.observable as usize;
+                let len = (b.len as usize).min(b.values.len());
+                let values = &b.values[..len];
+                let acc = l
+                    .staging
+                    .get_mut(obs)
+                    .ok_or_else(|| bad(format!("no observable {obs}")))?;
+                acc.add(b.first_bin as usize, values).map_err(|e| bad(e.to_string()))?;
+                if b.first_bin == 0 {
+                    l.digest.bytes(&b.observable.to_le_bytes());
+                }
+                for &v in values {
+                    l.digest.value(v);
+                }
+                if self.keep_traces {
+                    if b.first_bin == 0 {
+                        l.current_trace.push((b.observable, Vec::new()));
+                    }
+                    if let Some((_, v)) = l.current_trace.last_mut() {
+                        v.extend_from_slice(values);
+                    }
+                }
+                Ok(None)
+            }
+            batch_kind::REALIZATION_DONE => {
+                let digest = l.digest.finish();
+                if b.realization != l.next_realization || b.values[0] as u64 != digest {
+                    return Err(LedgerError::DigestMismatch {
+                        unit: unit.id,
+                        realization: b.realization,
+                    });
+                }
+                l.digests.push(digest);
+                l.compute_ns += b.values[1].max(0) as u64;
+                l.digest = Digest::default();
+                l.next_realization += 1;
+                if self.keep_traces {
+                    l.traces.push((b.realization, std::mem::take(&mut l.current_trace)));
+                }
+                self.realizations_received += 1;
+                Ok(None)
+            }
+            batch_kind::UNIT_DONE => {
+                if l.digests.len() as u64 != unit.realizations {
+                    return Err(bad(format!(
+                        "unit done after {} of {} realizations",
+                        l.digests.len(),
+                        unit.realizations
+                    )));
+                }
+                let l = self.leases.remove(&b.lease).expect("looked up above");
+                for (acc, part) in self.ensemble[unit.point as usize].iter_mut().zip(&l.staging) {
+                    acc.merge(part);
+                }
+                self.state[unit.id as usize] = UnitState::Committed;
+                self.committed += 1;
+                Ok(Some(Committed {
+                    unit,
+                    worker: l.worker,
+                    lease: b.lease,
+                    digests: l.digests,
+                    wall_ns: b.values[0].max(0) as u64,
+                    kernel_ns: l.compute_ns,
+                    traces: l.traces,
+                }))
+            }
+            k => Err(bad(format!("unknown batch kind {k}"))),
+        }
+    }
+
+    /// Whether every unit is committed.
+    pub fn is_complete(&self) -> bool {
+        self.committed == self.units.len()
+    }
+
+    /// Whether some unit is pending (not leased, not committed).
+    pub fn has_pending(&self) -> bool {
+        !self.pending.is_empty()
+    }
+
+    /// Units committed so far, and in all.
+    pub fn progress(&self) -> (usize, usize) {
+        (self.committed, self.units.len())
+    }
+
+    /// Realizations received (completed by workers) and not lost.
+    pub fn realizations_received(&self) -> u64 {
+        self.realizations_received
+    }
+
+    /// Ensemble sums of point `p`, observable `o`.
+    pub fn ensemble(&self, p: usize, o: usize) -> &BinSums {
+        &self.ensemble[p][o]
+    }
+
+    /// All ensemble sums, by point then observable.
+    pub fn ensembles(&self) -> &[Vec<BinSums>] {
+        &self.ensemble
+    }
+
+    /// The units.
+    pub fn units(&self) -> &[Unit] {
+        &self.units
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proto::wire::{SampleBatch, batch_kind};
+
+    fn values(lease: u64, r: u64, v: &[i64]) -> SampleBatch {
+        let mut b = SampleBatch::new(batch_kind::VALUES, lease, r);
+        b.len = v.len() as u32;
+        b.values[..v.len()].copy_from_slice(v);
+        b
+    }
+
+    fn done(lease: u64, r: u64, v: &[i64]) -> SampleBatch {
+        let mut d = Digest::default();
+        d.bytes(&0u32.to_le_bytes());
+        for &x in v {
+            d.value(x);
+        }
+        let mut b = SampleBatch::new(batch_kind::REALIZATION_DONE, lease, r);
+        b.values[0] = d.finish() as i64;
+        b
+    }
+
+    fn run_unit(l: &mut Ledger, worker: u32, finish: bool) -> Option<Committed> {
+        let (lease, unit) = l.lease(worker)?;
+        for r in unit.first_realization..unit.first_realization + unit.realizations {
+            let v = [r as i64, 2 * r as i64];
+            assert!(l.on_batch(&values(lease, r, &v)).unwrap().is_none());
+            assert!(l.on_batch(&done(lease, r, &v)).unwrap().is_none());
+        }
+        if !finish {
+            return None;
+        }
+        l.on_batch(&SampleBatch::new(batch_kind::UNIT_DONE, lease, 0)).unwrap()
+    }
+
+    #[test]
+    fn units_cover_every_realization_once() {
+        let u = plan_units(&[10, 3], 4);
+        assert_eq!(u.iter().map(|u| u.realizations).collect::<Vec<_>>(), vec![4, 4, 2, 3]);
+        assert_eq!(u[3].point, 1);
+    }
+
+    #[test]
+    fn a_lost_worker_never_double_counts() {
+        let mut l = Ledger::new(plan_units(&[9], 3), vec![vec![2]], false);
+        run_unit(&mut l, 0, true).unwrap();
+        // worker 1 takes unit 1, streams everything but dies before the completion mark
+        run_unit(&mut l, 1, false);
+        assert_eq!(l.worker_lost(1), 1);
+        // a late mark of the revoked lease is ignored
+        assert!(l.on_batch(&SampleBatch::new(batch_kind::UNIT_DONE, 2, 0)).unwrap().is_none());
+        while run_unit(&mut l, 0, true).is_some() {}
+        assert!(l.is_complete());
+        let e = l.ensemble(0, 0);
+        assert_eq!(e.n, vec![9, 9]);
+        assert_eq!(e.sum, vec![36, 72]);
+    }
+
+    #[test]
+    fn corrupted_stream_is_detected() {
+        let mut l = Ledger::new(plan_units(&[1], 1), vec![vec![2]], false);
+        let (lease, _) = l.lease(0).unwrap();
+        l.on_batch(&values(lease, 0, &[1, 2])).unwrap();
+        let err = l.on_batch(&done(lease, 0, &[1, 3])).unwrap_err();
+        assert!(matches!(err, LedgerError::DigestMismatch { .. }), "{err}");
+    }
+}

@@ -1,0 +1,395 @@
+//! The run loop: hand out units, take samples, commit, log; survive dying workers.
+
+use crate::accumulate::BinSums;
+use crate::ledger::{Committed, Ledger, LedgerError, plan_units};
+use crate::transport::{Handler, Hub, TransportError};
+use hdrhistogram::Histogram;
+use proto::Plan;
+use proto::wire::{SampleBatch, WorkRequest, WorkResponse, request_kind, response_kind, unix_ns};
+use std::time::{Duration, Instant};
+
+/// Where committed results go (the MCAP log; a vector in tests).
+pub trait ResultSink {
+    /// A unit was committed.
+    fn unit(&mut self, plan: &Plan, committed: &Committed) -> anyhow::Result<()>;
+}
+
+/// A sink that keeps nothing.
+pub struct NullSink;
+
+impl ResultSink for NullSink {
+    fn unit(&mut self, _: &Plan, _: &Committed) -> anyhow::Result<()> {
+        Ok(())
+    }
+}
+
+/// Progress of a run, for a bar or a log line.
+pub trait Progress {
+    /// `done` of `total` realizations are in.
+    fn update(&mut self, done: u64, total: u64);
+    /// The run ended.
+    fn finish(&mut self);
+}
+
+/// No progress display.
+pub struct NoProgress;
+
+impl Progress for NoProgress {
+    fn update(&mut self, _: u64, _: u64) {}
+    fn finish(&mut self) {}
+}
+
+/// How a run is executed.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Worker count (≥ 1).
+    pub workers: u32,
+    /// Realizations per unit (≥ 1).
+    pub unit_size: u64,
+    /// Keep per-realization series (for `/trace/...`).
+    pub traces: bool,
+    /// Replacements allowed for workers that die (in all).
+    pub max_respawns: u32,
+}
+
+/// Timing of a finished run.
+#[derive(Debug, Clone)]
+pub struct Timing {
+    /// Wall time of the run loop.
+    pub wall: Duration,
+    /// Σ of realization compute times over all workers (time in the model kernel).
+    pub kernel: Duration,
+    /// Per-unit worker wall time, µs.
+    pub unit_us: Histogram<u64>,
+    /// Delivery latency of sample batches (send → ingest), µs.
+    pub latency_us: Histogram<u64>,
+    /// Bin values ingested.
+    pub values: u64,
+    /// Batches ingested.
+    pub batches: u64,
+    /// Time the coordinator spent ingesting (in `Handler::batch`).
+    pub ingest: Duration,
+    /// Workers that died and were replaced.
+    pub worker_failures: u32,
+    /// Worker count.
+    pub workers: u32,
+}
+
+impl Timing {
+    /// Fraction of the workers' wall time not spent in the model kernel.
+    pub fn overhead(&self) -> f64 {
+        let avail = self.wall.as_secs_f64() * f64::from(self.workers);
+        if avail <= 0.0 { 0.0 } else { (1.0 - self.kernel.as_secs_f64() / avail).max(0.0) }
+    }
+
+    /// Bin values ingested per second of ingest time.
+    pub fn ingest_rate(&self) -> f64 {
+        self.values as f64 / self.ingest.as_secs_f64().max(1e-12)
+    }
+
+    /// Key–value summary (for the MCAP `timing` metadata and the terminal).
+    pub fn fields(&self) -> Vec<(String, String)> {
+        let q = |h: &Histogram<u64>, p: f64| h.value_at_quantile(p).to_string();
+        vec![
+            ("wall_s".into(), format!("{:.6}", self.wall.as_secs_f64())),
+            ("kernel_s".into(), format!("{:.6}", self.kernel.as_secs_f64())),
+            ("workers".into(), self.workers.to_string()),
+            ("overhead_fraction".into(), format!("{:.6}", self.overhead())),
+            ("units".into(), self.unit_us.len().to_string()),
+            ("unit_us_p50".into(), q(&self.unit_us, 0.5)),
+            ("unit_us_p99".into(), q(&self.unit_us, 0.99)),
+            ("unit_us_max".into(), self.unit_us.max().to_string()),
+            ("latency_us_p50".into(), q(&self.latency_us, 0.5)),
+            ("latency_us_p99".into(), q(&self.latency_us, 0.99)),
+            ("latency_us_max".into(), self.latency_us.max().to_string()),
+            ("values_ingested".into(), self.values.to_string()),
+            ("batches_ingested".into(), self.batches.to_string()),
+            ("ingest_s".into(), format!("{:.6}", self.ingest.as_secs_f64())),
+            ("ingest_values_per_s".into(), format!("{:.3e}", self.ingest_rate())),
+            ("worker_failures".into(), self.worker_failures.to_string()),
+        ]
+    }
+}
+
+/// Run failures.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The transport failed.
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    /// The ledger found corrupted or malformed samples.
+    #[error(transparent)]
+    Ledger(#[from] LedgerError),
+    /// Workers kept dying.
+    #[error("workers keep failing ({failures} failures; last: {last})")]
+    WorkersFailing {
+        /// Failures so far.
+        failures: u32,
+        /// The last failure.
+        last: String,
+    },
+    /// The result sink failed.
+    #[error("writing results: {0}")]
+    Sink(anyhow::Error),
+}
+
+/// The finished run: ensemble sums and timing.
+pub struct RunOutcome {
+    /// Ensemble sums per point and observable.
+    pub ensembles: Vec<Vec<BinSums>>,
+    /// Timing report.
+    pub timing: Timing,
+}
+
+struct Core<'a> {
+    plan: &'a Plan,
+    plan_bytes: Vec<u8>,
+    ledger: Ledger,
+    sink: &'a mut dyn ResultSink,
+    error: Option<RunError>,
+    unit_us: Histogram<u64>,
+    latency_us: Histogram<u64>,
+    kernel_ns: u64,
+    values: u64,
+    batches: u64,
+    ingest: Duration,
+}
+
+impl Handler for Core<'_> {
+    fn request(&mut self, r: &WorkRequest) -> Box<WorkResponse> {
+        match r.kind {
+            request_kind::HELLO => {
+                if r.protocol_version != proto::PROTOCOL_VERSION {
+                    return Box::new(WorkResponse::refused(&format!(
+                        "protocol version mismatch: worker speaks {}, coordinator {}; \
+                         use the granular-worker built with this granular",
+                        r.protocol_version,
+                        proto::PROTOCOL_VERSION
+                    )));
+                }
+                let mut resp = Box::new(WorkResponse::of_kind(response_kind::PLAN));
+                resp.plan[..self.plan_bytes.len()].copy_from_slice(&self.plan_bytes);
+                resp.plan_len = self.plan_bytes.len() as u32;
+                resp
+            }
+            _ => {
+                if self.error.is_some() || self.ledger.is_complete() {
+                    return Box::new(WorkResponse::of_kind(response_kind::DONE));
+                }
+                match self.ledger.lease(r.worker) {
+                    Some((lease, unit)) => {
+                        let mut resp = Box::new(WorkResponse::of_kind(response_kind::UNIT));
+                        resp.lease = lease;
+                        resp.unit = unit.id;
+                        resp.point = unit.point;
+                        resp.first_realization = unit.first_realization;
+                        resp.realizations = unit.realizations;
+                        tracing::trace!(worker = r.worker, unit = unit.id, lease, "leased");
+                        resp
+                    }
+                    None => Box::new(WorkResponse::of_kind(response_kind::WAIT)),
+                }
+            }
+        }
+    }
+
+    fn batch(&mut self, b: &SampleBatch) {
+        let start = Instant::now();
+        self.batches += 1;
+        self.values += u64::from(b.len);
+        let now = unix_ns();
+        let _ = self.latency_us.record(now.saturating_sub(b.sent_unix_ns) / 1000);
+        match self.ledger.on_batch(b) {
+            Ok(Some(c)) => {
+                let _ = self.unit_us.record((c.wall_ns / 1000).max(1));
+                self.kernel_ns += c.kernel_ns;
+                if let Err(e) = self.sink.unit(self.plan, &c) {
+                    self.error.get_or_insert(RunError::Sink(e));
+                }
+            }
+            Ok(None) => {}
+            Err(e) => {
+                self.error.get_or_insert(RunError::Ledger(e));
+            }
+        }
+        self.ingest += start.elapsed();
+    }
+}
+
+/// Runs `plan` to completion over `hub`.
+pub fn run(
+    plan: &Plan,
+    options: &RunOptions,
+    hub: &mut dyn Hub,
+    sink: &mut dyn ResultSink,
+    progress: &mut dyn Progress,
+) -> Result<RunOutcome, RunError> {
+    let started = Instant::now();
+    let shapes: Vec<Vec<usize>> = plan
+        .points
+        .iter()
+        .map(|p| worker::models::observables(p).iter().map(|o| o.axis.len()).collect())
+        .collect();
+    let per_point: Vec<u64> = plan.points.iter().map(|p| p.realizations).collect();
+    let total: u64 = per_point.iter().sum();
+    let ledger = Ledger::new(plan_units(&per_point, options.unit_size), shapes, options.traces);
+    let mut core = Core {
+        plan,
+        plan_bytes: plan.to_bytes(),
+        ledger,
+        sink,
+        error: None,
+        unit_us: Histogram::new(3).expect("3 significant digits is valid"),
+        latency_us: Histogram::new(3).expect("3 significant digits is valid"),
+        kernel_ns: 0,
+        values: 0,
+        batches: 0,
+        ingest: Duration::ZERO,
+    };
+    let mut next_worker = 0u32;
+    for _ in 0..options.workers {
+        hub.spawn(next_worker)?;
+        next_worker += 1;
+    }
+    let mut failures = 0u32;
+    let mut last_report = Instant::now();
+    loop {
+        let n = match hub.pump(&mut core) {
+            Ok(n) => n,
+            Err(e) => {
+                hub.shutdown();
+                return Err(e.into());
+            }
+        };
+        if let Some(e) = core.error.take() {
+            hub.shutdown();
+            return Err(e);
+        }
+        for exit in hub.exited() {
+            if exit.success {
+                continue;
+            }
+            failures += 1;
+            let lost = core.ledger.worker_lost(exit.worker);
+            tracing::warn!(
+                worker = exit.worker,
+                status = %exit.description,
+                units_returned = lost,
+                "worker died"
+            );
+            if failures > options.max_respawns {
+                hub.shutdown();
+                return Err(RunError::WorkersFailing { failures, last: exit.description });
+            }
+            if !core.ledger.is_complete() {
+                hub.spawn(next_worker)?;
+                next_worker += 1;
+            }
+        }
+        if core.ledger.is_complete() && hub.running() == 0 {
+            break;
+        }
+        if !core.ledger.is_complete() && hub.running() == 0 {
+            // every worker exited "successfully" but work remains: start one more
+            failures += 1;
+            if failures > options.max_respawns {
+                return Err(RunError::WorkersFailing { failures, last: "workers exited early".into() });
+            }
+            hub.spawn(next_worker)?;
+            next_worker += 1;
+        }
+        if last_report.elapsed() > Duration::from_millis(100) {
+            progress.update(core.ledger.realizations_received(), total);
+            last_report = Instant::now();
+        }
+        if n == 0
+            && let Err(e) = hub.idle()
+        {
+            hub.shutdown();
+            return Err(e.into());
+        }
+    }
+    progress.update(total, total);
+    progress.finish();
+    let timing = Timing {
+        wall: started.elapsed(),
+        kernel: Duration::from_nanos(core.kernel_ns),
+        unit_us: core.unit_us,
+        latency_us: core.latency_us,
+        values: core.values,
+        batches: core.batches,
+        ingest: core.ingest,
+        worker_failures: failures,
+        workers: options.workers,
+    };
+    Ok(RunOutcome { ensembles: core.ledger.ensembles().to_vec(), timing })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::transport::InProcHub;
+    use proto::{Estimator, FractionalParams, LogBins, ModelSpec, PointSpec};
+
+    fn plan() -> Plan {
+        let point = |gamma: f64| PointSpec {
+            label: format!("gamma={gamma}"),
+            model: ModelSpec::Fractional(FractionalParams {
+                objects: 100,
+                ratio: 1.0 / 3.0,
+                omega: 1e-2,
+                gamma,
+                switch: None,
+                estimator: Estimator::Point,
+            }),
+            bins: LogBins { t_min: 1.0, t_max: 1e5, count: 40 },
+            realizations: 60,
+        };
+        Plan { master_seed: 9, points: vec![point(1.5), point(1.0)], traces: false }
+    }
+
+    fn run_with(workers: u32, unit_size: u64, faults: Vec<(u32, u64)>) -> RunOutcome {
+        let mut hub = InProcHub::with_faults(faults);
+        let opts = RunOptions { workers, unit_size, traces: false, max_respawns: 8 };
+        run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap()
+    }
+
+    #[test]
+    fn ensembles_are_bit_identical_for_any_worker_count_unit_size_and_faults() {
+        let reference = run_with(1, 60, vec![]).ensembles;
+        assert_eq!(reference[0][0].n[0], 60);
+        for (w, u) in [(2, 1), (4, 7), (3, 100)] {
+            assert_eq!(run_with(w, u, vec![]).ensembles, reference, "workers {w}, unit {u}");
+        }
+        // worker 0 dies after 5 batches, worker 1 after 30: their units are redone elsewhere
+        let faulty = run_with(3, 4, vec![(0, 5), (1, 30)]);
+        assert!(faulty.timing.worker_failures >= 2);
+        assert_eq!(faulty.ensembles, reference);
+    }
+
+    #[test]
+    fn a_worker_of_another_protocol_version_is_refused_with_a_reason() {
+        let p = plan();
+        let mut sink = NullSink;
+        let ledger = Ledger::new(plan_units(&[1], 1), vec![vec![40]], false);
+        let mut core = Core {
+            plan: &p,
+            plan_bytes: p.to_bytes(),
+            ledger,
+            sink: &mut sink,
+            error: None,
+            unit_us: Histogram::new(3).unwrap(),
+            latency_us: Histogram::new(3).unwrap(),
+            kernel_ns: 0,
+            values: 0,
+            batches: 0,
+            ingest: Duration::ZERO,
+        };
+        let r = core.request(&WorkRequest::hello(0, proto::PROTOCOL_VERSION + 1));
+        assert_eq!(r.kind, response_kind::REFUSED);
+        assert!(r.message().contains("protocol version mismatch"), "{}", r.message());
+        let ok = core.request(&WorkRequest::hello(0, proto::PROTOCOL_VERSION));
+        assert_eq!(ok.kind, response_kind::PLAN);
+        assert_eq!(Plan::from_bytes(&ok.plan[..ok.plan_len as usize]).unwrap(), p);
+    }
+}

@@ -1,0 +1,362 @@
+//! Transports between the coordinator and its workers, behind the [`Hub`] trait:
+//! - [`IpcHub`]: worker processes (`granular-worker`) over iceoryx2 shared memory;
+//! - [`InProcHub`]: worker threads over bounded channels (unit tests, `--workers 0`-style
+//!   debugging), with optional fault injection.
+
+use iceoryx2::prelude::*;
+use proto::wire::{SampleBatch, WorkRequest, WorkResponse};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::Duration;
+use worker::service::{WorkerError, WorkerLink};
+
+/// What the run loop does with incoming traffic.
+pub trait Handler {
+    /// Answers a worker's request.
+    fn request(&mut self, request: &WorkRequest) -> Box<WorkResponse>;
+    /// Takes one sample batch.
+    fn batch(&mut self, batch: &SampleBatch);
+}
+
+/// A worker that stopped.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct WorkerExit {
+    /// Worker index.
+    pub worker: u32,
+    /// Whether it exited normally (after "done").
+    pub success: bool,
+    /// Exit status or error, for messages.
+    pub description: String,
+}
+
+/// Transport errors.
+#[derive(Debug, thiserror::Error)]
+pub enum TransportError {
+    /// iceoryx2 failed.
+    #[error("iceoryx2: {0}")]
+    Ipc(String),
+    /// A worker process could not be started.
+    #[error("cannot start worker {worker} ({exe}): {error}")]
+    Spawn {
+        /// Worker index.
+        worker: u32,
+        /// Executable.
+        exe: String,
+        /// OS error.
+        error: String,
+    },
+    /// The user asked to stop (SIGINT/SIGTERM).
+    #[error("interrupted")]
+    Interrupted,
+}
+
+/// The coordinator's side of a transport.
+pub trait Hub {
+    /// Starts worker `worker`.
+    fn spawn(&mut self, worker: u32) -> Result<(), TransportError>;
+    /// Delivers pending requests and batches to `handler`; returns how many it delivered.
+    fn pump(&mut self, handler: &mut dyn Handler) -> Result<usize, TransportError>;
+    /// Workers that stopped since the last call.
+    fn exited(&mut self) -> Vec<WorkerExit>;
+    /// Number of workers still running.
+    fn running(&self) -> usize;
+    /// Waits a little when there was nothing to do.
+    fn idle(&self) -> Result<(), TransportError>;
+    /// Stops every worker still running.
+    fn shutdown(&mut self);
+}
+
+fn ipc_err(e: impl std::fmt::Debug) -> TransportError {
+    TransportError::Ipc(format!("{e:?}"))
+}
+
+/// Removes the resources of iceoryx2 nodes whose processes died (crashed earlier runs).
+/// Returns how many dead nodes were cleaned.
+pub fn clean_stale_nodes() -> usize {
+    let mut cleaned = 0;
+    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(view) = state
+            && view.try_remove_stale_resources().is_ok()
+        {
+            cleaned += 1;
+        }
+        CallbackProgression::Continue
+    });
+    cleaned
+}
+
+/// Worker processes over iceoryx2.
+pub struct IpcHub {
+    node: Node<ipc::Service>,
+    server: iceoryx2::port::server::Server<ipc::Service, WorkRequest, (), WorkResponse, ()>,
+    subscriber: iceoryx2::port::subscriber::Subscriber<ipc::Service, SampleBatch, ()>,
+    run_id: String,
+    exe: std::path::PathBuf,
+    children: Vec<(u32, Child)>,
+}
+
+/// Subscriber buffer (batches): deep enough to keep workers busy, bounded so that a slow
+/// coordinator throttles them.
+pub const SUBSCRIBER_BUFFER: usize = 512;
+
+impl IpcHub {
+    /// Creates the run's services. `max_workers` bounds the workers alive at once (including
+    /// replacements of dead ones, whose ports iceoryx2 reclaims).
+    pub fn create(
+        run_id: &str,
+        worker_exe: std::path::PathBuf,
+        max_workers: usize,
+    ) -> Result<Self, TransportError> {
+        let cleaned = clean_stale_nodes();
+        if cleaned > 0 {
+            tracing::info!(cleaned, "removed stale iceoryx2 resources of dead processes");
+        }
+        let node = NodeBuilder::new().create::<ipc::Service>().map_err(ipc_err)?;
+        let work_name: ServiceName =
+            proto::wire::work_service(run_id).as_str().try_into().map_err(ipc_err)?;
+        let samples_name: ServiceName =
+            proto::wire::samples_service(run_id).as_str().try_into().map_err(ipc_err)?;
+        let ports = max_workers + 4;
+        let work = node
+            .service_builder(&work_name)
+            .request_response::<WorkRequest, WorkResponse>()
+            .enable_safe_overflow_for_requests(false)
+            .enable_safe_overflow_for_responses(false)
+            .max_clients(ports)
+            .max_servers(1)
+            .max_nodes(ports + 1)
+            .max_active_requests_per_client(2)
+            .max_response_buffer_size(2)
+            .create()
+            .map_err(ipc_err)?;
+        let samples = node
+            .service_builder(&samples_name)
+            .publish_subscribe::<SampleBatch>()
+            .enable_safe_overflow(false)
+            .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+            .history_size(0)
+            .max_publishers(ports)
+            .max_subscribers(1)
+            .max_nodes(ports + 1)
+            .create()
+            .map_err(ipc_err)?;
+        let server = work.server_builder().create().map_err(ipc_err)?;
+        let subscriber =
+            samples.subscriber_builder().buffer_size(SUBSCRIBER_BUFFER).create().map_err(ipc_err)?;
+        Ok(Self {
+            node,
+            server,
+            subscriber,
+            run_id: run_id.to_string(),
+            exe: worker_exe,
+            children: Vec::new(),
+        })
+    }
+
+    /// Process ids of the running workers.
+    pub fn worker_pids(&self) -> Vec<u32> {
+        self.children.iter().map(|(_, c)| c.id()).collect()
+    }
+}
+
+impl Hub for IpcHub {
+    fn spawn(&mut self, worker: u32) -> Result<(), TransportError> {
+        let child = Command::new(&self.exe)
+            .arg("--run-id")
+            .arg(&self.run_id)
+            .arg("--worker")
+            .arg(worker.to_string())
+            .arg("--coordinator-pid")
+            .arg(std::process::id().to_string())
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .map_err(|e| TransportError::Spawn {
+                worker,
+                exe: self.exe.display().to_string(),
+                error: e.to_string(),
+            })?;
+        tracing::debug!(worker, pid = child.id(), "worker started");
+        self.children.push((worker, child));
+        Ok(())
+    }
+
+    fn pump(&mut self, handler: &mut dyn Handler) -> Result<usize, TransportError> {
+        let mut n = 0;
+        // Drain samples first: they free the workers' send buffers.
+        while let Some(sample) = self.subscriber.receive().map_err(ipc_err)? {
+            handler.batch(&sample);
+            n += 1;
+            if n % 4096 == 0 {
+                break;
+            }
+        }
+        while let Some(active) = self.server.receive().map_err(ipc_err)? {
+            let reply = handler.request(active.payload());
+            let uninit = active.loan_uninit().map_err(ipc_err)?;
+            uninit.write_payload(*reply).send().map_err(ipc_err)?;
+            n += 1;
+        }
+        Ok(n)
+    }
+
+    fn exited(&mut self) -> Vec<WorkerExit> {
+        let mut out = Vec::new();
+        self.children.retain_mut(|(w, c)| match c.try_wait() {
+            Ok(Some(status)) => {
+                out.push(WorkerExit {
+                    worker: *w,
+                    success: status.success(),
+                    description: status.to_string(),
+                });
+                false
+            }
+            Ok(None) => true,
+            Err(e) => {
+                out.push(WorkerExit { worker: *w, success: false, description: e.to_string() });
+                false
+            }
+        });
+        out
+    }
+
+    fn running(&self) -> usize {
+        self.children.len()
+    }
+
+    fn idle(&self) -> Result<(), TransportError> {
+        self.node.wait(Duration::from_micros(100)).map_err(|_| TransportError::Interrupted)
+    }
+
+    fn shutdown(&mut self) {
+        for (_, c) in &mut self.children {
+            let _ = c.kill();
+        }
+        for (_, c) in &mut self.children {
+            let _ = c.wait();
+        }
+        self.children.clear();
+    }
+}
+
+impl Drop for IpcHub {
+    fn drop(&mut self) {
+        self.shutdown();
+    }
+}
+
+type RequestMsg = (WorkRequest, mpsc::SyncSender<Box<WorkResponse>>);
+
+/// A worker thread's link: requests with a reply channel, batches over a bounded channel
+/// (a full channel blocks the worker: lossless backpressure).
+pub struct InProcLink {
+    requests: mpsc::Sender<RequestMsg>,
+    batches: mpsc::SyncSender<SampleBatch>,
+    /// Fail (as if the worker died) after this many batches.
+    fail_after: Option<u64>,
+    sent: u64,
+}
+
+impl WorkerLink for InProcLink {
+    fn request(&mut self, request: WorkRequest) -> Result<Box<WorkResponse>, WorkerError> {
+        let (tx, rx) = mpsc::sync_channel(1);
+        self.requests.send((request, tx)).map_err(|_| WorkerError::CoordinatorGone)?;
+        rx.recv().map_err(|_| WorkerError::CoordinatorGone)
+    }
+
+    fn send(&mut self, batch: &SampleBatch) -> Result<(), WorkerError> {
+        if self.fail_after.is_some_and(|k| self.sent >= k) {
+            return Err(WorkerError::Transport("injected fault: worker died".into()));
+        }
+        self.sent += 1;
+        self.batches.send(*batch).map_err(|_| WorkerError::CoordinatorGone)
+    }
+}
+
+/// Worker threads over channels.
+pub struct InProcHub {
+    requests_tx: mpsc::Sender<RequestMsg>,
+    requests: mpsc::Receiver<RequestMsg>,
+    batches_tx: mpsc::SyncSender<SampleBatch>,
+    batches: mpsc::Receiver<SampleBatch>,
+    threads: Vec<(u32, std::thread::JoinHandle<Result<(), String>>)>,
+    /// Workers that die after this many batches: (worker, batches).
+    pub faults: Vec<(u32, u64)>,
+}
+
+impl InProcHub {
+    /// A hub whose workers `w` die (their link fails) after `k` batches, for each `(w, k)`.
+    pub fn with_faults(faults: Vec<(u32, u64)>) -> Self {
+        Self { faults, ..Self::default() }
+    }
+}
+
+impl Default for InProcHub {
+    fn default() -> Self {
+        let (requests_tx, requests) = mpsc::channel();
+        let (batches_tx, batches) = mpsc::sync_channel(64);
+        Self { requests_tx, requests, batches_tx, batches, threads: Vec::new(), faults: Vec::new() }
+    }
+}
+
+impl Hub for InProcHub {
+    fn spawn(&mut self, worker: u32) -> Result<(), TransportError> {
+        let mut link = InProcLink {
+            requests: self.requests_tx.clone(),
+            batches: self.batches_tx.clone(),
+            fail_after: self.faults.iter().find(|(w, _)| *w == worker).map(|&(_, k)| k),
+            sent: 0,
+        };
+        let handle = std::thread::spawn(move || {
+            worker::service::work_loop(&mut link, worker).map(|_| ()).map_err(|e| e.to_string())
+        });
+        self.threads.push((worker, handle));
+        Ok(())
+    }
+
+    fn pump(&mut self, handler: &mut dyn Handler) -> Result<usize, TransportError> {
+        let mut n = 0;
+        while let Ok(b) = self.batches.try_recv() {
+            handler.batch(&b);
+            n += 1;
+        }
+        while let Ok((req, reply)) = self.requests.try_recv() {
+            let _ = reply.send(handler.request(&req));
+            n += 1;
+        }
+        Ok(n)
+    }
+
+    fn exited(&mut self) -> Vec<WorkerExit> {
+        let mut out = Vec::new();
+        let mut still = Vec::new();
+        for (w, h) in self.threads.drain(..) {
+            if h.is_finished() {
+                let r = h.join().unwrap_or_else(|_| Err("panicked".into()));
+                out.push(WorkerExit {
+                    worker: w,
+                    success: r.is_ok(),
+                    description: r.err().unwrap_or_else(|| "ok".into()),
+                });
+            } else {
+                still.push((w, h));
+            }
+        }
+        self.threads = still;
+        out
+    }
+
+    fn running(&self) -> usize {
+        self.threads.len()
+    }
+
+    fn idle(&self) -> Result<(), TransportError> {
+        std::thread::sleep(Duration::from_micros(100));
+        Ok(())
+    }
+
+    fn shutdown(&mut self) {
+        // Threads end when they get "done" or when their channels close (hub dropped).
+    }
+}
