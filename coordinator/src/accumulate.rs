@@ -45,7 +45,11 @@ pub struct BinStats {
 impl BinSums {
     /// Zeroed sums over `bins` bins.
     pub fn new(bins: usize) -> Self {
-        Self { n: vec![0; bins], sum: vec![0; bins], sum_sq: vec![0; bins] }
+        Self {
+            n: vec![0; bins],
+            sum: vec![0; bins],
+            sum_sq: vec![0; bins],
+        }
     }
 
     /// Number of bins.
@@ -61,14 +65,20 @@ impl BinSums {
     /// Adds `values` to bins `first..first + values.len()`; [`ABSENT`] values are skipped.
     pub fn add(&mut self, first: usize, values: &[i64]) -> Result<(), OutOfRange> {
         if first + values.len() > self.len() {
-            return Err(OutOfRange { bin: first + values.len() - 1, value: 0 });
+            return Err(OutOfRange {
+                bin: first + values.len() - 1,
+                value: 0,
+            });
         }
         for (i, &q) in values.iter().enumerate() {
             if q == ABSENT {
                 continue;
             }
             if !(-MAX_QUANTUM..=MAX_QUANTUM).contains(&q) {
-                return Err(OutOfRange { bin: first + i, value: q });
+                return Err(OutOfRange {
+                    bin: first + i,
+                    value: q,
+                });
             }
             let b = first + i;
             self.n[b] += 1;
@@ -91,11 +101,19 @@ impl BinSums {
     pub fn stats(&self, b: usize) -> BinStats {
         let n = self.n[b];
         if n == 0 {
-            return BinStats { mean: f64::NAN, sem: f64::NAN, n };
+            return BinStats {
+                mean: f64::NAN,
+                sem: f64::NAN,
+                n,
+            };
         }
         let mean = ratio_to_f64(self.sum[b], u128::from(n));
         if n < 2 {
-            return BinStats { mean, sem: f64::NAN, n };
+            return BinStats {
+                mean,
+                sem: f64::NAN,
+                n,
+            };
         }
         // n·Σq² − (Σq)² ≥ 0, exact in 256 bits.
         let a = mul_wide(u128::from(n), self.sum_sq[b]);
@@ -164,7 +182,11 @@ mod tests {
         let st = s.stats(0);
         assert_eq!(st.mean, 2.5);
         // sample variance 5/3, sem = sqrt(5/12)
-        assert!((st.sem - (5.0f64 / 12.0).sqrt()).abs() < 1e-15, "sem {}", st.sem);
+        assert!(
+            (st.sem - (5.0f64 / 12.0).sqrt()).abs() < 1e-15,
+            "sem {}",
+            st.sem
+        );
     }
 
     #[test]
@@ -177,7 +199,11 @@ mod tests {
         }
         let st = s.stats(0);
         let want = (0.25f64 * 1000.0 / 999.0 / 1000.0).sqrt();
-        assert!((st.sem / want - 1.0).abs() < 1e-12, "sem {} want {want}", st.sem);
+        assert!(
+            (st.sem / want - 1.0).abs() < 1e-12,
+            "sem {} want {want}",
+            st.sem
+        );
     }
 
     #[test]

@@ -1,1 +1,402 @@
-//! Command-line types (clap only).
+//! Command-line types (clap only). Parsing of single values (fractions, positive numbers,
+//! switches) lives here so that a bad value is reported by clap with the flag's name and exit
+//! code 2; cross-field checks happen in [`crate::settings`].
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// Exactly reproducible ensembles of granular-compaction models.
+///
+/// A coordinator splits an ensemble into seeded work units, hands them to worker processes over
+/// iceoryx2 shared memory, averages their binned samples exactly, and writes everything to an
+/// MCAP file. Any single realization can be replayed from its seed.
+#[derive(Debug, Parser)]
+#[command(
+    name = "granular",
+    version,
+    propagate_version = true,
+    max_term_width = 100
+)]
+pub struct Cli {
+    /// More log output (-v info, -vv debug, -vvv trace); RUST_LOG overrides.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    pub verbose: u8,
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run an ensemble (a model on built-in thesis defaults, or a TOML config file).
+    Run(RunArgs),
+    /// Show a run file: config, points, and per point the ensemble table (t, mean, sem, n).
+    Inspect(InspectArgs),
+    /// Re-run one realization from its seed and check it against the digest in the file.
+    Replay(ReplayArgs),
+    /// Evaluate the Mittag-Leffler function E_α(−x) to 17 significant digits.
+    Ml(MlArgs),
+    /// Fit relaxation laws (Mittag-Leffler, KWW, inverse log) to the ensemble curves of a run.
+    Fit(FitArgs),
+}
+
+/// `granular run`.
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = false, subcommand_required = false)]
+pub struct RunArgs {
+    /// Read the run's settings from a TOML file (see examples/fractional.toml); flags given on
+    /// the command line override the file.
+    #[arg(long, global = true, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// Settings shared by every model.
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// The model (may come from the config file instead).
+    #[command(subcommand)]
+    pub model: Option<ModelCommand>,
+}
+
+/// Settings shared by every model.
+#[derive(Debug, Args, Default, Clone)]
+pub struct CommonArgs {
+    /// Master seed: the key of every realization's random stream [default: 1].
+    #[arg(long, global = true)]
+    pub seed: Option<u64>,
+    /// Worker processes [default: available cores].
+    #[arg(long, global = true, value_parser = positive_u32)]
+    pub workers: Option<u32>,
+    /// Realizations per work unit [default: chosen for load balance]; results do not depend
+    /// on it.
+    #[arg(long, global = true, value_parser = positive_u64)]
+    pub unit_size: Option<u64>,
+    /// Output MCAP file [default: runs/<model>-<UTC time>.mcap].
+    #[arg(long, global = true, value_name = "FILE.mcap")]
+    pub out: Option<PathBuf>,
+    /// Overwrite the output file if it exists.
+    #[arg(long, global = true)]
+    pub force: bool,
+    /// Also store every realization's binned series (`/trace/...` channels).
+    #[arg(long, global = true)]
+    pub traces: bool,
+    /// No progress bar even on a terminal.
+    #[arg(long, global = true)]
+    pub quiet: bool,
+}
+
+/// The models.
+#[derive(Debug, Subcommand, Clone)]
+pub enum ModelCommand {
+    /// Fractional two-state model with Mittag-Leffler waiting times (thesis ch. 8).
+    Fractional(FractionalArgs),
+    /// Reversible random sequential adsorption of dimers on a 1D lattice (thesis ch. 9).
+    Rsa(RsaArgs),
+}
+
+/// Estimators of a realization's value in a time bin.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EstimatorArg {
+    /// ρ at the bin's geometric centre (its mean is exactly the Mittag-Leffler law).
+    Point,
+    /// Mean of ρ at the event times inside the bin, as the thesis's program (biased).
+    Thesis,
+}
+
+/// A number typed as a decimal or a fraction, keeping its text for labels.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Number {
+    /// As typed (`3/7`).
+    pub text: String,
+    /// Its value.
+    pub value: f64,
+}
+
+/// `--switch G1:G2@TW`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SwitchArg {
+    /// γ before.
+    pub from: Number,
+    /// γ after.
+    pub to: Number,
+    /// Switch time.
+    pub t_w: Number,
+}
+
+/// `granular run fractional`: defaults reproduce the thesis's figure 8.2.2.
+#[derive(Debug, Args, Clone, Default)]
+pub struct FractionalArgs {
+    /// Control parameters γ = p_ud/p_du (> 0), comma-separated; fractions allowed
+    /// [default: 3/7,2/3,1,3/2, i.e. α = 0.3, 0.4, 0.5, 0.6].
+    #[arg(long, value_delimiter = ',', value_parser = positive_number, allow_hyphen_values = true)]
+    pub gamma: Option<Vec<Number>>,
+    /// Number of objects N (≥ 1) [default: 100].
+    #[arg(long, value_parser = positive_u32)]
+    pub objects: Option<u32>,
+    /// Length ratio a/b = ρ_u/ρ_d, in (0, 1); fractions allowed [default: 1/3].
+    #[arg(long, value_parser = unit_interval_number, allow_hyphen_values = true)]
+    pub ratio: Option<Number>,
+    /// Total fractional rate ω (> 0) [default: 0.01].
+    #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
+    pub omega: Option<Number>,
+    /// Realizations per parameter point (≥ 1) [default: 10000].
+    #[arg(long, value_parser = positive_u64)]
+    pub realizations: Option<u64>,
+    /// Log-spaced time bins (≥ 1) [default: 500].
+    #[arg(long, value_parser = positive_u32)]
+    pub bins: Option<u32>,
+    /// Left edge of the first bin (> 0) [default: 1].
+    #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
+    pub t_min: Option<Number>,
+    /// Right edge of the last bin (> t-min) [default: for each point, the smallest t at which
+    /// its exact mean has done 99 % of its relaxation, E_α(−(t/τ_r)^α) ≤ 0.01].
+    #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
+    pub t_max: Option<Number>,
+    /// Estimator of a realization's value in a bin [default: point].
+    #[arg(long, value_enum)]
+    pub estimator: Option<EstimatorArg>,
+    /// Intensity switch G1:G2@TW: γ = G1 until t_w, G2 after (repeatable; each adds a point;
+    /// with switches, --gamma points are run only if --gamma is given).
+    #[arg(long = "switch", value_parser = switch, allow_hyphen_values = true)]
+    pub switches: Vec<SwitchArg>,
+}
+
+/// Algorithms of the RSA model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AlgorithmArg {
+    /// Attempt by attempt (the reference).
+    Literal,
+    /// Rejection-free, exact in distribution.
+    Fast,
+}
+
+/// `granular run rsa`: defaults reproduce the thesis's chapter 9 ensembles.
+#[derive(Debug, Args, Clone, Default)]
+pub struct RsaArgs {
+    /// Lattice sites L (≥ 3) [default: 100000].
+    #[arg(long, value_parser = positive_u64)]
+    pub lattice: Option<u64>,
+    /// Lattices per protocol (≥ 1) [default: 100].
+    #[arg(long, value_parser = positive_u64)]
+    pub lattices: Option<u64>,
+    /// Desorption protocol (repeatable: a sweep): const:P, step:P0..P1/DP@DT,
+    /// linear:P0..P1@T1+DT, density [default: const:0.01].
+    #[arg(long, allow_hyphen_values = true)]
+    pub protocol: Vec<String>,
+    /// Coverage above which a stepwise protocol starts stepping [default: 0.87].
+    #[arg(long, value_parser = unit_interval_number, allow_hyphen_values = true)]
+    pub theta_start: Option<Number>,
+    /// Log-spaced time bins (≥ 1) [default: 200].
+    #[arg(long, value_parser = positive_u32)]
+    pub bins: Option<u32>,
+    /// Left edge of the first bin (> 0) [default: 0.01].
+    #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
+    pub t_min: Option<Number>,
+    /// End of the run, in attempts per site (> t-min) [default: 100000].
+    #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
+    pub t_max: Option<Number>,
+    /// Algorithm [default: fast].
+    #[arg(long, value_enum)]
+    pub algorithm: Option<AlgorithmArg>,
+}
+
+/// `granular inspect`.
+#[derive(Debug, Args)]
+pub struct InspectArgs {
+    /// The run file.
+    pub run: PathBuf,
+    /// Machine-readable output: {"config": …, "points": [{point, label, observable, axis_name,
+    /// axis, mean, sem, n}]}.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `granular replay`.
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// The run file.
+    pub run: PathBuf,
+    /// Parameter point index (as listed by `inspect`).
+    #[arg(long)]
+    pub point: u32,
+    /// Realization index within the point.
+    #[arg(long)]
+    pub realization: u64,
+    /// Machine-readable output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `granular ml`.
+#[derive(Debug, Args)]
+pub struct MlArgs {
+    /// Order α, in (0, 1].
+    #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
+    pub alpha: Number,
+    /// Arguments x ≥ 0 (comma-separated): prints E_α(−x).
+    #[arg(long, value_delimiter = ',', required = true, allow_hyphen_values = true, value_parser = finite_number)]
+    pub x: Vec<Number>,
+    /// Machine-readable output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Laws `granular fit` can fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LawArg {
+    /// ρ∞ − Δρ·E_α(−(t/τ)^α).
+    Ml,
+    /// ρ∞ − Δρ·exp(−(t/τ)^α).
+    Kww,
+    /// ρ∞ + (ρ0 − ρ∞)/(1 + B ln(1 + t/τ)).
+    Log,
+    /// All three.
+    All,
+}
+
+/// `granular fit`.
+#[derive(Debug, Args)]
+pub struct FitArgs {
+    /// The run file.
+    pub run: PathBuf,
+    /// Law to fit [default: ml].
+    #[arg(long, value_enum, default_value_t = LawArg::Ml)]
+    pub law: LawArg,
+    /// Fit only bins with t ≥ FROM.
+    #[arg(long, value_parser = finite_number, allow_hyphen_values = true)]
+    pub from: Option<Number>,
+    /// Machine-readable output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Parses a decimal or `p/q` fraction; refuses NaN and infinities.
+pub fn finite_number(s: &str) -> Result<Number, String> {
+    let t = s.trim();
+    let value = if let Some((p, q)) = t.split_once('/') {
+        let p: f64 = p
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{s}' is not a number or fraction"))?;
+        let q: f64 = q
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{s}' is not a number or fraction"))?;
+        if q == 0.0 {
+            return Err(format!("'{s}': division by zero"));
+        }
+        p / q
+    } else {
+        t.parse::<f64>()
+            .map_err(|_| format!("'{s}' is not a number"))?
+    };
+    if !value.is_finite() {
+        return Err(format!(
+            "'{s}' is not finite (NaN and infinities are not allowed)"
+        ));
+    }
+    Ok(Number {
+        text: t.to_string(),
+        value,
+    })
+}
+
+/// A finite number > 0.
+pub fn positive_number(s: &str) -> Result<Number, String> {
+    let n = finite_number(s)?;
+    if n.value > 0.0 {
+        Ok(n)
+    } else {
+        Err(format!("{s} is not > 0 (allowed: finite numbers > 0)"))
+    }
+}
+
+/// A finite number in (0, 1).
+pub fn unit_interval_number(s: &str) -> Result<Number, String> {
+    let n = finite_number(s)?;
+    if n.value > 0.0 && n.value < 1.0 {
+        Ok(n)
+    } else {
+        Err(format!("{s} is outside the allowed range (0, 1)"))
+    }
+}
+
+/// An integer ≥ 1 (u32).
+pub fn positive_u32(s: &str) -> Result<u32, String> {
+    match s.trim().parse::<u32>() {
+        Ok(0) => Err("0 is not allowed (allowed: integers ≥ 1)".into()),
+        Ok(v) => Ok(v),
+        Err(_) => Err(format!("'{s}' is not an integer in 1..={}", u32::MAX)),
+    }
+}
+
+/// An integer ≥ 1 (u64).
+pub fn positive_u64(s: &str) -> Result<u64, String> {
+    match s.trim().parse::<u64>() {
+        Ok(0) => Err("0 is not allowed (allowed: integers ≥ 1)".into()),
+        Ok(v) => Ok(v),
+        Err(_) => Err(format!("'{s}' is not an integer in 1..={}", u64::MAX)),
+    }
+}
+
+/// `G1:G2@TW` with G1, G2, TW > 0.
+pub fn switch(s: &str) -> Result<SwitchArg, String> {
+    let bad = || format!("'{s}' is not of the form G1:G2@TW (e.g. 3/2:3/7@1e4)");
+    let (gammas, t_w) = s.split_once('@').ok_or_else(bad)?;
+    let (from, to) = gammas.split_once(':').ok_or_else(bad)?;
+    let from = positive_number(from).map_err(|e| format!("{}: G1 {e}", bad()))?;
+    let to = positive_number(to).map_err(|e| format!("{}: G2 {e}", bad()))?;
+    let t_w = positive_number(t_w).map_err(|e| format!("{}: TW {e}", bad()))?;
+    Ok(SwitchArg { from, to, t_w })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn cli_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn numbers_fractions_and_switches_parse() {
+        assert!((finite_number("3/7").unwrap().value - 3.0 / 7.0).abs() < 1e-16);
+        assert!(finite_number("nan").is_err());
+        assert!(finite_number("inf").is_err());
+        assert!(positive_number("-1").is_err());
+        assert!(positive_number("0").is_err());
+        assert!(unit_interval_number("1").is_err());
+        let s = switch("3/2:3/7@1e4").unwrap();
+        assert_eq!((s.from.value, s.t_w.value), (1.5, 1e4));
+        for bad in ["3/2:3/7", "3/2@1e4", "a:b@c", "1:0@5", "1:2@-3"] {
+            assert!(switch(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn flags_after_the_model_reach_the_run() {
+        let cli = Cli::try_parse_from([
+            "granular",
+            "run",
+            "fractional",
+            "--gamma",
+            "3/7,1",
+            "--workers",
+            "2",
+            "--out",
+            "x.mcap",
+        ])
+        .unwrap();
+        let Command::Run(r) = cli.command else {
+            panic!()
+        };
+        assert_eq!(r.common.workers, Some(2));
+        let Some(ModelCommand::Fractional(f)) = r.model else {
+            panic!()
+        };
+        assert_eq!(f.gamma.unwrap().len(), 2);
+    }
+}

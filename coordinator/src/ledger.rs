@@ -125,7 +125,10 @@ pub struct Ledger {
 impl Ledger {
     /// A ledger over `units`, with `shapes[point][observable]` bins.
     pub fn new(units: Vec<Unit>, shapes: Vec<Vec<usize>>, keep_traces: bool) -> Self {
-        let ensemble = shapes.iter().map(|s| s.iter().map(|&b| BinSums::new(b)).collect()).collect();
+        let ensemble = shapes
+            .iter()
+            .map(|s| s.iter().map(|&b| BinSums::new(b)).collect())
+            .collect();
         Self {
             state: vec![UnitState::Pending; units.len()],
             pending: (0..units.len() as u64).collect(),
@@ -147,7 +150,10 @@ impl Ledger {
         let lease = self.next_lease;
         self.next_lease += 1;
         self.state[id as usize] = UnitState::Leased(lease);
-        let staging = self.shapes[unit.point as usize].iter().map(|&b| BinSums::new(b)).collect();
+        let staging = self.shapes[unit.point as usize]
+            .iter()
+            .map(|&b| BinSums::new(b))
+            .collect();
         self.leases.insert(
             lease,
             Lease {
@@ -168,8 +174,12 @@ impl Ledger {
     /// Drops every lease of `worker` (it died): its units go back to the front of the queue.
     /// Returns how many units were returned.
     pub fn worker_lost(&mut self, worker: u32) -> usize {
-        let lost: Vec<u64> =
-            self.leases.iter().filter(|(_, l)| l.worker == worker).map(|(&k, _)| k).collect();
+        let lost: Vec<u64> = self
+            .leases
+            .iter()
+            .filter(|(_, l)| l.worker == worker)
+            .map(|(&k, _)| k)
+            .collect();
         for lease in &lost {
             let l = self.leases.remove(lease).expect("listed above");
             self.realizations_received -= l.digests.len() as u64;
@@ -186,7 +196,10 @@ impl Ledger {
             return Ok(None);
         };
         let unit = self.units[l.unit as usize];
-        let bad = |reason: String| LedgerError::Malformed { unit: unit.id, reason };
+        let bad = |reason: String| LedgerError::Malformed {
+            unit: unit.id,
+            reason,
+        };
         match b.kind {
             batch_kind::VALUES => {
                 if b.realization != l.next_realization {
@@ -202,7 +215,8 @@ impl Ledger {
                     .staging
                     .get_mut(obs)
                     .ok_or_else(|| bad(format!("no observable {obs}")))?;
-                acc.add(b.first_bin as usize, values).map_err(|e| bad(e.to_string()))?;
+                acc.add(b.first_bin as usize, values)
+                    .map_err(|e| bad(e.to_string()))?;
                 if b.first_bin == 0 {
                     l.digest.bytes(&b.observable.to_le_bytes());
                 }
@@ -232,7 +246,8 @@ impl Ledger {
                 l.digest = Digest::default();
                 l.next_realization += 1;
                 if self.keep_traces {
-                    l.traces.push((b.realization, std::mem::take(&mut l.current_trace)));
+                    l.traces
+                        .push((b.realization, std::mem::take(&mut l.current_trace)));
                 }
                 self.realizations_received += 1;
                 Ok(None)
@@ -246,7 +261,10 @@ impl Ledger {
                     )));
                 }
                 let l = self.leases.remove(&b.lease).expect("looked up above");
-                for (acc, part) in self.ensemble[unit.point as usize].iter_mut().zip(&l.staging) {
+                for (acc, part) in self.ensemble[unit.point as usize]
+                    .iter_mut()
+                    .zip(&l.staging)
+                {
                     acc.merge(part);
                 }
                 self.state[unit.id as usize] = UnitState::Committed;
@@ -334,13 +352,17 @@ mod tests {
         if !finish {
             return None;
         }
-        l.on_batch(&SampleBatch::new(batch_kind::UNIT_DONE, lease, 0)).unwrap()
+        l.on_batch(&SampleBatch::new(batch_kind::UNIT_DONE, lease, 0))
+            .unwrap()
     }
 
     #[test]
     fn units_cover_every_realization_once() {
         let u = plan_units(&[10, 3], 4);
-        assert_eq!(u.iter().map(|u| u.realizations).collect::<Vec<_>>(), vec![4, 4, 2, 3]);
+        assert_eq!(
+            u.iter().map(|u| u.realizations).collect::<Vec<_>>(),
+            vec![4, 4, 2, 3]
+        );
         assert_eq!(u[3].point, 1);
     }
 
@@ -352,7 +374,11 @@ mod tests {
         run_unit(&mut l, 1, false);
         assert_eq!(l.worker_lost(1), 1);
         // a late mark of the revoked lease is ignored
-        assert!(l.on_batch(&SampleBatch::new(batch_kind::UNIT_DONE, 2, 0)).unwrap().is_none());
+        assert!(
+            l.on_batch(&SampleBatch::new(batch_kind::UNIT_DONE, 2, 0))
+                .unwrap()
+                .is_none()
+        );
         while run_unit(&mut l, 0, true).is_some() {}
         assert!(l.is_complete());
         let e = l.ensemble(0, 0);

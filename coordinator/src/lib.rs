@@ -3,9 +3,14 @@
 #![deny(missing_docs)]
 
 pub mod accumulate;
+pub mod app;
 pub mod cli;
+pub mod fitcmd;
 pub mod ledger;
 pub mod mcaplog;
+pub mod output;
 pub mod plot;
+pub mod report;
 pub mod run;
+pub mod settings;
 pub mod transport;

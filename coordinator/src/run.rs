@@ -79,7 +79,11 @@ impl Timing {
     /// Fraction of the workers' wall time not spent in the model kernel.
     pub fn overhead(&self) -> f64 {
         let avail = self.wall.as_secs_f64() * f64::from(self.workers);
-        if avail <= 0.0 { 0.0 } else { (1.0 - self.kernel.as_secs_f64() / avail).max(0.0) }
+        if avail <= 0.0 {
+            0.0
+        } else {
+            (1.0 - self.kernel.as_secs_f64() / avail).max(0.0)
+        }
     }
 
     /// Bin values ingested per second of ingest time.
@@ -92,9 +96,15 @@ impl Timing {
         let q = |h: &Histogram<u64>, p: f64| h.value_at_quantile(p).to_string();
         vec![
             ("wall_s".into(), format!("{:.6}", self.wall.as_secs_f64())),
-            ("kernel_s".into(), format!("{:.6}", self.kernel.as_secs_f64())),
+            (
+                "kernel_s".into(),
+                format!("{:.6}", self.kernel.as_secs_f64()),
+            ),
             ("workers".into(), self.workers.to_string()),
-            ("overhead_fraction".into(), format!("{:.6}", self.overhead())),
+            (
+                "overhead_fraction".into(),
+                format!("{:.6}", self.overhead()),
+            ),
             ("units".into(), self.unit_us.len().to_string()),
             ("unit_us_p50".into(), q(&self.unit_us, 0.5)),
             ("unit_us_p99".into(), q(&self.unit_us, 0.99)),
@@ -104,8 +114,14 @@ impl Timing {
             ("latency_us_max".into(), self.latency_us.max().to_string()),
             ("values_ingested".into(), self.values.to_string()),
             ("batches_ingested".into(), self.batches.to_string()),
-            ("ingest_s".into(), format!("{:.6}", self.ingest.as_secs_f64())),
-            ("ingest_values_per_s".into(), format!("{:.3e}", self.ingest_rate())),
+            (
+                "ingest_s".into(),
+                format!("{:.6}", self.ingest.as_secs_f64()),
+            ),
+            (
+                "ingest_values_per_s".into(),
+                format!("{:.3e}", self.ingest_rate()),
+            ),
             ("worker_failures".into(), self.worker_failures.to_string()),
         ]
     }
@@ -198,7 +214,9 @@ impl Handler for Core<'_> {
         self.batches += 1;
         self.values += u64::from(b.len);
         let now = unix_ns();
-        let _ = self.latency_us.record(now.saturating_sub(b.sent_unix_ns) / 1000);
+        let _ = self
+            .latency_us
+            .record(now.saturating_sub(b.sent_unix_ns) / 1000);
         match self.ledger.on_batch(b) {
             Ok(Some(c)) => {
                 let _ = self.unit_us.record((c.wall_ns / 1000).max(1));
@@ -228,11 +246,20 @@ pub fn run(
     let shapes: Vec<Vec<usize>> = plan
         .points
         .iter()
-        .map(|p| worker::models::observables(p).iter().map(|o| o.axis.len()).collect())
+        .map(|p| {
+            worker::models::observables(p)
+                .iter()
+                .map(|o| o.axis.len())
+                .collect()
+        })
         .collect();
     let per_point: Vec<u64> = plan.points.iter().map(|p| p.realizations).collect();
     let total: u64 = per_point.iter().sum();
-    let ledger = Ledger::new(plan_units(&per_point, options.unit_size), shapes, options.traces);
+    let ledger = Ledger::new(
+        plan_units(&per_point, options.unit_size),
+        shapes,
+        options.traces,
+    );
     let mut core = Core {
         plan,
         plan_bytes: plan.to_bytes(),
@@ -279,7 +306,10 @@ pub fn run(
             );
             if failures > options.max_respawns {
                 hub.shutdown();
-                return Err(RunError::WorkersFailing { failures, last: exit.description });
+                return Err(RunError::WorkersFailing {
+                    failures,
+                    last: exit.description,
+                });
             }
             if !core.ledger.is_complete() {
                 hub.spawn(next_worker)?;
@@ -293,7 +323,10 @@ pub fn run(
             // every worker exited "successfully" but work remains: start one more
             failures += 1;
             if failures > options.max_respawns {
-                return Err(RunError::WorkersFailing { failures, last: "workers exited early".into() });
+                return Err(RunError::WorkersFailing {
+                    failures,
+                    last: "workers exited early".into(),
+                });
             }
             hub.spawn(next_worker)?;
             next_worker += 1;
@@ -322,7 +355,10 @@ pub fn run(
         worker_failures: failures,
         workers: options.workers,
     };
-    Ok(RunOutcome { ensembles: core.ledger.ensembles().to_vec(), timing })
+    Ok(RunOutcome {
+        ensembles: core.ledger.ensembles().to_vec(),
+        timing,
+    })
 }
 
 #[cfg(test)]
@@ -342,15 +378,28 @@ mod tests {
                 switch: None,
                 estimator: Estimator::Point,
             }),
-            bins: LogBins { t_min: 1.0, t_max: 1e5, count: 40 },
+            bins: LogBins {
+                t_min: 1.0,
+                t_max: 1e5,
+                count: 40,
+            },
             realizations: 60,
         };
-        Plan { master_seed: 9, points: vec![point(1.5), point(1.0)], traces: false }
+        Plan {
+            master_seed: 9,
+            points: vec![point(1.5), point(1.0)],
+            traces: false,
+        }
     }
 
     fn run_with(workers: u32, unit_size: u64, faults: Vec<(u32, u64)>) -> RunOutcome {
         let mut hub = InProcHub::with_faults(faults);
-        let opts = RunOptions { workers, unit_size, traces: false, max_respawns: 8 };
+        let opts = RunOptions {
+            workers,
+            unit_size,
+            traces: false,
+            max_respawns: 8,
+        };
         run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap()
     }
 
@@ -359,7 +408,11 @@ mod tests {
         let reference = run_with(1, 60, vec![]).ensembles;
         assert_eq!(reference[0][0].n[0], 60);
         for (w, u) in [(2, 1), (4, 7), (3, 100)] {
-            assert_eq!(run_with(w, u, vec![]).ensembles, reference, "workers {w}, unit {u}");
+            assert_eq!(
+                run_with(w, u, vec![]).ensembles,
+                reference,
+                "workers {w}, unit {u}"
+            );
         }
         // worker 0 dies after 5 batches, worker 1 after 30: their units are redone elsewhere
         let faulty = run_with(3, 4, vec![(0, 5), (1, 30)]);
@@ -387,9 +440,16 @@ mod tests {
         };
         let r = core.request(&WorkRequest::hello(0, proto::PROTOCOL_VERSION + 1));
         assert_eq!(r.kind, response_kind::REFUSED);
-        assert!(r.message().contains("protocol version mismatch"), "{}", r.message());
+        assert!(
+            r.message().contains("protocol version mismatch"),
+            "{}",
+            r.message()
+        );
         let ok = core.request(&WorkRequest::hello(0, proto::PROTOCOL_VERSION));
         assert_eq!(ok.kind, response_kind::PLAN);
-        assert_eq!(Plan::from_bytes(&ok.plan[..ok.plan_len as usize]).unwrap(), p);
+        assert_eq!(
+            Plan::from_bytes(&ok.plan[..ok.plan_len as usize]).unwrap(),
+            p
+        );
     }
 }

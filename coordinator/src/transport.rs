@@ -109,13 +109,22 @@ impl IpcHub {
     ) -> Result<Self, TransportError> {
         let cleaned = clean_stale_nodes();
         if cleaned > 0 {
-            tracing::info!(cleaned, "removed stale iceoryx2 resources of dead processes");
+            tracing::info!(
+                cleaned,
+                "removed stale iceoryx2 resources of dead processes"
+            );
         }
-        let node = NodeBuilder::new().create::<ipc::Service>().map_err(ipc_err)?;
-        let work_name: ServiceName =
-            proto::wire::work_service(run_id).as_str().try_into().map_err(ipc_err)?;
-        let samples_name: ServiceName =
-            proto::wire::samples_service(run_id).as_str().try_into().map_err(ipc_err)?;
+        let node = NodeBuilder::new()
+            .create::<ipc::Service>()
+            .map_err(ipc_err)?;
+        let work_name: ServiceName = proto::wire::work_service(run_id)
+            .as_str()
+            .try_into()
+            .map_err(ipc_err)?;
+        let samples_name: ServiceName = proto::wire::samples_service(run_id)
+            .as_str()
+            .try_into()
+            .map_err(ipc_err)?;
         let ports = max_workers + 4;
         let work = node
             .service_builder(&work_name)
@@ -141,8 +150,11 @@ impl IpcHub {
             .create()
             .map_err(ipc_err)?;
         let server = work.server_builder().create().map_err(ipc_err)?;
-        let subscriber =
-            samples.subscriber_builder().buffer_size(SUBSCRIBER_BUFFER).create().map_err(ipc_err)?;
+        let subscriber = samples
+            .subscriber_builder()
+            .buffer_size(SUBSCRIBER_BUFFER)
+            .create()
+            .map_err(ipc_err)?;
         Ok(Self {
             node,
             server,
@@ -214,7 +226,11 @@ impl Hub for IpcHub {
             }
             Ok(None) => true,
             Err(e) => {
-                out.push(WorkerExit { worker: *w, success: false, description: e.to_string() });
+                out.push(WorkerExit {
+                    worker: *w,
+                    success: false,
+                    description: e.to_string(),
+                });
                 false
             }
         });
@@ -226,7 +242,9 @@ impl Hub for IpcHub {
     }
 
     fn idle(&self) -> Result<(), TransportError> {
-        self.node.wait(Duration::from_micros(100)).map_err(|_| TransportError::Interrupted)
+        self.node
+            .wait(Duration::from_micros(100))
+            .map_err(|_| TransportError::Interrupted)
     }
 
     fn shutdown(&mut self) {
@@ -261,7 +279,9 @@ pub struct InProcLink {
 impl WorkerLink for InProcLink {
     fn request(&mut self, request: WorkRequest) -> Result<Box<WorkResponse>, WorkerError> {
         let (tx, rx) = mpsc::sync_channel(1);
-        self.requests.send((request, tx)).map_err(|_| WorkerError::CoordinatorGone)?;
+        self.requests
+            .send((request, tx))
+            .map_err(|_| WorkerError::CoordinatorGone)?;
         rx.recv().map_err(|_| WorkerError::CoordinatorGone)
     }
 
@@ -270,7 +290,9 @@ impl WorkerLink for InProcLink {
             return Err(WorkerError::Transport("injected fault: worker died".into()));
         }
         self.sent += 1;
-        self.batches.send(*batch).map_err(|_| WorkerError::CoordinatorGone)
+        self.batches
+            .send(*batch)
+            .map_err(|_| WorkerError::CoordinatorGone)
     }
 }
 
@@ -288,7 +310,10 @@ pub struct InProcHub {
 impl InProcHub {
     /// A hub whose workers `w` die (their link fails) after `k` batches, for each `(w, k)`.
     pub fn with_faults(faults: Vec<(u32, u64)>) -> Self {
-        Self { faults, ..Self::default() }
+        Self {
+            faults,
+            ..Self::default()
+        }
     }
 }
 
@@ -296,7 +321,14 @@ impl Default for InProcHub {
     fn default() -> Self {
         let (requests_tx, requests) = mpsc::channel();
         let (batches_tx, batches) = mpsc::sync_channel(64);
-        Self { requests_tx, requests, batches_tx, batches, threads: Vec::new(), faults: Vec::new() }
+        Self {
+            requests_tx,
+            requests,
+            batches_tx,
+            batches,
+            threads: Vec::new(),
+            faults: Vec::new(),
+        }
     }
 }
 
@@ -305,11 +337,17 @@ impl Hub for InProcHub {
         let mut link = InProcLink {
             requests: self.requests_tx.clone(),
             batches: self.batches_tx.clone(),
-            fail_after: self.faults.iter().find(|(w, _)| *w == worker).map(|&(_, k)| k),
+            fail_after: self
+                .faults
+                .iter()
+                .find(|(w, _)| *w == worker)
+                .map(|&(_, k)| k),
             sent: 0,
         };
         let handle = std::thread::spawn(move || {
-            worker::service::work_loop(&mut link, worker).map(|_| ()).map_err(|e| e.to_string())
+            worker::service::work_loop(&mut link, worker)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
         });
         self.threads.push((worker, handle));
         Ok(())

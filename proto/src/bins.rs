@@ -48,7 +48,11 @@ mod tests {
 
     #[test]
     fn edges_are_log_spaced_and_hit_the_ends() {
-        let b = LogBins { t_min: 1.0, t_max: 1e4, count: 4 };
+        let b = LogBins {
+            t_min: 1.0,
+            t_max: 1e4,
+            count: 4,
+        };
         let e = b.edges();
         assert_eq!(e.len(), 5);
         assert_eq!(e[0], 1.0);

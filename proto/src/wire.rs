@@ -72,7 +72,12 @@ pub struct WorkRequest {
 impl WorkRequest {
     /// The hello of worker `worker`.
     pub fn hello(worker: u32, protocol_version: u32) -> Self {
-        Self { kind: request_kind::HELLO, protocol_version, worker, pid: std::process::id() }
+        Self {
+            kind: request_kind::HELLO,
+            protocol_version,
+            worker,
+            pid: std::process::id(),
+        }
     }
 
     /// "Give me the next unit."

@@ -102,7 +102,10 @@ pub fn run_with_digest(
     realization: u64,
     sink: &mut impl SampleSink,
 ) -> Result<u64, models::ModelError> {
-    let mut d = DigestSink { inner: sink, digest: Default::default() };
+    let mut d = DigestSink {
+        inner: sink,
+        digest: Default::default(),
+    };
     models::run_realization(plan, point, realization, &mut d)?;
     Ok(d.digest.finish())
 }
@@ -114,7 +117,11 @@ pub fn work_loop(link: &mut dyn WorkerLink, worker: u32) -> Result<WorkerSummary
         response_kind::PLAN => Plan::from_bytes(&hello.plan[..hello.plan_len as usize])
             .map_err(|e| WorkerError::BadPlan(e.to_string()))?,
         response_kind::REFUSED => return Err(WorkerError::Refused(hello.message())),
-        k => return Err(WorkerError::Transport(format!("unexpected reply kind {k} to hello"))),
+        k => {
+            return Err(WorkerError::Transport(format!(
+                "unexpected reply kind {k} to hello"
+            )));
+        }
     };
     drop(hello);
     let mut summary = WorkerSummary::default();
@@ -133,7 +140,12 @@ pub fn work_loop(link: &mut dyn WorkerLink, worker: u32) -> Result<WorkerSummary
         let unit_start = Instant::now();
         for r in reply.first_realization..reply.first_realization + reply.realizations {
             let start = Instant::now();
-            let mut sink = BatchingSink { link, lease, realization: r, error: None };
+            let mut sink = BatchingSink {
+                link,
+                lease,
+                realization: r,
+                error: None,
+            };
             let digest = run_with_digest(&plan, point, r, &mut sink)?;
             if let Some(e) = sink.error {
                 return Err(e);
@@ -171,24 +183,34 @@ pub struct IpcLink {
 
 impl IpcLink {
     /// Opens the run's services (waiting up to `timeout` for the coordinator to create them).
-    pub fn open(run_id: &str, coordinator_pid: u32, timeout: Duration) -> Result<Self, WorkerError> {
+    pub fn open(
+        run_id: &str,
+        coordinator_pid: u32,
+        timeout: Duration,
+    ) -> Result<Self, WorkerError> {
         let t = |e: &dyn std::fmt::Debug| WorkerError::Transport(format!("{e:?}"));
         let node = NodeBuilder::new()
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(|e| t(&e))?;
-        let work_name: ServiceName =
-            proto::wire::work_service(run_id).as_str().try_into().map_err(|e| t(&e))?;
-        let samples_name: ServiceName =
-            proto::wire::samples_service(run_id).as_str().try_into().map_err(|e| t(&e))?;
+        let work_name: ServiceName = proto::wire::work_service(run_id)
+            .as_str()
+            .try_into()
+            .map_err(|e| t(&e))?;
+        let samples_name: ServiceName = proto::wire::samples_service(run_id)
+            .as_str()
+            .try_into()
+            .map_err(|e| t(&e))?;
         let start = Instant::now();
         let (work, samples) = loop {
             let work = node
                 .service_builder(&work_name)
                 .request_response::<WorkRequest, WorkResponse>()
                 .open();
-            let samples =
-                node.service_builder(&samples_name).publish_subscribe::<SampleBatch>().open();
+            let samples = node
+                .service_builder(&samples_name)
+                .publish_subscribe::<SampleBatch>()
+                .open();
             match (work, samples) {
                 (Ok(w), Ok(s)) => break (w, s),
                 (w, s) => {
@@ -218,7 +240,13 @@ impl IpcLink {
             })
             .create()
             .map_err(|e| t(&e))?;
-        Ok(Self { node, client, publisher, coordinator_pid, timeout })
+        Ok(Self {
+            node,
+            client,
+            publisher,
+            coordinator_pid,
+            timeout,
+        })
     }
 }
 
@@ -236,7 +264,9 @@ impl WorkerLink for IpcLink {
                 return Err(WorkerError::CoordinatorGone);
             }
             if start.elapsed() > self.timeout {
-                return Err(WorkerError::Transport("no reply from the coordinator".into()));
+                return Err(WorkerError::Transport(
+                    "no reply from the coordinator".into(),
+                ));
             }
             spins += 1;
             if spins < 200 {

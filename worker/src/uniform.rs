@@ -62,7 +62,10 @@ mod tests {
             counts[below(&mut rng, 7) as usize] += 1;
         }
         for c in counts {
-            assert!((c as f64 - 10_000.0).abs() < 5.0 * 100.0, "counts {counts:?}");
+            assert!(
+                (c as f64 - 10_000.0).abs() < 5.0 * 100.0,
+                "counts {counts:?}"
+            );
         }
     }
 }

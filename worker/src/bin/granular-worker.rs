@@ -14,7 +14,11 @@ fn usage() -> ExitCode {
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let get = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1));
+    let get = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+    };
     let (Some(run_id), Some(worker), Some(pid)) =
         (get("--run-id"), get("--worker"), get("--coordinator-pid"))
     else {
@@ -37,7 +41,12 @@ fn main() -> ExitCode {
     };
     match worker::service::work_loop(&mut link, worker) {
         Ok(s) => {
-            tracing::debug!(worker, units = s.units, realizations = s.realizations, "done");
+            tracing::debug!(
+                worker,
+                units = s.units,
+                realizations = s.realizations,
+                "done"
+            );
             ExitCode::SUCCESS
         }
         Err(worker::service::WorkerError::CoordinatorGone) => ExitCode::from(3),

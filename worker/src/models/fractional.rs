@@ -195,12 +195,23 @@ mod tests {
     use crate::models::SeriesVec;
 
     fn params(gamma: f64, estimator: Estimator) -> FractionalParams {
-        FractionalParams { objects: 100, ratio: 1.0 / 3.0, omega: 1e-2, gamma, switch: None, estimator }
+        FractionalParams {
+            objects: 100,
+            ratio: 1.0 / 3.0,
+            omega: 1e-2,
+            gamma,
+            switch: None,
+            estimator,
+        }
     }
 
     #[test]
     fn starts_all_up_and_stays_within_zero_and_n() {
-        let bins = LogBins { t_min: 1.0, t_max: 1e6, count: 50 };
+        let bins = LogBins {
+            t_min: 1.0,
+            t_max: 1e6,
+            count: 50,
+        };
         for est in [Estimator::Point, Estimator::Thesis] {
             let p = params(1.5, est);
             let mut rng = proto::seed::realization_rng(1, 2, 3);
@@ -208,7 +219,11 @@ mod tests {
             run(&p, &bins, &mut rng, &mut s).unwrap();
             let v = &s.0[0].1;
             assert_eq!(v.len(), 50);
-            let top = if est == Estimator::Point { 100 } else { 100 * THESIS_SCALE as i64 };
+            let top = if est == Estimator::Point {
+                100
+            } else {
+                100 * THESIS_SCALE as i64
+            };
             assert!(v.iter().all(|&q| (0..=top).contains(&q)), "{v:?}");
             assert!(v[49] > top / 4, "density did not rise: {v:?}");
         }

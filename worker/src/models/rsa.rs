@@ -17,5 +17,18 @@ pub fn run(
     _rng: &mut ChaCha20Rng,
     _sink: &mut dyn SampleSink,
 ) -> Result<(), ModelError> {
-    Err(ModelError::InvalidParameters("the RSA model is not built yet".into()))
+    Err(ModelError::InvalidParameters(
+        "the RSA model is not built yet".into(),
+    ))
+}
+
+/// Checks RSA parameters; the message names the parameter and its allowed range.
+pub fn validate(p: &RsaParams) -> Result<(), String> {
+    if p.lattice < 3 {
+        return Err(format!(
+            "--lattice {} is too small (allowed: L ≥ 3)",
+            p.lattice
+        ));
+    }
+    Ok(())
 }

@@ -20,8 +20,14 @@ pub struct MittagLefflerWaitingTime {
 impl MittagLefflerWaitingTime {
     /// ML(α, ν) for 0 < α ≤ 1 and scale ν > 0.
     pub fn new(alpha: f64, nu: f64) -> Self {
-        assert!(alpha > 0.0 && alpha <= 1.0, "alpha = {alpha} outside (0, 1]");
-        assert!(nu > 0.0 && nu.is_finite(), "nu = {nu} not positive and finite");
+        assert!(
+            alpha > 0.0 && alpha <= 1.0,
+            "alpha = {alpha} outside (0, 1]"
+        );
+        assert!(
+            nu > 0.0 && nu.is_finite(),
+            "nu = {nu} not positive and finite"
+        );
         Self {
             alpha,
             nu,

@@ -1,0 +1,211 @@
+//! The subcommands: each is one function from parsed arguments to an exit code. `main` is a
+//! thin wrapper around [`main_with_args`].
+
+use crate::cli::{Cli, Command, InspectArgs, MlArgs, ReplayArgs, RunArgs};
+use crate::settings::{InputError, RunSettings};
+use clap::Parser;
+use std::io::IsTerminal;
+use std::process::ExitCode;
+
+/// Exit code of a usage or input error.
+pub const EXIT_INPUT: u8 = 2;
+/// Exit code of a runtime failure (or a replay mismatch).
+pub const EXIT_FAILURE: u8 = 1;
+
+/// An error of a subcommand, mapped to an exit code.
+#[derive(Debug, thiserror::Error)]
+pub enum AppError {
+    /// Bad input: exit 2, nothing written.
+    #[error("{0}")]
+    Input(#[from] InputError),
+    /// Anything else: exit 1.
+    #[error("{0:#}")]
+    Failure(#[from] anyhow::Error),
+}
+
+fn init_tracing(verbose: u8) {
+    let default = match verbose {
+        0 => "warn",
+        1 => "info",
+        2 => "debug",
+        _ => "trace",
+    };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
+    iceoryx2::prelude::set_log_level(if verbose >= 3 {
+        iceoryx2::prelude::LogLevel::Info
+    } else {
+        iceoryx2::prelude::LogLevel::Error
+    });
+}
+
+/// Parses `args` and runs the subcommand.
+pub fn main_with_args<I, T>(args: I) -> ExitCode
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { EXIT_INPUT } else { 0 });
+        }
+    };
+    init_tracing(cli.verbose);
+    let result = match cli.command {
+        Command::Run(a) => cmd_run(a),
+        Command::Inspect(a) => cmd_inspect(a),
+        Command::Replay(a) => cmd_replay(a),
+        Command::Ml(a) => cmd_ml(a),
+        Command::Fit(a) => crate::fitcmd::cmd_fit(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(AppError::Input(e)) => {
+            eprintln!("error: {e}");
+            ExitCode::from(EXIT_INPUT)
+        }
+        Err(AppError::Failure(e)) if e.downcast_ref::<InputError>().is_some() => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(EXIT_INPUT)
+        }
+        Err(AppError::Failure(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(EXIT_FAILURE)
+        }
+    }
+}
+
+fn worker_exe() -> anyhow::Result<std::path::PathBuf> {
+    if let Some(p) = std::env::var_os("GRANULAR_WORKER") {
+        return Ok(p.into());
+    }
+    let me = std::env::current_exe()?;
+    let exe = me.with_file_name("granular-worker");
+    anyhow::ensure!(
+        exe.exists(),
+        "cannot find the worker executable {} (build it with `cargo build --release`, or set GRANULAR_WORKER)",
+        exe.display()
+    );
+    Ok(exe)
+}
+
+struct Bar(Option<indicatif::ProgressBar>);
+
+impl crate::run::Progress for Bar {
+    fn update(&mut self, done: u64, total: u64) {
+        if let Some(b) = &self.0 {
+            b.set_length(total);
+            b.set_position(done);
+        }
+    }
+    fn finish(&mut self) {
+        if let Some(b) = self.0.take() {
+            b.finish_and_clear();
+        }
+    }
+}
+
+fn progress_bar(quiet: bool) -> Bar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return Bar(None);
+    }
+    let b = indicatif::ProgressBar::new(0);
+    b.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} realizations  ETA {eta}",
+        )
+        .expect("valid template"),
+    );
+    Bar(Some(b))
+}
+
+fn cmd_run(args: RunArgs) -> Result<ExitCode, AppError> {
+    let settings: RunSettings = crate::settings::resolve(args)?;
+    let exe = worker_exe()?;
+    let outcome = crate::output::execute(&settings, exe, &mut progress_bar(settings.quiet))?;
+    print!("{}", outcome.summary);
+    println!("{}", settings.out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_inspect(args: InspectArgs) -> Result<ExitCode, AppError> {
+    let view = crate::output::RunView::open(&args.run)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&view.to_json())?);
+    } else {
+        print!("{}", view.describe());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_replay(args: ReplayArgs) -> Result<ExitCode, AppError> {
+    let view = crate::output::RunView::open(&args.run)?;
+    let replay = view.replay(args.point, args.realization)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&replay.to_json())?);
+    } else {
+        print!("{}", replay.describe());
+    }
+    if replay.matches() {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        eprintln!(
+            "error: digest mismatch: file has {:016x}, replay gives {:016x}",
+            replay.logged, replay.digest
+        );
+        Ok(ExitCode::from(EXIT_FAILURE))
+    }
+}
+
+fn cmd_ml(args: MlArgs) -> Result<ExitCode, AppError> {
+    let alpha = args.alpha.value;
+    if !(alpha > 0.0 && alpha <= 1.0) {
+        return Err(InputError(format!(
+            "--alpha {} is outside the allowed range (0, 1]",
+            args.alpha.text
+        ))
+        .into());
+    }
+    if let Some(x) = args.x.iter().find(|x| x.value < 0.0) {
+        return Err(InputError(format!(
+            "--x {} is negative (allowed: x ≥ 0; prints E_α(−x))",
+            x.text
+        ))
+        .into());
+    }
+    let values: Vec<(f64, f64)> = args
+        .x
+        .iter()
+        .map(|x| {
+            (
+                x.value,
+                worker::numerics::mittag_leffler::ml_neg(alpha, x.value),
+            )
+        })
+        .collect();
+    if args.json {
+        let v: Vec<_> = values
+            .iter()
+            .map(|(x, e)| serde_json::json!({"x": x, "value": e}))
+            .collect();
+        println!("{}", serde_json::json!({"alpha": alpha, "values": v}));
+    } else {
+        println!("{:>24} {:>24}", "x", format!("E_{alpha}(-x)"));
+        for (x, e) in values {
+            println!("{x:>24.16e} {e:>24.16e}");
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+impl From<serde_json::Error> for AppError {
+    fn from(e: serde_json::Error) -> Self {
+        AppError::Failure(e.into())
+    }
+}

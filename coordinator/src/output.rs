@@ -1,0 +1,405 @@
+//! A run end to end: the MCAP log as the run's [`ResultSink`], the iceoryx2 hub, the terminal
+//! summary; and reading a run back for `inspect` and `replay`.
+
+use crate::ledger::Committed;
+use crate::mcaplog::{EnsembleRow, RunFile, RunMeta, RunWriter, UnitRecord, read_run};
+use crate::report;
+use crate::run::{Progress, ResultSink, RunOptions};
+use crate::settings::{InputError, RunSettings};
+use crate::transport::IpcHub;
+use anyhow::Context;
+use proto::{ModelSpec, Plan};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use worker::models::{self, SeriesVec};
+
+/// The MCAP log of a run in progress.
+struct McapSink {
+    writer: RunWriter,
+    started: Instant,
+    traces: bool,
+}
+
+impl ResultSink for McapSink {
+    fn unit(&mut self, plan: &Plan, c: &Committed) -> anyhow::Result<()> {
+        let point = &plan.points[c.unit.point as usize];
+        let t = self.started.elapsed().as_nanos() as u64;
+        if self.traces {
+            let obs = models::observables(point);
+            for (r, series) in &c.traces {
+                for (o, values) in series {
+                    let ob = &obs[*o as usize];
+                    let phys: Vec<f64> = values
+                        .iter()
+                        .map(|&q| {
+                            if q == proto::wire::ABSENT {
+                                f64::NAN
+                            } else {
+                                ob.value(q as f64)
+                            }
+                        })
+                        .collect();
+                    self.writer.write_trace(
+                        c.unit.point,
+                        &point.label,
+                        *r,
+                        ob.axis_name,
+                        &ob.axis,
+                        &phys,
+                    )?;
+                }
+            }
+        }
+        self.writer.write_unit(
+            &UnitRecord {
+                unit: c.unit.id,
+                point: c.unit.point,
+                label: point.label.clone(),
+                first_realization: c.unit.first_realization,
+                realizations: c.unit.realizations,
+                worker: c.worker,
+                lease: c.lease,
+                wall_ns: c.wall_ns,
+                digests: c.digests.clone(),
+            },
+            t,
+        )?;
+        Ok(())
+    }
+}
+
+/// What `granular run` prints at the end.
+pub struct Executed {
+    /// Tables and timing, for the terminal.
+    pub summary: String,
+}
+
+fn run_id() -> String {
+    let nanos = proto::wire::unix_ns();
+    format!("{}-{:x}", std::process::id(), nanos)
+}
+
+/// Runs `settings` over worker processes and writes the MCAP file.
+pub fn execute(
+    settings: &RunSettings,
+    worker_exe: PathBuf,
+    progress: &mut dyn Progress,
+) -> anyhow::Result<Executed> {
+    if settings.force && settings.out.exists() {
+        std::fs::remove_file(&settings.out)
+            .with_context(|| format!("removing {}", settings.out.display()))?;
+    }
+    let id = run_id();
+    let meta = RunMeta {
+        config: settings.config.clone(),
+        master_seed: settings.plan.master_seed,
+        program_version: proto::PROGRAM_VERSION.to_string(),
+        protocol_version: proto::PROTOCOL_VERSION,
+        run_id: id.clone(),
+        started: proto::wire::unix_ns().to_string(),
+        command_line: std::env::args().collect::<Vec<_>>().join(" "),
+    };
+    let writer = RunWriter::create(&settings.out, &meta)?;
+    let mut sink = McapSink {
+        writer,
+        started: Instant::now(),
+        traces: settings.traces,
+    };
+    let mut hub = IpcHub::create(&id, worker_exe, settings.workers as usize * 2 + 2)?;
+    let options = RunOptions {
+        workers: settings.workers,
+        unit_size: settings.unit_size,
+        traces: settings.traces,
+        max_respawns: settings.workers * 2 + 2,
+    };
+    let result = crate::run::run(&settings.plan, &options, &mut hub, &mut sink, progress);
+    drop(hub);
+    let outcome = match result {
+        Ok(o) => o,
+        Err(e) => {
+            // keep what was committed readable
+            let _ = sink.writer.finish();
+            return Err(anyhow::Error::new(e).context(format!(
+                "run failed; committed units are kept in {}",
+                settings.out.display()
+            )));
+        }
+    };
+    let mut summary = String::new();
+    for (p, point) in settings.plan.points.iter().enumerate() {
+        for (o, obs) in models::observables(point).iter().enumerate() {
+            let rows = report::rows(obs, &outcome.ensembles[p][o]);
+            let mrows: Vec<EnsembleRow> = rows
+                .iter()
+                .map(|r| EnsembleRow {
+                    axis: r.axis,
+                    mean: r.mean,
+                    sem: r.sem,
+                    n: r.n,
+                })
+                .collect();
+            sink.writer
+                .write_ensemble(p as u32, &point.label, obs.name, obs.axis_name, &mrows)?;
+            summary.push_str(&format!("\npoint {p}: {} — {}\n", point.label, obs.name));
+            summary.push_str(&point_table(point, obs.axis_name, &rows));
+        }
+    }
+    let timing = outcome.timing.fields();
+    sink.writer
+        .write_metadata("timing", timing.iter().cloned().collect::<BTreeMap<_, _>>())?;
+    sink.writer.finish()?;
+    summary.push_str("\ntiming:\n");
+    for (k, v) in &timing {
+        summary.push_str(&format!("  {k:<22} {v}\n"));
+    }
+    Ok(Executed { summary })
+}
+
+/// Ten sampled bins, with the exact law beside the mean for fractional points without a switch.
+fn point_table(point: &proto::PointSpec, axis_name: &str, rows: &[report::Row]) -> String {
+    match &point.model {
+        ModelSpec::Fractional(f)
+            if f.switch.is_none() && f.estimator == proto::Estimator::Point =>
+        {
+            let exact = |r: &report::Row| {
+                let e = models::fractional::exact_mean_density(
+                    f,
+                    r.axis,
+                    worker::numerics::mittag_leffler::ml_neg,
+                );
+                format!("{:+.2}", (r.mean - e) / r.sem)
+            };
+            report::table(axis_name, rows, Some(10), Some(("z vs exact", &exact)))
+        }
+        _ => report::table(axis_name, rows, Some(10), None),
+    }
+}
+
+/// A run file opened for `inspect` and `replay`.
+pub struct RunView {
+    /// What the file holds.
+    pub file: RunFile,
+    /// The plan it was run with.
+    pub plan: Plan,
+}
+
+/// One replayed realization.
+pub struct Replay {
+    /// Point index.
+    pub point: u32,
+    /// Point label.
+    pub label: String,
+    /// Realization index.
+    pub realization: u64,
+    /// Digest logged in the file.
+    pub logged: u64,
+    /// Digest of the replay.
+    pub digest: u64,
+    /// Per observable: name, axis name, axis, values.
+    pub series: Vec<(String, String, Vec<f64>, Vec<f64>)>,
+}
+
+impl Replay {
+    /// Whether the replay reproduces the logged digest.
+    pub fn matches(&self) -> bool {
+        self.logged == self.digest
+    }
+
+    /// JSON form.
+    pub fn to_json(&self) -> serde_json::Value {
+        let f = |x: f64| {
+            if x.is_finite() {
+                serde_json::json!(x)
+            } else {
+                serde_json::Value::Null
+            }
+        };
+        serde_json::json!({
+            "point": self.point,
+            "label": self.label,
+            "realization": self.realization,
+            "digest": format!("{:016x}", self.digest),
+            "logged_digest": format!("{:016x}", self.logged),
+            "matches": self.matches(),
+            "series": self.series.iter().map(|(name, axis_name, axis, values)| serde_json::json!({
+                "observable": name,
+                "axis_name": axis_name,
+                "axis": axis.iter().map(|&x| f(x)).collect::<Vec<_>>(),
+                "values": values.iter().map(|&x| f(x)).collect::<Vec<_>>(),
+            })).collect::<Vec<_>>(),
+        })
+    }
+
+    /// Text form.
+    pub fn describe(&self) -> String {
+        let mut s = format!(
+            "point {} ({}), realization {}\ndigest {:016x} (file: {:016x}) {}\n",
+            self.point,
+            self.label,
+            self.realization,
+            self.digest,
+            self.logged,
+            if self.matches() { "ok" } else { "MISMATCH" }
+        );
+        for (name, axis_name, axis, values) in &self.series {
+            s.push_str(&format!("\n{name}\n{axis_name:>14} {:>20}\n", "value"));
+            for (a, v) in axis.iter().zip(values) {
+                s.push_str(&format!("{a:>14.6e} {v:>20.15}\n"));
+            }
+        }
+        s
+    }
+}
+
+impl RunView {
+    /// Reads a run file (also one cut short).
+    pub fn open(path: &Path) -> anyhow::Result<Self> {
+        if !path.exists() {
+            return Err(anyhow::Error::new(InputError(format!(
+                "{} does not exist",
+                path.display()
+            ))));
+        }
+        let file = read_run(path).with_context(|| format!("reading {}", path.display()))?;
+        let plan: Plan = serde_json::from_value(file.meta.config["plan"].clone())
+            .with_context(|| format!("{}: the run config holds no plan", path.display()))?;
+        Ok(Self { file, plan })
+    }
+
+    /// `inspect --json`: {"config", "points": [...]}, plus completeness and unit count.
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut v = self.file.inspect_json();
+        v["complete"] = serde_json::json!(self.file.complete);
+        v["units"] = serde_json::json!(self.file.units.len());
+        v["metadata"] = serde_json::json!(
+            self.file
+                .metadata
+                .iter()
+                .filter(|(k, _)| *k != "run")
+                .collect::<BTreeMap<_, _>>()
+        );
+        v
+    }
+
+    /// `inspect` text: config, points, full ensemble tables.
+    pub fn describe(&self) -> String {
+        let m = &self.file.meta;
+        let mut s = format!(
+            "run {} (granular {}, protocol {}), master seed {}\n{}\ncommand: {}\nunits committed: {}\n",
+            m.run_id,
+            m.program_version,
+            m.protocol_version,
+            m.master_seed,
+            if self.file.complete {
+                "complete"
+            } else {
+                "INCOMPLETE (file cut short)"
+            },
+            m.command_line,
+            self.file.units.len()
+        );
+        s.push_str("\npoints:\n");
+        for (i, p) in self.plan.points.iter().enumerate() {
+            s.push_str(&format!(
+                "  {i}: {} — {} realizations, {} bins on [{}, {}]\n      {}\n",
+                p.label,
+                p.realizations,
+                p.bins.count,
+                p.bins.t_min,
+                p.bins.t_max,
+                serde_json::to_string(&p.model).unwrap_or_default()
+            ));
+        }
+        for e in &self.file.ensembles {
+            let rows: Vec<report::Row> = e
+                .rows
+                .iter()
+                .map(|r| report::Row {
+                    axis: r.axis,
+                    mean: r.mean,
+                    sem: r.sem,
+                    n: r.n,
+                })
+                .collect();
+            s.push_str(&format!(
+                "\npoint {}: {} — {}\n",
+                e.point, e.label, e.observable
+            ));
+            s.push_str(&report::table(&e.axis_name, &rows, None, None));
+        }
+        if let Some(t) = self.file.metadata.get("timing") {
+            s.push_str("\ntiming:\n");
+            for (k, v) in t {
+                s.push_str(&format!("  {k:<22} {v}\n"));
+            }
+        }
+        s
+    }
+
+    /// Re-runs one realization and compares its digest with the file's.
+    pub fn replay(&self, point: u32, realization: u64) -> anyhow::Result<Replay> {
+        let spec = self.plan.points.get(point as usize).ok_or_else(|| {
+            anyhow::Error::new(InputError(format!(
+                "--point {point} does not exist (the run has points 0..{})",
+                self.plan.points.len()
+            )))
+        })?;
+        if realization >= spec.realizations {
+            return Err(anyhow::Error::new(InputError(format!(
+                "--realization {realization} does not exist (point {point} has 0..{})",
+                spec.realizations
+            ))));
+        }
+        let logged = self
+            .file
+            .units
+            .iter()
+            .find(|u| {
+                u.point == point
+                    && (u.first_realization..u.first_realization + u.realizations)
+                        .contains(&realization)
+            })
+            .map(|u| u.digests[(realization - u.first_realization) as usize])
+            .ok_or_else(|| {
+                anyhow::anyhow!(
+                    "realization {realization} of point {point} was not committed in this file"
+                )
+            })?;
+        let mut out = SeriesVec::default();
+        let digest =
+            worker::service::run_with_digest(&self.plan, point as usize, realization, &mut out)?;
+        let obs = models::observables(spec);
+        let series = out
+            .0
+            .iter()
+            .map(|(o, values)| {
+                let ob = &obs[*o as usize];
+                let phys = values
+                    .iter()
+                    .map(|&q| {
+                        if q == proto::wire::ABSENT {
+                            f64::NAN
+                        } else {
+                            ob.value(q as f64)
+                        }
+                    })
+                    .collect();
+                (
+                    ob.name.to_string(),
+                    ob.axis_name.to_string(),
+                    ob.axis.clone(),
+                    phys,
+                )
+            })
+            .collect();
+        Ok(Replay {
+            point,
+            label: spec.label.clone(),
+            realization,
+            logged,
+            digest,
+            series,
+        })
+    }
+}
