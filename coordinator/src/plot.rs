@@ -158,8 +158,10 @@ pub enum Dash {
 /// Legend placement inside the plot area.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LegendPos {
-    /// Upper right corner.
+    /// The corner where the legend covers the fewest data points (upper right on ties).
     #[default]
+    Auto,
+    /// Upper right corner.
     TopRight,
     /// Upper left corner.
     TopLeft,
@@ -340,7 +342,7 @@ impl Default for Chart {
             x_range: None,
             y_range: None,
             series: Vec::new(),
-            legend: LegendPos::TopRight,
+            legend: LegendPos::Auto,
             grid: false,
             width: 800,
             height: 600,
@@ -368,7 +370,11 @@ fn write_file(path: &Path, data: &[u8]) -> Result<(), PlotError> {
 
 impl Chart {
     /// A linear–linear chart with the given title and axis labels, 800×600 px.
-    pub fn new(title: impl Into<String>, x_label: impl Into<String>, y_label: impl Into<String>) -> Chart {
+    pub fn new(
+        title: impl Into<String>,
+        x_label: impl Into<String>,
+        y_label: impl Into<String>,
+    ) -> Chart {
         Chart {
             title: title.into(),
             x_label: x_label.into(),
@@ -462,7 +468,12 @@ impl Chart {
     }
 
     /// Writes the chart as a `width` × `height` PNG file.
-    pub fn write_png(&self, path: impl AsRef<Path>, width: u32, height: u32) -> Result<(), PlotError> {
+    pub fn write_png(
+        &self,
+        path: impl AsRef<Path>,
+        width: u32,
+        height: u32,
+    ) -> Result<(), PlotError> {
         write_file(path.as_ref(), &self.to_png(width, height)?)
     }
 
@@ -513,12 +524,20 @@ mod tests {
         Chart::new("Density relaxation <&>", "time t", "1 \u{2212} \u{03c1}(t)")
             .with_scales(Scale::Log10, Scale::Log10)
             .with_series(Series::line_points("t^{-1/2} law", a).with_y_err(ea))
-            .with_series(Series::points("logarithmic", b).with_y_err(eb).open_markers())
+            .with_series(
+                Series::points("logarithmic", b)
+                    .with_y_err(eb)
+                    .open_markers(),
+            )
     }
 
     /// Checks that the document's elements nest properly (a small XML well-formedness check).
     fn check_xml(doc: &str) {
-        let body = doc.strip_prefix("<?xml").and_then(|r| r.split_once("?>")).expect("xml decl").1;
+        let body = doc
+            .strip_prefix("<?xml")
+            .and_then(|r| r.split_once("?>"))
+            .expect("xml decl")
+            .1;
         let mut stack: Vec<String> = Vec::new();
         let mut rest = body;
         while let Some(i) = rest.find('<') {
@@ -528,12 +547,20 @@ mod tests {
             let tag = &rest[i + 1..j];
             assert!(!tag.contains('<'), "'<' inside tag {tag:?}");
             if let Some(name) = tag.strip_prefix('/') {
-                assert_eq!(stack.pop().as_deref(), Some(name.trim()), "mismatched </{name}>");
+                assert_eq!(
+                    stack.pop().as_deref(),
+                    Some(name.trim()),
+                    "mismatched </{name}>"
+                );
             } else if !tag.ends_with('/') {
                 let name = tag.split_whitespace().next().expect("tag name");
                 stack.push(name.to_string());
             }
-            assert_eq!(tag.matches('"').count() % 2, 0, "unbalanced quotes in {tag:?}");
+            assert_eq!(
+                tag.matches('"').count() % 2,
+                0,
+                "unbalanced quotes in {tag:?}"
+            );
             rest = &rest[j + 1..];
         }
         assert!(stack.is_empty(), "unclosed elements {stack:?}");
@@ -554,11 +581,20 @@ mod tests {
         let svg = std::fs::read_to_string(dir.join("c.svg")).expect("read svg");
         check_xml(&svg);
         assert!(svg.contains("<svg") && svg.contains("</svg>"));
-        for s in ["time t", "law", "logarithmic", "Density relaxation &lt;&amp;&gt;", "\u{03c1}(t)"] {
+        for s in [
+            "time t",
+            "law",
+            "logarithmic",
+            "Density relaxation &lt;&amp;&gt;",
+            "\u{03c1}(t)",
+        ] {
             assert!(svg.contains(s), "SVG lacks {s:?}");
         }
         // Decade tick labels as 10 with a superscript exponent.
-        assert!(svg.contains(">10</tspan><tspan font-size=\"11.2\" dy=\"-6.72\">2</tspan>"), "{svg}");
+        assert!(
+            svg.contains(">10</tspan><tspan font-size=\"11.2\" dy=\"-6.72\">2</tspan>"),
+            "{svg}"
+        );
         assert!(!svg.contains("NaN") && !svg.contains("inf"));
 
         match chart.write_png(dir.join("c.png"), 640, 480) {
@@ -583,18 +619,28 @@ mod tests {
     fn png_with_explicit_missing_font_errors() {
         let mut chart = sample();
         chart.font_path = Some(PathBuf::from("no/such/font.ttf"));
-        assert!(matches!(chart.to_png(100, 100), Err(PlotError::FontNotFound { .. })));
+        assert!(matches!(
+            chart.to_png(100, 100),
+            Err(PlotError::FontNotFound { .. })
+        ));
         // SVG does not need the font.
         assert!(chart.to_svg().is_ok());
     }
 
     #[test]
     fn bad_input_is_an_error_not_a_panic() {
-        let chart = Chart::new("", "", "").with_series(Series::line("x", vec![(1.0, 1.0)]).with_y_err(vec![]));
-        assert!(matches!(chart.to_svg(), Err(PlotError::ErrorBarLength { .. })));
+        let chart = Chart::new("", "", "")
+            .with_series(Series::line("x", vec![(1.0, 1.0)]).with_y_err(vec![]));
+        assert!(matches!(
+            chart.to_svg(),
+            Err(PlotError::ErrorBarLength { .. })
+        ));
         let empty = Chart::new("", "", "");
         assert!(empty.to_svg().is_ok());
-        assert!(matches!(empty.to_png(0, 10), Err(PlotError::InvalidSize { .. })));
+        assert!(matches!(
+            empty.to_png(0, 10),
+            Err(PlotError::InvalidSize { .. })
+        ));
         let err = empty.write_svg(Path::new("no/such/dir/x.svg")).unwrap_err();
         assert!(matches!(err, PlotError::Io { .. }), "{err}");
     }

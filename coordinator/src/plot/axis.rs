@@ -331,8 +331,16 @@ mod tests {
         assert_eq!(plain(&n.major[0].1), "\u{2212}3");
         let big = Axis::build(Scale::Linear, &[0.0, 3e6], None);
         let bl = labels(&big);
-        assert!(bl.contains(&"5×105".to_string()) && bl.contains(&"106".to_string()), "{bl:?}");
-        for d in [&[][..], &[f64::NAN, f64::INFINITY], &[2.0, 2.0], &[1e300, -1e300]] {
+        assert!(
+            bl.contains(&"5×105".to_string()) && bl.contains(&"106".to_string()),
+            "{bl:?}"
+        );
+        for d in [
+            &[][..],
+            &[f64::NAN, f64::INFINITY],
+            &[2.0, 2.0],
+            &[1e300, -1e300],
+        ] {
             let a = Axis::build(Scale::Linear, d, None);
             assert!(a.lo < a.hi);
         }

@@ -44,7 +44,14 @@ fn path_of(cmds: &[Cmd]) -> Option<tiny_skia::Path> {
     pb.finish()
 }
 
-fn draw(pixmap: &mut Pixmap, path: &tiny_skia::Path, fill: &Option<Paint>, stroke: &Option<StrokeSpec>, ts: Transform, mask: Option<&Mask>) {
+fn draw(
+    pixmap: &mut Pixmap,
+    path: &tiny_skia::Path,
+    fill: &Option<Paint>,
+    stroke: &Option<StrokeSpec>,
+    ts: Transform,
+    mask: Option<&Mask>,
+) {
     if let Some(f) = fill {
         pixmap.fill_path(path, &sk_paint(f), FillRule::Winding, ts, mask);
     }
@@ -69,8 +76,12 @@ impl ttf_parser::OutlineBuilder for Outline<'_> {
         self.pb.line_to(self.ox + x * self.k, self.oy - y * self.k);
     }
     fn quad_to(&mut self, x1: f32, y1: f32, x: f32, y: f32) {
-        self.pb
-            .quad_to(self.ox + x1 * self.k, self.oy - y1 * self.k, self.ox + x * self.k, self.oy - y * self.k);
+        self.pb.quad_to(
+            self.ox + x1 * self.k,
+            self.oy - y1 * self.k,
+            self.ox + x * self.k,
+            self.oy - y * self.k,
+        );
     }
     fn curve_to(&mut self, x1: f32, y1: f32, x2: f32, y2: f32, x: f32, y: f32) {
         self.pb.cubic_to(
@@ -88,7 +99,13 @@ impl ttf_parser::OutlineBuilder for Outline<'_> {
 }
 
 /// The outline of a text in local coordinates: origin at the anchor point on the baseline.
-fn text_path(face: &ttf_parser::Face<'_>, m: &Measurer<'_>, spans: &[Span], size: f64, anchor: Anchor) -> Option<tiny_skia::Path> {
+fn text_path(
+    face: &ttf_parser::Face<'_>,
+    m: &Measurer<'_>,
+    spans: &[Span],
+    size: f64,
+    anchor: Anchor,
+) -> Option<tiny_skia::Path> {
     let width = m.width(spans, size);
     let mut pen = match anchor {
         Anchor::Start => 0.0,
@@ -117,7 +134,13 @@ fn text_path(face: &ttf_parser::Face<'_>, m: &Measurer<'_>, spans: &[Span], size
 }
 
 /// Rasterises the scene (laid out in logical px) at `scale` device px per logical px.
-pub(crate) fn render(scene: &Scene, font: &Font, width: u32, height: u32, scale: f64) -> Result<Vec<u8>, PlotError> {
+pub(crate) fn render(
+    scene: &Scene,
+    font: &Font,
+    width: u32,
+    height: u32,
+    scale: f64,
+) -> Result<Vec<u8>, PlotError> {
     let mut pixmap = Pixmap::new(width, height).ok_or(PlotError::InvalidSize { width, height })?;
     pixmap.fill(tiny_skia::Color::WHITE);
     let base = Transform::from_scale(scale as f32, scale as f32);

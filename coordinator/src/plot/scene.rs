@@ -112,8 +112,22 @@ fn dash_pattern(dash: Dash, lw: f64) -> Option<Vec<f64>> {
 }
 
 /// Adds a marker centred at (x, y) with "radius" `r`.
-fn marker(items: &mut Vec<Item>, m: Marker, x: f64, y: f64, r: f64, color: Color, filled: bool, lw: f64, clip: bool) {
-    let fill = Some(if filled { color.into() } else { Color::WHITE.into() });
+fn marker(
+    items: &mut Vec<Item>,
+    m: Marker,
+    x: f64,
+    y: f64,
+    r: f64,
+    color: Color,
+    filled: bool,
+    lw: f64,
+    clip: bool,
+) {
+    let fill = Some(if filled {
+        color.into()
+    } else {
+        Color::WHITE.into()
+    });
     let stroke = Some(StrokeSpec {
         paint: color.into(),
         width: lw,
@@ -124,7 +138,13 @@ fn marker(items: &mut Vec<Item>, m: Marker, x: f64, y: f64, r: f64, color: Color
         let mut c: Vec<Cmd> = pts
             .iter()
             .enumerate()
-            .map(|(i, &(dx, dy))| if i == 0 { Cmd::M(x + dx, y + dy) } else { Cmd::L(x + dx, y + dy) })
+            .map(|(i, &(dx, dy))| {
+                if i == 0 {
+                    Cmd::M(x + dx, y + dy)
+                } else {
+                    Cmd::L(x + dx, y + dy)
+                }
+            })
             .collect();
         c.push(Cmd::Z);
         c
@@ -160,7 +180,11 @@ fn marker(items: &mut Vec<Item>, m: Marker, x: f64, y: f64, r: f64, color: Color
             let s = if m == Marker::TriangleUp { 1.0 } else { -1.0 };
             let h = r * 1.2;
             items.push(Item::Path {
-                cmds: poly(&[(0.0, -s * h), (0.866 * h, s * 0.5 * h), (-0.866 * h, s * 0.5 * h)]),
+                cmds: poly(&[
+                    (0.0, -s * h),
+                    (0.866 * h, s * 0.5 * h),
+                    (-0.866 * h, s * 0.5 * h),
+                ]),
                 fill,
                 stroke,
                 clip,
@@ -169,9 +193,19 @@ fn marker(items: &mut Vec<Item>, m: Marker, x: f64, y: f64, r: f64, color: Color
         Marker::Cross | Marker::Plus => {
             let h = r * if m == Marker::Plus { 1.15 } else { 0.9 };
             let cmds = if m == Marker::Plus {
-                vec![Cmd::M(x - h, y), Cmd::L(x + h, y), Cmd::M(x, y - h), Cmd::L(x, y + h)]
+                vec![
+                    Cmd::M(x - h, y),
+                    Cmd::L(x + h, y),
+                    Cmd::M(x, y - h),
+                    Cmd::L(x, y + h),
+                ]
             } else {
-                vec![Cmd::M(x - h, y - h), Cmd::L(x + h, y + h), Cmd::M(x - h, y + h), Cmd::L(x + h, y - h)]
+                vec![
+                    Cmd::M(x - h, y - h),
+                    Cmd::L(x + h, y + h),
+                    Cmd::M(x - h, y + h),
+                    Cmd::L(x + h, y - h),
+                ]
             };
             items.push(Item::Path {
                 cmds,
@@ -234,7 +268,11 @@ impl Chart {
 
     /// Lays the chart out on a `width` × `height` px canvas.
     pub(crate) fn scene(&self, width: f64, height: f64, m: &Measurer<'_>) -> Scene {
-        let fs = if self.font_size.is_finite() && self.font_size > 0.0 { self.font_size } else { 14.0 };
+        let fs = if self.font_size.is_finite() && self.font_size > 0.0 {
+            self.font_size
+        } else {
+            14.0
+        };
         let lw = fs / 14.0; // line-width unit
         let label_fs = fs * 1.12;
         let title_fs = fs * 1.3;
@@ -266,12 +304,26 @@ impl Chart {
         // Margins.
         let pad = 0.7 * fs;
         let gap = 0.45 * fs;
-        let tick_h = fs * if xa.major.iter().any(|(_, l)| l.len() > 1) { 1.35 } else { 1.05 };
-        let y_tick_w = ya.major.iter().map(|(_, l)| m.width(l, fs)).fold(0.0, f64::max);
+        let tick_h = fs
+            * if xa.major.iter().any(|(_, l)| l.len() > 1) {
+                1.35
+            } else {
+                1.05
+            };
+        let y_tick_w = ya
+            .major
+            .iter()
+            .map(|(_, l)| m.width(l, fs))
+            .fold(0.0, f64::max);
         let title = parse_markup(&self.title);
         let xl = parse_markup(&self.x_label);
         let yl = parse_markup(&self.y_label);
-        let top = pad + if title.is_empty() { 0.5 * fs } else { title_fs * 1.5 };
+        let top = pad
+            + if title.is_empty() {
+                0.5 * fs
+            } else {
+                title_fs * 1.5
+            };
         let left = pad + if yl.is_empty() { 0.0 } else { label_fs * 1.45 } + y_tick_w + gap;
         let bottom = pad + if xl.is_empty() { 0.0 } else { label_fs * 1.45 } + tick_h + gap;
         let last_x_w = xa.major.last().map(|(_, l)| m.width(l, fs)).unwrap_or(0.0);
@@ -314,6 +366,8 @@ impl Chart {
 
         // Series: error bars, then lines, then markers, each series on top of the previous.
         let mr = 0.27 * fs; // marker radius
+        // Pixels covered by data, for choosing the legend corner.
+        let mut occupied: Vec<(f64, f64)> = Vec::new();
         for (si, s) in self.series.iter().enumerate() {
             let r = self.resolved(si);
             let ok = |&(x, y): &(f64, f64)| valid(self.x_scale, x) && valid(self.y_scale, y);
@@ -355,9 +409,19 @@ impl Chart {
                 // Unshowable points break the line rather than being bridged.
                 let mut cmds = Vec::new();
                 let mut pen_down = false;
+                let mut last = (0.0, 0.0);
                 for p in &s.points {
                     if ok(p) {
                         let (x, y) = (px(p.0), py(p.1));
+                        if pen_down {
+                            for k in 1..8 {
+                                let f = f64::from(k) / 8.0;
+                                occupied
+                                    .push((last.0 + f * (x - last.0), last.1 + f * (y - last.1)));
+                            }
+                        }
+                        last = (x, y);
+                        occupied.push((x, y));
                         cmds.push(if pen_down { Cmd::L(x, y) } else { Cmd::M(x, y) });
                         pen_down = true;
                     } else {
@@ -381,7 +445,18 @@ impl Chart {
             }
             if r.points {
                 for p in s.points.iter().filter(|p| ok(p)) {
-                    marker(&mut items, r.marker, px(p.0), py(p.1), mr, r.color, r.filled, 1.0 * lw, true);
+                    occupied.push((px(p.0), py(p.1)));
+                    marker(
+                        &mut items,
+                        r.marker,
+                        px(p.0),
+                        py(p.1),
+                        mr,
+                        r.color,
+                        r.filled,
+                        1.0 * lw,
+                        true,
+                    );
                 }
             }
         }
@@ -390,23 +465,34 @@ impl Chart {
         let major_len = 0.45 * fs;
         let minor_len = 0.25 * fs;
         let mut ticks = Vec::new();
-        let mut add_ticks = |vals: &mut dyn Iterator<Item = f64>, len: f64, horizontal_axis: bool| {
-            for v in vals {
-                if horizontal_axis {
-                    let x = px(v);
-                    if x < x0 - 0.01 || x > x1 + 0.01 {
-                        continue;
+        let mut add_ticks =
+            |vals: &mut dyn Iterator<Item = f64>, len: f64, horizontal_axis: bool| {
+                for v in vals {
+                    if horizontal_axis {
+                        let x = px(v);
+                        if x < x0 - 0.01 || x > x1 + 0.01 {
+                            continue;
+                        }
+                        ticks.extend([
+                            Cmd::M(x, y1),
+                            Cmd::L(x, y1 - len),
+                            Cmd::M(x, y0),
+                            Cmd::L(x, y0 + len),
+                        ]);
+                    } else {
+                        let y = py(v);
+                        if y < y0 - 0.01 || y > y1 + 0.01 {
+                            continue;
+                        }
+                        ticks.extend([
+                            Cmd::M(x0, y),
+                            Cmd::L(x0 + len, y),
+                            Cmd::M(x1, y),
+                            Cmd::L(x1 - len, y),
+                        ]);
                     }
-                    ticks.extend([Cmd::M(x, y1), Cmd::L(x, y1 - len), Cmd::M(x, y0), Cmd::L(x, y0 + len)]);
-                } else {
-                    let y = py(v);
-                    if y < y0 - 0.01 || y > y1 + 0.01 {
-                        continue;
-                    }
-                    ticks.extend([Cmd::M(x0, y), Cmd::L(x0 + len, y), Cmd::M(x1, y), Cmd::L(x1 - len, y)]);
                 }
-            }
-        };
+            };
         add_ticks(&mut xa.major.iter().map(|t| t.0), major_len, true);
         add_ticks(&mut xa.minor.iter().copied(), minor_len, true);
         add_ticks(&mut ya.major.iter().map(|t| t.0), major_len, false);
@@ -514,16 +600,44 @@ impl Chart {
             let row = 1.4 * fs;
             let sample = 2.4 * fs;
             let inner = 0.55 * fs;
-            let text_w = entries.iter().map(|(_, l)| m.width(l, fs)).fold(0.0, f64::max);
+            let text_w = entries
+                .iter()
+                .map(|(_, l)| m.width(l, fs))
+                .fold(0.0, f64::max);
             let bw = inner + sample + 0.5 * fs + text_w + inner;
             let bh = 2.0 * 0.35 * fs + row * entries.len() as f64;
             let inset = 0.6 * fs;
-            let (bx, by) = match self.legend {
+            let corner = |pos: LegendPos| match pos {
                 LegendPos::TopLeft => (x0 + inset, y0 + inset),
                 LegendPos::BottomLeft => (x0 + inset, y1 - inset - bh),
                 LegendPos::BottomRight => (x1 - inset - bw, y1 - inset - bh),
-                LegendPos::TopRight | LegendPos::None => (x1 - inset - bw, y0 + inset),
+                _ => (x1 - inset - bw, y0 + inset),
             };
+            let pos = if self.legend == LegendPos::Auto {
+                // The corner whose box covers the fewest data pixels (first one on ties).
+                let covered = |pos: LegendPos| {
+                    let (bx, by) = corner(pos);
+                    occupied
+                        .iter()
+                        .filter(|&&(x, y)| {
+                            x > bx - mr && x < bx + bw + mr && y > by - mr && y < by + bh + mr
+                        })
+                        .count()
+                };
+                let order = [
+                    LegendPos::TopRight,
+                    LegendPos::TopLeft,
+                    LegendPos::BottomLeft,
+                    LegendPos::BottomRight,
+                ];
+                order
+                    .into_iter()
+                    .min_by_key(|&p| covered(p))
+                    .unwrap_or(LegendPos::TopRight)
+            } else {
+                self.legend
+            };
+            let (bx, by) = corner(pos);
             items.push(Item::Path {
                 cmds: rect_cmds(bx, by, bx + bw, by + bh),
                 fill: Some(Paint {
@@ -581,7 +695,17 @@ impl Chart {
                     });
                 }
                 if r.points {
-                    marker(&mut items, r.marker, 0.5 * (sx0 + sx1), cy, mr, r.color, r.filled, lw, false);
+                    marker(
+                        &mut items,
+                        r.marker,
+                        0.5 * (sx0 + sx1),
+                        cy,
+                        mr,
+                        r.color,
+                        r.filled,
+                        lw,
+                        false,
+                    );
                 }
                 items.push(Item::Text {
                     x: sx1 + 0.5 * fs,
@@ -615,13 +739,49 @@ mod tests {
         let mut c = Chart::new("t", "x", "y").with_scales(Scale::Log10, Scale::Log10);
         c.push(Series::line_points(
             "a",
-            vec![(f64::NAN, 1.0), (0.0, 1.0), (-1.0, 2.0), (f64::INFINITY, 3.0), (2.0, -1.0)],
+            vec![
+                (f64::NAN, 1.0),
+                (0.0, 1.0),
+                (-1.0, 2.0),
+                (f64::INFINITY, 3.0),
+                (2.0, -1.0),
+            ],
         ));
         c.push(Series::points("", vec![]));
         let s = c.scene(800.0, 600.0, &m);
         assert!(!s.items.is_empty());
         // Tiny canvases and a huge font must not panic either.
         let _ = c.scene(3.0, 2.0, &m);
-        let _ = Chart { font_size: f64::NAN, ..c.clone() }.scene(100.0, 100.0, &m);
+        let _ = Chart {
+            font_size: f64::NAN,
+            ..c.clone()
+        }
+        .scene(100.0, 100.0, &m);
+    }
+
+    #[test]
+    fn auto_legend_avoids_data() {
+        let m = Measurer::new(None);
+        let pts: Vec<(f64, f64)> = (0..50).map(|i| (f64::from(i), f64::from(i))).collect();
+        let legend_x = |c: &Chart| {
+            c.scene(800.0, 600.0, &m)
+                .items
+                .iter()
+                .find_map(|it| match it {
+                    Item::Text {
+                        x,
+                        spans,
+                        anchor: Anchor::Start,
+                        ..
+                    } if spans[0].text == "rising" => Some(*x),
+                    _ => None,
+                })
+                .expect("legend entry")
+        };
+        // Data along the diagonal fills the upper right and lower left: the legend goes upper left.
+        let c = Chart::new("", "x", "y").with_series(Series::points("rising", pts));
+        assert!(legend_x(&c) < 400.0);
+        let fixed = c.with_legend(LegendPos::BottomRight);
+        assert!(legend_x(&fixed) > 400.0);
     }
 }

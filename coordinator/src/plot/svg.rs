@@ -7,7 +7,8 @@ use super::text::Span;
 
 /// Font stack for SVG text: DejaVu Sans first (what the PNG rasteriser uses and what the
 /// layout was measured with, when available), then common look-alikes.
-const FONT_FAMILY: &str = "'DejaVu Sans', Verdana, 'Bitstream Vera Sans', Arial, Helvetica, sans-serif";
+const FONT_FAMILY: &str =
+    "'DejaVu Sans', Verdana, 'Bitstream Vera Sans', Arial, Helvetica, sans-serif";
 
 /// Short decimal for coordinates (two decimals, trailing zeros dropped).
 fn n(v: f64) -> String {
@@ -141,7 +142,13 @@ pub(crate) fn render(scene: &Scene, title: &str) -> String {
                 stroke,
                 clip,
             } => {
-                let _ = write!(out, "<circle cx=\"{}\" cy=\"{}\" r=\"{}\"", n(*cx), n(*cy), n(*r));
+                let _ = write!(
+                    out,
+                    "<circle cx=\"{}\" cy=\"{}\" r=\"{}\"",
+                    n(*cx),
+                    n(*cy),
+                    n(*r)
+                );
                 style_attrs(&mut out, fill, stroke);
                 if *clip {
                     out.push_str(" clip-path=\"url(#plot-area)\"");
@@ -164,7 +171,7 @@ pub(crate) fn render(scene: &Scene, title: &str) -> String {
                 };
                 let _ = write!(
                     out,
-                    "<text x=\"{}\" y=\"{}\" font-size=\"{}\" text-anchor=\"{anchor}\" fill=\"{}\"",
+                    "<text xml:space=\"preserve\" x=\"{}\" y=\"{}\" font-size=\"{}\" text-anchor=\"{anchor}\" fill=\"{}\"",
                     n(*x),
                     n(*y),
                     n(*size),
