@@ -112,17 +112,8 @@ fn dash_pattern(dash: Dash, lw: f64) -> Option<Vec<f64>> {
 }
 
 /// Adds a marker centred at (x, y) with "radius" `r`.
-fn marker(
-    items: &mut Vec<Item>,
-    m: Marker,
-    x: f64,
-    y: f64,
-    r: f64,
-    color: Color,
-    filled: bool,
-    lw: f64,
-    clip: bool,
-) {
+fn marker(items: &mut Vec<Item>, st: &Resolved, (x, y): (f64, f64), r: f64, lw: f64, clip: bool) {
+    let (m, color, filled) = (st.marker, st.color, st.filled);
     let fill = Some(if filled {
         color.into()
     } else {
@@ -446,17 +437,7 @@ impl Chart {
             if r.points {
                 for p in s.points.iter().filter(|p| ok(p)) {
                     occupied.push((px(p.0), py(p.1)));
-                    marker(
-                        &mut items,
-                        r.marker,
-                        px(p.0),
-                        py(p.1),
-                        mr,
-                        r.color,
-                        r.filled,
-                        1.0 * lw,
-                        true,
-                    );
+                    marker(&mut items, &r, (px(p.0), py(p.1)), mr, lw, true);
                 }
             }
         }
@@ -695,17 +676,7 @@ impl Chart {
                     });
                 }
                 if r.points {
-                    marker(
-                        &mut items,
-                        r.marker,
-                        0.5 * (sx0 + sx1),
-                        cy,
-                        mr,
-                        r.color,
-                        r.filled,
-                        lw,
-                        false,
-                    );
+                    marker(&mut items, &r, (0.5 * (sx0 + sx1), cy), mr, lw, false);
                 }
                 items.push(Item::Text {
                     x: sx1 + 0.5 * fs,
