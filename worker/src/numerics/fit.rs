@@ -1,2 +1,0 @@
-//! Weighted nonlinear least-squares fits of relaxation laws (SPEC §5). PLACEHOLDER until the
-//! numerics issue lands.

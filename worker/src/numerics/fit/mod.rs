@@ -1,0 +1,688 @@
+//! Weighted nonlinear least-squares fits of relaxation laws to ensemble curves (SPEC §5).
+//!
+//! A curve is a set of points (tᵢ, yᵢ, σᵢ) with σᵢ the standard error of the ensemble mean in
+//! bin i. Three laws are fitted, each with four parameters:
+//!
+//! | [`Law`] | ρ(t) | parameters (natural scale) |
+//! |---|---|---|
+//! | `MittagLeffler` | ρ∞ − Δρ·E_α(−(t/τ)^α) | ρ∞, Δρ, τ > 0, 0.02 ≤ α ≤ 1 |
+//! | `Kww` | ρ∞ − Δρ·exp(−(t/τ)^α) | ρ∞, Δρ, τ > 0, 0.02 ≤ α ≤ `kww_alpha_max` |
+//! | `InverseLog` | ρ∞ + (ρ₀ − ρ∞)/(1 + B ln(1 + t/τ)) | ρ∞, ρ₀, B > 0, τ > 0 |
+//!
+//! Method: χ² = Σ ((yᵢ − f(tᵢ))/σᵢ)² is minimised by Levenberg–Marquardt on an unconstrained
+//! reparametrisation (ln τ, ln B), α bounded as a box constraint with an active set (a
+//! parameter on its bound with the gradient pointing out is held there). Derivatives are
+//! analytic for KWW and the inverse log law; for the Mittag-Leffler law they are central
+//! differences of [`ml_neg`](crate::numerics::mittag_leffler::ml_neg) (relative step 10⁻⁵ in x,
+//! absolute 10⁻⁵ in α, one-sided at α = 1), accurate to ~10⁻⁹ given an E_α accurate to ~10⁻¹⁴.
+//!
+//! Start values come from the data alone: every law is linear in its first two parameters, so
+//! on a grid of the other two (τ three per decade from a hundredth of the first time to ten
+//! times the last, α in steps of 0.1; for the inverse law B three per decade over 10⁻²…10²) the
+//! linear pair is solved exactly (variable projection) on at most 64 of the points, and the
+//! best grid point starts the iteration.
+//!
+//! Uncertainties: the covariance is C = (JᵀWJ)⁻¹ with J the Jacobian on the natural scale at
+//! the minimum and W = diag(1/σᵢ²). It is **not** scaled by χ²/dof: the σᵢ are real standard
+//! errors, so χ²/dof ≈ 1 is itself the check of the law, reported beside it. AIC = χ² + 2k
+//! (k = 4), valid for comparing laws fitted to the same points with known σ.
+//!
+//! Undetermined parameters: a curve that has not relaxed enough is reported, not fitted
+//! silently. A parameter is marked undetermined (with a reason) when the covariance is
+//! numerically singular (then all are), when its relative standard error exceeds
+//! [`FitOptions::max_relative_stderr`], or, for the time scale, when the fitted law lies
+//! beyond the data: τ > last time (Mittag-Leffler, KWW), or the time of half change
+//! τ(e^{1/B} − 1) > last time (inverse log). [`FitResult::determined`] is false if any is.
+
+mod law;
+mod linalg;
+
+use crate::numerics::mittag_leffler::ml_neg;
+use law::{ALPHA_MIN, ML_ALPHA_MAX, Model};
+use linalg::{K, Mat, spd_inverse, spd_solve};
+use serde::Serialize;
+
+/// A relaxation law ρ(t).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+pub enum Law {
+    /// ρ∞ − Δρ·E_α(−(t/τ)^α), parameters (ρ∞, Δρ, τ, α), 0 < α ≤ 1.
+    MittagLeffler,
+    /// Kohlrausch–Williams–Watts ρ∞ − Δρ·exp(−(t/τ)^α), parameters (ρ∞, Δρ, τ, α).
+    Kww,
+    /// Inverse logarithmic law ρ∞ + (ρ₀ − ρ∞)/(1 + B ln(1 + t/τ)), parameters (ρ∞, ρ₀, B, τ).
+    InverseLog,
+}
+
+impl Law {
+    /// The parameter names in the order of [`FitResult::params`] and of [`evaluate`].
+    pub fn param_names(self) -> [&'static str; 4] {
+        match self {
+            Law::MittagLeffler | Law::Kww => ["rho_inf", "delta_rho", "tau", "alpha"],
+            Law::InverseLog => ["rho_inf", "rho_0", "B", "tau"],
+        }
+    }
+}
+
+/// An ensemble curve: times tᵢ ≥ 0, mean values yᵢ and their standard errors σᵢ > 0, all of
+/// the same length. Order does not matter.
+#[derive(Debug, Clone, Copy)]
+pub struct Curve<'a> {
+    /// Times tᵢ (any unit; τ comes out in the same unit).
+    pub t: &'a [f64],
+    /// Ensemble means yᵢ.
+    pub y: &'a [f64],
+    /// Standard errors of the means σᵢ > 0 (the weights are 1/σᵢ²).
+    pub sigma: &'a [f64],
+}
+
+/// The numerical knobs of [`fit`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitOptions {
+    /// Fit window: only points with t ≥ `from` are used. Default 0 (all points).
+    pub from: f64,
+    /// Iteration limit of Levenberg–Marquardt. Default 200.
+    pub max_iterations: usize,
+    /// Convergence: the predicted decrease of χ² by a further Gauss–Newton step (the
+    /// "estimated distance to minimum") below this. Default 10⁻⁸ (χ² units; a 1σ shift of one
+    /// parameter changes χ² by 1).
+    pub tolerance: f64,
+    /// A parameter whose standard error exceeds this fraction of its magnitude is
+    /// undetermined. Default 1.
+    pub max_relative_stderr: f64,
+    /// Upper bound of α for KWW (compressed exponentials have α > 1). Default 1.5.
+    pub kww_alpha_max: f64,
+    /// Start values on the natural scale, in the order of [`Law::param_names`], instead of the
+    /// grid search. Default `None`.
+    pub start: Option<[f64; 4]>,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        Self {
+            from: 0.0,
+            max_iterations: 200,
+            tolerance: 1e-8,
+            max_relative_stderr: 1.0,
+            kww_alpha_max: 1.5,
+            start: None,
+        }
+    }
+}
+
+/// One fitted parameter, on the natural scale.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Param {
+    /// Name, as in [`Law::param_names`].
+    pub name: &'static str,
+    /// Best-fit value.
+    pub value: f64,
+    /// Standard error √C_jj from the unscaled covariance; NaN if the covariance is singular.
+    pub stderr: f64,
+    /// False if the data do not determine this parameter (see the module documentation).
+    pub determined: bool,
+    /// Why the parameter is undetermined, or a remark (e.g. at its bound); `None` otherwise.
+    pub reason: Option<String>,
+}
+
+/// The outcome of [`fit`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FitResult {
+    /// The law fitted.
+    pub law: Law,
+    /// The four parameters, in the order of [`Law::param_names`].
+    pub params: Vec<Param>,
+    /// Covariance of the parameters (natural scale, unscaled), `None` if singular.
+    pub covariance: Option<[[f64; 4]; 4]>,
+    /// χ² = Σ ((yᵢ − f(tᵢ))/σᵢ)² at the minimum.
+    pub chi2: f64,
+    /// Degrees of freedom n − 4.
+    pub dof: usize,
+    /// χ²/dof (≈ 1 ± √(2/dof) if the law describes the data and the σᵢ are right).
+    pub chi2_per_dof: f64,
+    /// Akaike information criterion χ² + 2k, k = 4.
+    pub aic: f64,
+    /// Whether the iteration met [`FitOptions::tolerance`] within the iteration limit.
+    pub converged: bool,
+    /// Levenberg–Marquardt iterations taken (Jacobian evaluations).
+    pub iterations: usize,
+    /// Points in the fit window.
+    pub n_points: usize,
+    /// Window actually used: first and last time.
+    pub t_range: (f64, f64),
+    /// True if every parameter is determined and the covariance is regular.
+    pub determined: bool,
+    /// Remarks: undetermined parameters and why, bounds reached, no convergence.
+    pub notes: Vec<String>,
+}
+
+impl FitResult {
+    /// The parameter values in the order of [`Law::param_names`].
+    pub fn values(&self) -> [f64; 4] {
+        std::array::from_fn(|j| self.params[j].value)
+    }
+
+    /// The parameter called `name`, if the law has one.
+    pub fn param(&self, name: &str) -> Option<&Param> {
+        self.params.iter().find(|p| p.name == name)
+    }
+
+    /// The fitted law at time t.
+    pub fn evaluate(&self, t: f64) -> f64 {
+        evaluate(self.law, &self.values(), t)
+    }
+}
+
+/// Why a curve cannot be fitted at all.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FitError {
+    /// t, y and σ differ in length.
+    #[error("curve arrays differ in length: t {t}, y {y}, sigma {sigma}")]
+    LengthMismatch {
+        /// Length of t.
+        t: usize,
+        /// Length of y.
+        y: usize,
+        /// Length of σ.
+        sigma: usize,
+    },
+    /// A point has a non-finite or negative time, a non-finite value, or σ not positive.
+    #[error("point {index} is invalid: t = {t}, y = {y}, sigma = {sigma}")]
+    InvalidPoint {
+        /// Index of the point in the curve.
+        index: usize,
+        /// Its time.
+        t: f64,
+        /// Its value.
+        y: f64,
+        /// Its standard error.
+        sigma: f64,
+    },
+    /// Fewer than 5 points in the fit window (4 parameters need at least one dof).
+    #[error("{n} points in the fit window (t ≥ {from}); at least 5 are needed")]
+    TooFewPoints {
+        /// Points in the window.
+        n: usize,
+        /// The window's start.
+        from: f64,
+    },
+    /// The window holds no positive time (a time scale cannot be fitted).
+    #[error("no positive time in the fit window")]
+    NoPositiveTime,
+    /// No start value gave a finite χ² (e.g. the E_α(−x) evaluator returned NaN).
+    #[error("no start value gives a finite chi2")]
+    NoStart,
+    /// An option is out of range.
+    #[error("invalid option: {0}")]
+    InvalidOptions(&'static str),
+}
+
+/// The law with natural parameters `params` (order of [`Law::param_names`]) at time t ≥ 0.
+pub fn evaluate(law: Law, params: &[f64; 4], t: f64) -> f64 {
+    let model = Model {
+        law,
+        alpha_max: f64::INFINITY,
+        ml: &ml_neg,
+    };
+    model.value(params, t)
+}
+
+/// Fit `law` to `curve` by weighted least squares; E_α(−x) from
+/// [`ml_neg`](crate::numerics::mittag_leffler::ml_neg).
+pub fn fit(law: Law, curve: &Curve, options: &FitOptions) -> Result<FitResult, FitError> {
+    fit_with_ml(law, curve, options, &ml_neg)
+}
+
+/// [`fit`] with a caller-supplied evaluator `ml(α, x)` = E_α(−x) (0 < α ≤ 1, x ≥ 0), for
+/// cross-checks against a reference implementation. Only the Mittag-Leffler law uses it.
+pub fn fit_with_ml(
+    law: Law,
+    curve: &Curve,
+    options: &FitOptions,
+    ml: &dyn Fn(f64, f64) -> f64,
+) -> Result<FitResult, FitError> {
+    let points = window(curve, options)?;
+    if !(options.kww_alpha_max > ALPHA_MIN && options.kww_alpha_max.is_finite()) {
+        return Err(FitError::InvalidOptions("kww_alpha_max must exceed 0.02"));
+    }
+    if !(options.tolerance > 0.0) {
+        return Err(FitError::InvalidOptions("tolerance must be positive"));
+    }
+    let model = Model {
+        law,
+        alpha_max: match law {
+            Law::Kww => options.kww_alpha_max,
+            _ => ML_ALPHA_MAX,
+        },
+        ml,
+    };
+    let q_start = match options.start {
+        Some(q) => q,
+        None => start_values(&model, &points).ok_or(FitError::NoStart)?,
+    };
+    let (t_lo, t_hi) = points.positive_range();
+    let bounds = solver_bounds(&model, t_lo, t_hi);
+    let mut p = model.solver(&q_start);
+    for j in 0..K {
+        p[j] = p[j].clamp(bounds[j].0, bounds[j].1);
+    }
+    let lm = levenberg_marquardt(&model, &points, p, &bounds, options);
+    if !lm.chi2.is_finite() {
+        return Err(FitError::NoStart);
+    }
+    Ok(assess(&model, &points, &lm, options))
+}
+
+/// The points of the fit window.
+struct Points {
+    t: Vec<f64>,
+    y: Vec<f64>,
+    w: Vec<f64>, // 1/σ
+}
+
+impl Points {
+    fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Smallest positive and largest time.
+    fn positive_range(&self) -> (f64, f64) {
+        let lo = self
+            .t
+            .iter()
+            .copied()
+            .filter(|&t| t > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        let hi = self.t.iter().copied().fold(0.0, f64::max);
+        (lo, hi)
+    }
+}
+
+fn window(curve: &Curve, options: &FitOptions) -> Result<Points, FitError> {
+    let (t, y, s) = (curve.t, curve.y, curve.sigma);
+    if t.len() != y.len() || t.len() != s.len() {
+        return Err(FitError::LengthMismatch {
+            t: t.len(),
+            y: y.len(),
+            sigma: s.len(),
+        });
+    }
+    if !options.from.is_finite() {
+        return Err(FitError::InvalidOptions("from must be finite"));
+    }
+    let mut points = Points {
+        t: Vec::new(),
+        y: Vec::new(),
+        w: Vec::new(),
+    };
+    for i in 0..t.len() {
+        let ok = t[i].is_finite() && t[i] >= 0.0 && y[i].is_finite();
+        let ok = ok && s[i].is_finite() && s[i] > 0.0;
+        if !ok {
+            return Err(FitError::InvalidPoint {
+                index: i,
+                t: t[i],
+                y: y[i],
+                sigma: s[i],
+            });
+        }
+        if t[i] >= options.from {
+            points.t.push(t[i]);
+            points.y.push(y[i]);
+            points.w.push(1.0 / s[i]);
+        }
+    }
+    if points.len() < K + 1 {
+        return Err(FitError::TooFewPoints {
+            n: points.len(),
+            from: options.from,
+        });
+    }
+    if !points.t.iter().any(|&t| t > 0.0) {
+        return Err(FitError::NoPositiveTime);
+    }
+    Ok(points)
+}
+
+/// Box on the solver scale: keeps ln τ within 25 e-folds of the data's times and ln B within
+/// ±30, so that a run-away along a flat valley stays finite (it is then undetermined).
+fn solver_bounds(model: &Model, t_lo: f64, t_hi: f64) -> [(f64, f64); K] {
+    let free = (f64::NEG_INFINITY, f64::INFINITY);
+    let ln_tau = (t_lo.ln() - 25.0, t_hi.ln() + 25.0);
+    match model.law {
+        Law::MittagLeffler | Law::Kww => [free, free, ln_tau, (ALPHA_MIN, model.alpha_max)],
+        Law::InverseLog => [free, free, (-30.0, 30.0), ln_tau],
+    }
+}
+
+/// Variable-projection grid: for each (θ₀, θ₁) the weighted linear least squares for the
+/// first two parameters, on at most 64 points spread evenly over the window.
+fn start_values(model: &Model, points: &Points) -> Option<[f64; K]> {
+    let n = points.len();
+    let stride = n.div_ceil(64);
+    let idx: Vec<usize> = (0..n).step_by(stride).collect();
+    let (t_lo, t_hi) = points.positive_range();
+    let ln10 = std::f64::consts::LN_10;
+    let third = ln10 / 3.0;
+    let tau_grid: Vec<f64> = {
+        let (a, b) = (t_lo.ln() - 2.0 * ln10, t_hi.ln() + ln10);
+        let m = ((b - a) / third).ceil() as usize;
+        (0..=m).map(|i| (a + i as f64 * third).exp()).collect()
+    };
+    let grid2: Vec<f64> = match model.law {
+        Law::MittagLeffler | Law::Kww => {
+            let m = ((model.alpha_max - 0.1) / 0.1 + 1e-9).floor() as usize;
+            (0..=m).map(|i| 0.1 + 0.1 * i as f64).collect()
+        }
+        Law::InverseLog => (-6..=6).map(|i| (i as f64 * third).exp()).collect(),
+    };
+    let mut best: Option<(f64, [f64; K])> = None;
+    for &tau in &tau_grid {
+        for &g in &grid2 {
+            let theta = match model.law {
+                Law::MittagLeffler | Law::Kww => [tau, g.min(model.alpha_max)],
+                Law::InverseLog => [g, tau],
+            };
+            // normal equations of the 2-parameter linear problem
+            let (mut a00, mut a01, mut a11, mut r0, mut r1) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            let mut basis = Vec::with_capacity(idx.len());
+            for &i in &idx {
+                let b = model.basis(theta, points.t[i]);
+                let w2 = points.w[i] * points.w[i];
+                a00 += w2 * b[0] * b[0];
+                a01 += w2 * b[0] * b[1];
+                a11 += w2 * b[1] * b[1];
+                r0 += w2 * b[0] * points.y[i];
+                r1 += w2 * b[1] * points.y[i];
+                basis.push(b);
+            }
+            let det = a00 * a11 - a01 * a01;
+            if !(det > 1e-12 * a00 * a11) {
+                continue;
+            }
+            let c0 = (a11 * r0 - a01 * r1) / det;
+            let c1 = (a00 * r1 - a01 * r0) / det;
+            let mut chi2 = 0.0;
+            for (k, &i) in idx.iter().enumerate() {
+                let r = (points.y[i] - c0 * basis[k][0] - c1 * basis[k][1]) * points.w[i];
+                chi2 += r * r;
+            }
+            if chi2.is_finite() && best.is_none_or(|(c, _)| chi2 < c) {
+                best = Some((chi2, [c0, c1, theta[0], theta[1]]));
+            }
+        }
+    }
+    best.map(|(_, q)| q)
+}
+
+/// Outcome of the iteration.
+struct Lm {
+    p: [f64; K],
+    chi2: f64,
+    converged: bool,
+    iterations: usize,
+}
+
+/// χ² at solver parameters p (∞ if the model is not finite).
+fn chi2_at(model: &Model, points: &Points, p: &[f64; K]) -> f64 {
+    let q = model.natural(p);
+    let mut chi2 = 0.0;
+    for i in 0..points.len() {
+        let r = (points.y[i] - model.value(&q, points.t[i])) * points.w[i];
+        chi2 += r * r;
+    }
+    if chi2.is_finite() {
+        chi2
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Normal matrix JᵀWJ and gradient JᵀW r on the natural scale, with χ².
+fn normal_equations(model: &Model, points: &Points, q: &[f64; K]) -> (Mat, [f64; K], f64) {
+    let mut a = [[0.0; K]; K];
+    let mut g = [0.0; K];
+    let mut chi2 = 0.0;
+    for i in 0..points.len() {
+        let (f, df) = model.value_grad(q, points.t[i]);
+        let w = points.w[i];
+        let r = (points.y[i] - f) * w;
+        chi2 += r * r;
+        for j in 0..K {
+            let jj = df[j] * w;
+            g[j] += jj * r;
+            for k in 0..=j {
+                a[j][k] += jj * df[k] * w;
+            }
+        }
+    }
+    for j in 0..K {
+        for k in 0..j {
+            a[k][j] = a[j][k];
+        }
+    }
+    (a, g, chi2)
+}
+
+/// Levenberg–Marquardt with Marquardt's diagonal scaling (floored so that a parameter without
+/// influence does not make the damped matrix singular) and Nielsen's update of the damping.
+fn levenberg_marquardt(
+    model: &Model,
+    points: &Points,
+    mut p: [f64; K],
+    bounds: &[(f64, f64); K],
+    options: &FitOptions,
+) -> Lm {
+    let mut lambda = 1e-3;
+    let mut nu = 2.0;
+    let mut iterations = 0;
+    let mut converged = false;
+    let mut chi2 = chi2_at(model, points, &p);
+    if !chi2.is_finite() {
+        return Lm {
+            p,
+            chi2,
+            converged,
+            iterations,
+        };
+    }
+    'outer: while iterations < options.max_iterations {
+        iterations += 1;
+        // Jacobian on the solver scale = natural Jacobian × dq/dp
+        let q = model.natural(&p);
+        let (aq, gq, _) = normal_equations(model, points, &q);
+        let d = model.dq_dp(&p);
+        let mut a = [[0.0; K]; K];
+        let mut g = [0.0; K];
+        for j in 0..K {
+            g[j] = gq[j] * d[j];
+            for k in 0..K {
+                a[j][k] = aq[j][k] * d[j] * d[k];
+            }
+        }
+        // active set: a parameter on its bound whose descent direction (+g) points out of the
+        // box is held; its row and column become the identity, its gradient zero
+        for j in 0..K {
+            let out = (p[j] <= bounds[j].0 && g[j] < 0.0) || (p[j] >= bounds[j].1 && g[j] > 0.0);
+            if out {
+                g[j] = 0.0;
+                for k in 0..K {
+                    a[j][k] = 0.0;
+                    a[k][j] = 0.0;
+                }
+                a[j][j] = 1.0;
+            }
+        }
+        // estimated distance to minimum, gᵀA⁻¹g (predicted χ² decrease of a Gauss–Newton step)
+        if let Some(step) = spd_solve(&a, &g, 1e-15) {
+            let edm: f64 = (0..K).map(|j| g[j] * step[j]).sum();
+            if edm.abs() < options.tolerance {
+                converged = true;
+                break;
+            }
+        }
+        let max_diag = (0..K).map(|j| a[j][j]).fold(0.0, f64::max);
+        let floor = 1e-12 * max_diag.max(f64::MIN_POSITIVE);
+        loop {
+            let mut damped = a;
+            for j in 0..K {
+                damped[j][j] += lambda * a[j][j].max(floor);
+            }
+            let step = spd_solve(&damped, &g, 0.0);
+            if let Some(step) = step {
+                let mut trial = p;
+                for j in 0..K {
+                    trial[j] = (p[j] + step[j]).clamp(bounds[j].0, bounds[j].1);
+                }
+                let chi2_trial = chi2_at(model, points, &trial);
+                // gain ratio: actual over predicted decrease (predicted for the damped step)
+                let predicted: f64 =
+                    (0..K).map(|j| 2.0 * g[j] * step[j]).sum::<f64>() - quad(&a, &step);
+                let actual = chi2 - chi2_trial;
+                if actual > 0.0 && chi2_trial.is_finite() {
+                    let rho = if predicted > 0.0 {
+                        actual / predicted
+                    } else {
+                        1.0
+                    };
+                    lambda *= (1.0f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
+                    nu = 2.0;
+                    p = trial;
+                    let small = actual < 0.1 * options.tolerance;
+                    chi2 = chi2_trial;
+                    if small {
+                        // the step no longer changes χ²: at the minimum within rounding
+                        converged = true;
+                        break 'outer;
+                    }
+                    break;
+                }
+            }
+            lambda *= nu;
+            nu *= 2.0;
+            if lambda > 1e16 {
+                // no downhill step: at a minimum to the precision of χ², or stuck
+                break 'outer;
+            }
+        }
+    }
+    Lm {
+        p,
+        chi2,
+        converged,
+        iterations,
+    }
+}
+
+/// xᵀ A x.
+fn quad(a: &Mat, x: &[f64; K]) -> f64 {
+    let mut s = 0.0;
+    for j in 0..K {
+        for k in 0..K {
+            s += x[j] * a[j][k] * x[k];
+        }
+    }
+    s
+}
+
+/// Covariance, standard errors, and the undetermined checks.
+fn assess(model: &Model, points: &Points, lm: &Lm, options: &FitOptions) -> FitResult {
+    let q = model.natural(&lm.p);
+    let (a, _, chi2) = normal_equations(model, points, &q);
+    let names = model.law.param_names();
+    let covariance = spd_inverse(&a, 1e-13);
+    let mut notes = Vec::new();
+    let mut params: Vec<Param> = (0..K)
+        .map(|j| Param {
+            name: names[j],
+            value: q[j],
+            stderr: covariance.map_or(f64::NAN, |c| c[j][j].max(0.0).sqrt()),
+            determined: true,
+            reason: None,
+        })
+        .collect();
+    let mut undetermined = |param: &mut Param, why: String| {
+        if param.determined {
+            param.determined = false;
+            param.reason = Some(why.clone());
+        }
+        notes.push(format!("{} undetermined: {why}", param.name));
+    };
+    if covariance.is_none() {
+        for param in &mut params {
+            undetermined(
+                param,
+                "covariance matrix is singular (parameters degenerate)".into(),
+            );
+        }
+    } else {
+        for param in &mut params {
+            let rel = param.stderr / param.value.abs();
+            if !(rel <= options.max_relative_stderr) {
+                let why = format!(
+                    "relative standard error {rel:.3} exceeds {}",
+                    options.max_relative_stderr
+                );
+                undetermined(param, why);
+            }
+        }
+    }
+    let (_, t_last) = points.positive_range();
+    let it = model.tau_index();
+    match model.law {
+        Law::MittagLeffler | Law::Kww => {
+            if q[it] > t_last {
+                let why = format!("tau = {:.4e} lies beyond the last time {t_last:.4e}", q[it]);
+                undetermined(&mut params[it], why);
+            }
+        }
+        Law::InverseLog => {
+            let half = model.half_time(&q);
+            if !(half <= t_last) {
+                let why = format!(
+                    "the law's half change, at t = {half:.4e}, lies beyond the last time {t_last:.4e}"
+                );
+                undetermined(&mut params[it], why);
+            }
+        }
+    }
+    if let Law::MittagLeffler | Law::Kww = model.law {
+        let alpha = &mut params[3];
+        let at = if alpha.value >= model.alpha_max - 1e-9 {
+            Some(model.alpha_max)
+        } else if alpha.value <= ALPHA_MIN + 1e-9 {
+            Some(ALPHA_MIN)
+        } else {
+            None
+        };
+        if let Some(bound) = at {
+            let note = format!("alpha at its bound {bound}");
+            if alpha.reason.is_none() {
+                alpha.reason = Some(note.clone());
+            }
+            notes.push(note);
+        }
+    }
+    if !lm.converged {
+        notes.push(format!("not converged after {} iterations", lm.iterations));
+    }
+    let dof = points.len() - K;
+    let determined = covariance.is_some() && params.iter().all(|p| p.determined);
+    FitResult {
+        law: model.law,
+        params,
+        covariance,
+        chi2,
+        dof,
+        chi2_per_dof: chi2 / dof as f64,
+        aic: chi2 + 2.0 * K as f64,
+        converged: lm.converged,
+        iterations: lm.iterations,
+        n_points: points.len(),
+        t_range: (
+            points.t.iter().copied().fold(f64::INFINITY, f64::min),
+            t_last,
+        ),
+        determined,
+        notes,
+    }
+}

@@ -1,0 +1,432 @@
+//! Weighted least-squares fits of the relaxation laws (SPEC §5), on synthetic ensemble curves
+//! with known parameters and Gaussian noise of known σ (fixed seeds).
+//!
+//! The synthetic Mittag-Leffler curves are generated with the reference `mittagleffler` crate
+//! (a dev-dependency); the fits go through `worker::numerics::fit::fit`, i.e. through
+//! `ml_neg`, and span x = (t/τ)^α up to ~10³, so the Mittag-Leffler tests need an `ml_neg`
+//! accurate on the whole negative axis.
+
+use mittagleffler::MittagLeffler;
+use rand_chacha::ChaCha20Rng;
+use worker::numerics::fit::{
+    Curve, FitError, FitOptions, FitResult, Law, evaluate, fit, fit_with_ml,
+};
+use worker::uniform::open01;
+
+/// Seed key of this test file's streams.
+const KEY: u64 = 0xF17;
+
+/// E_α(−x) from the reference crate.
+fn reference_ml(alpha: f64, x: f64) -> f64 {
+    if x == 0.0 {
+        return 1.0;
+    }
+    (-x).mittag_leffler(alpha, 1.0)
+        .map(|c| c.re)
+        .unwrap_or(f64::NAN)
+}
+
+/// The fit under test.
+fn fit_law(law: Law, curve: &Curve, options: &FitOptions) -> Result<FitResult, FitError> {
+    fit(law, curve, options)
+}
+
+/// A standard normal variate (Box–Muller).
+fn gauss(rng: &mut ChaCha20Rng) -> f64 {
+    let u = open01(rng);
+    let v = open01(rng);
+    (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+}
+
+/// n log-spaced times from t0 to t1.
+fn log_times(t0: f64, t1: f64, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| t0 * (t1 / t0).powf(i as f64 / (n - 1) as f64))
+        .collect()
+}
+
+/// True law values (Mittag-Leffler from the reference crate) plus noise σ.
+struct Synthetic {
+    t: Vec<f64>,
+    y: Vec<f64>,
+    sigma: Vec<f64>,
+}
+
+impl Synthetic {
+    fn new(law: Law, q: [f64; 4], t: Vec<f64>, sigma: f64, seed: u64, index: u64) -> Self {
+        let mut rng = proto::seed::realization_rng(seed, KEY, index);
+        let y = t
+            .iter()
+            .map(|&t| truth(law, &q, t) + sigma * gauss(&mut rng))
+            .collect();
+        let sigma = vec![sigma; t.len()];
+        Self { t, y, sigma }
+    }
+
+    fn curve(&self) -> Curve<'_> {
+        Curve {
+            t: &self.t,
+            y: &self.y,
+            sigma: &self.sigma,
+        }
+    }
+}
+
+fn truth(law: Law, q: &[f64; 4], t: f64) -> f64 {
+    match law {
+        Law::MittagLeffler => q[0] - q[1] * reference_ml(q[3], (t / q[2]).powf(q[3])),
+        _ => evaluate(law, q, t),
+    }
+}
+
+/// (fitted − true) / stderr for every parameter.
+fn pulls(r: &FitResult, q: &[f64; 4]) -> [f64; 4] {
+    std::array::from_fn(|j| (r.params[j].value - q[j]) / r.params[j].stderr)
+}
+
+fn describe(r: &FitResult) -> String {
+    let ps: Vec<String> = r
+        .params
+        .iter()
+        .map(|p| {
+            let flag = if p.determined { "" } else { " (undetermined)" };
+            format!("{} = {:.6e} ± {:.2e}{flag}", p.name, p.value, p.stderr)
+        })
+        .collect();
+    format!(
+        "{:?}: {}; chi2/dof = {:.3}, converged {}, {} iterations, notes {:?}",
+        r.law,
+        ps.join(", "),
+        r.chi2_per_dof,
+        r.converged,
+        r.iterations,
+        r.notes
+    )
+}
+
+/// Fits `n` noisy curves of `law` (200 points log-spaced over 1…10⁷, σ = 10⁻³) and returns
+/// the fraction of 1σ intervals that cover the truth, per parameter, after checking that each
+/// fit converged and is determined and that the mean χ²/dof is 1.
+fn coverage(law: Law, n: usize, make_q: impl Fn(usize) -> [f64; 4], seed: u64) -> [f64; 4] {
+    let t = log_times(1.0, 1e7, 200);
+    let mut covered = [0usize; 4];
+    let mut pull2 = [0.0f64; 4];
+    let mut chi2_sum = 0.0;
+    for k in 0..n {
+        let q = make_q(k);
+        let data = Synthetic::new(law, q, t.clone(), 1e-3, seed, k as u64);
+        let r = fit_law(law, &data.curve(), &FitOptions::default()).expect("fit");
+        assert!(
+            r.converged && r.determined,
+            "curve {k}, truth {q:?}: {}",
+            describe(&r)
+        );
+        let pull = pulls(&r, &q);
+        for j in 0..4 {
+            assert!(
+                pull[j].abs() < 6.0,
+                "curve {k}, truth {q:?}: pulls {pull:?}; {}",
+                describe(&r)
+            );
+            pull2[j] += pull[j] * pull[j];
+            if pull[j].abs() <= 1.0 {
+                covered[j] += 1;
+            }
+        }
+        chi2_sum += r.chi2_per_dof;
+    }
+    let mean_chi2 = chi2_sum / n as f64;
+    let rms = pull2.map(|s| (s / n as f64).sqrt());
+    println!("{law:?}: rms pulls {rms:.3?}, mean chi2/dof {mean_chi2:.4}");
+    // the mean of n χ²/dof values has standard deviation √(2/(196 n)) ≈ 0.007 for n = 200
+    assert!(
+        (mean_chi2 - 1.0).abs() < 0.03,
+        "{law:?}: mean chi2/dof = {mean_chi2} over {n} curves"
+    );
+    covered.map(|c| c as f64 / n as f64)
+}
+
+/// (a) 200 Mittag-Leffler curves, ρ∞ = 0.8, Δρ = 0.3, τ = 10³, α from 0.5 to 0.7, 200 points
+/// log-spaced over 1…10⁷, σ = 10⁻³: the unscaled 1σ intervals cover the truth in
+/// 68 ± 5 % of the curves, for every parameter.
+#[test]
+fn mittag_leffler_intervals_cover_the_truth() {
+    let n = 200;
+    let q = |k: usize| [0.8, 0.3, 1e3, 0.5 + 0.2 * k as f64 / (n - 1) as f64];
+    let cov = coverage(Law::MittagLeffler, n, q, 2024);
+    println!(
+        "Mittag-Leffler coverage of 1σ intervals over {n} curves: rho_inf {:.3}, delta_rho {:.3}, tau {:.3}, alpha {:.3}",
+        cov[0], cov[1], cov[2], cov[3]
+    );
+    for (name, c) in ["rho_inf", "delta_rho", "tau", "alpha"].iter().zip(cov) {
+        assert!(
+            (c - 0.683).abs() <= 0.05,
+            "{name}: coverage {c} (expected 0.683 ± 0.05)"
+        );
+    }
+}
+
+/// (a) KWW: the same design, 200 curves with α from 0.4 to 1.2 and τ = 10³.
+#[test]
+fn kww_intervals_cover_the_truth() {
+    let n = 200;
+    let q = |k: usize| [0.8, 0.3, 1e3, 0.4 + 0.8 * k as f64 / (n - 1) as f64];
+    let cov = coverage(Law::Kww, n, q, 77);
+    println!(
+        "KWW coverage of 1σ intervals over {n} curves: rho_inf {:.3}, delta_rho {:.3}, tau {:.3}, alpha {:.3}",
+        cov[0], cov[1], cov[2], cov[3]
+    );
+    for (name, c) in ["rho_inf", "delta_rho", "tau", "alpha"].iter().zip(cov) {
+        assert!(
+            (c - 0.683).abs() <= 0.05,
+            "{name}: coverage {c} (expected 0.683 ± 0.05)"
+        );
+    }
+}
+
+/// (a) Inverse log law: known parameters are recovered within 4σ, χ²/dof ≈ 1.
+#[test]
+fn inverse_log_law_is_recovered() {
+    let cases = [
+        [0.85, 0.55, 0.5, 10.0],
+        [0.80, 0.60, 0.2, 1.0],
+        [0.90, 0.50, 2.0, 100.0],
+    ];
+    for (k, q) in cases.into_iter().enumerate() {
+        let t = log_times(1.0, 1e7, 200);
+        let data = Synthetic::new(Law::InverseLog, q, t, 1e-3, 5, k as u64);
+        let r = fit_law(Law::InverseLog, &data.curve(), &FitOptions::default()).expect("fit");
+        assert!(r.converged && r.determined, "truth {q:?}: {}", describe(&r));
+        let pull = pulls(&r, &q);
+        assert!(
+            pull.iter().all(|p| p.abs() < 4.0),
+            "truth {q:?}: pulls {pull:?}; {}",
+            describe(&r)
+        );
+        assert!(
+            (r.chi2_per_dof - 1.0).abs() < 0.4,
+            "truth {q:?}: {}",
+            describe(&r)
+        );
+    }
+}
+
+/// (b) A curve that stops at t ≪ τ has not relaxed: it is reported undetermined, not fitted
+/// silently.
+#[test]
+fn curve_cut_long_before_tau_is_undetermined() {
+    let q = [0.8, 0.3, 1e5, 0.6];
+    for law in [Law::MittagLeffler, Law::Kww] {
+        let data = Synthetic::new(law, q, log_times(1.0, 1e3, 100), 1e-3, 9, 0);
+        let r = fit_law(law, &data.curve(), &FitOptions::default()).expect("fit runs");
+        assert!(
+            !r.determined,
+            "cut at t = 1e3 ≪ tau = 1e5 but reported determined: {}",
+            describe(&r)
+        );
+        let tau = r.param("tau").unwrap();
+        assert!(
+            !tau.determined && tau.reason.is_some(),
+            "tau not flagged: {}",
+            describe(&r)
+        );
+        assert!(!r.notes.is_empty());
+    }
+    // the inverse log law cut before its half change
+    let q = [0.85, 0.55, 0.3, 1e4];
+    let data = Synthetic::new(Law::InverseLog, q, log_times(1.0, 1e3, 100), 1e-3, 9, 1);
+    let r = fit_law(Law::InverseLog, &data.curve(), &FitOptions::default()).expect("fit runs");
+    assert!(
+        !r.determined,
+        "inverse log cut early reported determined: {}",
+        describe(&r)
+    );
+}
+
+/// (b) The same law, now followed well past τ, is determined: the flag is about the data.
+#[test]
+fn the_same_law_followed_past_tau_is_determined() {
+    let q = [0.8, 0.3, 1e5, 0.6];
+    let data = Synthetic::new(Law::MittagLeffler, q, log_times(1.0, 1e9, 200), 1e-3, 9, 2);
+    let r = fit_law(Law::MittagLeffler, &data.curve(), &FitOptions::default()).expect("fit");
+    assert!(r.converged && r.determined, "{}", describe(&r));
+}
+
+/// (c) Start values from the data alone: converges for α from 0.3 to 1 and τ over six
+/// decades, to within 4.5σ of the truth.
+#[test]
+fn start_values_from_the_data_alone() {
+    let t = log_times(1.0, 1e8, 200);
+    let mut index = 0;
+    for &alpha in &[0.3, 0.5, 0.7, 0.9, 1.0] {
+        for &tau in &[3.0, 1e2, 1e4, 1e6] {
+            for law in [Law::MittagLeffler, Law::Kww] {
+                index += 1;
+                let q = [0.75, 0.25, tau, alpha];
+                let data = Synthetic::new(law, q, t.clone(), 1e-3, 31, index);
+                let r = fit_law(law, &data.curve(), &FitOptions::default()).expect("fit");
+                assert!(r.converged && r.determined, "truth {q:?}: {}", describe(&r));
+                let pull = pulls(&r, &q);
+                assert!(
+                    pull.iter().all(|p| p.abs() < 4.5),
+                    "truth {q:?}: pulls {pull:?}; {}",
+                    describe(&r)
+                );
+            }
+        }
+    }
+}
+
+/// The fit window drops early points: a transient before `from` does not bias the fit.
+#[test]
+fn fit_window_drops_points_before_from() {
+    let q = [0.8, 0.3, 1e3, 0.6];
+    let mut data = Synthetic::new(Law::Kww, q, log_times(1.0, 1e7, 200), 1e-3, 3, 0);
+    for (t, y) in data.t.iter().zip(data.y.iter_mut()) {
+        if *t < 10.0 {
+            *y += 0.05; // a start-up transient that no law describes
+        }
+    }
+    let all = fit_law(Law::Kww, &data.curve(), &FitOptions::default()).expect("fit");
+    let options = FitOptions {
+        from: 10.0,
+        ..FitOptions::default()
+    };
+    let cut = fit_law(Law::Kww, &data.curve(), &options).expect("fit");
+    let dropped = data.t.iter().filter(|&&t| t < 10.0).count();
+    assert_eq!(cut.n_points, 200 - dropped);
+    assert_eq!(cut.dof, cut.n_points - 4);
+    assert!(cut.t_range.0 >= 10.0);
+    assert!(
+        all.chi2_per_dof > 3.0,
+        "transient not visible: {}",
+        describe(&all)
+    );
+    assert!(cut.converged && cut.determined, "{}", describe(&cut));
+    let pull = pulls(&cut, &q);
+    assert!(
+        pull.iter().all(|p| p.abs() < 4.0),
+        "pulls {pull:?}; {}",
+        describe(&cut)
+    );
+}
+
+/// Goodness of fit: χ², dof, AIC are consistent, and AIC prefers the true law.
+#[test]
+fn chi2_dof_aic_and_law_comparison() {
+    let q = [0.8, 0.3, 1e3, 0.5];
+    let data = Synthetic::new(Law::MittagLeffler, q, log_times(1.0, 1e7, 200), 1e-3, 4, 0);
+    let ml = fit_law(Law::MittagLeffler, &data.curve(), &FitOptions::default()).expect("fit");
+    let kww = fit_law(Law::Kww, &data.curve(), &FitOptions::default()).expect("fit");
+    for r in [&ml, &kww] {
+        assert_eq!(r.n_points, 200);
+        assert_eq!(r.dof, 196);
+        assert!((r.aic - r.chi2 - 8.0).abs() < 1e-9);
+        assert!((r.chi2_per_dof - r.chi2 / 196.0).abs() < 1e-12);
+        // χ² recomputed from the reported parameters
+        let chi2: f64 = (0..200)
+            .map(|i| ((data.y[i] - r.evaluate(data.t[i])) / data.sigma[i]).powi(2))
+            .sum();
+        assert!(
+            (chi2 - r.chi2).abs() < 1e-6 * r.chi2.max(1.0),
+            "{chi2} vs {}",
+            r.chi2
+        );
+    }
+    assert!((ml.chi2_per_dof - 1.0).abs() < 0.3, "{}", describe(&ml));
+    assert!(
+        kww.aic > ml.aic + 100.0,
+        "ML {} vs KWW {}",
+        describe(&ml),
+        describe(&kww)
+    );
+}
+
+/// The fit through `ml_neg` agrees with the same fit through the reference evaluator.
+#[test]
+fn ml_neg_fit_agrees_with_reference_evaluator() {
+    let q = [0.8, 0.3, 1e3, 0.55];
+    let data = Synthetic::new(Law::MittagLeffler, q, log_times(1.0, 1e7, 200), 1e-3, 8, 0);
+    let options = FitOptions::default();
+    let ours = fit(Law::MittagLeffler, &data.curve(), &options).expect("fit");
+    let reference =
+        fit_with_ml(Law::MittagLeffler, &data.curve(), &options, &reference_ml).expect("fit");
+    for j in 0..4 {
+        let (a, b) = (&ours.params[j], &reference.params[j]);
+        assert!(
+            (a.value - b.value).abs() < 1e-3 * b.stderr,
+            "{}: {} vs reference {}",
+            a.name,
+            a.value,
+            b.value
+        );
+        assert!(
+            (a.stderr / b.stderr - 1.0).abs() < 1e-3,
+            "{}: stderr {} vs {}",
+            a.name,
+            a.stderr,
+            b.stderr
+        );
+    }
+}
+
+/// Explicit start values are honoured, and bad input is a typed error.
+#[test]
+fn options_and_errors() {
+    let q = [0.8, 0.3, 1e3, 0.8];
+    let data = Synthetic::new(Law::Kww, q, log_times(1.0, 1e7, 50), 1e-3, 6, 0);
+    let options = FitOptions {
+        start: Some([0.7, 0.2, 10.0, 0.5]),
+        ..FitOptions::default()
+    };
+    let r = fit_law(Law::Kww, &data.curve(), &options).expect("fit");
+    assert!(r.converged && r.determined, "{}", describe(&r));
+
+    let short = Curve {
+        t: &data.t[..3],
+        y: &data.y[..3],
+        sigma: &data.sigma[..3],
+    };
+    assert!(matches!(
+        fit_law(Law::Kww, &short, &FitOptions::default()),
+        Err(FitError::TooFewPoints { n: 3, .. })
+    ));
+    let mismatched = Curve {
+        t: &data.t,
+        y: &data.y[..10],
+        sigma: &data.sigma,
+    };
+    assert!(matches!(
+        fit_law(Law::Kww, &mismatched, &FitOptions::default()),
+        Err(FitError::LengthMismatch { .. })
+    ));
+    let mut sigma = data.sigma.clone();
+    sigma[7] = 0.0;
+    let zero_sigma = Curve {
+        t: &data.t,
+        y: &data.y,
+        sigma: &sigma,
+    };
+    assert!(matches!(
+        fit_law(Law::Kww, &zero_sigma, &FitOptions::default()),
+        Err(FitError::InvalidPoint { index: 7, .. })
+    ));
+    let late = FitOptions {
+        from: 1e8,
+        ..FitOptions::default()
+    };
+    assert!(matches!(
+        fit_law(Law::Kww, &data.curve(), &late),
+        Err(FitError::TooFewPoints { n: 0, .. })
+    ));
+}
+
+/// The result is serialisable (the CLI prints it with `--json`).
+#[test]
+fn result_is_serialize() {
+    fn is_serialize<T: serde::Serialize>(_: &T) {}
+    let q = [0.8, 0.3, 1e3, 0.8];
+    let data = Synthetic::new(Law::Kww, q, log_times(1.0, 1e7, 50), 1e-3, 6, 1);
+    let r = fit_law(Law::Kww, &data.curve(), &FitOptions::default()).expect("fit");
+    is_serialize(&r);
+}
