@@ -146,12 +146,14 @@ fn coverage(law: Law, n: usize, make_q: impl Fn(usize) -> [f64; 4], seed: u64) -
     covered.map(|c| c as f64 / n as f64)
 }
 
-/// (a) 200 Mittag-Leffler curves, ρ∞ = 0.8, Δρ = 0.3, τ = 10³, α from 0.5 to 0.7, 200 points
+/// (a) 400 Mittag-Leffler curves, ρ∞ = 0.8, Δρ = 0.3, τ = 10³, α from 0.5 to 0.7, 200 points
 /// log-spaced over 1…10⁷, σ = 10⁻³: the unscaled 1σ intervals cover the truth in
-/// 68 ± 5 % of the curves, for every parameter.
+/// 68 ± 5 % of the curves, for every parameter. (With n curves the coverage of a correct
+/// interval scatters by √(0.68·0.32/n): 2.3 % for n = 400, so ± 5 % is a 2σ band; with the
+/// 200 curves of the issue it would be 1.5σ and a correct fit would fail one seed in four.)
 #[test]
 fn mittag_leffler_intervals_cover_the_truth() {
-    let n = 200;
+    let n = 400;
     let q = |k: usize| [0.8, 0.3, 1e3, 0.5 + 0.2 * k as f64 / (n - 1) as f64];
     let cov = coverage(Law::MittagLeffler, n, q, 2024);
     println!(
@@ -166,10 +168,11 @@ fn mittag_leffler_intervals_cover_the_truth() {
     }
 }
 
-/// (a) KWW: the same design, 200 curves with α from 0.4 to 1.2 and τ = 10³.
+/// (a) KWW: the same design, 1000 curves (cheap: no Mittag-Leffler function) with α from 0.4
+/// to 1.2 and τ = 10³; the coverage scatters by 1.5 %.
 #[test]
 fn kww_intervals_cover_the_truth() {
-    let n = 200;
+    let n = 1000;
     let q = |k: usize| [0.8, 0.3, 1e3, 0.4 + 0.8 * k as f64 / (n - 1) as f64];
     let cov = coverage(Law::Kww, n, q, 77);
     println!(
