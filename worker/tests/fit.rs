@@ -433,3 +433,30 @@ fn result_is_serialize() {
     let r = fit_law(Law::Kww, &data.curve(), &FitOptions::default()).expect("fit");
     is_serialize(&r);
 }
+
+/// Cost guard: one Mittag-Leffler fit of 200 points takes fewer than 80 000 evaluations of
+/// E_α(−x) (≈ 10 ms at the ~150 ns of an accurate `ml_neg`).
+#[test]
+fn mittag_leffler_fit_cost() {
+    let q = [0.8, 0.3, 1e3, 0.6];
+    let data = Synthetic::new(Law::MittagLeffler, q, log_times(1.0, 1e7, 200), 1e-3, 10, 0);
+    let calls = std::cell::Cell::new(0usize);
+    let counting = |alpha: f64, x: f64| {
+        calls.set(calls.get() + 1);
+        reference_ml(alpha, x)
+    };
+    let r = fit_with_ml(
+        Law::MittagLeffler,
+        &data.curve(),
+        &FitOptions::default(),
+        &counting,
+    )
+    .expect("fit");
+    println!(
+        "Mittag-Leffler fit: {} evaluations of E_alpha, {} iterations",
+        calls.get(),
+        r.iterations
+    );
+    assert!(r.converged && r.determined, "{}", describe(&r));
+    assert!(calls.get() < 80_000, "{} evaluations", calls.get());
+}

@@ -178,3 +178,51 @@ impl Model<'_> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::numerics::mittag_leffler::ml_neg;
+
+    /// ∂f/∂q of every law against central differences of f (step 10⁻⁶ relative). The
+    /// Mittag-Leffler case stays at x = (t/τ)^α ≤ 1, where even a plain series is accurate.
+    #[test]
+    fn gradients_match_central_differences() {
+        let cases = [
+            (Law::MittagLeffler, [0.8, 0.3, 50.0, 0.6], 1.0),
+            (Law::MittagLeffler, [0.8, 0.3, 50.0, 1.0], 1.0),
+            (Law::Kww, [0.8, 0.3, 50.0, 0.6], 1.5),
+            (Law::Kww, [0.8, 0.3, 50.0, 1.3], 1.5),
+            (Law::InverseLog, [0.85, 0.55, 0.4, 20.0], 1.0),
+        ];
+        for (law, q, alpha_max) in cases {
+            let model = Model {
+                law,
+                alpha_max,
+                ml: &ml_neg,
+            };
+            for t in [0.0, 0.5, 3.0, 20.0, 50.0] {
+                let (f, df) = model.value_grad(&q, t);
+                assert!((f - model.value(&q, t)).abs() < 1e-15, "{law:?} t = {t}");
+                for j in 0..K {
+                    let h = 1e-6 * q[j].abs();
+                    let (mut up, mut down) = (q, q);
+                    up[j] += h;
+                    down[j] -= h;
+                    if j == 3 && matches!(law, Law::MittagLeffler) && up[j] > 1.0 {
+                        // one-sided at the Mittag-Leffler bound α = 1
+                        up[j] = q[j];
+                        down[j] = q[j] - 2.0 * h;
+                    }
+                    let fd = (model.value(&up, t) - model.value(&down, t)) / (up[j] - down[j]);
+                    let scale = df[j].abs().max(1e-3);
+                    assert!(
+                        (fd - df[j]).abs() < 2e-5 * scale + 1e-9,
+                        "{law:?} q = {q:?}, t = {t}: ∂f/∂q{j} = {} vs difference {fd}",
+                        df[j]
+                    );
+                }
+            }
+        }
+    }
+}
