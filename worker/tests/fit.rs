@@ -227,6 +227,7 @@ fn curve_cut_long_before_tau_is_undetermined() {
             "cut at t = 1e3 ≪ tau = 1e5 but reported determined: {}",
             describe(&r)
         );
+        println!("{}", describe(&r));
         let tau = r.param("tau").unwrap();
         assert!(
             !tau.determined && tau.reason.is_some(),
@@ -239,6 +240,7 @@ fn curve_cut_long_before_tau_is_undetermined() {
     let q = [0.85, 0.55, 0.3, 1e4];
     let data = Synthetic::new(Law::InverseLog, q, log_times(1.0, 1e3, 100), 1e-3, 9, 1);
     let r = fit_law(Law::InverseLog, &data.curve(), &FitOptions::default()).expect("fit runs");
+    println!("{}", describe(&r));
     assert!(
         !r.determined,
         "inverse log cut early reported determined: {}",

@@ -34,6 +34,10 @@
 //! beyond the data: τ > last time (Mittag-Leffler, KWW), or the time of half change
 //! τ(e^{1/B} − 1) > last time (inverse log). [`FitResult::determined`] is false if any is.
 
+// Index loops read like the formulas for 4×4 systems; negated comparisons are deliberate: a NaN
+// must fail every acceptance test.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+
 mod law;
 mod linalg;
 
@@ -83,8 +87,9 @@ pub struct FitOptions {
     /// Iteration limit of Levenberg–Marquardt. Default 200.
     pub max_iterations: usize,
     /// Convergence: the predicted decrease of χ² by a further Gauss–Newton step (the
-    /// "estimated distance to minimum") below this. Default 10⁻⁸ (χ² units; a 1σ shift of one
-    /// parameter changes χ² by 1).
+    /// "estimated distance to minimum" gᵀA⁻¹g over the parameters not held on a bound) below
+    /// this, or an accepted step that lowers χ² by less than a tenth of it. Default 10⁻⁸ (χ²
+    /// units; a 1σ shift of one parameter changes χ² by 1).
     pub tolerance: f64,
     /// A parameter whose standard error exceeds this fraction of its magnitude is
     /// undetermined. Default 1.
