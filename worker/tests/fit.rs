@@ -462,3 +462,33 @@ fn mittag_leffler_fit_cost() {
     assert!(r.converged && r.determined, "{}", describe(&r));
     assert!(calls.get() < 80_000, "{} evaluations", calls.get());
 }
+
+/// A tapping-like curve: one point per tap up to 1000 taps (linear grid), the first 10 taps
+/// left out by the window, τ of tens of taps and α near 0.85 (the range of SPEC §6).
+#[test]
+fn tap_like_curve_on_a_linear_grid() {
+    let t: Vec<f64> = (1..=1000).map(f64::from).collect();
+    let options = FitOptions {
+        from: 10.0,
+        ..FitOptions::default()
+    };
+    for (k, q) in [
+        [0.87, 0.5, 40.0, 0.85],
+        [0.83, 0.45, 8.0, 0.95],
+        [0.86, 0.5, 150.0, 0.75],
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let data = Synthetic::new(Law::MittagLeffler, q, t.clone(), 2e-3, 12, k as u64);
+        let r = fit_law(Law::MittagLeffler, &data.curve(), &options).expect("fit");
+        assert_eq!(r.n_points, 991);
+        assert!(r.converged && r.determined, "truth {q:?}: {}", describe(&r));
+        let pull = pulls(&r, &q);
+        assert!(
+            pull.iter().all(|p| p.abs() < 4.0),
+            "truth {q:?}: pulls {pull:?}; {}",
+            describe(&r)
+        );
+    }
+}
