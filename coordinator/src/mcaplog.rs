@@ -1,1 +1,1004 @@
-//! The MCAP run log. PLACEHOLDER.
+//! The MCAP run log: one file per run segment, written while the run goes and readable even
+//! when the run was killed half way.
+//!
+//! # Layout
+//!
+//! Every file starts with a metadata record named [`RUN_METADATA`] (`run`) whose string fields
+//! are `config` (the full validated config as compact JSON), `master_seed` (decimal),
+//! `program_version`, `protocol_version` (decimal), `run_id`, `started` and `command_line`.
+//! All messages are JSON (`message_encoding` `json`) with a `jsonschema` schema, in zstd
+//! chunks:
+//!
+//! | topic | one message per | message | log_time |
+//! | --- | --- | --- | --- |
+//! | `/units` | committed unit | [`UnitRecord`] (digests as 16-digit lowercase hex strings) | ns since run start, from the caller |
+//! | `/trace/p<point>` | realization | `{"realization": r, "values": [..]}` | realization index |
+//! | `/ensemble/p<point>/<observable>` | bin | `{"<axis_name>": x, "mean": m, "sem": s, "n": n}` | bin index (the channel's message count) |
+//!
+//! Channel metadata: `/trace/…` carries `point`, `label`, `axis_name` and `axis` (the bin axis
+//! as a JSON array, stored once instead of in every message); `/ensemble/…` carries `point`,
+//! `label`, `observable` and `axis_name`. In Foxglove's plot panel, plot
+//! `/ensemble/p0/density.mean` against the x-axis path `/ensemble/p0/density.t`
+//! ("path (accumulated)"). An ensemble's log_time is its bin index, so its messages sit at
+//! the very start of the timeline: they are not events in time, and this keeps their order
+//! fixed and unique within the channel.
+//!
+//! JSON has no NaN or infinity: a non-finite float is written as `null` and read back as NaN.
+//! Finite floats survive exactly (shortest round-trip printing, exact parsing).
+//!
+//! Later metadata records (e.g. `timing`, `fits`) are written with
+//! [`RunWriter::write_metadata`].
+//!
+//! # Truncation
+//!
+//! [`RunWriter::write_unit`] ends the current chunk and flushes the file after each unit, so a
+//! file cut short by a kill holds every unit whose `write_unit` returned. [`read_run`] scans
+//! the file linearly (it does not need the summary), validates each chunk's CRC before using
+//! anything in it, and stops cleanly where the file ends early: a partial chunk is dropped
+//! whole. [`RunFile::complete`] tells whether the file was finished.
+
+use std::{
+    collections::{BTreeMap, HashMap},
+    fs::{File, OpenOptions},
+    io::{self, BufReader, BufWriter, Read, Seek, SeekFrom},
+    path::{Path, PathBuf},
+};
+
+use mcap::{
+    WriteOptions, Writer,
+    records::{MessageHeader, Metadata, Record},
+    sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions},
+};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use serde_json::{Value, json};
+
+/// Name of the metadata record that describes the run.
+pub const RUN_METADATA: &str = "run";
+/// Topic of the per-unit records.
+pub const UNITS_TOPIC: &str = "/units";
+/// Target uncompressed chunk size in bytes. Units end their chunk early anyway.
+const CHUNK_SIZE: u64 = 256 * 1024;
+/// The MCAP file magic, which also ends a finished file.
+const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+
+/// Errors of the run log.
+#[derive(Debug, thiserror::Error)]
+pub enum McapLogError {
+    /// The file to create exists already (remove it first to overwrite).
+    #[error("run file {0} already exists")]
+    Exists(PathBuf),
+    /// Opening, reading or writing the file failed.
+    #[error("i/o error on {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: io::Error,
+    },
+    /// The MCAP library refused to write or could not read a record.
+    #[error("mcap error on {path}: {source}")]
+    Mcap {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: mcap::McapError,
+    },
+    /// A value could not be encoded as JSON.
+    #[error("json encoding: {0}")]
+    Encode(#[from] serde_json::Error),
+    /// An argument breaks the layout (e.g. digests not one per realization).
+    #[error("invalid argument: {0}")]
+    InvalidArgument(String),
+    /// The file has no `run` metadata record: it is not a granular run file.
+    #[error("{0} is not a granular run file (no `run` metadata record)")]
+    NotARun(PathBuf),
+    /// A record was read whole but does not have the layout's form.
+    #[error("malformed run file {path}: {what}")]
+    Malformed {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        what: String,
+    },
+}
+
+/// What the `run` metadata record says about a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunMeta {
+    /// The full validated config, stored as compact JSON.
+    pub config: Value,
+    /// The master seed all realizations derive from.
+    pub master_seed: u64,
+    /// The program's version.
+    pub program_version: String,
+    /// The coordinator/worker protocol version.
+    pub protocol_version: u32,
+    /// The run's identifier.
+    pub run_id: String,
+    /// When the run started (RFC 3339 or unix seconds, as the caller chose).
+    pub started: String,
+    /// The command line that started the run.
+    pub command_line: String,
+}
+
+impl RunMeta {
+    fn to_fields(&self) -> Result<BTreeMap<String, String>, McapLogError> {
+        let mut m = BTreeMap::new();
+        m.insert("config".into(), serde_json::to_string(&self.config)?);
+        m.insert("master_seed".into(), self.master_seed.to_string());
+        m.insert("program_version".into(), self.program_version.clone());
+        m.insert("protocol_version".into(), self.protocol_version.to_string());
+        m.insert("run_id".into(), self.run_id.clone());
+        m.insert("started".into(), self.started.clone());
+        m.insert("command_line".into(), self.command_line.clone());
+        Ok(m)
+    }
+
+    fn from_fields(f: &BTreeMap<String, String>) -> Result<Self, String> {
+        let get = |k: &str| f.get(k).ok_or_else(|| format!("`run` metadata lacks `{k}`"));
+        Ok(Self {
+            config: serde_json::from_str(get("config")?)
+                .map_err(|e| format!("`run` metadata `config` is not JSON: {e}"))?,
+            master_seed: get("master_seed")?
+                .parse()
+                .map_err(|e| format!("`run` metadata `master_seed`: {e}"))?,
+            program_version: get("program_version")?.clone(),
+            protocol_version: get("protocol_version")?
+                .parse()
+                .map_err(|e| format!("`run` metadata `protocol_version`: {e}"))?,
+            run_id: get("run_id")?.clone(),
+            started: get("started")?.clone(),
+            command_line: get("command_line")?.clone(),
+        })
+    }
+}
+
+/// One committed unit of work, as logged on `/units`.
+///
+/// Its serde form is the JSON message: digests are 16-digit lowercase hex strings, so that
+/// JavaScript tools (which read JSON numbers as doubles) show them exactly.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct UnitRecord {
+    /// The unit's index in the plan.
+    pub unit: u64,
+    /// The parameter point it belongs to.
+    pub point: u32,
+    /// The point's label.
+    pub label: String,
+    /// Its first realization index.
+    pub first_realization: u64,
+    /// How many realizations it holds.
+    pub realizations: u64,
+    /// The worker that ran it.
+    pub worker: u32,
+    /// The lease it ran under.
+    pub lease: u64,
+    /// Wall time the worker spent, in nanoseconds.
+    pub wall_ns: u64,
+    /// One digest per realization, in realization order.
+    #[serde(with = "hex_digests")]
+    pub digests: Vec<u64>,
+}
+
+mod hex_digests {
+    use super::*;
+
+    pub fn serialize<S: Serializer>(d: &[u64], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(d.iter().map(|x| format!("{x:016x}")))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<u64>, D::Error> {
+        let v: Vec<String> = Vec::deserialize(d)?;
+        v.iter()
+            .map(|h| u64::from_str_radix(h, 16).map_err(serde::de::Error::custom))
+            .collect()
+    }
+}
+
+/// One bin of an ensemble observable.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnsembleRow {
+    /// The bin's position on the axis (`t` or `theta`).
+    pub axis: f64,
+    /// The ensemble mean.
+    pub mean: f64,
+    /// The standard error of the mean.
+    pub sem: f64,
+    /// How many realizations contributed.
+    pub n: u64,
+}
+
+/// All bins of one observable at one point, as read back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnsembleSeries {
+    /// The parameter point.
+    pub point: u32,
+    /// The point's label.
+    pub label: String,
+    /// The observable's name.
+    pub observable: String,
+    /// The axis' name (`t` or `theta`).
+    pub axis_name: String,
+    /// The bins, in the order written.
+    pub rows: Vec<EnsembleRow>,
+}
+
+/// One realization's binned values, as read back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TraceRecord {
+    /// The parameter point.
+    pub point: u32,
+    /// The realization index.
+    pub realization: u64,
+    /// Its values, one per bin of the point's [`TraceAxis`].
+    pub values: Vec<f64>,
+}
+
+/// The bin axis of a point's traces (from the trace channel's metadata).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TraceAxis {
+    /// The parameter point.
+    pub point: u32,
+    /// The point's label.
+    pub label: String,
+    /// The axis' name.
+    pub axis_name: String,
+    /// The bin positions.
+    pub axis: Vec<f64>,
+}
+
+/// Everything a run file holds, as read by [`read_run`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunFile {
+    /// The `run` metadata.
+    pub meta: RunMeta,
+    /// Every metadata record by name (`run` included, raw); a later record of the same name
+    /// replaces an earlier one.
+    pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+    /// The committed units, in file order.
+    pub units: Vec<UnitRecord>,
+    /// The ensemble series, sorted by (point, observable).
+    pub ensembles: Vec<EnsembleSeries>,
+    /// The traces, in file order.
+    pub traces: Vec<TraceRecord>,
+    /// The trace axes, one per trace channel, in file order.
+    pub trace_axes: Vec<TraceAxis>,
+    /// Whether the file was finished (data end, summary and end magic all present); false for
+    /// a file cut short, of which everything up to the last whole chunk was read.
+    pub complete: bool,
+}
+
+impl RunFile {
+    /// The JSON document `scripts/read_run.py --json` prints (and `granular inspect --json`
+    /// shares): `{"config": …, "points": [{"point", "label", "observable", "axis_name",
+    /// "axis": [..], "mean": [..], "sem": [..], "n": [..]}]}`, points sorted by (point,
+    /// observable), non-finite floats as `null`.
+    pub fn inspect_json(&self) -> Value {
+        let f = |x: f64| if x.is_finite() { json!(x) } else { Value::Null };
+        let points: Vec<Value> = self
+            .ensembles
+            .iter()
+            .map(|s| {
+                json!({
+                    "point": s.point,
+                    "label": s.label,
+                    "observable": s.observable,
+                    "axis_name": s.axis_name,
+                    "axis": s.rows.iter().map(|r| f(r.axis)).collect::<Vec<_>>(),
+                    "mean": s.rows.iter().map(|r| f(r.mean)).collect::<Vec<_>>(),
+                    "sem": s.rows.iter().map(|r| f(r.sem)).collect::<Vec<_>>(),
+                    "n": s.rows.iter().map(|r| r.n).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        json!({ "config": self.meta.config, "points": points })
+    }
+}
+
+/// A float that is `null` in JSON when not finite.
+#[derive(Clone, Copy)]
+struct JF(f64);
+
+impl Serialize for JF {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        if self.0.is_finite() { s.serialize_f64(self.0) } else { s.serialize_none() }
+    }
+}
+
+fn jf_from(v: Option<&Value>) -> Option<f64> {
+    match v? {
+        Value::Null => Some(f64::NAN),
+        v => v.as_f64(),
+    }
+}
+
+fn jf_slice(xs: &[f64]) -> Vec<JF> {
+    xs.iter().map(|&x| JF(x)).collect()
+}
+
+const UNIT_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"granular unit","type":"object","properties":{"unit":{"type":"integer"},"point":{"type":"integer"},"label":{"type":"string"},"first_realization":{"type":"integer"},"realizations":{"type":"integer"},"worker":{"type":"integer"},"lease":{"type":"integer"},"wall_ns":{"type":"integer"},"digests":{"type":"array","items":{"type":"string","pattern":"^[0-9a-f]{16}$"}}},"required":["unit","point","label","first_realization","realizations","worker","lease","wall_ns","digests"]}"#;
+
+const TRACE_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"granular trace","type":"object","properties":{"realization":{"type":"integer"},"values":{"type":"array","items":{"type":["number","null"]}}},"required":["realization","values"]}"#;
+
+fn ensemble_schema(axis_name: &str) -> String {
+    json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": format!("granular ensemble bin ({axis_name})"),
+        "type": "object",
+        "properties": {
+            axis_name: {"type": "number"},
+            "mean": {"type": ["number", "null"]},
+            "sem": {"type": ["number", "null"]},
+            "n": {"type": "integer"},
+        },
+        "required": [axis_name, "mean", "sem", "n"],
+    })
+    .to_string()
+}
+
+/// The trace channel of a point, as last used.
+struct TraceChannel {
+    label: String,
+    axis_name: String,
+    axis_bits: Vec<u64>,
+    id: u16,
+}
+
+/// Writes one run file. Create it with [`RunWriter::create`], end it with
+/// [`RunWriter::finish`]; dropped unfinished, it still writes the summary (best effort).
+pub struct RunWriter {
+    path: PathBuf,
+    writer: Writer<BufWriter<File>>,
+    units_channel: u16,
+    trace_schema: u16,
+    ensemble_schemas: HashMap<String, u16>,
+    trace_channels: HashMap<u32, TraceChannel>,
+    ensemble_channels: HashMap<(u32, String, String, String), u16>,
+    sequences: HashMap<u16, u32>,
+}
+
+impl RunWriter {
+    /// Creates the run file at `path` (failing with [`McapLogError::Exists`] if it exists) and
+    /// writes the `run` metadata record, flushed so the file is readable from now on.
+    pub fn create(path: &Path, run: &RunMeta) -> Result<RunWriter, McapLogError> {
+        let file = match OpenOptions::new().write(true).create_new(true).open(path) {
+            Ok(f) => f,
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
+                return Err(McapLogError::Exists(path.to_owned()));
+            }
+            Err(source) => return Err(McapLogError::Io { path: path.to_owned(), source }),
+        };
+        let mcap_err = |source: mcap::McapError| McapLogError::Mcap { path: path.to_owned(), source };
+        let opts = WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(Some(CHUNK_SIZE))
+            .compression_threads(0);
+        let mut writer = opts.create(BufWriter::new(file)).map_err(mcap_err)?;
+        let units_schema =
+            writer.add_schema("granular.Unit", "jsonschema", UNIT_SCHEMA.as_bytes()).map_err(mcap_err)?;
+        let trace_schema = writer
+            .add_schema("granular.Trace", "jsonschema", TRACE_SCHEMA.as_bytes())
+            .map_err(mcap_err)?;
+        let units_channel = writer
+            .add_channel(units_schema, UNITS_TOPIC, "json", &BTreeMap::new())
+            .map_err(mcap_err)?;
+        let fields = run.to_fields()?;
+        writer
+            .write_metadata(&Metadata { name: RUN_METADATA.into(), metadata: fields })
+            .map_err(mcap_err)?;
+        writer.flush().map_err(mcap_err)?;
+        Ok(RunWriter {
+            path: path.to_owned(),
+            writer,
+            units_channel,
+            trace_schema,
+            ensemble_schemas: HashMap::new(),
+            trace_channels: HashMap::new(),
+            ensemble_channels: HashMap::new(),
+            sequences: HashMap::new(),
+        })
+    }
+
+    /// The file being written.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    fn mcap_err(&self, source: mcap::McapError) -> McapLogError {
+        McapLogError::Mcap { path: self.path.clone(), source }
+    }
+
+    fn next_sequence(&mut self, channel: u16) -> u32 {
+        let s = self.sequences.entry(channel).or_insert(0);
+        let now = *s;
+        *s += 1;
+        now
+    }
+
+    fn write_json(&mut self, channel: u16, log_time: u64, data: &[u8]) -> Result<(), McapLogError> {
+        let sequence = self.next_sequence(channel);
+        let header = MessageHeader { channel_id: channel, sequence, log_time, publish_time: log_time };
+        self.writer.write_to_known_channel(&header, data).map_err(|e| self.mcap_err(e))
+    }
+
+    /// Logs a committed unit on `/units` at `log_time_ns` (nanoseconds since the run started),
+    /// then ends the chunk and flushes the file, so the unit survives a kill from here on.
+    /// `u.digests` must hold one digest per realization.
+    pub fn write_unit(&mut self, u: &UnitRecord, log_time_ns: u64) -> Result<(), McapLogError> {
+        if u.digests.len() as u64 != u.realizations {
+            return Err(McapLogError::InvalidArgument(format!(
+                "unit {} has {} realizations but {} digests",
+                u.unit,
+                u.realizations,
+                u.digests.len()
+            )));
+        }
+        let data = serde_json::to_vec(u)?;
+        self.write_json(self.units_channel, log_time_ns, &data)?;
+        self.flush()
+    }
+
+    /// Logs one realization's binned values on `/trace/p<point>`; `axis` (named `axis_name`)
+    /// goes into the channel's metadata, `values` must be as long as `axis`. log_time is the
+    /// realization index. Not flushed by itself: the next unit (or [`Self::flush`]) does.
+    pub fn write_trace(
+        &mut self,
+        point: u32,
+        label: &str,
+        realization: u64,
+        axis_name: &str,
+        axis: &[f64],
+        values: &[f64],
+    ) -> Result<(), McapLogError> {
+        if axis.len() != values.len() {
+            return Err(McapLogError::InvalidArgument(format!(
+                "trace of point {point} realization {realization}: {} values for {} bins",
+                values.len(),
+                axis.len()
+            )));
+        }
+        let same = |c: &TraceChannel| {
+            c.label == label
+                && c.axis_name == axis_name
+                && c.axis_bits.len() == axis.len()
+                && c.axis_bits.iter().zip(axis).all(|(b, x)| *b == x.to_bits())
+        };
+        let id = match self.trace_channels.get(&point) {
+            Some(c) if same(c) => c.id,
+            _ => {
+                let mut md = BTreeMap::new();
+                md.insert("point".to_string(), point.to_string());
+                md.insert("label".to_string(), label.to_string());
+                md.insert("axis_name".to_string(), axis_name.to_string());
+                md.insert("axis".to_string(), serde_json::to_string(&jf_slice(axis))?);
+                let topic = format!("/trace/p{point}");
+                let id = self
+                    .writer
+                    .add_channel(self.trace_schema, &topic, "json", &md)
+                    .map_err(|e| self.mcap_err(e))?;
+                self.trace_channels.insert(
+                    point,
+                    TraceChannel {
+                        label: label.to_string(),
+                        axis_name: axis_name.to_string(),
+                        axis_bits: axis.iter().map(|x| x.to_bits()).collect(),
+                        id,
+                    },
+                );
+                id
+            }
+        };
+        let data = serde_json::to_vec(&json!({
+            "realization": realization,
+            "values": jf_slice(values),
+        }))?;
+        self.write_json(id, realization, &data)
+    }
+
+    /// Logs an observable's ensemble at one point on `/ensemble/p<point>/<observable>`, one
+    /// message `{"<axis_name>": x, "mean", "sem", "n"}` per bin; log_time is the bin's index in
+    /// the channel (counting on if the same channel is written again). `axis_name` is `t` or
+    /// `theta` (any name but `mean`, `sem`, `n` is accepted).
+    pub fn write_ensemble(
+        &mut self,
+        point: u32,
+        label: &str,
+        observable: &str,
+        axis_name: &str,
+        rows: &[EnsembleRow],
+    ) -> Result<(), McapLogError> {
+        if axis_name.is_empty() || ["mean", "sem", "n"].contains(&axis_name) {
+            return Err(McapLogError::InvalidArgument(format!("axis name {axis_name:?}")));
+        }
+        if observable.is_empty() || observable.contains('/') {
+            return Err(McapLogError::InvalidArgument(format!("observable name {observable:?}")));
+        }
+        let schema = match self.ensemble_schemas.get(axis_name) {
+            Some(&id) => id,
+            None => {
+                let id = self
+                    .writer
+                    .add_schema(
+                        &format!("granular.EnsembleBin.{axis_name}"),
+                        "jsonschema",
+                        ensemble_schema(axis_name).as_bytes(),
+                    )
+                    .map_err(|e| self.mcap_err(e))?;
+                self.ensemble_schemas.insert(axis_name.to_string(), id);
+                id
+            }
+        };
+        let key = (point, label.to_string(), observable.to_string(), axis_name.to_string());
+        let id = match self.ensemble_channels.get(&key) {
+            Some(&id) => id,
+            None => {
+                let mut md = BTreeMap::new();
+                md.insert("point".to_string(), point.to_string());
+                md.insert("label".to_string(), label.to_string());
+                md.insert("observable".to_string(), observable.to_string());
+                md.insert("axis_name".to_string(), axis_name.to_string());
+                let topic = format!("/ensemble/p{point}/{observable}");
+                let id = self
+                    .writer
+                    .add_channel(schema, &topic, "json", &md)
+                    .map_err(|e| self.mcap_err(e))?;
+                self.ensemble_channels.insert(key, id);
+                id
+            }
+        };
+        for r in rows {
+            let mut m = serde_json::Map::new();
+            m.insert(axis_name.to_string(), serde_json::to_value(JF(r.axis))?);
+            m.insert("mean".into(), serde_json::to_value(JF(r.mean))?);
+            m.insert("sem".into(), serde_json::to_value(JF(r.sem))?);
+            m.insert("n".into(), r.n.into());
+            let data = serde_json::to_vec(&m)?;
+            let bin = u64::from(*self.sequences.get(&id).unwrap_or(&0));
+            self.write_json(id, bin, &data)?;
+        }
+        Ok(())
+    }
+
+    /// Writes a metadata record (e.g. `timing`, `fits`) and flushes. The name `run` is
+    /// reserved for the record [`Self::create`] writes.
+    pub fn write_metadata(
+        &mut self,
+        name: &str,
+        fields: BTreeMap<String, String>,
+    ) -> Result<(), McapLogError> {
+        if name == RUN_METADATA {
+            return Err(McapLogError::InvalidArgument(
+                "the `run` metadata record is written by RunWriter::create".into(),
+            ));
+        }
+        self.writer
+            .write_metadata(&Metadata { name: name.to_string(), metadata: fields })
+            .map_err(|e| self.mcap_err(e))?;
+        self.flush()
+    }
+
+    /// Ends the current chunk and flushes everything written so far to the file.
+    pub fn flush(&mut self) -> Result<(), McapLogError> {
+        self.writer.flush().map_err(|e| self.mcap_err(e))
+    }
+
+    /// Writes the summary, index and footer, and syncs the file to disk.
+    pub fn finish(mut self) -> Result<(), McapLogError> {
+        self.writer.finish().map_err(|e| self.mcap_err(e))?;
+        let path = self.path.clone();
+        let io_err = |source: io::Error| McapLogError::Io { path: path.clone(), source };
+        let file = self.writer.into_inner().into_inner().map_err(|e| io_err(e.into_error()))?;
+        file.sync_all().map_err(io_err)
+    }
+}
+
+/// What a channel is, from its topic and metadata.
+enum ChannelKind {
+    Units,
+    Trace { point: u32 },
+    Ensemble { series: usize, axis_name: String },
+    Other,
+}
+
+struct Scan {
+    path: PathBuf,
+    channels: HashMap<u16, ChannelKind>,
+    metadata: BTreeMap<String, BTreeMap<String, String>>,
+    units: Vec<UnitRecord>,
+    ensembles: Vec<EnsembleSeries>,
+    traces: Vec<TraceRecord>,
+    trace_axes: Vec<TraceAxis>,
+    data_end: bool,
+}
+
+impl Scan {
+    fn malformed(&self, what: impl Into<String>) -> McapLogError {
+        McapLogError::Malformed { path: self.path.clone(), what: what.into() }
+    }
+
+    fn md_point(&self, md: &BTreeMap<String, String>, topic: &str) -> Result<u32, McapLogError> {
+        md.get("point")
+            .and_then(|p| p.parse().ok())
+            .ok_or_else(|| self.malformed(format!("channel {topic} lacks a numeric `point`")))
+    }
+
+    fn md_str(&self, md: &BTreeMap<String, String>, k: &str, topic: &str) -> Result<String, McapLogError> {
+        md.get(k).cloned().ok_or_else(|| self.malformed(format!("channel {topic} lacks `{k}`")))
+    }
+
+    fn record(&mut self, rec: Record<'_>) -> Result<(), McapLogError> {
+        if self.data_end {
+            // The summary section repeats schemas and channels: nothing new in it.
+            return Ok(());
+        }
+        match rec {
+            Record::DataEnd(_) => self.data_end = true,
+            Record::Metadata(m) => {
+                self.metadata.insert(m.name, m.metadata);
+            }
+            Record::Channel(c) => {
+                let md = &c.metadata;
+                let kind = if c.topic == UNITS_TOPIC {
+                    ChannelKind::Units
+                } else if c.topic.starts_with("/trace/") {
+                    let point = self.md_point(md, &c.topic)?;
+                    let axis_json = self.md_str(md, "axis", &c.topic)?;
+                    let axis: Vec<Value> = serde_json::from_str(&axis_json)
+                        .map_err(|e| self.malformed(format!("channel {} axis: {e}", c.topic)))?;
+                    let axis = axis
+                        .iter()
+                        .map(|v| jf_from(Some(v)))
+                        .collect::<Option<Vec<f64>>>()
+                        .ok_or_else(|| self.malformed(format!("channel {} axis", c.topic)))?;
+                    self.trace_axes.push(TraceAxis {
+                        point,
+                        label: self.md_str(md, "label", &c.topic)?,
+                        axis_name: self.md_str(md, "axis_name", &c.topic)?,
+                        axis,
+                    });
+                    ChannelKind::Trace { point }
+                } else if c.topic.starts_with("/ensemble/") {
+                    let s = EnsembleSeries {
+                        point: self.md_point(md, &c.topic)?,
+                        label: self.md_str(md, "label", &c.topic)?,
+                        observable: self.md_str(md, "observable", &c.topic)?,
+                        axis_name: self.md_str(md, "axis_name", &c.topic)?,
+                        rows: Vec::new(),
+                    };
+                    let axis_name = s.axis_name.clone();
+                    self.ensembles.push(s);
+                    ChannelKind::Ensemble { series: self.ensembles.len() - 1, axis_name }
+                } else {
+                    ChannelKind::Other
+                };
+                self.channels.insert(c.id, kind);
+            }
+            Record::Message { header, data } => {
+                let id = header.channel_id;
+                match self.channels.get(&id) {
+                    None => return Err(self.malformed(format!("message on unknown channel {id}"))),
+                    Some(ChannelKind::Other) => {}
+                    Some(ChannelKind::Units) => {
+                        let u: UnitRecord = serde_json::from_slice(&data)
+                            .map_err(|e| self.malformed(format!("unit message: {e}")))?;
+                        self.units.push(u);
+                    }
+                    Some(&ChannelKind::Trace { point }) => {
+                        let v: Value = serde_json::from_slice(&data)
+                            .map_err(|e| self.malformed(format!("trace message: {e}")))?;
+                        let realization = v.get("realization").and_then(Value::as_u64);
+                        let values = v.get("values").and_then(Value::as_array).and_then(|a| {
+                            a.iter().map(|x| jf_from(Some(x))).collect::<Option<Vec<f64>>>()
+                        });
+                        match (realization, values) {
+                            (Some(realization), Some(values)) => {
+                                self.traces.push(TraceRecord { point, realization, values })
+                            }
+                            _ => return Err(self.malformed("trace message lacks fields")),
+                        }
+                    }
+                    Some(ChannelKind::Ensemble { series, axis_name }) => {
+                        let series = *series;
+                        let v: Value = serde_json::from_slice(&data)
+                            .map_err(|e| self.malformed(format!("ensemble message: {e}")))?;
+                        let row = (|| {
+                            Some(EnsembleRow {
+                                axis: jf_from(v.get(axis_name.as_str()))?,
+                                mean: jf_from(v.get("mean"))?,
+                                sem: jf_from(v.get("sem"))?,
+                                n: v.get("n")?.as_u64()?,
+                            })
+                        })()
+                        .ok_or_else(|| self.malformed("ensemble message lacks fields"))?;
+                        self.ensembles[series].rows.push(row);
+                    }
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+/// Whether the file ends with the MCAP magic (as a finished file does).
+fn ends_with_magic(path: &Path) -> io::Result<bool> {
+    let mut f = File::open(path)?;
+    let len = f.metadata()?.len();
+    if len < 16 {
+        return Ok(false);
+    }
+    f.seek(SeekFrom::End(-8))?;
+    let mut tail = [0u8; 8];
+    f.read_exact(&mut tail)?;
+    Ok(&tail == MAGIC)
+}
+
+/// Reads a run file: finished, or cut short by a kill (then everything up to the last whole
+/// chunk, and [`RunFile::complete`] is false). The file is scanned linearly, in bounded memory
+/// (the largest chunk), without the summary. An unreadable record in a file that ends with the
+/// end magic is corruption, not truncation, and is an error.
+pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
+    let io_err = |source: io::Error| McapLogError::Io { path: path.to_owned(), source };
+    let file = File::open(path).map_err(io_err)?;
+    let len = file.metadata().map_err(io_err)?.len();
+    let mut input = BufReader::new(file);
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_prevalidate_chunk_crcs(true)
+            .with_record_length_limit(usize::try_from(len).unwrap_or(usize::MAX)),
+    );
+    let mut scan = Scan {
+        path: path.to_owned(),
+        channels: HashMap::new(),
+        metadata: BTreeMap::new(),
+        units: Vec::new(),
+        ensembles: Vec::new(),
+        traces: Vec::new(),
+        trace_axes: Vec::new(),
+        data_end: false,
+    };
+    let mut cut_short: Option<mcap::McapError> = None;
+    while let Some(event) = reader.next_event() {
+        match event {
+            Ok(LinearReadEvent::ReadRequest(need)) => {
+                let n = input.read(reader.insert(need)).map_err(io_err)?;
+                reader.notify_read(n);
+            }
+            Ok(LinearReadEvent::Record { opcode, data }) => match mcap::parse_record(opcode, data) {
+                Ok(rec) => scan.record(rec)?,
+                Err(e) => {
+                    cut_short = Some(e);
+                    break;
+                }
+            },
+            Err(e) => {
+                cut_short = Some(e);
+                break;
+            }
+        }
+    }
+    if let Some(source) = &cut_short {
+        // A file cut short does not end with the magic; one that does is damaged inside.
+        if ends_with_magic(path).map_err(io_err)? {
+            return Err(McapLogError::Mcap { path: path.to_owned(), source: clone_err(source) });
+        }
+    }
+    let run_fields =
+        scan.metadata.get(RUN_METADATA).ok_or_else(|| McapLogError::NotARun(path.to_owned()))?;
+    let meta = RunMeta::from_fields(run_fields).map_err(|what| scan.malformed(what))?;
+    let mut ensembles = scan.ensembles;
+    ensembles.sort_by(|a, b| (a.point, &a.observable).cmp(&(b.point, &b.observable)));
+    Ok(RunFile {
+        meta,
+        metadata: scan.metadata,
+        units: scan.units,
+        ensembles,
+        traces: scan.traces,
+        trace_axes: scan.trace_axes,
+        complete: cut_short.is_none() && scan.data_end,
+    })
+}
+
+/// `McapError` is not `Clone`; keep its message.
+fn clone_err(e: &mcap::McapError) -> mcap::McapError {
+    mcap::McapError::Io(io::Error::other(e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicU32, Ordering};
+
+    fn temp_path(tag: &str) -> PathBuf {
+        static N: AtomicU32 = AtomicU32::new(0);
+        let n = N.fetch_add(1, Ordering::Relaxed);
+        std::env::temp_dir().join(format!("granular-mcaplog-{}-{n}-{tag}.mcap", std::process::id()))
+    }
+
+    fn meta() -> RunMeta {
+        RunMeta {
+            config: json!({"model": "fractional", "alpha": 0.1 + 0.2, "points": [1, 2.5e-300],
+                           "name": "ünïcode \"quoted\""}),
+            master_seed: u64::MAX - 12345,
+            program_version: "0.1.0".into(),
+            protocol_version: 1,
+            run_id: "run-42".into(),
+            started: "2026-12-13T20:00:00Z".into(),
+            command_line: "granular run --config c.toml".into(),
+        }
+    }
+
+    fn unit(i: u64) -> UnitRecord {
+        UnitRecord {
+            unit: i,
+            point: (i % 2) as u32,
+            label: format!("p{}", i % 2),
+            first_realization: i * 3,
+            realizations: 3,
+            worker: 7,
+            lease: 100 + i,
+            wall_ns: 1_000_000 * i,
+            digests: vec![u64::MAX - i, i, 0x0123_4567_89ab_cdef ^ i],
+        }
+    }
+
+    fn tricky(i: usize) -> f64 {
+        let xs = [
+            0.1 + 0.2,
+            1.0 / 3.0,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::MAX,
+            -0.0,
+            123456789.123456789,
+            std::f64::consts::PI * 1e-7,
+            2.0f64.powi(53) + 2.0,
+        ];
+        xs[i % xs.len()] * if i % 2 == 0 { 1.0 } else { -1.0 }
+    }
+
+    fn rows(k: usize) -> Vec<EnsembleRow> {
+        (0..k)
+            .map(|i| EnsembleRow {
+                axis: i as f64 * 0.1,
+                mean: tricky(i),
+                sem: if i == 0 { f64::NAN } else { tricky(i + 3).abs() },
+                n: 10 + i as u64,
+            })
+            .collect()
+    }
+
+    fn same_f64(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    #[test]
+    fn round_trip_everything() {
+        let path = temp_path("roundtrip");
+        let m = meta();
+        let mut w = RunWriter::create(&path, &m).unwrap();
+        let axis: Vec<f64> = (0..5).map(|i| i as f64 * 0.25).collect();
+        for r in 0..3u64 {
+            let values: Vec<f64> = (0..5).map(|i| tricky(i + r as usize)).collect();
+            w.write_trace(1, "p1", r, "t", &axis, &values).unwrap();
+        }
+        w.write_trace(0, "p0", 9, "t", &axis, &[f64::INFINITY, 1.0, 2.0, 3.0, 4.0]).unwrap();
+        for i in 0..4 {
+            w.write_unit(&unit(i), 10 + i).unwrap();
+        }
+        w.write_ensemble(1, "p1", "density", "t", &rows(7)).unwrap();
+        w.write_ensemble(0, "p0", "density", "t", &rows(3)).unwrap();
+        w.write_ensemble(0, "p0", "angle", "theta", &rows(4)).unwrap();
+        let timing: BTreeMap<String, String> =
+            [("wall_s".to_string(), "1.5".to_string())].into_iter().collect();
+        w.write_metadata("timing", timing.clone()).unwrap();
+        assert!(w.write_metadata("run", BTreeMap::new()).is_err());
+        w.finish().unwrap();
+
+        let f = read_run(&path).unwrap();
+        assert!(f.complete);
+        assert_eq!(f.meta, m);
+        assert_eq!(f.metadata["timing"], timing);
+        assert_eq!(f.metadata["run"]["master_seed"], (u64::MAX - 12345).to_string());
+        assert_eq!(f.units, (0..4).map(unit).collect::<Vec<_>>());
+        let keys: Vec<_> = f.ensembles.iter().map(|s| (s.point, s.observable.as_str())).collect();
+        assert_eq!(keys, [(0, "angle"), (0, "density"), (1, "density")]);
+        let s = &f.ensembles[2];
+        assert_eq!((s.label.as_str(), s.axis_name.as_str()), ("p1", "t"));
+        assert_eq!(f.ensembles[0].axis_name, "theta");
+        for (got, want) in s.rows.iter().zip(rows(7)) {
+            assert!(same_f64(got.axis, want.axis) && same_f64(got.mean, want.mean));
+            assert!(same_f64(got.sem, want.sem) && got.n == want.n, "{got:?} vs {want:?}");
+        }
+        assert_eq!(s.rows.len(), 7);
+        assert_eq!(f.traces.len(), 4);
+        assert_eq!((f.traces[2].point, f.traces[2].realization), (1, 2));
+        for (i, v) in f.traces[2].values.iter().enumerate() {
+            assert!(same_f64(*v, tricky(i + 2)));
+        }
+        assert!(f.traces[3].values[0].is_nan(), "non-finite reads back as NaN");
+        assert_eq!(f.trace_axes.len(), 2);
+        assert_eq!(f.trace_axes[0].axis, axis);
+        let doc = f.inspect_json();
+        assert_eq!(doc["config"], m.config);
+        assert_eq!(doc["points"][0]["sem"][0], Value::Null);
+        assert_eq!(doc["points"][2]["n"].as_array().unwrap().len(), 7);
+        std::fs::remove_file(&path).unwrap();
+    }
+
+    #[test]
+    fn truncated_file_keeps_committed_units() {
+        let path = temp_path("full");
+        let mut w = RunWriter::create(&path, &meta()).unwrap();
+        let mut committed = Vec::new();
+        for i in 0..5 {
+            w.write_unit(&unit(i), i).unwrap();
+            committed.push(std::fs::metadata(&path).unwrap().len());
+        }
+        // Some uncommitted trace data, then the end of the run.
+        w.write_trace(0, "p0", 0, "t", &[0.0, 1.0], &[1.0, 2.0]).unwrap();
+        w.write_ensemble(0, "p0", "density", "t", &rows(3)).unwrap();
+        w.finish().unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+
+        // Cut right after each commit, and a few bytes into the next chunk.
+        for (k, &at) in committed.iter().enumerate() {
+            for extra in [0u64, 1, 9, 30] {
+                let end = (at + extra) as usize;
+                let cut = temp_path("cut");
+                std::fs::write(&cut, &bytes[..end]).unwrap();
+                let f = read_run(&cut).unwrap();
+                assert!(!f.complete);
+                assert_eq!(f.units, (0..=k as u64).map(unit).collect::<Vec<_>>(), "cut at {end}");
+                std::fs::remove_file(&cut).unwrap();
+            }
+        }
+        // Cut anywhere: a prefix of the units, never an error, while `run` is in.
+        let first = committed[0] as usize;
+        for end in (first..bytes.len()).step_by(7) {
+            let cut = temp_path("cut");
+            std::fs::write(&cut, &bytes[..end]).unwrap();
+            let f = read_run(&cut).unwrap();
+            assert!(!f.complete);
+            assert!(f.units.len() <= 5);
+            assert_eq!(f.units, (0..f.units.len() as u64).map(unit).collect::<Vec<_>>());
+            std::fs::remove_file(&cut).unwrap();
+        }
+        std::fs::remove_file(&path).unwrap();
+    }
+
+    #[test]
+    fn refuses_to_overwrite() {
+        let path = temp_path("exists");
+        std::fs::write(&path, b"precious").unwrap();
+        match RunWriter::create(&path, &meta()) {
+            Err(McapLogError::Exists(p)) => assert_eq!(p, path),
+            Err(e) => panic!("wrong error {e}"),
+            Ok(_) => panic!("overwrote an existing file"),
+        }
+        assert_eq!(std::fs::read(&path).unwrap(), b"precious");
+        std::fs::remove_file(&path).unwrap();
+    }
+
+    #[test]
+    fn rejects_bad_arguments_and_non_runs() {
+        let path = temp_path("bad");
+        let mut w = RunWriter::create(&path, &meta()).unwrap();
+        let mut u = unit(0);
+        u.digests.pop();
+        assert!(matches!(w.write_unit(&u, 0), Err(McapLogError::InvalidArgument(_))));
+        assert!(w.write_trace(0, "p0", 0, "t", &[0.0], &[]).is_err());
+        assert!(w.write_ensemble(0, "p0", "x", "mean", &rows(1)).is_err());
+        w.finish().unwrap();
+        let f = read_run(&path).unwrap();
+        assert!(f.units.is_empty() && f.complete);
+        std::fs::remove_file(&path).unwrap();
+
+        let plain = temp_path("plain");
+        let mut wr = Writer::new(BufWriter::new(File::create(&plain).unwrap())).unwrap();
+        wr.finish().unwrap();
+        drop(wr);
+        assert!(matches!(read_run(&plain), Err(McapLogError::NotARun(_))));
+        std::fs::remove_file(&plain).unwrap();
+    }
+}
