@@ -33,6 +33,7 @@ start, and reading stops quietly at the truncation, keeping every whole chunk be
 import argparse
 import json
 import math
+import struct
 import sys
 
 from mcap.exceptions import McapError
@@ -65,32 +66,36 @@ def load_run(path):
     data_end = False
     with open(path, "rb") as f:
         # validate_crcs: a damaged chunk raises instead of yielding garbage.
-        reader = StreamReader(f, validate_crcs=True)
-        try:
-            for record in reader.records:
-                if data_end:
-                    continue  # the summary repeats channels; nothing new there
-                if isinstance(record, DataEnd):
-                    data_end = True
-                elif isinstance(record, Metadata):
-                    metadata[record.name] = dict(record.metadata)
-                elif isinstance(record, Channel) and record.topic.startswith("/ensemble/"):
-                    md = record.metadata
-                    channels[record.id] = {
-                        "point": int(md["point"]),
-                        "label": md["label"],
-                        "observable": md["observable"],
-                        "axis_name": md["axis_name"],
-                    }
-                    rows.setdefault(record.id, [])
-                elif isinstance(record, Message) and record.channel_id in channels:
-                    rows[record.channel_id].append((record.sequence, json.loads(record.data)))
-            complete = data_end
-        except (McapError, EOFError, ValueError, KeyError, IndexError, OSError) as e:
-            # A file cut short ends inside a record: keep what came before. (A real fault
-            # of the file also lands here; say so on stderr.)
-            print(f"read_run.py: {path}: stopped at {type(e).__name__}: {e} "
-                  "(file cut short?)", file=sys.stderr)
+        records = StreamReader(f, validate_crcs=True).records
+        while True:
+            try:
+                record = next(records)
+            except StopIteration:
+                complete = data_end
+                break
+            except (McapError, EOFError, struct.error, ValueError, OSError) as e:
+                # A file cut short ends inside a record: keep the whole records before it.
+                # (Damage inside the file also lands here; say so on stderr.)
+                print(f"read_run.py: {path}: stopped at {type(e).__name__}: {e} "
+                      "(file cut short?)", file=sys.stderr)
+                break
+            if data_end:
+                continue  # the summary repeats channels; nothing new there
+            if isinstance(record, DataEnd):
+                data_end = True
+            elif isinstance(record, Metadata):
+                metadata[record.name] = dict(record.metadata)
+            elif isinstance(record, Channel) and record.topic.startswith("/ensemble/"):
+                md = record.metadata
+                channels[record.id] = {
+                    "point": int(md["point"]),
+                    "label": md["label"],
+                    "observable": md["observable"],
+                    "axis_name": md["axis_name"],
+                }
+                rows.setdefault(record.id, [])
+            elif isinstance(record, Message) and record.channel_id in channels:
+                rows[record.channel_id].append((record.sequence, json.loads(record.data)))
     if "run" not in metadata:
         raise SystemExit(f"{path}: no `run` metadata record: not a granular run file")
     run = metadata["run"]
@@ -104,8 +109,6 @@ def load_run(path):
         out["sem"] = [_num(b["sem"]) for b in bins]
         out["n"] = [int(b["n"]) for b in bins]
         series.append(out)
-    # Channels of one (point, observable) written in parts would be separate channels only if
-    # their metadata differed; merge nothing, just order.
     series.sort(key=lambda s: (s["point"], s["observable"]))
     if np is not None:
         for s in series:

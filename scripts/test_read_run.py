@@ -8,9 +8,11 @@ what the Rust reader makes of it (the `inspect --json` document); the script's -
 must equal it number for number, bit for bit.
 """
 
+import atexit
 import json
 import math
 import os
+import shutil
 import struct
 import subprocess
 import sys
@@ -29,9 +31,10 @@ def sample():
     """(run.mcap, expected JSON document), made once per session."""
     if not _sample:
         d = tempfile.mkdtemp(prefix="granular-read-run-")
+        atexit.register(shutil.rmtree, d, True)
         run, expect = os.path.join(d, "run.mcap"), os.path.join(d, "expect.json")
         subprocess.run(
-            ["cargo", "run", "-q", "-p", "granular", "--example", "write_sample_run", "--",
+            ["cargo", "run", "-q", "--profile", "test", "-p", "granular", "--example", "write_sample_run", "--",
              run, "--expect", expect],
             cwd=ROOT, check=True)
         with open(expect) as f:
@@ -91,6 +94,7 @@ def test_truncated_file_is_read_up_to_the_cut():
     run, expect = sample()
     data = open(run, "rb").read()
     d = tempfile.mkdtemp(prefix="granular-read-run-cut-")
+    atexit.register(shutil.rmtree, d, True)
     for frac in (0.3, 0.6, 0.9, 0.99):
         cut = os.path.join(d, f"cut{frac}.mcap")
         with open(cut, "wb") as f:

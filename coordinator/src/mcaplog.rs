@@ -546,13 +546,17 @@ impl RunWriter {
                 id
             }
         };
+        // Written by hand to keep the axis first (a serde_json map would sort the keys).
+        let axis_key = serde_json::to_string(axis_name)?;
         for r in rows {
-            let mut m = serde_json::Map::new();
-            m.insert(axis_name.to_string(), serde_json::to_value(JF(r.axis))?);
-            m.insert("mean".into(), serde_json::to_value(JF(r.mean))?);
-            m.insert("sem".into(), serde_json::to_value(JF(r.sem))?);
-            m.insert("n".into(), r.n.into());
-            let data = serde_json::to_vec(&m)?;
+            let data = format!(
+                "{{{axis_key}:{},\"mean\":{},\"sem\":{},\"n\":{}}}",
+                serde_json::to_string(&JF(r.axis))?,
+                serde_json::to_string(&JF(r.mean))?,
+                serde_json::to_string(&JF(r.sem))?,
+                r.n
+            );
+            let data = data.into_bytes();
             let bin = u64::from(*self.sequences.get(&id).unwrap_or(&0));
             self.write_json(id, bin, &data)?;
         }
