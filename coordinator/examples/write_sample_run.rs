@@ -23,7 +23,7 @@ fn awkward(i: usize) -> f64 {
         9_007_199_254_740_994.0,
         2.0 / 3.0 * 1e21,
     ];
-    xs[i % xs.len()] * if i % 2 == 0 { 1.0 } else { -1.0 }
+    xs[i % xs.len()] * if i.is_multiple_of(2) { 1.0 } else { -1.0 }
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -54,7 +54,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for r in 0..3 {
             let realization = unit / 2 * 3 + r;
             let values: Vec<f64> = (0..8).map(|i| awkward(i + realization as usize)).collect();
-            w.write_trace(point, labels[point as usize], realization, "t", &axis, &values)?;
+            w.write_trace(
+                point,
+                labels[point as usize],
+                realization,
+                "t",
+                &axis,
+                &values,
+            )?;
         }
         w.write_unit(
             &UnitRecord {
@@ -77,7 +84,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .map(|i| EnsembleRow {
                     axis: i as f64 * 0.1,
                     mean: awkward(i + shift),
-                    sem: if i == 0 { f64::NAN } else { awkward(i + shift + 1).abs() / 7.0 },
+                    sem: if i == 0 {
+                        f64::NAN
+                    } else {
+                        awkward(i + shift + 1).abs() / 7.0
+                    },
                     n: 6,
                 })
                 .collect()
@@ -86,8 +97,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         w.write_ensemble(point, label, "density", "t", &rows(10, point as usize))?;
         w.write_ensemble(point, label, "angle", "theta", &rows(5, 3))?;
     }
-    let timing: BTreeMap<String, String> =
-        [("wall_s".to_string(), "0.25".to_string())].into_iter().collect();
+    let timing: BTreeMap<String, String> = [("wall_s".to_string(), "0.25".to_string())]
+        .into_iter()
+        .collect();
     w.write_metadata("timing", timing)?;
     w.finish()?;
     if let Some(expect) = expect {

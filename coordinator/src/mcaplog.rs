@@ -135,7 +135,10 @@ impl RunMeta {
     }
 
     fn from_fields(f: &BTreeMap<String, String>) -> Result<Self, String> {
-        let get = |k: &str| f.get(k).ok_or_else(|| format!("`run` metadata lacks `{k}`"));
+        let get = |k: &str| {
+            f.get(k)
+                .ok_or_else(|| format!("`run` metadata lacks `{k}`"))
+        };
         Ok(Self {
             config: serde_json::from_str(get("config")?)
                 .map_err(|e| format!("`run` metadata `config` is not JSON: {e}"))?,
@@ -301,7 +304,11 @@ struct JF(f64);
 
 impl Serialize for JF {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        if self.0.is_finite() { s.serialize_f64(self.0) } else { s.serialize_none() }
+        if self.0.is_finite() {
+            s.serialize_f64(self.0)
+        } else {
+            s.serialize_none()
+        }
     }
 }
 
@@ -366,16 +373,25 @@ impl RunWriter {
             Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
                 return Err(McapLogError::Exists(path.to_owned()));
             }
-            Err(source) => return Err(McapLogError::Io { path: path.to_owned(), source }),
+            Err(source) => {
+                return Err(McapLogError::Io {
+                    path: path.to_owned(),
+                    source,
+                });
+            }
         };
-        let mcap_err = |source: mcap::McapError| McapLogError::Mcap { path: path.to_owned(), source };
+        let mcap_err = |source: mcap::McapError| McapLogError::Mcap {
+            path: path.to_owned(),
+            source,
+        };
         let opts = WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .chunk_size(Some(CHUNK_SIZE))
             .compression_threads(0);
         let mut writer = opts.create(BufWriter::new(file)).map_err(mcap_err)?;
-        let units_schema =
-            writer.add_schema("granular.Unit", "jsonschema", UNIT_SCHEMA.as_bytes()).map_err(mcap_err)?;
+        let units_schema = writer
+            .add_schema("granular.Unit", "jsonschema", UNIT_SCHEMA.as_bytes())
+            .map_err(mcap_err)?;
         let trace_schema = writer
             .add_schema("granular.Trace", "jsonschema", TRACE_SCHEMA.as_bytes())
             .map_err(mcap_err)?;
@@ -384,7 +400,10 @@ impl RunWriter {
             .map_err(mcap_err)?;
         let fields = run.to_fields()?;
         writer
-            .write_metadata(&Metadata { name: RUN_METADATA.into(), metadata: fields })
+            .write_metadata(&Metadata {
+                name: RUN_METADATA.into(),
+                metadata: fields,
+            })
             .map_err(mcap_err)?;
         writer.flush().map_err(mcap_err)?;
         Ok(RunWriter {
@@ -405,7 +424,10 @@ impl RunWriter {
     }
 
     fn mcap_err(&self, source: mcap::McapError) -> McapLogError {
-        McapLogError::Mcap { path: self.path.clone(), source }
+        McapLogError::Mcap {
+            path: self.path.clone(),
+            source,
+        }
     }
 
     fn next_sequence(&mut self, channel: u16) -> u32 {
@@ -417,8 +439,15 @@ impl RunWriter {
 
     fn write_json(&mut self, channel: u16, log_time: u64, data: &[u8]) -> Result<(), McapLogError> {
         let sequence = self.next_sequence(channel);
-        let header = MessageHeader { channel_id: channel, sequence, log_time, publish_time: log_time };
-        self.writer.write_to_known_channel(&header, data).map_err(|e| self.mcap_err(e))
+        let header = MessageHeader {
+            channel_id: channel,
+            sequence,
+            log_time,
+            publish_time: log_time,
+        };
+        self.writer
+            .write_to_known_channel(&header, data)
+            .map_err(|e| self.mcap_err(e))
     }
 
     /// Logs a committed unit on `/units` at `log_time_ns` (nanoseconds since the run started),
@@ -508,10 +537,14 @@ impl RunWriter {
         rows: &[EnsembleRow],
     ) -> Result<(), McapLogError> {
         if axis_name.is_empty() || ["mean", "sem", "n"].contains(&axis_name) {
-            return Err(McapLogError::InvalidArgument(format!("axis name {axis_name:?}")));
+            return Err(McapLogError::InvalidArgument(format!(
+                "axis name {axis_name:?}"
+            )));
         }
         if observable.is_empty() || observable.contains('/') {
-            return Err(McapLogError::InvalidArgument(format!("observable name {observable:?}")));
+            return Err(McapLogError::InvalidArgument(format!(
+                "observable name {observable:?}"
+            )));
         }
         let schema = match self.ensemble_schemas.get(axis_name) {
             Some(&id) => id,
@@ -528,7 +561,12 @@ impl RunWriter {
                 id
             }
         };
-        let key = (point, label.to_string(), observable.to_string(), axis_name.to_string());
+        let key = (
+            point,
+            label.to_string(),
+            observable.to_string(),
+            axis_name.to_string(),
+        );
         let id = match self.ensemble_channels.get(&key) {
             Some(&id) => id,
             None => {
@@ -576,7 +614,10 @@ impl RunWriter {
             ));
         }
         self.writer
-            .write_metadata(&Metadata { name: name.to_string(), metadata: fields })
+            .write_metadata(&Metadata {
+                name: name.to_string(),
+                metadata: fields,
+            })
             .map_err(|e| self.mcap_err(e))?;
         self.flush()
     }
@@ -590,8 +631,15 @@ impl RunWriter {
     pub fn finish(mut self) -> Result<(), McapLogError> {
         self.writer.finish().map_err(|e| self.mcap_err(e))?;
         let path = self.path.clone();
-        let io_err = |source: io::Error| McapLogError::Io { path: path.clone(), source };
-        let file = self.writer.into_inner().into_inner().map_err(|e| io_err(e.into_error()))?;
+        let io_err = |source: io::Error| McapLogError::Io {
+            path: path.clone(),
+            source,
+        };
+        let file = self
+            .writer
+            .into_inner()
+            .into_inner()
+            .map_err(|e| io_err(e.into_error()))?;
         file.sync_all().map_err(io_err)
     }
 }
@@ -617,7 +665,10 @@ struct Scan {
 
 impl Scan {
     fn malformed(&self, what: impl Into<String>) -> McapLogError {
-        McapLogError::Malformed { path: self.path.clone(), what: what.into() }
+        McapLogError::Malformed {
+            path: self.path.clone(),
+            what: what.into(),
+        }
     }
 
     fn md_point(&self, md: &BTreeMap<String, String>, topic: &str) -> Result<u32, McapLogError> {
@@ -626,8 +677,15 @@ impl Scan {
             .ok_or_else(|| self.malformed(format!("channel {topic} lacks a numeric `point`")))
     }
 
-    fn md_str(&self, md: &BTreeMap<String, String>, k: &str, topic: &str) -> Result<String, McapLogError> {
-        md.get(k).cloned().ok_or_else(|| self.malformed(format!("channel {topic} lacks `{k}`")))
+    fn md_str(
+        &self,
+        md: &BTreeMap<String, String>,
+        k: &str,
+        topic: &str,
+    ) -> Result<String, McapLogError> {
+        md.get(k)
+            .cloned()
+            .ok_or_else(|| self.malformed(format!("channel {topic} lacks `{k}`")))
     }
 
     fn record(&mut self, rec: Record<'_>) -> Result<(), McapLogError> {
@@ -671,7 +729,10 @@ impl Scan {
                     };
                     let axis_name = s.axis_name.clone();
                     self.ensembles.push(s);
-                    ChannelKind::Ensemble { series: self.ensembles.len() - 1, axis_name }
+                    ChannelKind::Ensemble {
+                        series: self.ensembles.len() - 1,
+                        axis_name,
+                    }
                 } else {
                     ChannelKind::Other
                 };
@@ -692,12 +753,16 @@ impl Scan {
                             .map_err(|e| self.malformed(format!("trace message: {e}")))?;
                         let realization = v.get("realization").and_then(Value::as_u64);
                         let values = v.get("values").and_then(Value::as_array).and_then(|a| {
-                            a.iter().map(|x| jf_from(Some(x))).collect::<Option<Vec<f64>>>()
+                            a.iter()
+                                .map(|x| jf_from(Some(x)))
+                                .collect::<Option<Vec<f64>>>()
                         });
                         match (realization, values) {
-                            (Some(realization), Some(values)) => {
-                                self.traces.push(TraceRecord { point, realization, values })
-                            }
+                            (Some(realization), Some(values)) => self.traces.push(TraceRecord {
+                                point,
+                                realization,
+                                values,
+                            }),
                             _ => return Err(self.malformed("trace message lacks fields")),
                         }
                     }
@@ -742,7 +807,10 @@ fn ends_with_magic(path: &Path) -> io::Result<bool> {
 /// (the largest chunk), without the summary. An unreadable record in a file that ends with the
 /// end magic is corruption, not truncation, and is an error.
 pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
-    let io_err = |source: io::Error| McapLogError::Io { path: path.to_owned(), source };
+    let io_err = |source: io::Error| McapLogError::Io {
+        path: path.to_owned(),
+        source,
+    };
     let file = File::open(path).map_err(io_err)?;
     let len = file.metadata().map_err(io_err)?.len();
     let mut input = BufReader::new(file);
@@ -768,13 +836,15 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
                 let n = input.read(reader.insert(need)).map_err(io_err)?;
                 reader.notify_read(n);
             }
-            Ok(LinearReadEvent::Record { opcode, data }) => match mcap::parse_record(opcode, data) {
-                Ok(rec) => scan.record(rec)?,
-                Err(e) => {
-                    cut_short = Some(e);
-                    break;
+            Ok(LinearReadEvent::Record { opcode, data }) => {
+                match mcap::parse_record(opcode, data) {
+                    Ok(rec) => scan.record(rec)?,
+                    Err(e) => {
+                        cut_short = Some(e);
+                        break;
+                    }
                 }
-            },
+            }
             Err(e) => {
                 cut_short = Some(e);
                 break;
@@ -784,11 +854,16 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
     if let Some(source) = &cut_short {
         // A file cut short does not end with the magic; one that does is damaged inside.
         if ends_with_magic(path).map_err(io_err)? {
-            return Err(McapLogError::Mcap { path: path.to_owned(), source: clone_err(source) });
+            return Err(McapLogError::Mcap {
+                path: path.to_owned(),
+                source: clone_err(source),
+            });
         }
     }
-    let run_fields =
-        scan.metadata.get(RUN_METADATA).ok_or_else(|| McapLogError::NotARun(path.to_owned()))?;
+    let run_fields = scan
+        .metadata
+        .get(RUN_METADATA)
+        .ok_or_else(|| McapLogError::NotARun(path.to_owned()))?;
     let meta = RunMeta::from_fields(run_fields).map_err(|what| scan.malformed(what))?;
     let mut ensembles = scan.ensembles;
     ensembles.sort_by(|a, b| (a.point, &a.observable).cmp(&(b.point, &b.observable)));
@@ -816,7 +891,10 @@ mod tests {
     fn temp_path(tag: &str) -> PathBuf {
         static N: AtomicU32 = AtomicU32::new(0);
         let n = N.fetch_add(1, Ordering::Relaxed);
-        std::env::temp_dir().join(format!("granular-mcaplog-{}-{n}-{tag}.mcap", std::process::id()))
+        std::env::temp_dir().join(format!(
+            "granular-mcaplog-{}-{n}-{tag}.mcap",
+            std::process::id()
+        ))
     }
 
     fn meta() -> RunMeta {
@@ -854,11 +932,11 @@ mod tests {
             5e-324,
             f64::MAX,
             -0.0,
-            123456789.123456789,
+            123_456_789.123_456_79,
             std::f64::consts::PI * 1e-7,
             2.0f64.powi(53) + 2.0,
         ];
-        xs[i % xs.len()] * if i % 2 == 0 { 1.0 } else { -1.0 }
+        xs[i % xs.len()] * if i.is_multiple_of(2) { 1.0 } else { -1.0 }
     }
 
     fn rows(k: usize) -> Vec<EnsembleRow> {
@@ -866,7 +944,11 @@ mod tests {
             .map(|i| EnsembleRow {
                 axis: i as f64 * 0.1,
                 mean: tricky(i),
-                sem: if i == 0 { f64::NAN } else { tricky(i + 3).abs() },
+                sem: if i == 0 {
+                    f64::NAN
+                } else {
+                    tricky(i + 3).abs()
+                },
                 n: 10 + i as u64,
             })
             .collect()
@@ -886,15 +968,18 @@ mod tests {
             let values: Vec<f64> = (0..5).map(|i| tricky(i + r as usize)).collect();
             w.write_trace(1, "p1", r, "t", &axis, &values).unwrap();
         }
-        w.write_trace(0, "p0", 9, "t", &axis, &[f64::INFINITY, 1.0, 2.0, 3.0, 4.0]).unwrap();
+        w.write_trace(0, "p0", 9, "t", &axis, &[f64::INFINITY, 1.0, 2.0, 3.0, 4.0])
+            .unwrap();
         for i in 0..4 {
             w.write_unit(&unit(i), 10 + i).unwrap();
         }
         w.write_ensemble(1, "p1", "density", "t", &rows(7)).unwrap();
         w.write_ensemble(0, "p0", "density", "t", &rows(3)).unwrap();
-        w.write_ensemble(0, "p0", "angle", "theta", &rows(4)).unwrap();
-        let timing: BTreeMap<String, String> =
-            [("wall_s".to_string(), "1.5".to_string())].into_iter().collect();
+        w.write_ensemble(0, "p0", "angle", "theta", &rows(4))
+            .unwrap();
+        let timing: BTreeMap<String, String> = [("wall_s".to_string(), "1.5".to_string())]
+            .into_iter()
+            .collect();
         w.write_metadata("timing", timing.clone()).unwrap();
         assert!(w.write_metadata("run", BTreeMap::new()).is_err());
         w.finish().unwrap();
@@ -903,16 +988,26 @@ mod tests {
         assert!(f.complete);
         assert_eq!(f.meta, m);
         assert_eq!(f.metadata["timing"], timing);
-        assert_eq!(f.metadata["run"]["master_seed"], (u64::MAX - 12345).to_string());
+        assert_eq!(
+            f.metadata["run"]["master_seed"],
+            (u64::MAX - 12345).to_string()
+        );
         assert_eq!(f.units, (0..4).map(unit).collect::<Vec<_>>());
-        let keys: Vec<_> = f.ensembles.iter().map(|s| (s.point, s.observable.as_str())).collect();
+        let keys: Vec<_> = f
+            .ensembles
+            .iter()
+            .map(|s| (s.point, s.observable.as_str()))
+            .collect();
         assert_eq!(keys, [(0, "angle"), (0, "density"), (1, "density")]);
         let s = &f.ensembles[2];
         assert_eq!((s.label.as_str(), s.axis_name.as_str()), ("p1", "t"));
         assert_eq!(f.ensembles[0].axis_name, "theta");
         for (got, want) in s.rows.iter().zip(rows(7)) {
             assert!(same_f64(got.axis, want.axis) && same_f64(got.mean, want.mean));
-            assert!(same_f64(got.sem, want.sem) && got.n == want.n, "{got:?} vs {want:?}");
+            assert!(
+                same_f64(got.sem, want.sem) && got.n == want.n,
+                "{got:?} vs {want:?}"
+            );
         }
         assert_eq!(s.rows.len(), 7);
         assert_eq!(f.traces.len(), 4);
@@ -920,7 +1015,10 @@ mod tests {
         for (i, v) in f.traces[2].values.iter().enumerate() {
             assert!(same_f64(*v, tricky(i + 2)));
         }
-        assert!(f.traces[3].values[0].is_nan(), "non-finite reads back as NaN");
+        assert!(
+            f.traces[3].values[0].is_nan(),
+            "non-finite reads back as NaN"
+        );
         assert_eq!(f.trace_axes.len(), 2);
         assert_eq!(f.trace_axes[0].axis, axis);
         let doc = f.inspect_json();
@@ -940,7 +1038,8 @@ mod tests {
             committed.push(std::fs::metadata(&path).unwrap().len());
         }
         // Some uncommitted trace data, then the end of the run.
-        w.write_trace(0, "p0", 0, "t", &[0.0, 1.0], &[1.0, 2.0]).unwrap();
+        w.write_trace(0, "p0", 0, "t", &[0.0, 1.0], &[1.0, 2.0])
+            .unwrap();
         w.write_ensemble(0, "p0", "density", "t", &rows(3)).unwrap();
         w.finish().unwrap();
         let bytes = std::fs::read(&path).unwrap();
@@ -953,7 +1052,11 @@ mod tests {
                 std::fs::write(&cut, &bytes[..end]).unwrap();
                 let f = read_run(&cut).unwrap();
                 assert!(!f.complete);
-                assert_eq!(f.units, (0..=k as u64).map(unit).collect::<Vec<_>>(), "cut at {end}");
+                assert_eq!(
+                    f.units,
+                    (0..=k as u64).map(unit).collect::<Vec<_>>(),
+                    "cut at {end}"
+                );
                 std::fs::remove_file(&cut).unwrap();
             }
         }
@@ -965,7 +1068,10 @@ mod tests {
             let f = read_run(&cut).unwrap();
             assert!(!f.complete);
             assert!(f.units.len() <= 5);
-            assert_eq!(f.units, (0..f.units.len() as u64).map(unit).collect::<Vec<_>>());
+            assert_eq!(
+                f.units,
+                (0..f.units.len() as u64).map(unit).collect::<Vec<_>>()
+            );
             std::fs::remove_file(&cut).unwrap();
         }
         std::fs::remove_file(&path).unwrap();
@@ -990,7 +1096,10 @@ mod tests {
         let mut w = RunWriter::create(&path, &meta()).unwrap();
         let mut u = unit(0);
         u.digests.pop();
-        assert!(matches!(w.write_unit(&u, 0), Err(McapLogError::InvalidArgument(_))));
+        assert!(matches!(
+            w.write_unit(&u, 0),
+            Err(McapLogError::InvalidArgument(_))
+        ));
         assert!(w.write_trace(0, "p0", 0, "t", &[0.0], &[]).is_err());
         assert!(w.write_ensemble(0, "p0", "x", "mean", &rows(1)).is_err());
         w.finish().unwrap();
