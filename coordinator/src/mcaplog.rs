@@ -1078,6 +1078,24 @@ mod tests {
     }
 
     #[test]
+    fn damage_inside_a_finished_file_is_an_error() {
+        let path = temp_path("damaged");
+        let mut w = RunWriter::create(&path, &meta()).unwrap();
+        for i in 0..3 {
+            w.write_unit(&unit(i), i).unwrap();
+        }
+        w.finish().unwrap();
+        let mut bytes = std::fs::read(&path).unwrap();
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        let c = &summary.chunk_indexes[1];
+        // The last byte of the chunk's compressed records.
+        bytes[(c.chunk_start_offset + c.chunk_length - 1) as usize] ^= 0x55;
+        std::fs::write(&path, &bytes).unwrap();
+        assert!(matches!(read_run(&path), Err(McapLogError::Mcap { .. })));
+        std::fs::remove_file(&path).unwrap();
+    }
+
+    #[test]
     fn refuses_to_overwrite() {
         let path = temp_path("exists");
         std::fs::write(&path, b"precious").unwrap();
