@@ -584,13 +584,17 @@ impl RunWriter {
                 id
             }
         };
+        // Written by hand to keep the axis first (a serde_json map would sort the keys).
+        let axis_key = serde_json::to_string(axis_name)?;
         for r in rows {
-            let mut m = serde_json::Map::new();
-            m.insert(axis_name.to_string(), serde_json::to_value(JF(r.axis))?);
-            m.insert("mean".into(), serde_json::to_value(JF(r.mean))?);
-            m.insert("sem".into(), serde_json::to_value(JF(r.sem))?);
-            m.insert("n".into(), r.n.into());
-            let data = serde_json::to_vec(&m)?;
+            let data = format!(
+                "{{{axis_key}:{},\"mean\":{},\"sem\":{},\"n\":{}}}",
+                serde_json::to_string(&JF(r.axis))?,
+                serde_json::to_string(&JF(r.mean))?,
+                serde_json::to_string(&JF(r.sem))?,
+                r.n
+            );
+            let data = data.into_bytes();
             let bin = u64::from(*self.sequences.get(&id).unwrap_or(&0));
             self.write_json(id, bin, &data)?;
         }
@@ -928,11 +932,11 @@ mod tests {
             5e-324,
             f64::MAX,
             -0.0,
-            123456789.123456789,
+            123_456_789.123_456_79,
             std::f64::consts::PI * 1e-7,
             2.0f64.powi(53) + 2.0,
         ];
-        xs[i % xs.len()] * if i % 2 == 0 { 1.0 } else { -1.0 }
+        xs[i % xs.len()] * if i.is_multiple_of(2) { 1.0 } else { -1.0 }
     }
 
     fn rows(k: usize) -> Vec<EnsembleRow> {
@@ -1070,6 +1074,24 @@ mod tests {
             );
             std::fs::remove_file(&cut).unwrap();
         }
+        std::fs::remove_file(&path).unwrap();
+    }
+
+    #[test]
+    fn damage_inside_a_finished_file_is_an_error() {
+        let path = temp_path("damaged");
+        let mut w = RunWriter::create(&path, &meta()).unwrap();
+        for i in 0..3 {
+            w.write_unit(&unit(i), i).unwrap();
+        }
+        w.finish().unwrap();
+        let mut bytes = std::fs::read(&path).unwrap();
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        let c = &summary.chunk_indexes[1];
+        // The last byte of the chunk's compressed records.
+        bytes[(c.chunk_start_offset + c.chunk_length - 1) as usize] ^= 0x55;
+        std::fs::write(&path, &bytes).unwrap();
+        assert!(matches!(read_run(&path), Err(McapLogError::Mcap { .. })));
         std::fs::remove_file(&path).unwrap();
     }
 
