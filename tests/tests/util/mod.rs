@@ -1,0 +1,134 @@
+//! Helpers for end-to-end tests: locate the real binaries, run them in a per-test directory.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The directory holding the built binaries (the profile directory of this test executable).
+pub fn bin_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    let dir = exe
+        .parent()
+        .and_then(Path::parent)
+        .expect("target/<profile>")
+        .to_path_buf();
+    for b in ["granular", "granular-worker"] {
+        assert!(
+            dir.join(b).exists(),
+            "{} is missing: build the binaries first (`cargo build --release --workspace --bins`)",
+            dir.join(b).display()
+        );
+    }
+    dir
+}
+
+/// The `granular` binary.
+pub fn granular() -> PathBuf {
+    bin_dir().join("granular")
+}
+
+/// A fresh directory for one test.
+pub fn test_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("granular-e2e-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs `granular ARGS` in `dir`.
+pub fn run(dir: &Path, args: &[&str]) -> Output {
+    Command::new(granular())
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("granular runs")
+}
+
+/// Runs and asserts success, returning stdout.
+pub fn ok(dir: &Path, args: &[&str]) -> String {
+    let out = run(dir, args);
+    assert!(
+        out.status.success(),
+        "granular {args:?} failed ({}):\n{}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// `granular inspect FILE --json`, parsed.
+pub fn inspect(dir: &Path, file: &str) -> serde_json::Value {
+    serde_json::from_str(&ok(dir, &["inspect", file, "--json"])).expect("inspect --json is JSON")
+}
+
+/// The ensemble part of `inspect --json` (points), for bit-for-bit comparisons.
+pub fn points(dir: &Path, file: &str) -> serde_json::Value {
+    inspect(dir, file)["points"].clone()
+}
+
+/// Per point index: (axis, mean, sem, n) arrays.
+pub fn curves(v: &serde_json::Value) -> Vec<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<u64>)> {
+    let f = |x: &serde_json::Value| -> Vec<f64> {
+        x.as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap_or(f64::NAN))
+            .collect()
+    };
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            (
+                f(&p["axis"]),
+                f(&p["mean"]),
+                f(&p["sem"]),
+                p["n"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|n| n.as_u64().unwrap())
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
+/// Child processes of `pid` (from /proc).
+pub fn children(pid: u32) -> Vec<u32> {
+    let mut out = Vec::new();
+    if let Ok(rd) = std::fs::read_dir("/proc") {
+        for e in rd.flatten() {
+            let Ok(p) = e.file_name().to_string_lossy().parse::<u32>() else {
+                continue;
+            };
+            if let Some((ppid, _)) = stat(p)
+                && ppid == pid
+            {
+                out.push(p);
+            }
+        }
+    }
+    out
+}
+
+/// (parent pid, state) of a process, None if gone.
+pub fn stat(pid: u32) -> Option<(u32, char)> {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    let rest = &s[s.rfind(')')? + 2..];
+    let mut it = rest.split_whitespace();
+    let state = it.next()?.chars().next()?;
+    let ppid = it.next()?.parse().ok()?;
+    Some((ppid, state))
+}
+
+/// Whether a process is alive (exists and is not a zombie).
+pub fn alive(pid: u32) -> bool {
+    matches!(stat(pid), Some((_, s)) if s != 'Z' && s != 'X')
+}
+
+/// Sends SIGKILL.
+pub fn kill9(pid: u32) {
+    let _ = Command::new("kill").arg("-9").arg(pid.to_string()).status();
+}
