@@ -12,8 +12,21 @@ fn python_reader_agrees_with_inspect_bit_for_bit() {
     ok(
         &dir,
         &[
-            "run", "fractional", "--gamma", "3/7,3/2", "--realizations", "300", "--bins", "40",
-            "--estimator", "thesis", "--t-max", "1e5", "--out", "py.mcap", "--quiet",
+            "run",
+            "fractional",
+            "--gamma",
+            "3/7,3/2",
+            "--realizations",
+            "300",
+            "--bins",
+            "40",
+            "--estimator",
+            "thesis",
+            "--t-max",
+            "1e5",
+            "--out",
+            "py.mcap",
+            "--quiet",
         ],
     );
     let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/read_run.py");
@@ -28,11 +41,18 @@ fn python_reader_agrees_with_inspect_bit_for_bit() {
         "read_run.py failed (is the `mcap` package installed? pip install mcap):\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let py: serde_json::Value = serde_json::from_slice(&out.stdout).expect("read_run.py --json is JSON");
+    let py: serde_json::Value =
+        serde_json::from_slice(&out.stdout).expect("read_run.py --json is JSON");
     let rust = inspect(&dir, "py.mcap");
-    assert_eq!(py["points"], rust["points"], "the Python reader and inspect disagree");
+    assert_eq!(
+        py["points"], rust["points"],
+        "the Python reader and inspect disagree"
+    );
     assert_eq!(py["config"], rust["config"]);
     let c = curves(&py["points"]);
     assert_eq!(c.len(), 2);
-    assert!(c.iter().all(|(t, m, _, n)| t.len() == 40 && m.iter().all(|x| x.is_finite()) && n[0] == 300));
+    assert!(
+        c.iter()
+            .all(|(t, m, _, n)| t.len() == 40 && m.iter().all(|x| x.is_finite()) && n[0] == 300)
+    );
 }

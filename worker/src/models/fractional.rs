@@ -7,13 +7,22 @@
 //! probability p_du (if it was up). With the step at the epoch, the number of steps by time t is
 //! the fractional Poisson count n(t), and E[ρ(t)] = ρ_∞ − (ρ_∞ − ρ_0)·E_α(−(t/τ_r)^α) exactly.
 //!
+//! Rejection-free steps (point estimator): a step flips nothing with probability 1 − q(N_d),
+//! where q = p_ud·N_d/N + p_du·(N − N_d)/N. The steps up to and including the next flip are a
+//! Geometric(q) number of ML(α, ν) waits, whose sum is exactly ML(α, ν·q^(−1/α)) (geometric
+//! stability of the Mittag-Leffler law). So the state path N_d(t), the only thing the point
+//! estimator reads, is drawn flip by flip with one waiting time each, exact in distribution and
+//! about 1/q ≈ 2 times faster. The thesis estimator averages over every step, null ones
+//! included, and so draws every step. So does a switch point before t_w, where a wait that
+//! straddles t_w must keep γ_1's parameters.
+//!
 //! Intensity switch (thesis §8.3): the parameters of a waiting time are those of the clock at
 //! its start (the wait that straddles t_w is drawn with γ_1's α and ν); the flip at an epoch
 //! uses the γ of the epoch's time (γ_2 once the epoch is past t_w).
 
 use super::{ModelError, Observable, SampleSink};
 use crate::numerics::waiting_time::MittagLefflerWaitingTime;
-use crate::uniform::{below, half_open01};
+use crate::uniform::{half_open01, open01};
 use proto::{Estimator, FractionalParams, LogBins};
 use rand_chacha::ChaCha20Rng;
 
@@ -79,6 +88,14 @@ struct Regime {
     p_up: f64,
 }
 
+/// What a step did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Flip {
+    None,
+    DownToUp,
+    UpToDown,
+}
+
 impl Regime {
     fn new(p: &FractionalParams, gamma: f64) -> Self {
         let alpha = alpha_of_gamma(gamma);
@@ -106,22 +123,88 @@ impl Chain<'_> {
         }
     }
 
-    /// Advances to the next epoch and performs its step.
+    /// Probabilities of a down → up and of an up → down flip in one step at regime `r`.
     #[inline]
-    fn step(&mut self, rng: &mut ChaCha20Rng) {
-        let tau = self.regime_at(self.t).waiting.sample(rng);
-        self.t += tau;
-        let p_up = self.regime_at(self.t).p_up;
-        let objects = self.p.objects;
-        let picked_down = below(rng, u64::from(objects)) < u64::from(self.down);
-        if half_open01(rng) < p_up {
-            if picked_down {
-                self.down -= 1;
-            }
-        } else if !picked_down {
-            self.down += 1;
-        }
+    fn flip_probabilities(&self, r: &Regime) -> (f64, f64) {
+        let frac_down = f64::from(self.down) / f64::from(self.p.objects);
+        (r.p_up * frac_down, (1.0 - r.p_up) * (1.0 - frac_down))
     }
+
+    #[inline]
+    fn apply(&mut self, flip: Flip) -> Flip {
+        match flip {
+            Flip::DownToUp => self.down -= 1,
+            Flip::UpToDown => self.down += 1,
+            Flip::None => {}
+        }
+        flip
+    }
+
+    /// Advances to the next epoch and performs its step (one Monte-Carlo step: the picked
+    /// object is down with probability N_d/N; a down → up attempt has probability p_ud).
+    #[inline]
+    fn step(&mut self, rng: &mut ChaCha20Rng) -> Flip {
+        let (u, v) = (open01(rng), open01(rng));
+        self.t += self.regime_at(self.t).waiting.from_uniforms(u, v);
+        let (p_du_flip, p_ud_flip) = self.flip_probabilities(self.regime_at(self.t));
+        let x = half_open01(rng);
+        self.apply(if x < p_du_flip {
+            Flip::DownToUp
+        } else if x < p_du_flip + p_ud_flip {
+            Flip::UpToDown
+        } else {
+            Flip::None
+        })
+    }
+
+    /// Advances to the next epoch at which the state changes and performs that flip; exact in
+    /// distribution for the path N_d(t) (see the module docs). Falls back to [`Chain::step`]
+    /// before a switch.
+    #[inline]
+    fn flip(&mut self, rng: &mut ChaCha20Rng) -> Flip {
+        if matches!(self.after, Some((_, t_w)) if self.t <= t_w) {
+            return self.step(rng);
+        }
+        let r = *self.regime_at(self.t);
+        let (p_du_flip, p_ud_flip) = self.flip_probabilities(&r);
+        let q = p_du_flip + p_ud_flip;
+        let (u, v) = (open01(rng), open01(rng));
+        self.t += r.waiting.from_uniforms_geometric(u, v, 1.0 / q);
+        let x = half_open01(rng) * q;
+        self.apply(if x < p_du_flip {
+            Flip::DownToUp
+        } else {
+            Flip::UpToDown
+        })
+    }
+}
+
+/// Runs the chain alone (no binning) until the clock passes `t_end`; returns the number of
+/// waiting times drawn (flips when `rejection_free`, Monte-Carlo steps otherwise). For kernel
+/// benchmarks: the same kernel as [`run`].
+pub fn steps_until(
+    p: &FractionalParams,
+    t_end: f64,
+    rejection_free: bool,
+    rng: &mut ChaCha20Rng,
+) -> u64 {
+    let mut chain = Chain {
+        p,
+        before: Regime::new(p, p.gamma),
+        after: p.switch.map(|s| (Regime::new(p, s.gamma_to), s.t_w)),
+        down: 0,
+        t: 0.0,
+    };
+    let mut steps = 0;
+    while chain.t < t_end {
+        if rejection_free {
+            chain.flip(rng);
+        } else {
+            chain.step(rng);
+        }
+        steps += 1;
+    }
+    steps
 }
 
 /// Runs one realization over `bins`, writing the `density` series (quanta of N_d for `point`,
@@ -151,7 +234,7 @@ pub fn run(
             while next < m {
                 // The state just before the step about to happen holds on [t, t + τ).
                 let state = chain.down;
-                chain.step(rng);
+                chain.flip(rng);
                 while next < m && centres[next] < chain.t {
                     values.push(i64::from(state));
                     next += 1;

@@ -48,13 +48,21 @@ impl MittagLefflerWaitingTime {
     /// τ from two uniforms in (0, 1).
     #[inline]
     pub fn from_uniforms(&self, u: f64, v: f64) -> f64 {
+        self.from_uniforms_geometric(u, v, 1.0)
+    }
+
+    /// The sum of a Geometric(q) number (≥ 1) of independent ML(α, ν) waiting times, from two
+    /// uniforms: by the geometric stability of the Mittag-Leffler law it is ML(α, ν·q^(−1/α)),
+    /// drawn here as τ = ν·E·(W/q)^(1/α). `inv_q` = 1/q ≥ 1; `inv_q` = 1 is one waiting time.
+    #[inline]
+    pub fn from_uniforms_geometric(&self, u: f64, v: f64, inv_q: f64) -> f64 {
         let e = -u.ln();
         if self.alpha == 1.0 {
-            return self.nu * e;
+            return self.nu * e * inv_q;
         }
         let ap = self.alpha * PI;
         let w = (ap * (1.0 - v)).sin() / (ap * v).sin();
-        self.nu * e * w.powf(self.inv_alpha)
+        self.nu * e * (w * inv_q).powf(self.inv_alpha)
     }
 
     /// Draws one waiting time.
