@@ -1,0 +1,260 @@
+//! Accuracy and shape of `ml_neg` = E_α(−x) against 45-digit mpmath reference values
+//! (`tests/data/ml_reference.csv`, written by `scripts/ml_reference.py`), the exact cases
+//! α = 1 and α = 1/2, and the waiting-time functions built on it.
+
+use worker::numerics::mittag_leffler::{
+    gamma, ml_cdf, ml_density, ml_neg, ml_neg_aa, ml_neg_complement, ml_survival,
+};
+
+const REFERENCE: &str = include_str!("data/ml_reference.csv");
+
+fn reference() -> Vec<(f64, f64, f64)> {
+    REFERENCE
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let mut it = l.split(',').map(|s| s.parse::<f64>().expect("number"));
+            (it.next().unwrap(), it.next().unwrap(), it.next().unwrap())
+        })
+        .collect()
+}
+
+fn rel(v: f64, r: f64) -> f64 {
+    ((v - r) / r).abs()
+}
+
+#[test]
+fn ml_neg_matches_reference_to_1e14() {
+    let refs = reference();
+    assert!(refs.len() > 2000, "reference has {} rows", refs.len());
+    let mut worst = (0.0f64, 0.0, 0.0, 0.0, 0.0);
+    let mut checked = 0;
+    for &(a, x, r) in &refs {
+        if !r.is_normal() || !(0.05..=1.0).contains(&a) || !(1e-8..=1e12).contains(&x) {
+            continue;
+        }
+        checked += 1;
+        let v = ml_neg(a, x);
+        let e = rel(v, r);
+        if !(e <= worst.0) {
+            worst = (e, a, x, v, r);
+        }
+    }
+    assert!(checked > 2000);
+    let (e, a, x, v, r) = worst;
+    println!("worst relative error {e:.3e} at alpha = {a}, x = {x:e} (got {v:e}, want {r:e})");
+    assert!(e <= 1e-14, "worst relative error {e:.3e} at alpha = {a}, x = {x:e}: got {v:e}, want {r:e}");
+}
+
+/// The crate `mittagleffler` (Garrappa's algorithm, ≈ 2–6e-15) as a second, independent
+/// reference at random α between the reference grid's α values.
+#[test]
+fn ml_neg_agrees_with_mittagleffler_crate_at_random_alpha() {
+    use mittagleffler::MittagLeffler;
+    let mut rng = proto::seed::realization_rng(11, 12, 13);
+    let mut worst = (0.0f64, 0.0, 0.0);
+    for _ in 0..3000 {
+        let a = 0.05 + 0.95 * worker::uniform::open01(&mut rng);
+        let x = 10f64.powf(-8.0 + 20.0 * worker::uniform::open01(&mut rng));
+        let Some(c) = (-x).mittag_leffler(a, 1.0) else { continue };
+        let c = c.re;
+        if !c.is_normal() {
+            continue;
+        }
+        let e = rel(ml_neg(a, x), c);
+        if !(e <= worst.0) {
+            worst = (e, a, x);
+        }
+    }
+    println!("worst relative difference to the crate {:.3e} at alpha = {}, x = {:e}", worst.0, worst.1, worst.2);
+    assert!(worst.0 < 3e-14, "worst relative difference to the crate {:.3e} at alpha = {}, x = {:e}", worst.0, worst.1, worst.2);
+}
+
+#[test]
+fn ml_neg_is_monotone_and_within_unit_interval() {
+    for i in 0..=40 {
+        let a = 0.05 + 0.95 * i as f64 / 40.0;
+        let mut prev = 1.0f64;
+        let mut prev_x = 0.0;
+        // x log-spaced over [1e-10, 1e14], 200 per decade
+        for j in 0..=4800 {
+            let x = 10f64.powf(-10.0 + j as f64 / 200.0);
+            let v = ml_neg(a, x);
+            assert!((0.0..=1.0).contains(&v), "alpha = {a}, x = {x:e}: {v}");
+            assert!(v <= prev, "not monotone at alpha = {a}: E({prev_x:e}) = {prev:e} < E({x:e}) = {v:e}");
+            prev = v;
+            prev_x = x;
+        }
+    }
+}
+
+#[test]
+fn ml_neg_end_points() {
+    for a in [0.05, 0.1, 0.3, 0.5, 0.77, 0.9, 0.999, 1.0 - 1e-12, 1.0] {
+        assert_eq!(ml_neg(a, 0.0), 1.0, "alpha = {a}");
+        let v = ml_neg(a, 1e300);
+        assert!(v.is_finite() && v >= 0.0, "alpha = {a}: E(-1e300) = {v}");
+        let v = ml_neg(a, f64::MAX);
+        assert!(v.is_finite() && v >= 0.0, "alpha = {a}: E(-MAX) = {v}");
+        let v = ml_neg(a, 1e-300);
+        assert!(v <= 1.0 && v > 0.999_999, "alpha = {a}: E(-1e-300) = {v}");
+    }
+}
+
+#[test]
+fn ml_neg_alpha_one_is_exponential() {
+    for j in 0..=2000 {
+        let x = 10f64.powf(-8.0 + j as f64 / 200.0);
+        let want = (-x).exp();
+        let v = ml_neg(1.0, x);
+        if want.is_normal() {
+            assert!(rel(v, want) <= 1e-15, "x = {x:e}: {v:e} vs {want:e}");
+        } else {
+            assert!(v <= f64::MIN_POSITIVE);
+        }
+    }
+}
+
+/// exp(x²) erfc(x) for x ≥ 0: Taylor series of erf for x < 1/2, Lentz's continued fraction
+/// erfc(x) = exp(−x²)/√π · 1/(x + (1/2)/(x + 1/(x + (3/2)/(x + …)))) otherwise (converges for
+/// every x > 0; slowly near 1/2, which costs only time here).
+fn erfcx(x: f64) -> f64 {
+    if x < 0.5 {
+        // erf(x) = 2/√π Σ (−1)^n x^(2n+1)/(n!(2n+1))
+        let mut term = x;
+        let mut sum = x;
+        let x2 = x * x;
+        let mut n = 0.0;
+        loop {
+            n += 1.0;
+            term *= -x2 / n;
+            let t = term / (2.0 * n + 1.0);
+            sum += t;
+            if t.abs() < 1e-18 * sum.abs() {
+                break;
+            }
+        }
+        let erf = 2.0 / std::f64::consts::PI.sqrt() * sum;
+        (x2).exp() * (1.0 - erf)
+    } else {
+        // modified Lentz for K = x + a1/(x + a2/(x + …)), a_n = n/2
+        let tiny = 1e-300;
+        let mut f = x;
+        let mut c = x;
+        let mut d = 0.0;
+        for n in 1..200_000 {
+            let an = n as f64 / 2.0;
+            d = x + an * d;
+            if d.abs() < tiny {
+                d = tiny;
+            }
+            c = x + an / c;
+            if c.abs() < tiny {
+                c = tiny;
+            }
+            d = 1.0 / d;
+            let delta = c * d;
+            f *= delta;
+            if (delta - 1.0).abs() < 1e-17 {
+                break;
+            }
+        }
+        1.0 / (std::f64::consts::PI.sqrt() * f)
+    }
+}
+
+#[test]
+fn erfcx_known_values() {
+    // erfcx(1) = e·erfc(1), erfcx(0.25), erfcx(10) from mpmath
+    assert!(rel(erfcx(1.0), 0.427_583_576_155_807_004_410_750_344_49) < 1e-15);
+    assert!(rel(erfcx(0.25), 0.770_346_547_730_996_743_916_739_172_3) < 1e-15);
+    assert!(rel(erfcx(10.0), 0.056_140_992_743_822_585_857_517_387_22) < 1e-15);
+    assert_eq!(erfcx(0.0), 1.0);
+}
+
+#[test]
+fn ml_neg_alpha_half_is_erfcx() {
+    let mut worst = (0.0f64, 0.0);
+    for j in 0..=4000 {
+        let x = 10f64.powf(-8.0 + j as f64 / 200.0);
+        let e = rel(ml_neg(0.5, x), erfcx(x));
+        if e > worst.0 {
+            worst = (e, x);
+        }
+    }
+    println!("alpha = 1/2: worst relative error {:.3e} at x = {:e}", worst.0, worst.1);
+    assert!(worst.0 <= 1e-14, "alpha = 1/2: worst relative error {:.3e} at x = {:e}", worst.0, worst.1);
+}
+
+#[test]
+fn gamma_against_factorials_and_half_integers() {
+    let mut f = 1.0f64;
+    for n in 1..=25 {
+        // Γ(n) = (n−1)!
+        let g = gamma(n as f64);
+        assert!(rel(g, f) < 1e-15, "Gamma({n}) = {g:e} vs {f:e}");
+        f *= n as f64;
+    }
+    // Γ(n + 1/2) = (2n)! √π / (4^n n!)
+    let mut h = std::f64::consts::PI.sqrt();
+    for n in 0..25 {
+        let g = gamma(n as f64 + 0.5);
+        assert!(rel(g, h) < 2e-15, "Gamma({n}.5) = {g:e} vs {h:e}");
+        h *= n as f64 + 0.5;
+    }
+}
+
+#[test]
+fn survival_cdf_density_are_consistent() {
+    for a in [0.1, 0.3, 0.5, 0.6, 0.9, 0.99, 1.0] {
+        let nu = 2.5;
+        for j in 0..=120 {
+            let t = 10f64.powf(-6.0 + j as f64 / 10.0);
+            let s = ml_survival(a, nu, t);
+            let c = ml_cdf(a, nu, t);
+            assert!((s + c - 1.0).abs() < 1e-15, "alpha = {a}, t = {t:e}");
+            // density against a central difference of the survival function in ln t
+            let h = 1e-4;
+            let (t1, t2) = (t * (-h as f64).exp(), t * (h as f64).exp());
+            let d_num = (ml_cdf(a, nu, t2) - ml_cdf(a, nu, t1)) / (t2 - t1);
+            let d = ml_density(a, nu, t);
+            let scale = d.abs().max(1e-300);
+            if ml_survival(a, nu, t2) > 1e-200 && c > 1e-6 {
+                assert!((d - d_num).abs() <= 1e-6 * scale, "alpha = {a}, t = {t:e}: density {d:e} vs {d_num:e}");
+            }
+        }
+    }
+}
+
+#[test]
+fn density_special_cases() {
+    // α = 1/2: E_{1/2,1/2}(−x) = 1/√π − x·erfcx(x)
+    for j in 0..=300 {
+        let x = 10f64.powf(-6.0 + j as f64 / 30.0);
+        let want = 1.0 / std::f64::consts::PI.sqrt() - x * erfcx(x);
+        let got = ml_neg_aa(0.5, x);
+        // the closed form itself cancels for large x; compare where it does not
+        if x < 5.0 {
+            assert!(rel(got, want) < 1e-12, "x = {x:e}: {got:e} vs {want:e}");
+        }
+    }
+    // density integrates to the CDF: ∫_0^T f = F(T) (α = 0.6, ν = 1), trapezoid in ln t
+    let (a, nu) = (0.6, 1.0);
+    let n = 20_000;
+    let (l0, l1) = (-20.0f64, 3.0f64);
+    let mut s = 0.0;
+    for i in 0..=n {
+        let l = l0 + (l1 - l0) * i as f64 / n as f64;
+        let t = l.exp();
+        let w = if i == 0 || i == n { 0.5 } else { 1.0 };
+        s += w * ml_density(a, nu, t) * t;
+    }
+    s *= (l1 - l0) / n as f64;
+    s += ml_cdf(a, nu, l0.exp());
+    let want = ml_cdf(a, nu, l1.exp());
+    assert!((s - want).abs() < 1e-8, "{s} vs {want}");
+    // complement accurate for small x
+    let x = 1e-12;
+    let c = ml_neg_complement(0.3, x);
+    assert!(rel(c, x / gamma(1.3)) < 1e-10, "{c:e}");
+}
