@@ -1,12 +1,14 @@
 //! Benchmark of the two RSA algorithms (run through `scripts/bench_rsa.sh`).
 //!
-//! `bench_rsa ratio P L T0 N_LITERAL N_FAST`: brings a lattice of L sites to time T0 under
-//! `const:P` with the fast algorithm, then from that same state times N_LITERAL attempts of
-//! `literal` and N_FAST attempts of `fast`, and prints attempts per second of both and their
-//! ratio.
+//! `bench_rsa ratio P L T0 N REPS`: brings a lattice of L sites to time T0 under `const:P`
+//! with the fast algorithm, then from that same state times N attempts of `literal` once and
+//! of `fast` REPS times, and prints attempts per second (on-CPU time of the thread, and wall)
+//! of both and their ratio.
 //!
-//! `bench_rsa ensemble PROTOCOL L T_MAX LATTICES THREADS`: runs LATTICES lattices with `fast`
-//! on THREADS threads and prints the wall time and the mean final coverage.
+//! `bench_rsa ensemble PROTOCOL L T_MAX LATTICES THREADS [THETA_START [ALGORITHM]]`: runs
+//! LATTICES lattices (default `fast`, θ_start 0.87) on THREADS threads and prints the wall
+//! time, the on-CPU time per lattice, the 100-lattice estimate on 2 cores, and the mean final
+//! coverage.
 //!
 //! `bench_rsa curve PROTOCOL ALGORITHM L T_MAX LATTICES`: mean coverage at 12 log-spaced times
 //! (exploration).
@@ -21,48 +23,76 @@ fn arg<T: std::str::FromStr>(args: &[String], i: usize, what: &str) -> T {
         .unwrap_or_else(|| panic!("argument {i} ({what}) missing or malformed"))
 }
 
+/// On-CPU time of the calling thread (Linux `/proc/thread-self/schedstat`), so that the rates
+/// do not depend on how many other processes share the cores; `None` elsewhere.
+fn thread_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
+/// Wall and on-CPU seconds of `f`.
+fn timed(f: impl FnOnce()) -> (f64, f64) {
+    let cpu0 = thread_cpu_seconds();
+    let clock = Instant::now();
+    f();
+    let wall = clock.elapsed().as_secs_f64();
+    let cpu = match (cpu0, thread_cpu_seconds()) {
+        (Some(a), Some(b)) => b - a,
+        _ => wall,
+    };
+    (wall, cpu)
+}
+
 fn ratio(args: &[String]) {
     let p: f64 = arg(args, 2, "P");
     let l: u64 = arg(args, 3, "L");
     let t0: f64 = arg(args, 4, "T0");
-    let n_literal: u64 = arg(args, 5, "N_LITERAL");
-    let n_fast: u64 = arg(args, 6, "N_FAST");
+    let span: u64 = arg(args, 5, "N");
+    let reps: u64 = arg(args, 6, "REPS");
     let schedule = Schedule::new(Protocol::Constant { p }, l, 0.0);
     let mut rng = proto::seed::realization_rng(2026, 1, 0);
     let mut prep = Fast::new(l as usize, schedule.clone());
     let start = (t0 * l as f64) as u64;
-    let clock = Instant::now();
-    prep.advance(&mut rng, start, &mut Recorder::none());
+    let (wall, _) = timed(|| prep.advance(&mut rng, start, &mut Recorder::none()));
     let theta = 2.0 * prep.dimer_count() as f64 / l as f64;
-    println!(
-        "prepared L = {l}, P_des = {p}, t = {t0}: θ = {theta:.5} ({:.1} s)",
-        clock.elapsed().as_secs_f64()
-    );
+    println!("prepared L = {l}, P_des = {p}, t = {t0}: θ = {theta:.5} (fast, {wall:.1} s)");
     let sites = prep.lattice().sites().to_vec();
 
     let mut lit = Literal::from_sites(sites.clone(), start, schedule.clone());
-    let clock = Instant::now();
-    lit.advance(&mut rng, start + n_literal, &mut Recorder::none());
-    let s_lit = clock.elapsed().as_secs_f64();
+    let (w_lit, c_lit) = timed(|| lit.advance(&mut rng, start + span, &mut Recorder::none()));
     let theta_lit = 2.0 * lit.dimer_count() as f64 / l as f64;
 
-    let mut fast = Fast::from_sites(&sites, start, schedule);
-    let clock = Instant::now();
-    fast.advance(&mut rng, start + n_fast, &mut Recorder::none());
-    let s_fast = clock.elapsed().as_secs_f64();
-    let theta_fast = 2.0 * fast.dimer_count() as f64 / l as f64;
-
-    let r_lit = n_literal as f64 / s_lit;
-    let r_fast = n_fast as f64 / s_fast;
+    let mut events = 0;
+    let mut theta_fast = 0.0;
+    let (w_fast, c_fast) = timed(|| {
+        for _ in 0..reps {
+            let mut fast = Fast::from_sites(&sites, start, schedule.clone());
+            fast.advance(&mut rng, start + span, &mut Recorder::none());
+            events += fast.events();
+            theta_fast += 2.0 * fast.dimer_count() as f64 / l as f64 / reps as f64;
+        }
+    });
+    let n_fast = (span * reps) as f64;
+    let span_t = span as f64 / l as f64;
     println!(
-        "literal: {n_literal:e} attempts in {s_lit:.2} s = {r_lit:.3e} attempts/s (θ end {theta_lit:.5})"
+        "span: {span:e} attempts (t = {t0} .. {}) from the same state",
+        t0 + span_t
     );
     println!(
-        "fast:    {n_fast:e} attempts in {s_fast:.2} s = {r_fast:.3e} attempts/s (θ end {theta_fast:.5}, {} events, {:.0} attempts/event)",
-        fast.events(),
-        n_fast as f64 / fast.events().max(1) as f64
+        "literal: 1 × span, {w_lit:.2} s wall, {c_lit:.2} s CPU: {:.3e} attempts/CPU-s (θ end {theta_lit:.5})",
+        span as f64 / c_lit
     );
-    println!("ratio fast/literal = {:.1}", r_fast / r_lit);
+    println!(
+        "fast:    {reps} × span, {w_fast:.2} s wall, {c_fast:.2} s CPU: {:.3e} attempts/CPU-s (mean θ end {theta_fast:.5}, {:.0} attempts per event)",
+        n_fast / c_fast,
+        n_fast / events.max(1) as f64
+    );
+    println!(
+        "ratio fast/literal: {:.1} (CPU time), {:.1} (wall time)",
+        (n_fast / c_fast) / (span as f64 / c_lit),
+        (n_fast / w_fast) / (span as f64 / w_lit)
+    );
 }
 
 fn params(protocol: &str, algorithm: &str, l: u64) -> RsaParams {
@@ -80,11 +110,14 @@ fn ensemble(args: &[String]) {
     let t_max: f64 = arg(args, 4, "T_MAX");
     let lattices: u64 = arg(args, 5, "LATTICES");
     let threads: u64 = arg(args, 6, "THREADS");
-    let p = params(&protocol, "fast", l);
+    let theta_start: f64 = args.get(7).and_then(|s| s.parse().ok()).unwrap_or(0.87);
+    let algorithm: String = args.get(8).cloned().unwrap_or_else(|| "fast".into());
+    let mut p = params(&protocol, &algorithm, l);
+    p.theta_start = theta_start;
     rsa::validate(&p).expect("valid parameters");
     let bins = LogBins { t_min: 1e-2, t_max, count: 70 };
     let clock = Instant::now();
-    let finals: Vec<f64> = std::thread::scope(|s| {
+    let results: Vec<(f64, f64)> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..threads)
             .map(|w| {
                 let p = &p;
@@ -92,15 +125,16 @@ fn ensemble(args: &[String]) {
                     let mut out = Vec::new();
                     for r in (w..lattices).step_by(threads as usize) {
                         let mut rng = proto::seed::realization_rng(2026, 7, r);
-                        let one = Instant::now();
-                        let series = rsa::simulate(p, &bins, &mut rng).expect("runs");
+                        let mut series = None;
+                        let (wall, cpu) =
+                            timed(|| series = Some(rsa::simulate(p, &bins, &mut rng).expect("runs")));
+                        let series = series.unwrap();
                         let theta = 2.0 * *series.coverage.last().unwrap() as f64 / l as f64;
                         eprintln!(
-                            "  lattice {r}: θ({:.3e}) = {theta:.5} in {:.1} s",
-                            bins.centre(bins.count - 1),
-                            one.elapsed().as_secs_f64()
+                            "  lattice {r}: θ(t = {:.3e}) = {theta:.5}, {wall:.1} s wall, {cpu:.1} s CPU",
+                            bins.centre(bins.count - 1)
                         );
-                        out.push(theta);
+                        out.push((theta, cpu));
                     }
                     out
                 })
@@ -109,9 +143,18 @@ fn ensemble(args: &[String]) {
         handles.into_iter().flat_map(|h| h.join().unwrap()).collect()
     });
     let wall = clock.elapsed().as_secs_f64();
-    let mean = finals.iter().sum::<f64>() / finals.len() as f64;
+    let n = results.len() as f64;
+    let mean = results.iter().map(|r| r.0).sum::<f64>() / n;
+    let cpu = results.iter().map(|r| r.1).sum::<f64>();
     println!(
-        "ensemble {protocol}: {lattices} lattices, L = {l}, t_max = {t_max:e}, {threads} threads: wall {wall:.1} s; mean θ(last centre) = {mean:.5}"
+        "ensemble {protocol} (theta_start {theta_start}, {algorithm}): {lattices} lattices, L = {l}, t_max = {t_max:e}, {threads} threads: \
+         wall {wall:.1} s, CPU {cpu:.1} s ({:.1} s per lattice); mean θ(last centre) = {mean:.5}",
+        cpu / n
+    );
+    println!(
+        "  → 100 lattices on 2 dedicated cores: ≈ {:.0} s = {:.2} h",
+        cpu / n * 100.0 / 2.0,
+        cpu / n * 100.0 / 2.0 / 3600.0
     );
 }
 

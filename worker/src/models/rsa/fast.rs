@@ -95,8 +95,10 @@ impl Fast {
             let p_bar = self.schedule.p_des_bound(self.attempts, window_end - 1, d);
             let a = e as f64 / lf;
             let b = (2 * d) as f64 * p_bar / lf;
-            // ln q̄, accurate when q̄ is close to 1
-            let ln_q = (-a).ln_1p() + (-b).ln_1p();
+            // candidate probability r = 1 − q̄ = a + (1 − a)·b̄, and ln q̄ = ln(1 − r), accurate
+            // when q̄ is close to 1
+            let r = a + (1.0 - a) * b;
+            let ln_q = (-r).ln_1p();
             if ln_q == 0.0 {
                 // no step of the window can change the state
                 self.attempts = window_end;
@@ -116,7 +118,6 @@ impl Fast {
             let n = self.attempts + k; // the candidate step
             self.events += 1;
             let p_n = self.schedule.p_des(n - 1, d);
-            let r = a + (1.0 - a) * b;
             if half_open01(rng) * r < a {
                 rec.before_step(n, d);
                 self.lattice.adsorb_random(rng);
