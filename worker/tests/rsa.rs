@@ -274,3 +274,130 @@ fn validation_explains_bad_points() {
         assert!(e.contains(needle), "{p:?}: message `{e}` lacks `{needle}`");
     }
 }
+
+/// Exact distribution of the dimer count after each of `checkpoints` attempts on a ring of
+/// `l` sites, by evolving the probability of every (dimer set, started) state through the
+/// literal step: 2L equally likely (site, direction) choices, then L equally likely sites.
+fn exact_dimer_distribution(l: usize, protocol: Protocol, theta_start: f64, checkpoints: &[u64]) -> Vec<Vec<f64>> {
+    use std::collections::HashMap;
+    let mut waiting = rsa::Schedule::new(protocol, l as u64, theta_start);
+    waiting.observe(0, 0);
+    let start_dimers = (0..=l as u64).find(|&d| {
+        let mut s = rsa::Schedule::new(protocol, l as u64, theta_start);
+        s.observe(0, d);
+        s.started_at().is_some()
+    });
+    let mut started = rsa::Schedule::new(protocol, l as u64, theta_start);
+    started.observe(0, l as u64); // latched at attempt 0 (only the flag matters here)
+    let count = |set: u32| set.count_ones() as u64;
+    let covered = |set: u32, site: usize| -> Option<usize> {
+        // the pair (dimer) covering `site`, if any
+        let left = (site + l - 1) % l;
+        if set & (1 << site) != 0 {
+            Some(site)
+        } else if set & (1 << left) != 0 {
+            Some(left)
+        } else {
+            None
+        }
+    };
+    let latch = |flag: bool, set: u32| flag || start_dimers.is_some_and(|d| count(set) >= d);
+    let mut dist: HashMap<(u32, bool), f64> = HashMap::new();
+    dist.insert((0, latch(false, 0)), 1.0);
+    let mut out = Vec::new();
+    let last = *checkpoints.last().unwrap();
+    for m in 0..last {
+        let mut next: HashMap<(u32, bool), f64> = HashMap::new();
+        for (&(set, flag), &prob) in &dist {
+            let schedule = if flag { &started } else { &waiting };
+            let p = schedule.p_des(m, count(set));
+            for choice in 0..2 * l {
+                let i = choice / 2;
+                let pair = if choice % 2 == 0 { i } else { (i + l - 1) % l };
+                let (a, b) = (pair, (pair + 1) % l);
+                let free = covered(set, a).is_none() && covered(set, b).is_none();
+                let after_ads = if free { set | (1 << pair) } else { set };
+                for j in 0..l {
+                    let w = prob / (2 * l * l) as f64;
+                    match covered(after_ads, j) {
+                        Some(d) => {
+                            let gone = after_ads & !(1 << d);
+                            *next.entry((gone, latch(flag, gone))).or_default() += w * p;
+                            *next.entry((after_ads, latch(flag, after_ads))).or_default() += w * (1.0 - p);
+                        }
+                        None => *next.entry((after_ads, latch(flag, after_ads))).or_default() += w,
+                    }
+                }
+            }
+        }
+        dist = next;
+        if checkpoints.contains(&(m + 1)) {
+            let mut by_count = vec![0.0; l / 2 + 1];
+            for (&(set, _), &prob) in &dist {
+                by_count[count(set) as usize] += prob;
+            }
+            out.push(by_count);
+        }
+    }
+    out
+}
+
+#[test]
+fn both_algorithms_follow_the_exact_chain_on_a_tiny_ring() {
+    // A 5-site ring with large, time- and state-dependent P_des, so that adsorb-then-desorb
+    // steps, thinning and the θ_start latch all matter; the dimer count (0, 1 or 2) is the whole
+    // state up to rotation. χ² with 2 degrees of freedom, critical 13.8 at α = 0.001.
+    let l = 5;
+    let checkpoints = [1u64, 2, 4, 8, 16, 40];
+    let runs = 20_000u64;
+    let cases = [
+        ("const:0.7", 0.0),
+        ("linear:0.9..0.05@0.5+4", 0.0),
+        ("density:0.05,0.9,1.5,0.6", 0.7),
+    ];
+    for (key, (protocol_s, theta_start)) in cases.into_iter().enumerate() {
+        let protocol = parse_protocol(protocol_s).unwrap();
+        let exact = exact_dimer_distribution(l, protocol, theta_start, &checkpoints);
+        for alg in ["literal", "fast"] {
+            let mut counts = vec![vec![0u64; l / 2 + 1]; checkpoints.len()];
+            for r in 0..runs {
+                let mut rng = proto::seed::realization_rng(SEED, 1000 + key as u64, r);
+                let schedule = rsa::Schedule::new(protocol, l as u64, theta_start);
+                let mut rec = rsa::Recorder::none();
+                let mut lit = rsa::Literal::new(l, schedule.clone());
+                let mut fast = rsa::Fast::new(l, schedule);
+                for (c, &n) in checkpoints.iter().enumerate() {
+                    let d = if alg == "literal" {
+                        lit.advance(&mut rng, n, &mut rec);
+                        lit.dimer_count()
+                    } else {
+                        fast.advance(&mut rng, n, &mut rec);
+                        fast.dimer_count()
+                    };
+                    counts[c][d as usize] += 1;
+                }
+            }
+            for (c, &n) in checkpoints.iter().enumerate() {
+                let chi2: f64 = (0..=l / 2)
+                    .filter(|&d| exact[c][d] > 0.0)
+                    .map(|d| {
+                        let want = exact[c][d] * runs as f64;
+                        (counts[c][d] as f64 - want).powi(2) / want
+                    })
+                    .sum();
+                let freq: Vec<f64> = counts[c].iter().map(|&k| k as f64 / runs as f64).collect();
+                assert!(
+                    chi2 < 13.8,
+                    "{protocol_s}, {alg}, after {n} attempts: frequencies of D = 0, 1, 2 {freq:.4?}, \
+                     exact {:.4?}, χ² = {chi2:.1}",
+                    exact[c]
+                );
+                for d in 0..=l / 2 {
+                    if exact[c][d] == 0.0 {
+                        assert_eq!(counts[c][d], 0, "{protocol_s}, {alg}: impossible D = {d} after {n}");
+                    }
+                }
+            }
+        }
+    }
+}
