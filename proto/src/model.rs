@@ -48,17 +48,20 @@ pub struct FractionalParams {
 
 /// Parameters of reversible random sequential adsorption of dimers (SPEC §2) at one point.
 ///
-/// The protocol is kept as its validated textual form (`const:P`, `step:…`, `linear:…`,
-/// `density`); the worker parses it into its schedule.
+/// The protocol is kept as its validated textual form; the worker parses it into its schedule
+/// (`worker::models::rsa::parse_protocol`, `validate`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RsaParams {
-    /// Lattice size L (sites, periodic, ≥ 3). Thesis: 1e5.
+    /// Lattice size L (sites, periodic, 3 ≤ L < 2^32 − 1). Thesis: 1e5.
     pub lattice: u64,
-    /// Desorption-probability protocol, in the CLI's syntax.
+    /// Desorption-probability protocol, in the CLI's syntax: `const:P`,
+    /// `step:P0..P1/DP@DT`, `linear:P0..P1@T1+DT`, `density[:P1,P2,LAMBDA[,PI]]`.
     pub protocol: String,
     /// `literal` (attempt by attempt) or `fast` (rejection-free).
     pub algorithm: String,
-    /// Coverage above which a stepwise protocol starts stepping.
+    /// Coverage θ_start in [0, 1] whose first passage starts a stepwise protocol's steps and
+    /// switches the density-controlled protocol from its initial P_des to P_min(θ); unused by
+    /// `const` and `linear`.
     pub theta_start: f64,
 }
 

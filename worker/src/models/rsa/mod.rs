@@ -151,6 +151,8 @@ pub struct Recorder {
     next_centre_attempts: u64,
     levels: Vec<u64>,
     first_passage: Vec<i64>,
+    /// Levels passed so far (first passages are ordered: the levels increase).
+    passed: usize,
     next_level_dimers: u64,
 }
 
@@ -168,6 +170,7 @@ impl Recorder {
             next_centre_attempts: u64::MAX,
             centre_attempts,
             first_passage: vec![ABSENT; levels.len()],
+            passed: 0,
             next_level_dimers: u64::MAX,
             levels,
         };
@@ -184,6 +187,7 @@ impl Recorder {
             next_centre_attempts: u64::MAX,
             levels: Vec::new(),
             first_passage: Vec::new(),
+            passed: 0,
             next_level_dimers: u64::MAX,
         }
     }
@@ -206,13 +210,9 @@ impl Recorder {
     #[inline]
     pub fn after_step(&mut self, n: u64, dimers: u64) {
         while dimers >= self.next_level_dimers {
-            let k = self
-                .first_passage
-                .iter()
-                .position(|&v| v == ABSENT)
-                .expect("a level left");
-            self.first_passage[k] = n as i64;
-            self.next_level_dimers = self.levels.get(k + 1).copied().unwrap_or(u64::MAX);
+            self.first_passage[self.passed] = n as i64;
+            self.passed += 1;
+            self.next_level_dimers = self.levels.get(self.passed).copied().unwrap_or(u64::MAX);
         }
     }
 

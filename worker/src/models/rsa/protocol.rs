@@ -16,6 +16,12 @@
 //! - `density` or `density:P1,P2,LAMBDA` or `density:P1,P2,LAMBDA,PI` — PI (default 0.060)
 //!   until t_s, then P_min(θ) = P1 + P2·exp(−LAMBDA·θ) clamped to [0, 1], θ the current
 //!   coverage (defaults: the thesis's fit P1 = −5.915e-2, P2 = 32.30, LAMBDA = 6.393).
+//!
+//! The thesis's P_min fit belongs to its own convention. In this one, P_min(θ) = 0.060 at
+//! θ ≈ 0.876, while constant P_des = 0.060 holds the coverage near θ_eq = 0.829 (no overshoot):
+//! with θ_start above ≈ 0.84 the latch never fires and `density` behaves as `const:0.06`; with
+//! θ_start lower, P_min(θ) > θ-sustaining values and the coverage runs down to where P_min
+//! clamps at 1 (θ ≈ 0.42). Refitted constants go in `density:P1,P2,LAMBDA`.
 
 use std::fmt;
 
