@@ -115,7 +115,11 @@ fn ensemble(args: &[String]) {
     let mut p = params(&protocol, &algorithm, l);
     p.theta_start = theta_start;
     rsa::validate(&p).expect("valid parameters");
-    let bins = LogBins { t_min: 1e-2, t_max, count: 70 };
+    let bins = LogBins {
+        t_min: 1e-2,
+        t_max,
+        count: 70,
+    };
     let clock = Instant::now();
     let results: Vec<(f64, f64)> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..threads)
@@ -140,7 +144,10 @@ fn ensemble(args: &[String]) {
                 })
             })
             .collect();
-        handles.into_iter().flat_map(|h| h.join().unwrap()).collect()
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap())
+            .collect()
     });
     let wall = clock.elapsed().as_secs_f64();
     let n = results.len() as f64;
@@ -165,7 +172,11 @@ fn curve(args: &[String]) {
     let t_max: f64 = arg(args, 5, "T_MAX");
     let lattices: u64 = arg(args, 6, "LATTICES");
     let p = params(&protocol, &algorithm, l);
-    let bins = LogBins { t_min: 1e-1, t_max, count: 12 };
+    let bins = LogBins {
+        t_min: 1e-1,
+        t_max,
+        count: 12,
+    };
     let mut sum = vec![0.0; bins.count as usize];
     let mut sum2 = vec![0.0; bins.count as usize];
     let clock = Instant::now();
@@ -182,7 +193,10 @@ fn curve(args: &[String]) {
     for (m, c) in bins.centres().iter().enumerate() {
         let mean = sum[m] / n;
         let sd = (sum2[m] / n - mean * mean).max(0.0).sqrt();
-        println!("t = {c:10.3e}  θ = {mean:.5} ± {:.5} (sd {sd:.5})", sd / (n - 1.0).max(1.0).sqrt());
+        println!(
+            "t = {c:10.3e}  θ = {mean:.5} ± {:.5} (sd {sd:.5})",
+            sd / (n - 1.0).max(1.0).sqrt()
+        );
     }
     println!("{:.1} s", clock.elapsed().as_secs_f64());
 }

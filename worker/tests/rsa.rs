@@ -10,7 +10,12 @@ use worker::models::{SeriesVec, run_realization};
 const SEED: u64 = 20_261_213;
 
 fn params(l: u64, protocol: &str, algorithm: &str, theta_start: f64) -> RsaParams {
-    RsaParams { lattice: l, protocol: protocol.into(), algorithm: algorithm.into(), theta_start }
+    RsaParams {
+        lattice: l,
+        protocol: protocol.into(),
+        algorithm: algorithm.into(),
+        theta_start,
+    }
 }
 
 /// `lattices` independent lattices; `key` separates the ensembles of one test.
@@ -25,7 +30,9 @@ fn ensemble(p: &RsaParams, bins: &LogBins, key: u64, lattices: u64) -> Vec<Serie
 
 /// Coverages θ = 2D/L of every lattice at bin `m`.
 fn coverages(s: &[Series], m: usize, l: u64) -> Vec<f64> {
-    s.iter().map(|x| 2.0 * x.coverage[m] as f64 / l as f64).collect()
+    s.iter()
+        .map(|x| 2.0 * x.coverage[m] as f64 / l as f64)
+        .collect()
 }
 
 fn mean_sem(x: &[f64]) -> (f64, f64) {
@@ -71,19 +78,30 @@ fn check_oracle(what: &str, x: &[f64], want: f64) {
         x.len(),
         (mean - want) / sem
     );
-    eprintln!("{what}: mean θ = {mean:.6} ± {sem:.6}, exact {want:.6} ({:+.2} SE)", (mean - want) / sem);
+    eprintln!(
+        "{what}: mean θ = {mean:.6} ± {sem:.6}, exact {want:.6} ({:+.2} SE)",
+        (mean - want) / sem
+    );
 }
 
 #[test]
 fn irreversible_limit_jams_at_flory_coverage() {
     // P_des = 0: the ring jams for good; θ(t) − θ_jam ~ e^(−t), nil at the last centre (t ≈ 25)
     let l = 10_000;
-    let bins = LogBins { t_min: 1.0, t_max: 40.0, count: 4 };
+    let bins = LogBins {
+        t_min: 1.0,
+        t_max: 40.0,
+        count: 4,
+    };
     let want = rsa::jamming_coverage();
     assert!((want - 0.864_665).abs() < 1e-6);
     for (key, alg) in [(1, "literal"), (2, "fast")] {
         let s = ensemble(&params(l, "const:0", alg, 0.0), &bins, key, 300);
-        check_oracle(&format!("jamming, {alg}, L = {l}"), &coverages(&s, 3, l), want);
+        check_oracle(
+            &format!("jamming, {alg}, L = {l}"),
+            &coverages(&s, 3, l),
+            want,
+        );
     }
 }
 
@@ -94,10 +112,19 @@ fn constant_desorption_reaches_exact_equilibrium() {
     // (relaxation: P_des = 0.05 from above by t ≈ 50, 0.02 from below by t ≈ 500)
     for (p_des, t_max, key) in [(0.05, 200.0, 10), (0.02, 900.0, 20)] {
         // one bin whose centre is ≈ 0.95·t_max
-        let bins = LogBins { t_min: 0.9 * t_max, t_max, count: 1 };
+        let bins = LogBins {
+            t_min: 0.9 * t_max,
+            t_max,
+            count: 1,
+        };
         let want = rsa::equilibrium_coverage(p_des);
         for (k, alg) in [(0, "literal"), (1, "fast")] {
-            let s = ensemble(&params(l, &format!("const:{p_des}"), alg, 0.0), &bins, key + k, 200);
+            let s = ensemble(
+                &params(l, &format!("const:{p_des}"), alg, 0.0),
+                &bins,
+                key + k,
+                200,
+            );
             let t = bins.centre(0);
             check_oracle(
                 &format!("equilibrium P_des = {p_des}, {alg}, L = {l}, t = {t:.0}"),
@@ -113,15 +140,32 @@ fn constant_desorption_reaches_exact_equilibrium() {
 fn algorithms_agree(protocol: &str, theta_start: f64, key: u64) {
     let l = 2000;
     let lattices = 200;
-    let bins = LogBins { t_min: 0.5, t_max: 300.0, count: 6 };
-    let lit = ensemble(&params(l, protocol, "literal", theta_start), &bins, key, lattices);
-    let fast = ensemble(&params(l, protocol, "fast", theta_start), &bins, key + 1, lattices);
+    let bins = LogBins {
+        t_min: 0.5,
+        t_max: 300.0,
+        count: 6,
+    };
+    let lit = ensemble(
+        &params(l, protocol, "literal", theta_start),
+        &bins,
+        key,
+        lattices,
+    );
+    let fast = ensemble(
+        &params(l, protocol, "fast", theta_start),
+        &bins,
+        key + 1,
+        lattices,
+    );
     let crit = ks_critical(lit.len(), fast.len());
     for m in 0..bins.count as usize {
         let (a, b) = (coverages(&lit, m, l), coverages(&fast, m, l));
         let d = ks_statistic(&a, &b);
         let ((ma, _), (mb, _)) = (mean_sem(&a), mean_sem(&b));
-        eprintln!("{protocol}: t = {:.2}: KS D = {d:.3} (critical {crit:.3}), θ literal {ma:.5} fast {mb:.5}", bins.centre(m as u32));
+        eprintln!(
+            "{protocol}: t = {:.2}: KS D = {d:.3} (critical {crit:.3}), θ literal {ma:.5} fast {mb:.5}",
+            bins.centre(m as u32)
+        );
         assert!(
             d < crit,
             "{protocol}: at t = {:.2} the coverage distributions differ: KS D = {d:.3} ≥ {crit:.3} \
@@ -140,7 +184,11 @@ fn algorithms_agree(protocol: &str, theta_start: f64, key: u64) {
         };
         let ((ma, sa), (mb, sb)) = (mean_sem(&times(&lit)), mean_sem(&times(&fast)));
         let se = (sa * sa + sb * sb).sqrt();
-        eprintln!("{protocol}: θ = {:.3}: t_θ literal {ma:.3} ± {sa:.3}, fast {mb:.3} ± {sb:.3} ({:+.2} SE)", rsa::level(k), (ma - mb) / se);
+        eprintln!(
+            "{protocol}: θ = {:.3}: t_θ literal {ma:.3} ± {sa:.3}, fast {mb:.3} ± {sb:.3} ({:+.2} SE)",
+            rsa::level(k),
+            (ma - mb) / se
+        );
         assert!(
             (ma - mb).abs() < 3.0 * se,
             "{protocol}: mean t_θ at θ = {:.3}: literal {ma:.3} ± {sa:.3}, fast {mb:.3} ± {sb:.3}",
@@ -148,7 +196,10 @@ fn algorithms_agree(protocol: &str, theta_start: f64, key: u64) {
         );
         compared += 1;
     }
-    assert!(compared >= 2, "{protocol}: only {compared} levels reached by every lattice");
+    assert!(
+        compared >= 2,
+        "{protocol}: only {compared} levels reached by every lattice"
+    );
 }
 
 #[test]
@@ -169,9 +220,18 @@ fn algorithms_agree_under_stepwise_desorption() {
 
 #[test]
 fn same_seed_same_series() {
-    let bins = LogBins { t_min: 0.1, t_max: 200.0, count: 10 };
+    let bins = LogBins {
+        t_min: 0.1,
+        t_max: 200.0,
+        count: 10,
+    };
     for alg in ["literal", "fast"] {
-        for protocol in ["const:0.01", "linear:0.05..0.01@12+50", "step:0.05..0.01/0.005@10", "density"] {
+        for protocol in [
+            "const:0.01",
+            "linear:0.05..0.01@12+50",
+            "step:0.05..0.01/0.005@10",
+            "density",
+        ] {
             let p = params(500, protocol, alg, 0.8);
             let plan = proto::Plan {
                 master_seed: 77,
@@ -204,17 +264,70 @@ fn parser_accepts_documented_forms() {
         ("const:0.01", Protocol::Constant { p: 0.01 }),
         ("const:0", Protocol::Constant { p: 0.0 }),
         ("  const: 1 ", Protocol::Constant { p: 1.0 }),
-        ("step:0.05..0.01/0.005@25", Protocol::Step { from: 0.05, to: 0.01, steps: 8, every: 25.0 }),
-        ("step:0.01..0.05/0.01@1e2", Protocol::Step { from: 0.01, to: 0.05, steps: 4, every: 100.0 }),
-        ("linear:0.05..0.01@12+0", Protocol::Linear { from: 0.05, to: 0.01, t1: 12.0, ramp: 0.0 }),
-        ("linear:0.05..0.01@12+2e4", Protocol::Linear { from: 0.05, to: 0.01, t1: 12.0, ramp: 2e4 }),
-        ("linear:0.05..0.01@1.2e+1+10", Protocol::Linear { from: 0.05, to: 0.01, t1: 12.0, ramp: 10.0 }),
+        (
+            "step:0.05..0.01/0.005@25",
+            Protocol::Step {
+                from: 0.05,
+                to: 0.01,
+                steps: 8,
+                every: 25.0,
+            },
+        ),
+        (
+            "step:0.01..0.05/0.01@1e2",
+            Protocol::Step {
+                from: 0.01,
+                to: 0.05,
+                steps: 4,
+                every: 100.0,
+            },
+        ),
+        (
+            "linear:0.05..0.01@12+0",
+            Protocol::Linear {
+                from: 0.05,
+                to: 0.01,
+                t1: 12.0,
+                ramp: 0.0,
+            },
+        ),
+        (
+            "linear:0.05..0.01@12+2e4",
+            Protocol::Linear {
+                from: 0.05,
+                to: 0.01,
+                t1: 12.0,
+                ramp: 2e4,
+            },
+        ),
+        (
+            "linear:0.05..0.01@1.2e+1+10",
+            Protocol::Linear {
+                from: 0.05,
+                to: 0.01,
+                t1: 12.0,
+                ramp: 10.0,
+            },
+        ),
         ("density", Protocol::THESIS_DENSITY),
         (
             "density:-5.915e-2,32.30,6.393",
-            Protocol::Density { p1: -5.915e-2, p2: 32.30, lambda: 6.393, initial: 0.060 },
+            Protocol::Density {
+                p1: -5.915e-2,
+                p2: 32.30,
+                lambda: 6.393,
+                initial: 0.060,
+            },
         ),
-        ("density:0,1,2,0.1", Protocol::Density { p1: 0.0, p2: 1.0, lambda: 2.0, initial: 0.1 }),
+        (
+            "density:0,1,2,0.1",
+            Protocol::Density {
+                p1: 0.0,
+                p2: 1.0,
+                lambda: 2.0,
+                initial: 0.1,
+            },
+        ),
     ];
     for (s, want) in ok {
         assert_eq!(parse_protocol(s), Ok(want), "`{s}`");
@@ -254,7 +367,10 @@ fn parser_rejects_malformed_forms() {
     ];
     for s in bad {
         let e = parse_protocol(s).expect_err(&format!("`{s}` should be rejected"));
-        assert!(e.contains("protocol"), "`{s}`: message `{e}` does not name the protocol");
+        assert!(
+            e.contains("protocol"),
+            "`{s}`: message `{e}` does not name the protocol"
+        );
     }
 }
 
@@ -263,11 +379,41 @@ fn validation_explains_bad_points() {
     let good = params(1000, "const:0.01", "fast", 0.86);
     assert_eq!(rsa::validate(&good), Ok(()));
     let cases = [
-        (RsaParams { lattice: 2, ..good.clone() }, "≥ 3"),
-        (RsaParams { algorithm: "quick".into(), ..good.clone() }, "algorithm"),
-        (RsaParams { protocol: "const:2".into(), ..good.clone() }, "probability"),
-        (RsaParams { theta_start: -0.1, ..good.clone() }, "theta_start"),
-        (RsaParams { theta_start: f64::NAN, ..good.clone() }, "theta_start"),
+        (
+            RsaParams {
+                lattice: 2,
+                ..good.clone()
+            },
+            "≥ 3",
+        ),
+        (
+            RsaParams {
+                algorithm: "quick".into(),
+                ..good.clone()
+            },
+            "algorithm",
+        ),
+        (
+            RsaParams {
+                protocol: "const:2".into(),
+                ..good.clone()
+            },
+            "probability",
+        ),
+        (
+            RsaParams {
+                theta_start: -0.1,
+                ..good.clone()
+            },
+            "theta_start",
+        ),
+        (
+            RsaParams {
+                theta_start: f64::NAN,
+                ..good.clone()
+            },
+            "theta_start",
+        ),
     ];
     for (p, needle) in cases {
         let e = rsa::validate(&p).expect_err(&format!("{p:?} should be rejected"));
@@ -278,7 +424,12 @@ fn validation_explains_bad_points() {
 /// Exact distribution of the dimer count after each of `checkpoints` attempts on a ring of
 /// `l` sites, by evolving the probability of every (dimer set, started) state through the
 /// literal step: 2L equally likely (site, direction) choices, then L equally likely sites.
-fn exact_dimer_distribution(l: usize, protocol: Protocol, theta_start: f64, checkpoints: &[u64]) -> Vec<Vec<f64>> {
+fn exact_dimer_distribution(
+    l: usize,
+    protocol: Protocol,
+    theta_start: f64,
+    checkpoints: &[u64],
+) -> Vec<Vec<f64>> {
     use std::collections::HashMap;
     let mut waiting = rsa::Schedule::new(protocol, l as u64, theta_start);
     waiting.observe(0, 0);
@@ -323,7 +474,8 @@ fn exact_dimer_distribution(l: usize, protocol: Protocol, theta_start: f64, chec
                         Some(d) => {
                             let gone = after_ads & !(1 << d);
                             *next.entry((gone, latch(flag, gone))).or_default() += w * p;
-                            *next.entry((after_ads, latch(flag, after_ads))).or_default() += w * (1.0 - p);
+                            *next.entry((after_ads, latch(flag, after_ads))).or_default() +=
+                                w * (1.0 - p);
                         }
                         None => *next.entry((after_ads, latch(flag, after_ads))).or_default() += w,
                     }
@@ -394,7 +546,10 @@ fn both_algorithms_follow_the_exact_chain_on_a_tiny_ring() {
                 );
                 for d in 0..=l / 2 {
                     if exact[c][d] == 0.0 {
-                        assert_eq!(counts[c][d], 0, "{protocol_s}, {alg}: impossible D = {d} after {n}");
+                        assert_eq!(
+                            counts[c][d], 0,
+                            "{protocol_s}, {alg}: impossible D = {d} after {n}"
+                        );
                     }
                 }
             }

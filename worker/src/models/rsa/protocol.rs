@@ -20,8 +20,9 @@
 //! The thesis's P_min fit belongs to its own convention. In this one, P_min(θ) = 0.060 at
 //! θ ≈ 0.876, while constant P_des = 0.060 holds the coverage near θ_eq = 0.829 (no overshoot):
 //! with θ_start above ≈ 0.84 the latch never fires and `density` behaves as `const:0.06`; with
-//! θ_start lower, P_min(θ) > θ-sustaining values and the coverage runs down to where P_min
-//! clamps at 1 (θ ≈ 0.42). Refitted constants go in `density:P1,P2,LAMBDA`.
+//! θ_start lower, P_min(θ) exceeds the P_des whose equilibrium coverage is θ, so the coverage
+//! runs down to where P_min clamps at 1 (θ ≈ 0.42). Refitted constants go in
+//! `density:P1,P2,LAMBDA`.
 
 use std::fmt;
 
@@ -206,7 +207,7 @@ fn parse_step(r: &str) -> Result<Protocol, String> {
             "P0 = P1 = {from}: nothing to step (use `const:{from}`)"
         ));
     }
-    if !(every > 0.0) {
+    if every <= 0.0 {
         return Err(format!("DT = {every} must be > 0"));
     }
     let ratio = (to - from).abs() / dp;
@@ -237,9 +238,9 @@ fn parse_linear(r: &str) -> Result<Protocol, String> {
     // T1 may be written with an exponent (`1e+1`), so split at the last `+` not part of one
     let split = times
         .char_indices()
-        .filter(|&(i, c)| c == '+' && i > 0 && !matches!(times.as_bytes()[i - 1], b'e' | b'E'))
+        .rev()
+        .find(|&(i, c)| c == '+' && i > 0 && !matches!(times.as_bytes()[i - 1], b'e' | b'E'))
         .map(|(i, _)| i)
-        .last()
         .ok_or_else(|| format!("expected `{FORM}`"))?;
     let t1 = number(&times[..split], "T1")?;
     let ramp = number(&times[split + 1..], "DT")?;
