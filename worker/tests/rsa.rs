@@ -538,6 +538,7 @@ fn both_algorithms_follow_the_exact_chain_on_a_tiny_ring() {
                     })
                     .sum();
                 let freq: Vec<f64> = counts[c].iter().map(|&k| k as f64 / runs as f64).collect();
+                eprintln!("{protocol_s}, {alg}, after {n} attempts: χ² = {chi2:.2}");
                 assert!(
                     chi2 < 13.8,
                     "{protocol_s}, {alg}, after {n} attempts: frequencies of D = 0, 1, 2 {freq:.4?}, \
