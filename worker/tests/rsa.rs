@@ -422,7 +422,7 @@ fn validation_explains_bad_points() {
 }
 
 /// Exact distribution of the dimer count after each of `checkpoints` attempts on a ring of
-/// `l` sites, by evolving the probability of every (dimer set, started) state through the
+/// `l` sites, by evolving the probability of every (dimer set, latch attempt) state through the
 /// literal step: 2L equally likely (site, direction) choices, then L equally likely sites.
 fn exact_dimer_distribution(
     l: usize,
@@ -431,15 +431,19 @@ fn exact_dimer_distribution(
     checkpoints: &[u64],
 ) -> Vec<Vec<f64>> {
     use std::collections::HashMap;
-    let mut waiting = rsa::Schedule::new(protocol, l as u64, theta_start);
-    waiting.observe(0, 0);
     let start_dimers = (0..=l as u64).find(|&d| {
         let mut s = rsa::Schedule::new(protocol, l as u64, theta_start);
         s.observe(0, d);
         s.started_at().is_some()
     });
-    let mut started = rsa::Schedule::new(protocol, l as u64, theta_start);
-    started.observe(0, l as u64); // latched at attempt 0 (only the flag matters here)
+    // the schedule in each latch state: not yet started, or started after attempt m_s
+    let schedule = |latch: Option<u64>| {
+        let mut s = rsa::Schedule::new(protocol, l as u64, theta_start);
+        if let Some(m_s) = latch {
+            s.observe(m_s, l as u64);
+        }
+        s
+    };
     let count = |set: u32| set.count_ones() as u64;
     let covered = |set: u32, site: usize| -> Option<usize> {
         // the pair (dimer) covering `site`, if any
@@ -452,16 +456,20 @@ fn exact_dimer_distribution(
             None
         }
     };
-    let latch = |flag: bool, set: u32| flag || start_dimers.is_some_and(|d| count(set) >= d);
-    let mut dist: HashMap<(u32, bool), f64> = HashMap::new();
-    dist.insert((0, latch(false, 0)), 1.0);
+    let latch = |old: Option<u64>, set: u32, m: u64| {
+        old.or(start_dimers.filter(|&d| count(set) >= d).map(|_| m))
+    };
+    let mut dist: HashMap<(u32, Option<u64>), f64> = HashMap::new();
+    dist.insert((0, latch(None, 0, 0)), 1.0);
     let mut out = Vec::new();
     let last = *checkpoints.last().unwrap();
     for m in 0..last {
-        let mut next: HashMap<(u32, bool), f64> = HashMap::new();
-        for (&(set, flag), &prob) in &dist {
-            let schedule = if flag { &started } else { &waiting };
-            let p = schedule.p_des(m, count(set));
+        let mut next: HashMap<(u32, Option<u64>), f64> = HashMap::new();
+        for (&(set, started), &prob) in &dist {
+            let p = schedule(started).p_des(m, count(set));
+            let mut add = |set: u32, w: f64| {
+                *next.entry((set, latch(started, set, m + 1))).or_default() += w;
+            };
             for choice in 0..2 * l {
                 let i = choice / 2;
                 let pair = if choice % 2 == 0 { i } else { (i + l - 1) % l };
@@ -472,12 +480,10 @@ fn exact_dimer_distribution(
                     let w = prob / (2 * l * l) as f64;
                     match covered(after_ads, j) {
                         Some(d) => {
-                            let gone = after_ads & !(1 << d);
-                            *next.entry((gone, latch(flag, gone))).or_default() += w * p;
-                            *next.entry((after_ads, latch(flag, after_ads))).or_default() +=
-                                w * (1.0 - p);
+                            add(after_ads & !(1 << d), w * p);
+                            add(after_ads, w * (1.0 - p));
                         }
-                        None => *next.entry((after_ads, latch(flag, after_ads))).or_default() += w,
+                        None => add(after_ads, w),
                     }
                 }
             }
@@ -497,7 +503,7 @@ fn exact_dimer_distribution(
 #[test]
 fn both_algorithms_follow_the_exact_chain_on_a_tiny_ring() {
     // A 5-site ring with large, time- and state-dependent P_des, so that adsorb-then-desorb
-    // steps, thinning and the θ_start latch all matter; the dimer count (0, 1 or 2) is the whole
+    // steps, thinning, the θ_start latch and the steps timed from it all matter; the dimer count (0, 1 or 2) is the whole
     // state up to rotation. χ² with 2 degrees of freedom, critical 13.8 at α = 0.001.
     let l = 5;
     let checkpoints = [1u64, 2, 4, 8, 16, 40];
@@ -506,6 +512,7 @@ fn both_algorithms_follow_the_exact_chain_on_a_tiny_ring() {
         ("const:0.7", 0.0),
         ("linear:0.9..0.05@0.5+4", 0.0),
         ("density:0.05,0.9,1.5,0.6", 0.7),
+        ("step:0.9..0.1/0.2@0.6", 0.7),
     ];
     for (key, (protocol_s, theta_start)) in cases.into_iter().enumerate() {
         let protocol = parse_protocol(protocol_s).unwrap();
