@@ -33,17 +33,28 @@ pub struct Fast {
     schedule: Schedule,
     /// Events (steps that changed the state, plus rejected candidates) so far.
     events: u64,
+    /// Memo of ln(1 − E/L) by E (NaN: not yet computed).
+    ln_no_adsorption: Vec<f64>,
+    /// Memo of ln(1 − 2D·p̄/L) by D, with the p̄ it holds for (NaN: none).
+    ln_no_desorption: Vec<(f64, f64)>,
 }
 
 impl Fast {
     /// An empty lattice of `l` ≥ 3 sites under `schedule`.
     pub fn new(l: usize, mut schedule: Schedule) -> Self {
         schedule.observe(0, 0);
+        Self::with_lattice(IndexedLattice::empty(l), 0, schedule)
+    }
+
+    fn with_lattice(lattice: IndexedLattice, attempts: u64, schedule: Schedule) -> Self {
+        let l = lattice.sites().len();
         Self {
-            lattice: IndexedLattice::empty(l),
-            attempts: 0,
+            lattice,
+            attempts,
             schedule,
             events: 0,
+            ln_no_adsorption: vec![f64::NAN; l + 1],
+            ln_no_desorption: vec![(f64::NAN, 0.0); l / 2 + 1],
         }
     }
 
@@ -51,12 +62,7 @@ impl Fast {
     pub fn from_sites(sites: &[Site], attempts: u64, mut schedule: Schedule) -> Self {
         let lattice = IndexedLattice::from_sites(sites);
         schedule.observe(attempts, lattice.dimer_count());
-        Self {
-            lattice,
-            attempts,
-            schedule,
-            events: 0,
-        }
+        Self::with_lattice(lattice, attempts, schedule)
     }
 
     /// Number of dimers.
@@ -95,10 +101,25 @@ impl Fast {
             let p_bar = self.schedule.p_des_bound(self.attempts, window_end - 1, d);
             let a = e as f64 / lf;
             let b = (2 * d) as f64 * p_bar / lf;
-            // candidate probability r = 1 − q̄ = a + (1 − a)·b̄, and ln q̄ = ln(1 − r), accurate
-            // when q̄ is close to 1
-            let r = a + (1.0 - a) * b;
-            let ln_q = (-r).ln_1p();
+            // ln q̄ = ln(1 − a) + ln(1 − b̄), accurate when q̄ is close to 1; both terms are
+            // memoised (a deterministic function of E, resp. of D and p̄)
+            let ln_a = match self.ln_no_adsorption[e as usize] {
+                v if v.is_nan() => {
+                    let v = (-a).ln_1p();
+                    self.ln_no_adsorption[e as usize] = v;
+                    v
+                }
+                v => v,
+            };
+            let ln_b = match self.ln_no_desorption[d as usize] {
+                (p, v) if p == p_bar => v,
+                _ => {
+                    let v = (-b).ln_1p();
+                    self.ln_no_desorption[d as usize] = (p_bar, v);
+                    v
+                }
+            };
+            let ln_q = ln_a + ln_b;
             if ln_q == 0.0 {
                 // no step of the window can change the state
                 self.attempts = window_end;
@@ -118,6 +139,8 @@ impl Fast {
             let n = self.attempts + k; // the candidate step
             self.events += 1;
             let p_n = self.schedule.p_des(n - 1, d);
+            // candidate probability 1 − q̄ = a + (1 − a)·b̄, split by kind
+            let r = a + (1.0 - a) * b;
             if half_open01(rng) * r < a {
                 rec.before_step(n, d);
                 self.lattice.adsorb_random(rng);
