@@ -383,7 +383,12 @@ fn rsa_plan(a: RsaArgs, seed: u64, traces: bool) -> Result<Plan, InputError> {
             algorithm: algorithm.to_string(),
             theta_start,
         };
-        worker::models::rsa::validate(&params).map_err(InputError)?;
+        let point_bins = LogBins {
+            t_min: t_min.value,
+            t_max: t_max.value,
+            count: bins,
+        };
+        worker::models::rsa::validate_with_bins(&params, &point_bins).map_err(InputError)?;
         let label = format!("protocol={protocol}");
         if points.iter().any(|p: &PointSpec| p.label == label) {
             return err(format!("--protocol {protocol} is given twice"));

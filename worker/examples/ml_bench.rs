@@ -65,7 +65,8 @@ fn time_points(f: Method, pts: &[(f64, f64)], reps: usize) -> (f64, f64) {
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let mut out_dir: Option<String> = None;
-    let mut reference = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/ml_reference.csv").to_string();
+    let mut reference =
+        concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/ml_reference.csv").to_string();
     let mut n = 20_000usize;
     let mut i = 1;
     while i < args.len() {
@@ -99,7 +100,10 @@ fn main() {
             refs.push((a, x, v));
         }
     }
-    println!("reference: {} points with a normal value ({reference})", refs.len());
+    println!(
+        "reference: {} points with a normal value ({reference})",
+        refs.len()
+    );
 
     // random (alpha, x): alpha uniform on [0.05, 1], log10 x uniform on [-8, 12]
     let mut rng = proto::seed::realization_rng(2026, 0x4d4c, 0);
@@ -117,24 +121,43 @@ fn main() {
     let (med_crate, mean_crate) = time_points(crate_ml, &pts, 4);
     println!("  ours  : median {med_ours:8.1} ns/eval, mean {mean_ours:8.1} ns/eval");
     println!("  crate : median {med_crate:8.1} ns/eval, mean {mean_crate:8.1} ns/eval");
-    println!("  speedup: median {:.1}x, mean {:.1}x", med_crate / med_ours, mean_crate / mean_ours);
+    println!(
+        "  speedup: median {:.1}x, mean {:.1}x",
+        med_crate / med_ours,
+        mean_crate / mean_ours
+    );
 
     // per-region cost of ours
     println!("\ncost of ours by region (random points):");
-    for reg in [ml::Region::Exact, ml::Region::Series, ml::Region::Asymptotic, ml::Region::Quadrature] {
-        let sub: Vec<(f64, f64)> = pts.iter().copied().filter(|&(a, x)| ml::ml_region(a, x) == reg).collect();
+    for reg in [
+        ml::Region::Exact,
+        ml::Region::Series,
+        ml::Region::Asymptotic,
+        ml::Region::Quadrature,
+    ] {
+        let sub: Vec<(f64, f64)> = pts
+            .iter()
+            .copied()
+            .filter(|&(a, x)| ml::ml_region(a, x) == reg)
+            .collect();
         if sub.is_empty() {
             continue;
         }
         let (m, mean) = time_points(ours, &sub, 16);
-        println!("  {reg:?}: {:5.1}% of points, median {m:7.1} ns, mean {mean:7.1} ns", 100.0 * sub.len() as f64 / n as f64);
+        println!(
+            "  {reg:?}: {:5.1}% of points, median {m:7.1} ns, mean {mean:7.1} ns",
+            100.0 * sub.len() as f64 / n as f64
+        );
     }
 
     // errors per alpha, ours and crate
     let mut alphas: Vec<f64> = refs.iter().map(|r| r.0).collect();
     alphas.dedup();
     println!("\nmax relative error per alpha against the reference (value normal):");
-    println!("  {:>6} {:>6} {:>11} {:>11} {:>11} {:>11}", "alpha", "points", "ours", "at x", "crate", "at x");
+    println!(
+        "  {:>6} {:>6} {:>11} {:>11} {:>11} {:>11}",
+        "alpha", "points", "ours", "at x", "crate", "at x"
+    );
     let mut per_alpha_rows = Vec::new();
     let (mut worst_ours, mut worst_crate) = (0.0f64, 0.0f64);
     for &a in &alphas {
@@ -155,14 +178,23 @@ fn main() {
         }
         worst_ours = worst_ours.max(eo.0);
         worst_crate = worst_crate.max(ec.0);
-        println!("  {a:>6} {cnt:>6} {:>11.2e} {:>11.3e} {:>11.2e} {:>11.3e}", eo.0, eo.1, ec.0, ec.1);
-        per_alpha_rows.push(format!("{a},{cnt},{:e},{:e},{:e},{:e}", eo.0, ec.0, eo.1, ec.1));
+        println!(
+            "  {a:>6} {cnt:>6} {:>11.2e} {:>11.3e} {:>11.2e} {:>11.3e}",
+            eo.0, eo.1, ec.0, ec.1
+        );
+        per_alpha_rows.push(format!(
+            "{a},{cnt},{:e},{:e},{:e},{:e}",
+            eo.0, ec.0, eo.1, ec.1
+        ));
     }
     println!("  overall: ours {worst_ours:.2e}, crate {worst_crate:.2e}");
 
     // each method alone
     println!("\neach method alone (over the reference points where it answers):");
-    println!("  {:<22} {:>8} {:>11} {:>10} {:>10}", "method", "coverage", "max rel err", "median ns", "mean ns");
+    println!(
+        "  {:<22} {:>8} {:>11} {:>10} {:>10}",
+        "method", "coverage", "max rel err", "median ns", "mean ns"
+    );
     let ref_pts: Vec<(f64, f64)> = refs.iter().map(|r| (r.0, r.1)).collect();
     let mut method_rows = Vec::new();
     for (name, f) in METHODS {
@@ -176,9 +208,16 @@ fn main() {
             }
         }
         let cov = answered as f64 / refs.len() as f64;
-        let reps = if name == "mittagleffler_crate" || name.ends_with("unchecked") { 2 } else { 8 };
+        let reps = if name == "mittagleffler_crate" || name.ends_with("unchecked") {
+            2
+        } else {
+            8
+        };
         let (m, mean) = time_points(f, &ref_pts, reps);
-        println!("  {name:<22} {:>7.1}% {worst:>11.2e} {m:>10.1} {mean:>10.1}", 100.0 * cov);
+        println!(
+            "  {name:<22} {:>7.1}% {worst:>11.2e} {m:>10.1} {mean:>10.1}",
+            100.0 * cov
+        );
         method_rows.push(format!("{name},{answered},{cov},{worst:e},{m},{mean}"));
     }
 
@@ -201,12 +240,20 @@ fn main() {
     if let Some(dir) = out_dir {
         std::fs::create_dir_all(&dir).expect("create out dir");
         let mut f = std::fs::File::create(format!("{dir}/ml_methods.csv")).unwrap();
-        writeln!(f, "method,evaluations,coverage,max_rel_error,median_ns,mean_ns").unwrap();
+        writeln!(
+            f,
+            "method,evaluations,coverage,max_rel_error,median_ns,mean_ns"
+        )
+        .unwrap();
         for r in &method_rows {
             writeln!(f, "{r}").unwrap();
         }
         let mut f = std::fs::File::create(format!("{dir}/ml_error_per_alpha.csv")).unwrap();
-        writeln!(f, "alpha,points,max_rel_error_ours,max_rel_error_crate,worst_x_ours,worst_x_crate").unwrap();
+        writeln!(
+            f,
+            "alpha,points,max_rel_error_ours,max_rel_error_crate,worst_x_ours,worst_x_crate"
+        )
+        .unwrap();
         for r in &per_alpha_rows {
             writeln!(f, "{r}").unwrap();
         }

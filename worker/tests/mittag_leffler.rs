@@ -43,7 +43,10 @@ fn ml_neg_matches_reference_to_1e14() {
     assert!(checked > 2000);
     let (e, a, x, v, r) = worst;
     println!("worst relative error {e:.3e} at alpha = {a}, x = {x:e} (got {v:e}, want {r:e})");
-    assert!(e <= 1e-14, "worst relative error {e:.3e} at alpha = {a}, x = {x:e}: got {v:e}, want {r:e}");
+    assert!(
+        e <= 1e-14,
+        "worst relative error {e:.3e} at alpha = {a}, x = {x:e}: got {v:e}, want {r:e}"
+    );
 }
 
 /// The crate `mittagleffler` (Garrappa's algorithm, ≈ 2–6e-15) as a second, independent
@@ -56,7 +59,9 @@ fn ml_neg_agrees_with_mittagleffler_crate_at_random_alpha() {
     for _ in 0..3000 {
         let a = 0.05 + 0.95 * worker::uniform::open01(&mut rng);
         let x = 10f64.powf(-8.0 + 20.0 * worker::uniform::open01(&mut rng));
-        let Some(c) = (-x).mittag_leffler(a, 1.0) else { continue };
+        let Some(c) = (-x).mittag_leffler(a, 1.0) else {
+            continue;
+        };
         let c = c.re;
         if !c.is_normal() {
             continue;
@@ -66,8 +71,17 @@ fn ml_neg_agrees_with_mittagleffler_crate_at_random_alpha() {
             worst = (e, a, x);
         }
     }
-    println!("worst relative difference to the crate {:.3e} at alpha = {}, x = {:e}", worst.0, worst.1, worst.2);
-    assert!(worst.0 < 3e-14, "worst relative difference to the crate {:.3e} at alpha = {}, x = {:e}", worst.0, worst.1, worst.2);
+    println!(
+        "worst relative difference to the crate {:.3e} at alpha = {}, x = {:e}",
+        worst.0, worst.1, worst.2
+    );
+    assert!(
+        worst.0 < 3e-14,
+        "worst relative difference to the crate {:.3e} at alpha = {}, x = {:e}",
+        worst.0,
+        worst.1,
+        worst.2
+    );
 }
 
 #[test]
@@ -81,7 +95,10 @@ fn ml_neg_is_monotone_and_within_unit_interval() {
             let x = 10f64.powf(-10.0 + j as f64 / 200.0);
             let v = ml_neg(a, x);
             assert!((0.0..=1.0).contains(&v), "alpha = {a}, x = {x:e}: {v}");
-            assert!(v <= prev, "not monotone at alpha = {a}: E({prev_x:e}) = {prev:e} < E({x:e}) = {v:e}");
+            assert!(
+                v <= prev,
+                "not monotone at alpha = {a}: E({prev_x:e}) = {prev:e} < E({x:e}) = {v:e}"
+            );
             prev = v;
             prev_x = x;
         }
@@ -182,8 +199,16 @@ fn ml_neg_alpha_half_is_erfcx() {
             worst = (e, x);
         }
     }
-    println!("alpha = 1/2: worst relative error {:.3e} at x = {:e}", worst.0, worst.1);
-    assert!(worst.0 <= 1e-14, "alpha = 1/2: worst relative error {:.3e} at x = {:e}", worst.0, worst.1);
+    println!(
+        "alpha = 1/2: worst relative error {:.3e} at x = {:e}",
+        worst.0, worst.1
+    );
+    assert!(
+        worst.0 <= 1e-14,
+        "alpha = 1/2: worst relative error {:.3e} at x = {:e}",
+        worst.0,
+        worst.1
+    );
 }
 
 #[test]
@@ -220,7 +245,10 @@ fn survival_cdf_density_are_consistent() {
             let d = ml_density(a, nu, t);
             let scale = d.abs().max(1e-300);
             if ml_survival(a, nu, t2) > 1e-200 && c > 1e-6 {
-                assert!((d - d_num).abs() <= 1e-6 * scale, "alpha = {a}, t = {t:e}: density {d:e} vs {d_num:e}");
+                assert!(
+                    (d - d_num).abs() <= 1e-6 * scale,
+                    "alpha = {a}, t = {t:e}: density {d:e} vs {d_num:e}"
+                );
             }
         }
     }
