@@ -817,7 +817,9 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
     let mut reader = LinearReader::new_with_options(
         LinearReaderOptions::default()
             .with_prevalidate_chunk_crcs(true)
-            .with_record_length_limit(usize::try_from(len).unwrap_or(usize::MAX)),
+            // A chunk's decompressed length may exceed the file's length (zstd): bound records
+            // by the larger of the file size and 256 MiB (chunks are written at ≤ 256 KiB).
+            .with_record_length_limit(usize::try_from(len).unwrap_or(usize::MAX).max(256 << 20)),
     );
     let mut scan = Scan {
         path: path.to_owned(),
