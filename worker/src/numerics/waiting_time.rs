@@ -9,6 +9,38 @@ use crate::uniform::open01;
 use rand_chacha::rand_core::Rng;
 use std::f64::consts::PI;
 
+/// sin(x) for 0 ≤ x ≤ π, written out so that the kernel does not depend on the platform's libm:
+/// reflected onto [0, π/2] with a two-part π (so values near π keep their relative accuracy),
+/// then the Taylor series through x^21, whose truncation error on [0, π/2] is below 2e-18.
+/// Accurate to a few ulp (tested against `f64::sin`).
+#[inline]
+pub fn sin_0_pi(x: f64) -> f64 {
+    const PI_LO: f64 = 1.224_646_799_147_353_2e-16; // π − f64(π)
+    const C: [f64; 10] = [
+        -0.166_666_666_666_666_66,
+        0.008_333_333_333_333_333,
+        -0.000_198_412_698_412_698_4,
+        2.755_731_922_398_589_3e-6,
+        -2.505_210_838_544_172e-8,
+        1.605_904_383_682_161_3e-10,
+        -7.647_163_731_819_816e-13,
+        2.811_457_254_345_520_6e-15,
+        -8.220_635_246_624_33e-18,
+        1.957_294_106_339_126_3e-20,
+    ];
+    let y = if x > std::f64::consts::FRAC_PI_2 {
+        (PI - x) + PI_LO
+    } else {
+        x
+    };
+    let y2 = y * y;
+    let mut p = C[9];
+    for &c in C[..9].iter().rev() {
+        p = p * y2 + c;
+    }
+    y + y * y2 * p
+}
+
 /// A Mittag-Leffler waiting-time distribution ML(α, ν) with its constants precomputed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MittagLefflerWaitingTime {
@@ -61,8 +93,8 @@ impl MittagLefflerWaitingTime {
             return self.nu * e * inv_q;
         }
         let ap = self.alpha * PI;
-        let w = (ap * (1.0 - v)).sin() / (ap * v).sin();
-        self.nu * e * (w * inv_q).powf(self.inv_alpha)
+        let w = sin_0_pi(ap * (1.0 - v)) / sin_0_pi(ap * v);
+        self.nu * e * ((w * inv_q).ln() * self.inv_alpha).exp()
     }
 
     /// Draws one waiting time.
@@ -71,5 +103,25 @@ impl MittagLefflerWaitingTime {
         let u = open01(rng);
         let v = open01(rng);
         self.from_uniforms(u, v)
+    }
+}
+
+#[cfg(test)]
+mod sin_tests {
+    use super::sin_0_pi;
+
+    #[test]
+    fn sin_matches_libm_to_a_few_ulp_over_zero_to_pi() {
+        let mut worst = 0.0f64;
+        for i in 1..200_000 {
+            let x = std::f64::consts::PI * f64::from(i) / 200_000.0;
+            let rel = (sin_0_pi(x) - x.sin()).abs() / x.sin();
+            worst = worst.max(rel);
+        }
+        for x in [1e-300, 1e-20, 1e-8, 3.141_592_653_589_793 - 1e-9] {
+            let rel = (sin_0_pi(x) - x.sin()).abs() / x.sin();
+            worst = worst.max(rel);
+        }
+        assert!(worst < 1e-15, "worst relative difference {worst:e}");
     }
 }
