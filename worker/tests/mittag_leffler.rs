@@ -54,7 +54,8 @@ fn ml_neg_agrees_with_mittagleffler_crate_at_random_alpha() {
     let mut rng = proto::seed::realization_rng(11, 12, 13);
     let mut worst = (0.0f64, 0.0, 0.0);
     for _ in 0..3000 {
-        let a = 0.05 + 0.95 * worker::uniform::open01(&mut rng);
+        // the crate's own error grows beyond 1e-13 for α ≳ 0.999 (measured by ml_bench)
+        let a = 0.05 + 0.94 * worker::uniform::open01(&mut rng);
         let x = 10f64.powf(-8.0 + 20.0 * worker::uniform::open01(&mut rng));
         let Some(c) = (-x).mittag_leffler(a, 1.0) else { continue };
         let c = c.re;
@@ -115,9 +116,9 @@ fn ml_neg_alpha_one_is_exponential() {
     }
 }
 
-/// exp(x²) erfc(x) for x ≥ 0: Taylor series of erf for x < 1/2, Lentz's continued fraction
+/// exp(x²) erfc(x) for x ≥ 0: Taylor series of erf for x < 1/2, a continued fraction
 /// erfc(x) = exp(−x²)/√π · 1/(x + (1/2)/(x + 1/(x + (3/2)/(x + …)))) otherwise (converges for
-/// every x > 0; slowly near 1/2, which costs only time here).
+/// every x > 0; slowly near 1/2, so it is taken 20000 levels deep: this costs only time).
 fn erfcx(x: f64) -> f64 {
     if x < 0.5 {
         // erf(x) = 2/√π Σ (−1)^n x^(2n+1)/(n!(2n+1))
@@ -130,36 +131,20 @@ fn erfcx(x: f64) -> f64 {
             term *= -x2 / n;
             let t = term / (2.0 * n + 1.0);
             sum += t;
-            if t.abs() < 1e-18 * sum.abs() {
+            if t.abs() <= 1e-18 * sum.abs() {
                 break;
             }
         }
         let erf = 2.0 / std::f64::consts::PI.sqrt() * sum;
         (x2).exp() * (1.0 - erf)
     } else {
-        // modified Lentz for K = x + a1/(x + a2/(x + …)), a_n = n/2
-        let tiny = 1e-300;
-        let mut f = x;
-        let mut c = x;
-        let mut d = 0.0;
-        for n in 1..200_000 {
-            let an = n as f64 / 2.0;
-            d = x + an * d;
-            if d.abs() < tiny {
-                d = tiny;
-            }
-            c = x + an / c;
-            if c.abs() < tiny {
-                c = tiny;
-            }
-            d = 1.0 / d;
-            let delta = c * d;
-            f *= delta;
-            if (delta - 1.0).abs() < 1e-17 {
-                break;
-            }
+        // the continued fraction K = x + (1/2)/(x + 1/(x + (3/2)/(x + …))), evaluated from
+        // a deep tail backwards (its error at depth N is ≈ exp(−2x√(2N)))
+        let mut k = x;
+        for n in (1..=20_000).rev() {
+            k = x + (n as f64 / 2.0) / k;
         }
-        1.0 / (std::f64::consts::PI.sqrt() * f)
+        1.0 / (std::f64::consts::PI.sqrt() * k)
     }
 }
 
@@ -167,7 +152,8 @@ fn erfcx(x: f64) -> f64 {
 fn erfcx_known_values() {
     // erfcx(1) = e·erfc(1), erfcx(0.25), erfcx(10) from mpmath
     assert!(rel(erfcx(1.0), 0.427_583_576_155_807_004_410_750_344_49) < 1e-15);
-    assert!(rel(erfcx(0.25), 0.770_346_547_730_996_743_916_739_172_3) < 1e-15);
+    let e = erfcx(0.25);
+    assert!(rel(e, 0.770_346_547_730_996_743_916_739_172_3) < 1e-15, "{e:e}");
     assert!(rel(erfcx(10.0), 0.056_140_992_743_822_585_857_517_387_22) < 1e-15);
     assert_eq!(erfcx(0.0), 1.0);
 }
@@ -214,13 +200,19 @@ fn survival_cdf_density_are_consistent() {
             let c = ml_cdf(a, nu, t);
             assert!((s + c - 1.0).abs() < 1e-15, "alpha = {a}, t = {t:e}");
             // density against a central difference of the survival function in ln t
-            let h = 1e-4;
+            let h = 1e-5;
             let (t1, t2) = (t * (-h as f64).exp(), t * (h as f64).exp());
-            let d_num = (ml_cdf(a, nu, t2) - ml_cdf(a, nu, t1)) / (t2 - t1);
+            let d_num = if c < 0.5 {
+                (ml_cdf(a, nu, t2) - ml_cdf(a, nu, t1)) / (t2 - t1)
+            } else {
+                (ml_survival(a, nu, t1) - ml_survival(a, nu, t2)) / (t2 - t1)
+            };
             let d = ml_density(a, nu, t);
             let scale = d.abs().max(1e-300);
+            // the central difference's own error is ≈ (h·d ln S/d ln t)²/6 ≲ (h t/ν)²/6
+            let tol = 1e-6 + (h * (t / nu).max(1.0)).powi(2);
             if ml_survival(a, nu, t2) > 1e-200 && c > 1e-6 {
-                assert!((d - d_num).abs() <= 1e-6 * scale, "alpha = {a}, t = {t:e}: density {d:e} vs {d_num:e}");
+                assert!((d - d_num).abs() <= tol * scale, "alpha = {a}, t = {t:e}: density {d:e} vs {d_num:e}");
             }
         }
     }

@@ -80,18 +80,18 @@ fn rgamma1p_small(f: f64) -> f64 {
     let f4 = f2 * f2;
     let f8 = f4 * f4;
     let f16 = f8 * f8;
-    let p = |i: usize| c[i + 1].mul_add(f, c[i]);
-    let q0 = p(2).mul_add(f2, p(0));
-    let q1 = p(6).mul_add(f2, p(4));
-    let q2 = p(10).mul_add(f2, p(8));
-    let q3 = p(14).mul_add(f2, p(12));
-    let q4 = p(18).mul_add(f2, p(16));
-    let q5 = c[22].mul_add(f2, p(20));
-    let r0 = q1.mul_add(f4, q0);
-    let r1 = q3.mul_add(f4, q2);
-    let r2 = q5.mul_add(f4, q4);
-    let s0 = r1.mul_add(f8, r0);
-    r2.mul_add(f16, s0)
+    let p = |i: usize| c[i + 1] * f + c[i];
+    let q0 = p(2) * f2 + p(0);
+    let q1 = p(6) * f2 + p(4);
+    let q2 = p(10) * f2 + p(8);
+    let q3 = p(14) * f2 + p(12);
+    let q4 = p(18) * f2 + p(16);
+    let q5 = c[22] * f2 + p(20);
+    let r0 = q1 * f4 + q0;
+    let r1 = q3 * f4 + q2;
+    let r2 = q5 * f4 + q4;
+    let s0 = r1 * f8 + r0;
+    r2 * f16 + s0
 }
 
 /// B_2n / (2n(2n−1)), n = 1..8 (Stirling series of ln Γ).
@@ -112,7 +112,7 @@ fn gamma_stirling(z: f64) -> f64 {
     let r2 = r * r;
     let mut s = STIRLING[7];
     for c in STIRLING[..7].iter().rev() {
-        s = s.mul_add(r2, *c);
+        s = s * r2 + *c;
     }
     s *= r;
     // z^(z−1/2) e^(−z), split in two halves so that it does not overflow before Γ does.
@@ -384,7 +384,7 @@ fn quadrature_centred(alpha: f64, x: f64) -> (f64, f64) {
         let z = zc + alpha * n[0];
         let r = z.exp();
         // K = c / (r + 1/r + 2 cos A) = c r / (r² + 2 r cos A + 1)
-        let k = if r < 1e150 { r / (r.mul_add(r, 1.0) + 2.0 * ca * r) } else { 1.0 / r };
+        let k = if r < 1e150 { r / ((r * r + 1.0) + 2.0 * ca * r) } else { 1.0 / r };
         let w = n[1] * k;
         i0 += w * n[2];
         i1 += w * n[3];
@@ -417,7 +417,7 @@ fn quadrature_peak(alpha: f64, x: f64) -> (f64, f64) {
         let y = ((z + lx) * inv_alpha).exp();
         let e = (-y).exp();
         let sh = (0.5 * z).sinh();
-        let k = eps * n[1] / sh.mul_add(4.0 * sh, d);
+        let k = eps * n[1] / (sh * 4.0 * sh + d);
         i0 += k * e;
         i1 += k * y * e;
     }
