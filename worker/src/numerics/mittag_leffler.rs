@@ -471,6 +471,9 @@ pub fn ml_region(alpha: f64, x: f64) -> Region {
 /// x ∈ [1e-8, 1e12]; non-increasing in x; within [0, 1]).
 pub fn ml_neg(alpha: f64, x: f64) -> f64 {
     debug_assert!(alpha > 0.0 && alpha <= 1.0, "alpha = {alpha} outside (0, 1]");
+    if x.is_nan() {
+        return f64::NAN;
+    }
     let v = match region(alpha, x) {
         Region::Exact => {
             if x > 0.0 {
@@ -552,7 +555,7 @@ mod tests {
     fn gamma_known_values() {
         assert!((gamma(0.5) / PI.sqrt() - 1.0).abs() < 1e-15);
         assert!((gamma(5.0) / 24.0 - 1.0).abs() < 1e-15);
-        assert!((gamma(10.5) / 1_133_278.388_948_441_3 - 1.0).abs() < 2e-15);
+        assert!((gamma(10.5) / 1_133_278.388_948_785_6 - 1.0).abs() < 2e-15);
         assert!((gamma(20.0) / 1.216_451_004_088_32e17 - 1.0).abs() < 2e-15);
         assert!((gamma(-0.5) / (-2.0 * PI.sqrt()) - 1.0).abs() < 1e-15);
         assert_eq!(rgamma(0.0), 0.0);
