@@ -198,7 +198,7 @@ fn survival_cdf_density_are_consistent() {
             let t = 10f64.powf(-6.0 + j as f64 / 10.0);
             let s = ml_survival(a, nu, t);
             let c = ml_cdf(a, nu, t);
-            assert!((s + c - 1.0).abs() < 1e-15, "alpha = {a}, t = {t:e}");
+            assert!((s + c - 1.0).abs() < 5e-15, "alpha = {a}, t = {t:e}: {s:e} + {c:e}");
             // density against a central difference of the survival function in ln t
             let h = 1e-5;
             let (t1, t2) = (t * (-h as f64).exp(), t * (h as f64).exp());

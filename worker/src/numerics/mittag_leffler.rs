@@ -7,13 +7,14 @@
 //! checked against 45-digit mpmath values, `worker/tests/data/ml_reference.csv`):
 //!
 //! * **power series** Σ_{k≥0} (−x)^k / Γ(αk + β). Its terms grow to ≈ e^t before they decay,
-//!   so the rounding error is ≈ ε·E_α(x)/E_α(−x): used for small t (the sum of the absolute
+//!   so the rounding error is ≈ ε·E_α(x)/E_α(−x): used for t ≤ 1.6 (and x ≤ 0.55 when α < 1/2;
+//!   the sum of the absolute
 //!   values of the terms is tracked and the series is refused when it exceeds
 //!   [`SERIES_MAX_GROWTH`] times the result), and only while ≤ [`SERIES_MAX_TERMS`] terms
 //!   suffice (small α and x ≳ 0.5 would need hundreds).
 //! * **asymptotic expansion** Σ_{k≥1} (−1)^(k+1) x^(−k) / Γ(β − αk), truncated once two
 //!   consecutive terms are below 1e-17 of the sum. Its terms reach their smallest size
-//!   ≈ e^(−t) at k ≈ t/α, so it is used for large t (t − ln(x·Γ(1−α)) ≥ ≈ 38, see
+//!   ≈ e^(−t) at k ≈ t/α, so it is used for large t (t − ln(x·Γ(1−α)) ≥ ≈ 36, and x ≥ 1.8; see
 //!   [`asymptotic_is_accurate`]) and only while ≤ [`ASYMP_MAX_TERMS`] terms suffice.
 //! * **quadrature** in between, of the Laplace representation
 //!   E_α(−t^α) = ∫_0^∞ e^(−rt) K_α(r) dr with the spectral density
@@ -36,7 +37,7 @@ use std::sync::LazyLock;
 /// Largest number of terms the power series may use before it is refused.
 pub const SERIES_MAX_TERMS: usize = 64;
 /// The series is refused when Σ|terms| exceeds this multiple of |sum| (cancellation).
-pub const SERIES_MAX_GROWTH: f64 = 8.0;
+pub const SERIES_MAX_GROWTH: f64 = 20.0;
 /// Largest number of terms the asymptotic expansion may use before it is refused.
 pub const ASYMP_MAX_TERMS: usize = 64;
 
@@ -257,9 +258,9 @@ fn series_beta(alpha: f64, beta: f64, x: f64, max_terms: usize, max_growth: f64)
     Some(sum)
 }
 
-/// Whether the optimally truncated asymptotic expansion of E_α(−x) is accurate to ≈ 1e-16
+/// Whether the optimally truncated asymptotic expansion of E_α(−x) is accurate to ≈ 2e-16
 /// relative: its smallest term, ≈ e^(−t)·√(2/(πt)) at k ≈ t/α (t = x^(1/α)), must be below
-/// 1e-16 of the leading term x^(−1)/Γ(1−α).
+/// e^(−36) ≈ 2e-16 of the leading term x^(−1)/Γ(1−α).
 #[inline]
 pub fn asymptotic_is_accurate(alpha: f64, x: f64) -> bool {
     asymptotic_accurate_lx(alpha, x.ln())
@@ -277,7 +278,7 @@ fn asymptotic_accurate_lx(alpha: f64, lx: f64) -> bool {
     let t = lt.exp();
     // ln Γ(1−α) ≈ −ln(1−α) for α → 1; for smaller α it is < 1.
     let lg = -rgamma(1.0 - alpha).ln();
-    t - lx - lg - 0.5 * (2.0 / (PI * t)).ln() >= 38.0
+    t - lx - lg - 0.5 * (2.0 / (PI * t)).ln() >= 36.0
 }
 
 /// Asymptotic expansion Σ_{k≥1} (−1)^(k+1) x^(−k)/Γ(β−αk).
@@ -442,7 +443,7 @@ pub enum Region {
 }
 
 /// Power series is tried when t = x^(1/α) is below this (and x ≤ [`SERIES_MAX_X`]).
-const SERIES_MAX_T: f64 = 1.0;
+const SERIES_MAX_T: f64 = 1.6;
 /// … and x below this (small α: the number of terms grows like 1/|ln x|).
 const SERIES_MAX_X: f64 = 0.55;
 
