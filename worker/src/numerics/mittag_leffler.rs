@@ -7,13 +7,14 @@
 //! checked against 45-digit mpmath values, `worker/tests/data/ml_reference.csv`):
 //!
 //! * **power series** Σ_{k≥0} (−x)^k / Γ(αk + β). Its terms grow to ≈ e^t before they decay,
-//!   so the rounding error is ≈ ε·E_α(x)/E_α(−x): used for small t (the sum of the absolute
+//!   so the rounding error is ≈ ε·E_α(x)/E_α(−x): used for t ≤ 1.6 (and x ≤ 0.55 when α < 1/2;
+//!   the sum of the absolute
 //!   values of the terms is tracked and the series is refused when it exceeds
 //!   [`SERIES_MAX_GROWTH`] times the result), and only while ≤ [`SERIES_MAX_TERMS`] terms
 //!   suffice (small α and x ≳ 0.5 would need hundreds).
 //! * **asymptotic expansion** Σ_{k≥1} (−1)^(k+1) x^(−k) / Γ(β − αk), truncated once two
 //!   consecutive terms are below 1e-17 of the sum. Its terms reach their smallest size
-//!   ≈ e^(−t) at k ≈ t/α, so it is used for large t (t − ln(x·Γ(1−α)) ≥ ≈ 38, see
+//!   ≈ e^(−t) at k ≈ t/α, so it is used for large t (t − ln(x·Γ(1−α)) ≥ ≈ 36, and x ≥ 1.8; see
 //!   [`asymptotic_is_accurate`]) and only while ≤ [`ASYMP_MAX_TERMS`] terms suffice.
 //! * **quadrature** in between, of the Laplace representation
 //!   E_α(−t^α) = ∫_0^∞ e^(−rt) K_α(r) dr with the spectral density
@@ -36,7 +37,7 @@ use std::sync::LazyLock;
 /// Largest number of terms the power series may use before it is refused.
 pub const SERIES_MAX_TERMS: usize = 64;
 /// The series is refused when Σ|terms| exceeds this multiple of |sum| (cancellation).
-pub const SERIES_MAX_GROWTH: f64 = 8.0;
+pub const SERIES_MAX_GROWTH: f64 = 20.0;
 /// Largest number of terms the asymptotic expansion may use before it is refused.
 pub const ASYMP_MAX_TERMS: usize = 64;
 
@@ -80,18 +81,18 @@ fn rgamma1p_small(f: f64) -> f64 {
     let f4 = f2 * f2;
     let f8 = f4 * f4;
     let f16 = f8 * f8;
-    let p = |i: usize| c[i + 1].mul_add(f, c[i]);
-    let q0 = p(2).mul_add(f2, p(0));
-    let q1 = p(6).mul_add(f2, p(4));
-    let q2 = p(10).mul_add(f2, p(8));
-    let q3 = p(14).mul_add(f2, p(12));
-    let q4 = p(18).mul_add(f2, p(16));
-    let q5 = c[22].mul_add(f2, p(20));
-    let r0 = q1.mul_add(f4, q0);
-    let r1 = q3.mul_add(f4, q2);
-    let r2 = q5.mul_add(f4, q4);
-    let s0 = r1.mul_add(f8, r0);
-    r2.mul_add(f16, s0)
+    let p = |i: usize| c[i + 1] * f + c[i];
+    let q0 = p(2) * f2 + p(0);
+    let q1 = p(6) * f2 + p(4);
+    let q2 = p(10) * f2 + p(8);
+    let q3 = p(14) * f2 + p(12);
+    let q4 = p(18) * f2 + p(16);
+    let q5 = c[22] * f2 + p(20);
+    let r0 = q1 * f4 + q0;
+    let r1 = q3 * f4 + q2;
+    let r2 = q5 * f4 + q4;
+    let s0 = r1 * f8 + r0;
+    r2 * f16 + s0
 }
 
 /// B_2n / (2n(2n−1)), n = 1..8 (Stirling series of ln Γ).
@@ -112,7 +113,7 @@ fn gamma_stirling(z: f64) -> f64 {
     let r2 = r * r;
     let mut s = STIRLING[7];
     for c in STIRLING[..7].iter().rev() {
-        s = s.mul_add(r2, *c);
+        s = s * r2 + *c;
     }
     s *= r;
     // z^(z−1/2) e^(−z), split in two halves so that it does not overflow before Γ does.
@@ -257,9 +258,9 @@ fn series_beta(alpha: f64, beta: f64, x: f64, max_terms: usize, max_growth: f64)
     Some(sum)
 }
 
-/// Whether the optimally truncated asymptotic expansion of E_α(−x) is accurate to ≈ 1e-16
+/// Whether the optimally truncated asymptotic expansion of E_α(−x) is accurate to ≈ 2e-16
 /// relative: its smallest term, ≈ e^(−t)·√(2/(πt)) at k ≈ t/α (t = x^(1/α)), must be below
-/// 1e-16 of the leading term x^(−1)/Γ(1−α).
+/// e^(−36) ≈ 2e-16 of the leading term x^(−1)/Γ(1−α).
 #[inline]
 pub fn asymptotic_is_accurate(alpha: f64, x: f64) -> bool {
     asymptotic_accurate_lx(alpha, x.ln())
@@ -277,7 +278,7 @@ fn asymptotic_accurate_lx(alpha: f64, lx: f64) -> bool {
     let t = lt.exp();
     // ln Γ(1−α) ≈ −ln(1−α) for α → 1; for smaller α it is < 1.
     let lg = -rgamma(1.0 - alpha).ln();
-    t - lx - lg - 0.5 * (2.0 / (PI * t)).ln() >= 38.0
+    t - lx - lg - 0.5 * (2.0 / (PI * t)).ln() >= 36.0
 }
 
 /// Asymptotic expansion Σ_{k≥1} (−1)^(k+1) x^(−k)/Γ(β−αk).
@@ -384,11 +385,7 @@ fn quadrature_centred(alpha: f64, x: f64) -> (f64, f64) {
         let z = zc + alpha * n[0];
         let r = z.exp();
         // K = c / (r + 1/r + 2 cos A) = c r / (r² + 2 r cos A + 1)
-        let k = if r < 1e150 {
-            r / (r.mul_add(r, 1.0) + 2.0 * ca * r)
-        } else {
-            1.0 / r
-        };
+        let k = if r < 1e150 { r / ((r * r + 1.0) + 2.0 * ca * r) } else { 1.0 / r };
         let w = n[1] * k;
         i0 += w * n[2];
         i1 += w * n[3];
@@ -421,7 +418,7 @@ fn quadrature_peak(alpha: f64, x: f64) -> (f64, f64) {
         let y = ((z + lx) * inv_alpha).exp();
         let e = (-y).exp();
         let sh = (0.5 * z).sinh();
-        let k = eps * n[1] / sh.mul_add(4.0 * sh, d);
+        let k = eps * n[1] / (sh * 4.0 * sh + d);
         i0 += k * e;
         i1 += k * y * e;
     }
@@ -446,7 +443,7 @@ pub enum Region {
 }
 
 /// Power series is tried when t = x^(1/α) is below this (and x ≤ [`SERIES_MAX_X`]).
-const SERIES_MAX_T: f64 = 1.0;
+const SERIES_MAX_T: f64 = 1.6;
 /// … and x below this (small α: the number of terms grows like 1/|ln x|).
 const SERIES_MAX_X: f64 = 0.55;
 
@@ -474,10 +471,10 @@ pub fn ml_region(alpha: f64, x: f64) -> Region {
 /// E_α(−x) for 0 < α ≤ 1 and x ≥ 0 (relative error ≤ 1e-14 on α ∈ [0.05, 1],
 /// x ∈ [1e-8, 1e12]; non-increasing in x; within [0, 1]).
 pub fn ml_neg(alpha: f64, x: f64) -> f64 {
-    debug_assert!(
-        alpha > 0.0 && alpha <= 1.0,
-        "alpha = {alpha} outside (0, 1]"
-    );
+    debug_assert!(alpha > 0.0 && alpha <= 1.0, "alpha = {alpha} outside (0, 1]");
+    if x.is_nan() {
+        return f64::NAN;
+    }
     let v = match region(alpha, x) {
         Region::Exact => {
             if x > 0.0 {
@@ -486,7 +483,9 @@ pub fn ml_neg(alpha: f64, x: f64) -> f64 {
                 1.0
             }
         }
-        Region::Series => methods::series(alpha, x).unwrap_or_else(|| quadrature_core(alpha, x).0),
+        Region::Series => {
+            methods::series(alpha, x).unwrap_or_else(|| quadrature_core(alpha, x).0)
+        }
         Region::Asymptotic => asymptotic_beta(alpha, 1.0, x, ASYMP_MAX_TERMS)
             .unwrap_or_else(|| quadrature_core(alpha, x).0),
         Region::Quadrature => quadrature_core(alpha, x).0,
@@ -557,7 +556,7 @@ mod tests {
     fn gamma_known_values() {
         assert!((gamma(0.5) / PI.sqrt() - 1.0).abs() < 1e-15);
         assert!((gamma(5.0) / 24.0 - 1.0).abs() < 1e-15);
-        assert!((gamma(10.5) / 1_133_278.388_948_441_3 - 1.0).abs() < 2e-15);
+        assert!((gamma(10.5) / 1_133_278.388_948_785_6 - 1.0).abs() < 2e-15);
         assert!((gamma(20.0) / 1.216_451_004_088_32e17 - 1.0).abs() < 2e-15);
         assert!((gamma(-0.5) / (-2.0 * PI.sqrt()) - 1.0).abs() < 1e-15);
         assert_eq!(rgamma(0.0), 0.0);
