@@ -43,7 +43,10 @@ fn ml_neg_matches_reference_to_1e14() {
     assert!(checked > 2000);
     let (e, a, x, v, r) = worst;
     println!("worst relative error {e:.3e} at alpha = {a}, x = {x:e} (got {v:e}, want {r:e})");
-    assert!(e <= 1e-14, "worst relative error {e:.3e} at alpha = {a}, x = {x:e}: got {v:e}, want {r:e}");
+    assert!(
+        e <= 1e-14,
+        "worst relative error {e:.3e} at alpha = {a}, x = {x:e}: got {v:e}, want {r:e}"
+    );
 }
 
 /// The crate `mittagleffler` (Garrappa's algorithm, ≈ 2–6e-15) as a second, independent
@@ -57,7 +60,9 @@ fn ml_neg_agrees_with_mittagleffler_crate_at_random_alpha() {
         // the crate's own error grows beyond 1e-13 for α ≳ 0.999 (measured by ml_bench)
         let a = 0.05 + 0.94 * worker::uniform::open01(&mut rng);
         let x = 10f64.powf(-8.0 + 20.0 * worker::uniform::open01(&mut rng));
-        let Some(c) = (-x).mittag_leffler(a, 1.0) else { continue };
+        let Some(c) = (-x).mittag_leffler(a, 1.0) else {
+            continue;
+        };
         let c = c.re;
         if !c.is_normal() {
             continue;
@@ -67,8 +72,17 @@ fn ml_neg_agrees_with_mittagleffler_crate_at_random_alpha() {
             worst = (e, a, x);
         }
     }
-    println!("worst relative difference to the crate {:.3e} at alpha = {}, x = {:e}", worst.0, worst.1, worst.2);
-    assert!(worst.0 < 3e-14, "worst relative difference to the crate {:.3e} at alpha = {}, x = {:e}", worst.0, worst.1, worst.2);
+    println!(
+        "worst relative difference to the crate {:.3e} at alpha = {}, x = {:e}",
+        worst.0, worst.1, worst.2
+    );
+    assert!(
+        worst.0 < 3e-14,
+        "worst relative difference to the crate {:.3e} at alpha = {}, x = {:e}",
+        worst.0,
+        worst.1,
+        worst.2
+    );
 }
 
 #[test]
@@ -82,7 +96,10 @@ fn ml_neg_is_monotone_and_within_unit_interval() {
             let x = 10f64.powf(-10.0 + j as f64 / 200.0);
             let v = ml_neg(a, x);
             assert!((0.0..=1.0).contains(&v), "alpha = {a}, x = {x:e}: {v}");
-            assert!(v <= prev, "not monotone at alpha = {a}: E({prev_x:e}) = {prev:e} < E({x:e}) = {v:e}");
+            assert!(
+                v <= prev,
+                "not monotone at alpha = {a}: E({prev_x:e}) = {prev:e} < E({x:e}) = {v:e}"
+            );
             prev = v;
             prev_x = x;
         }
@@ -153,7 +170,10 @@ fn erfcx_known_values() {
     // erfcx(1) = e·erfc(1), erfcx(0.25), erfcx(10) from mpmath
     assert!(rel(erfcx(1.0), 0.427_583_576_155_807_004_410_750_344_49) < 1e-15);
     let e = erfcx(0.25);
-    assert!(rel(e, 0.770_346_547_730_996_743_916_739_172_3) < 1e-15, "{e:e}");
+    assert!(
+        rel(e, 0.770_346_547_730_996_743_916_739_172_3) < 1e-15,
+        "{e:e}"
+    );
     assert!(rel(erfcx(10.0), 0.056_140_992_743_822_585_857_517_387_22) < 1e-15);
     assert_eq!(erfcx(0.0), 1.0);
 }
@@ -168,8 +188,16 @@ fn ml_neg_alpha_half_is_erfcx() {
             worst = (e, x);
         }
     }
-    println!("alpha = 1/2: worst relative error {:.3e} at x = {:e}", worst.0, worst.1);
-    assert!(worst.0 <= 1e-14, "alpha = 1/2: worst relative error {:.3e} at x = {:e}", worst.0, worst.1);
+    println!(
+        "alpha = 1/2: worst relative error {:.3e} at x = {:e}",
+        worst.0, worst.1
+    );
+    assert!(
+        worst.0 <= 1e-14,
+        "alpha = 1/2: worst relative error {:.3e} at x = {:e}",
+        worst.0,
+        worst.1
+    );
 }
 
 #[test]
@@ -198,7 +226,10 @@ fn survival_cdf_density_are_consistent() {
             let t = 10f64.powf(-6.0 + j as f64 / 10.0);
             let s = ml_survival(a, nu, t);
             let c = ml_cdf(a, nu, t);
-            assert!((s + c - 1.0).abs() < 5e-15, "alpha = {a}, t = {t:e}: {s:e} + {c:e}");
+            assert!(
+                (s + c - 1.0).abs() < 5e-15,
+                "alpha = {a}, t = {t:e}: {s:e} + {c:e}"
+            );
             // density against a central difference of the survival function in ln t
             let h = 1e-5;
             let (t1, t2) = (t * (-h as f64).exp(), t * (h as f64).exp());
@@ -212,7 +243,10 @@ fn survival_cdf_density_are_consistent() {
             // the central difference's own error is ≈ (h·d ln S/d ln t)²/6 ≲ (h t/ν)²/6
             let tol = 1e-6 + (h * (t / nu).max(1.0)).powi(2);
             if ml_survival(a, nu, t2) > 1e-200 && c > 1e-6 {
-                assert!((d - d_num).abs() <= tol * scale, "alpha = {a}, t = {t:e}: density {d:e} vs {d_num:e}");
+                assert!(
+                    (d - d_num).abs() <= tol * scale,
+                    "alpha = {a}, t = {t:e}: density {d:e} vs {d_num:e}"
+                );
             }
         }
     }

@@ -30,7 +30,10 @@ fn ks(alpha: f64) {
     let k = ks_statistic(alpha, 1.0, 1000 + (alpha * 1000.0) as u64);
     println!("alpha = {alpha}: D sqrt(n) = {k:.3}");
     // p = 0.001 critical value of the Kolmogorov distribution is 1.95
-    assert!(k < 1.95, "alpha = {alpha}: KS statistic D sqrt(n) = {k:.3} >= 1.95");
+    assert!(
+        k < 1.95,
+        "alpha = {alpha}: KS statistic D sqrt(n) = {k:.3} >= 1.95"
+    );
 }
 
 #[test]
@@ -73,7 +76,9 @@ fn ks_rejects_wrong_alpha() {
     let mut dmax = 0.0f64;
     for (i, &t) in s.iter().enumerate() {
         let f = ml_cdf(0.62, 1.0, t);
-        dmax = dmax.max((i + 1) as f64 / n as f64 - f).max(f - i as f64 / n as f64);
+        dmax = dmax
+            .max((i + 1) as f64 / n as f64 - f)
+            .max(f - i as f64 / n as f64);
     }
     let k = dmax * (n as f64).sqrt();
     assert!(k > 1.95, "wrong alpha not detected: {k}");

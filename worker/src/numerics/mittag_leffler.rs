@@ -385,7 +385,11 @@ fn quadrature_centred(alpha: f64, x: f64) -> (f64, f64) {
         let z = zc + alpha * n[0];
         let r = z.exp();
         // K = c / (r + 1/r + 2 cos A) = c r / (r² + 2 r cos A + 1)
-        let k = if r < 1e150 { r / ((r * r + 1.0) + 2.0 * ca * r) } else { 1.0 / r };
+        let k = if r < 1e150 {
+            r / ((r * r + 1.0) + 2.0 * ca * r)
+        } else {
+            1.0 / r
+        };
         let w = n[1] * k;
         i0 += w * n[2];
         i1 += w * n[3];
@@ -471,7 +475,10 @@ pub fn ml_region(alpha: f64, x: f64) -> Region {
 /// E_α(−x) for 0 < α ≤ 1 and x ≥ 0 (relative error ≤ 1e-14 on α ∈ [0.05, 1],
 /// x ∈ [1e-8, 1e12]; non-increasing in x; within [0, 1]).
 pub fn ml_neg(alpha: f64, x: f64) -> f64 {
-    debug_assert!(alpha > 0.0 && alpha <= 1.0, "alpha = {alpha} outside (0, 1]");
+    debug_assert!(
+        alpha > 0.0 && alpha <= 1.0,
+        "alpha = {alpha} outside (0, 1]"
+    );
     if x.is_nan() {
         return f64::NAN;
     }
@@ -483,9 +490,7 @@ pub fn ml_neg(alpha: f64, x: f64) -> f64 {
                 1.0
             }
         }
-        Region::Series => {
-            methods::series(alpha, x).unwrap_or_else(|| quadrature_core(alpha, x).0)
-        }
+        Region::Series => methods::series(alpha, x).unwrap_or_else(|| quadrature_core(alpha, x).0),
         Region::Asymptotic => asymptotic_beta(alpha, 1.0, x, ASYMP_MAX_TERMS)
             .unwrap_or_else(|| quadrature_core(alpha, x).0),
         Region::Quadrature => quadrature_core(alpha, x).0,
