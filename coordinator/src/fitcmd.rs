@@ -1,5 +1,11 @@
 //! `granular fit`: weighted least-squares fits of relaxation laws to every ensemble curve of a
 //! run file (bins with a zero or undefined standard error carry no weight and are left out).
+//!
+//! The bins of an ensemble curve are correlated (they come from the same realizations), so the
+//! fit's own covariance, which treats them as independent, understates the parameters'
+//! uncertainty. Each run also stores the mean curves of 16 independent sub-ensembles
+//! (realization r in batch r mod 16); the same law is fitted to each, and the spread of those
+//! fits gives the batch standard error sd/√16 — the one to quote for ensemble curves.
 
 use crate::app::AppError;
 use crate::cli::{FitArgs, LawArg};
@@ -19,6 +25,24 @@ pub struct CurveFits {
     pub n_used: usize,
     /// Per law: the fit or why it failed.
     pub fits: Vec<(Law, Result<FitResult, String>)>,
+    /// Per law: (batch standard error per parameter, batches whose fit converged), when the
+    /// file holds batch means.
+    pub batch_errors: Vec<Option<(Vec<f64>, usize)>>,
+}
+
+/// The batch mean curves of one series from the file's `batch_means` metadata.
+fn batch_curves(view: &RunView, point: u32, observable: &str) -> Option<Vec<Vec<f64>>> {
+    let text = view
+        .file
+        .metadata
+        .get(crate::output::BATCH_MEANS)?
+        .get(&format!("p{point}/{observable}"))?;
+    let v: Vec<Vec<Option<f64>>> = serde_json::from_str(text).ok()?;
+    Some(
+        v.into_iter()
+            .map(|c| c.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
+            .collect(),
+    )
 }
 
 /// Fits `laws` to every curve of `view`, using bins with t ≥ `from`.
@@ -44,9 +68,60 @@ pub fn fit_run(view: &RunView, laws: &[Law], from: f64) -> Vec<CurveFits> {
                 y: &y,
                 sigma: &sigma,
             };
-            let fits = laws
+            let fits: Vec<(Law, Result<FitResult, String>)> = laws
                 .iter()
                 .map(|&law| (law, fit(law, &curve, &options).map_err(|e| e.to_string())))
+                .collect();
+            let batches = batch_curves(view, e.point, &e.observable);
+            let batch_errors = fits
+                .iter()
+                .map(|(law, full)| {
+                    let (full, batches) = (full.as_ref().ok()?, batches.as_ref()?);
+                    let k = batches.len() as f64;
+                    let mut values: Vec<[f64; 4]> = Vec::new();
+                    for b in batches {
+                        let (mut bt, mut by, mut bs) = (Vec::new(), Vec::new(), Vec::new());
+                        for r in &keep {
+                            let i = e
+                                .rows
+                                .iter()
+                                .position(|x| std::ptr::eq(x, *r))
+                                .expect("row of e");
+                            if b.get(i).is_some_and(|y| y.is_finite()) {
+                                bt.push(r.axis);
+                                by.push(b[i]);
+                                bs.push(r.sem * k.sqrt());
+                            }
+                        }
+                        let c = worker::numerics::fit::Curve {
+                            t: &bt,
+                            y: &by,
+                            sigma: &bs,
+                        };
+                        let o = FitOptions {
+                            start: Some(full.values()),
+                            ..options.clone()
+                        };
+                        if let Ok(f) = fit(*law, &c, &o)
+                            && f.converged
+                        {
+                            values.push(f.values());
+                        }
+                    }
+                    if values.len() < 4 {
+                        return None;
+                    }
+                    let n = values.len() as f64;
+                    let se = (0..4)
+                        .map(|j| {
+                            let m = values.iter().map(|v| v[j]).sum::<f64>() / n;
+                            let var =
+                                values.iter().map(|v| (v[j] - m).powi(2)).sum::<f64>() / (n - 1.0);
+                            (var / n).sqrt()
+                        })
+                        .collect();
+                    Some((se, values.len()))
+                })
                 .collect();
             CurveFits {
                 point: e.point,
@@ -54,6 +129,7 @@ pub fn fit_run(view: &RunView, laws: &[Law], from: f64) -> Vec<CurveFits> {
                 observable: e.observable.clone(),
                 n_used: t.len(),
                 fits,
+                batch_errors,
             }
         })
         .collect()
@@ -87,8 +163,15 @@ pub fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
                     "label": c.label,
                     "observable": c.observable,
                     "bins_used": c.n_used,
-                    "fits": c.fits.iter().map(|(law, r)| match r {
-                        Ok(f) => serde_json::json!({"law": law_name(*law), "result": f}),
+                    "fits": c.fits.iter().zip(&c.batch_errors).map(|((law, r), be)| match r {
+                        Ok(f) => serde_json::json!({
+                            "law": law_name(*law),
+                            "result": f,
+                            "batch_stderr": be.as_ref().map(|(se, _)| {
+                                f.params.iter().zip(se).map(|(p, s)| (p.name, *s)).collect::<std::collections::BTreeMap<_, _>>()
+                            }),
+                            "batches_fitted": be.as_ref().map(|(_, n)| *n),
+                        }),
                         Err(e) => serde_json::json!({"law": law_name(*law), "error": e}),
                     }).collect::<Vec<_>>(),
                 })
@@ -102,7 +185,7 @@ pub fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
             "\npoint {}: {} — {} ({} bins with t ≥ {from})",
             c.point, c.label, c.observable, c.n_used
         );
-        for (law, r) in &c.fits {
+        for ((law, r), be) in c.fits.iter().zip(&c.batch_errors) {
             match r {
                 Err(e) => println!("  {:<4} failed: {e}", law_name(*law)),
                 Ok(f) => {
@@ -119,9 +202,13 @@ pub fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
                         },
                         if f.determined { "" } else { ", UNDETERMINED" }
                     );
-                    for p in &f.params {
+                    for (j, p) in f.params.iter().enumerate() {
+                        let batch = be
+                            .as_ref()
+                            .map(|(se, n)| format!(" (batch ± {:.3e}, {n} batches)", se[j]))
+                            .unwrap_or_default();
                         println!(
-                            "       {:<10} {:>14.6e} ± {:<11.3e}{}",
+                            "       {:<10} {:>14.6e} ± {:<11.3e}{batch}{}",
                             p.name,
                             p.value,
                             p.stderr,

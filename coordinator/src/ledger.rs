@@ -11,6 +11,11 @@ use proto::digest::Digest;
 use proto::wire::{SampleBatch, batch_kind};
 use std::collections::{HashMap, VecDeque};
 
+/// Independent sub-ensembles kept beside the full ensemble: realization r belongs to batch
+/// r mod BATCHES. Their curves give honest standard errors of fitted parameters (bins of one
+/// realization are correlated, so a weighted fit's own covariance understates them).
+pub const BATCHES: usize = 16;
+
 /// A work unit: a range of realizations of one parameter point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Unit {
@@ -56,6 +61,8 @@ struct Lease {
     unit: u64,
     worker: u32,
     staging: Vec<BinSums>,
+    /// Per observable, per batch.
+    staging_batches: Vec<Vec<BinSums>>,
     /// Digest of the realization being received, and the next expected realization.
     digest: Digest,
     next_realization: u64,
@@ -117,6 +124,8 @@ pub struct Ledger {
     shapes: Vec<Vec<usize>>,
     /// Ensemble sums per point and observable.
     ensemble: Vec<Vec<BinSums>>,
+    /// Batch sums per point, observable and batch.
+    batches: Vec<Vec<Vec<BinSums>>>,
     committed: usize,
     keep_traces: bool,
     realizations_received: u64,
@@ -129,6 +138,10 @@ impl Ledger {
             .iter()
             .map(|s| s.iter().map(|&b| BinSums::new(b)).collect())
             .collect();
+        let batches = shapes
+            .iter()
+            .map(|s| s.iter().map(|&b| vec![BinSums::new(b); BATCHES]).collect())
+            .collect();
         Self {
             state: vec![UnitState::Pending; units.len()],
             pending: (0..units.len() as u64).collect(),
@@ -137,6 +150,7 @@ impl Ledger {
             next_lease: 1,
             shapes,
             ensemble,
+            batches,
             committed: 0,
             keep_traces,
             realizations_received: 0,
@@ -150,9 +164,11 @@ impl Ledger {
         let lease = self.next_lease;
         self.next_lease += 1;
         self.state[id as usize] = UnitState::Leased(lease);
-        let staging = self.shapes[unit.point as usize]
+        let shape = &self.shapes[unit.point as usize];
+        let staging = shape.iter().map(|&b| BinSums::new(b)).collect();
+        let staging_batches = shape
             .iter()
-            .map(|&b| BinSums::new(b))
+            .map(|&b| vec![BinSums::new(b); BATCHES])
             .collect();
         self.leases.insert(
             lease,
@@ -160,6 +176,7 @@ impl Ledger {
                 unit: id,
                 worker,
                 staging,
+                staging_batches,
                 digest: Digest::default(),
                 next_realization: unit.first_realization,
                 digests: Vec::with_capacity(unit.realizations as usize),
@@ -217,6 +234,9 @@ impl Ledger {
                     .ok_or_else(|| bad(format!("no observable {obs}")))?;
                 acc.add(b.first_bin as usize, values)
                     .map_err(|e| bad(e.to_string()))?;
+                l.staging_batches[obs][(b.realization % BATCHES as u64) as usize]
+                    .add(b.first_bin as usize, values)
+                    .map_err(|e| bad(e.to_string()))?;
                 if b.first_bin == 0 {
                     l.digest.bytes(&b.observable.to_le_bytes());
                 }
@@ -261,6 +281,14 @@ impl Ledger {
                     )));
                 }
                 let l = self.leases.remove(&b.lease).expect("looked up above");
+                for (per_batch, parts) in self.batches[unit.point as usize]
+                    .iter_mut()
+                    .zip(&l.staging_batches)
+                {
+                    for (acc, part) in per_batch.iter_mut().zip(parts) {
+                        acc.merge(part);
+                    }
+                }
                 for (acc, part) in self.ensemble[unit.point as usize]
                     .iter_mut()
                     .zip(&l.staging)
@@ -311,6 +339,12 @@ impl Ledger {
     /// All ensemble sums, by point then observable.
     pub fn ensembles(&self) -> &[Vec<BinSums>] {
         &self.ensemble
+    }
+
+    /// Batch sums by point, observable, then batch (realization r is in batch r mod
+    /// [`BATCHES`]).
+    pub fn batches(&self) -> &[Vec<Vec<BinSums>>] {
+        &self.batches
     }
 
     /// The units.

@@ -14,6 +14,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 use worker::models::{self, SeriesVec};
 
+/// Name of the metadata record holding, per `p<point>/<observable>`, the JSON array of the
+/// batch mean curves (batch b holds realizations r ≡ b mod 16; null where a batch has no value).
+pub const BATCH_MEANS: &str = "batch_means";
+
 /// The MCAP log of a run in progress.
 struct McapSink {
     writer: RunWriter,
@@ -145,6 +149,28 @@ pub fn execute(
             summary.push_str(&point_table(point, obs.axis_name, &rows));
         }
     }
+    // batch means: independent sub-ensembles for honest fit uncertainties (`granular fit`)
+    let mut batch_means = BTreeMap::new();
+    for (p, point) in settings.plan.points.iter().enumerate() {
+        for (o, obs) in models::observables(point).iter().enumerate() {
+            let curves: Vec<Vec<Option<f64>>> = outcome.batches[p][o]
+                .iter()
+                .map(|b| {
+                    (0..b.len())
+                        .map(|i| {
+                            let m = obs.value(b.stats(i).mean);
+                            m.is_finite().then_some(m)
+                        })
+                        .collect()
+                })
+                .collect();
+            batch_means.insert(
+                format!("p{p}/{}", obs.name),
+                serde_json::to_string(&curves)?,
+            );
+        }
+    }
+    sink.writer.write_metadata(BATCH_MEANS, batch_means)?;
     let timing = outcome.timing.fields();
     sink.writer
         .write_metadata("timing", timing.iter().cloned().collect::<BTreeMap<_, _>>())?;
@@ -276,7 +302,7 @@ impl RunView {
             self.file
                 .metadata
                 .iter()
-                .filter(|(k, _)| *k != "run")
+                .filter(|(k, _)| *k != "run" && *k != BATCH_MEANS)
                 .collect::<BTreeMap<_, _>>()
         );
         v

@@ -153,6 +153,8 @@ pub enum RunError {
 pub struct RunOutcome {
     /// Ensemble sums per point and observable.
     pub ensembles: Vec<Vec<BinSums>>,
+    /// Batch sums per point, observable and batch.
+    pub batches: Vec<Vec<Vec<BinSums>>>,
     /// Timing report.
     pub timing: Timing,
 }
@@ -357,6 +359,7 @@ pub fn run(
     };
     Ok(RunOutcome {
         ensembles: core.ledger.ensembles().to_vec(),
+        batches: core.ledger.batches().to_vec(),
         timing,
     })
 }
