@@ -34,16 +34,7 @@ impl ResultSink for McapSink {
             for (r, series) in &c.traces {
                 for (o, values) in series {
                     let ob = &obs[*o as usize];
-                    let phys: Vec<f64> = values
-                        .iter()
-                        .map(|&q| {
-                            if q == proto::wire::ABSENT {
-                                f64::NAN
-                            } else {
-                                ob.value(q as f64)
-                            }
-                        })
-                        .collect();
+                    let phys = ob.physical(values);
                     self.writer.write_trace(
                         c.unit.point,
                         &point.label,
@@ -401,16 +392,7 @@ impl RunView {
             .iter()
             .map(|(o, values)| {
                 let ob = &obs[*o as usize];
-                let phys = values
-                    .iter()
-                    .map(|&q| {
-                        if q == proto::wire::ABSENT {
-                            f64::NAN
-                        } else {
-                            ob.value(q as f64)
-                        }
-                    })
-                    .collect();
+                let phys = ob.physical(values);
                 (
                     ob.name.to_string(),
                     ob.axis_name.to_string(),

@@ -368,19 +368,12 @@ pub fn run(
 mod tests {
     use super::*;
     use crate::transport::InProcHub;
-    use proto::{Estimator, FractionalParams, LogBins, ModelSpec, PointSpec};
+    use proto::{FractionalParams, LogBins, ModelSpec, PointSpec};
 
     fn plan() -> Plan {
         let point = |gamma: f64| PointSpec {
             label: format!("gamma={gamma}"),
-            model: ModelSpec::Fractional(FractionalParams {
-                objects: 100,
-                ratio: 1.0 / 3.0,
-                omega: 1e-2,
-                gamma,
-                switch: None,
-                estimator: Estimator::Point,
-            }),
+            model: ModelSpec::Fractional(FractionalParams::thesis(gamma)),
             bins: LogBins {
                 t_min: 1.0,
                 t_max: 1e5,

@@ -46,6 +46,21 @@ pub struct FractionalParams {
     pub estimator: Estimator,
 }
 
+impl FractionalParams {
+    /// The thesis's parameters (N = 100, a/b = 1/3, ω = 1e-2, point estimator, no switch) at
+    /// intensity `gamma`.
+    pub fn thesis(gamma: f64) -> Self {
+        Self {
+            objects: 100,
+            ratio: 1.0 / 3.0,
+            omega: 1e-2,
+            gamma,
+            switch: None,
+            estimator: Estimator::Point,
+        }
+    }
+}
+
 /// Parameters of reversible random sequential adsorption of dimers (SPEC §2) at one point.
 ///
 /// The protocol is kept as its validated textual form; the worker parses it into its schedule

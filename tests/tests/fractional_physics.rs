@@ -3,20 +3,13 @@
 
 mod util;
 
-use proto::{Estimator, FractionalParams};
+use proto::FractionalParams;
 use util::*;
 use worker::models::fractional::exact_mean_density;
 use worker::numerics::mittag_leffler::ml_neg;
 
 fn params(gamma: f64) -> FractionalParams {
-    FractionalParams {
-        objects: 100,
-        ratio: 1.0 / 3.0,
-        omega: 1e-2,
-        gamma,
-        switch: None,
-        estimator: Estimator::Point,
-    }
+    FractionalParams::thesis(gamma)
 }
 
 /// Solves S x = d for a symmetric positive definite S (Cholesky); None if not positive definite.

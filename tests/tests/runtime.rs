@@ -99,7 +99,7 @@ fn a_worker_killed_mid_run_changes_nothing() {
     let mut faulty_args = reference_args.clone();
     let pos = faulty_args.iter().position(|a| *a == "ref.mcap").unwrap();
     faulty_args[pos] = "faulty.mcap";
-    let mut child = Command::new(granular())
+    let child = Command::new(granular())
         .args(&faulty_args)
         .current_dir(&dir)
         .stdout(Stdio::piped())

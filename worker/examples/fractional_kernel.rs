@@ -1,7 +1,7 @@
 //! Benchmark of the fractional model's kernel alone: Monte-Carlo steps per second on one core.
 //!
 //! `cargo run --release -p granular-worker --example fractional_kernel [-- REALIZATIONS T_END]`
-use proto::{Estimator, FractionalParams};
+use proto::FractionalParams;
 use std::time::Instant;
 
 fn main() {
@@ -13,14 +13,7 @@ fn main() {
     );
     for (kernel, rejection_free) in [("every step", false), ("flips only", true)] {
         for gamma in [3.0 / 7.0, 2.0 / 3.0, 1.0, 1.5] {
-            let p = FractionalParams {
-                objects: 100,
-                ratio: 1.0 / 3.0,
-                omega: 1e-2,
-                gamma,
-                switch: None,
-                estimator: Estimator::Point,
-            };
+            let p = FractionalParams::thesis(gamma);
             let key = proto::model::model_key(&proto::ModelSpec::Fractional(p.clone()));
             let start = Instant::now();
             let mut steps = 0;

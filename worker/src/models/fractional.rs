@@ -279,12 +279,8 @@ mod tests {
 
     fn params(gamma: f64, estimator: Estimator) -> FractionalParams {
         FractionalParams {
-            objects: 100,
-            ratio: 1.0 / 3.0,
-            omega: 1e-2,
-            gamma,
-            switch: None,
             estimator,
+            ..FractionalParams::thesis(gamma)
         }
     }
 

@@ -32,6 +32,20 @@ impl Observable {
     pub fn value(&self, q: f64) -> f64 {
         self.offset + self.quantum * q
     }
+
+    /// Physical values of a realization's quanta; [`proto::wire::ABSENT`] becomes NaN.
+    pub fn physical(&self, quanta: &[i64]) -> Vec<f64> {
+        quanta
+            .iter()
+            .map(|&q| {
+                if q == proto::wire::ABSENT {
+                    f64::NAN
+                } else {
+                    self.value(q as f64)
+                }
+            })
+            .collect()
+    }
 }
 
 /// Where a realization writes its values: observable `observable` (index into
