@@ -191,3 +191,26 @@ fn killing_the_coordinator_leaves_no_worker_and_the_next_run_works() {
         String::from_utf8_lossy(&dead.stderr)
     );
 }
+
+#[test]
+fn replay_reports_a_digest_that_does_not_match() {
+    let dir = test_dir("replay-mismatch");
+    ok(&dir, &args(&["--workers", "2", "--out", "r.mcap"]));
+    let mut view = coordinator::output::RunView::open(&dir.join("r.mcap")).unwrap();
+    let good = view.replay(1, 5).unwrap();
+    assert!(good.matches());
+    // a file whose logged digest differs (as if the model or its seed had changed)
+    let u = view
+        .file
+        .units
+        .iter_mut()
+        .find(|u| {
+            u.point == 1 && u.first_realization <= 5 && 5 < u.first_realization + u.realizations
+        })
+        .unwrap();
+    let k = (5 - u.first_realization) as usize;
+    u.digests[k] ^= 1;
+    let bad = view.replay(1, 5).unwrap();
+    assert!(!bad.matches(), "a changed digest was not noticed");
+    assert_eq!(bad.digest, good.digest, "the replay itself must not change");
+}
