@@ -54,6 +54,8 @@ pub fn fit_run(view: &RunView, laws: &[Law], from: f64) -> Vec<CurveFits> {
     view.file
         .ensembles
         .iter()
+        // relaxation laws describe functions of time, not e.g. first-passage times per level
+        .filter(|e| e.axis_name == "t")
         .map(|e| {
             let keep: Vec<_> = e
                 .rows
