@@ -214,3 +214,54 @@ fn replay_reports_a_digest_that_does_not_match() {
     assert!(!bad.matches(), "a changed digest was not noticed");
     assert_eq!(bad.digest, good.digest, "the replay itself must not change");
 }
+
+/// A coordinator that stops taking samples (SIGSTOP for 1.5 s) throttles the workers: their
+/// sends block until it resumes, and nothing is lost or duplicated.
+#[test]
+fn a_stalled_coordinator_throttles_workers_without_losing_samples() {
+    let dir = test_dir("stall");
+    let reference = fractional("20000", "8", &["--workers", "2", "--out", "ref.mcap"]);
+    ok(&dir, &reference);
+    let mut stalled = reference.clone();
+    let pos = stalled.iter().position(|a| *a == "ref.mcap").unwrap();
+    stalled[pos] = "stalled.mcap";
+    let child = Command::new(granular())
+        .args(&stalled)
+        .current_dir(&dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(20) && children(child.id()).len() < 2 {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(200));
+    assert_eq!(children(child.id()).len(), 2, "the run ended before it could be stalled");
+    let signal = |s: &str| {
+        Command::new("kill")
+            .arg(s)
+            .arg(child.id().to_string())
+            .status()
+            .unwrap();
+    };
+    signal("-STOP");
+    std::thread::sleep(Duration::from_millis(1500));
+    let workers = children(child.id());
+    assert!(
+        workers.iter().all(|&w| alive(w)),
+        "workers died while the coordinator was stalled"
+    );
+    signal("-CONT");
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        points(&dir, "stalled.mcap"),
+        points(&dir, "ref.mcap"),
+        "samples lost or duplicated"
+    );
+}

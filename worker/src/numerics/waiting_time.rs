@@ -118,7 +118,7 @@ mod sin_tests {
             let rel = (sin_0_pi(x) - x.sin()).abs() / x.sin();
             worst = worst.max(rel);
         }
-        for x in [1e-300, 1e-20, 1e-8, 3.141_592_653_589_793 - 1e-9] {
+        for x in [1e-300, 1e-20, 1e-8, std::f64::consts::PI - 1e-9] {
             let rel = (sin_0_pi(x) - x.sin()).abs() / x.sin();
             worst = worst.max(rel);
         }
