@@ -237,7 +237,11 @@ fn a_stalled_coordinator_throttles_workers_without_losing_samples() {
         std::thread::sleep(Duration::from_millis(50));
     }
     std::thread::sleep(Duration::from_millis(200));
-    assert_eq!(children(child.id()).len(), 2, "the run ended before it could be stalled");
+    assert_eq!(
+        children(child.id()).len(),
+        2,
+        "the run ended before it could be stalled"
+    );
     let signal = |s: &str| {
         Command::new("kill")
             .arg(s)
