@@ -47,7 +47,12 @@ pub enum Command {
 pub struct RunArgs {
     /// Read the run's settings from a TOML file (see examples/fractional.toml); flags given on
     /// the command line override the file.
-    #[arg(long, global = true, value_name = "FILE.toml")]
+    #[arg(
+        long,
+        global = true,
+        value_name = "FILE.toml",
+        help_heading = "Run options (every model)"
+    )]
     pub config: Option<PathBuf>,
     /// Settings shared by every model.
     #[command(flatten)]
@@ -59,6 +64,7 @@ pub struct RunArgs {
 
 /// Settings shared by every model.
 #[derive(Debug, Args, Default, Clone)]
+#[command(next_help_heading = "Run options (every model)")]
 pub struct CommonArgs {
     /// Master seed: the key of every realization's random stream [default: 1].
     #[arg(long, global = true)]
