@@ -99,27 +99,13 @@ fn a_worker_killed_mid_run_changes_nothing() {
     let mut faulty_args = reference_args.clone();
     let pos = faulty_args.iter().position(|a| *a == "ref.mcap").unwrap();
     faulty_args[pos] = "faulty.mcap";
-    let child = Command::new(granular())
-        .args(&faulty_args)
-        .current_dir(&dir)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    let mut killed = None;
-    while start.elapsed() < Duration::from_secs(20) {
-        std::thread::sleep(Duration::from_millis(150));
-        let kids = children(child.id());
-        if kids.len() == 2 {
-            // let it get going, then kill one worker outright
-            std::thread::sleep(Duration::from_millis(300));
-            kill9(kids[0]);
-            killed = Some(kids[0]);
-            break;
-        }
-    }
-    let killed = killed.expect("the run started two workers");
+    let child = spawn(&dir, &faulty_args);
+    let kids = wait_for_children(child.id(), 2, Duration::from_secs(20));
+    assert_eq!(kids.len(), 2, "the run did not start two workers");
+    // let it get going, then kill one worker outright
+    std::thread::sleep(Duration::from_millis(250));
+    let killed = kids[0];
+    kill9(killed);
     let out = child.wait_with_output().unwrap();
     assert!(
         out.status.success(),
@@ -225,17 +211,8 @@ fn a_stalled_coordinator_throttles_workers_without_losing_samples() {
     let mut stalled = reference.clone();
     let pos = stalled.iter().position(|a| *a == "ref.mcap").unwrap();
     stalled[pos] = "stalled.mcap";
-    let child = Command::new(granular())
-        .args(&stalled)
-        .current_dir(&dir)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while start.elapsed() < Duration::from_secs(20) && children(child.id()).len() < 2 {
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    let child = spawn(&dir, &stalled);
+    wait_for_children(child.id(), 2, Duration::from_secs(20));
     std::thread::sleep(Duration::from_millis(200));
     assert_eq!(
         children(child.id()).len(),

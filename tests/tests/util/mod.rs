@@ -132,3 +132,26 @@ pub fn alive(pid: u32) -> bool {
 pub fn kill9(pid: u32) {
     let _ = Command::new("kill").arg("-9").arg(pid.to_string()).status();
 }
+
+/// Starts `granular ARGS` in `dir` in the background, output captured.
+pub fn spawn(dir: &Path, args: &[&str]) -> std::process::Child {
+    Command::new(granular())
+        .args(args)
+        .current_dir(dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("granular starts")
+}
+
+/// Waits (up to `timeout`) until `pid` has `n` child processes; returns those found.
+pub fn wait_for_children(pid: u32, n: usize, timeout: std::time::Duration) -> Vec<u32> {
+    let start = std::time::Instant::now();
+    loop {
+        let kids = children(pid);
+        if kids.len() >= n || start.elapsed() > timeout {
+            return kids;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(25));
+    }
+}
