@@ -3,6 +3,7 @@
 //! - [`InProcHub`]: worker threads over bounded channels (unit tests, `--workers 0`-style
 //!   debugging), with optional fault injection.
 
+use iceoryx2::node::NodeWaitFailure;
 use iceoryx2::prelude::*;
 use proto::wire::{SampleBatch, WorkRequest, WorkResponse};
 use std::process::{Child, Command, Stdio};
@@ -242,9 +243,12 @@ impl Hub for IpcHub {
     }
 
     fn idle(&self) -> Result<(), TransportError> {
-        self.node
-            .wait(Duration::from_micros(100))
-            .map_err(|_| TransportError::Interrupted)
+        match self.node.wait(Duration::from_micros(100)) {
+            // any signal (SIGCONT after a SIGSTOP, SIGWINCH, …) cuts the sleep short: go on; a
+            // SIGINT/SIGTERM is reported as a termination request by this or the next wait
+            Ok(()) | Err(NodeWaitFailure::Interrupt) => Ok(()),
+            Err(NodeWaitFailure::TerminationRequest) => Err(TransportError::Interrupted),
+        }
     }
 
     fn shutdown(&mut self) {
