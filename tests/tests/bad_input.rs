@@ -6,6 +6,9 @@ use util::*;
 
 fn assert_refused(case: &str, extra: &[&str], needle: &str) {
     let dir = test_dir(&format!("bad-{case}"));
+    // fixtures: an existing output that must survive, and a file where a directory is expected
+    std::fs::write(dir.join("existing.mcap"), b"keep me").unwrap();
+    std::fs::write(dir.join("not-a-dir"), b"a file").unwrap();
     let mut args = vec![
         "run",
         "fractional",
@@ -39,6 +42,11 @@ fn assert_refused(case: &str, extra: &[&str], needle: &str) {
         .filter(|n| n != "existing.mcap" && n != "not-a-dir")
         .collect();
     assert!(files.is_empty(), "{case}: files were written: {files:?}");
+    assert_eq!(
+        std::fs::read(dir.join("existing.mcap")).unwrap(),
+        b"keep me",
+        "{case}: an existing file was clobbered"
+    );
 }
 
 #[test]
@@ -82,31 +90,6 @@ fn every_bad_input_is_refused_with_exit_code_2_and_no_file() {
         ("out-exists", &["--out", "existing.mcap"], "--force"),
     ];
     for (case, extra, needle) in cases {
-        if *case == "out-exists" || *case == "out-not-a-dir" {
-            let dir = test_dir(&format!("bad-{case}"));
-            std::fs::write(dir.join("existing.mcap"), b"keep me").unwrap();
-            std::fs::write(dir.join("not-a-dir"), b"a file").unwrap();
-            // assert_refused recreates the directory; write the fixtures again after it
-            let mut args = vec![
-                "run",
-                "fractional",
-                "--realizations",
-                "10",
-                "--t-max",
-                "1e3",
-            ];
-            args.extend_from_slice(extra);
-            let out = run(&dir, &args);
-            let stderr = String::from_utf8_lossy(&out.stderr);
-            assert_eq!(out.status.code(), Some(2), "{case}: {stderr}");
-            assert!(stderr.contains(needle), "{case}: {stderr}");
-            assert_eq!(
-                std::fs::read(dir.join("existing.mcap")).unwrap(),
-                b"keep me",
-                "{case}: clobbered"
-            );
-            continue;
-        }
         assert_refused(case, extra, needle);
     }
 }
