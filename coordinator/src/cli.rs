@@ -2,6 +2,7 @@
 //! switches) lives here so that a bad value is reported by clap with the flag's name and exit
 //! code 2; cross-field checks happen in [`crate::settings`].
 
+use crate::models::ModelCommand;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
@@ -90,25 +91,6 @@ pub struct CommonArgs {
     pub quiet: bool,
 }
 
-/// The models.
-#[derive(Debug, Subcommand, Clone)]
-pub enum ModelCommand {
-    /// Fractional two-state model with Mittag-Leffler waiting times (thesis ch. 8).
-    Fractional(FractionalArgs),
-    /// Reversible random sequential adsorption of dimers on a 1D lattice (thesis ch. 9).
-    Rsa(RsaArgs),
-}
-
-/// Estimators of a realization's value in a time bin.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum EstimatorArg {
-    /// ρ at the bin's geometric centre (its mean is exactly the Mittag-Leffler law).
-    Point,
-    /// Mean of ρ at the event times inside the bin, as the thesis's program (biased).
-    Thesis,
-}
-
 /// A number typed as a decimal or a fraction, keeping its text for labels.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Number {
@@ -127,84 +109,6 @@ pub struct SwitchArg {
     pub to: Number,
     /// Switch time.
     pub t_w: Number,
-}
-
-/// `granular run fractional`: defaults reproduce the thesis's figure 8.2.2.
-#[derive(Debug, Args, Clone, Default)]
-pub struct FractionalArgs {
-    /// Control parameters γ = p_ud/p_du (> 0), comma-separated; fractions allowed
-    /// [default: 3/7,2/3,1,3/2, i.e. α = 0.3, 0.4, 0.5, 0.6].
-    #[arg(long, value_delimiter = ',', value_parser = positive_number, allow_hyphen_values = true)]
-    pub gamma: Option<Vec<Number>>,
-    /// Number of objects N (≥ 1) [default: 100].
-    #[arg(long, value_parser = positive_u32)]
-    pub objects: Option<u32>,
-    /// Length ratio a/b = ρ_u/ρ_d, in (0, 1); fractions allowed [default: 1/3].
-    #[arg(long, value_parser = unit_interval_number, allow_hyphen_values = true)]
-    pub ratio: Option<Number>,
-    /// Total fractional rate ω (> 0) [default: 0.01].
-    #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
-    pub omega: Option<Number>,
-    /// Realizations per parameter point (≥ 1) [default: 10000].
-    #[arg(long, value_parser = positive_u64)]
-    pub realizations: Option<u64>,
-    /// Log-spaced time bins (≥ 1) [default: 500].
-    #[arg(long, value_parser = positive_u32)]
-    pub bins: Option<u32>,
-    /// Left edge of the first bin (> 0) [default: 1].
-    #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
-    pub t_min: Option<Number>,
-    /// Right edge of the last bin (> t-min) [default: for each point, the smallest t at which
-    /// its exact mean has done 99 % of its relaxation, E_α(−(t/τ_r)^α) ≤ 0.01].
-    #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
-    pub t_max: Option<Number>,
-    /// Estimator of a realization's value in a bin [default: point].
-    #[arg(long, value_enum)]
-    pub estimator: Option<EstimatorArg>,
-    /// Intensity switch G1:G2@TW: γ = G1 until t_w, G2 after (repeatable; each adds a point;
-    /// with switches, --gamma points are run only if --gamma is given).
-    #[arg(long = "switch", value_parser = switch, allow_hyphen_values = true)]
-    pub switches: Vec<SwitchArg>,
-}
-
-/// Algorithms of the RSA model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum AlgorithmArg {
-    /// Attempt by attempt (the reference).
-    Literal,
-    /// Rejection-free, exact in distribution.
-    Fast,
-}
-
-/// `granular run rsa`: defaults reproduce the thesis's chapter 9 ensembles.
-#[derive(Debug, Args, Clone, Default)]
-pub struct RsaArgs {
-    /// Lattice sites L (≥ 3) [default: 100000].
-    #[arg(long, value_parser = positive_u64)]
-    pub lattice: Option<u64>,
-    /// Lattices per protocol (≥ 1) [default: 100].
-    #[arg(long, value_parser = positive_u64)]
-    pub lattices: Option<u64>,
-    /// Desorption protocol (repeatable: a sweep): const:P, step:P0..P1/DP@DT,
-    /// linear:P0..P1@T1+DT, density [default: const:0.01].
-    #[arg(long, allow_hyphen_values = true)]
-    pub protocol: Vec<String>,
-    /// Coverage above which a stepwise protocol starts stepping [default: 0.87].
-    #[arg(long, value_parser = unit_interval_number, allow_hyphen_values = true)]
-    pub theta_start: Option<Number>,
-    /// Log-spaced time bins (≥ 1) [default: 200].
-    #[arg(long, value_parser = positive_u32)]
-    pub bins: Option<u32>,
-    /// Left edge of the first bin (> 0) [default: 0.01].
-    #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
-    pub t_min: Option<Number>,
-    /// End of the run, in attempts per site (> t-min) [default: 100000].
-    #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
-    pub t_max: Option<Number>,
-    /// Algorithm [default: fast].
-    #[arg(long, value_enum)]
-    pub algorithm: Option<AlgorithmArg>,
 }
 
 /// `granular inspect`.

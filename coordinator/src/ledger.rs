@@ -10,6 +10,7 @@ use crate::accumulate::BinSums;
 use proto::digest::Digest;
 use proto::wire::{SampleBatch, batch_kind};
 use std::collections::{HashMap, VecDeque};
+use worker::models::{SampleSink, SeriesVec};
 
 /// Independent sub-ensembles kept beside the full ensemble: realization r belongs to batch
 /// r mod BATCHES. Their curves give honest standard errors of fitted parameters (bins of one
@@ -69,7 +70,7 @@ struct Lease {
     digests: Vec<u64>,
     compute_ns: u64,
     traces: Vec<(u64, Vec<(u32, Vec<i64>)>)>,
-    current_trace: Vec<(u32, Vec<i64>)>,
+    current_trace: SeriesVec,
 }
 
 /// A unit whose samples are all in: ready to be logged.
@@ -182,7 +183,7 @@ impl Ledger {
                 digests: Vec::with_capacity(unit.realizations as usize),
                 compute_ns: 0,
                 traces: Vec::new(),
-                current_trace: Vec::new(),
+                current_trace: SeriesVec::default(),
             },
         );
         Some((lease, unit))
@@ -237,19 +238,9 @@ impl Ledger {
                 l.staging_batches[obs][(b.realization % BATCHES as u64) as usize]
                     .add(b.first_bin as usize, values)
                     .map_err(|e| bad(e.to_string()))?;
-                if b.first_bin == 0 {
-                    l.digest.bytes(&b.observable.to_le_bytes());
-                }
-                for &v in values {
-                    l.digest.value(v);
-                }
+                worker::models::digest_samples(&mut l.digest, b.observable, b.first_bin, values);
                 if self.keep_traces {
-                    if b.first_bin == 0 {
-                        l.current_trace.push((b.observable, Vec::new()));
-                    }
-                    if let Some((_, v)) = l.current_trace.last_mut() {
-                        v.extend_from_slice(values);
-                    }
+                    l.current_trace.samples(b.observable, b.first_bin, values);
                 }
                 Ok(None)
             }
@@ -267,7 +258,7 @@ impl Ledger {
                 l.next_realization += 1;
                 if self.keep_traces {
                     l.traces
-                        .push((b.realization, std::mem::take(&mut l.current_trace)));
+                        .push((b.realization, std::mem::take(&mut l.current_trace).0));
                 }
                 self.realizations_received += 1;
                 Ok(None)

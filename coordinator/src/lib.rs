@@ -8,6 +8,7 @@ pub mod cli;
 pub mod fitcmd;
 pub mod ledger;
 pub mod mcaplog;
+pub mod models;
 pub mod output;
 pub mod plot;
 pub mod report;

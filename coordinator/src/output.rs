@@ -8,11 +8,11 @@ use crate::run::{Progress, ResultSink, RunOptions};
 use crate::settings::{InputError, RunSettings};
 use crate::transport::IpcHub;
 use anyhow::Context;
-use proto::{ModelSpec, Plan};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use worker::models::{self, SeriesVec};
+use worker::models::{Plan, PointSpec};
 
 /// Name of the metadata record holding, per `p<point>/<observable>`, the JSON array of the
 /// batch mean curves (batch b holds realizations r ≡ b mod 16; null where a batch has no value).
@@ -173,24 +173,16 @@ pub fn execute(
     Ok(Executed { summary })
 }
 
-/// Ten sampled bins, with the exact law beside the mean for fractional points without a switch.
-fn point_table(point: &proto::PointSpec, axis_name: &str, rows: &[report::Row]) -> String {
-    match &point.model {
-        ModelSpec::Fractional(f)
-            if f.switch.is_none() && f.estimator == proto::Estimator::Point =>
-        {
-            let exact = |r: &report::Row| {
-                let e = models::fractional::exact_mean_density(
-                    f,
-                    r.axis,
-                    worker::numerics::mittag_leffler::ml_neg,
-                );
-                format!("{:+.2}", (r.mean - e) / r.sem)
-            };
-            report::table(axis_name, rows, Some(10), Some(("z vs exact", &exact)))
-        }
-        _ => report::table(axis_name, rows, Some(10), None),
+/// Ten sampled bins, with the z-score against the exact mean where the model knows one.
+fn point_table(point: &PointSpec, axis_name: &str, rows: &[report::Row]) -> String {
+    if point.model.exact_mean(0, 1.0).is_none() {
+        return report::table(axis_name, rows, Some(10), None);
     }
+    let exact = |r: &report::Row| match point.model.exact_mean(0, r.axis) {
+        Some(e) => format!("{:+.2}", (r.mean - e) / r.sem),
+        None => String::new(),
+    };
+    report::table(axis_name, rows, Some(10), Some(("z vs exact", &exact)))
 }
 
 /// A run file opened for `inspect` and `replay`.
@@ -319,12 +311,13 @@ impl RunView {
         s.push_str("\npoints:\n");
         for (i, p) in self.plan.points.iter().enumerate() {
             s.push_str(&format!(
-                "  {i}: {} — {} realizations, {} bins on [{}, {}]\n      {}\n",
+                "  {i}: {} — {} realizations, {}\n      {}\n",
                 p.label,
                 p.realizations,
-                p.bins.count,
-                p.bins.t_min,
-                p.bins.t_max,
+                match &p.bins {
+                    Some(b) => format!("{} bins on [{}, {}]", b.count, b.t_min, b.t_max),
+                    None => "one value per step".to_string(),
+                },
                 serde_json::to_string(&p.model).unwrap_or_default()
             ));
         }

@@ -4,9 +4,9 @@ use crate::accumulate::BinSums;
 use crate::ledger::{Committed, Ledger, LedgerError, plan_units};
 use crate::transport::{Handler, Hub, TransportError};
 use hdrhistogram::Histogram;
-use proto::Plan;
 use proto::wire::{SampleBatch, WorkRequest, WorkResponse, request_kind, response_kind, unix_ns};
 use std::time::{Duration, Instant};
+use worker::models::Plan;
 
 /// Where committed results go (the MCAP log; a vector in tests).
 pub trait ResultSink {
@@ -368,17 +368,19 @@ pub fn run(
 mod tests {
     use super::*;
     use crate::transport::InProcHub;
-    use proto::{FractionalParams, LogBins, ModelSpec, PointSpec};
+    use proto::LogBins;
+    use worker::models::fractional::FractionalParams;
+    use worker::models::{ModelSpec, PointSpec};
 
     fn plan() -> Plan {
         let point = |gamma: f64| PointSpec {
             label: format!("gamma={gamma}"),
             model: ModelSpec::Fractional(FractionalParams::thesis(gamma)),
-            bins: LogBins {
+            bins: Some(LogBins {
                 t_min: 1.0,
                 t_max: 1e5,
                 count: 40,
-            },
+            }),
             realizations: 60,
         };
         Plan {

@@ -1,7 +1,7 @@
 //! The contract between the `granular` coordinator and its `granular-worker` processes.
 //!
-//! Everything both sides must agree on lives here and nothing else: the model parameters of a
-//! parameter point, work units, log-spaced time bins, seed derivation, the fixed-size iceoryx2
+//! Everything both sides must agree on lives here and nothing else: the framing of a run's plan
+//! (its parameter points; the model parameters are the science crate's), work units, log-spaced time bins, seed derivation, the fixed-size iceoryx2
 //! payload types, service names and the protocol version.
 #![deny(missing_docs)]
 
@@ -12,7 +12,7 @@ pub mod seed;
 pub mod wire;
 
 pub use bins::LogBins;
-pub use model::{Estimator, FractionalParams, ModelSpec, Plan, PointSpec, RsaParams, Switch};
+pub use model::{Plan, PointSpec};
 
 /// Version of the coordinator–worker protocol; a worker whose hello carries another version is
 /// refused.

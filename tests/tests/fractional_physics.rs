@@ -3,8 +3,8 @@
 
 mod util;
 
-use proto::FractionalParams;
 use util::*;
+use worker::models::fractional::FractionalParams;
 use worker::models::fractional::exact_mean_density;
 use worker::numerics::mittag_leffler::ml_neg;
 
@@ -72,7 +72,7 @@ fn point_estimator_mean_follows_the_exact_law_at_every_bin() {
         ],
     );
     let v = inspect(&dir, "exact.mcap");
-    let plan: proto::Plan = serde_json::from_value(v["config"]["plan"].clone()).unwrap();
+    let plan: worker::models::Plan = serde_json::from_value(v["config"]["plan"].clone()).unwrap();
     for (pi, ((t, mean, sem, n), gamma)) in curves(&v["points"])
         .into_iter()
         .zip([2.0 / 3.0, 1.5])

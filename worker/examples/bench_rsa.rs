@@ -13,8 +13,9 @@
 //! `bench_rsa curve PROTOCOL ALGORITHM L T_MAX LATTICES`: mean coverage at 12 log-spaced times
 //! (exploration).
 
-use proto::{LogBins, RsaParams};
+use proto::LogBins;
 use std::time::Instant;
+use worker::models::rsa::RsaParams;
 use worker::models::rsa::{self, Fast, Literal, Protocol, Recorder, Schedule};
 
 fn arg<T: std::str::FromStr>(args: &[String], i: usize, what: &str) -> T {
@@ -98,8 +99,8 @@ fn ratio(args: &[String]) {
 fn params(protocol: &str, algorithm: &str, l: u64) -> RsaParams {
     RsaParams {
         lattice: l,
-        protocol: protocol.into(),
-        algorithm: algorithm.into(),
+        protocol: protocol.parse().expect("a valid protocol"),
+        algorithm: algorithm.parse().expect("a valid algorithm"),
         theta_start: 0.80,
     }
 }

@@ -1,8 +1,9 @@
 //! Benchmark of the fractional model's kernel alone: Monte-Carlo steps per second on one core.
 //!
 //! `cargo run --release -p granular-worker --example fractional_kernel [-- REALIZATIONS T_END]`
-use proto::FractionalParams;
 use std::time::Instant;
+use worker::models::ModelSpec;
+use worker::models::fractional::FractionalParams;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -14,7 +15,7 @@ fn main() {
     for (kernel, rejection_free) in [("every step", false), ("flips only", true)] {
         for gamma in [3.0 / 7.0, 2.0 / 3.0, 1.0, 1.5] {
             let p = FractionalParams::thesis(gamma);
-            let key = proto::model::model_key(&proto::ModelSpec::Fractional(p.clone()));
+            let key = proto::model::model_key(&ModelSpec::Fractional(p.clone()));
             let start = Instant::now();
             let mut steps = 0;
             for r in 0..realizations {

@@ -4,10 +4,10 @@
 //! `granular-worker` process, [`IpcLink`]) and over in-process channels (the coordinator's
 //! unit tests and `--workers 0`).
 
+use crate::models::Plan;
 use crate::models::{self, SampleSink};
 use iceoryx2::port::BackpressureAction;
 use iceoryx2::prelude::*;
-use proto::Plan;
 use proto::wire::{
     BATCH_VALUES, SampleBatch, WorkRequest, WorkResponse, batch_kind, response_kind, unix_ns,
 };
@@ -51,14 +51,14 @@ struct BatchingSink<'a> {
 }
 
 impl SampleSink for BatchingSink<'_> {
-    fn series(&mut self, observable: u32, values: &[i64]) {
+    fn samples(&mut self, observable: u32, first_bin: u32, values: &[i64]) {
         if self.error.is_some() {
             return;
         }
         let mut batch = SampleBatch::new(batch_kind::VALUES, self.lease, self.realization);
         batch.observable = observable;
         for (i, chunk) in values.chunks(BATCH_VALUES).enumerate() {
-            batch.first_bin = (i * BATCH_VALUES) as u32;
+            batch.first_bin = first_bin + (i * BATCH_VALUES) as u32;
             batch.len = chunk.len() as u32;
             batch.values[..chunk.len()].copy_from_slice(chunk);
             batch.sent_unix_ns = unix_ns();
@@ -77,12 +77,9 @@ struct DigestSink<'a, S: SampleSink> {
 }
 
 impl<S: SampleSink> SampleSink for DigestSink<'_, S> {
-    fn series(&mut self, observable: u32, values: &[i64]) {
-        self.digest.bytes(&observable.to_le_bytes());
-        for &v in values {
-            self.digest.value(v);
-        }
-        self.inner.series(observable, values);
+    fn samples(&mut self, observable: u32, first_bin: u32, values: &[i64]) {
+        models::digest_samples(&mut self.digest, observable, first_bin, values);
+        self.inner.samples(observable, first_bin, values);
     }
 }
 

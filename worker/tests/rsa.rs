@@ -2,9 +2,10 @@
 //! 1 − e^(−2), equilibrium 1 − (1 + 2/P_des)^(−1/2)), against each other in distribution, and
 //! the determinism and parsing contracts. Fixed seeds throughout.
 
+use proto::LogBins;
 use proto::wire::ABSENT;
-use proto::{LogBins, RsaParams};
 use worker::models::rsa::{self, Protocol, Series, parse_protocol};
+use worker::models::rsa::{Algorithm, ProtocolSpec, RsaParams};
 use worker::models::{SeriesVec, run_realization};
 
 const SEED: u64 = 20_261_213;
@@ -12,8 +13,8 @@ const SEED: u64 = 20_261_213;
 fn params(l: u64, protocol: &str, algorithm: &str, theta_start: f64) -> RsaParams {
     RsaParams {
         lattice: l,
-        protocol: protocol.into(),
-        algorithm: algorithm.into(),
+        protocol: protocol.parse().expect("a valid protocol"),
+        algorithm: algorithm.parse().expect("a valid algorithm"),
         theta_start,
     }
 }
@@ -233,12 +234,12 @@ fn same_seed_same_series() {
             "density",
         ] {
             let p = params(500, protocol, alg, 0.8);
-            let plan = proto::Plan {
+            let plan = worker::models::Plan {
                 master_seed: 77,
-                points: vec![proto::PointSpec {
+                points: vec![worker::models::PointSpec {
                     label: "x".into(),
-                    model: proto::ModelSpec::Rsa(p.clone()),
-                    bins,
+                    model: worker::models::ModelSpec::Rsa(p.clone()),
+                    bins: Some(bins),
                     realizations: 3,
                 }],
                 traces: false,
@@ -388,20 +389,6 @@ fn validation_explains_bad_points() {
         ),
         (
             RsaParams {
-                algorithm: "quick".into(),
-                ..good.clone()
-            },
-            "algorithm",
-        ),
-        (
-            RsaParams {
-                protocol: "const:2".into(),
-                ..good.clone()
-            },
-            "probability",
-        ),
-        (
-            RsaParams {
                 theta_start: -0.1,
                 ..good.clone()
             },
@@ -419,6 +406,16 @@ fn validation_explains_bad_points() {
         let e = rsa::validate(&p).expect_err(&format!("{p:?} should be rejected"));
         assert!(e.contains(needle), "{p:?}: message `{e}` lacks `{needle}`");
     }
+    // protocol and algorithm are parsed once, at the edge
+    let e = "quick".parse::<Algorithm>().expect_err("no such algorithm");
+    assert!(e.contains("algorithm"), "message `{e}` lacks `algorithm`");
+    let e = "const:2"
+        .parse::<ProtocolSpec>()
+        .expect_err("not a probability");
+    assert!(
+        e.contains("probability"),
+        "message `{e}` lacks `probability`"
+    );
 }
 
 /// Exact distribution of the dimer count after each of `checkpoints` attempts on a ring of

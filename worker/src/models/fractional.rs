@@ -20,11 +20,151 @@
 //! its start (the wait that straddles t_w is drawn with γ_1's α and ν); the flip at an epoch
 //! uses the γ of the epoch's time (γ_2 once the epoch is past t_w).
 
-use super::{ModelError, Observable, SampleSink};
+use super::{Model, ModelError, Observable, Progress, SampleSink};
 use crate::numerics::waiting_time::MittagLefflerWaitingTime;
 use crate::uniform::{half_open01, open01};
-use proto::{Estimator, FractionalParams, LogBins};
+use proto::LogBins;
 use rand_chacha::ChaCha20Rng;
+use serde::{Deserialize, Serialize};
+
+/// Estimator of a realization's value in a time bin (SPEC §1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Estimator {
+    /// ρ at the bin's geometric centre: its ensemble mean is exactly the Mittag-Leffler law.
+    #[default]
+    Point,
+    /// Mean of the densities recorded at the event times inside the bin (event-weighted, biased;
+    /// an empty bin repeats the previous bin's value). What the thesis's program computed.
+    Thesis,
+}
+
+/// A change of the control parameter γ at time `t_w` (thesis §8.3): γ = `gamma_from` while the
+/// clock is ≤ `t_w`, `gamma_to` afterwards.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Switch {
+    /// γ before the switch (> 0).
+    pub gamma_from: f64,
+    /// γ after the switch (> 0).
+    pub gamma_to: f64,
+    /// Switch time t_w (> 0, model time units).
+    pub t_w: f64,
+}
+
+/// Parameters of the fractional two-state compaction model (SPEC §1) at one point.
+/// `Default` is the thesis's figure 8.2.2 at γ = 1 (α = 1/2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FractionalParams {
+    /// Number of objects N (≥ 1). Default 100 (thesis).
+    pub objects: u32,
+    /// Length ratio a/b = ρ_u/ρ_d, in (0, 1), dimensionless. Default 1/3 (thesis).
+    pub ratio: f64,
+    /// Total fractional rate ω (> 0, per time unit^α); the waiting-time scale is
+    /// ν = (N·ω)^(−1/α). Default 1e-2 (thesis).
+    pub omega: f64,
+    /// Control parameter γ = p_ud/p_du (> 0, dimensionless) from t = 0 (γ_1 when `switch` is
+    /// set); α = γ/(1 + γ). Default 1.
+    pub gamma: f64,
+    /// Optional intensity switch γ → `switch.gamma_to` at `switch.t_w`. Default none.
+    pub switch: Option<Switch>,
+    /// How a realization's value in a bin is estimated. Default `point`.
+    pub estimator: Estimator,
+}
+
+impl FractionalParams {
+    /// The thesis's parameters (N = 100, a/b = 1/3, ω = 1e-2, point estimator, no switch) at
+    /// intensity `gamma`.
+    pub fn thesis(gamma: f64) -> Self {
+        Self {
+            objects: 100,
+            ratio: 1.0 / 3.0,
+            omega: 1e-2,
+            gamma,
+            switch: None,
+            estimator: Estimator::Point,
+        }
+    }
+}
+
+impl Default for FractionalParams {
+    fn default() -> Self {
+        Self::thesis(1.0)
+    }
+}
+
+/// The thesis's intensities γ of figure 8.2.2 (α = 0.3, 0.4, 0.5, 0.6), as typed.
+pub const THESIS_GAMMAS: [&str; 4] = ["3/7", "2/3", "1", "3/2"];
+
+/// The fractional model on the seam. A realization is short (milliseconds), so one
+/// [`Model::advance`] runs it whole.
+pub struct Fractional;
+
+/// A fractional realization: its random stream, and whether it has run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct FractionalState {
+    rng: ChaCha20Rng,
+    done: bool,
+}
+
+impl Model for Fractional {
+    const NAME: &'static str = "fractional";
+    type Params = FractionalParams;
+    type State = FractionalState;
+
+    fn validate(p: &FractionalParams, bins: Option<&LogBins>) -> Result<(), String> {
+        if p.objects == 0 || p.objects > 1 << 30 {
+            return Err(format!(
+                "objects N = {} is outside the allowed range 1..=2^30",
+                p.objects
+            ));
+        }
+        if !(p.ratio > 0.0 && p.ratio < 1.0) {
+            return Err(format!("ratio a/b = {} is outside (0, 1)", p.ratio));
+        }
+        if !(p.omega > 0.0 && p.omega.is_finite()) {
+            return Err(format!("omega = {} is not a finite number > 0", p.omega));
+        }
+        if !(p.gamma > 0.0 && p.gamma.is_finite()) {
+            return Err(format!("gamma = {} is not a finite number > 0", p.gamma));
+        }
+        if bins.is_none() {
+            return Err("the fractional model needs time bins".into());
+        }
+        Ok(())
+    }
+
+    fn observables(p: &FractionalParams, bins: Option<&LogBins>) -> Vec<Observable> {
+        observables(p, bins.expect("validated: fractional points have bins"))
+    }
+
+    fn start(
+        _p: &FractionalParams,
+        _bins: Option<&LogBins>,
+        rng: ChaCha20Rng,
+    ) -> Result<FractionalState, ModelError> {
+        Ok(FractionalState { rng, done: false })
+    }
+
+    fn advance(
+        p: &FractionalParams,
+        bins: Option<&LogBins>,
+        state: &mut FractionalState,
+        _budget: u64,
+        sink: &mut dyn SampleSink,
+    ) -> Result<Progress, ModelError> {
+        if !state.done {
+            let bins = bins.ok_or_else(|| ModelError::InvalidParameters("no time bins".into()))?;
+            run(p, bins, &mut state.rng, sink)?;
+            state.done = true;
+        }
+        Ok(Progress::Done)
+    }
+
+    fn exact_mean(p: &FractionalParams, observable: usize, t: f64) -> Option<f64> {
+        (observable == 0 && p.switch.is_none() && p.estimator == Estimator::Point)
+            .then(|| exact_mean_density(p, t, crate::numerics::mittag_leffler::ml_neg))
+    }
+}
 
 /// Fixed-point scale of the thesis estimator: a bin's mean N_d is sent as round(mean · 2^24).
 pub const THESIS_SCALE: f64 = 16_777_216.0;

@@ -1,6 +1,13 @@
-//! The models. Each realization of a parameter point writes its binned observables, quantised
-//! to integers, to a [`SampleSink`]; it never knows where they go (iceoryx2, a test vector, the
-//! replay digest).
+//! The model seam: the [`Model`] trait every model implements, and the one registry
+//! ([`ModelSpec`]) that the plan, the worker, the CLI and the reports go through.
+//!
+//! A model is its module, one line in [`registry!`] below, and its settings struct on the
+//! coordinator side. A realization is a [`Model::State`] made by [`Model::start`] from the
+//! point's parameters and the realization's random stream, and advanced by [`Model::advance`]
+//! in slices of at most `budget` steps; each slice writes its output to a [`SampleSink`] as it
+//! goes (binned samples, per-step records as samples on a step axis) and never knows where it
+//! goes (iceoryx2, a test vector, the replay digest). The state is serialisable, random stream
+//! position included, so a long realization can be checkpointed between slices.
 //!
 //! Values travel as `i64` quanta: the physical value is `offset + quantum · q`. Integral
 //! observables (N_d of the fractional model, the dimer count of RSA) are sent exactly, so the
@@ -9,15 +16,19 @@
 pub mod fractional;
 pub mod rsa;
 
+use proto::LogBins;
 use proto::digest::Digest;
-use proto::{ModelSpec, Plan, PointSpec};
+use rand_chacha::ChaCha20Rng;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use std::fmt::Debug;
 
 /// One observable of a model at a parameter point: its axis and how its quanta map to values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Observable {
     /// Name used in channel names (`density`, `coverage`, `t_theta`).
     pub name: &'static str,
-    /// Name of the axis (`t` for time bins, `theta` for coverage levels).
+    /// Name of the axis (`t` for time bins, `theta` for coverage levels, `tap` for taps).
     pub axis_name: &'static str,
     /// Axis values, one per bin (for time bins: the geometric centres).
     pub axis: Vec<f64>,
@@ -48,34 +59,50 @@ impl Observable {
     }
 }
 
-/// Where a realization writes its values: observable `observable` (index into
-/// [`observables`]), all bins at once, in bin order.
+/// Where a realization writes its values.
 pub trait SampleSink {
-    /// Receives the full quantised series of one observable of one realization.
-    fn series(&mut self, observable: u32, values: &[i64]);
+    /// Values of observable `observable` (index into the point's observables) for the bins
+    /// `first_bin..first_bin + values.len()`. Each bin of each observable is written once;
+    /// an observable's bins arrive in increasing order, whole series or a few bins at a time.
+    fn samples(&mut self, observable: u32, first_bin: u32, values: &[i64]);
+
+    /// The whole series of one observable at once.
+    fn series(&mut self, observable: u32, values: &[i64]) {
+        self.samples(observable, 0, values);
+    }
 }
 
-/// Collects the series of one realization (tests, replay).
+/// Feeds one [`SampleSink::samples`] call into a realization's digest: the observable index
+/// when its series starts (bin 0), then the values. The worker, the coordinator's ledger and
+/// `replay` all digest through this, so the digest does not depend on how a series was cut.
+pub fn digest_samples(d: &mut Digest, observable: u32, first_bin: u32, values: &[i64]) {
+    if first_bin == 0 {
+        d.bytes(&observable.to_le_bytes());
+    }
+    for &v in values {
+        d.value(v);
+    }
+}
+
+/// Collects the series of one realization (tests, replay), one entry per observable in the
+/// order the observables first appear.
 #[derive(Debug, Default, Clone, PartialEq)]
 pub struct SeriesVec(pub Vec<(u32, Vec<i64>)>);
 
 impl SampleSink for SeriesVec {
-    fn series(&mut self, observable: u32, values: &[i64]) {
-        self.0.push((observable, values.to_vec()));
-    }
-}
-
-/// Digest of a realization's sample stream: observable index and values in emission order.
-/// The coordinator computes the same over what it receives; `replay` over what it recomputes.
-pub fn digest_series(series: &[(u32, Vec<i64>)]) -> u64 {
-    let mut d = Digest::default();
-    for (obs, values) in series {
-        d.bytes(&obs.to_le_bytes());
-        for &v in values {
-            d.value(v);
+    fn samples(&mut self, observable: u32, first_bin: u32, values: &[i64]) {
+        match self.0.iter_mut().find(|(o, _)| *o == observable) {
+            Some((_, v)) => {
+                v.truncate(first_bin as usize);
+                v.extend_from_slice(values);
+            }
+            None => {
+                let mut v = vec![proto::wire::ABSENT; first_bin as usize];
+                v.extend_from_slice(values);
+                self.0.push((observable, v));
+            }
         }
     }
-    d.finish()
 }
 
 /// Errors of a model run.
@@ -85,14 +112,148 @@ pub enum ModelError {
     /// bug or a version mismatch).
     #[error("invalid parameters: {0}")]
     InvalidParameters(String),
+    /// A checkpointed state could not be encoded or decoded.
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
+    /// The simulation reached a state it cannot continue from (non-finite values, overlaps).
+    #[error("simulation failed: {0}")]
+    Failed(String),
+}
+
+/// What [`Model::advance`] left to do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Progress {
+    /// More steps remain: call `advance` again.
+    More,
+    /// The realization is complete; every observable's every bin has been written.
+    Done,
+}
+
+/// A model: parameters, observables, a serialisable state, and how to advance it.
+pub trait Model {
+    /// Name on the command line, in file names and in the plan (`fractional`).
+    const NAME: &'static str;
+    /// Parameters of one point. `Default` is the thesis's values.
+    type Params: Clone + Debug + PartialEq + Default + Serialize + DeserializeOwned;
+    /// Everything of a realization between two slices, random stream included.
+    type State: Serialize + DeserializeOwned;
+
+    /// Checks a point's parameters with its time bins (`None` for models without time bins);
+    /// the message names the parameter and its allowed range.
+    fn validate(params: &Self::Params, bins: Option<&LogBins>) -> Result<(), String>;
+
+    /// The point's observables, in the order their indices are used.
+    fn observables(params: &Self::Params, bins: Option<&LogBins>) -> Vec<Observable>;
+
+    /// A realization's initial state from its random stream.
+    fn start(
+        params: &Self::Params,
+        bins: Option<&LogBins>,
+        rng: ChaCha20Rng,
+    ) -> Result<Self::State, ModelError>;
+
+    /// Advances by at most `budget` of the model's steps (its unit of work: a tap, or the whole
+    /// realization for models whose realizations are short), writing output as it goes.
+    fn advance(
+        params: &Self::Params,
+        bins: Option<&LogBins>,
+        state: &mut Self::State,
+        budget: u64,
+        sink: &mut dyn SampleSink,
+    ) -> Result<Progress, ModelError>;
+
+    /// The exact ensemble mean of observable `observable` at axis value `x`, where the model
+    /// knows one (the reports print the z-score against it).
+    fn exact_mean(_params: &Self::Params, _observable: usize, _x: f64) -> Option<f64> {
+        None
+    }
+}
+
+/// The registry: one line per model, `Variant => model type`. The variant order is part of
+/// the seed derivation (the model key hashes the variant index): append, never reorder.
+macro_rules! registry {
+    ($($variant:ident => $model:ty),+ $(,)?) => {
+        /// A model and its parameters at one parameter point.
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        #[serde(rename_all = "lowercase")]
+        pub enum ModelSpec {
+            $(
+                #[doc = concat!("The `", stringify!($variant), "` model.")]
+                $variant(<$model as Model>::Params),
+            )+
+        }
+
+        /// The registered models' names, in registry order.
+        pub const MODEL_NAMES: &[&str] = &[$(<$model as Model>::NAME),+];
+
+        impl ModelSpec {
+            /// The model's name as used on the command line and in file names.
+            pub fn name(&self) -> &'static str {
+                match self {
+                    $(ModelSpec::$variant(_) => <$model as Model>::NAME,)+
+                }
+            }
+
+            /// [`Model::validate`] of this point's model.
+            pub fn validate(&self, bins: Option<&LogBins>) -> Result<(), String> {
+                match self {
+                    $(ModelSpec::$variant(p) => <$model as Model>::validate(p, bins),)+
+                }
+            }
+
+            /// [`Model::observables`] of this point's model.
+            pub fn observables(&self, bins: Option<&LogBins>) -> Vec<Observable> {
+                match self {
+                    $(ModelSpec::$variant(p) => <$model as Model>::observables(p, bins),)+
+                }
+            }
+
+            /// [`Model::exact_mean`] of this point's model.
+            pub fn exact_mean(&self, observable: usize, x: f64) -> Option<f64> {
+                match self {
+                    $(ModelSpec::$variant(p) => <$model as Model>::exact_mean(p, observable, x),)+
+                }
+            }
+
+            /// Runs one realization to its end from its random stream.
+            pub fn run(
+                &self,
+                bins: Option<&LogBins>,
+                rng: ChaCha20Rng,
+                sink: &mut dyn SampleSink,
+            ) -> Result<(), ModelError> {
+                match self {
+                    $(ModelSpec::$variant(p) => run_to_end::<$model>(p, bins, rng, sink),)+
+                }
+            }
+        }
+    };
+}
+
+registry! {
+    Fractional => fractional::Fractional,
+    Rsa => rsa::Rsa,
+}
+
+/// One parameter point of a run.
+pub type PointSpec = proto::PointSpec<ModelSpec>;
+/// Everything a worker needs to run any unit of a run.
+pub type Plan = proto::Plan<ModelSpec>;
+
+fn run_to_end<M: Model>(
+    params: &M::Params,
+    bins: Option<&LogBins>,
+    rng: ChaCha20Rng,
+    sink: &mut dyn SampleSink,
+) -> Result<(), ModelError> {
+    let mut state = M::start(params, bins, rng)?;
+    while M::advance(params, bins, &mut state, u64::MAX, sink)? == Progress::More {}
+    Ok(())
 }
 
 /// The observables of a point, in the order their indices are used.
 pub fn observables(point: &PointSpec) -> Vec<Observable> {
-    match &point.model {
-        ModelSpec::Fractional(p) => fractional::observables(p, &point.bins),
-        ModelSpec::Rsa(p) => rsa::observables(p, &point.bins),
-    }
+    point.model.observables(point.bins.as_ref())
 }
 
 /// Runs realization `realization` of point `point` of `plan`, writing to `sink`.
@@ -106,10 +267,13 @@ pub fn run_realization(
         .points
         .get(point)
         .ok_or_else(|| ModelError::InvalidParameters(format!("no point {point}")))?;
+    let rng = realization_rng(plan, spec, realization);
+    spec.model.run(spec.bins.as_ref(), rng, sink)
+}
+
+/// The random stream of a realization: depends only on the master seed, the point's model
+/// parameters and the realization index.
+pub fn realization_rng(plan: &Plan, spec: &PointSpec, realization: u64) -> ChaCha20Rng {
     let key = proto::model::model_key(&spec.model);
-    let mut rng = proto::seed::realization_rng(plan.master_seed, key, realization);
-    match &spec.model {
-        ModelSpec::Fractional(p) => fractional::run(p, &spec.bins, &mut rng, sink),
-        ModelSpec::Rsa(p) => rsa::run(p, &spec.bins, &mut rng, sink),
-    }
+    proto::seed::realization_rng(plan.master_seed, key, realization)
 }

@@ -30,10 +30,91 @@ pub use fast::Fast;
 pub use literal::Literal;
 pub use protocol::{Protocol, Schedule, parse_protocol};
 
-use super::{ModelError, Observable, SampleSink};
+use super::{Model, ModelError, Observable, Progress, SampleSink};
+use proto::LogBins;
 use proto::wire::ABSENT;
-use proto::{LogBins, RsaParams};
 use rand_chacha::ChaCha20Rng;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+
+/// Parameters of reversible random sequential adsorption of dimers (SPEC §2) at one point.
+/// `Default` is the thesis's chapter-9 ensemble at constant P_des = 0.01.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RsaParams {
+    /// Lattice size L (sites, periodic, 3 ≤ L < 2^32 − 1). Default 1e5 (thesis).
+    pub lattice: u64,
+    /// Desorption-probability protocol P_des(t) (forms in [`protocol`]). Default `const:0.01`.
+    pub protocol: ProtocolSpec,
+    /// `literal` (attempt by attempt) or `fast` (rejection-free). Default `fast`.
+    pub algorithm: Algorithm,
+    /// Coverage θ_start in [0, 1] whose first passage starts a stepwise protocol's steps and
+    /// switches the density-controlled protocol from its initial P_des to P_min(θ); unused by
+    /// `const` and `linear`. Default 0.87 (just above jamming).
+    pub theta_start: f64,
+}
+
+impl Default for RsaParams {
+    fn default() -> Self {
+        Self {
+            lattice: 100_000,
+            protocol: "const:0.01".parse().expect("a valid protocol"),
+            algorithm: Algorithm::Fast,
+            theta_start: 0.87,
+        }
+    }
+}
+
+/// A protocol parsed once, at the edge, that keeps the text it was given: the text is what
+/// labels the point and what the seed derivation hashes (so `const:0.010` and `const:0.01`
+/// are different points, as they always were).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(into = "String", try_from = "String")]
+pub struct ProtocolSpec {
+    text: String,
+    protocol: Protocol,
+}
+
+impl ProtocolSpec {
+    /// The parsed protocol.
+    pub fn protocol(&self) -> &Protocol {
+        &self.protocol
+    }
+
+    /// The text as given.
+    pub fn text(&self) -> &str {
+        &self.text
+    }
+}
+
+impl FromStr for ProtocolSpec {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Ok(Self {
+            protocol: parse_protocol(s)?,
+            text: s.to_string(),
+        })
+    }
+}
+
+impl TryFrom<String> for ProtocolSpec {
+    type Error = String;
+    fn try_from(s: String) -> Result<Self, String> {
+        s.parse()
+    }
+}
+
+impl From<ProtocolSpec> for String {
+    fn from(p: ProtocolSpec) -> String {
+        p.text
+    }
+}
+
+impl fmt::Display for ProtocolSpec {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.text)
+    }
+}
 
 /// Number of coverage levels of `t_theta`: θ_k = 0.880 + 0.005·k for k = 0..LEVELS (< 1).
 pub const LEVELS: usize = 24;
@@ -65,21 +146,48 @@ pub fn equilibrium_coverage(p_des: f64) -> f64 {
     1.0 - (1.0 + 2.0 / p_des).powf(-0.5)
 }
 
-/// The algorithm of a point.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The algorithm of a point. Serialised as its name (`literal`, `fast`), which is also what
+/// the seed derivation hashes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(into = "String", try_from = "String")]
 pub enum Algorithm {
-    /// Attempt by attempt.
+    /// Attempt by attempt (the reference).
     Literal,
-    /// Rejection-free.
+    /// Rejection-free, exact in distribution.
     Fast,
 }
 
-/// Parses `literal` or `fast`.
-pub fn parse_algorithm(s: &str) -> Result<Algorithm, String> {
-    match s.trim() {
-        "literal" => Ok(Algorithm::Literal),
-        "fast" => Ok(Algorithm::Fast),
-        other => Err(format!("algorithm `{other}`: expected `literal` or `fast`")),
+impl Algorithm {
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::Literal => "literal",
+            Algorithm::Fast => "fast",
+        }
+    }
+}
+
+impl FromStr for Algorithm {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim() {
+            "literal" => Ok(Algorithm::Literal),
+            "fast" => Ok(Algorithm::Fast),
+            other => Err(format!("algorithm `{other}`: expected `literal` or `fast`")),
+        }
+    }
+}
+
+impl TryFrom<String> for Algorithm {
+    type Error = String;
+    fn try_from(s: String) -> Result<Self, String> {
+        s.parse()
+    }
+}
+
+impl From<Algorithm> for String {
+    fn from(a: Algorithm) -> String {
+        a.name().to_string()
     }
 }
 
@@ -97,8 +205,6 @@ pub fn validate(p: &RsaParams) -> Result<(), String> {
             p.lattice
         ));
     }
-    parse_algorithm(&p.algorithm)?;
-    parse_protocol(&p.protocol)?;
     if !(0.0..=1.0).contains(&p.theta_start) {
         return Err(format!(
             "theta_start = {} must be a coverage in [0, 1]",
@@ -242,14 +348,12 @@ pub fn simulate(
     rng: &mut ChaCha20Rng,
 ) -> Result<Series, ModelError> {
     validate_with_bins(p, bins).map_err(ModelError::InvalidParameters)?;
-    let protocol = parse_protocol(&p.protocol).map_err(ModelError::InvalidParameters)?;
-    let algorithm = parse_algorithm(&p.algorithm).map_err(ModelError::InvalidParameters)?;
-    let schedule = Schedule::new(protocol, p.lattice, p.theta_start);
+    let schedule = Schedule::new(*p.protocol.protocol(), p.lattice, p.theta_start);
     let until = (bins.t_max * p.lattice as f64).ceil() as u64;
     let mut rec = Recorder::new(bins, p.lattice);
     let l = p.lattice as usize;
     // the empty lattice may already pass levels (never: θ_0 > 0) — no initial after_step
-    let dimers = match algorithm {
+    let dimers = match p.algorithm {
         Algorithm::Literal => {
             let mut lattice = Literal::new(l, schedule);
             lattice.advance(rng, until, &mut rec);
@@ -277,6 +381,55 @@ pub fn run(
     Ok(())
 }
 
+/// RSA on the seam. One lattice is one realization; one [`Model::advance`] runs it whole (a
+/// lattice of the thesis takes seconds).
+pub struct Rsa;
+
+/// An RSA realization: its random stream, and whether it has run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RsaState {
+    rng: ChaCha20Rng,
+    done: bool,
+}
+
+impl Model for Rsa {
+    const NAME: &'static str = "rsa";
+    type Params = RsaParams;
+    type State = RsaState;
+
+    fn validate(p: &RsaParams, bins: Option<&LogBins>) -> Result<(), String> {
+        let bins = bins.ok_or("the rsa model needs time bins")?;
+        validate_with_bins(p, bins)
+    }
+
+    fn observables(p: &RsaParams, bins: Option<&LogBins>) -> Vec<Observable> {
+        observables(p, bins.expect("validated: rsa points have bins"))
+    }
+
+    fn start(
+        _p: &RsaParams,
+        _bins: Option<&LogBins>,
+        rng: ChaCha20Rng,
+    ) -> Result<RsaState, ModelError> {
+        Ok(RsaState { rng, done: false })
+    }
+
+    fn advance(
+        p: &RsaParams,
+        bins: Option<&LogBins>,
+        state: &mut RsaState,
+        _budget: u64,
+        sink: &mut dyn SampleSink,
+    ) -> Result<Progress, ModelError> {
+        if !state.done {
+            let bins = bins.ok_or_else(|| ModelError::InvalidParameters("no time bins".into()))?;
+            run(p, bins, &mut state.rng, sink)?;
+            state.done = true;
+        }
+        Ok(Progress::Done)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -286,8 +439,8 @@ mod tests {
     fn params(l: u64, protocol: &str, algorithm: &str) -> RsaParams {
         RsaParams {
             lattice: l,
-            protocol: protocol.into(),
-            algorithm: algorithm.into(),
+            protocol: protocol.parse().unwrap(),
+            algorithm: algorithm.parse().unwrap(),
             theta_start: 0.86,
         }
     }
@@ -374,8 +527,8 @@ mod tests {
     #[test]
     fn validation_rejects_bad_points() {
         assert!(validate(&params(2, "const:0.1", "fast")).is_err());
-        assert!(validate(&params(10, "const:1.5", "fast")).is_err());
-        assert!(validate(&params(10, "const:0.1", "quick")).is_err());
+        assert!("const:1.5".parse::<ProtocolSpec>().is_err());
+        assert!("quick".parse::<Algorithm>().is_err());
         let mut p = params(10, "const:0.1", "fast");
         p.theta_start = 1.2;
         assert!(validate(&p).is_err());

@@ -1,0 +1,103 @@
+//! The models' settings: for each registered model (`worker::models::ModelSpec`), its
+//! command-line flags and `[model]` table of a config file, resolved into the run's parameter
+//! points. A model's settings are one module here and one line in [`commands!`] below.
+
+pub mod fractional;
+pub mod rsa;
+
+use crate::settings::InputError;
+use clap::Subcommand;
+use worker::models::PointSpec;
+
+/// One model's settings: its flags (clap), its config-file table, and how they become points.
+pub trait ModelSettings: clap::Args + Clone + Default {
+    /// The `[<model>]` table of a config file.
+    type File: serde::de::DeserializeOwned + Default;
+
+    /// The file's table as flags (so both are checked by the same code).
+    fn from_file(file: Self::File) -> Result<Self, InputError>;
+
+    /// Flags given on the command line override the file, field by field.
+    fn overlay(self, file: Self) -> Self;
+
+    /// The validated parameter points (defaults from the model's `Params::default()`, which
+    /// are the thesis's values). The message of an error names the flag.
+    fn points(self) -> Result<Vec<PointSpec>, InputError>;
+}
+
+macro_rules! commands {
+    ($($(#[$doc:meta])* $variant:ident => $name:literal : $args:ty),+ $(,)?) => {
+        /// The models (`granular run <model>`).
+        #[derive(Debug, Subcommand, Clone)]
+        pub enum ModelCommand {
+            $($(#[$doc])* $variant($args),)+
+        }
+
+        /// Names of the models that have settings, in registry order.
+        pub const COMMAND_NAMES: &[&str] = &[$($name),+];
+
+        impl ModelCommand {
+            /// The model's name.
+            pub fn name(&self) -> &'static str {
+                match self {
+                    $(ModelCommand::$variant(_) => $name,)+
+                }
+            }
+
+            /// The model named `name` with no flags given.
+            pub fn named(name: &str) -> Option<Self> {
+                match name {
+                    $($name => Some(ModelCommand::$variant(<$args>::default())),)+
+                    _ => None,
+                }
+            }
+
+            /// Resolves the flags, overlaid on the model's table of the config file.
+            pub fn points(self, table: Option<toml::Value>) -> Result<Vec<PointSpec>, InputError> {
+                match self {
+                    $(ModelCommand::$variant(cli) => resolve::<$args>(cli, $name, table),)+
+                }
+            }
+        }
+    };
+}
+
+commands! {
+    /// Fractional two-state model with Mittag-Leffler waiting times (thesis ch. 8).
+    Fractional => "fractional": fractional::FractionalArgs,
+    /// Reversible random sequential adsorption of dimers on a 1D lattice (thesis ch. 9).
+    Rsa => "rsa": rsa::RsaArgs,
+}
+
+fn resolve<S: ModelSettings>(
+    cli: S,
+    name: &str,
+    table: Option<toml::Value>,
+) -> Result<Vec<PointSpec>, InputError> {
+    let file = match table {
+        Some(t) => t
+            .try_into::<S::File>()
+            .map_err(|e| InputError(format!("--config: [{name}]: {e}")))?,
+        None => S::File::default(),
+    };
+    cli.overlay(S::from_file(file)?).points()
+}
+
+/// Checks a point with its model's own validation, the message prefixed with its label.
+pub fn validated(point: PointSpec) -> Result<PointSpec, InputError> {
+    point
+        .model
+        .validate(point.bins.as_ref())
+        .map_err(|e| InputError(format!("point {}: {e}", point.label)))?;
+    Ok(point)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_registered_model_has_settings() {
+        assert_eq!(COMMAND_NAMES, worker::models::MODEL_NAMES);
+    }
+}

@@ -1,0 +1,168 @@
+//! `granular run rsa`: flags, the `[rsa]` table, and the sweep of protocol points. Defaults
+//! reproduce the thesis's chapter-9 ensembles.
+
+use super::ModelSettings;
+use crate::cli::{Number, positive_number, positive_u32, positive_u64, unit_interval_number};
+use crate::settings::{FileNumber, InputError, err, positive};
+use clap::{Args, ValueEnum};
+use proto::LogBins;
+use serde::Deserialize;
+use worker::models::rsa::{Algorithm, RsaParams};
+use worker::models::{ModelSpec, PointSpec};
+
+/// Thesis defaults that are not model parameters: the ensemble and its bins.
+const LATTICES: u64 = 100;
+const BINS: u32 = 200;
+const T_MIN: &str = "0.01";
+const T_MAX: &str = "100000";
+
+/// Algorithms of the RSA model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AlgorithmArg {
+    /// Attempt by attempt (the reference).
+    Literal,
+    /// Rejection-free, exact in distribution.
+    Fast,
+}
+
+/// `granular run rsa`: defaults reproduce the thesis's chapter 9 ensembles.
+#[derive(Debug, Args, Clone, Default)]
+pub struct RsaArgs {
+    /// Lattice sites L (≥ 3) [default: 100000].
+    #[arg(long, value_parser = positive_u64)]
+    pub lattice: Option<u64>,
+    /// Lattices per protocol (≥ 1) [default: 100].
+    #[arg(long, value_parser = positive_u64)]
+    pub lattices: Option<u64>,
+    /// Desorption protocol (repeatable: a sweep): const:P, step:P0..P1/DP@DT,
+    /// linear:P0..P1@T1+DT, density [default: const:0.01].
+    #[arg(long, allow_hyphen_values = true)]
+    pub protocol: Vec<String>,
+    /// Coverage above which a stepwise protocol starts stepping [default: 0.87].
+    #[arg(long, value_parser = unit_interval_number, allow_hyphen_values = true)]
+    pub theta_start: Option<Number>,
+    /// Log-spaced time bins (≥ 1) [default: 200].
+    #[arg(long, value_parser = positive_u32)]
+    pub bins: Option<u32>,
+    /// Left edge of the first bin (> 0) [default: 0.01].
+    #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
+    pub t_min: Option<Number>,
+    /// End of the run, in attempts per site (> t-min) [default: 100000].
+    #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
+    pub t_max: Option<Number>,
+    /// Algorithm [default: fast].
+    #[arg(long, value_enum)]
+    pub algorithm: Option<AlgorithmArg>,
+}
+
+/// The `[rsa]` table of a config file (the flags' names with `_` for `-`).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FileRsa {
+    lattice: Option<u64>,
+    lattices: Option<u64>,
+    protocol: Option<Vec<String>>,
+    theta_start: Option<FileNumber>,
+    bins: Option<u32>,
+    t_min: Option<FileNumber>,
+    t_max: Option<FileNumber>,
+    algorithm: Option<AlgorithmArg>,
+}
+
+impl ModelSettings for RsaArgs {
+    type File = FileRsa;
+
+    fn from_file(f: FileRsa) -> Result<Self, InputError> {
+        let num = |v: Option<FileNumber>, name: &str| v.map(|v| v.parse(name)).transpose();
+        Ok(RsaArgs {
+            lattice: f.lattice,
+            lattices: f.lattices,
+            protocol: f.protocol.unwrap_or_default(),
+            theta_start: num(f.theta_start, "rsa.theta_start")?,
+            bins: f.bins,
+            t_min: num(f.t_min, "rsa.t_min")?,
+            t_max: num(f.t_max, "rsa.t_max")?,
+            algorithm: f.algorithm,
+        })
+    }
+
+    fn overlay(self, file: Self) -> Self {
+        let cli = self;
+        RsaArgs {
+            lattice: cli.lattice.or(file.lattice),
+            lattices: cli.lattices.or(file.lattices),
+            protocol: if cli.protocol.is_empty() {
+                file.protocol
+            } else {
+                cli.protocol
+            },
+            theta_start: cli.theta_start.or(file.theta_start),
+            bins: cli.bins.or(file.bins),
+            t_min: cli.t_min.or(file.t_min),
+            t_max: cli.t_max.or(file.t_max),
+            algorithm: cli.algorithm.or(file.algorithm),
+        }
+    }
+
+    fn points(self) -> Result<Vec<PointSpec>, InputError> {
+        let a = self;
+        let d = RsaParams::default();
+        let lattice = a.lattice.unwrap_or(d.lattice);
+        let lattices = a.lattices.unwrap_or(LATTICES);
+        let t_min = positive(
+            "--t-min",
+            a.t_min
+                .unwrap_or_else(|| positive_number(T_MIN).expect("a valid default")),
+        )?;
+        let t_max = positive(
+            "--t-max",
+            a.t_max
+                .unwrap_or_else(|| positive_number(T_MAX).expect("a valid default")),
+        )?;
+        if !(t_min.value < t_max.value) {
+            return err(format!(
+                "--t-min {} must be smaller than --t-max {}",
+                t_min.text, t_max.text
+            ));
+        }
+        let bins = a.bins.unwrap_or(BINS);
+        let theta_start = a.theta_start.map(|n| n.value).unwrap_or(d.theta_start);
+        let algorithm = match a.algorithm {
+            None => d.algorithm,
+            Some(AlgorithmArg::Literal) => Algorithm::Literal,
+            Some(AlgorithmArg::Fast) => Algorithm::Fast,
+        };
+        let protocols = if a.protocol.is_empty() {
+            vec![d.protocol.text().to_string()]
+        } else {
+            a.protocol
+        };
+        let mut points = Vec::new();
+        for protocol in protocols {
+            let params = RsaParams {
+                lattice,
+                protocol: protocol.parse().map_err(InputError)?,
+                algorithm,
+                theta_start,
+            };
+            let bins = LogBins {
+                t_min: t_min.value,
+                t_max: t_max.value,
+                count: bins,
+            };
+            worker::models::rsa::validate_with_bins(&params, &bins).map_err(InputError)?;
+            let label = format!("protocol={protocol}");
+            if points.iter().any(|p: &PointSpec| p.label == label) {
+                return err(format!("--protocol {protocol} is given twice"));
+            }
+            points.push(PointSpec {
+                label,
+                model: ModelSpec::Rsa(params),
+                bins: Some(bins),
+                realizations: lattices,
+            });
+        }
+        Ok(points)
+    }
+}

@@ -1,0 +1,161 @@
+//! Golden digests: the seed derivation (model keys) and the per-realization sample digests of
+//! a few fractional and RSA points, pinned to the values the program produced before the model
+//! seam was introduced. A refactor that changes any seed or any sample fails here.
+//!
+//! To print the current values (after a deliberate change of a model's output, which must be
+//! said in the commit): `GRANULAR_PRINT_GOLDEN=1 cargo test --release -p granular-worker --test golden -- --nocapture`.
+
+use proto::LogBins;
+use worker::models::fractional::{Estimator, FractionalParams, Switch};
+use worker::models::rsa::RsaParams;
+use worker::models::{ModelSpec, Plan, PointSpec};
+
+fn bins(t_min: f64, t_max: f64, count: u32) -> Option<LogBins> {
+    Some(LogBins {
+        t_min,
+        t_max,
+        count,
+    })
+}
+
+fn points() -> Vec<PointSpec> {
+    let frac = |gamma: f64, estimator: Estimator, switch: Option<Switch>| {
+        ModelSpec::Fractional(FractionalParams {
+            gamma,
+            estimator,
+            switch,
+            ..FractionalParams::thesis(gamma)
+        })
+    };
+    let rsa = |protocol: &str, algorithm: &str| {
+        ModelSpec::Rsa(RsaParams {
+            lattice: 2000,
+            protocol: protocol.parse().expect("valid protocol"),
+            algorithm: algorithm.parse().expect("valid algorithm"),
+            theta_start: 0.87,
+        })
+    };
+    let sw = Switch {
+        gamma_from: 1.5,
+        gamma_to: 3.0 / 7.0,
+        t_w: 1e4,
+    };
+    let specs = [
+        (
+            "f-point",
+            frac(2.0 / 3.0, Estimator::Point, None),
+            bins(1.0, 1e6, 60),
+        ),
+        (
+            "f-thesis",
+            frac(1.5, Estimator::Thesis, None),
+            bins(1.0, 1e5, 40),
+        ),
+        (
+            "f-switch",
+            frac(1.5, Estimator::Point, Some(sw)),
+            bins(1.0, 1e6, 50),
+        ),
+        (
+            "r-const-fast",
+            rsa("const:0.01", "fast"),
+            bins(0.01, 200.0, 30),
+        ),
+        (
+            "r-const-literal",
+            rsa("const:0.01", "literal"),
+            bins(0.01, 50.0, 20),
+        ),
+        (
+            "r-step",
+            rsa("step:0.05..0.01/0.005@10", "fast"),
+            bins(0.01, 300.0, 30),
+        ),
+        (
+            "r-linear",
+            rsa("linear:0.05..0.01@12+100", "fast"),
+            bins(0.01, 300.0, 30),
+        ),
+    ];
+    specs
+        .into_iter()
+        .map(|(label, model, bins)| PointSpec {
+            label: label.into(),
+            model,
+            bins,
+            realizations: 3,
+        })
+        .collect()
+}
+
+/// (label, model key, digests of realizations 0, 1, 2).
+const GOLDEN: &[(&str, u64, [u64; 3])] = &[
+    (
+        "f-point",
+        0x8cbd053d916c963f,
+        [0x0688588734247104, 0x1411c77a7111b60d, 0xadae787c07c880b2],
+    ),
+    (
+        "f-thesis",
+        0xa173996518c4a5eb,
+        [0x490ca1fa5398dcbd, 0xfa0bc8437eb20c11, 0x1ba65e9302fe3360],
+    ),
+    (
+        "f-switch",
+        0xb711cbeb4a8c1ae5,
+        [0xb20e07cbfb485c0a, 0xf62c2859f11696c0, 0xdedc229bd8e20d7a],
+    ),
+    (
+        "r-const-fast",
+        0xc1e773f38cd331fb,
+        [0x610f790972cfd111, 0xb32611d8f1399ad9, 0x05eb34a839462d58],
+    ),
+    (
+        "r-const-literal",
+        0xe4b02517fc1fda07,
+        [0xd04691dd778a79b8, 0xe4b8c198f33b8559, 0xcd60b6e28cdf7fa8],
+    ),
+    (
+        "r-step",
+        0xfbfce987c4cd5182,
+        [0x1b121313cb07ce21, 0x4372f299aa83fce6, 0x3e58eda3750e1e51],
+    ),
+    (
+        "r-linear",
+        0x0e3d4f2c56f3cb1f,
+        [0xa5ae17d4cf3c04c5, 0xe05fce834842b426, 0xbeefa6a77012ce5f],
+    ),
+];
+
+#[test]
+fn model_keys_and_sample_digests_are_unchanged() {
+    let plan = Plan {
+        master_seed: 2026,
+        points: points(),
+        traces: false,
+    };
+    let mut got = Vec::new();
+    for (i, p) in plan.points.iter().enumerate() {
+        let key = proto::model::model_key(&p.model);
+        let mut d = [0u64; 3];
+        for (r, slot) in d.iter_mut().enumerate() {
+            let mut sink = worker::models::SeriesVec::default();
+            *slot = worker::service::run_with_digest(&plan, i, r as u64, &mut sink).expect("runs");
+        }
+        got.push((p.label.clone(), key, d));
+    }
+    if std::env::var_os("GRANULAR_PRINT_GOLDEN").is_some() {
+        for (l, k, d) in &got {
+            println!(
+                "    (\"{l}\", {k:#018x}, [{:#018x}, {:#018x}, {:#018x}]),",
+                d[0], d[1], d[2]
+            );
+        }
+    }
+    assert_eq!(got.len(), GOLDEN.len(), "golden table size");
+    for ((l, k, d), (gl, gk, gd)) in got.iter().zip(GOLDEN) {
+        assert_eq!(l, gl);
+        assert_eq!(k, gk, "{l}: model key (seed derivation) changed");
+        assert_eq!(d, gd, "{l}: sample digests changed");
+    }
+}
