@@ -8,6 +8,7 @@
 
 pub mod fractional;
 pub mod rsa;
+pub mod tapping;
 
 use proto::digest::Digest;
 use proto::{ModelSpec, Plan, PointSpec};

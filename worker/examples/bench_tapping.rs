@@ -1,0 +1,65 @@
+//! Benchmark of the tapping engine: collisions per second during settles, seconds per tap, and
+//! the per-tap record, for N disks of type A or B at intensity ξ. Prints one line per tap and a
+//! summary (machine-readable `key=value`).
+//!
+//! Usage: `bench_tapping [a|b] [N] [xi_percent] [taps] [seed]` (defaults: a 1000 3 10 1).
+
+use std::time::Instant;
+use worker::models::tapping::{Replica, TapParameters};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let kind = args.get(1).map(String::as_str).unwrap_or("a");
+    let n: usize = args.get(2).map_or(1000, |s| s.parse().expect("N"));
+    let xi_percent: f64 = args.get(3).map_or(3.0, |s| s.parse().expect("xi"));
+    let taps: u64 = args.get(4).map_or(10, |s| s.parse().expect("taps"));
+    let seed: u64 = args.get(5).map_or(1, |s| s.parse().expect("seed"));
+    let mut p = match kind {
+        "a" => TapParameters::type_a(),
+        "b" => TapParameters::type_b(),
+        other => panic!("type {other}: a or b"),
+    };
+    p.disks = n;
+    let xi = xi_percent / 100.0;
+    let mut rng = proto::seed::realization_rng(seed, 0x7a9, 0);
+    let start = Instant::now();
+    let (mut replica, first) = Replica::new(&p, xi, &mut rng).expect("initial packing");
+    let t0 = start.elapsed().as_secs_f64();
+    println!(
+        "initial: time={t0:.3}s collisions_total={} density={:.4} height={:.4} {:?}",
+        replica.total_collisions(),
+        first.density,
+        first.height,
+        first
+    );
+    let mut coll = 0u64;
+    let mut secs = 0.0;
+    for k in 1..=taps {
+        let s = Instant::now();
+        let r = replica.tap(&p, xi, &mut rng).expect("tap");
+        let dt = s.elapsed().as_secs_f64();
+        coll += r.collisions;
+        secs += dt;
+        println!(
+            "tap={k} time={dt:.4}s collisions={} rate={:.3e}/s density={:.4} global={:.4} height={:.4} speed={} rate_stop={} lift_stop={} cap={} lifts={} overlap={:.2e}",
+            r.collisions,
+            r.collisions as f64 / dt,
+            r.density,
+            r.global_density,
+            r.height,
+            r.stopped_by_speed,
+            r.stopped_by_rate,
+            r.stopped_by_lift,
+            r.stopped_by_cap,
+            r.lifted,
+            r.max_overlap
+        );
+    }
+    println!(
+        "summary type={kind} N={n} xi={xi_percent}% taps={taps} seconds_per_tap={:.4} collisions_per_tap={:.0} collisions_per_second={:.4e} taps_per_hour={:.0}",
+        secs / taps as f64,
+        coll as f64 / taps as f64,
+        coll as f64 / secs,
+        3600.0 * taps as f64 / secs
+    );
+}

@@ -1,0 +1,944 @@
+//! The event-driven engine of the tapping model: equal rough inelastic disks in parabolic free
+//! flight in a box (walls x = 0 and x = W, floor y = 0, open top or, for tests, a ceiling),
+//! colliding by the Walton law of [`super::collision`], and — when stopping rules are given —
+//! settling until every disk is stopped (SPEC §3).
+//!
+//! Method (Marín–Risso–Cordero style). Disks carry delayed states (position, velocity, spin at
+//! their own last update time) and are advanced only when they take part in an event. The box
+//! is covered by a grid of square-ish cells of side ≥ d (the top row is open upwards), each
+//! disk linked into its cell. Each moving disk has one predicted event — the earliest of its
+//! contacts with walls, floor, ceiling, the moving and stopped disks of its 3×3 neighbourhood,
+//! and its cell crossing — kept in an indexed heap ([`super::queue`]). A prediction against a
+//! disk records that disk's event counter; a popped event whose partner has changed since is
+//! stale and only triggers a new prediction (lazy invalidation). After an event only the disks
+//! involved are re-predicted; when a disk stops, its moving neighbours are re-predicted, since a
+//! frozen obstacle changes their relative motion (linear → quartic).
+//!
+//! Stopping (SPEC §3): after each collision a moving disk whose last `history` collisions all
+//! left it slower than `min(speed2_max, (speed_growth·g·t)²)` in speed² and `spin_factor ×`
+//! that speed / d in spin is stopped ("speed"); so is one whose last `history` collisions span
+//! less than `1/rate_factor` of the system's mean time between collisions ("rate"). A disk that
+//! is neither but hit the same partner `history` times in a row is lifted away from it
+//! ([`Engine`]'s `lift`): moved along the contact normal by at most `lift_max·d`, never ending
+//! closer to any other disk, wall or floor than to that partner, its speed reduced to pay for
+//! any height gained (energy conserved), then slowed by factors of `slow_factor` until its next
+//! collision is at least `1/slow_factor` of the time scale `max(mean collision interval, next
+//! other event)` away; if it collides at once, or `slow_steps_max` slow-downs do not suffice,
+//! it is stopped ("lift failure"). A settle that exceeds `max_collisions` stops the remaining
+//! disks ("cap").
+
+use super::collision::{self, Body, Material};
+use super::contact;
+use super::queue::EventQueue;
+
+const NONE: u32 = u32::MAX;
+
+/// What stopped a disk.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopCause {
+    /// Its last collisions all left it slow (speed and spin below the thresholds).
+    Speed,
+    /// Its last collisions came at `rate_factor ×` the system's mean rate.
+    Rate,
+    /// Lifting could not make its next collision non-imminent.
+    Lift,
+    /// The settle reached its collision cap.
+    Cap,
+}
+
+/// The stopping criteria and lifting procedure of a settle (SPEC §3). Defaults: the thesis's
+/// program.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StoppingRules {
+    /// Upper bound of the speed² threshold (default 1e-4, units (L/√(L/g))²).
+    pub speed2_max: f64,
+    /// The speed threshold grows as `speed_growth · g · t` with the time t since the tap
+    /// (default 0.1) until it reaches √speed2_max.
+    pub speed_growth: f64,
+    /// Spin threshold = `spin_factor` × speed threshold / d (default 4).
+    pub spin_factor: f64,
+    /// Number of last collisions the criteria look at (default 10).
+    pub history: usize,
+    /// A disk whose last `history` collisions span less than 1/`rate_factor` of the mean time
+    /// between collisions of the system is stopped (default 1000).
+    pub rate_factor: f64,
+    /// The rate criterion applies only after this many collisions in the settle (default 1000).
+    pub rate_min_collisions: u64,
+    /// Largest lift, in diameters (default √2/10).
+    pub lift_max: f64,
+    /// Speed divisor of each slow-down after a lift (default 3).
+    pub slow_factor: f64,
+    /// Slow-downs after which a lifted disk is stopped instead (default 40, a 3⁴⁰ ≈ 10¹⁹
+    /// reduction; the program divides until the speed underflows to 0).
+    pub slow_steps_max: u32,
+    /// Collisions after which a settle stops its remaining disks (default 10⁸).
+    pub max_collisions: u64,
+}
+
+impl Default for StoppingRules {
+    fn default() -> Self {
+        Self {
+            speed2_max: 1e-4,
+            speed_growth: 0.1,
+            spin_factor: 4.0,
+            history: 10,
+            rate_factor: 1000.0,
+            rate_min_collisions: 1000,
+            lift_max: std::f64::consts::SQRT_2 / 10.0,
+            slow_factor: 3.0,
+            slow_steps_max: 40,
+            max_collisions: 100_000_000,
+        }
+    }
+}
+
+/// Geometry, field and material of an engine run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EngineConfig {
+    /// Disk diameter d.
+    pub diameter: f64,
+    /// Box width W (walls at x = 0 and x = W).
+    pub width: f64,
+    /// Gravity g (downwards, ≥ 0).
+    pub gravity: f64,
+    /// A ceiling at this height (only with g = 0; tests), or an open top.
+    pub ceiling: Option<f64>,
+    /// The cell grid covers heights [0, grid_height]; its top row is open upwards.
+    pub grid_height: f64,
+    /// Disk material.
+    pub material: Material,
+    /// Stopping criteria; `None`: disks never stop (free dynamics, tests).
+    pub stopping: Option<StoppingRules>,
+}
+
+/// The other party of a predicted event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Partner {
+    /// Another disk.
+    Disk(u32),
+    /// The wall x = 0.
+    LeftWall,
+    /// The wall x = W.
+    RightWall,
+    /// The floor y = 0.
+    Floor,
+    /// The ceiling.
+    Ceiling,
+    /// Crossing into the cell on the left.
+    CellLeft,
+    /// … on the right.
+    CellRight,
+    /// … below.
+    CellDown,
+    /// … above.
+    CellUp,
+    /// No event.
+    Nothing,
+}
+
+impl Partner {
+    fn code(self, n: usize) -> u32 {
+        match self {
+            Partner::Disk(j) => j,
+            Partner::LeftWall => n as u32,
+            Partner::RightWall => n as u32 + 1,
+            Partner::Floor => n as u32 + 2,
+            Partner::Ceiling => n as u32 + 3,
+            _ => n as u32 + 4,
+        }
+    }
+}
+
+/// One processed event, as returned by [`Engine::step`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Event {
+    /// Its time.
+    pub time: f64,
+    /// The disk whose prediction it was.
+    pub disk: u32,
+    /// The other party.
+    pub partner: Partner,
+    /// Whether it was a stale prediction (nothing happened but a new prediction).
+    pub stale: bool,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Disk {
+    x: f64,
+    y: f64,
+    vx: f64,
+    vy: f64,
+    spin: f64,
+    t: f64,
+    stopped: bool,
+    cell: u32,
+    count: u64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Prediction {
+    time: f64,
+    partner: Partner,
+    partner_count: u64,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Record {
+    time: f64,
+    speed2: f64,
+    spin: f64,
+    partner: u32,
+}
+
+/// Counters of a settle.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Collisions (disk–disk, disk–wall, disk–floor, disk–stopped-disk).
+    pub collisions: u64,
+    /// All events popped, including cell crossings and stale predictions.
+    pub events: u64,
+    /// Cell crossings.
+    pub crossings: u64,
+    /// Stale predictions popped.
+    pub stale: u64,
+    /// Disks stopped by the speed criterion.
+    pub stopped_by_speed: u64,
+    /// … by the rate criterion.
+    pub stopped_by_rate: u64,
+    /// … because lifting failed.
+    pub stopped_by_lift: u64,
+    /// … by the collision cap.
+    pub stopped_by_cap: u64,
+    /// Lifts performed.
+    pub lifts: u64,
+}
+
+/// The event-driven engine (see the module doc). Its scratch lives here; the caller keeps only
+/// positions between settles.
+#[derive(Debug, Clone)]
+pub struct Engine {
+    cfg: EngineConfig,
+    rules: StoppingRules,
+    radius: f64,
+    mass: f64,
+    disks: Vec<Disk>,
+    pred: Vec<Prediction>,
+    queue: EventQueue,
+    nx: usize,
+    ny: usize,
+    cw: f64,
+    ch: f64,
+    head: Vec<u32>,
+    next: Vec<u32>,
+    prev: Vec<u32>,
+    hist: Vec<Record>,
+    hist_len: Vec<u32>,
+    hist_head: Vec<u32>,
+    now: f64,
+    moving: usize,
+    counters: Counters,
+    max_overlap: f64,
+}
+
+impl Engine {
+    /// An engine with disks at `positions` (non-overlapping, inside the box), velocities
+    /// `velocities` and spins `spins`, at time 0.
+    pub fn new(
+        cfg: EngineConfig,
+        positions: &[[f64; 2]],
+        velocities: &[[f64; 2]],
+        spins: &[f64],
+    ) -> Self {
+        let n = positions.len();
+        assert!(velocities.len() == n && spins.len() == n);
+        let d = cfg.diameter;
+        let nx = ((cfg.width / d).floor() as usize).max(1);
+        let top = cfg.ceiling.unwrap_or(cfg.grid_height).max(d);
+        let ny = ((top / d).floor() as usize).max(1);
+        let rules = cfg.stopping.unwrap_or_default();
+        let history = rules.history.max(1);
+        let mut e = Self {
+            radius: 0.5 * d,
+            mass: 1.0,
+            disks: Vec::with_capacity(n),
+            pred: vec![
+                Prediction {
+                    time: f64::INFINITY,
+                    partner: Partner::Nothing,
+                    partner_count: 0,
+                };
+                n
+            ],
+            queue: EventQueue::new(n),
+            nx,
+            ny,
+            cw: cfg.width / nx as f64,
+            ch: top / ny as f64,
+            head: vec![NONE; nx * ny],
+            next: vec![NONE; n],
+            prev: vec![NONE; n],
+            hist: vec![Record::default(); n * history],
+            hist_len: vec![0; n],
+            hist_head: vec![0; n],
+            now: 0.0,
+            moving: n,
+            counters: Counters::default(),
+            max_overlap: 0.0,
+            rules: StoppingRules { history, ..rules },
+            cfg,
+        };
+        for k in 0..n {
+            let [x, y] = positions[k];
+            let cell = e.cell_of(x, y);
+            e.disks.push(Disk {
+                x,
+                y,
+                vx: velocities[k][0],
+                vy: velocities[k][1],
+                spin: spins[k],
+                t: 0.0,
+                stopped: false,
+                cell,
+                count: 0,
+            });
+            e.link(k as u32);
+        }
+        for k in 0..n {
+            e.predict(k as u32);
+        }
+        e
+    }
+
+    /// Current time.
+    pub fn now(&self) -> f64 {
+        self.now
+    }
+
+    /// Counters so far.
+    pub fn counters(&self) -> Counters {
+        self.counters
+    }
+
+    /// Number of disks still moving.
+    pub fn moving(&self) -> usize {
+        self.moving
+    }
+
+    /// Largest overlap (d − distance, or radius − wall gap), in diameters, seen at any
+    /// collision so far.
+    pub fn max_overlap(&self) -> f64 {
+        self.max_overlap
+    }
+
+    /// Position, velocity and spin of disk `k` at the current time.
+    pub fn state(&self, k: usize) -> ([f64; 2], [f64; 2], f64) {
+        let (x, y, vx, vy) = self.at(k, self.now);
+        ([x, y], [vx, vy], self.disks[k].spin)
+    }
+
+    /// All positions at the current time.
+    pub fn positions(&self) -> Vec<[f64; 2]> {
+        (0..self.disks.len())
+            .map(|k| {
+                let (x, y, _, _) = self.at(k, self.now);
+                [x, y]
+            })
+            .collect()
+    }
+
+    /// Whether disk `k` is stopped.
+    pub fn is_stopped(&self, k: usize) -> bool {
+        self.disks[k].stopped
+    }
+
+    /// Kinetic energy (translational + rotational) of all disks at the current time.
+    pub fn kinetic_energy(&self) -> f64 {
+        let inertia = self.cfg.material.q * self.mass * self.radius * self.radius;
+        (0..self.disks.len())
+            .map(|k| {
+                let (_, _, vx, vy) = self.at(k, self.now);
+                let s = self.disks[k].spin;
+                0.5 * self.mass * (vx * vx + vy * vy) + 0.5 * inertia * s * s
+            })
+            .sum()
+    }
+
+    /// The time and partner of disk `k`'s current prediction.
+    pub fn prediction(&self, k: usize) -> (f64, Partner) {
+        (self.pred[k].time, self.pred[k].partner)
+    }
+
+    /// Runs events until every disk is stopped (needs stopping rules) and returns the counters.
+    pub fn settle(&mut self) -> Counters {
+        debug_assert!(self.cfg.stopping.is_some());
+        while self.step().is_some() {}
+        self.counters
+    }
+
+    /// Processes the next event; `None` when no disk has an event left.
+    pub fn step(&mut self) -> Option<Event> {
+        let (time, i) = self.queue.top()?;
+        if !time.is_finite() {
+            return None;
+        }
+        self.now = time;
+        self.counters.events += 1;
+        let p = self.pred[i as usize];
+        let mut ev = Event {
+            time,
+            disk: i,
+            partner: p.partner,
+            stale: false,
+        };
+        match p.partner {
+            Partner::Disk(j) => {
+                if self.disks[j as usize].count != p.partner_count {
+                    self.counters.stale += 1;
+                    ev.stale = true;
+                    self.predict(i);
+                } else {
+                    self.collide_pair(i, j);
+                }
+            }
+            Partner::LeftWall | Partner::RightWall | Partner::Floor | Partner::Ceiling => {
+                self.collide_fixed(i, p.partner);
+            }
+            Partner::CellLeft | Partner::CellRight | Partner::CellDown | Partner::CellUp => {
+                self.counters.crossings += 1;
+                self.cross(i, p.partner);
+            }
+            Partner::Nothing => {
+                self.queue.remove(i);
+            }
+        }
+        if self.cfg.stopping.is_some()
+            && self.counters.collisions >= self.rules.max_collisions
+            && self.moving > 0
+        {
+            for k in 0..self.disks.len() {
+                if !self.disks[k].stopped {
+                    self.stop(k as u32, StopCause::Cap, false);
+                }
+            }
+        }
+        Some(ev)
+    }
+
+    // ----- state and cells -----
+
+    #[inline]
+    fn at(&self, k: usize, t: f64) -> (f64, f64, f64, f64) {
+        let d = &self.disks[k];
+        if d.stopped {
+            return (d.x, d.y, 0.0, 0.0);
+        }
+        let dt = t - d.t;
+        let g = self.cfg.gravity;
+        (
+            d.x + d.vx * dt,
+            d.y + (d.vy - 0.5 * g * dt) * dt,
+            d.vx,
+            d.vy - g * dt,
+        )
+    }
+
+    #[inline]
+    fn advance(&mut self, k: usize) {
+        if self.disks[k].stopped {
+            return;
+        }
+        let (x, y, vx, vy) = self.at(k, self.now);
+        let d = &mut self.disks[k];
+        d.x = x;
+        d.y = y;
+        d.vx = vx;
+        d.vy = vy;
+        d.t = self.now;
+    }
+
+    fn cell_of(&self, x: f64, y: f64) -> u32 {
+        let cx = ((x / self.cw).floor().max(0.0) as usize).min(self.nx - 1);
+        let cy = ((y / self.ch).floor().max(0.0) as usize).min(self.ny - 1);
+        (cy * self.nx + cx) as u32
+    }
+
+    fn link(&mut self, k: u32) {
+        let c = self.disks[k as usize].cell as usize;
+        let h = self.head[c];
+        self.next[k as usize] = h;
+        self.prev[k as usize] = NONE;
+        if h != NONE {
+            self.prev[h as usize] = k;
+        }
+        self.head[c] = k;
+    }
+
+    fn unlink(&mut self, k: u32) {
+        let c = self.disks[k as usize].cell as usize;
+        let (p, n) = (self.prev[k as usize], self.next[k as usize]);
+        if p != NONE {
+            self.next[p as usize] = n;
+        } else {
+            self.head[c] = n;
+        }
+        if n != NONE {
+            self.prev[n as usize] = p;
+        }
+    }
+
+    /// Calls `f` for every disk in the cells within `reach` cells of `cell` (3×3 for reach 1).
+    #[inline]
+    fn for_neighbours(&self, cell: u32, reach: usize, mut f: impl FnMut(u32)) {
+        let cx = cell as usize % self.nx;
+        let cy = cell as usize / self.nx;
+        let x0 = cx.saturating_sub(reach);
+        let x1 = (cx + reach).min(self.nx - 1);
+        let y0 = cy.saturating_sub(reach);
+        let y1 = (cy + reach).min(self.ny - 1);
+        for yy in y0..=y1 {
+            for xx in x0..=x1 {
+                let mut k = self.head[yy * self.nx + xx];
+                while k != NONE {
+                    f(k);
+                    k = self.next[k as usize];
+                }
+            }
+        }
+    }
+
+    // ----- prediction -----
+
+    /// Earliest event of disk `i` (moving) from now: returns (dt, partner). With `crossings`
+    /// the cell crossings count; `reach` is the neighbourhood (1: 3×3); contacts later than
+    /// `horizon` are not searched for.
+    fn earliest(&self, i: u32, crossings: bool, reach: usize, horizon: f64) -> (f64, Partner) {
+        let iu = i as usize;
+        let d = &self.disks[iu];
+        let (x, y, vx, vy) = (d.x, d.y, d.vx, d.vy);
+        debug_assert!(d.t == self.now);
+        let r = self.radius;
+        let g = self.cfg.gravity;
+        let mut best = horizon;
+        let mut partner = Partner::Nothing;
+        let consider = |t: Option<f64>, p: Partner, best: &mut f64, partner: &mut Partner| {
+            if let Some(t) = t
+                && t < *best
+            {
+                *best = t;
+                *partner = p;
+            }
+        };
+        consider(
+            contact::wall(x - r, -vx),
+            Partner::LeftWall,
+            &mut best,
+            &mut partner,
+        );
+        consider(
+            contact::wall(self.cfg.width - r - x, vx),
+            Partner::RightWall,
+            &mut best,
+            &mut partner,
+        );
+        consider(
+            contact::floor(y - r, vy, g),
+            Partner::Floor,
+            &mut best,
+            &mut partner,
+        );
+        if let Some(c) = self.cfg.ceiling {
+            consider(
+                contact::wall(c - r - y, vy),
+                Partner::Ceiling,
+                &mut best,
+                &mut partner,
+            );
+        }
+        if crossings {
+            let cx = d.cell as usize % self.nx;
+            let cy = d.cell as usize / self.nx;
+            if vx > 0.0 && cx + 1 < self.nx {
+                let t = (((cx + 1) as f64 * self.cw - x) / vx).max(0.0);
+                consider(Some(t), Partner::CellRight, &mut best, &mut partner);
+            } else if vx < 0.0 && cx > 0 {
+                let t = ((cx as f64 * self.cw - x) / vx).max(0.0);
+                consider(Some(t), Partner::CellLeft, &mut best, &mut partner);
+            }
+            let mut up = None;
+            if cy + 1 < self.ny && vy > 0.0 {
+                let gap = ((cy + 1) as f64 * self.ch - y).max(0.0);
+                if g == 0.0 {
+                    up = Some(gap / vy);
+                } else {
+                    let disc = vy * vy - 2.0 * g * gap;
+                    if disc >= 0.0 {
+                        up = Some(2.0 * gap / (vy + disc.sqrt()));
+                    }
+                }
+            }
+            if let Some(t) = up {
+                consider(Some(t), Partner::CellUp, &mut best, &mut partner);
+            } else if cy > 0 {
+                let t = contact::floor(y - cy as f64 * self.ch, vy, g);
+                consider(t, Partner::CellDown, &mut best, &mut partner);
+            }
+        }
+        let sigma = self.cfg.diameter;
+        let now = self.now;
+        // Moving partners first (cheap), then stopped ones with the horizon found so far.
+        let mut stopped_buf = [0u32; 64];
+        let mut n_stopped = 0usize;
+        let mut overflow = false;
+        self.for_neighbours(d.cell, reach, |j| {
+            if j == i {
+                return;
+            }
+            let dj = &self.disks[j as usize];
+            if dj.stopped {
+                if n_stopped < stopped_buf.len() {
+                    stopped_buf[n_stopped] = j;
+                    n_stopped += 1;
+                } else {
+                    overflow = true;
+                }
+                return;
+            }
+            let (xj, yj, vxj, vyj) = self.at(j as usize, now);
+            let t = contact::linear_pair([x - xj, y - yj], [vx - vxj, vy - vyj], sigma);
+            consider(t, Partner::Disk(j), &mut best, &mut partner);
+        });
+        let against = |j: u32, best: &mut f64, partner: &mut Partner| {
+            let dj = &self.disks[j as usize];
+            let t = contact::against_stopped([x - dj.x, y - dj.y], [vx, vy], g, sigma, *best);
+            consider(t, Partner::Disk(j), best, partner);
+        };
+        for &j in &stopped_buf[..n_stopped] {
+            against(j, &mut best, &mut partner);
+        }
+        if overflow {
+            // Dense 5×5 scans may exceed the buffer: visit the stopped ones directly.
+            let mut rest = Vec::new();
+            self.for_neighbours(d.cell, reach, |j| {
+                if j != i && self.disks[j as usize].stopped && !stopped_buf.contains(&j) {
+                    rest.push(j);
+                }
+            });
+            for j in rest {
+                against(j, &mut best, &mut partner);
+            }
+        }
+        (best, partner)
+    }
+
+    fn predict(&mut self, i: u32) {
+        let iu = i as usize;
+        if self.disks[iu].stopped {
+            self.queue.remove(i);
+            return;
+        }
+        self.advance(iu);
+        let (dt, partner) = self.earliest(i, true, 1, f64::INFINITY);
+        let partner_count = match partner {
+            Partner::Disk(j) => self.disks[j as usize].count,
+            _ => 0,
+        };
+        let time = self.now + dt;
+        self.pred[iu] = Prediction {
+            time,
+            partner,
+            partner_count,
+        };
+        if partner == Partner::Nothing {
+            self.queue.remove(i);
+        } else {
+            self.queue.set(i, time);
+        }
+    }
+
+    // ----- events -----
+
+    fn cross(&mut self, i: u32, dir: Partner) {
+        let iu = i as usize;
+        self.advance(iu);
+        self.unlink(i);
+        let c = self.disks[iu].cell as usize;
+        let nc = match dir {
+            Partner::CellLeft => c - 1,
+            Partner::CellRight => c + 1,
+            Partner::CellDown => c - self.nx,
+            _ => c + self.nx,
+        };
+        self.disks[iu].cell = nc as u32;
+        self.link(i);
+        self.predict(i);
+    }
+
+    fn body(&self, k: usize) -> Body {
+        let d = &self.disks[k];
+        Body {
+            v: [d.vx, d.vy],
+            omega: d.spin,
+            radius: self.radius,
+            mass: if d.stopped { f64::INFINITY } else { self.mass },
+        }
+    }
+
+    fn collide_pair(&mut self, i: u32, j: u32) {
+        let (iu, ju) = (i as usize, j as usize);
+        self.advance(iu);
+        self.advance(ju);
+        let dx = self.disks[iu].x - self.disks[ju].x;
+        let dy = self.disks[iu].y - self.disks[ju].y;
+        let dist = (dx * dx + dy * dy).sqrt();
+        let overlap = (self.cfg.diameter - dist) / self.cfg.diameter;
+        if overlap > self.max_overlap {
+            self.max_overlap = overlap;
+        }
+        let n = [dx / dist, dy / dist];
+        let mut b1 = self.body(iu);
+        let mut b2 = self.body(ju);
+        collision::collide(&self.cfg.material, n, &mut b1, &mut b2);
+        self.set_body(iu, &b1);
+        self.set_body(ju, &b2);
+        self.counters.collisions += 1;
+        self.record(iu, ju as u32);
+        self.record(ju, iu as u32);
+        self.after_collision(i, Partner::Disk(j));
+        if !self.disks[ju].stopped {
+            self.after_collision(j, Partner::Disk(i));
+        }
+        self.predict(i);
+        self.predict(j);
+    }
+
+    fn collide_fixed(&mut self, i: u32, wall: Partner) {
+        let iu = i as usize;
+        self.advance(iu);
+        let r = self.radius;
+        let d = &self.disks[iu];
+        let (n, gap) = match wall {
+            Partner::LeftWall => ([1.0, 0.0], d.x - r),
+            Partner::RightWall => ([-1.0, 0.0], self.cfg.width - r - d.x),
+            Partner::Floor => ([0.0, 1.0], d.y - r),
+            _ => (
+                [0.0, -1.0],
+                self.cfg.ceiling.unwrap_or(f64::INFINITY) - r - d.y,
+            ),
+        };
+        let overlap = -gap / self.cfg.diameter;
+        if overlap > self.max_overlap {
+            self.max_overlap = overlap;
+        }
+        let mut b1 = self.body(iu);
+        let mut b2 = Body {
+            v: [0.0, 0.0],
+            omega: 0.0,
+            radius: r,
+            mass: f64::INFINITY,
+        };
+        collision::collide(&self.cfg.material, n, &mut b1, &mut b2);
+        self.set_body(iu, &b1);
+        self.counters.collisions += 1;
+        let code = wall.code(self.disks.len());
+        self.record(iu, code);
+        self.after_collision(i, wall);
+        self.predict(i);
+    }
+
+    fn set_body(&mut self, k: usize, b: &Body) {
+        let d = &mut self.disks[k];
+        if d.stopped {
+            return;
+        }
+        d.vx = b.v[0];
+        d.vy = b.v[1];
+        d.spin = b.omega;
+        d.count += 1;
+    }
+
+    fn record(&mut self, k: usize, partner: u32) {
+        if self.disks[k].stopped || self.cfg.stopping.is_none() {
+            return;
+        }
+        let h = self.rules.history;
+        let d = &self.disks[k];
+        let slot = k * h + self.hist_head[k] as usize;
+        self.hist[slot] = Record {
+            time: self.now,
+            speed2: d.vx * d.vx + d.vy * d.vy,
+            spin: d.spin.abs(),
+            partner,
+        };
+        self.hist_head[k] = ((self.hist_head[k] as usize + 1) % h) as u32;
+        if (self.hist_len[k] as usize) < h {
+            self.hist_len[k] += 1;
+        }
+    }
+
+    /// Stopping criteria and lifting for moving disk `k` after a collision with `partner`.
+    fn after_collision(&mut self, k: u32, partner: Partner) {
+        if self.cfg.stopping.is_none() || self.disks[k as usize].stopped {
+            return;
+        }
+        let ku = k as usize;
+        let h = self.rules.history;
+        if (self.hist_len[ku] as usize) < h {
+            return;
+        }
+        let rules = self.rules;
+        let v_thr = (rules.speed_growth * self.cfg.gravity * self.now).min(rules.speed2_max.sqrt());
+        let s2_thr = v_thr * v_thr;
+        let spin_thr = rules.spin_factor * v_thr / self.cfg.diameter;
+        let recs = &self.hist[ku * h..(ku + 1) * h];
+        let too_fast = recs.iter().any(|r| r.speed2 > s2_thr || r.spin > spin_thr);
+        let (mut t_first, mut t_last) = (f64::INFINITY, f64::NEG_INFINITY);
+        for r in recs {
+            t_first = t_first.min(r.time);
+            t_last = t_last.max(r.time);
+        }
+        let collisions = self.counters.collisions;
+        let rate = collisions > rules.rate_min_collisions
+            && (t_last - t_first) * rules.rate_factor < self.now / collisions as f64;
+        if !too_fast {
+            self.stop(k, StopCause::Speed, true);
+        } else if rate {
+            self.stop(k, StopCause::Rate, true);
+        } else if recs.iter().all(|r| r.partner == recs[0].partner) {
+            self.lift(k, partner);
+        }
+    }
+
+    /// Freezes disk `k`; with `refresh`, re-predicts its moving neighbours.
+    fn stop(&mut self, k: u32, cause: StopCause, refresh: bool) {
+        let ku = k as usize;
+        self.advance(ku);
+        let d = &mut self.disks[ku];
+        d.vx = 0.0;
+        d.vy = 0.0;
+        d.spin = 0.0;
+        d.stopped = true;
+        d.count += 1;
+        self.queue.remove(k);
+        self.moving -= 1;
+        match cause {
+            StopCause::Speed => self.counters.stopped_by_speed += 1,
+            StopCause::Rate => self.counters.stopped_by_rate += 1,
+            StopCause::Lift => self.counters.stopped_by_lift += 1,
+            StopCause::Cap => self.counters.stopped_by_cap += 1,
+        }
+        if refresh {
+            let mut around = Vec::new();
+            self.for_neighbours(self.disks[ku].cell, 1, |j| {
+                if !self.disks[j as usize].stopped {
+                    around.push(j);
+                }
+            });
+            for j in around {
+                self.predict(j);
+            }
+        }
+    }
+
+    /// The lifting procedure of SPEC §3 for disk `k`, which hit `partner` `history` times in a
+    /// row without slowing down (see the module doc).
+    fn lift(&mut self, k: u32, partner: Partner) {
+        let ku = k as usize;
+        self.advance(ku);
+        let r = self.radius;
+        let dia = self.cfg.diameter;
+        let (x, y) = (self.disks[ku].x, self.disks[ku].y);
+        let u = match partner {
+            Partner::Disk(j) => {
+                let (xj, yj, _, _) = self.at(j as usize, self.now);
+                let (dx, dy) = (x - xj, y - yj);
+                let l = (dx * dx + dy * dy).sqrt();
+                [dx / l, dy / l]
+            }
+            Partner::LeftWall => [1.0, 0.0],
+            Partner::RightWall => [-1.0, 0.0],
+            Partner::Floor => [0.0, 1.0],
+            _ => [0.0, -1.0],
+        };
+        let mut s = self.rules.lift_max * dia;
+        let now = self.now;
+        self.for_neighbours(self.disks[ku].cell, 2, |m| {
+            if m == k || Partner::Disk(m) == partner {
+                return;
+            }
+            let (xm, ym, _, _) = self.at(m as usize, now);
+            let w = [x - xm, y - ym];
+            let a = w[0] * w[0] + w[1] * w[1] - dia * dia;
+            let b = dia - (w[0] * u[0] + w[1] * u[1]);
+            if b > 0.0 {
+                s = s.min(0.5 * a / b);
+            }
+        });
+        // Walls and floor: their gap after the move must stay ≥ s.
+        let fixed = [
+            (Partner::LeftWall, x - r, u[0]),
+            (Partner::RightWall, self.cfg.width - r - x, -u[0]),
+            (Partner::Floor, y - r, u[1]),
+        ];
+        for (p, gap, along) in fixed {
+            if p != partner && along < 1.0 {
+                s = s.min(gap / (1.0 - along));
+            }
+        }
+        if let Some(c) = self.cfg.ceiling
+            && partner != Partner::Ceiling
+            && -u[1] < 1.0
+        {
+            s = s.min((c - r - y) / (1.0 + u[1]));
+        }
+        let mut s = s.max(0.0);
+        let g = self.cfg.gravity;
+        let d = &mut self.disks[ku];
+        let rise = s * u[1];
+        if rise > 0.0 && g > 0.0 {
+            let v2 = d.vx * d.vx + d.vy * d.vy;
+            let cost = 2.0 * g * rise;
+            if v2 >= cost {
+                let f = ((v2 - cost) / v2).sqrt();
+                d.vx *= f;
+                d.vy *= f;
+            } else {
+                s = v2 / (2.0 * g * u[1]);
+                d.vx = 0.0;
+                d.vy = 0.0;
+            }
+        }
+        d.x += s * u[0];
+        d.y += s * u[1];
+        d.count += 1;
+        self.counters.lifts += 1;
+        self.unlink(k);
+        self.disks[ku].cell = self.cell_of(self.disks[ku].x, self.disks[ku].y);
+        self.link(k);
+        // Slow down until the next collision is not imminent.
+        let partner_id = match partner {
+            Partner::Disk(j) => j,
+            _ => k,
+        };
+        let mean = self.now / self.counters.collisions.max(1) as f64;
+        let others = self.queue.earliest_excluding(k, partner_id) - self.now;
+        let limit = mean.max(others);
+        let factor = self.rules.slow_factor;
+        let mut steps = 0;
+        loop {
+            let (dt, p) = self.earliest(k, false, 2, limit);
+            if p == Partner::Nothing || dt * factor >= limit {
+                break;
+            }
+            let d = &mut self.disks[ku];
+            if dt == 0.0 || steps >= self.rules.slow_steps_max || (d.vx == 0.0 && d.vy == 0.0) {
+                self.stop(k, StopCause::Lift, true);
+                return;
+            }
+            d.vx /= factor;
+            d.vy /= factor;
+            steps += 1;
+        }
+        // Moving neighbours may now meet k earlier than they predicted: k's own prediction
+        // (made by the caller) covers every pair involving k.
+    }
+}

@@ -1,0 +1,472 @@
+//! The tapping model (SPEC §3, thesis ch. 2–4): N equal rough inelastic disks in a box of
+//! width 1 under gravity, compacted by repeated taps. A tap dilates the packing vertically by
+//! (1 + ξ), gives every disk a random velocity and spin, and lets it settle by event-driven
+//! dynamics until every disk is stopped. This module owns the parameters, the between-tap state
+//! of a replica ([`Replica`], serialisable) and the per-tap record ([`TapRecord`]); the engine,
+//! the collision law, the contact-time solvers and the packing observables live in the
+//! submodules.
+//!
+//! Randomness: every random number comes from the caller's `ChaCha20Rng` in a fixed order (RSA
+//! centres x then y; per tap and disk: v_x, v_y unless the disk gets the floor kick, ω), so a
+//! replica is a deterministic function of (parameters, stream).
+
+pub mod collision;
+pub mod contact;
+pub mod engine;
+pub mod packing;
+pub mod queue;
+
+use crate::uniform::half_open01;
+use collision::Material;
+use engine::{Engine, EngineConfig, StoppingRules};
+use rand_chacha::ChaCha20Rng;
+use serde::{Deserialize, Serialize};
+
+/// Box width L (units of length).
+pub const WIDTH: f64 = 1.0;
+/// Height of the rectangle of the initial RSA placement.
+pub const INITIAL_HEIGHT: f64 = 0.5;
+
+/// Errors of the tapping model.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TapError {
+    /// A parameter is out of its range.
+    #[error("invalid parameter {name}: {reason}")]
+    InvalidParameter {
+        /// The parameter's name.
+        name: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Random sequential adsorption did not place all disks (too dense for RSA).
+    #[error("disks: RSA placed only {placed} of {wanted} disks at density {density}")]
+    PackingFailed {
+        /// Disks placed.
+        placed: usize,
+        /// Disks asked for.
+        wanted: usize,
+        /// The initial density asked for.
+        density: f64,
+    },
+}
+
+/// Parameters of the tapping model. `Default` is the thesis's type A disks.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TapParameters {
+    /// N: number of disks (default 1000).
+    pub disks: usize,
+    /// ρ₀: area fraction of the initial RSA placement in [0, 1] × [0, 0.5]; fixes the diameter
+    /// by N·πd²/4 = ρ₀ · 0.5 (default 0.5, giving d = 0.017841 for N = 1000). RSA cannot go
+    /// beyond ≈ 0.547, so at most 0.53 is accepted.
+    pub initial_density: f64,
+    /// ε₀: normal restitution at the critical speed (default 0.6, type A; B: 0.9), in (0, 1].
+    pub eps0: f64,
+    /// μ: Coulomb friction coefficient (default 0.4, type A; B: 0.2), ≥ 0.
+    pub mu: f64,
+    /// β₀: maximal (sticking) tangential restitution (default 0.5), in [−1, 1].
+    pub beta0: f64,
+    /// v₀: critical normal speed of ε(v), eq. 2.1.14 (default 0.02, units L/√(L/g)), > 0.
+    pub v0: f64,
+    /// q: moment-of-inertia factor I = q m (d/2)² (default 0.5, a uniform disk), > 0.
+    pub inertia_factor: f64,
+    /// g: gravity (default 1), > 0.
+    pub gravity: f64,
+    /// Disks touching the floor before the dilation (y < d) get v_y = `floor_kick` · ξ[%] +
+    /// v_T instead of a random v_y, as the thesis's program does (default 0.1, velocity per
+    /// percent of ξ); 0 disables the kick (they then get a random v_y like the others).
+    pub floor_kick: f64,
+    /// Upper bound of the speed² stopping threshold (default 1e-4).
+    pub stop_speed2: f64,
+    /// The speed threshold is `stop_speed_growth · g · t` (t since the tap) until it reaches
+    /// √stop_speed2 (default 0.1).
+    pub stop_speed_growth: f64,
+    /// Spin threshold = this × speed threshold / d (default 4).
+    pub stop_spin_factor: f64,
+    /// Number of last collisions the stopping criteria look at (default 10).
+    pub stop_history: usize,
+    /// Rate criterion factor (default 1000): last `stop_history` collisions within 1/this of
+    /// the system's mean time between collisions.
+    pub stop_rate_factor: f64,
+    /// Largest lift, in diameters (default √2/10).
+    pub lift_max: f64,
+    /// Speed divisor of a slow-down after a lift (default 3).
+    pub lift_slow_factor: f64,
+    /// Slow-downs after which a lifted disk is stopped (default 40).
+    pub lift_slow_steps: u32,
+    /// Collisions per settle after which the remaining disks are stopped (default 10⁸).
+    pub max_collisions: u64,
+}
+
+impl Default for TapParameters {
+    fn default() -> Self {
+        Self::type_a()
+    }
+}
+
+impl TapParameters {
+    /// The thesis's type A disks (ε₀ = 0.6, μ = 0.4), N = 1000.
+    pub fn type_a() -> Self {
+        let rules = StoppingRules::default();
+        Self {
+            disks: 1000,
+            initial_density: 0.5,
+            eps0: 0.6,
+            mu: 0.4,
+            beta0: 0.5,
+            v0: 0.02,
+            inertia_factor: 0.5,
+            gravity: 1.0,
+            floor_kick: 0.1,
+            stop_speed2: rules.speed2_max,
+            stop_speed_growth: rules.speed_growth,
+            stop_spin_factor: rules.spin_factor,
+            stop_history: rules.history,
+            stop_rate_factor: rules.rate_factor,
+            lift_max: rules.lift_max,
+            lift_slow_factor: rules.slow_factor,
+            lift_slow_steps: rules.slow_steps_max,
+            max_collisions: rules.max_collisions,
+        }
+    }
+
+    /// The thesis's type B disks (ε₀ = 0.9, μ = 0.2), N = 1000.
+    pub fn type_b() -> Self {
+        Self {
+            eps0: 0.9,
+            mu: 0.2,
+            ..Self::type_a()
+        }
+    }
+
+    /// The disk diameter: N·πd²/4 = ρ₀ · 1 · 0.5.
+    pub fn diameter(&self) -> f64 {
+        (4.0 * self.initial_density * WIDTH * INITIAL_HEIGHT
+            / (std::f64::consts::PI * self.disks as f64))
+            .sqrt()
+    }
+
+    /// Checks every parameter; the error names the first one out of range.
+    pub fn validate(&self) -> Result<(), TapError> {
+        fn bad(name: &'static str, reason: impl Into<String>) -> Result<(), TapError> {
+            Err(TapError::InvalidParameter {
+                name,
+                reason: reason.into(),
+            })
+        }
+        if self.disks == 0 {
+            return bad("disks", "N must be at least 1");
+        }
+        if !(self.initial_density > 0.0 && self.initial_density <= 0.53) {
+            return bad(
+                "initial_density",
+                format!("{} is not in (0, 0.53]", self.initial_density),
+            );
+        }
+        let d = self.diameter();
+        if !(d <= INITIAL_HEIGHT / 4.0) {
+            return bad(
+                "disks",
+                format!(
+                    "{} disks at density {} have d = {d:.4}, more than a quarter of the initial height; \
+                     the box does not fit them",
+                    self.disks, self.initial_density
+                ),
+            );
+        }
+        if !(self.eps0 > 0.0 && self.eps0 <= 1.0) {
+            return bad("eps0", format!("{} is not in (0, 1]", self.eps0));
+        }
+        if !(self.mu >= 0.0 && self.mu.is_finite()) {
+            return bad("mu", format!("{} is not ≥ 0", self.mu));
+        }
+        if !(self.beta0 >= -1.0 && self.beta0 <= 1.0) {
+            return bad("beta0", format!("{} is not in [-1, 1]", self.beta0));
+        }
+        if !(self.v0 > 0.0 && self.v0.is_finite()) {
+            return bad("v0", format!("{} is not > 0", self.v0));
+        }
+        if !(self.inertia_factor > 0.0 && self.inertia_factor.is_finite()) {
+            return bad(
+                "inertia_factor",
+                format!("{} is not > 0", self.inertia_factor),
+            );
+        }
+        if !(self.gravity > 0.0 && self.gravity.is_finite()) {
+            return bad("gravity", format!("{} is not > 0", self.gravity));
+        }
+        if !(self.floor_kick >= 0.0 && self.floor_kick.is_finite()) {
+            return bad("floor_kick", format!("{} is not ≥ 0", self.floor_kick));
+        }
+        if !(self.stop_speed2 > 0.0 && self.stop_speed2.is_finite()) {
+            return bad("stop_speed2", format!("{} is not > 0", self.stop_speed2));
+        }
+        if !(self.stop_speed_growth > 0.0 && self.stop_speed_growth.is_finite()) {
+            return bad(
+                "stop_speed_growth",
+                format!("{} is not > 0", self.stop_speed_growth),
+            );
+        }
+        if !(self.stop_spin_factor > 0.0 && self.stop_spin_factor.is_finite()) {
+            return bad(
+                "stop_spin_factor",
+                format!("{} is not > 0", self.stop_spin_factor),
+            );
+        }
+        if self.stop_history < 2 {
+            return bad("stop_history", "must be at least 2");
+        }
+        if !(self.stop_rate_factor > 0.0 && self.stop_rate_factor.is_finite()) {
+            return bad(
+                "stop_rate_factor",
+                format!("{} is not > 0", self.stop_rate_factor),
+            );
+        }
+        if !(self.lift_max >= 0.0 && self.lift_max <= 0.5) {
+            return bad("lift_max", format!("{} is not in [0, 0.5]", self.lift_max));
+        }
+        if !(self.lift_slow_factor > 1.0 && self.lift_slow_factor.is_finite()) {
+            return bad(
+                "lift_slow_factor",
+                format!("{} is not > 1", self.lift_slow_factor),
+            );
+        }
+        if self.max_collisions == 0 {
+            return bad("max_collisions", "must be at least 1");
+        }
+        Ok(())
+    }
+
+    /// The collision material.
+    pub fn material(&self) -> Material {
+        Material {
+            eps0: self.eps0,
+            mu: self.mu,
+            beta0: self.beta0,
+            v0: self.v0,
+            q: self.inertia_factor,
+        }
+    }
+
+    /// The stopping rules of a settle.
+    pub fn stopping_rules(&self) -> StoppingRules {
+        StoppingRules {
+            speed2_max: self.stop_speed2,
+            speed_growth: self.stop_speed_growth,
+            spin_factor: self.stop_spin_factor,
+            history: self.stop_history,
+            rate_factor: self.stop_rate_factor,
+            rate_min_collisions: 1000,
+            lift_max: self.lift_max,
+            slow_factor: self.lift_slow_factor,
+            slow_steps_max: self.lift_slow_steps,
+            max_collisions: self.max_collisions,
+        }
+    }
+}
+
+/// Checks a tap intensity ξ (a fraction: 0.03 for 3 %).
+pub fn validate_xi(xi: f64) -> Result<(), TapError> {
+    if !(xi >= 0.0 && xi <= 1.0) {
+        return Err(TapError::InvalidParameter {
+            name: "xi",
+            reason: format!("{xi} is not in [0, 1] (a fraction: 0.03 for 3 %)"),
+        });
+    }
+    Ok(())
+}
+
+/// What one tap (or the initial packing) produced.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TapRecord {
+    /// Bulk packing density (centres counted in a window away from walls, floor and surface;
+    /// see [`packing`]).
+    pub density: f64,
+    /// N·πd²/4 over (width × height).
+    pub global_density: f64,
+    /// Mean height of the free surface (see [`packing`]).
+    pub height: f64,
+    /// Collisions in the settle.
+    pub collisions: u64,
+    /// All events of the settle (collisions, cell crossings, stale predictions).
+    pub events: u64,
+    /// Disks stopped by the speed criterion.
+    pub stopped_by_speed: u64,
+    /// Disks stopped by the collision-rate criterion.
+    pub stopped_by_rate: u64,
+    /// Disks stopped because lifting failed.
+    pub stopped_by_lift: u64,
+    /// Disks stopped by the collision cap (0 in a healthy run).
+    pub stopped_by_cap: u64,
+    /// Lifts performed.
+    pub lifted: u64,
+    /// Simulated duration of the settle (units √(L/g)).
+    pub settle_time: f64,
+    /// Largest overlap seen at any collision, in diameters.
+    pub max_overlap: f64,
+}
+
+/// Everything of a replica between taps, when all disks are stopped.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Replica {
+    /// Disk centres.
+    positions: Vec<[f64; 2]>,
+    /// Disk diameter.
+    diameter: f64,
+    /// Taps done after the initial packing (0 right after [`Replica::new`]).
+    taps: u64,
+    /// Collisions of all settles so far.
+    total_collisions: u64,
+}
+
+impl Replica {
+    /// RSA placement at ρ₀ in [0,1]×[0,0.5], one settle from rest, then one tap at intensity
+    /// `xi`; the record is that tap's. The replica then counts 0 taps.
+    pub fn new(
+        p: &TapParameters,
+        xi: f64,
+        rng: &mut ChaCha20Rng,
+    ) -> Result<(Self, TapRecord), TapError> {
+        p.validate()?;
+        validate_xi(xi)?;
+        let d = p.diameter();
+        let centres = packing::rsa(
+            p.disks,
+            d,
+            WIDTH,
+            INITIAL_HEIGHT,
+            20_000 * p.disks as u64 + 1_000_000,
+            rng,
+        )
+        .map_err(|placed| TapError::PackingFailed {
+            placed,
+            wanted: p.disks,
+            density: p.initial_density,
+        })?;
+        let mut replica = Self {
+            positions: centres,
+            diameter: d,
+            taps: 0,
+            total_collisions: 0,
+        };
+        let n = p.disks;
+        let first = replica.settle(p, vec![[0.0; 2]; n], vec![0.0; n]);
+        replica.positions = first.0;
+        replica.total_collisions += first.1.collisions;
+        let record = replica.tap_inner(p, xi, rng);
+        replica.taps = 0;
+        Ok((replica, record))
+    }
+
+    /// One tap at intensity `xi` (a fraction: 0.03 for 3 %): dilate, random kicks, settle.
+    pub fn tap(
+        &mut self,
+        p: &TapParameters,
+        xi: f64,
+        rng: &mut ChaCha20Rng,
+    ) -> Result<TapRecord, TapError> {
+        p.validate()?;
+        validate_xi(xi)?;
+        if p.disks != self.positions.len() || p.diameter() != self.diameter {
+            return Err(TapError::InvalidParameter {
+                name: "disks",
+                reason: format!(
+                    "the replica has {} disks of diameter {}, the parameters {} of {}",
+                    self.positions.len(),
+                    self.diameter,
+                    p.disks,
+                    p.diameter()
+                ),
+            });
+        }
+        Ok(self.tap_inner(p, xi, rng))
+    }
+
+    fn tap_inner(&mut self, p: &TapParameters, xi: f64, rng: &mut ChaCha20Rng) -> TapRecord {
+        let n = self.positions.len();
+        let d = self.diameter;
+        let g = p.gravity;
+        let mean_y = self.positions.iter().map(|q| q[1]).sum::<f64>() / n as f64;
+        let gain = g * xi * mean_y; // ⟨ΔE⟩ per unit mass
+        let v_t = (2.0 * gain).sqrt();
+        let inertia = p.inertia_factor * 0.25 * d * d;
+        let w_t = (2.0 * gain / inertia).sqrt();
+        let mut velocities = Vec::with_capacity(n);
+        let mut spins = Vec::with_capacity(n);
+        for q in &mut self.positions {
+            let vx = (4.0 * half_open01(rng) - 2.0) * v_t;
+            let vy = if p.floor_kick > 0.0 && q[1] < d {
+                p.floor_kick * 100.0 * xi + v_t
+            } else {
+                (4.0 * half_open01(rng) - 2.0) * v_t
+            };
+            let w = (4.0 * half_open01(rng) - 2.0) * w_t;
+            q[1] *= 1.0 + xi;
+            velocities.push([vx, vy]);
+            spins.push(w);
+        }
+        let (positions, record) = self.settle(p, velocities, spins);
+        self.positions = positions;
+        self.taps += 1;
+        self.total_collisions += record.collisions;
+        record
+    }
+
+    /// Settles from the current positions with the given velocities and spins.
+    fn settle(
+        &self,
+        p: &TapParameters,
+        velocities: Vec<[f64; 2]>,
+        spins: Vec<f64>,
+    ) -> (Vec<[f64; 2]>, TapRecord) {
+        let top = self.positions.iter().map(|q| q[1]).fold(0.0, f64::max);
+        let cfg = EngineConfig {
+            diameter: self.diameter,
+            width: WIDTH,
+            gravity: p.gravity,
+            ceiling: None,
+            grid_height: (1.5 * top).max(2.0 * INITIAL_HEIGHT),
+            material: p.material(),
+            stopping: Some(p.stopping_rules()),
+        };
+        let mut engine = Engine::new(cfg, &self.positions, &velocities, &spins);
+        let c = engine.settle();
+        let positions = engine.positions();
+        let d = self.diameter;
+        let h = packing::height(&positions, d, WIDTH);
+        let record = TapRecord {
+            density: packing::bulk_density(&positions, d, WIDTH, h),
+            global_density: packing::global_density(positions.len(), d, WIDTH, h),
+            height: h,
+            collisions: c.collisions,
+            events: c.events,
+            stopped_by_speed: c.stopped_by_speed,
+            stopped_by_rate: c.stopped_by_rate,
+            stopped_by_lift: c.stopped_by_lift,
+            stopped_by_cap: c.stopped_by_cap,
+            lifted: c.lifts,
+            settle_time: engine.now(),
+            max_overlap: engine.max_overlap(),
+        };
+        (positions, record)
+    }
+
+    /// Disk centres (all disks at rest).
+    pub fn disks(&self) -> &[[f64; 2]] {
+        &self.positions
+    }
+
+    /// Disk diameter.
+    pub fn diameter(&self) -> f64 {
+        self.diameter
+    }
+
+    /// Taps done after the initial packing.
+    pub fn taps(&self) -> u64 {
+        self.taps
+    }
+
+    /// Collisions of all settles so far (including the initial ones).
+    pub fn total_collisions(&self) -> u64 {
+        self.total_collisions
+    }
+}
