@@ -15,6 +15,7 @@
 
 pub mod fractional;
 pub mod rsa;
+pub mod tapping;
 
 use proto::LogBins;
 use proto::digest::Digest;
