@@ -6,4 +6,5 @@
 pub mod models;
 pub mod numerics;
 pub mod service;
+pub mod structure;
 pub mod uniform;
