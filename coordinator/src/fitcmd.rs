@@ -45,6 +45,15 @@ fn batch_curves(view: &RunView, point: u32, observable: &str) -> Option<Vec<Vec<
     )
 }
 
+/// Whether observable `name` of point `point` is one the relaxation laws describe.
+fn relaxes(view: &RunView, point: u32, name: &str) -> bool {
+    view.plan.points.get(point as usize).is_some_and(|p| {
+        worker::models::observables(p)
+            .iter()
+            .any(|o| o.name == name && o.relaxes)
+    })
+}
+
 /// Fits `laws` to every curve of `view`, using bins with t ≥ `from`.
 pub fn fit_run(view: &RunView, laws: &[Law], from: f64) -> Vec<CurveFits> {
     let options = FitOptions {
@@ -54,8 +63,8 @@ pub fn fit_run(view: &RunView, laws: &[Law], from: f64) -> Vec<CurveFits> {
     view.file
         .ensembles
         .iter()
-        // relaxation laws describe functions of time, not e.g. first-passage times per level
-        .filter(|e| e.axis_name == "t")
+        // relaxation laws describe relaxing observables, not e.g. first-passage times per level
+        .filter(|e| relaxes(view, e.point, &e.observable))
         .map(|e| {
             let keep: Vec<_> = e
                 .rows

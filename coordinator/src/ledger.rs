@@ -71,6 +71,19 @@ struct Lease {
     compute_ns: u64,
     traces: Vec<(u64, Vec<(u32, Vec<i64>)>)>,
     current_trace: SeriesVec,
+    blobs: Vec<Blob>,
+}
+
+/// An opaque per-step record of a realization (a packing snapshot), reassembled from its
+/// chunks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Blob {
+    /// Realization index.
+    pub realization: u64,
+    /// The model's step index (a tap).
+    pub step: u64,
+    /// The record's bytes (the model's encoding).
+    pub bytes: Vec<u8>,
 }
 
 /// A unit whose samples are all in: ready to be logged.
@@ -90,6 +103,8 @@ pub struct Committed {
     pub kernel_ns: u64,
     /// Per-realization series (only when traces are kept).
     pub traces: Vec<(u64, Vec<(u32, Vec<i64>)>)>,
+    /// The unit's blobs, in the order they were sent.
+    pub blobs: Vec<Blob>,
 }
 
 /// Protocol violations and corruption detected by the ledger.
@@ -184,6 +199,7 @@ impl Ledger {
                 compute_ns: 0,
                 traces: Vec::new(),
                 current_trace: SeriesVec::default(),
+                blobs: Vec::new(),
             },
         );
         Some((lease, unit))
@@ -244,6 +260,32 @@ impl Ledger {
                 }
                 Ok(None)
             }
+            batch_kind::BLOB => {
+                if b.realization != l.next_realization {
+                    return Err(bad(format!(
+                        "blob of realization {} while expecting {}",
+                        b.realization, l.next_realization
+                    )));
+                }
+                let len = (b.len as usize).min(b.values.len());
+                let (step, total) = (b.values[0] as u64, b.values[1] as usize);
+                if b.first_bin == 0 {
+                    l.blobs.push(Blob {
+                        realization: b.realization,
+                        step,
+                        bytes: Vec::with_capacity(total),
+                    });
+                }
+                let blob = l
+                    .blobs
+                    .last_mut()
+                    .filter(|x| x.step == step && x.realization == b.realization)
+                    .ok_or_else(|| bad("blob chunk without its start".into()))?;
+                let want = (total - blob.bytes.len()).min(proto::wire::BLOB_CHUNK_BYTES);
+                let words = b.values[2.min(len)..len].iter().flat_map(|w| w.to_le_bytes());
+                blob.bytes.extend(words.take(want));
+                Ok(None)
+            }
             batch_kind::REALIZATION_DONE => {
                 let digest = l.digest.finish();
                 if b.realization != l.next_realization || b.values[0] as u64 != digest {
@@ -296,6 +338,7 @@ impl Ledger {
                     wall_ns: b.values[0].max(0) as u64,
                     kernel_ns: l.compute_ns,
                     traces: l.traces,
+                    blobs: l.blobs,
                 }))
             }
             k => Err(bad(format!("unknown batch kind {k}"))),

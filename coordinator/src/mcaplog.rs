@@ -250,6 +250,18 @@ pub struct TraceAxis {
     pub axis: Vec<f64>,
 }
 
+/// A per-step record or a blob of one realization (`/<model>/p<point>/<kind>`, e.g. the
+/// tapping model's `step` records and packing `snapshot`s).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordMessage {
+    /// The parameter point.
+    pub point: u32,
+    /// The record kind (the topic's last part): `step` or `snapshot`.
+    pub kind: String,
+    /// The message.
+    pub value: Value,
+}
+
 /// Everything a run file holds, as read by [`read_run`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunFile {
@@ -266,6 +278,8 @@ pub struct RunFile {
     pub traces: Vec<TraceRecord>,
     /// The trace axes, one per trace channel, in file order.
     pub trace_axes: Vec<TraceAxis>,
+    /// Per-step records and blobs, in file order.
+    pub records: Vec<RecordMessage>,
     /// Whether the file was finished (data end, summary and end magic all present); false for
     /// a file cut short, of which everything up to the last whole chunk was read.
     pub complete: bool,
@@ -361,6 +375,7 @@ pub struct RunWriter {
     ensemble_schemas: HashMap<String, u16>,
     trace_channels: HashMap<u32, TraceChannel>,
     ensemble_channels: HashMap<(u32, String, String, String), u16>,
+    record_channels: HashMap<String, u16>,
     sequences: HashMap<u16, u32>,
 }
 
@@ -414,6 +429,7 @@ impl RunWriter {
             ensemble_schemas: HashMap::new(),
             trace_channels: HashMap::new(),
             ensemble_channels: HashMap::new(),
+            record_channels: HashMap::new(),
             sequences: HashMap::new(),
         })
     }
@@ -601,6 +617,50 @@ impl RunWriter {
         Ok(())
     }
 
+    /// Logs one record of kind `kind` (`step`, `snapshot`) of a point of model `model` on
+    /// `/<model>/p<point>/<kind>` (channel metadata `point`, `label`, `record_kind`), with
+    /// `log_time` the record's step index.
+    pub fn write_record(
+        &mut self,
+        model: &str,
+        point: u32,
+        label: &str,
+        kind: &str,
+        log_time: u64,
+        value: &Value,
+    ) -> Result<(), McapLogError> {
+        let topic = format!("/{model}/p{point}/{kind}");
+        let id = match self.record_channels.get(&topic) {
+            Some(&id) => id,
+            None => {
+                let schema = json!({
+                    "$schema": "https://json-schema.org/draft/2020-12/schema",
+                    "title": format!("granular {model} {kind}"),
+                    "type": "object",
+                    "properties": {"realization": {"type": "integer"}},
+                    "required": ["realization"],
+                })
+                .to_string();
+                let schema_id = self
+                    .writer
+                    .add_schema(&format!("granular.{model}.{kind}"), "jsonschema", schema.as_bytes())
+                    .map_err(|e| self.mcap_err(e))?;
+                let mut md = BTreeMap::new();
+                md.insert("point".to_string(), point.to_string());
+                md.insert("label".to_string(), label.to_string());
+                md.insert("record_kind".to_string(), kind.to_string());
+                let id = self
+                    .writer
+                    .add_channel(schema_id, &topic, "json", &md)
+                    .map_err(|e| self.mcap_err(e))?;
+                self.record_channels.insert(topic, id);
+                id
+            }
+        };
+        let data = serde_json::to_vec(value)?;
+        self.write_json(id, log_time, &data)
+    }
+
     /// Writes a metadata record (e.g. `timing`, `fits`) and flushes. The name `run` is
     /// reserved for the record [`Self::create`] writes.
     pub fn write_metadata(
@@ -647,6 +707,7 @@ impl RunWriter {
 /// What a channel is, from its topic and metadata.
 enum ChannelKind {
     Units,
+    Record { point: u32, kind: String },
     Trace { point: u32 },
     Ensemble { series: usize, axis_name: String },
     Other,
@@ -660,6 +721,7 @@ struct Scan {
     ensembles: Vec<EnsembleSeries>,
     traces: Vec<TraceRecord>,
     trace_axes: Vec<TraceAxis>,
+    records: Vec<RecordMessage>,
     data_end: bool,
 }
 
@@ -702,6 +764,11 @@ impl Scan {
                 let md = &c.metadata;
                 let kind = if c.topic == UNITS_TOPIC {
                     ChannelKind::Units
+                } else if let Some(kind) = md.get("record_kind") {
+                    ChannelKind::Record {
+                        point: self.md_point(md, &c.topic)?,
+                        kind: kind.clone(),
+                    }
                 } else if c.topic.starts_with("/trace/") {
                     let point = self.md_point(md, &c.topic)?;
                     let axis_json = self.md_str(md, "axis", &c.topic)?;
@@ -743,6 +810,12 @@ impl Scan {
                 match self.channels.get(&id) {
                     None => return Err(self.malformed(format!("message on unknown channel {id}"))),
                     Some(ChannelKind::Other) => {}
+                    Some(ChannelKind::Record { point, kind }) => {
+                        let (point, kind) = (*point, kind.clone());
+                        let value: Value = serde_json::from_slice(&data)
+                            .map_err(|e| self.malformed(format!("{kind} record: {e}")))?;
+                        self.records.push(RecordMessage { point, kind, value });
+                    }
                     Some(ChannelKind::Units) => {
                         let u: UnitRecord = serde_json::from_slice(&data)
                             .map_err(|e| self.malformed(format!("unit message: {e}")))?;
@@ -829,6 +902,7 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
         ensembles: Vec::new(),
         traces: Vec::new(),
         trace_axes: Vec::new(),
+        records: Vec::new(),
         data_end: false,
     };
     let mut cut_short: Option<mcap::McapError> = None;
@@ -876,6 +950,7 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
         ensembles,
         traces: scan.traces,
         trace_axes: scan.trace_axes,
+        records: scan.records,
         complete: cut_short.is_none() && scan.data_end,
     })
 }

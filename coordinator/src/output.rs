@@ -29,7 +29,9 @@ impl ResultSink for McapSink {
     fn unit(&mut self, plan: &Plan, c: &Committed) -> anyhow::Result<()> {
         let point = &plan.points[c.unit.point as usize];
         let t = self.started.elapsed().as_nanos() as u64;
-        if self.traces {
+        if point.model.step_records() {
+            write_step_records(&mut self.writer, c.unit.point, point, c)?;
+        } else if self.traces {
             let obs = models::observables(point);
             for (r, series) in &c.traces {
                 for (o, values) in series {
@@ -62,6 +64,43 @@ impl ResultSink for McapSink {
         )?;
         Ok(())
     }
+}
+
+/// A step-record model's realizations, one message per (realization, step) with every
+/// observable by name, and its blobs.
+fn write_step_records(
+    writer: &mut RunWriter,
+    p: u32,
+    point: &PointSpec,
+    c: &Committed,
+) -> anyhow::Result<()> {
+    let obs = models::observables(point);
+    let name = point.model.name();
+    for (r, series) in &c.traces {
+        let phys: Vec<(&str, Vec<f64>)> = series
+            .iter()
+            .map(|(o, v)| (obs[*o as usize].name, obs[*o as usize].physical(v)))
+            .collect();
+        let steps = phys.iter().map(|(_, v)| v.len()).max().unwrap_or(0);
+        for k in 0..steps {
+            let mut m = serde_json::Map::new();
+            m.insert("realization".into(), (*r).into());
+            m.insert("step".into(), (k as u64).into());
+            for (n, v) in &phys {
+                let x = v.get(k).copied().unwrap_or(f64::NAN);
+                m.insert((*n).into(), serde_json::Number::from_f64(x).map_or(serde_json::Value::Null, Into::into));
+            }
+            writer.write_record(name, p, &point.label, "step", k as u64, &serde_json::Value::Object(m))?;
+        }
+    }
+    for b in &c.blobs {
+        let mut v = point.model.blob_json(&b.bytes)?;
+        if let Some(m) = v.as_object_mut() {
+            m.insert("realization".into(), b.realization.into());
+        }
+        writer.write_record(name, p, &point.label, "snapshot", b.step, &v)?;
+    }
+    Ok(())
 }
 
 /// What `granular run` prints at the end.

@@ -175,6 +175,10 @@ pub fn check_output(out: &Path, force: bool) -> Result<(), InputError> {
     }
 }
 
+fn model_keeps_series(model: &ModelCommand) -> bool {
+    worker::models::ModelSpec::keeps_series(model.name())
+}
+
 /// Resolves `granular run` flags (and the config file they name) into validated settings.
 pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
     let file = args
@@ -218,6 +222,8 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
             ));
         }
     };
+    // a step-record model's per-realization series are part of its output
+    let traces = traces || model_keeps_series(&model);
     let mut tables = file.tables;
     let table = tables.remove(model.name());
     let plan = Plan {

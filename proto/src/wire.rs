@@ -159,7 +159,15 @@ pub mod batch_kind {
     pub const REALIZATION_DONE: u32 = 1;
     /// The unit of `lease` is complete; `values[0]` is its compute time in nanoseconds.
     pub const UNIT_DONE: u32 = 2;
+    /// Chunk `first_bin` of an opaque record (a packing snapshot) of realization
+    /// `realization`: `values[0]` is the model's step index, `values[1]` the record's total
+    /// length in bytes, `values[2..len]` its bytes packed little-endian, [`BLOB_CHUNK_BYTES`]
+    /// per chunk (the last chunk may be shorter). Chunks arrive in order.
+    pub const BLOB: u32 = 3;
 }
+
+/// Bytes of a blob carried by one [`SampleBatch`] of kind [`batch_kind::BLOB`].
+pub const BLOB_CHUNK_BYTES: usize = (BATCH_VALUES - 2) * 8;
 
 /// A batch of binned values, or a completion mark, from a worker.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]

@@ -9,7 +9,7 @@ use crate::models::{self, SampleSink};
 use iceoryx2::port::BackpressureAction;
 use iceoryx2::prelude::*;
 use proto::wire::{
-    BATCH_VALUES, SampleBatch, WorkRequest, WorkResponse, batch_kind, response_kind, unix_ns,
+    BATCH_VALUES, BLOB_CHUNK_BYTES, SampleBatch, WorkRequest, WorkResponse, batch_kind, response_kind, unix_ns,
 };
 use std::time::{Duration, Instant};
 
@@ -68,6 +68,32 @@ impl SampleSink for BatchingSink<'_> {
             }
         }
     }
+
+    fn blob(&mut self, step: u64, bytes: &[u8]) {
+        if self.error.is_none() {
+            self.error = self.send_blob(step, bytes).err();
+        }
+    }
+}
+
+impl BatchingSink<'_> {
+    fn send_blob(&mut self, step: u64, bytes: &[u8]) -> Result<(), WorkerError> {
+        let mut batch = SampleBatch::new(batch_kind::BLOB, self.lease, self.realization);
+        batch.values[0] = step as i64;
+        batch.values[1] = bytes.len() as i64;
+        for (i, chunk) in bytes.chunks(BLOB_CHUNK_BYTES).enumerate() {
+            batch.first_bin = i as u32;
+            for (w, word) in chunk.chunks(8).enumerate() {
+                let mut le = [0u8; 8];
+                le[..word.len()].copy_from_slice(word);
+                batch.values[2 + w] = i64::from_le_bytes(le);
+            }
+            batch.len = 2 + chunk.len().div_ceil(8) as u32;
+            batch.sent_unix_ns = unix_ns();
+            self.link.send(&batch)?;
+        }
+        Ok(())
+    }
 }
 
 /// Digest-computing sink wrapper: feeds the same bytes as the coordinator's ledger.
@@ -80,6 +106,10 @@ impl<S: SampleSink> SampleSink for DigestSink<'_, S> {
     fn samples(&mut self, observable: u32, first_bin: u32, values: &[i64]) {
         models::digest_samples(&mut self.digest, observable, first_bin, values);
         self.inner.samples(observable, first_bin, values);
+    }
+
+    fn blob(&mut self, step: u64, bytes: &[u8]) {
+        self.inner.blob(step, bytes);
     }
 }
 

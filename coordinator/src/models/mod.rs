@@ -4,6 +4,7 @@
 
 pub mod fractional;
 pub mod rsa;
+pub mod tapping;
 
 use crate::settings::InputError;
 use clap::Subcommand;
@@ -67,6 +68,8 @@ commands! {
     Fractional => "fractional": fractional::FractionalArgs,
     /// Reversible random sequential adsorption of dimers on a 1D lattice (thesis ch. 9).
     Rsa => "rsa": rsa::RsaArgs,
+    /// Event-driven MD of frictional inelastic disks under gravity, tapped (thesis ch. 2–6).
+    Tapping => "tapping": tapping::TappingArgs,
 }
 
 fn resolve<S: ModelSettings>(

@@ -217,6 +217,7 @@ pub fn observables(p: &FractionalParams, bins: &LogBins) -> Vec<Observable> {
         axis: bins.centres(),
         quantum,
         offset: p.ratio,
+        relaxes: true,
     }]
 }
 

@@ -37,6 +37,9 @@ pub struct Observable {
     pub quantum: f64,
     /// Value of quantum 0.
     pub offset: f64,
+    /// Whether the observable relaxes in time (or taps) towards a steady state, so that
+    /// `granular fit` fits the relaxation laws to it.
+    pub relaxes: bool,
 }
 
 impl Observable {
@@ -66,6 +69,9 @@ pub trait SampleSink {
     /// `first_bin..first_bin + values.len()`. Each bin of each observable is written once;
     /// an observable's bins arrive in increasing order, whole series or a few bins at a time.
     fn samples(&mut self, observable: u32, first_bin: u32, values: &[i64]);
+
+    /// An opaque record of step `step` (a packing snapshot); sinks that keep no blobs drop it.
+    fn blob(&mut self, _step: u64, _bytes: &[u8]) {}
 
     /// The whole series of one observable at once.
     fn series(&mut self, observable: u32, values: &[i64]) {
@@ -163,6 +169,16 @@ pub trait Model {
         sink: &mut dyn SampleSink,
     ) -> Result<Progress, ModelError>;
 
+    /// Whether a realization's values are per-step records (one value per step of every
+    /// observable, as a tap's observables): the run file then keeps each realization's series
+    /// as step records, not only the ensemble.
+    const STEP_RECORDS: bool = false;
+
+    /// The JSON form of a blob this model emitted (for the run file).
+    fn blob_json(_bytes: &[u8]) -> Result<serde_json::Value, ModelError> {
+        Err(ModelError::Failed(format!("the {} model emits no blobs", Self::NAME)))
+    }
+
     /// The exact ensemble mean of observable `observable` at axis value `x`, where the model
     /// knows one (the reports print the z-score against it).
     fn exact_mean(_params: &Self::Params, _observable: usize, _x: f64) -> Option<f64> {
@@ -209,6 +225,28 @@ macro_rules! registry {
                 }
             }
 
+            /// [`Model::STEP_RECORDS`] of this point's model.
+            pub fn step_records(&self) -> bool {
+                match self {
+                    $(ModelSpec::$variant(_) => <$model as Model>::STEP_RECORDS,)+
+                }
+            }
+
+            /// [`Model::STEP_RECORDS`] of the model named `name` (false for an unknown name).
+            pub fn keeps_series(name: &str) -> bool {
+                $(if name == <$model as Model>::NAME {
+                    return <$model as Model>::STEP_RECORDS;
+                })+
+                false
+            }
+
+            /// [`Model::blob_json`] of this point's model.
+            pub fn blob_json(&self, bytes: &[u8]) -> Result<serde_json::Value, ModelError> {
+                match self {
+                    $(ModelSpec::$variant(_) => <$model as Model>::blob_json(bytes),)+
+                }
+            }
+
             /// [`Model::exact_mean`] of this point's model.
             pub fn exact_mean(&self, observable: usize, x: f64) -> Option<f64> {
                 match self {
@@ -234,6 +272,7 @@ macro_rules! registry {
 registry! {
     Fractional => fractional::Fractional,
     Rsa => rsa::Rsa,
+    Tapping => tapping::model::Tapping,
 }
 
 /// One parameter point of a run.

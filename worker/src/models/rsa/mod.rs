@@ -236,6 +236,7 @@ pub fn observables(p: &RsaParams, bins: &LogBins) -> Vec<Observable> {
             axis: bins.centres(),
             quantum: 2.0 / l,
             offset: 0.0,
+            relaxes: true,
         },
         Observable {
             name: "t_theta",
@@ -243,6 +244,7 @@ pub fn observables(p: &RsaParams, bins: &LogBins) -> Vec<Observable> {
             axis: (0..LEVELS).map(level).collect(),
             quantum: 1.0 / l,
             offset: 0.0,
+            relaxes: false,
         },
     ]
 }

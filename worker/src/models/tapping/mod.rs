@@ -13,6 +13,7 @@
 pub mod collision;
 pub mod contact;
 pub mod engine;
+pub mod model;
 pub mod packing;
 pub mod queue;
 

@@ -1,0 +1,311 @@
+//! `granular run tapping`: flags, the `[tapping]` table, and the sweep of intensity points.
+//! Defaults reproduce the thesis's type A runs at ξ = 3 %: N = 1000 disks, 8 replicas, 500
+//! taps. Intensities are given in percent of the height, as in the thesis.
+
+use super::ModelSettings;
+use crate::cli::{Number, finite_number, positive_number, positive_u64};
+use crate::settings::{FileNumber, InputError, err};
+use clap::{Args, ValueEnum};
+use serde::Deserialize;
+use worker::models::tapping::TapParameters;
+use worker::models::tapping::model::{TappingParams, XiSwitch};
+use worker::models::{ModelSpec, PointSpec};
+
+/// Thesis defaults that are not model parameters: the ensemble.
+const REPLICAS: u64 = 8;
+
+/// Disk types of the thesis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Deserialize)]
+pub enum DiskType {
+    /// ε_0 = 0.6, μ = 0.4.
+    A,
+    /// ε_0 = 0.9, μ = 0.2.
+    B,
+}
+
+/// `--switch X1:X2@T`: ξ = X1 % for taps 1..=T, X2 % after.
+#[derive(Debug, Clone, PartialEq)]
+pub struct XiSwitchArg {
+    /// ξ before, percent.
+    pub from: Number,
+    /// ξ after, percent.
+    pub to: Number,
+    /// Tap t_w.
+    pub at_tap: u64,
+}
+
+fn non_negative_percent(s: &str) -> Result<Number, String> {
+    let n = finite_number(s)?;
+    if n.value >= 0.0 && n.value <= 100.0 {
+        Ok(n)
+    } else {
+        Err(format!("{s} is outside the allowed range [0, 100] (percent)"))
+    }
+}
+
+/// Parses `X1:X2@T` (percent, percent, tap ≥ 1).
+pub fn xi_switch(s: &str) -> Result<XiSwitchArg, String> {
+    let bad = || format!("'{s}' is not of the form X1:X2@T (percent, percent, tap; e.g. 3:0.5@30)");
+    let (xis, t) = s.split_once('@').ok_or_else(bad)?;
+    let (from, to) = xis.split_once(':').ok_or_else(bad)?;
+    let from = non_negative_percent(from).map_err(|e| format!("{}: X1 {e}", bad()))?;
+    let to = non_negative_percent(to).map_err(|e| format!("{}: X2 {e}", bad()))?;
+    let at_tap = positive_u64(t).map_err(|e| format!("{}: T {e}", bad()))?;
+    Ok(XiSwitchArg { from, to, at_tap })
+}
+
+/// `granular run tapping`: defaults reproduce the thesis's type A runs at ξ = 3 %.
+#[derive(Debug, Args, Clone, Default)]
+pub struct TappingArgs {
+    /// Number of disks N (≥ 1; the diameter follows from N·πd²/4 = 0.25) [default: 1000].
+    #[arg(long, value_parser = positive_u64)]
+    pub disks: Option<u64>,
+    /// Disk type of the thesis: A (ε_0 = 0.6, μ = 0.4) or B (ε_0 = 0.9, μ = 0.2) [default: A].
+    #[arg(long = "type", value_enum, ignore_case = true)]
+    pub disk_type: Option<DiskType>,
+    /// Normal restitution ε_0 at v_0, in (0, 1] (overrides --type).
+    #[arg(long, value_parser = finite_number, allow_hyphen_values = true)]
+    pub eps0: Option<Number>,
+    /// Friction coefficient μ ≥ 0 (overrides --type).
+    #[arg(long, value_parser = finite_number, allow_hyphen_values = true)]
+    pub mu: Option<Number>,
+    /// Sticking tangential restitution β_0, in [−1, 1] [default: 0.5].
+    #[arg(long, value_parser = finite_number, allow_hyphen_values = true)]
+    pub beta0: Option<Number>,
+    /// Critical normal speed v_0 > 0 of ε(v) [default: 0.02].
+    #[arg(long, value_parser = finite_number, allow_hyphen_values = true)]
+    pub v0: Option<Number>,
+    /// Tap intensities ξ in percent of the height (≥ 0), comma-separated: a sweep
+    /// [default: 3].
+    #[arg(long, value_delimiter = ',', value_parser = finite_number, allow_hyphen_values = true)]
+    pub xi: Option<Vec<Number>>,
+    /// Taps after the initial packing (≥ 1) [default: 500].
+    #[arg(long, value_parser = positive_u64)]
+    pub taps: Option<u64>,
+    /// Replicas per point (≥ 1); a replica is one work unit [default: 8].
+    #[arg(long, value_parser = positive_u64)]
+    pub replicas: Option<u64>,
+    /// Intensity switch X1:X2@T in percent: ξ = X1 for taps 1..=T, X2 after (repeatable; each
+    /// adds a point; with switches, --xi points run only if --xi is given).
+    #[arg(long = "switch", value_parser = xi_switch, allow_hyphen_values = true)]
+    pub switches: Vec<XiSwitchArg>,
+    /// Store the disk centres every K taps in the run file (0: never) [default: 0].
+    #[arg(long, value_parser = clap::value_parser!(u64))]
+    pub snapshot_every: Option<u64>,
+    /// Checkpoint a replica every K taps (not built yet: only 0 is accepted) [default: 0].
+    #[arg(long, value_parser = clap::value_parser!(u64))]
+    pub checkpoint_every: Option<u64>,
+    /// Contact cutoff d_c in diameters, in [1, 2], for the coordination number
+    /// [default: 1.04].
+    #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
+    pub cutoff: Option<Number>,
+    /// Stopping criterion: upper bound of a disk's speed² (> 0) [default: 1e-4].
+    #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
+    pub stop_speed2: Option<Number>,
+    /// Stopping criterion: collision-rate factor over the system's mean (> 0)
+    /// [default: 1000].
+    #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
+    pub stop_rate_factor: Option<Number>,
+}
+
+/// The `[tapping]` table of a config file (the flags' names with `_` for `-`).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FileTapping {
+    disks: Option<u64>,
+    #[serde(rename = "type")]
+    disk_type: Option<DiskType>,
+    eps0: Option<FileNumber>,
+    mu: Option<FileNumber>,
+    beta0: Option<FileNumber>,
+    v0: Option<FileNumber>,
+    xi: Option<Vec<FileNumber>>,
+    taps: Option<u64>,
+    replicas: Option<u64>,
+    switch: Option<Vec<String>>,
+    snapshot_every: Option<u64>,
+    checkpoint_every: Option<u64>,
+    cutoff: Option<FileNumber>,
+    stop_speed2: Option<FileNumber>,
+    stop_rate_factor: Option<FileNumber>,
+}
+
+impl ModelSettings for TappingArgs {
+    type File = FileTapping;
+
+    fn from_file(f: FileTapping) -> Result<Self, InputError> {
+        let num = |v: Option<FileNumber>, name: &str| v.map(|v| v.parse(name)).transpose();
+        Ok(TappingArgs {
+            disks: f.disks,
+            disk_type: f.disk_type,
+            eps0: num(f.eps0, "tapping.eps0")?,
+            mu: num(f.mu, "tapping.mu")?,
+            beta0: num(f.beta0, "tapping.beta0")?,
+            v0: num(f.v0, "tapping.v0")?,
+            xi: f
+                .xi
+                .map(|x| x.iter().map(|v| v.parse("tapping.xi")).collect())
+                .transpose()?,
+            taps: f.taps,
+            replicas: f.replicas,
+            switches: f
+                .switch
+                .unwrap_or_default()
+                .iter()
+                .map(|s| xi_switch(s).map_err(|e| InputError(format!("tapping.switch: {e}"))))
+                .collect::<Result<_, _>>()?,
+            snapshot_every: f.snapshot_every,
+            checkpoint_every: f.checkpoint_every,
+            cutoff: num(f.cutoff, "tapping.cutoff")?,
+            stop_speed2: num(f.stop_speed2, "tapping.stop_speed2")?,
+            stop_rate_factor: num(f.stop_rate_factor, "tapping.stop_rate_factor")?,
+        })
+    }
+
+    fn overlay(self, file: Self) -> Self {
+        let cli = self;
+        TappingArgs {
+            disks: cli.disks.or(file.disks),
+            disk_type: cli.disk_type.or(file.disk_type),
+            eps0: cli.eps0.or(file.eps0),
+            mu: cli.mu.or(file.mu),
+            beta0: cli.beta0.or(file.beta0),
+            v0: cli.v0.or(file.v0),
+            xi: cli.xi.or(file.xi),
+            taps: cli.taps.or(file.taps),
+            replicas: cli.replicas.or(file.replicas),
+            switches: if cli.switches.is_empty() {
+                file.switches
+            } else {
+                cli.switches
+            },
+            snapshot_every: cli.snapshot_every.or(file.snapshot_every),
+            checkpoint_every: cli.checkpoint_every.or(file.checkpoint_every),
+            cutoff: cli.cutoff.or(file.cutoff),
+            stop_speed2: cli.stop_speed2.or(file.stop_speed2),
+            stop_rate_factor: cli.stop_rate_factor.or(file.stop_rate_factor),
+        }
+    }
+
+    fn points(self) -> Result<Vec<PointSpec>, InputError> {
+        let a = self;
+        let d = TappingParams::default();
+        if a.checkpoint_every.unwrap_or(0) != 0 {
+            return err(
+                "--checkpoint-every: checkpointing is not built yet (only 0 is accepted); a killed replica restarts from its first tap",
+            );
+        }
+        let (kind, mut disks) = match a.disk_type {
+            Some(DiskType::B) => ("B", TapParameters::type_b()),
+            _ => ("A", TapParameters::type_a()),
+        };
+        let mut custom = false;
+        if let Some(n) = a.disks {
+            disks.disks = usize::try_from(n).map_err(|_| InputError(format!("--disks {n} is too large")))?;
+        }
+        if let Some(x) = &a.eps0 {
+            disks.eps0 = x.value;
+            custom = true;
+        }
+        if let Some(x) = &a.mu {
+            disks.mu = x.value;
+            custom = true;
+        }
+        if let Some(x) = &a.beta0 {
+            disks.beta0 = x.value;
+            custom = true;
+        }
+        if let Some(x) = &a.v0 {
+            disks.v0 = x.value;
+            custom = true;
+        }
+        if let Some(x) = &a.stop_speed2 {
+            disks.stop_speed2 = x.value;
+        }
+        if let Some(x) = &a.stop_rate_factor {
+            disks.stop_rate_factor = x.value;
+        }
+        let flag_of = |name: &str| match name {
+            "disks" => "--disks",
+            "eps0" => "--eps0",
+            "mu" => "--mu",
+            "beta0" => "--beta0",
+            "v0" => "--v0",
+            "stop_speed2" => "--stop-speed2",
+            "stop_rate_factor" => "--stop-rate-factor",
+            _ => "a disk parameter",
+        };
+        if let Err(e) = disks.validate() {
+            let name = match &e {
+                worker::models::tapping::TapError::InvalidParameter { name, .. } => flag_of(name),
+                _ => "--disks",
+            };
+            return err(format!("{name}: {e}"));
+        }
+        let taps = a.taps.unwrap_or(d.taps);
+        let replicas = a.replicas.unwrap_or(REPLICAS);
+        let snapshot_every = a.snapshot_every.unwrap_or(d.snapshot_every);
+        let contact_cutoff = a.cutoff.as_ref().map_or(d.contact_cutoff, |c| c.value);
+        let xis_given = a.xi.is_some();
+        let xis = a.xi.unwrap_or_else(|| {
+            vec![finite_number(&format!("{}", d.xi * 100.0)).expect("a valid default")]
+        });
+        for x in &xis {
+            non_negative_percent(&x.text).map_err(|e| InputError(format!("--xi {e}")))?;
+        }
+        let material = if custom {
+            format!(
+                "eps0={},mu={},beta0={},v0={}",
+                disks.eps0, disks.mu, disks.beta0, disks.v0
+            )
+        } else {
+            format!("type={kind}")
+        };
+        let mut raw: Vec<(String, f64, Option<XiSwitch>)> = Vec::new();
+        if xis_given || a.switches.is_empty() {
+            for x in &xis {
+                raw.push((format!("{material} xi={}%", x.text), x.value / 100.0, None));
+            }
+        }
+        for s in &a.switches {
+            if s.at_tap >= taps {
+                return err(format!(
+                    "--switch {}:{}@{}: the switch tap must be below --taps {taps}",
+                    s.from.text, s.to.text, s.at_tap
+                ));
+            }
+            raw.push((
+                format!("{material} xi={}%->{}%@{}", s.from.text, s.to.text, s.at_tap),
+                s.from.value / 100.0,
+                Some(XiSwitch {
+                    xi_to: s.to.value / 100.0,
+                    at_tap: s.at_tap,
+                }),
+            ));
+        }
+        let mut points = Vec::new();
+        for (label, xi, switch) in raw {
+            if points.iter().any(|p: &PointSpec| p.label == label) {
+                return err(format!("parameter point {label} is given twice"));
+            }
+            let model = ModelSpec::Tapping(TappingParams {
+                disks: disks.clone(),
+                xi,
+                switch,
+                taps,
+                snapshot_every,
+                contact_cutoff,
+            });
+            model
+                .validate(None)
+                .map_err(|e| InputError(format!("point {label}: {e}")))?;
+            points.push(PointSpec {
+                label,
+                model,
+                bins: None,
+                realizations: replicas,
+            });
+        }
+        Ok(points)
+    }
+}

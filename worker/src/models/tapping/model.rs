@@ -1,0 +1,351 @@
+//! The tapping model on the seam: a replica is one realization, its steps are taps, and its
+//! output is one value per tap index of every per-tap observable, streamed as each tap ends,
+//! plus a snapshot of the disk centres every `snapshot_every` taps.
+//!
+//! Record 0 is the initial packing (RSA at ρ₀, one settle, one tap at the first intensity);
+//! record k ≥ 1 is the packing after the k-th tap that follows it. With a switch ξ1 → ξ2 at
+//! tap t_w, taps 1..=t_w use ξ1 and taps after t_w use ξ2.
+//!
+//! Quantisation (exact integer sums across replicas): counts (collisions, disks stopped by each
+//! criterion, lifts, contacts) travel as integers; real values (density, height) as
+//! round(value / 2^−40), i.e. to 9·10^−13, far below any statistical error of a tap ensemble.
+
+use super::{Replica, TapParameters, TapRecord, validate_xi};
+use crate::models::{Model, ModelError, Observable, Progress, SampleSink};
+use crate::structure::{Disk, contacts};
+use proto::LogBins;
+use rand_chacha::ChaCha20Rng;
+use serde::{Deserialize, Serialize};
+
+/// Fixed-point quantum of real-valued per-tap observables.
+pub const REAL_QUANTUM: f64 = 1.0 / (1u64 << 40) as f64;
+
+/// Largest coordination number counted in its own connectivity class; disks with more
+/// contacts are counted in the last class (hard disks of one size have at most 6).
+pub const MAX_CONTACTS: usize = 6;
+
+/// A change of the tap intensity at tap `at_tap` (thesis ch. 6): ξ1 for taps 1..=`at_tap`,
+/// `xi_to` afterwards.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct XiSwitch {
+    /// ξ after the switch (a fraction, ≥ 0).
+    pub xi_to: f64,
+    /// Tap t_w after which ξ changes (≥ 1).
+    pub at_tap: u64,
+}
+
+/// Parameters of a tapping point. `Default` is the thesis's type A disks at ξ = 3 %, 500 taps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TappingParams {
+    /// The disks, their collision law and the stopping criteria. Default: type A, N = 1000.
+    pub disks: TapParameters,
+    /// Tap intensity ξ as a fraction of the height (0.03 for 3 %), ≥ 0. Default 0.03.
+    pub xi: f64,
+    /// Optional intensity switch. Default none.
+    pub switch: Option<XiSwitch>,
+    /// Taps after the initial packing (≥ 1). Default 500.
+    pub taps: u64,
+    /// Store the disk centres every this many taps (0: never; record 0 and the last tap are
+    /// always stored when > 0). Default 0.
+    pub snapshot_every: u64,
+    /// Contact cutoff d_c/d of the coordination number (≥ 1). Default 1.04.
+    pub contact_cutoff: f64,
+}
+
+impl Default for TappingParams {
+    fn default() -> Self {
+        Self {
+            disks: TapParameters::type_a(),
+            xi: 0.03,
+            switch: None,
+            taps: 500,
+            snapshot_every: 0,
+            contact_cutoff: 1.04,
+        }
+    }
+}
+
+impl TappingParams {
+    /// The intensity of tap `k` (k ≥ 1; record 0's tap uses ξ1).
+    pub fn xi_at(&self, k: u64) -> f64 {
+        match self.switch {
+            Some(s) if k > s.at_tap => s.xi_to,
+            _ => self.xi,
+        }
+    }
+
+    /// Whether record `k` carries a snapshot.
+    pub fn snapshot_at(&self, k: u64) -> bool {
+        self.snapshot_every > 0 && (k % self.snapshot_every == 0 || k == self.taps)
+    }
+}
+
+/// The per-tap observables, in index order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TapObservable {
+    /// Bulk packing density (see `packing::bulk_density`).
+    Density,
+    /// Mean height of the free surface.
+    Height,
+    /// Mean coordination number ⟨N_c⟩ at the contact cutoff (disk–disk contacts).
+    Coordination,
+    /// Collisions of the tap's settle.
+    Collisions,
+    /// Disks stopped by the speed criterion.
+    StoppedBySpeed,
+    /// Disks stopped by the collision-rate criterion.
+    StoppedByRate,
+    /// Disks stopped because lifting failed.
+    StoppedByLift,
+    /// Disks stopped by the collision cap.
+    StoppedByCap,
+    /// Lifts performed.
+    Lifted,
+}
+
+impl TapObservable {
+    /// Every scalar per-tap observable, in index order; the connectivity fractions N_c^(p),
+    /// p = 0..=[`MAX_CONTACTS`], follow them.
+    pub const ALL: [TapObservable; 9] = [
+        TapObservable::Density,
+        TapObservable::Height,
+        TapObservable::Coordination,
+        TapObservable::Collisions,
+        TapObservable::StoppedBySpeed,
+        TapObservable::StoppedByRate,
+        TapObservable::StoppedByLift,
+        TapObservable::StoppedByCap,
+        TapObservable::Lifted,
+    ];
+
+    /// Channel name.
+    pub fn name(self) -> &'static str {
+        match self {
+            TapObservable::Density => "density",
+            TapObservable::Height => "height",
+            TapObservable::Coordination => "coordination",
+            TapObservable::Collisions => "collisions",
+            TapObservable::StoppedBySpeed => "stopped_by_speed",
+            TapObservable::StoppedByRate => "stopped_by_rate",
+            TapObservable::StoppedByLift => "stopped_by_lift",
+            TapObservable::StoppedByCap => "stopped_by_cap",
+            TapObservable::Lifted => "lifted",
+        }
+    }
+}
+
+/// Names of the connectivity fractions N_c^(p).
+const CONNECTIVITY: [&str; MAX_CONTACTS + 1] = [
+    "connectivity_0",
+    "connectivity_1",
+    "connectivity_2",
+    "connectivity_3",
+    "connectivity_4",
+    "connectivity_5",
+    "connectivity_6",
+];
+
+/// A packing snapshot as stored in the run file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Snapshot {
+    /// Record index (0: the initial packing).
+    pub tap: u64,
+    /// Disk diameter.
+    pub diameter: f64,
+    /// Box width.
+    pub width: f64,
+    /// Disk centres.
+    pub centres: Vec<[f64; 2]>,
+}
+
+/// A replica between taps: the packing, the random stream, and the next record to produce.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TappingState {
+    replica: Option<Replica>,
+    rng: ChaCha20Rng,
+    next: u64,
+}
+
+impl TappingState {
+    /// The packing so far (`None` before the initial packing).
+    pub fn replica(&self) -> Option<&Replica> {
+        self.replica.as_ref()
+    }
+
+    /// Records produced so far.
+    pub fn records(&self) -> u64 {
+        self.next
+    }
+}
+
+/// The tapping model.
+pub struct Tapping;
+
+fn quantise(x: f64) -> i64 {
+    (x / REAL_QUANTUM).round() as i64
+}
+
+fn emit(
+    p: &TappingParams,
+    k: u64,
+    record: &TapRecord,
+    replica: &Replica,
+    sink: &mut dyn SampleSink,
+) -> Result<(), ModelError> {
+    let centres = replica.disks();
+    let d = replica.diameter();
+    let disks: Vec<Disk> = centres
+        .iter()
+        .map(|c| Disk { x: c[0], y: c[1], d })
+        .collect();
+    let counts = contacts::count_contacts(&disks, &[p.contact_cutoff]).remove(0);
+    let total: u64 = counts.iter().map(|&c| u64::from(c)).sum();
+    let mut classes = [0i64; MAX_CONTACTS + 1];
+    for &c in &counts {
+        classes[(c as usize).min(MAX_CONTACTS)] += 1;
+    }
+    let bin = u32::try_from(k).map_err(|_| ModelError::InvalidParameters("too many taps".into()))?;
+    for (i, o) in TapObservable::ALL.iter().enumerate() {
+        let v = match o {
+            TapObservable::Density => quantise(record.density),
+            TapObservable::Height => quantise(record.height),
+            TapObservable::Coordination => total as i64,
+            TapObservable::Collisions => record.collisions as i64,
+            TapObservable::StoppedBySpeed => record.stopped_by_speed as i64,
+            TapObservable::StoppedByRate => record.stopped_by_rate as i64,
+            TapObservable::StoppedByLift => record.stopped_by_lift as i64,
+            TapObservable::StoppedByCap => record.stopped_by_cap as i64,
+            TapObservable::Lifted => record.lifted as i64,
+        };
+        sink.samples(i as u32, bin, &[v]);
+    }
+    let first = TapObservable::ALL.len() as u32;
+    for (c, &n) in classes.iter().enumerate() {
+        sink.samples(first + c as u32, bin, &[n]);
+    }
+    if p.snapshot_at(k) {
+        let snapshot = Snapshot {
+            tap: k,
+            diameter: d,
+            width: super::WIDTH,
+            centres: centres.to_vec(),
+        };
+        let bytes = postcard::to_allocvec(&snapshot)
+            .map_err(|e| ModelError::Failed(format!("snapshot: {e}")))?;
+        sink.blob(k, &bytes);
+    }
+    Ok(())
+}
+
+impl Model for Tapping {
+    const NAME: &'static str = "tapping";
+    type Params = TappingParams;
+    type State = TappingState;
+
+    const STEP_RECORDS: bool = true;
+
+    fn blob_json(bytes: &[u8]) -> Result<serde_json::Value, ModelError> {
+        let s: Snapshot = postcard::from_bytes(bytes)
+            .map_err(|e| ModelError::Failed(format!("snapshot: {e}")))?;
+        serde_json::to_value(&s).map_err(|e| ModelError::Failed(format!("snapshot: {e}")))
+    }
+
+    fn validate(p: &TappingParams, _bins: Option<&LogBins>) -> Result<(), String> {
+        p.disks.validate().map_err(|e| e.to_string())?;
+        validate_xi(p.xi).map_err(|e| e.to_string())?;
+        if let Some(s) = p.switch {
+            validate_xi(s.xi_to).map_err(|e| format!("switch: {e}"))?;
+            if s.at_tap == 0 || s.at_tap >= p.taps {
+                return Err(format!(
+                    "switch at tap {} must lie in 1..{} (the taps of the run)",
+                    s.at_tap, p.taps
+                ));
+            }
+        }
+        if p.taps == 0 || p.taps >= u64::from(u32::MAX) {
+            return Err(format!("taps = {} is outside 1..2^32 − 1", p.taps));
+        }
+        if !(p.contact_cutoff >= 1.0 && p.contact_cutoff <= 2.0) {
+            return Err(format!(
+                "contact cutoff {} (in diameters) is outside [1, 2]",
+                p.contact_cutoff
+            ));
+        }
+        Ok(())
+    }
+
+    fn observables(p: &TappingParams, _bins: Option<&LogBins>) -> Vec<Observable> {
+        let axis: Vec<f64> = (0..=p.taps).map(|k| k as f64).collect();
+        let n = p.disks.disks.max(1) as f64;
+        let mut v: Vec<Observable> = TapObservable::ALL
+            .iter()
+            .map(|o| Observable {
+                name: o.name(),
+                axis_name: "tap",
+                axis: axis.clone(),
+                quantum: match o {
+                    TapObservable::Density | TapObservable::Height => REAL_QUANTUM,
+                    TapObservable::Coordination => 2.0 / n,
+                    _ => 1.0,
+                },
+                offset: 0.0,
+                relaxes: matches!(o, TapObservable::Density),
+            })
+            .collect();
+        v.extend(CONNECTIVITY.iter().map(|name| Observable {
+            name,
+            axis_name: "tap",
+            axis: axis.clone(),
+            quantum: 1.0 / n,
+            offset: 0.0,
+            relaxes: false,
+        }));
+        v
+    }
+
+    fn start(
+        _p: &TappingParams,
+        _bins: Option<&LogBins>,
+        rng: ChaCha20Rng,
+    ) -> Result<TappingState, ModelError> {
+        Ok(TappingState {
+            replica: None,
+            rng,
+            next: 0,
+        })
+    }
+
+    fn advance(
+        p: &TappingParams,
+        _bins: Option<&LogBins>,
+        state: &mut TappingState,
+        budget: u64,
+        sink: &mut dyn SampleSink,
+    ) -> Result<Progress, ModelError> {
+        let fail = |e: super::TapError| ModelError::InvalidParameters(e.to_string());
+        let mut left = budget;
+        while left > 0 && state.next <= p.taps {
+            let k = state.next;
+            let record = match &mut state.replica {
+                None => {
+                    let (replica, record) =
+                        Replica::new(&p.disks, p.xi, &mut state.rng).map_err(fail)?;
+                    state.replica = Some(replica);
+                    record
+                }
+                Some(replica) => replica
+                    .tap(&p.disks, p.xi_at(k), &mut state.rng)
+                    .map_err(fail)?,
+            };
+            let replica = state.replica.as_ref().expect("set above");
+            emit(p, k, &record, replica, sink)?;
+            state.next += 1;
+            left -= 1;
+        }
+        Ok(if state.next > p.taps {
+            Progress::Done
+        } else {
+            Progress::More
+        })
+    }
+}
