@@ -368,6 +368,32 @@ impl Engine {
         (self.pred[k].time, self.pred[k].partner)
     }
 
+    /// Freezes disk `k` now, as if it had stopped (no stop cause counted); its moving
+    /// neighbours are re-predicted. For tests and for setting up obstacles.
+    pub fn freeze(&mut self, k: usize) {
+        if self.disks[k].stopped {
+            return;
+        }
+        self.advance(k);
+        let d = &mut self.disks[k];
+        d.vx = 0.0;
+        d.vy = 0.0;
+        d.spin = 0.0;
+        d.stopped = true;
+        d.count += 1;
+        self.queue.remove(k as u32);
+        self.moving -= 1;
+        let mut around = Vec::new();
+        self.for_neighbours(self.disks[k].cell, 1, |j| {
+            if !self.disks[j as usize].stopped {
+                around.push(j);
+            }
+        });
+        for j in around {
+            self.predict(j);
+        }
+    }
+
     /// Runs events until every disk is stopped (needs stopping rules) and returns the counters.
     pub fn settle(&mut self) -> Counters {
         debug_assert!(self.cfg.stopping.is_some());
