@@ -59,6 +59,7 @@ fn main() {
     let mut last_t = 0.0;
     let mut quartiles = [0u64; 4];
     let mut moving_hist = Vec::new();
+    let mut per_disk = vec![0u64; n];
     while let Some(ev) = e.step() {
         if ev.stale {
             stale += 1;
@@ -87,13 +88,17 @@ fn main() {
             }
         };
         if is_collision {
+            per_disk[ev.disk as usize] += 1;
+            if let Partner::Disk(j) = ev.partner {
+                per_disk[j as usize] += 1;
+            }
             if ev.time == last_t {
                 zero += 1;
             }
             last_t = ev.time;
             let m = e.moving();
             quartiles[((n - m) * 4 / (n + 1)).min(3)] += 1;
-            if e.counters().collisions % 20000 == 0 {
+            if e.counters().collisions.is_multiple_of(20000) {
                 moving_hist.push((e.counters().collisions, m, ev.time));
             }
         }
@@ -107,6 +112,17 @@ fn main() {
         "collisions while stopped fraction in quarters [0-25%,25-50,50-75,75-100]: {quartiles:?}"
     );
     println!("counters {c:?} settle_time={}", e.now());
+    let mut sorted = per_disk.clone();
+    sorted.sort_unstable_by(|a, b| b.cmp(a));
+    let total: u64 = sorted.iter().sum();
+    println!(
+        "disk-collision share of the top 1%, 10%, 50% of disks: {:.3} {:.3} {:.3}; max {}, median {}",
+        sorted[..n / 100].iter().sum::<u64>() as f64 / total as f64,
+        sorted[..n / 10].iter().sum::<u64>() as f64 / total as f64,
+        sorted[..n / 2].iter().sum::<u64>() as f64 / total as f64,
+        sorted[0],
+        sorted[n / 2]
+    );
     for (k, m, t) in moving_hist {
         println!("  after {k} collisions: {m} moving, t={t:.4}");
     }

@@ -61,16 +61,9 @@ fn tapping_run(replicas: u64, taps: usize) {
     assert!(mean_rise > 0.01, "density rise {mean_rise} ({rises:?})");
 }
 
-/// 2 replicas × 10 taps (about 20 s in release on one core).
+/// The case of the brief: 2 replicas × 30 taps (about 20 s in release on one core).
 #[test]
 fn taps_settle_completely_and_compact() {
-    tapping_run(2, 10);
-}
-
-/// The full case of the brief: 2 replicas × 30 taps.
-#[test]
-#[ignore = "about a minute in release; run with --ignored"]
-fn thirty_taps_of_two_replicas() {
     tapping_run(2, 30);
 }
 

@@ -235,7 +235,7 @@ fn contact_solver_handles_touching_and_invalid_states() {
             2.0 * half_open01(&mut rng) - 1.0,
         ];
         if let Some(t) = contact::against_stopped(r, v, 1.0, d, 1.0) {
-            assert!(t >= 0.0 && t <= 1.0);
+            assert!((0.0..=1.0).contains(&t));
             // The contact found is a contact: |r(t)| within rounding of d…
             let (x, y) = (r[0] + v[0] * t, r[1] + v[1] * t - 0.5 * t * t);
             let dist = (x * x + y * y).sqrt();

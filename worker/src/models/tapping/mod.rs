@@ -179,7 +179,7 @@ impl TapParameters {
         if !(self.mu >= 0.0 && self.mu.is_finite()) {
             return bad("mu", format!("{} is not ≥ 0", self.mu));
         }
-        if !(self.beta0 >= -1.0 && self.beta0 <= 1.0) {
+        if !(-1.0..=1.0).contains(&self.beta0) {
             return bad("beta0", format!("{} is not in [-1, 1]", self.beta0));
         }
         if !(self.v0 > 0.0 && self.v0.is_finite()) {
@@ -221,7 +221,7 @@ impl TapParameters {
                 format!("{} is not > 0", self.stop_rate_factor),
             );
         }
-        if !(self.lift_max >= 0.0 && self.lift_max <= 0.5) {
+        if !(0.0..=0.5).contains(&self.lift_max) {
             return bad("lift_max", format!("{} is not in [0, 0.5]", self.lift_max));
         }
         if !(self.lift_slow_factor > 1.0 && self.lift_slow_factor.is_finite()) {
@@ -266,7 +266,7 @@ impl TapParameters {
 
 /// Checks a tap intensity ξ (a fraction: 0.03 for 3 %).
 pub fn validate_xi(xi: f64) -> Result<(), TapError> {
-    if !(xi >= 0.0 && xi <= 1.0) {
+    if !(0.0..=1.0).contains(&xi) {
         return Err(TapError::InvalidParameter {
             name: "xi",
             reason: format!("{xi} is not in [0, 1] (a fraction: 0.03 for 3 %)"),
