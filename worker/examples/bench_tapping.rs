@@ -3,9 +3,23 @@
 //! summary (machine-readable `key=value`).
 //!
 //! Usage: `bench_tapping [a|b] [N] [xi_percent] [taps] [seed]` (defaults: a 1000 3 10 1).
+//!
+//! Times are wall-clock per tap and, for the summary, also the process's CPU time (user +
+//! system, from /proc/self/stat, 10 ms resolution), which other load on the machine disturbs
+//! much less than the wall clock.
 
 use std::time::Instant;
 use worker::models::tapping::{Replica, TapParameters};
+
+/// CPU time (user + system) of this process in seconds, from /proc/self/stat (Linux).
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    (ticks(11) + ticks(12)) / 100.0
+}
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -34,6 +48,7 @@ fn main() {
     );
     let mut coll = 0u64;
     let mut secs = 0.0;
+    let cpu0 = cpu_seconds();
     for k in 1..=taps {
         let s = Instant::now();
         let r = replica.tap(&p, xi, &mut rng).expect("tap");
@@ -55,8 +70,11 @@ fn main() {
             r.max_overlap
         );
     }
+    let cpu = cpu_seconds() - cpu0;
     println!(
-        "summary type={kind} N={n} xi={xi_percent}% taps={taps} seconds_per_tap={:.4} collisions_per_tap={:.0} collisions_per_second={:.4e} taps_per_hour={:.0}",
+        "summary cpu_seconds_per_tap={:.4} cpu_collisions_per_second={:.4e} type={kind} N={n} xi={xi_percent}% taps={taps} seconds_per_tap={:.4} collisions_per_tap={:.0} collisions_per_second={:.4e} taps_per_hour={:.0}",
+        cpu / taps as f64,
+        coll as f64 / cpu,
         secs / taps as f64,
         coll as f64 / taps as f64,
         coll as f64 / secs,

@@ -45,15 +45,18 @@ fn tapping_run(replicas: u64, taps: usize) {
             first.height
         );
         let mut densities = vec![first.density];
+        let mut global = vec![first.global_density];
         for k in 1..=taps {
             let r = replica.tap(&p, xi, &mut rng).expect("tap");
             check_tap(&p, &replica, &r, &format!("replica {rep} tap {k}"));
             densities.push(r.density);
+            global.push(r.global_density);
         }
         let tail = taps.min(5);
         let late = densities[densities.len() - tail..].iter().sum::<f64>() / tail as f64;
         rises.push(late - densities[0]);
         eprintln!("replica {rep}: densities {densities:.4?}");
+        eprintln!("replica {rep}: global densities {global:.4?}");
     }
     let mean_rise = rises.iter().sum::<f64>() / rises.len() as f64;
     // The bulk estimator's tap-to-tap spread is about 0.01; the thesis's type-A curves at

@@ -36,7 +36,7 @@ pub fn normal_restitution(m: &Material, normal_speed: f64) -> f64 {
     if v <= m.v0 {
         1.0 - (1.0 - m.eps0) * (v / m.v0).powf(0.2)
     } else {
-        m.eps0 * (v / m.v0).powf(-0.25)
+        m.eps0 / (v / m.v0).sqrt().sqrt() // x^(−1/4), within 2 ulps of powf
     }
 }
 

@@ -817,11 +817,10 @@ impl Engine {
         let spin_thr = rules.spin_factor * v_thr / self.cfg.diameter;
         let recs = &self.hist[ku * h..(ku + 1) * h];
         let too_fast = recs.iter().any(|r| r.speed2 > s2_thr || r.spin > spin_thr);
-        let (mut t_first, mut t_last) = (f64::INFINITY, f64::NEG_INFINITY);
-        for r in recs {
-            t_first = t_first.min(r.time);
-            t_last = t_last.max(r.time);
-        }
+        // The ring is full: its oldest record is at the write position, the newest before it.
+        let head = self.hist_head[ku] as usize;
+        let t_first = recs[head].time;
+        let t_last = recs[(head + h - 1) % h].time;
         let collisions = self.counters.collisions;
         let rate = collisions > rules.rate_min_collisions
             && (t_last - t_first) * rules.rate_factor < self.now / collisions as f64;

@@ -6,6 +6,16 @@
 //! the collision law, the contact-time solvers and the packing observables live in the
 //! submodules.
 //!
+//! Choices where SPEC §3 leaves room (the printed program is the reference there):
+//! - the initial RSA places whole disks inside [0, 1] × [0, 0.5] (the program drops random
+//!   centres and pushes overlapping pairs apart);
+//! - tap velocities follow the program: uniform in [−2v_T, 2v_T] per component with
+//!   v_T = (2 g ξ ⟨y⟩)^(1/2), spins in [−2ω_T, 2ω_T], and disks touching the floor (y < d
+//!   before the dilation) get v_y = 0.1·ξ[%] + v_T ([`TapParameters::floor_kick`]); the total
+//!   momentum is not set to zero (the thesis text says it is, the program does not do it);
+//! - lifting (see [`engine`]) moves the disk along the contact normal; the program shoves disk
+//!   pairs apart horizontally first and does not lift off walls.
+//!
 //! Randomness: every random number comes from the caller's `ChaCha20Rng` in a fixed order (RSA
 //! centres x then y; per tap and disk: v_x, v_y unless the disk gets the floor kick, ω), so a
 //! replica is a deterministic function of (parameters, stream).
