@@ -61,6 +61,26 @@ fn run_gas(g: f64) {
         let ev = e.step().expect("a gas never runs out of events");
         assert!(ev.time >= last, "time went back: {} < {last}", ev.time);
         last = ev.time;
+        // Every collision happens at contact: centres d apart, or d/2 from the wall.
+        if !ev.stale {
+            let (p, _, _) = e.state(ev.disk as usize);
+            let gap = match ev.partner {
+                Partner::Disk(j) => {
+                    let (q, _, _) = e.state(j as usize);
+                    ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt() - d
+                }
+                Partner::LeftWall => p[0] - 0.5 * d,
+                Partner::RightWall => 1.0 - 0.5 * d - p[0],
+                Partner::Floor => p[1] - 0.5 * d,
+                Partner::Ceiling => 1.0 - 0.5 * d - p[1],
+                _ => 0.0,
+            };
+            assert!(
+                gap.abs() <= 1e-10 * d,
+                "g = {g}: collision {ev:?} at a gap of {:e} d",
+                gap / d
+            );
+        }
     }
     let e1 = e.kinetic_energy() + potential(&e);
     assert!(
