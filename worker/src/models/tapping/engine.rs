@@ -368,6 +368,32 @@ impl Engine {
         (self.pred[k].time, self.pred[k].partner)
     }
 
+    /// Freezes disk `k` now, as if it had stopped (no stop cause counted); its moving
+    /// neighbours are re-predicted. For tests and for setting up obstacles.
+    pub fn freeze(&mut self, k: usize) {
+        if self.disks[k].stopped {
+            return;
+        }
+        self.advance(k);
+        let d = &mut self.disks[k];
+        d.vx = 0.0;
+        d.vy = 0.0;
+        d.spin = 0.0;
+        d.stopped = true;
+        d.count += 1;
+        self.queue.remove(k as u32);
+        self.moving -= 1;
+        let mut around = Vec::new();
+        self.for_neighbours(self.disks[k].cell, 1, |j| {
+            if !self.disks[j as usize].stopped {
+                around.push(j);
+            }
+        });
+        for j in around {
+            self.predict(j);
+        }
+    }
+
     /// Runs events until every disk is stopped (needs stopping rules) and returns the counters.
     pub fn settle(&mut self) -> Counters {
         debug_assert!(self.cfg.stopping.is_some());
@@ -791,11 +817,10 @@ impl Engine {
         let spin_thr = rules.spin_factor * v_thr / self.cfg.diameter;
         let recs = &self.hist[ku * h..(ku + 1) * h];
         let too_fast = recs.iter().any(|r| r.speed2 > s2_thr || r.spin > spin_thr);
-        let (mut t_first, mut t_last) = (f64::INFINITY, f64::NEG_INFINITY);
-        for r in recs {
-            t_first = t_first.min(r.time);
-            t_last = t_last.max(r.time);
-        }
+        // The ring is full: its oldest record is at the write position, the newest before it.
+        let head = self.hist_head[ku] as usize;
+        let t_first = recs[head].time;
+        let t_last = recs[(head + h - 1) % h].time;
         let collisions = self.counters.collisions;
         let rate = collisions > rules.rate_min_collisions
             && (t_last - t_first) * rules.rate_factor < self.now / collisions as f64;

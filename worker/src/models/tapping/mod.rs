@@ -6,6 +6,16 @@
 //! the collision law, the contact-time solvers and the packing observables live in the
 //! submodules.
 //!
+//! Choices where SPEC §3 leaves room (the printed program is the reference there):
+//! - the initial RSA places whole disks inside [0, 1] × [0, 0.5] (the program drops random
+//!   centres and pushes overlapping pairs apart);
+//! - tap velocities follow the program: uniform in [−2v_T, 2v_T] per component with
+//!   v_T = (2 g ξ ⟨y⟩)^(1/2), spins in [−2ω_T, 2ω_T], and disks touching the floor (y < d
+//!   before the dilation) get v_y = 0.1·ξ[%] + v_T ([`TapParameters::floor_kick`]); the total
+//!   momentum is not set to zero (the thesis text says it is, the program does not do it);
+//! - lifting (see [`engine`]) moves the disk along the contact normal; the program shoves disk
+//!   pairs apart horizontally first and does not lift off walls.
+//!
 //! Randomness: every random number comes from the caller's `ChaCha20Rng` in a fixed order (RSA
 //! centres x then y; per tap and disk: v_x, v_y unless the disk gets the floor kick, ω), so a
 //! replica is a deterministic function of (parameters, stream).
@@ -180,7 +190,7 @@ impl TapParameters {
         if !(self.mu >= 0.0 && self.mu.is_finite()) {
             return bad("mu", format!("{} is not ≥ 0", self.mu));
         }
-        if !(self.beta0 >= -1.0 && self.beta0 <= 1.0) {
+        if !(-1.0..=1.0).contains(&self.beta0) {
             return bad("beta0", format!("{} is not in [-1, 1]", self.beta0));
         }
         if !(self.v0 > 0.0 && self.v0.is_finite()) {
@@ -222,7 +232,7 @@ impl TapParameters {
                 format!("{} is not > 0", self.stop_rate_factor),
             );
         }
-        if !(self.lift_max >= 0.0 && self.lift_max <= 0.5) {
+        if !(0.0..=0.5).contains(&self.lift_max) {
             return bad("lift_max", format!("{} is not in [0, 0.5]", self.lift_max));
         }
         if !(self.lift_slow_factor > 1.0 && self.lift_slow_factor.is_finite()) {
@@ -267,7 +277,7 @@ impl TapParameters {
 
 /// Checks a tap intensity ξ (a fraction: 0.03 for 3 %).
 pub fn validate_xi(xi: f64) -> Result<(), TapError> {
-    if !(xi >= 0.0 && xi <= 1.0) {
+    if !(0.0..=1.0).contains(&xi) {
         return Err(TapError::InvalidParameter {
             name: "xi",
             reason: format!("{xi} is not in [0, 1] (a fraction: 0.03 for 3 %)"),
