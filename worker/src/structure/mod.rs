@@ -12,6 +12,7 @@
 pub mod contacts;
 pub mod csv;
 pub mod delaunay;
+pub mod grid;
 pub mod pores;
 pub mod voronoi;
 
@@ -173,7 +174,8 @@ pub struct DelaunayPore {
     pub disks: [u32; 3],
     /// Triangle area (length²).
     pub area: f64,
-    /// Area of the triangle covered by its three disks (length²).
+    /// Area of the triangle covered by disks (length²): its three corner disks and any other
+    /// disk reaching into it.
     pub covered: f64,
     /// Free volume (area − covered) over the mean disk area π⟨d²⟩/4.
     pub free_volume: f64,
@@ -421,17 +423,33 @@ pub fn analyze(
     let cells = voronoi::closed_cells(disks, &tri, container, params.surface_circumradius);
     let mean_disk_area = std::f64::consts::FRAC_PI_4 * disks.iter().map(|d| d.d * d.d).sum::<f64>()
         / disks.len() as f64;
+    let r_max = 0.5 * disks.iter().map(|d| d.d).fold(0.0, f64::max);
+    let grid = grid::CellGrid::new(disks, 2.0 * r_max);
+    let circle = |i: u32| pores::Circle {
+        c: [disks[i as usize].x, disks[i as usize].y],
+        r: 0.5 * disks[i as usize].d,
+    };
+    let mut circles = Vec::with_capacity(8);
     let pores: Vec<DelaunayPore> = tri
         .triangles
         .iter()
         .map(|&t| {
             let p = t.map(|i| [disks[i as usize].x, disks[i as usize].y]);
-            let circles = t.map(|i| pores::Circle {
-                c: [disks[i as usize].x, disks[i as usize].y],
-                r: 0.5 * disks[i as usize].d,
+            // the corner disks, and any other disk reaching into the triangle
+            circles.clear();
+            circles.extend(t.map(circle));
+            let lo = [0, 1].map(|k| p.iter().map(|q| q[k]).fold(f64::INFINITY, f64::min) - r_max);
+            let hi =
+                [0, 1].map(|k| p.iter().map(|q| q[k]).fold(f64::NEG_INFINITY, f64::max) + r_max);
+            grid.in_box(lo, hi, |j| {
+                let c = circle(j);
+                if !t.contains(&j) && pores::distance_to_triangle(c.c, &p) < c.r {
+                    circles.push(c);
+                }
             });
             let area = pores::polygon_area(&p);
-            let covered = pores::covered_area(&p, &circles);
+            // rounding can put a sliver's covered area a few ulps outside [0, area]
+            let covered = pores::covered_area(&p, &circles).clamp(0.0, area.max(0.0));
             DelaunayPore {
                 disks: t,
                 area,

@@ -1,8 +1,15 @@
-//! Delaunay free volume (thesis §5.3): the part of a Delaunay triangle not covered by the disks
-//! at its three corners, and the exponential tail of its distribution.
+//! Delaunay free volume (thesis §5.3): the part of a Delaunay triangle not covered by disks,
+//! and the exponential tail of its distribution.
+//!
+//! Which disks: the three at the triangle's corners and any other disk reaching into it. For
+//! equal non-overlapping disks another disk can reach in only across a Delaunay edge longer
+//! than √3·d (its centre is outside the circumcircle but within d/2 of the edge, and at least d
+//! from both ends): it happens beside vacancies and at boundaries (about 9 % of the triangles
+//! of the tests' jittered lattice with 5 % vacancies). Counting those disks too makes the free volumes a partition of the free space:
+//! Σ free areas + area of the disks inside the convex hull = hull area, exactly.
 //!
 //! The covered area of a triangle T is computed exactly (up to rounding) as the area of
-//! T ∩ (D₁ ∪ D₂ ∪ D₃) by Green's theorem, ½∮(x dy − y dx) around the region's boundary: the arcs
+//! T ∩ (D₁ ∪ D₂ ∪ …) by Green's theorem, ½∮(x dy − y dx) around the region's boundary: the arcs
 //! of each circle that lie inside T and outside the other two disks, and the pieces of T's edges
 //! that lie inside a disk. This holds for any radii and configuration: a disk that reaches
 //! across the opposite edge (an obtuse triangle at a free surface), disks that overlap slightly
@@ -39,6 +46,25 @@ fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
 
 fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
     [a[0] - b[0], a[1] - b[1]]
+}
+
+/// Distance from `q` to the triangle `t` (0 inside).
+pub fn distance_to_triangle(q: [f64; 2], t: &[[f64; 2]; 3]) -> f64 {
+    let side = |a: [f64; 2], b: [f64; 2]| cross(sub(b, a), sub(q, a));
+    let s = [side(t[0], t[1]), side(t[1], t[2]), side(t[2], t[0])];
+    if s.iter().all(|&x| x >= 0.0) || s.iter().all(|&x| x <= 0.0) {
+        return 0.0;
+    }
+    (0..3)
+        .map(|k| {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let d = sub(b, a);
+            let u = ((sub(q, a)[0] * d[0] + sub(q, a)[1] * d[1]) / (d[0] * d[0] + d[1] * d[1]))
+                .clamp(0.0, 1.0);
+            let f = [a[0] + u * d[0] - q[0], a[1] + u * d[1] - q[1]];
+            f[0].hypot(f[1])
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Signed area of a polygon (shoelace), positive when counterclockwise.
