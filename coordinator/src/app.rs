@@ -63,6 +63,7 @@ where
         Command::Replay(a) => cmd_replay(a),
         Command::Ml(a) => cmd_ml(a),
         Command::Fit(a) => crate::fitcmd::cmd_fit(a),
+        Command::Analyze(a) => crate::analyze::cmd_analyze(a),
     };
     match result {
         Ok(code) => code,

@@ -39,6 +39,9 @@ pub enum Command {
     Ml(MlArgs),
     /// Fit relaxation laws (Mittag-Leffler, KWW, inverse log) to the ensemble curves of a run.
     Fit(FitArgs),
+    /// Structure of a disk packing (CSV of x,y,d rows): Voronoi shape factors and classes,
+    /// Delaunay free volumes, contact numbers.
+    Analyze(crate::analyze::AnalyzeArgs),
 }
 
 /// `granular run`.

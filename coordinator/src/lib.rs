@@ -3,6 +3,7 @@
 #![deny(missing_docs)]
 
 pub mod accumulate;
+pub mod analyze;
 pub mod app;
 pub mod cli;
 pub mod fitcmd;

@@ -1,0 +1,544 @@
+//! `granular analyze`: structure analysis (thesis ch. 5) of disk packings — Voronoi shape
+//! factors and classes G1–G8, Delaunay free volumes, contact numbers — from a plain CSV of
+//! `x,y,d` rows (experiments, other codes) or, once the tapping model writes them, from a run's
+//! MCAP snapshots.
+//!
+//! Every input kind is a [`Snapshot`] source: it yields disks (`&[Disk]`) and the box they sit
+//! in; the rest (analysis, per-tap pooling across replicas, reports, files) does not know where
+//! they came from. The MCAP source is refused for now (exit 2): the tapping model does not
+//! exist yet.
+//!
+//! `--json` prints one [`AnalyzeReport`]: `{input, format, parameters, container, taps:
+//! [{tap, replicas, summary}], snapshots: [{tap, replica, summary, cells: [{disk, area,
+//! perimeter, shape_factor, class, vertices}], pores: [{disks, area, covered, free_volume}],
+//! disks: [{disk, contacts: [one per cutoff]}]}]}`; the summary fields are those of
+//! [`StructureSummary`]. `--out DIR` writes `tessellation.svg/.png` (closed cells filled by
+//! class, thesis fig. 5.4.1), `shape_factor.svg/.png` (P(ζ)), `free_volume.svg/.png` (P(v))
+//! and `distributions.csv`.
+
+use crate::app::AppError;
+use crate::cli::{Number, finite_number, positive_number};
+use crate::plot::{Chart, Series};
+use crate::settings::InputError;
+use clap::Args;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use worker::structure::{
+    Container, Disk, Structure, StructureParameters, StructureSummary, analyze_many, csv, summarize,
+};
+
+/// `granular analyze`.
+#[derive(Debug, Args)]
+pub struct AnalyzeArgs {
+    /// The packing: a CSV of `x,y,d` rows (header and `#` comments allowed), or a tapping
+    /// run's MCAP file (its snapshots; not available yet).
+    pub input: PathBuf,
+    /// MCAP input: analyse only this tap.
+    #[arg(long)]
+    pub tap: Option<u64>,
+    /// MCAP input: analyse only this replica.
+    #[arg(long)]
+    pub replica: Option<u64>,
+    /// Contact cutoffs c (contact when the centre distance is ≤ c·d), comma-separated, each
+    /// ≥ 1 [default: 1.02,1.04,1.06].
+    #[arg(long, value_delimiter = ',', value_parser = finite_number, allow_hyphen_values = true)]
+    pub cutoff: Option<Vec<Number>>,
+    /// The box: walls at x = 0 and x = W, floor at y = 0 (disks must lie inside; cells reaching
+    /// past it are not closed) [default: no walls].
+    #[arg(long, value_name = "W", value_parser = positive_number, allow_hyphen_values = true)]
+    pub box_width: Option<Number>,
+    /// Relative overlap allowed between disks: pairs closer than (1 − TOL)·d are refused
+    /// [default: 1e-6; measured positions need more, e.g. 0.05].
+    #[arg(long, value_name = "TOL", value_parser = finite_number, allow_hyphen_values = true)]
+    pub overlap_tolerance: Option<Number>,
+    /// Machine-readable output: summaries and per-cell, per-triangle, per-disk data.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the tessellation figure, P(ζ) and P(v) charts and distributions.csv into this
+    /// (existing) directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Overwrite files in --out.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// One packing to analyse, from any input kind.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    /// Tap index (None for a single packing).
+    pub tap: Option<u64>,
+    /// Replica index (None for a single packing).
+    pub replica: Option<u64>,
+    /// The disks.
+    pub disks: Vec<Disk>,
+    /// The box, when known.
+    pub container: Option<Container>,
+}
+
+/// Per-tap summary, pooled over the replicas.
+#[derive(Debug, Serialize)]
+pub struct TapReport {
+    /// Tap (None for a single packing).
+    pub tap: Option<u64>,
+    /// Replicas pooled.
+    pub replicas: usize,
+    /// The pooled summary.
+    pub summary: StructureSummary,
+}
+
+/// One disk's contact numbers.
+#[derive(Debug, Serialize)]
+pub struct DiskContacts {
+    /// Index in the input.
+    pub disk: usize,
+    /// Contact number at each cutoff, in the order of `parameters.cutoffs`.
+    pub contacts: Vec<u32>,
+}
+
+/// One analysed snapshot with its per-element data.
+#[derive(Debug, Serialize)]
+pub struct SnapshotReport {
+    /// Tap.
+    pub tap: Option<u64>,
+    /// Replica.
+    pub replica: Option<u64>,
+    /// Its summary.
+    pub summary: StructureSummary,
+    /// Closed Voronoi cells.
+    pub cells: Vec<worker::structure::VoronoiCell>,
+    /// Delaunay triangles and their free volumes.
+    pub pores: Vec<worker::structure::DelaunayPore>,
+    /// Contact numbers per disk.
+    pub disks: Vec<DiskContacts>,
+}
+
+/// The `--json` output.
+#[derive(Debug, Serialize)]
+pub struct AnalyzeReport {
+    /// The input file.
+    pub input: String,
+    /// `csv` or `mcap`.
+    pub format: &'static str,
+    /// The analysis parameters.
+    pub parameters: StructureParameters,
+    /// The box, when given.
+    pub container: Option<Container>,
+    /// Per tap, pooled over replicas.
+    pub taps: Vec<TapReport>,
+    /// Every snapshot analysed.
+    pub snapshots: Vec<SnapshotReport>,
+}
+
+/// The input kinds.
+enum InputKind {
+    Csv,
+    Mcap,
+}
+
+fn input_kind(path: &Path) -> InputKind {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("mcap") => InputKind::Mcap,
+        _ => InputKind::Csv,
+    }
+}
+
+fn input_err(msg: impl Into<String>) -> AppError {
+    AppError::Input(InputError(msg.into()))
+}
+
+/// Snapshots of a CSV file: one packing.
+fn csv_snapshots(path: &Path, container: Option<Container>) -> Result<Vec<Snapshot>, AppError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| input_err(format!("cannot read {}: {e}", path.display())))?;
+    let disks =
+        csv::parse_disks(&text).map_err(|e| input_err(format!("{}: {e}", path.display())))?;
+    Ok(vec![Snapshot {
+        tap: None,
+        replica: None,
+        disks,
+        container,
+    }])
+}
+
+/// Snapshots of a tapping run (to come: each stored packing as `&[Disk]` with the run's box
+/// width, filtered by `tap` and `replica`).
+fn mcap_snapshots(
+    path: &Path,
+    _tap: Option<u64>,
+    _replica: Option<u64>,
+) -> Result<Vec<Snapshot>, AppError> {
+    Err(input_err(format!(
+        "{}: MCAP input needs a tapping run's packing snapshots, and the tapping model does not \
+         exist yet; analyse a CSV of x,y,d rows instead",
+        path.display()
+    )))
+}
+
+fn parameters(args: &AnalyzeArgs) -> Result<StructureParameters, AppError> {
+    let mut p = StructureParameters::default();
+    if let Some(c) = &args.cutoff {
+        if let Some(bad) = c.iter().find(|c| c.value < 1.0) {
+            return Err(input_err(format!(
+                "--cutoff {} is below 1 (cutoffs are multiples of the diameter, ≥ 1)",
+                bad.text
+            )));
+        }
+        p.cutoffs = c.iter().map(|c| c.value).collect();
+    }
+    if let Some(t) = &args.overlap_tolerance {
+        if !(t.value >= 0.0 && t.value < 1.0) {
+            return Err(input_err(format!(
+                "--overlap-tolerance {} is outside the allowed range [0, 1)",
+                t.text
+            )));
+        }
+        p.overlap_tolerance = t.value;
+    }
+    Ok(p)
+}
+
+const OUTPUT_FILES: [&str; 7] = [
+    "tessellation.svg",
+    "tessellation.png",
+    "shape_factor.svg",
+    "shape_factor.png",
+    "free_volume.svg",
+    "free_volume.png",
+    "distributions.csv",
+];
+
+fn check_out(args: &AnalyzeArgs) -> Result<(), AppError> {
+    let Some(dir) = &args.out else { return Ok(()) };
+    if !dir.is_dir() {
+        return Err(input_err(format!(
+            "--out {}: no such directory (create it first)",
+            dir.display()
+        )));
+    }
+    if !args.force
+        && let Some(f) = OUTPUT_FILES
+            .iter()
+            .map(|f| dir.join(f))
+            .find(|f| f.exists())
+    {
+        return Err(input_err(format!(
+            "--out: {} exists (use --force to overwrite)",
+            f.display()
+        )));
+    }
+    Ok(())
+}
+
+/// `granular analyze`.
+pub fn cmd_analyze(args: AnalyzeArgs) -> Result<ExitCode, AppError> {
+    let params = parameters(&args)?;
+    check_out(&args)?;
+    let container = args
+        .box_width
+        .as_ref()
+        .map(|w| Container::tapping_box(w.value));
+    let (format, snapshots) = match input_kind(&args.input) {
+        InputKind::Csv => {
+            if args.tap.is_some() || args.replica.is_some() {
+                return Err(input_err(
+                    "--tap and --replica select snapshots of an MCAP run; a CSV holds one packing",
+                ));
+            }
+            ("csv", csv_snapshots(&args.input, container)?)
+        }
+        InputKind::Mcap => ("mcap", mcap_snapshots(&args.input, args.tap, args.replica)?),
+    };
+    if snapshots.is_empty() {
+        return Err(input_err(format!(
+            "{}: no packing matches --tap/--replica",
+            args.input.display()
+        )));
+    }
+    let input: Vec<(Vec<Disk>, Option<Container>)> = snapshots
+        .iter()
+        .map(|s| (s.disks.clone(), s.container))
+        .collect();
+    let mut structures: Vec<Structure> = Vec::with_capacity(snapshots.len());
+    for (s, r) in snapshots.iter().zip(analyze_many(&input, &params)) {
+        let label = match (s.tap, s.replica) {
+            (Some(t), Some(r)) => format!(" (tap {t}, replica {r})"),
+            _ => String::new(),
+        };
+        structures.push(r.map_err(|e| input_err(format!("{}{label}: {e}", args.input.display())))?);
+    }
+    // per tap, pooled over replicas (taps in increasing order; None first)
+    let mut taps: Vec<Option<u64>> = snapshots.iter().map(|s| s.tap).collect();
+    taps.sort();
+    taps.dedup();
+    let tap_reports: Vec<TapReport> = taps
+        .iter()
+        .map(|&tap| {
+            let parts: Vec<&Structure> = snapshots
+                .iter()
+                .zip(&structures)
+                .filter(|(s, _)| s.tap == tap)
+                .map(|(_, st)| st)
+                .collect();
+            TapReport {
+                tap,
+                replicas: parts.len(),
+                summary: summarize(&parts, &params),
+            }
+        })
+        .collect();
+    if let Some(dir) = &args.out {
+        write_files(dir, &snapshots[0], &structures[0], &tap_reports[0].summary)
+            .map_err(AppError::Failure)?;
+    }
+    if args.json {
+        let report = AnalyzeReport {
+            input: args.input.display().to_string(),
+            format,
+            parameters: params.clone(),
+            container,
+            taps: tap_reports,
+            snapshots: snapshots
+                .iter()
+                .zip(structures)
+                .map(|(snap, st)| SnapshotReport {
+                    tap: snap.tap,
+                    replica: snap.replica,
+                    disks: (0..snap.disks.len())
+                        .map(|i| DiskContacts {
+                            disk: i,
+                            contacts: st.contact_numbers.iter().map(|c| c[i]).collect(),
+                        })
+                        .collect(),
+                    summary: st.summary,
+                    cells: st.cells,
+                    pores: st.pores,
+                })
+                .collect(),
+        };
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        for t in &tap_reports {
+            print!("{}", describe(t));
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The text report of one (pooled) summary.
+pub fn describe(t: &TapReport) -> String {
+    let s = &t.summary;
+    let mut o = String::new();
+    if let Some(tap) = t.tap {
+        let _ = writeln!(o, "tap {tap} ({} replicas)", t.replicas);
+    }
+    let _ = writeln!(o, "disks                 {}", s.disks);
+    let _ = writeln!(
+        o,
+        "closed Voronoi cells  {}  (area {:.6e}, packing fraction {:.6})",
+        s.closed_cells, s.closed_cell_area, s.packing_fraction
+    );
+    let _ = writeln!(o, "mean shape factor ζ   {:.6}", s.shape_factor_mean);
+    let _ = writeln!(o, "class  ζ range         colour    cells   fraction");
+    for c in &s.shape_classes {
+        let hi = c.upper.map_or("∞".to_string(), |u| format!("{u:.3}"));
+        let _ = writeln!(
+            o,
+            "{:<6} [{:.3}, {:>5})  {:<8} {:>6}   {:.4}",
+            format!("{:?}", c.class),
+            c.lower,
+            hi,
+            c.colour,
+            c.count,
+            c.fraction
+        );
+    }
+    let _ = writeln!(
+        o,
+        "Delaunay triangles    {}  (area {:.6e}), mean free volume {:.6} disk areas",
+        s.triangles, s.triangulated_area, s.free_volume_mean
+    );
+    match &s.free_volume_tail {
+        Some(f) => {
+            let _ = writeln!(
+                o,
+                "P(v) tail v ≥ {}: v0 = {:.5} ± {:.5}  ({} triangles, maximum likelihood)",
+                f.from, f.v0, f.v0_error, f.samples
+            );
+        }
+        None => {
+            let _ = writeln!(o, "P(v) tail: fewer than 2 triangles in it, no fit");
+        }
+    }
+    let _ = writeln!(
+        o,
+        "cutoff   <N_c>     N_c^(0)  N_c^(1)  N_c^(2)  N_c^(3)  N_c^(4)  N_c^(5)  N_c^(6)  >6"
+    );
+    for c in &s.contacts {
+        let _ = write!(o, "{:<6}   {:.4}", format!("{}d", c.cutoff), c.mean);
+        for f in c.fractions {
+            let _ = write!(o, "   {f:.4}");
+        }
+        let _ = writeln!(o, "   {:.4}", c.above_six);
+    }
+    o
+}
+
+fn write_files(
+    dir: &Path,
+    snap: &Snapshot,
+    st: &Structure,
+    summary: &StructureSummary,
+) -> anyhow::Result<()> {
+    let mut csv_text = String::from("quantity,bin_lower,bin_upper,density\n");
+    for (name, d) in [
+        ("shape_factor", &summary.shape_factor_distribution),
+        ("free_volume", &summary.free_volume_distribution),
+    ] {
+        for (k, p) in d.density.iter().enumerate() {
+            let lo = d.lower + k as f64 * d.bin_width;
+            let _ = writeln!(csv_text, "{name},{lo:?},{:?},{p:?}", lo + d.bin_width);
+        }
+    }
+    std::fs::write(dir.join("distributions.csv"), csv_text)?;
+    let (svg, png) = tessellation(snap, st)?;
+    std::fs::write(dir.join("tessellation.svg"), svg)?;
+    std::fs::write(dir.join("tessellation.png"), png)?;
+    let chart = |title: &str, x: &str, d: &worker::structure::Distribution| {
+        let pts: Vec<(f64, f64)> = d
+            .centres()
+            .into_iter()
+            .zip(d.density.iter().copied())
+            .collect();
+        Chart::new(title, x, "density").with_series(Series::line("P", pts))
+    };
+    chart(
+        "Voronoi shape factor",
+        "\u{03b6}",
+        &summary.shape_factor_distribution,
+    )
+    .write_both(dir.join("shape_factor"))?;
+    chart(
+        "Delaunay free volume",
+        "v (disk areas)",
+        &summary.free_volume_distribution,
+    )
+    .write_both(dir.join("free_volume"))?;
+    Ok(())
+}
+
+/// Figure 5.4.1: closed cells filled by class, all disks outlined; as SVG text and PNG bytes.
+fn tessellation(snap: &Snapshot, st: &Structure) -> anyhow::Result<(String, Vec<u8>)> {
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for d in &snap.disks {
+        x0 = x0.min(d.x - d.d);
+        x1 = x1.max(d.x + d.d);
+        y0 = y0.min(d.y - d.d);
+        y1 = y1.max(d.y + d.d);
+    }
+    if let Some(c) = snap.container {
+        x0 = x0.min(c.left);
+        x1 = x1.max(c.right);
+        y0 = y0.min(c.floor);
+    }
+    let width_px = 1200.0;
+    let scale = width_px / (x1 - x0);
+    let height_px = ((y1 - y0) * scale).ceil().max(1.0);
+    let map = |p: [f64; 2]| ((p[0] - x0) * scale, (y1 - p[1]) * scale);
+    let line_w = (0.02 * snap.disks[0].d * scale).clamp(0.3, 2.0);
+    // SVG
+    let mut svg = String::new();
+    let _ = writeln!(
+        svg,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width_px}" height="{height_px}" viewBox="0 0 {width_px} {height_px}">"#
+    );
+    let _ = writeln!(svg, r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let hex = |c: [u8; 3]| format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2]);
+    for cell in &st.cells {
+        let pts: Vec<String> = cell
+            .vertices
+            .iter()
+            .map(|&p| {
+                let (x, y) = map(p);
+                format!("{x:.2},{y:.2}")
+            })
+            .collect();
+        let _ = writeln!(
+            svg,
+            r#"<polygon points="{}" fill="{}" stroke="black" stroke-width="{line_w:.2}"/>"#,
+            pts.join(" "),
+            hex(cell.class.colour())
+        );
+    }
+    for d in &snap.disks {
+        let (x, y) = map([d.x, d.y]);
+        let _ = writeln!(
+            svg,
+            r#"<circle cx="{x:.2}" cy="{y:.2}" r="{:.2}" fill="none" stroke="gray" stroke-width="{:.2}"/>"#,
+            0.5 * d.d * scale,
+            0.5 * line_w
+        );
+    }
+    let _ = writeln!(svg, "</svg>");
+    // PNG
+    use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
+    let mut pixmap = Pixmap::new(width_px as u32, height_px as u32)
+        .ok_or_else(|| anyhow::anyhow!("invalid figure size {width_px}x{height_px}"))?;
+    pixmap.fill(Color::WHITE);
+    let mut paint = Paint {
+        anti_alias: true,
+        ..Paint::default()
+    };
+    let stroke = Stroke {
+        width: line_w as f32,
+        ..Stroke::default()
+    };
+    for cell in &st.cells {
+        let mut pb = PathBuilder::new();
+        for (k, &p) in cell.vertices.iter().enumerate() {
+            let (x, y) = map(p);
+            if k == 0 {
+                pb.move_to(x as f32, y as f32);
+            } else {
+                pb.line_to(x as f32, y as f32);
+            }
+        }
+        pb.close();
+        if let Some(path) = pb.finish() {
+            let c = cell.class.colour();
+            paint.set_color_rgba8(c[0], c[1], c[2], 255);
+            pixmap.fill_path(
+                &path,
+                &paint,
+                FillRule::Winding,
+                Transform::identity(),
+                None,
+            );
+            paint.set_color_rgba8(0, 0, 0, 255);
+            pixmap.stroke_path(&path, &paint, &stroke, Transform::identity(), None);
+        }
+    }
+    paint.set_color_rgba8(128, 128, 128, 255);
+    let thin = Stroke {
+        width: (0.5 * line_w) as f32,
+        ..Stroke::default()
+    };
+    for d in &snap.disks {
+        let (x, y) = map([d.x, d.y]);
+        if let Some(path) = PathBuilder::from_circle(x as f32, y as f32, (0.5 * d.d * scale) as f32)
+        {
+            pixmap.stroke_path(&path, &paint, &thin, Transform::identity(), None);
+        }
+    }
+    let png = pixmap
+        .encode_png()
+        .map_err(|e| anyhow::anyhow!("PNG encoding failed: {e}"))?;
+    Ok((svg, png))
+}
