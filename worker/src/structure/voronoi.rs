@@ -120,6 +120,9 @@ pub struct VoronoiCell {
     pub shape_factor: f64,
     /// Class G1–G8 of ζ.
     pub class: ShapeClass,
+    /// The cell's vertices (Voronoi vertices), counterclockwise; a degenerate (cocircular)
+    /// neighbourhood repeats a vertex.
+    pub vertices: Vec<[f64; 2]>,
 }
 
 /// The cell of disk i as a polygon (counterclockwise, possibly with repeated vertices where
@@ -204,6 +207,7 @@ pub fn closed_cells(
             perimeter,
             shape_factor,
             class: ShapeClass::of(shape_factor),
+            vertices: poly,
         });
     }
     cells
