@@ -45,8 +45,8 @@ pub struct AnalyzeArgs {
     /// ≥ 1 [default: 1.02,1.04,1.06].
     #[arg(long, value_delimiter = ',', value_parser = finite_number, allow_hyphen_values = true)]
     pub cutoff: Option<Vec<Number>>,
-    /// The box: walls at x = 0 and x = W, floor at y = 0 (disks must lie inside; cells reaching
-    /// past it are not closed) [default: no walls].
+    /// The box: walls at x = 0 and x = W, floor at y = 0; disks must lie inside it, and the
+    /// figure shows it [default: no walls].
     #[arg(long, value_name = "W", value_parser = positive_number, allow_hyphen_values = true)]
     pub box_width: Option<Number>,
     /// Relative overlap allowed between disks: pairs closer than (1 − TOL)·d are refused

@@ -669,6 +669,23 @@ fn exponential_tail_fit_recovers_v0_within_its_error() {
 }
 
 #[test]
+fn distributions_have_unit_area_and_bounded_size() {
+    use worker::structure::Distribution;
+    let v = [0.0, 0.01, 0.012, 0.5, -1e-17];
+    let d = Distribution::of(&v, 0.0, 0.005);
+    assert_eq!(d.density.len(), 101);
+    assert_eq!(
+        d.density[0] * 0.005 * 5.0,
+        2.0,
+        "0 and the rounding-negative value"
+    );
+    assert!((d.density.iter().sum::<f64>() * d.bin_width - 1.0).abs() < 1e-12);
+    let d = Distribution::of(&[0.1, 1e9], 0.0, 0.005);
+    assert_eq!((d.density.len(), d.overflow), (Distribution::MAX_BINS, 1));
+    assert!((d.density.iter().sum::<f64>() * d.bin_width - 0.5).abs() < 1e-12);
+}
+
+#[test]
 fn contact_cutoffs_separate_gaps() {
     // lattice spacing 1.03 d: in contact at 1.04 and 1.06, not at 1.02
     let disks = triangular(10, 10, 1.03, 1.0, 0.2, [0.0, 0.0]);

@@ -31,8 +31,8 @@ pub struct Disk {
     pub d: f64,
 }
 
-/// The box holding the packing: side walls and floor (open top). Cells reaching past them
-/// are not closed.
+/// The box holding the packing: side walls and floor (open top). Disks must lie inside it
+/// (within the overlap tolerance).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Container {
     /// Left wall, x.
@@ -181,29 +181,43 @@ pub struct DelaunayPore {
     pub free_volume: f64,
 }
 
-/// A probability density on equal bins, normalised to unit area: Σ density·bin_width = 1.
+/// A probability density on equal bins, normalised to unit area: Σ density·bin_width = 1
+/// (1 − overflow/samples when some values lie beyond the last possible bin).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Distribution {
     /// Left edge of the first bin.
     pub lower: f64,
     /// Bin width.
     pub bin_width: f64,
-    /// Density per bin (bins reach the largest value).
+    /// Density per bin (bins reach the largest value, up to [`Distribution::MAX_BINS`]).
     pub density: Vec<f64>,
     /// Values counted.
     pub samples: usize,
+    /// Values beyond `MAX_BINS` bins (e.g. a huge triangle of a sparse input's hull): counted
+    /// in `samples`, in no bin.
+    pub overflow: usize,
 }
 
 impl Distribution {
+    /// The largest number of bins (so one outlier cannot make the histogram huge).
+    pub const MAX_BINS: usize = 10_000;
+
     /// The histogram of `values` on bins [lower + kw, lower + (k+1)w); values below `lower`
     /// (rounding) go into the first bin.
     pub fn of(values: &[f64], lower: f64, bin_width: f64) -> Distribution {
         let max = values.iter().copied().fold(lower, f64::max);
-        let bins = (((max - lower) / bin_width).floor() as usize + 1).max(1);
+        let bins = ((((max - lower) / bin_width).floor() + 1.0).min(Self::MAX_BINS as f64)
+            as usize)
+            .max(1);
         let mut counts = vec![0u64; bins];
+        let mut overflow = 0;
         for &v in values {
-            let k = (((v - lower) / bin_width).floor().max(0.0) as usize).min(bins - 1);
-            counts[k] += 1;
+            let k = ((v - lower) / bin_width).floor().max(0.0);
+            if k >= bins as f64 {
+                overflow += 1;
+            } else {
+                counts[k as usize] += 1;
+            }
         }
         let n = values.len();
         let norm = if n == 0 {
@@ -216,6 +230,7 @@ impl Distribution {
             bin_width,
             density: counts.iter().map(|&c| c as f64 * norm).collect(),
             samples: n,
+            overflow,
         }
     }
 
@@ -396,8 +411,8 @@ fn check_disks(
     Ok(pairs)
 }
 
-/// Analyses one packing. `container` (walls and floor), when known, excludes cells reaching
-/// past it; without it, only the hull and free-surface rules apply (see [`voronoi`]).
+/// Analyses one packing. `container` (walls and floor), when known, is checked to hold every
+/// disk; which cells are closed does not depend on it (see [`voronoi`]).
 pub fn analyze(
     disks: &[Disk],
     container: Option<&Container>,
@@ -420,7 +435,7 @@ pub fn analyze(
         .map(|&c| contacts::contact_numbers(disks.len(), &pairs, c))
         .collect();
     let tri = delaunay::triangulate(disks)?;
-    let cells = voronoi::closed_cells(disks, &tri, container, params.surface_circumradius);
+    let cells = voronoi::closed_cells(disks, &tri, params.surface_circumradius);
     let mean_disk_area = std::f64::consts::FRAC_PI_4 * disks.iter().map(|d| d.d * d.d).sum::<f64>()
         / disks.len() as f64;
     let r_max = 0.5 * disks.iter().map(|d| d.d).fold(0.0, f64::max);

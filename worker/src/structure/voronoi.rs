@@ -10,11 +10,12 @@
 //!    [`StructureParameters::surface_circumradius`]·⟨d⟩ — voids open to the outside, wide
 //!    enough to hold a disk. A void of that size enclosed by the packing (under an arch) is
 //!    not reached by the flood, so its neighbours' cells are kept, as in the thesis;
-//! 3. **walls and hull**: every vertex of the cell (a circumcentre of one of the disk's
-//!    triangles) lies inside the convex hull of the centres and, when the container is known,
-//!    between its walls and above its floor. A disk in the first layer off a wall or the free
-//!    surface whose neighbours are nearly aligned has a bounded cell reaching far outside the
-//!    packing; this rule removes it.
+//! 3. **walls**: every vertex of the cell (a circumcentre of one of the disk's triangles) lies
+//!    inside the convex hull of the centres. A disk just inside the first layer along a wall
+//!    (or the free surface) whose neighbours there are nearly aligned has a bounded cell
+//!    reaching far outside the packing; this rule removes it. The centres lie inside the box,
+//!    so does their hull: a cell passing this rule never reaches past a wall or the floor, and
+//!    the rule needs no knowledge of the box.
 //!
 //! Area and perimeter are computed relative to the disk's centre (shoelace), so their rounding
 //! error is relative to the cell size. ζ ≥ 1 for any cell (isoperimetric inequality), and for a
@@ -22,8 +23,8 @@
 //!
 //! [`StructureParameters::surface_circumradius`]: super::StructureParameters::surface_circumradius
 
+use super::Disk;
 use super::delaunay::{Triangulation, inside_convex};
-use super::{Container, Disk};
 use std::collections::VecDeque;
 
 /// The shape-factor classes of table 5.4.1 (lower bound inclusive, upper exclusive).
@@ -167,27 +168,19 @@ pub fn surface_triangles(tri: &Triangulation, max_circumradius: f64) -> Vec<bool
 pub fn closed_cells(
     disks: &[Disk],
     tri: &Triangulation,
-    container: Option<&Container>,
     surface_circumradius: f64,
 ) -> Vec<VoronoiCell> {
     let mean_d = disks.iter().map(|d| d.d).sum::<f64>() / disks.len() as f64;
     let surface = surface_triangles(tri, surface_circumradius * mean_d);
     // boundary points count as inside (a cell vertex exactly on the hull, as in a lattice)
     let slack = 1e-12 * mean_d;
-    let in_container = |p: [f64; 2]| match container {
-        None => true,
-        Some(c) => p[0] >= c.left - slack && p[0] <= c.right + slack && p[1] >= c.floor - slack,
-    };
     let mut cells = Vec::new();
     for i in 0..disks.len() {
         if tri.on_hull[i] || tri.fan(i).iter().any(|&t| surface[t as usize]) {
             continue;
         }
         let poly = cell_polygon(tri, i).expect("not on the hull");
-        if !poly
-            .iter()
-            .all(|&p| in_container(p) && inside_convex(&tri.hull, p, slack))
-        {
+        if !poly.iter().all(|&p| inside_convex(&tri.hull, p, slack)) {
             continue;
         }
         let o = [disks[i].x, disks[i].y];
