@@ -1,12 +1,11 @@
 //! `granular analyze`: structure analysis (thesis ch. 5) of disk packings — Voronoi shape
 //! factors and classes G1–G8, Delaunay free volumes, contact numbers — from a plain CSV of
-//! `x,y,d` rows (experiments, other codes) or, once the tapping model writes them, from a run's
-//! MCAP snapshots.
+//! `x,y,d` rows (experiments, other codes) or from a tapping run's MCAP packing snapshots
+//! (`--snapshot-every K`), pooled per tap across replicas.
 //!
 //! Every input kind is a [`Snapshot`] source: it yields disks (`&[Disk]`) and the box they sit
 //! in; the rest (analysis, per-tap pooling across replicas, reports, files) does not know where
-//! they came from. The MCAP source is refused for now (exit 2): the tapping model does not
-//! exist yet.
+//! they came from.
 //!
 //! `--json` prints one [`AnalyzeReport`]: `{input, format, parameters, container, taps:
 //! [{tap, replicas, summary}], snapshots: [{tap, replica, summary, cells: [{disk, area,
@@ -33,7 +32,7 @@ use worker::structure::{
 #[derive(Debug, Args)]
 pub struct AnalyzeArgs {
     /// The packing: a CSV of `x,y,d` rows (header and `#` comments allowed), or a tapping
-    /// run's MCAP file (its snapshots; not available yet).
+    /// run's MCAP file (its packing snapshots, stored with `--snapshot-every K`).
     pub input: PathBuf,
     /// MCAP input: analyse only this tap.
     #[arg(long)]
@@ -163,18 +162,72 @@ fn csv_snapshots(path: &Path, container: Option<Container>) -> Result<Vec<Snapsh
     }])
 }
 
-/// Snapshots of a tapping run (to come: each stored packing as `&[Disk]` with the run's box
-/// width, filtered by `tap` and `replica`).
+/// Snapshots of a tapping run: each stored packing as disks in the run's box, filtered by
+/// `tap` and `replica`.
 fn mcap_snapshots(
     path: &Path,
-    _tap: Option<u64>,
-    _replica: Option<u64>,
+    tap: Option<u64>,
+    replica: Option<u64>,
 ) -> Result<Vec<Snapshot>, AppError> {
-    Err(input_err(format!(
-        "{}: MCAP input needs a tapping run's packing snapshots, and the tapping model does not \
-         exist yet; analyse a CSV of x,y,d rows instead",
-        path.display()
-    )))
+    let file = crate::mcaplog::read_run(path)
+        .map_err(|e| input_err(format!("{}: {e}", path.display())))?;
+    let mut all = Vec::new();
+    for r in file.records.iter().filter(|r| r.kind == "snapshot") {
+        let s: worker::models::tapping::model::Snapshot =
+            serde_json::from_value(r.value.clone())
+                .map_err(|e| input_err(format!("{}: a packing snapshot: {e}", path.display())))?;
+        let realization = r.value.get("realization").and_then(|v| v.as_u64());
+        all.push(Snapshot {
+            tap: Some(s.tap),
+            replica: realization,
+            disks: s
+                .centres
+                .iter()
+                .map(|c| Disk {
+                    x: c[0],
+                    y: c[1],
+                    d: s.diameter,
+                })
+                .collect(),
+            container: Some(Container::tapping_box(s.width)),
+        });
+    }
+    if all.is_empty() {
+        return Err(input_err(format!(
+            "{}: the run holds no packing snapshots (a tapping run stores them with --snapshot-every K)",
+            path.display()
+        )));
+    }
+    let list = |v: Vec<u64>| {
+        let mut v = v;
+        v.sort_unstable();
+        v.dedup();
+        v.iter()
+            .map(|x| x.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if let Some(t) = tap
+        && !all.iter().any(|s| s.tap == Some(t))
+    {
+        return Err(input_err(format!(
+            "--tap {t}: the run holds snapshots of taps {} only",
+            list(all.iter().filter_map(|s| s.tap).collect())
+        )));
+    }
+    if let Some(r) = replica
+        && !all.iter().any(|s| s.replica == Some(r))
+    {
+        return Err(input_err(format!(
+            "--replica {r}: the run holds replicas {} only",
+            list(all.iter().filter_map(|s| s.replica).collect())
+        )));
+    }
+    all.retain(|s| {
+        tap.is_none_or(|t| s.tap == Some(t)) && replica.is_none_or(|r| s.replica == Some(r))
+    });
+    all.sort_by_key(|s| (s.tap, s.replica));
+    Ok(all)
 }
 
 fn parameters(args: &AnalyzeArgs) -> Result<StructureParameters, AppError> {

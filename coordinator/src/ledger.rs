@@ -282,7 +282,9 @@ impl Ledger {
                     .filter(|x| x.step == step && x.realization == b.realization)
                     .ok_or_else(|| bad("blob chunk without its start".into()))?;
                 let want = (total - blob.bytes.len()).min(proto::wire::BLOB_CHUNK_BYTES);
-                let words = b.values[2.min(len)..len].iter().flat_map(|w| w.to_le_bytes());
+                let words = b.values[2.min(len)..len]
+                    .iter()
+                    .flat_map(|w| w.to_le_bytes());
                 blob.bytes.extend(words.take(want));
                 Ok(None)
             }

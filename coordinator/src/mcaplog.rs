@@ -643,7 +643,11 @@ impl RunWriter {
                 .to_string();
                 let schema_id = self
                     .writer
-                    .add_schema(&format!("granular.{model}.{kind}"), "jsonschema", schema.as_bytes())
+                    .add_schema(
+                        &format!("granular.{model}.{kind}"),
+                        "jsonschema",
+                        schema.as_bytes(),
+                    )
                     .map_err(|e| self.mcap_err(e))?;
                 let mut md = BTreeMap::new();
                 md.insert("point".to_string(), point.to_string());

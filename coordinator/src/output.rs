@@ -88,9 +88,19 @@ fn write_step_records(
             m.insert("step".into(), (k as u64).into());
             for (n, v) in &phys {
                 let x = v.get(k).copied().unwrap_or(f64::NAN);
-                m.insert((*n).into(), serde_json::Number::from_f64(x).map_or(serde_json::Value::Null, Into::into));
+                m.insert(
+                    (*n).into(),
+                    serde_json::Number::from_f64(x).map_or(serde_json::Value::Null, Into::into),
+                );
             }
-            writer.write_record(name, p, &point.label, "step", k as u64, &serde_json::Value::Object(m))?;
+            writer.write_record(
+                name,
+                p,
+                &point.label,
+                "step",
+                k as u64,
+                &serde_json::Value::Object(m),
+            )?;
         }
     }
     for b in &c.blobs {

@@ -9,7 +9,8 @@ use crate::models::{self, SampleSink};
 use iceoryx2::port::BackpressureAction;
 use iceoryx2::prelude::*;
 use proto::wire::{
-    BATCH_VALUES, BLOB_CHUNK_BYTES, SampleBatch, WorkRequest, WorkResponse, batch_kind, response_kind, unix_ns,
+    BATCH_VALUES, BLOB_CHUNK_BYTES, SampleBatch, WorkRequest, WorkResponse, batch_kind,
+    response_kind, unix_ns,
 };
 use std::time::{Duration, Instant};
 

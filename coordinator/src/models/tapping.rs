@@ -39,7 +39,9 @@ fn non_negative_percent(s: &str) -> Result<Number, String> {
     if n.value >= 0.0 && n.value <= 100.0 {
         Ok(n)
     } else {
-        Err(format!("{s} is outside the allowed range [0, 100] (percent)"))
+        Err(format!(
+            "{s} is outside the allowed range [0, 100] (percent)"
+        ))
     }
 }
 
@@ -201,7 +203,8 @@ impl ModelSettings for TappingArgs {
         };
         let mut custom = false;
         if let Some(n) = a.disks {
-            disks.disks = usize::try_from(n).map_err(|_| InputError(format!("--disks {n} is too large")))?;
+            disks.disks =
+                usize::try_from(n).map_err(|_| InputError(format!("--disks {n} is too large")))?;
         }
         if let Some(x) = &a.eps0 {
             disks.eps0 = x.value;
@@ -275,7 +278,10 @@ impl ModelSettings for TappingArgs {
                 ));
             }
             raw.push((
-                format!("{material} xi={}%->{}%@{}", s.from.text, s.to.text, s.at_tap),
+                format!(
+                    "{material} xi={}%->{}%@{}",
+                    s.from.text, s.to.text, s.at_tap
+                ),
                 s.from.value / 100.0,
                 Some(XiSwitch {
                     xi_to: s.to.value / 100.0,

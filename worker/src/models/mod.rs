@@ -176,7 +176,10 @@ pub trait Model {
 
     /// The JSON form of a blob this model emitted (for the run file).
     fn blob_json(_bytes: &[u8]) -> Result<serde_json::Value, ModelError> {
-        Err(ModelError::Failed(format!("the {} model emits no blobs", Self::NAME)))
+        Err(ModelError::Failed(format!(
+            "the {} model emits no blobs",
+            Self::NAME
+        )))
     }
 
     /// The exact ensemble mean of observable `observable` at axis value `x`, where the model

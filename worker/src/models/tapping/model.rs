@@ -196,7 +196,11 @@ fn emit(
     let d = replica.diameter();
     let disks: Vec<Disk> = centres
         .iter()
-        .map(|c| Disk { x: c[0], y: c[1], d })
+        .map(|c| Disk {
+            x: c[0],
+            y: c[1],
+            d,
+        })
         .collect();
     let counts = contacts::count_contacts(&disks, &[p.contact_cutoff]).remove(0);
     let total: u64 = counts.iter().map(|&c| u64::from(c)).sum();
@@ -204,7 +208,8 @@ fn emit(
     for &c in &counts {
         classes[(c as usize).min(MAX_CONTACTS)] += 1;
     }
-    let bin = u32::try_from(k).map_err(|_| ModelError::InvalidParameters("too many taps".into()))?;
+    let bin =
+        u32::try_from(k).map_err(|_| ModelError::InvalidParameters("too many taps".into()))?;
     for (i, o) in TapObservable::ALL.iter().enumerate() {
         let v = match o {
             TapObservable::Density => quantise(record.density),
@@ -285,7 +290,8 @@ impl Model for Tapping {
                 axis: axis.clone(),
                 quantum: match o {
                     TapObservable::Density | TapObservable::Height => REAL_QUANTUM,
-                    TapObservable::Coordination => 2.0 / n,
+                    // Σ_i N_c(i) over the disks: ⟨N_c⟩ = sum / N
+                    TapObservable::Coordination => 1.0 / n,
                     _ => 1.0,
                 },
                 offset: 0.0,

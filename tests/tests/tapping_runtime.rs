@@ -1,0 +1,224 @@
+//! The tapping model through the real runtime: bit-identical results for any worker count,
+//! replay of a replica, the per-tap coordination number against `granular analyze` of the
+//! stored snapshots, the same structure from a snapshot's CSV as from the MCAP file, and bad
+//! input.
+
+mod util;
+
+use util::*;
+
+fn tapping<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut v = vec![
+        "run",
+        "tapping",
+        "--disks",
+        "150",
+        "--taps",
+        "4",
+        "--replicas",
+        "3",
+        "--snapshot-every",
+        "2",
+        "--seed",
+        "7",
+        "--quiet",
+    ];
+    v.extend_from_slice(extra);
+    v
+}
+
+fn series<'a>(points: &'a serde_json::Value, observable: &str) -> &'a serde_json::Value {
+    points
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["observable"] == observable)
+        .unwrap_or_else(|| panic!("no observable {observable}"))
+}
+
+#[test]
+fn tapping_is_bit_identical_for_any_worker_count_and_structure_matches_analyze() {
+    let dir = test_dir("tapping-determinism");
+    ok(&dir, &tapping(&["--workers", "1", "--out", "w1.mcap"]));
+    let reference = points(&dir, "w1.mcap");
+    // 9 scalar observables and 7 connectivity fractions, one value per tap 0..=4
+    assert_eq!(reference.as_array().unwrap().len(), 16);
+    ok(&dir, &tapping(&["--workers", "3", "--out", "w3.mcap"]));
+    assert_eq!(
+        points(&dir, "w3.mcap"),
+        reference,
+        "workers 3 differ from 1"
+    );
+    let density = series(&reference, "density");
+    assert_eq!(density["n"].as_array().unwrap().len(), 5);
+    for (k, m) in density["mean"].as_array().unwrap().iter().enumerate() {
+        let m = m.as_f64().unwrap();
+        assert!((0.6..0.92).contains(&m), "tap {k}: bulk density {m}");
+    }
+    // the connectivity fractions of a tap add up to 1
+    for k in 0..5 {
+        let total: f64 = (0..=6)
+            .map(|p| {
+                series(&reference, &format!("connectivity_{p}"))["mean"][k]
+                    .as_f64()
+                    .unwrap()
+            })
+            .sum();
+        assert!((total - 1.0).abs() < 1e-12, "tap {k}: Σ N_c^(p) = {total}");
+    }
+    // replay of a replica from its seed
+    let v: serde_json::Value = serde_json::from_str(&ok(
+        &dir,
+        &[
+            "replay",
+            "w3.mcap",
+            "--point",
+            "0",
+            "--realization",
+            "2",
+            "--json",
+        ],
+    ))
+    .unwrap();
+    assert_eq!(v["matches"], true, "replay of replica 2: {v}");
+    // the per-tap coordination number is what `analyze` finds in the stored snapshots
+    let a: serde_json::Value =
+        serde_json::from_str(&ok(&dir, &["analyze", "w1.mcap", "--tap", "2", "--json"])).unwrap();
+    let tap = &a["taps"][0];
+    assert_eq!(tap["replicas"], 3, "{tap}");
+    let analyzed = tap["summary"]["contacts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| (c["cutoff"].as_f64().unwrap() - 1.04).abs() < 1e-12)
+        .expect("cutoff 1.04")["mean"]
+        .as_f64()
+        .unwrap();
+    let streamed = series(&reference, "coordination")["mean"][2]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (analyzed - streamed).abs() < 1e-12,
+        "⟨N_c⟩ at tap 2: analyze {analyzed}, run {streamed}"
+    );
+    // the same packing from CSV gives the same structure as from the MCAP file
+    let file = coordinator::mcaplog::read_run(&dir.join("w1.mcap")).unwrap();
+    let snap = file
+        .records
+        .iter()
+        .find(|r| r.kind == "snapshot" && r.value["tap"] == 2 && r.value["realization"] == 1)
+        .expect("snapshot of tap 2, replica 1");
+    let d = snap.value["diameter"].as_f64().unwrap();
+    let mut csv = String::from("x,y,d\n");
+    for c in snap.value["centres"].as_array().unwrap() {
+        csv.push_str(&format!(
+            "{:?},{:?},{d:?}\n",
+            c[0].as_f64().unwrap(),
+            c[1].as_f64().unwrap()
+        ));
+    }
+    std::fs::write(dir.join("snap.csv"), csv).unwrap();
+    let from_csv: serde_json::Value = serde_json::from_str(&ok(
+        &dir,
+        &["analyze", "snap.csv", "--box-width", "1", "--json"],
+    ))
+    .unwrap();
+    let from_mcap: serde_json::Value = serde_json::from_str(&ok(
+        &dir,
+        &[
+            "analyze",
+            "w1.mcap",
+            "--tap",
+            "2",
+            "--replica",
+            "1",
+            "--json",
+        ],
+    ))
+    .unwrap();
+    assert_eq!(
+        from_csv["snapshots"][0]["summary"], from_mcap["snapshots"][0]["summary"],
+        "structure of the same packing from CSV and from MCAP"
+    );
+    assert_eq!(
+        from_csv["snapshots"][0]["cells"],
+        from_mcap["snapshots"][0]["cells"]
+    );
+}
+
+#[test]
+fn bad_tapping_input_is_refused_with_exit_code_2_and_no_file() {
+    let dir = test_dir("tapping-bad");
+    let cases: &[(&[&str], &str)] = &[
+        (&["--disks", "0"], "--disks"),
+        (&["--disks", "100000"], "--disks"),
+        (&["--eps0", "0"], "--eps0"),
+        (&["--eps0", "1.5"], "--eps0"),
+        (&["--mu", "-0.1"], "--mu"),
+        (&["--beta0", "1.5"], "--beta0"),
+        (&["--v0", "0"], "--v0"),
+        (&["--xi", "-1"], "--xi"),
+        (&["--taps", "0"], "--taps"),
+        (&["--switch", "3:0.5"], "--switch"),
+        (&["--switch", "3:0.5@9"], "--switch"),
+        (&["--eps0", "nan"], "--eps0"),
+    ];
+    for (extra, needle) in cases {
+        let mut args = vec![
+            "run",
+            "tapping",
+            "--disks",
+            "50",
+            "--taps",
+            "3",
+            "--replicas",
+            "1",
+            "--out",
+            "x.mcap",
+        ];
+        args.extend_from_slice(extra);
+        let out = run(&dir, &args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{extra:?}: {}\n{stderr}",
+            out.status
+        );
+        assert!(
+            stderr.contains(needle),
+            "{extra:?}: message lacks {needle:?}: {stderr}"
+        );
+        assert!(!dir.join("x.mcap").exists(), "{extra:?} wrote a file");
+    }
+    // analyze: a tap or replica the file does not hold, and a run without snapshots
+    ok(
+        &dir,
+        &[
+            "run",
+            "tapping",
+            "--disks",
+            "60",
+            "--taps",
+            "2",
+            "--replicas",
+            "1",
+            "--snapshot-every",
+            "2",
+            "--quiet",
+            "--out",
+            "s.mcap",
+        ],
+    );
+    for (extra, needle) in [
+        (&["--tap", "1"][..], "--tap 1"),
+        (&["--replica", "4"][..], "--replica 4"),
+    ] {
+        let mut args = vec!["analyze", "s.mcap"];
+        args.extend_from_slice(extra);
+        let out = run(&dir, &args);
+        assert_eq!(out.status.code(), Some(2), "{extra:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains(needle), "{extra:?}: {stderr}");
+    }
+}
