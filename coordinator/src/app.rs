@@ -147,7 +147,7 @@ fn cmd_inspect(args: InspectArgs) -> Result<ExitCode, AppError> {
 
 fn cmd_replay(args: ReplayArgs) -> Result<ExitCode, AppError> {
     let view = crate::output::RunView::open(&args.run)?;
-    let replay = view.replay(args.point, args.realization)?;
+    let replay = view.replay(args.point, args.realization, args.steps)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&replay.to_json())?);
     } else {
@@ -156,10 +156,27 @@ fn cmd_replay(args: ReplayArgs) -> Result<ExitCode, AppError> {
     if replay.matches() {
         Ok(ExitCode::SUCCESS)
     } else {
-        eprintln!(
-            "error: digest mismatch: file has {:016x}, replay gives {:016x}",
-            replay.logged, replay.digest
-        );
+        match replay.digest {
+            Some(d) => eprintln!(
+                "error: digest mismatch: file has {:016x}, replay gives {d:016x}",
+                replay.logged
+            ),
+            None => eprintln!(
+                "error: the first {} steps differ from the file: {}",
+                replay.steps.unwrap_or(0),
+                replay
+                    .mismatches
+                    .iter()
+                    .take(5)
+                    .cloned()
+                    .chain(
+                        (replay.mismatches.len() > 5)
+                            .then(|| format!("and {} more", replay.mismatches.len() - 5))
+                    )
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ),
+        }
         Ok(ExitCode::from(EXIT_FAILURE))
     }
 }

@@ -136,6 +136,11 @@ pub struct ReplayArgs {
     /// Realization index within the point.
     #[arg(long)]
     pub realization: u64,
+    /// Re-run only the first K steps (taps) of a step-record model (tapping) and compare
+    /// them value by value with the replica's records in the file, instead of the whole
+    /// realization against its digest.
+    #[arg(long, value_name = "K")]
+    pub steps: Option<u64>,
     /// Machine-readable output.
     #[arg(long)]
     pub json: bool,

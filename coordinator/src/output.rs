@@ -252,8 +252,12 @@ pub struct Replay {
     pub realization: u64,
     /// Digest logged in the file.
     pub logged: u64,
-    /// Digest of the replay.
-    pub digest: u64,
+    /// Digest of the replay (`None` when only the first `steps` steps were re-run).
+    pub digest: Option<u64>,
+    /// Steps re-run, when not the whole realization.
+    pub steps: Option<u64>,
+    /// Values of the re-run steps that differ from the file's step records.
+    pub mismatches: Vec<String>,
     /// Per observable: name, axis name, axis, values.
     pub series: Vec<(String, String, Vec<f64>, Vec<f64>)>,
 }
@@ -261,7 +265,10 @@ pub struct Replay {
 impl Replay {
     /// Whether the replay reproduces the logged digest.
     pub fn matches(&self) -> bool {
-        self.logged == self.digest
+        match self.digest {
+            Some(d) => d == self.logged,
+            None => self.mismatches.is_empty(),
+        }
     }
 
     /// JSON form.
@@ -277,7 +284,9 @@ impl Replay {
             "point": self.point,
             "label": self.label,
             "realization": self.realization,
-            "digest": format!("{:016x}", self.digest),
+            "digest": self.digest.map(|d| format!("{d:016x}")),
+            "steps": self.steps,
+            "mismatches": self.mismatches,
             "logged_digest": format!("{:016x}", self.logged),
             "matches": self.matches(),
             "series": self.series.iter().map(|(name, axis_name, axis, values)| serde_json::json!({
@@ -291,15 +300,20 @@ impl Replay {
 
     /// Text form.
     pub fn describe(&self) -> String {
-        let mut s = format!(
-            "point {} ({}), realization {}\ndigest {:016x} (file: {:016x}) {}\n",
-            self.point,
-            self.label,
-            self.realization,
-            self.digest,
-            self.logged,
-            if self.matches() { "ok" } else { "MISMATCH" }
-        );
+        let verdict = if self.matches() { "ok" } else { "MISMATCH" };
+        let mut s = match (self.digest, self.steps) {
+            (Some(d), _) => format!(
+                "point {} ({}), realization {}\ndigest {d:016x} (file: {:016x}) {verdict}\n",
+                self.point, self.label, self.realization, self.logged
+            ),
+            (None, k) => format!(
+                "point {} ({}), realization {}\nfirst {} steps against the file's records: {verdict}\n",
+                self.point,
+                self.label,
+                self.realization,
+                k.unwrap_or(0)
+            ),
+        };
         for (name, axis_name, axis, values) in &self.series {
             s.push_str(&format!("\n{name}\n{axis_name:>14} {:>20}\n", "value"));
             for (a, v) in axis.iter().zip(values) {
@@ -396,8 +410,15 @@ impl RunView {
         s
     }
 
-    /// Re-runs one realization and compares its digest with the file's.
-    pub fn replay(&self, point: u32, realization: u64) -> anyhow::Result<Replay> {
+    /// Re-runs one realization and compares its digest with the file's; with `steps`, re-runs
+    /// only its first `steps` steps (records 0..=steps) and compares them with the file's step
+    /// records, value by value.
+    pub fn replay(
+        &self,
+        point: u32,
+        realization: u64,
+        steps: Option<u64>,
+    ) -> anyhow::Result<Replay> {
         let spec = self.plan.points.get(point as usize).ok_or_else(|| {
             anyhow::Error::new(InputError(format!(
                 "--point {point} does not exist (the run has points 0..{})",
@@ -426,9 +447,30 @@ impl RunView {
                 )
             })?;
         let mut out = SeriesVec::default();
-        let digest =
-            worker::service::run_with_digest(&self.plan, point as usize, realization, &mut out)?;
         let obs = models::observables(spec);
+        let (digest, mismatches) = match steps {
+            None => (
+                Some(worker::service::run_with_digest(
+                    &self.plan,
+                    point as usize,
+                    realization,
+                    &mut out,
+                )?),
+                Vec::new(),
+            ),
+            Some(k) => {
+                if !spec.model.step_records() {
+                    return Err(anyhow::Error::new(InputError(format!(
+                        "--steps: the {} model has no step records; replay the whole realization",
+                        spec.model.name()
+                    ))));
+                }
+                let rng = models::realization_rng(&self.plan, spec, realization);
+                spec.model
+                    .run_steps(spec.bins.as_ref(), rng, k + 1, &mut out)?;
+                (None, self.step_mismatches(point, realization, &obs, &out))
+            }
+        };
         let series = out
             .0
             .iter()
@@ -449,7 +491,36 @@ impl RunView {
             realization,
             logged,
             digest,
+            steps,
+            mismatches,
             series,
         })
+    }
+
+    /// Where a re-run's values differ from the file's step records of the same realization.
+    fn step_mismatches(
+        &self,
+        point: u32,
+        realization: u64,
+        obs: &[models::Observable],
+        out: &SeriesVec,
+    ) -> Vec<String> {
+        let mut bad = Vec::new();
+        for (o, values) in &out.0 {
+            let ob = &obs[*o as usize];
+            for (k, x) in ob.physical(values).iter().enumerate() {
+                let stored = self.file.records.iter().find(|r| {
+                    r.point == point
+                        && r.kind == "step"
+                        && r.value["realization"] == realization
+                        && r.value["step"] == k as u64
+                });
+                let y = stored.and_then(|r| r.value[ob.name].as_f64());
+                if y.map(f64::to_bits) != Some(x.to_bits()) {
+                    bad.push(format!("{} at step {k}: replay {x}, file {y:?}", ob.name));
+                }
+            }
+        }
+        bad
     }
 }

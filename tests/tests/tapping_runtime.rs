@@ -81,6 +81,27 @@ fn tapping_is_bit_identical_for_any_worker_count_and_structure_matches_analyze()
     ))
     .unwrap();
     assert_eq!(v["matches"], true, "replay of replica 2: {v}");
+    // replay of a replica's first taps against its step records
+    let v: serde_json::Value = serde_json::from_str(&ok(
+        &dir,
+        &[
+            "replay",
+            "w3.mcap",
+            "--point",
+            "0",
+            "--realization",
+            "1",
+            "--steps",
+            "2",
+            "--json",
+        ],
+    ))
+    .unwrap();
+    assert_eq!(
+        v["matches"], true,
+        "replay of replica 1's first 2 taps: {v}"
+    );
+    assert_eq!(v["series"][0]["values"].as_array().unwrap().len(), 3, "{v}");
     // the per-tap coordination number is what `analyze` finds in the stored snapshots
     let a: serde_json::Value =
         serde_json::from_str(&ok(&dir, &["analyze", "w1.mcap", "--tap", "2", "--json"])).unwrap();

@@ -257,6 +257,22 @@ macro_rules! registry {
                 }
             }
 
+            /// Runs the first `steps` steps of a realization from its random stream.
+            pub fn run_steps(
+                &self,
+                bins: Option<&LogBins>,
+                rng: ChaCha20Rng,
+                steps: u64,
+                sink: &mut dyn SampleSink,
+            ) -> Result<(), ModelError> {
+                match self {
+                    $(ModelSpec::$variant(p) => {
+                        let mut state = <$model as Model>::start(p, bins, rng)?;
+                        <$model as Model>::advance(p, bins, &mut state, steps, sink).map(|_| ())
+                    })+
+                }
+            }
+
             /// Runs one realization to its end from its random stream.
             pub fn run(
                 &self,
