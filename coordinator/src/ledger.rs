@@ -5,6 +5,13 @@
 //! them into the ensemble. A worker that dies loses its leases: staging is dropped, the units go
 //! back to the front of the queue, and any of its samples still in flight are ignored (they
 //! carry the revoked lease id).
+//!
+//! Memory is linear in the worker count with a small constant: a worker holds at most
+//! [`MAX_LEASES_PER_WORKER`] leases (the unit it computes and the one whose samples are still
+//! on their way), and a lease stages one accumulator per batch its realizations touch, at most
+//! min(realizations, [`BATCHES`]) per observable: 40 bytes per bin each. (Before, a lease staged
+//! the full ensemble plus all [`BATCHES`] batches whatever its size, and a worker could hold as
+//! many leases as its unread samples spanned: with 64 workers on 2 cores, ~10⁴ leases, 1–2 GB.)
 
 use crate::accumulate::BinSums;
 use proto::digest::Digest;
@@ -55,14 +62,20 @@ enum UnitState {
     Committed,
 }
 
+/// Leases one worker may hold at once. A worker asks for its next unit right after sending the
+/// last samples of the previous one, so two keep it busy; a third would mean the coordinator
+/// is behind on that worker's samples, and the worker waits instead (backpressure that bounds
+/// the coordinator's memory).
+pub const MAX_LEASES_PER_WORKER: usize = 2;
+
 /// A lease in progress.
 #[derive(Debug)]
 struct Lease {
     unit: u64,
     worker: u32,
-    staging: Vec<BinSums>,
-    /// Per observable, per batch.
-    staging_batches: Vec<Vec<BinSums>>,
+    /// Per observable, per batch: sums of the lease's realizations of that batch, allocated
+    /// when the first one arrives. Their sum over batches is the lease's ensemble part.
+    staging: Vec<Vec<Option<BinSums>>>,
     /// Digest of the realization being received, and the next expected realization.
     digest: Digest,
     next_realization: u64,
@@ -119,6 +132,8 @@ pub struct Ledger {
     state: Vec<UnitState>,
     pending: VecDeque<u64>,
     leases: HashMap<u64, Lease>,
+    /// Leases held per worker.
+    held: HashMap<u32, usize>,
     next_lease: u64,
     /// Bins per observable of each point.
     shapes: Vec<Vec<usize>>,
@@ -147,6 +162,7 @@ impl Ledger {
             pending: (0..units.len() as u64).collect(),
             units,
             leases: HashMap::new(),
+            held: HashMap::new(),
             next_lease: 1,
             shapes,
             ensemble,
@@ -157,26 +173,26 @@ impl Ledger {
         }
     }
 
-    /// Leases the next pending unit to `worker`: (lease id, unit), or None if nothing is pending.
+    /// Leases the next pending unit to `worker`: (lease id, unit), or None if nothing is pending
+    /// or the worker already holds [`MAX_LEASES_PER_WORKER`] leases.
     pub fn lease(&mut self, worker: u32) -> Option<(u64, Unit)> {
+        let held = self.held.entry(worker).or_default();
+        if *held >= MAX_LEASES_PER_WORKER {
+            return None;
+        }
         let id = self.pending.pop_front()?;
+        *held += 1;
         let unit = self.units[id as usize];
         let lease = self.next_lease;
         self.next_lease += 1;
         self.state[id as usize] = UnitState::Leased(lease);
-        let shape = &self.shapes[unit.point as usize];
-        let staging = shape.iter().map(|&b| BinSums::new(b)).collect();
-        let staging_batches = shape
-            .iter()
-            .map(|&b| vec![BinSums::new(b); BATCHES])
-            .collect();
+        let observables = self.shapes[unit.point as usize].len();
         self.leases.insert(
             lease,
             Lease {
                 unit: id,
                 worker,
-                staging,
-                staging_batches,
+                staging: vec![vec![None; BATCHES]; observables],
                 digest: Digest::default(),
                 next_realization: unit.first_realization,
                 digests: Vec::with_capacity(unit.realizations as usize),
@@ -197,6 +213,7 @@ impl Ledger {
             .filter(|(_, l)| l.worker == worker)
             .map(|(&k, _)| k)
             .collect();
+        self.held.remove(&worker);
         for lease in &lost {
             let l = self.leases.remove(lease).expect("listed above");
             self.realizations_received -= l.digests.len() as u64;
@@ -228,13 +245,11 @@ impl Ledger {
                 let obs = b.observable as usize;
                 let len = (b.len as usize).min(b.values.len());
                 let values = &b.values[..len];
-                let acc = l
-                    .staging
-                    .get_mut(obs)
+                let bins = *self.shapes[unit.point as usize]
+                    .get(obs)
                     .ok_or_else(|| bad(format!("no observable {obs}")))?;
-                acc.add(b.first_bin as usize, values)
-                    .map_err(|e| bad(e.to_string()))?;
-                l.staging_batches[obs][(b.realization % BATCHES as u64) as usize]
+                l.staging[obs][(b.realization % BATCHES as u64) as usize]
+                    .get_or_insert_with(|| BinSums::new(bins))
                     .add(b.first_bin as usize, values)
                     .map_err(|e| bad(e.to_string()))?;
                 if b.first_bin == 0 {
@@ -281,19 +296,17 @@ impl Ledger {
                     )));
                 }
                 let l = self.leases.remove(&b.lease).expect("looked up above");
-                for (per_batch, parts) in self.batches[unit.point as usize]
-                    .iter_mut()
-                    .zip(&l.staging_batches)
-                {
-                    for (acc, part) in per_batch.iter_mut().zip(parts) {
-                        acc.merge(part);
-                    }
+                if let Some(h) = self.held.get_mut(&l.worker) {
+                    *h = h.saturating_sub(1);
                 }
-                for (acc, part) in self.ensemble[unit.point as usize]
-                    .iter_mut()
-                    .zip(&l.staging)
-                {
-                    acc.merge(part);
+                let point = unit.point as usize;
+                for (obs, parts) in l.staging.iter().enumerate() {
+                    for (batch, part) in parts.iter().enumerate() {
+                        if let Some(part) = part {
+                            self.batches[point][obs][batch].merge(part);
+                            self.ensemble[point][obs].merge(part);
+                        }
+                    }
                 }
                 self.state[unit.id as usize] = UnitState::Committed;
                 self.committed += 1;
@@ -427,5 +440,44 @@ mod tests {
         l.on_batch(&values(lease, 0, &[1, 2])).unwrap();
         let err = l.on_batch(&done(lease, 0, &[1, 3])).unwrap_err();
         assert!(matches!(err, LedgerError::DigestMismatch { .. }), "{err}");
+    }
+
+    #[test]
+    fn a_worker_holds_at_most_two_leases_until_its_samples_are_in() {
+        let mut l = Ledger::new(plan_units(&[10], 1), vec![vec![2]], false);
+        let (first, _) = l.lease(0).unwrap();
+        let (second, _) = l.lease(0).unwrap();
+        // the coordinator has not read worker 0's samples yet: it waits, others do not
+        assert!(l.lease(0).is_none());
+        assert!(l.lease(1).is_some());
+        for (lease, r) in [(first, 0), (second, 1)] {
+            l.on_batch(&values(lease, r, &[1, 1])).unwrap();
+            l.on_batch(&done(lease, r, &[1, 1])).unwrap();
+        }
+        l.on_batch(&SampleBatch::new(batch_kind::UNIT_DONE, first, 0))
+            .unwrap()
+            .unwrap();
+        assert!(l.lease(0).is_some(), "a committed lease frees a slot");
+        assert!(l.lease(0).is_none());
+        // a lost worker's slots are freed with its leases
+        assert_eq!(l.worker_lost(0), 2);
+        assert!(l.lease(0).is_some());
+    }
+
+    #[test]
+    fn ensembles_do_not_depend_on_unit_size() {
+        let run = |unit: u64| {
+            let mut l = Ledger::new(plan_units(&[40], unit), vec![vec![2]], false);
+            while run_unit(&mut l, 0, true).is_some() {}
+            assert!(l.is_complete());
+            (l.ensembles().to_vec(), l.batches().to_vec())
+        };
+        let reference = run(1);
+        assert_eq!(reference.0[0][0].n, vec![40, 40]);
+        // realization r is in batch r mod 16: batch 3 holds r = 3, 19, 35
+        assert_eq!(reference.1[0][0][3].sum, vec![57, 114]);
+        for unit in [3, 16, 17, 40] {
+            assert_eq!(run(unit), reference, "unit size {unit}");
+        }
     }
 }

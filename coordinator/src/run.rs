@@ -1,4 +1,10 @@
 //! The run loop: hand out units, take samples, commit, log; survive dying workers.
+//!
+//! Scaling with the worker count W: start-up spawns W processes and shutdown waits for them
+//! (both O(W)); the loop polls for exited workers every [`EXIT_POLL`] rather than on every
+//! iteration (a poll is one `waitpid` per worker); the ledger bounds the coordinator's memory
+//! (see [`crate::ledger::MAX_LEASES_PER_WORKER`]). More workers than units would only idle, so
+//! at most one per unit is started; `--workers` itself is bounded by [`max_workers`].
 
 use crate::accumulate::BinSums;
 use crate::ledger::{Committed, Ledger, LedgerError, plan_units};
@@ -7,6 +13,32 @@ use hdrhistogram::Histogram;
 use proto::Plan;
 use proto::wire::{SampleBatch, WorkRequest, WorkResponse, request_kind, response_kind, unix_ns};
 use std::time::{Duration, Instant};
+
+/// How often the loop asks the hub for workers that exited.
+pub const EXIT_POLL: Duration = Duration::from_millis(10);
+
+/// Workers allowed per available core, and at least [`MIN_WORKER_LIMIT`] whatever the cores.
+pub const WORKERS_PER_CORE_LIMIT: u32 = 4;
+/// The worker limit on small machines: oversubscribing them is allowed (for tests and
+/// measurements), up to this many.
+pub const MIN_WORKER_LIMIT: u32 = 256;
+
+/// The largest `--workers` accepted on a machine with `cores` available cores:
+/// max([`MIN_WORKER_LIMIT`], [`WORKERS_PER_CORE_LIMIT`] × cores). Workers beyond the cores only
+/// share them (the run gets no faster) while each costs a process, its iceoryx2 ports and
+/// ~0.1–0.7 MB of coordinator memory; far beyond, a typo (`--workers 100000`) would exhaust
+/// processes or memory, so it is refused rather than attempted.
+pub fn max_workers(cores: usize) -> u32 {
+    let cores = u32::try_from(cores).unwrap_or(u32::MAX);
+    MIN_WORKER_LIMIT.max(WORKERS_PER_CORE_LIMIT.saturating_mul(cores))
+}
+
+/// The coordinator's peak resident set (VmHWM, kB), where `/proc` has it.
+pub fn peak_rss_kb() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
 
 /// Where committed results go (the MCAP log; a vector in tests).
 pub trait ResultSink {
@@ -71,8 +103,15 @@ pub struct Timing {
     pub ingest: Duration,
     /// Workers that died and were replaced.
     pub worker_failures: u32,
-    /// Worker count.
+    /// Worker count (started at once: `--workers`, or the unit count if smaller).
     pub workers: u32,
+    /// From the start of the run until every first-started worker has said hello (spawned,
+    /// connected, got the plan).
+    pub startup: Duration,
+    /// From the last unit's commit until every worker has exited.
+    pub shutdown: Duration,
+    /// The coordinator's peak resident set at the end of the run, kB (None without `/proc`).
+    pub peak_rss_kb: Option<u64>,
 }
 
 impl Timing {
@@ -123,6 +162,19 @@ impl Timing {
                 format!("{:.3e}", self.ingest_rate()),
             ),
             ("worker_failures".into(), self.worker_failures.to_string()),
+            (
+                "startup_s".into(),
+                format!("{:.6}", self.startup.as_secs_f64()),
+            ),
+            (
+                "shutdown_s".into(),
+                format!("{:.6}", self.shutdown.as_secs_f64()),
+            ),
+            (
+                "coordinator_peak_rss_kb".into(),
+                self.peak_rss_kb
+                    .map_or_else(|| "unknown".into(), |k| k.to_string()),
+            ),
         ]
     }
 }
@@ -171,6 +223,8 @@ struct Core<'a> {
     values: u64,
     batches: u64,
     ingest: Duration,
+    /// Hellos answered.
+    hellos: u32,
 }
 
 impl Handler for Core<'_> {
@@ -185,6 +239,7 @@ impl Handler for Core<'_> {
                         proto::PROTOCOL_VERSION
                     )));
                 }
+                self.hellos += 1;
                 let mut resp = Box::new(WorkResponse::of_kind(response_kind::PLAN));
                 resp.plan[..self.plan_bytes.len()].copy_from_slice(&self.plan_bytes);
                 resp.plan_len = self.plan_bytes.len() as u32;
@@ -257,11 +312,18 @@ pub fn run(
         .collect();
     let per_point: Vec<u64> = plan.points.iter().map(|p| p.realizations).collect();
     let total: u64 = per_point.iter().sum();
-    let ledger = Ledger::new(
-        plan_units(&per_point, options.unit_size),
-        shapes,
-        options.traces,
-    );
+    let units = plan_units(&per_point, options.unit_size);
+    let workers = options
+        .workers
+        .min(u32::try_from(units.len()).unwrap_or(u32::MAX));
+    if workers < options.workers {
+        tracing::info!(
+            requested = options.workers,
+            started = workers,
+            "more workers than units: starting one per unit"
+        );
+    }
+    let ledger = Ledger::new(units, shapes, options.traces);
     let mut core = Core {
         plan,
         plan_bytes: plan.to_bytes(),
@@ -274,14 +336,18 @@ pub fn run(
         values: 0,
         batches: 0,
         ingest: Duration::ZERO,
+        hellos: 0,
     };
     let mut next_worker = 0u32;
-    for _ in 0..options.workers {
+    for _ in 0..workers {
         hub.spawn(next_worker)?;
         next_worker += 1;
     }
     let mut failures = 0u32;
     let mut last_report = Instant::now();
+    let mut last_exit_poll = Instant::now();
+    let mut startup = None;
+    let mut completed_at = None;
     loop {
         let n = match hub.pump(&mut core) {
             Ok(n) => n,
@@ -294,7 +360,21 @@ pub fn run(
             hub.shutdown();
             return Err(e);
         }
-        for exit in hub.exited() {
+        if startup.is_none() && core.hellos >= workers {
+            startup = Some(started.elapsed());
+        }
+        let complete = core.ledger.is_complete();
+        if complete && completed_at.is_none() {
+            completed_at = Some(Instant::now());
+        }
+        // while work remains, look for dead workers every EXIT_POLL; at the end, every turn
+        let exits = if complete || last_exit_poll.elapsed() >= EXIT_POLL {
+            last_exit_poll = Instant::now();
+            hub.exited()
+        } else {
+            Vec::new()
+        };
+        for exit in exits {
             if exit.success {
                 continue;
             }
@@ -355,7 +435,10 @@ pub fn run(
         batches: core.batches,
         ingest: core.ingest,
         worker_failures: failures,
-        workers: options.workers,
+        workers,
+        startup: startup.unwrap_or_else(|| started.elapsed()),
+        shutdown: completed_at.map_or(Duration::ZERO, |t| t.elapsed()),
+        peak_rss_kb: peak_rss_kb(),
     };
     Ok(RunOutcome {
         ensembles: core.ledger.ensembles().to_vec(),
@@ -433,6 +516,7 @@ mod tests {
             values: 0,
             batches: 0,
             ingest: Duration::ZERO,
+            hellos: 0,
         };
         let r = core.request(&WorkRequest::hello(0, proto::PROTOCOL_VERSION + 1));
         assert_eq!(r.kind, response_kind::REFUSED);

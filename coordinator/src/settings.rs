@@ -503,6 +503,16 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
     if workers == 0 {
         return err("workers = 0 is not allowed (allowed: integers ≥ 1)");
     }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let limit = crate::run::max_workers(cores);
+    if workers > limit {
+        return err(format!(
+            "workers = {workers} is far above the {cores} available cores (allowed: 1 … {limit}, \
+             i.e. max({}, {} × cores)); workers beyond the cores only share them",
+            crate::run::MIN_WORKER_LIMIT,
+            crate::run::WORKERS_PER_CORE_LIMIT
+        ));
+    }
     let traces = traces || file.traces.unwrap_or(false);
     let force = force || file.force.unwrap_or(false);
     let model = match (args.model, file.model.as_deref()) {

@@ -71,19 +71,115 @@ fn ipc_err(e: impl std::fmt::Debug) -> TransportError {
     TransportError::Ipc(format!("{e:?}"))
 }
 
-/// Removes the resources of iceoryx2 nodes whose processes died (crashed earlier runs).
-/// Returns how many dead nodes were cleaned.
-pub fn clean_stale_nodes() -> usize {
-    let mut cleaned = 0;
-    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
-        if let NodeState::Dead(view) = state
-            && view.try_remove_stale_resources().is_ok()
-        {
-            cleaned += 1;
+/// A node whose creation has not finished after this long was left behind by a process that
+/// died while creating it. (Creating a node takes a few file operations: well under a
+/// millisecond, or a few milliseconds on a machine oversubscribed a hundredfold.)
+pub const UNFINISHED_NODE_AGE: Duration = Duration::from_secs(2);
+
+/// What [`clean_stale_nodes`] found in iceoryx2's node directory.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct StaleNodes {
+    /// Nodes of processes that died (`NodeState::Dead`), removed by iceoryx2 with their ports
+    /// and service registrations.
+    pub dead_removed: usize,
+    /// Nodes whose process died while creating them (a details file, and no monitor or only
+    /// a half-made one): iceoryx2 never lists them, so their files were removed here.
+    pub unfinished_removed: usize,
+    /// Dead nodes iceoryx2 could not remove (another process is removing them, or they
+    /// belong to another iceoryx2 version).
+    pub dead_failed: usize,
+    /// Nodes left alone: alive, of another user (`Inaccessible`), in an `Undefined` state, or
+    /// unfinished but younger than [`UNFINISHED_NODE_AGE`] (possibly being created now).
+    pub kept: usize,
+}
+
+impl StaleNodes {
+    /// Nodes removed in all.
+    pub fn removed(&self) -> usize {
+        self.dead_removed + self.unfinished_removed
+    }
+}
+
+fn os_path(p: &iceoryx2::prelude::Path) -> std::path::PathBuf {
+    use std::os::unix::ffi::OsStrExt;
+    std::ffi::OsStr::from_bytes(p.as_bytes()).into()
+}
+
+/// Removes the iceoryx2 resources of crashed processes, once per run (workers do not scan, see
+/// [`worker::service::ipc_config`]), in time linear in the number of entries:
+/// 1. nodes iceoryx2 lists (those with a monitor) in the `Dead` state go through iceoryx2's own
+///    clean-up (ports, service registrations, shared memory);
+/// 2. node entries iceoryx2 does not list — a details directory without a monitor, or a
+///    monitor left half-made (`Starting`) — belong to processes that died while creating the
+///    node, before it joined any service: their files are deleted, once the id's creation time
+///    is [`UNFINISHED_NODE_AGE`] in the past (the id carries it).
+///
+/// `Alive`, `Inaccessible` (another user's) and `Undefined` nodes are never touched.
+pub fn clean_stale_nodes(config: &Config) -> StaleNodes {
+    let mut report = StaleNodes::default();
+    let mut listed = std::collections::HashSet::new();
+    let _ = Node::<ipc::Service>::list(config, |state| {
+        listed.insert(state.node_id().value());
+        match state {
+            NodeState::Dead(view) => match view.try_remove_stale_resources() {
+                Ok(()) => report.dead_removed += 1,
+                Err(e) => {
+                    tracing::debug!(error = ?e, "cannot remove a dead iceoryx2 node");
+                    report.dead_failed += 1;
+                }
+            },
+            NodeState::Alive(_) | NodeState::Inaccessible(_) | NodeState::Undefined(_) => {
+                report.kept += 1
+            }
         }
         CallbackProgression::Continue
     });
-    cleaned
+    let dir = os_path(&config.global.node_dir());
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        return report;
+    };
+    let prefix = config.global.prefix.as_bytes().to_vec();
+    let monitor = config.global.node.monitor_suffix.as_bytes().to_vec();
+    // node id → its entries (the details directory and the monitor's files)
+    let mut unlisted: std::collections::HashMap<u128, Vec<std::path::PathBuf>> = Default::default();
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let bytes = name.as_encoded_bytes();
+        // `<id>` (directory) or `<prefix><id><monitor suffix>[_context|_owner_lock]`
+        let id_part = match bytes.strip_prefix(prefix.as_slice()) {
+            Some(rest) => match rest.windows(monitor.len()).position(|w| w == monitor) {
+                Some(end) => &rest[..end],
+                None => continue,
+            },
+            None => bytes,
+        };
+        let Some(id) = std::str::from_utf8(id_part)
+            .ok()
+            .and_then(|s| s.parse::<u128>().ok())
+        else {
+            continue;
+        };
+        if !listed.contains(&id) {
+            unlisted.entry(id).or_default().push(entry.path());
+        }
+    }
+    for (id, paths) in unlisted {
+        let created = iceoryx2_bb_posix::unique_system_id::UniqueSystemId::from(id).creation_time();
+        let old = created.elapsed().is_ok_and(|age| age > UNFINISHED_NODE_AGE);
+        if !old {
+            report.kept += 1;
+            continue;
+        }
+        for p in &paths {
+            let _ = if p.is_dir() {
+                std::fs::remove_dir_all(p)
+            } else {
+                std::fs::remove_file(p)
+            };
+        }
+        report.unfinished_removed += 1;
+    }
+    report
 }
 
 /// Worker processes over iceoryx2.
@@ -108,14 +204,20 @@ impl IpcHub {
         worker_exe: std::path::PathBuf,
         max_workers: usize,
     ) -> Result<Self, TransportError> {
-        let cleaned = clean_stale_nodes();
-        if cleaned > 0 {
+        let config = worker::service::ipc_config().map_err(ipc_err)?;
+        let started = std::time::Instant::now();
+        let stale = clean_stale_nodes(&config);
+        if stale.removed() > 0 || stale.dead_failed > 0 {
             tracing::info!(
-                cleaned,
-                "removed stale iceoryx2 resources of dead processes"
+                dead = stale.dead_removed,
+                unfinished = stale.unfinished_removed,
+                failed = stale.dead_failed,
+                ms = started.elapsed().as_millis() as u64,
+                "removed stale iceoryx2 nodes of crashed processes"
             );
         }
         let node = NodeBuilder::new()
+            .config(&config)
             .create::<ipc::Service>()
             .map_err(ipc_err)?;
         let work_name: ServiceName = proto::wire::work_service(run_id)

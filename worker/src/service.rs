@@ -168,8 +168,41 @@ pub fn work_loop(link: &mut dyn WorkerLink, worker: u32) -> Result<WorkerSummary
 }
 
 /// Is the process that started us still our parent? (A coordinator that dies re-parents us.)
-fn parent_alive(coordinator_pid: u32) -> bool {
+pub fn parent_alive(coordinator_pid: u32) -> bool {
     std::os::unix::process::parent_id() == coordinator_pid
+}
+
+/// Environment variable naming the directory of iceoryx2's node and service files (default:
+/// iceoryx2's own, `/tmp/iceoryx2/`). The coordinator's workers inherit it, so a run and its
+/// workers always meet; tests use it to get a directory of their own.
+pub const IPC_ROOT_ENV: &str = "GRANULAR_IPC_ROOT";
+
+/// The iceoryx2 configuration of the coordinator and its workers: iceoryx2's global one (its
+/// config file, or its defaults), with the root directory from [`IPC_ROOT_ENV`] when set, and
+/// with iceoryx2's scan for dead nodes on every node creation and destruction switched off.
+///
+/// That scan lists every node in the directory and probes each one's monitor: with W workers
+/// starting and stopping it costs O(W²) file operations (and O(W · stale) after crashes), which
+/// made start-up and shutdown of large runs slow. The coordinator cleans stale nodes once, at
+/// start (`coordinator::transport::clean_stale_nodes`).
+pub fn ipc_config() -> Result<Config, WorkerError> {
+    let mut config = Config::global_config().clone();
+    if let Some(root) = std::env::var_os(IPC_ROOT_ENV) {
+        let mut bytes = root.into_encoded_bytes();
+        if !bytes.ends_with(b"/") {
+            bytes.push(b'/');
+        }
+        let path = iceoryx2::prelude::Path::new(&bytes).map_err(|e| {
+            WorkerError::Transport(format!(
+                "{IPC_ROOT_ENV}={} is not a usable directory name ({e:?})",
+                String::from_utf8_lossy(&bytes)
+            ))
+        })?;
+        config.global.set_root_path(&path);
+    }
+    config.global.node.cleanup_dead_nodes_on_creation = false;
+    config.global.node.cleanup_dead_nodes_on_destruction = false;
+    Ok(config)
 }
 
 /// The worker's side of the iceoryx2 services of a run.
@@ -189,7 +222,9 @@ impl IpcLink {
         timeout: Duration,
     ) -> Result<Self, WorkerError> {
         let t = |e: &dyn std::fmt::Debug| WorkerError::Transport(format!("{e:?}"));
+        let config = ipc_config()?;
         let node = NodeBuilder::new()
+            .config(&config)
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(|e| t(&e))?;

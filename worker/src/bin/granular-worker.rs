@@ -1,8 +1,34 @@
 //! `granular-worker`: one process per core, started by the coordinator (`granular run`). It
 //! opens the run's iceoryx2 services, pulls units and streams their samples back; it exits when
-//! told "done", and on its own when its coordinator dies.
+//! told "done", and on its own when its coordinator dies: a watchdog thread checks every
+//! [`WATCHDOG_PERIOD`] whether the coordinator is still its parent, so an orphan outlives a
+//! killed coordinator by at most that period even in the middle of a long realization (the
+//! transport notices a dead coordinator only when it next sends or asks).
 use std::process::ExitCode;
 use std::time::Duration;
+
+/// How often the watchdog checks that the coordinator is alive (one `getppid` per period).
+const WATCHDOG_PERIOD: Duration = Duration::from_millis(100);
+
+/// Exit code of a worker whose coordinator is gone.
+const EXIT_ORPHANED: u8 = 3;
+
+/// Ends the process as soon as `coordinator_pid` is no longer its parent. It exits without
+/// unwinding: the realization in progress is lost anyway (its unit goes back to the queue of a
+/// resumed run), and the node's iceoryx2 files are removed by the next coordinator's clean-up.
+fn start_watchdog(coordinator_pid: u32) {
+    std::thread::Builder::new()
+        .name("coordinator-watchdog".into())
+        .spawn(move || {
+            loop {
+                if !worker::service::parent_alive(coordinator_pid) {
+                    std::process::exit(i32::from(EXIT_ORPHANED));
+                }
+                std::thread::sleep(WATCHDOG_PERIOD);
+            }
+        })
+        .expect("spawning the watchdog thread");
+}
 
 fn usage() -> ExitCode {
     eprintln!(
@@ -32,6 +58,7 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
+    start_watchdog(pid);
     let mut link = match worker::service::IpcLink::open(run_id, pid, Duration::from_secs(30)) {
         Ok(l) => l,
         Err(e) => {
@@ -49,7 +76,7 @@ fn main() -> ExitCode {
             );
             ExitCode::SUCCESS
         }
-        Err(worker::service::WorkerError::CoordinatorGone) => ExitCode::from(3),
+        Err(worker::service::WorkerError::CoordinatorGone) => ExitCode::from(EXIT_ORPHANED),
         Err(e) => {
             eprintln!("granular-worker {worker}: {e}");
             ExitCode::from(1)
