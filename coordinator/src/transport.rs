@@ -3,7 +3,7 @@
 //! - [`InProcHub`]: worker threads over bounded channels (unit tests, `--workers 0`-style
 //!   debugging), with optional fault injection.
 
-use iceoryx2::node::NodeWaitFailure;
+use iceoryx2::node::{NodeCleanupFailure, NodeWaitFailure};
 use iceoryx2::prelude::*;
 use proto::wire::{SampleBatch, WorkRequest, WorkResponse};
 use std::process::{Child, Command, Stdio};
@@ -83,7 +83,8 @@ pub struct StaleNodes {
     /// and service registrations.
     pub dead_removed: usize,
     /// Nodes whose process died while creating them (a details file, and no monitor or only
-    /// a half-made one): iceoryx2 never lists them, so their files were removed here.
+    /// a half-made one), which iceoryx2 never lists, and remnants of dead nodes iceoryx2
+    /// reports as already cleaned up though their files remain: removed file by file.
     pub unfinished_removed: usize,
     /// Dead nodes iceoryx2 could not remove (another process is removing them, or they
     /// belong to another iceoryx2 version).
@@ -112,23 +113,41 @@ fn os_path(p: &iceoryx2::prelude::Path) -> std::path::PathBuf {
 /// 2. node entries iceoryx2 does not list — a details directory without a monitor, or a
 ///    monitor left half-made (`Starting`) — belong to processes that died while creating the
 ///    node, before it joined any service: their files are deleted, once the id's creation time
-///    is [`UNFINISHED_NODE_AGE`] in the past (the id carries it).
+///    is [`UNFINISHED_NODE_AGE`] in the past (the id carries it); so are the files of dead
+///    nodes iceoryx2 reports as already cleaned up (a process killed during a clean-up leaves
+///    such remnants).
 ///
 /// `Alive`, `Inaccessible` (another user's) and `Undefined` nodes are never touched.
 pub fn clean_stale_nodes(config: &Config) -> StaleNodes {
+    use iceoryx2_bb_posix::clock::{ClockType, Time};
     let mut report = StaleNodes::default();
     let mut listed = std::collections::HashSet::new();
+    // A node unlisted by a scan that began more than UNFINISHED_NODE_AGE after the node's
+    // creation was incomplete when probed, that long after it began: its creator is dead.
+    let Ok(scan_start) = Time::now_with_clock(ClockType::default()) else {
+        return report;
+    };
     let _ = Node::<ipc::Service>::list(config, |state| {
-        listed.insert(state.node_id().value());
+        let id = state.node_id().value();
         match state {
             NodeState::Dead(view) => match view.try_remove_stale_resources() {
                 Ok(()) => report.dead_removed += 1,
-                Err(e) => {
+                // someone else is on it, or it is not ours to remove
+                Err(
+                    e @ (NodeCleanupFailure::AnotherInstanceIsCleaningUpTheNode
+                    | NodeCleanupFailure::InsufficientPermissions),
+                ) => {
                     tracing::debug!(error = ?e, "cannot remove a dead iceoryx2 node");
+                    listed.insert(id);
                     report.dead_failed += 1;
                 }
+                // A node whose process died during its own clean-up (or while being removed
+                // by a killed coordinator) keeps files iceoryx2 no longer removes
+                // (`ResourcesAlreadyCleanedUp`): its process is dead, so its files go below.
+                Err(e) => tracing::debug!(error = ?e, "removing a dead node's remnants"),
             },
             NodeState::Alive(_) | NodeState::Inaccessible(_) | NodeState::Undefined(_) => {
+                listed.insert(id);
                 report.kept += 1
             }
         }
@@ -165,7 +184,8 @@ pub fn clean_stale_nodes(config: &Config) -> StaleNodes {
     }
     for (id, paths) in unlisted {
         let created = iceoryx2_bb_posix::unique_system_id::UniqueSystemId::from(id).creation_time();
-        let old = created.elapsed().is_ok_and(|age| age > UNFINISHED_NODE_AGE);
+        let old = created.clock_type() == scan_start.clock_type()
+            && created.as_duration() + UNFINISHED_NODE_AGE < scan_start.as_duration();
         if !old {
             report.kept += 1;
             continue;
@@ -190,6 +210,8 @@ pub struct IpcHub {
     run_id: String,
     exe: std::path::PathBuf,
     children: Vec<(u32, Child)>,
+    /// The start-up clean-up of stale nodes, running beside the run.
+    cleaner: Option<std::thread::JoinHandle<StaleNodes>>,
 }
 
 /// Subscriber buffer (batches): deep enough to keep workers busy, bounded so that a slow
@@ -205,17 +227,27 @@ impl IpcHub {
         max_workers: usize,
     ) -> Result<Self, TransportError> {
         let config = worker::service::ipc_config().map_err(ipc_err)?;
-        let started = std::time::Instant::now();
-        let stale = clean_stale_nodes(&config);
-        if stale.removed() > 0 || stale.dead_failed > 0 {
-            tracing::info!(
-                dead = stale.dead_removed,
-                unfinished = stale.unfinished_removed,
-                failed = stale.dead_failed,
-                ms = started.elapsed().as_millis() as u64,
-                "removed stale iceoryx2 nodes of crashed processes"
-            );
-        }
+        // Stale nodes concern other (crashed) runs, never this run's services: remove them
+        // beside the run instead of making its start wait (iceoryx2 takes milliseconds per
+        // dead node, so thousands of them would cost seconds).
+        let cleaner_config = config.clone();
+        let cleaner = std::thread::Builder::new()
+            .name("stale-node-cleaner".into())
+            .spawn(move || {
+                let started = std::time::Instant::now();
+                let stale = clean_stale_nodes(&cleaner_config);
+                if stale.removed() > 0 || stale.dead_failed > 0 {
+                    tracing::info!(
+                        dead = stale.dead_removed,
+                        unfinished = stale.unfinished_removed,
+                        failed = stale.dead_failed,
+                        ms = started.elapsed().as_millis() as u64,
+                        "removed stale iceoryx2 nodes of crashed processes"
+                    );
+                }
+                stale
+            })
+            .map_err(ipc_err)?;
         let node = NodeBuilder::new()
             .config(&config)
             .create::<ipc::Service>()
@@ -265,7 +297,15 @@ impl IpcHub {
             run_id: run_id.to_string(),
             exe: worker_exe,
             children: Vec::new(),
+            cleaner: Some(cleaner),
         })
+    }
+
+    /// Waits for the start-up clean-up of stale nodes and returns what it did (None if it
+    /// was already collected, or panicked). A coordinator must not exit half-way through it,
+    /// or it would leave remnants of the nodes it was removing: dropping the hub waits too.
+    pub fn finish_cleaning(&mut self) -> Option<StaleNodes> {
+        self.cleaner.take()?.join().ok()
     }
 
     /// Process ids of the running workers.
@@ -367,6 +407,7 @@ impl Hub for IpcHub {
 impl Drop for IpcHub {
     fn drop(&mut self) {
         self.shutdown();
+        let _ = self.finish_cleaning();
     }
 }
 
