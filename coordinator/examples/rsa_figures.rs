@@ -464,8 +464,8 @@ fn main() -> Res<()> {
     )?;
     writeln!(
         tab,
-        "{:>8} {:>8} {:>12} {:>8}  {}",
-        "P_a", "P_b", "t_cross", "θ", "who goes ahead"
+        "{:>8} {:>8} {:>12} {:>8}  who goes ahead",
+        "P_a", "P_b", "t_cross", "θ"
     )?;
     for (i, (pa, a)) in family.iter().enumerate() {
         for (pb, b) in family.iter().skip(i + 1) {
@@ -481,19 +481,19 @@ fn main() -> Res<()> {
                 if !d.is_finite() || d.abs() < 2.0 * s {
                     continue;
                 }
-                if let Some((t0, d0, _)) = last {
-                    if d0.signum() != d.signum() {
-                        let f = d0 / (d0 - d);
-                        let tc = (t0.ln() + f * (t.ln() - t0.ln())).exp();
-                        let th = 0.5 * (ca.mean[j] + cb.mean[jb]);
-                        let who = if d > 0.0 {
-                            format!("{pa} overtakes {pb}")
-                        } else {
-                            format!("{pb} overtakes {pa}")
-                        };
-                        writeln!(tab, "{pa:>8} {pb:>8} {tc:>12.4e} {th:>8.4}  {who}")?;
-                        found = true;
-                    }
+                if let Some((t0, d0, _)) = last
+                    && d0.signum() != d.signum()
+                {
+                    let f = d0 / (d0 - d);
+                    let tc = (t0.ln() + f * (t.ln() - t0.ln())).exp();
+                    let th = 0.5 * (ca.mean[j] + cb.mean[jb]);
+                    let who = if d > 0.0 {
+                        format!("{pa} overtakes {pb}")
+                    } else {
+                        format!("{pb} overtakes {pa}")
+                    };
+                    writeln!(tab, "{pa:>8} {pb:>8} {tc:>12.4e} {th:>8.4}  {who}")?;
+                    found = true;
                 }
                 last = Some((t, d, ca.mean[j]));
             }

@@ -28,6 +28,7 @@ pub struct Cli {
 
 /// Subcommands.
 #[derive(Debug, Subcommand)]
+#[allow(clippy::large_enum_variant)] // parsed once per process: boxing would buy nothing
 pub enum Command {
     /// Run an ensemble (a model on built-in thesis defaults, or a TOML config file).
     Run(RunArgs),

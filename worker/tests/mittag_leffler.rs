@@ -1,6 +1,8 @@
 //! Accuracy and shape of `ml_neg` = E_α(−x) against 45-digit mpmath reference values
 //! (`tests/data/ml_reference.csv`, written by `scripts/ml_reference.py`), the exact cases
 //! α = 1 and α = 1/2, and the waiting-time functions built on it.
+// reference constants are quoted with all the digits of their source
+#![allow(clippy::excessive_precision)]
 
 use worker::numerics::mittag_leffler::{
     gamma, ml_cdf, ml_density, ml_neg, ml_neg_aa, ml_neg_complement, ml_survival,
@@ -231,8 +233,8 @@ fn survival_cdf_density_are_consistent() {
                 "alpha = {a}, t = {t:e}: {s:e} + {c:e}"
             );
             // density against a central difference of the survival function in ln t
-            let h = 1e-5;
-            let (t1, t2) = (t * (-h as f64).exp(), t * (h as f64).exp());
+            let h: f64 = 1e-5;
+            let (t1, t2) = (t * (-h).exp(), t * h.exp());
             let d_num = if c < 0.5 {
                 (ml_cdf(a, nu, t2) - ml_cdf(a, nu, t1)) / (t2 - t1)
             } else {

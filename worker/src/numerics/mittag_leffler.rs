@@ -19,7 +19,7 @@
 //! * **quadrature** in between, of the Laplace representation
 //!   E_α(−t^α) = ∫_0^∞ e^(−rt) K_α(r) dr with the spectral density
 //!   K_α(r) = (sin απ/π) r^(α−1)/(r^(2α) + 2r^α cos απ + 1), written in ζ = α ln r:
-//!     E_α(−x) = ∫_{−∞}^{∞} exp(−e^((ζ + ln x)/α)) · (sin απ/(απ)) / (2 cosh ζ + 2 cos απ) dζ.
+//!   E_α(−x) = ∫_{−∞}^{∞} exp(−e^((ζ + ln x)/α)) · (sin απ/(απ)) / (2 cosh ζ + 2 cos απ) dζ.
 //!   All contributions are positive (no cancellation). Trapezoidal rule after a sinh map:
 //!   for α < 0.78 centred on the cut-off ζ = −ln x with scale α (one exp per node, the
 //!   cut-off factor tabulated), for α ≥ 0.78 centred on the kernel's peak ζ = 0 with scale
