@@ -1,10 +1,24 @@
 //! `scripts/read_run.py` (the official `mcap` Python package) reads a fresh run to the same
-//! numbers as `granular inspect --json`. Needs `pip install mcap` (CI installs it).
+//! numbers as `granular inspect --json`. The interpreter is `$GRANULAR_PYTHON`, else the
+//! workspace's `.venv/bin/python3` (both set up by `scripts/check.sh`), else `python3`.
 
 mod util;
 
+use std::path::PathBuf;
 use std::process::Command;
 use util::*;
+
+/// The Python that has the `mcap` package.
+fn python() -> PathBuf {
+    if let Some(p) = std::env::var_os("GRANULAR_PYTHON") {
+        return p.into();
+    }
+    let venv = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../.venv/bin/python3");
+    if venv.exists() {
+        return venv;
+    }
+    "python3".into()
+}
 
 #[test]
 fn python_reader_agrees_with_inspect_bit_for_bit() {
@@ -30,15 +44,17 @@ fn python_reader_agrees_with_inspect_bit_for_bit() {
         ],
     );
     let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/read_run.py");
-    let out = Command::new("python3")
+    let python = python();
+    let out = Command::new(&python)
         .arg(&script)
         .arg(dir.join("py.mcap"))
         .arg("--json")
         .output()
-        .expect("python3 runs");
+        .unwrap_or_else(|e| panic!("{} does not run: {e}", python.display()));
     assert!(
         out.status.success(),
-        "read_run.py failed (is the `mcap` package installed? pip install mcap):\n{}",
+        "read_run.py under {} failed (run scripts/check.sh to set up .venv with mcap):\n{}",
+        python.display(),
         String::from_utf8_lossy(&out.stderr)
     );
     let py: serde_json::Value =
