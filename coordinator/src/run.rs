@@ -225,29 +225,31 @@ struct Core<'a> {
     ingest: Duration,
     /// Hellos answered.
     hellos: u32,
+    /// Bumped whenever a held request might now get an answer.
+    generation: u64,
 }
 
 impl Handler for Core<'_> {
-    fn request(&mut self, r: &WorkRequest) -> Box<WorkResponse> {
+    fn request(&mut self, r: &WorkRequest) -> Option<Box<WorkResponse>> {
         match r.kind {
             request_kind::HELLO => {
                 if r.protocol_version != proto::PROTOCOL_VERSION {
-                    return Box::new(WorkResponse::refused(&format!(
+                    return Some(Box::new(WorkResponse::refused(&format!(
                         "protocol version mismatch: worker speaks {}, coordinator {}; \
                          use the granular-worker built with this granular",
                         r.protocol_version,
                         proto::PROTOCOL_VERSION
-                    )));
+                    ))));
                 }
                 self.hellos += 1;
                 let mut resp = Box::new(WorkResponse::of_kind(response_kind::PLAN));
                 resp.plan[..self.plan_bytes.len()].copy_from_slice(&self.plan_bytes);
                 resp.plan_len = self.plan_bytes.len() as u32;
-                resp
+                Some(resp)
             }
             _ => {
                 if self.error.is_some() || self.ledger.is_complete() {
-                    return Box::new(WorkResponse::of_kind(response_kind::DONE));
+                    return Some(Box::new(WorkResponse::of_kind(response_kind::DONE)));
                 }
                 match self.ledger.lease(r.worker) {
                     Some((lease, unit)) => {
@@ -258,9 +260,11 @@ impl Handler for Core<'_> {
                         resp.first_realization = unit.first_realization;
                         resp.realizations = unit.realizations;
                         tracing::trace!(worker = r.worker, unit = unit.id, lease, "leased");
-                        resp
+                        Some(resp)
                     }
-                    None => Box::new(WorkResponse::of_kind(response_kind::WAIT)),
+                    // every unit is leased, or this worker's samples are behind: answer
+                    // once a unit is committed or returned
+                    None => None,
                 }
             }
         }
@@ -276,6 +280,7 @@ impl Handler for Core<'_> {
             .record(now.saturating_sub(b.sent_unix_ns) / 1000);
         match self.ledger.on_batch(b) {
             Ok(Some(c)) => {
+                self.generation += 1;
                 let _ = self.unit_us.record((c.wall_ns / 1000).max(1));
                 self.kernel_ns += c.kernel_ns;
                 if let Err(e) = self.sink.unit(self.plan, &c) {
@@ -284,10 +289,15 @@ impl Handler for Core<'_> {
             }
             Ok(None) => {}
             Err(e) => {
+                self.generation += 1;
                 self.error.get_or_insert(RunError::Ledger(e));
             }
         }
         self.ingest += start.elapsed();
+    }
+
+    fn generation(&self) -> u64 {
+        self.generation
     }
 }
 
@@ -337,6 +347,7 @@ pub fn run(
         batches: 0,
         ingest: Duration::ZERO,
         hellos: 0,
+        generation: 0,
     };
     let mut next_worker = 0u32;
     for _ in 0..workers {
@@ -380,6 +391,7 @@ pub fn run(
             }
             failures += 1;
             let lost = core.ledger.worker_lost(exit.worker);
+            core.generation += 1;
             tracing::warn!(
                 worker = exit.worker,
                 status = %exit.description,
@@ -517,15 +529,20 @@ mod tests {
             batches: 0,
             ingest: Duration::ZERO,
             hellos: 0,
+            generation: 0,
         };
-        let r = core.request(&WorkRequest::hello(0, proto::PROTOCOL_VERSION + 1));
+        let r = core
+            .request(&WorkRequest::hello(0, proto::PROTOCOL_VERSION + 1))
+            .unwrap();
         assert_eq!(r.kind, response_kind::REFUSED);
         assert!(
             r.message().contains("protocol version mismatch"),
             "{}",
             r.message()
         );
-        let ok = core.request(&WorkRequest::hello(0, proto::PROTOCOL_VERSION));
+        let ok = core
+            .request(&WorkRequest::hello(0, proto::PROTOCOL_VERSION))
+            .unwrap();
         assert_eq!(ok.kind, response_kind::PLAN);
         assert_eq!(
             Plan::from_bytes(&ok.plan[..ok.plan_len as usize]).unwrap(),

@@ -13,10 +13,85 @@ use worker::service::{WorkerError, WorkerLink};
 
 /// What the run loop does with incoming traffic.
 pub trait Handler {
-    /// Answers a worker's request.
-    fn request(&mut self, request: &WorkRequest) -> Box<WorkResponse>;
+    /// Answers a worker's request, or None to answer it later: the hub holds the request and
+    /// offers it again once [`Handler::generation`] has changed, or after [`DEFER_MAX`] answers
+    /// "wait" (so that no worker waits past its reply timeout).
+    fn request(&mut self, request: &WorkRequest) -> Option<Box<WorkResponse>>;
     /// Takes one sample batch.
     fn batch(&mut self, batch: &SampleBatch);
+    /// Changes whenever a held request might now get an answer (a unit was committed or
+    /// returned, the run ended or failed).
+    fn generation(&self) -> u64;
+}
+
+/// Longest a request is held before it is answered "wait" (the worker asks again).
+///
+/// Holding requests instead of answering "wait" at once matters with many workers: a worker
+/// told to wait asks again 2 ms later, and each answer costs the coordinator O(W) in iceoryx2
+/// (the server reclaims returned responses from every client), so 256 idle workers asking
+/// 500 times a second starved the coordinator of the CPU it needed to read their samples.
+pub const DEFER_MAX: Duration = Duration::from_millis(200);
+
+/// Requests held for a later answer, oldest first: `R` is how to answer one.
+struct Deferred<R> {
+    queue: std::collections::VecDeque<(R, WorkRequest, std::time::Instant)>,
+    offered: u64,
+}
+
+impl<R> Default for Deferred<R> {
+    fn default() -> Self {
+        Self {
+            queue: Default::default(),
+            offered: u64::MAX,
+        }
+    }
+}
+
+impl<R> Deferred<R> {
+    /// Answers what can be answered now through `send`: the held requests (again, if the
+    /// handler's generation changed), "wait" to those held longer than [`DEFER_MAX`], then
+    /// the new ones from `incoming`. Returns how many were answered.
+    fn serve<E>(
+        &mut self,
+        handler: &mut dyn Handler,
+        mut incoming: impl FnMut() -> Result<Option<(R, WorkRequest)>, E>,
+        mut send: impl FnMut(R, Box<WorkResponse>) -> Result<(), E>,
+    ) -> Result<usize, E> {
+        let mut n = 0;
+        if handler.generation() != self.offered {
+            self.offered = handler.generation();
+            for _ in 0..self.queue.len() {
+                let (r, req, since) = self.queue.pop_front().expect("counted");
+                match handler.request(&req) {
+                    Some(resp) => {
+                        send(r, resp)?;
+                        n += 1;
+                    }
+                    None => self.queue.push_back((r, req, since)),
+                }
+            }
+        }
+        while self
+            .queue
+            .front()
+            .is_some_and(|(_, _, since)| since.elapsed() >= DEFER_MAX)
+        {
+            let (r, _, _) = self.queue.pop_front().expect("checked");
+            send(
+                r,
+                Box::new(WorkResponse::of_kind(proto::wire::response_kind::WAIT)),
+            )?;
+            n += 1;
+        }
+        while let Some((r, req)) = incoming()? {
+            match handler.request(&req) {
+                Some(resp) => send(r, resp)?,
+                None => self.queue.push_back((r, req, std::time::Instant::now())),
+            }
+            n += 1;
+        }
+        Ok(n)
+    }
 }
 
 /// A worker that stopped.
@@ -212,11 +287,17 @@ pub struct IpcHub {
     children: Vec<(u32, Child)>,
     /// The start-up clean-up of stale nodes, running beside the run.
     cleaner: Option<std::thread::JoinHandle<StaleNodes>>,
+    deferred: Deferred<ActiveRequest>,
 }
 
-/// Subscriber buffer (batches): deep enough to keep workers busy, bounded so that a slow
-/// coordinator throttles them.
-pub const SUBSCRIBER_BUFFER: usize = 512;
+type ActiveRequest =
+    iceoryx2::active_request::ActiveRequest<ipc::Service, WorkRequest, (), WorkResponse, ()>;
+
+/// Subscriber buffer (batches, per worker): deep enough to keep workers busy (tens of
+/// milliseconds of the fastest model's output), bounded so that a slow coordinator throttles
+/// them. Each worker's queue is shared memory of this many 4 KiB batches (256 KiB; it was
+/// 2 MiB at 512, half a gigabyte for 256 workers).
+pub const SUBSCRIBER_BUFFER: usize = 64;
 
 impl IpcHub {
     /// Creates the run's services. `max_workers` bounds the workers alive at once (including
@@ -298,6 +379,7 @@ impl IpcHub {
             exe: worker_exe,
             children: Vec::new(),
             cleaner: Some(cleaner),
+            deferred: Deferred::default(),
         })
     }
 
@@ -347,12 +429,25 @@ impl Hub for IpcHub {
                 break;
             }
         }
-        while let Some(active) = self.server.receive().map_err(ipc_err)? {
-            let reply = handler.request(active.payload());
-            let uninit = active.loan_uninit().map_err(ipc_err)?;
-            uninit.write_payload(*reply).send().map_err(ipc_err)?;
-            n += 1;
-        }
+        let server = &self.server;
+        n += self.deferred.serve(
+            handler,
+            || {
+                Ok(server.receive().map_err(ipc_err)?.map(|active| {
+                    let req = *active.payload();
+                    (active, req)
+                }))
+            },
+            |active, reply| {
+                // a held request of a worker that died since: nobody to answer
+                if !active.is_connected() {
+                    return Ok(());
+                }
+                let uninit = active.loan_uninit().map_err(ipc_err)?;
+                uninit.write_payload(*reply).send().map_err(ipc_err)?;
+                Ok::<(), TransportError>(())
+            },
+        )?;
         Ok(n)
     }
 
@@ -452,6 +547,7 @@ pub struct InProcHub {
     threads: Vec<(u32, std::thread::JoinHandle<Result<(), String>>)>,
     /// Workers that die after this many batches: (worker, batches).
     pub faults: Vec<(u32, u64)>,
+    deferred: Deferred<mpsc::SyncSender<Box<WorkResponse>>>,
 }
 
 impl InProcHub {
@@ -475,6 +571,7 @@ impl Default for InProcHub {
             batches,
             threads: Vec::new(),
             faults: Vec::new(),
+            deferred: Deferred::default(),
         }
     }
 }
@@ -506,10 +603,15 @@ impl Hub for InProcHub {
             handler.batch(&b);
             n += 1;
         }
-        while let Ok((req, reply)) = self.requests.try_recv() {
-            let _ = reply.send(handler.request(&req));
-            n += 1;
-        }
+        let requests = &self.requests;
+        n += self.deferred.serve(
+            handler,
+            || Ok::<_, TransportError>(requests.try_recv().ok().map(|(req, tx)| (tx, req))),
+            |tx, reply| {
+                let _ = tx.send(reply);
+                Ok(())
+            },
+        )?;
         Ok(n)
     }
 

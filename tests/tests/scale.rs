@@ -21,15 +21,26 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
 
 /// A `granular` command in `dir` whose iceoryx2 files live under `dir/ipc`.
 fn command(dir: &Path, args: &[&str]) -> Command {
+    command_in(dir, "ipc", args)
+}
+
+/// A `granular` command in `dir` whose iceoryx2 files live under `dir/ipc_dir`.
+fn command_in(dir: &Path, ipc_dir: &str, args: &[&str]) -> Command {
     let mut c = Command::new(granular());
     c.args(args)
         .current_dir(dir)
-        .env("GRANULAR_IPC_ROOT", dir.join("ipc"));
+        .env("GRANULAR_IPC_ROOT", dir.join(ipc_dir));
     c
 }
 
 fn run_ok(dir: &Path, args: &[&str]) -> Output {
-    let out = command(dir, args).output().expect("granular runs");
+    run_ok_in(dir, "ipc", args)
+}
+
+fn run_ok_in(dir: &Path, ipc_dir: &str, args: &[&str]) -> Output {
+    let out = command_in(dir, ipc_dir, args)
+        .output()
+        .expect("granular runs");
     assert!(
         out.status.success(),
         "granular {args:?} failed ({}):\n{}",
@@ -169,16 +180,18 @@ fn workers_killed_during_start_up_do_not_slow_later_runs() {
         "--force",
         "--quiet",
     ];
-    // (startup of the run loop, whole process wall) of the small run
-    let measure = || {
+    // (startup of the run loop, whole process wall) of the small run, with the iceoryx2
+    // directory `ipc` (the one the crashes will litter) or `clean` (never littered)
+    let measure = |ipc_dir: &str| {
         let start = Instant::now();
-        run_ok(&dir, &small);
+        run_ok_in(&dir, ipc_dir, &small);
         let wall = start.elapsed().as_secs_f64();
         (timing(&dir, "small.mcap", "startup_s"), wall)
     };
-    let clean: Vec<(f64, f64)> = (0..3).map(|_| measure()).collect();
-    let clean_startup = clean.iter().map(|c| c.0).fold(f64::INFINITY, f64::min);
-    let clean_wall = clean.iter().map(|c| c.1).fold(f64::INFINITY, f64::min);
+    let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    let clean: Vec<(f64, f64)> = (0..3).map(|_| measure("clean")).collect();
+    let clean_startup = min(&clean.iter().map(|c| c.0).collect::<Vec<_>>());
+    measure("ipc");
     assert!(node_entries(&dir).is_empty(), "a clean run leaves nothing");
 
     let w = WORKERS.to_string();
@@ -234,7 +247,7 @@ fn workers_killed_during_start_up_do_not_slow_later_runs() {
     // nodes this young could still be in creation; the clean-up waits until they are 2 s old
     std::thread::sleep(Duration::from_millis(2500));
 
-    let (startup, _) = measure();
+    let (startup, _) = measure("ipc");
     let left = node_entries(&dir);
     assert!(
         left.is_empty(),
@@ -249,16 +262,23 @@ fn workers_killed_during_start_up_do_not_slow_later_runs() {
             == 0,
         "services of the crashed runs survived"
     );
-    // generous tolerances: the machine is shared and timings are noisy; the failure they
-    // catch is the 60 ms → 900 ms
+    // Generous tolerances, and later runs compared with clean ones taken in turn (minimum
+    // of three each): the machine is shared and timings are noisy. The failure they catch is
+    // the 60 ms → 900 ms. (The first run after the crashes removes the stale nodes
+    // beside its own start, competing with it for the cores.)
     assert!(
-        startup <= 3.0 * clean_startup + 0.1,
+        startup <= 3.0 * clean_startup + 0.3,
         "the run after the crashes started in {startup:.3} s, a clean one in {clean_startup:.3} s"
     );
-    let (_, wall) = measure();
+    let (mut later, mut clean) = (Vec::new(), Vec::new());
+    for _ in 0..3 {
+        later.push(measure("ipc").1);
+        clean.push(measure("clean").1);
+    }
+    let (later, clean) = (min(&later), min(&clean));
     assert!(
-        wall <= 2.0 * clean_wall + 0.2,
-        "a later run took {wall:.3} s, a clean one {clean_wall:.3} s"
+        later <= 1.5 * clean + 0.1,
+        "later runs took {later:.3} s, clean ones {clean:.3} s"
     );
 }
 

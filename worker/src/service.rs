@@ -205,6 +205,12 @@ pub fn ipc_config() -> Result<Config, WorkerError> {
     Ok(config)
 }
 
+/// Yields before a worker waiting for a reply starts to nap.
+const REPLY_SPINS: u32 = 16;
+/// First and longest nap of a worker waiting for a reply.
+const REPLY_NAP_MIN: Duration = Duration::from_micros(20);
+const REPLY_NAP_MAX: Duration = Duration::from_millis(1);
+
 /// The worker's side of the iceoryx2 services of a run.
 pub struct IpcLink {
     node: Node<ipc::Service>,
@@ -291,6 +297,7 @@ impl WorkerLink for IpcLink {
         let pending = self.client.send_copy(request).map_err(|e| t(&e))?;
         let start = Instant::now();
         let mut spins = 0u32;
+        let mut nap = REPLY_NAP_MIN;
         loop {
             if let Some(resp) = pending.receive().map_err(|e| t(&e))? {
                 return Ok(Box::new(*resp));
@@ -303,12 +310,15 @@ impl WorkerLink for IpcLink {
                     "no reply from the coordinator".into(),
                 ));
             }
+            // A few yields catch a prompt reply; then naps that double up to REPLY_NAP_MAX,
+            // so that hundreds of waiting workers on a few cores leave the CPU to the
+            // coordinator they are waiting for (spinning made it starve at W = 256 on 2 cores).
             spins += 1;
-            if spins < 200 {
-                std::hint::spin_loop();
+            if spins < REPLY_SPINS {
                 std::thread::yield_now();
             } else {
-                let _ = self.node.wait(Duration::from_micros(100));
+                let _ = self.node.wait(nap);
+                nap = (nap * 2).min(REPLY_NAP_MAX);
             }
         }
     }
