@@ -14,8 +14,9 @@ const WATCHDOG_PERIOD: Duration = Duration::from_millis(100);
 const EXIT_ORPHANED: u8 = 3;
 
 /// Ends the process as soon as `coordinator_pid` is no longer its parent. It exits without
-/// unwinding: the realization in progress is lost anyway (its unit goes back to the queue of a
-/// resumed run), and the node's iceoryx2 files are removed by the next coordinator's clean-up.
+/// unwinding: the unit in progress was never committed, so nothing is lost that a later run
+/// would not redo, and the node's iceoryx2 files are removed by the next coordinator's
+/// clean-up.
 fn start_watchdog(coordinator_pid: u32) {
     std::thread::Builder::new()
         .name("coordinator-watchdog".into())
