@@ -154,6 +154,27 @@ fn sixty_four_workers_stay_within_the_memory_bound_and_die_with_their_coordinato
         "{} of {WORKERS} workers outlived their killed coordinator by {took:?}",
         survivors.len()
     );
+    // the next run removes the nodes (and shared memory) of the killed coordinator and its
+    // workers
+    std::thread::sleep(Duration::from_millis(200));
+    run_ok(
+        &dir,
+        &[
+            "run",
+            "rsa",
+            "--lattice",
+            "100",
+            "--lattices",
+            "1",
+            "--t-max",
+            "10",
+            "--out",
+            "next.mcap",
+            "--quiet",
+        ],
+    );
+    let left = node_entries(&dir);
+    assert!(left.is_empty(), "{} node entries survived", left.len());
 }
 
 /// Kills a 64-worker run while its workers start (and a few of them while they create their
