@@ -3,7 +3,7 @@
 //! - [`InProcHub`]: worker threads over bounded channels (unit tests, `--workers 0`-style
 //!   debugging), with optional fault injection.
 
-use iceoryx2::node::NodeWaitFailure;
+use iceoryx2::node::{NodeCleanupFailure, NodeWaitFailure};
 use iceoryx2::prelude::*;
 use proto::wire::{SampleBatch, WorkRequest, WorkResponse};
 use std::process::{Child, Command, Stdio};
@@ -13,10 +13,85 @@ use worker::service::{WorkerError, WorkerLink};
 
 /// What the run loop does with incoming traffic.
 pub trait Handler {
-    /// Answers a worker's request.
-    fn request(&mut self, request: &WorkRequest) -> Box<WorkResponse>;
+    /// Answers a worker's request, or None to answer it later: the hub holds the request and
+    /// offers it again once [`Handler::generation`] has changed, or after [`DEFER_MAX`] answers
+    /// "wait" (so that no worker waits past its reply timeout).
+    fn request(&mut self, request: &WorkRequest) -> Option<Box<WorkResponse>>;
     /// Takes one sample batch.
     fn batch(&mut self, batch: &SampleBatch);
+    /// Changes whenever a held request might now get an answer (a unit was committed or
+    /// returned, the run ended or failed).
+    fn generation(&self) -> u64;
+}
+
+/// Longest a request is held before it is answered "wait" (the worker asks again).
+///
+/// Holding requests instead of answering "wait" at once matters with many workers: a worker
+/// told to wait asks again 2 ms later, and each answer costs the coordinator O(W) in iceoryx2
+/// (the server reclaims returned responses from every client), so 256 idle workers asking
+/// 500 times a second starved the coordinator of the CPU it needed to read their samples.
+pub const DEFER_MAX: Duration = Duration::from_millis(200);
+
+/// Requests held for a later answer, oldest first: `R` is how to answer one.
+struct Deferred<R> {
+    queue: std::collections::VecDeque<(R, WorkRequest, std::time::Instant)>,
+    offered: u64,
+}
+
+impl<R> Default for Deferred<R> {
+    fn default() -> Self {
+        Self {
+            queue: Default::default(),
+            offered: u64::MAX,
+        }
+    }
+}
+
+impl<R> Deferred<R> {
+    /// Answers what can be answered now through `send`: the held requests (again, if the
+    /// handler's generation changed), "wait" to those held longer than [`DEFER_MAX`], then
+    /// the new ones from `incoming`. Returns how many were answered.
+    fn serve<E>(
+        &mut self,
+        handler: &mut dyn Handler,
+        mut incoming: impl FnMut() -> Result<Option<(R, WorkRequest)>, E>,
+        mut send: impl FnMut(R, Box<WorkResponse>) -> Result<(), E>,
+    ) -> Result<usize, E> {
+        let mut n = 0;
+        if handler.generation() != self.offered {
+            self.offered = handler.generation();
+            for _ in 0..self.queue.len() {
+                let (r, req, since) = self.queue.pop_front().expect("counted");
+                match handler.request(&req) {
+                    Some(resp) => {
+                        send(r, resp)?;
+                        n += 1;
+                    }
+                    None => self.queue.push_back((r, req, since)),
+                }
+            }
+        }
+        while self
+            .queue
+            .front()
+            .is_some_and(|(_, _, since)| since.elapsed() >= DEFER_MAX)
+        {
+            let (r, _, _) = self.queue.pop_front().expect("checked");
+            send(
+                r,
+                Box::new(WorkResponse::of_kind(proto::wire::response_kind::WAIT)),
+            )?;
+            n += 1;
+        }
+        while let Some((r, req)) = incoming()? {
+            match handler.request(&req) {
+                Some(resp) => send(r, resp)?,
+                None => self.queue.push_back((r, req, std::time::Instant::now())),
+            }
+            n += 1;
+        }
+        Ok(n)
+    }
 }
 
 /// A worker that stopped.
@@ -71,19 +146,135 @@ fn ipc_err(e: impl std::fmt::Debug) -> TransportError {
     TransportError::Ipc(format!("{e:?}"))
 }
 
-/// Removes the resources of iceoryx2 nodes whose processes died (crashed earlier runs).
-/// Returns how many dead nodes were cleaned.
-pub fn clean_stale_nodes() -> usize {
-    let mut cleaned = 0;
-    let _ = Node::<ipc::Service>::list(Config::global_config(), |state| {
-        if let NodeState::Dead(view) = state
-            && view.try_remove_stale_resources().is_ok()
-        {
-            cleaned += 1;
+/// A node whose creation has not finished after this long was left behind by a process that
+/// died while creating it. (Creating a node takes a few file operations: well under a
+/// millisecond, or a few milliseconds on a machine oversubscribed a hundredfold.)
+pub const UNFINISHED_NODE_AGE: Duration = Duration::from_secs(2);
+
+/// What [`clean_stale_nodes`] found in iceoryx2's node directory.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct StaleNodes {
+    /// Nodes of processes that died (`NodeState::Dead`), removed by iceoryx2 with their ports
+    /// and service registrations.
+    pub dead_removed: usize,
+    /// Nodes whose process died while creating them (a details file, and no monitor or only
+    /// a half-made one), which iceoryx2 never lists, and remnants of dead nodes iceoryx2
+    /// reports as already cleaned up though their files remain: removed file by file.
+    pub unfinished_removed: usize,
+    /// Dead nodes iceoryx2 could not remove (another process is removing them, or they
+    /// belong to another iceoryx2 version).
+    pub dead_failed: usize,
+    /// Nodes left alone: alive, of another user (`Inaccessible`), in an `Undefined` state, or
+    /// unfinished but younger than [`UNFINISHED_NODE_AGE`] (possibly being created now).
+    pub kept: usize,
+}
+
+impl StaleNodes {
+    /// Nodes removed in all.
+    pub fn removed(&self) -> usize {
+        self.dead_removed + self.unfinished_removed
+    }
+}
+
+fn os_path(p: &iceoryx2::prelude::Path) -> std::path::PathBuf {
+    use std::os::unix::ffi::OsStrExt;
+    std::ffi::OsStr::from_bytes(p.as_bytes()).into()
+}
+
+/// Removes the iceoryx2 resources of crashed processes, once per run (workers do not scan, see
+/// [`worker::service::ipc_config`]), in time linear in the number of entries:
+/// 1. nodes iceoryx2 lists (those with a monitor) in the `Dead` state go through iceoryx2's own
+///    clean-up (ports, service registrations, shared memory);
+/// 2. node entries iceoryx2 does not list — a details directory without a monitor, or a
+///    monitor left half-made (`Starting`) — belong to processes that died while creating the
+///    node, before it joined any service: their files are deleted, once the id's creation time
+///    is [`UNFINISHED_NODE_AGE`] in the past (the id carries it); so are the files of dead
+///    nodes iceoryx2 reports as already cleaned up (a process killed during a clean-up leaves
+///    such remnants).
+///
+/// `Alive`, `Inaccessible` (another user's) and `Undefined` nodes are never touched.
+pub fn clean_stale_nodes(config: &Config) -> StaleNodes {
+    use iceoryx2_bb_posix::clock::{ClockType, Time};
+    let mut report = StaleNodes::default();
+    let mut listed = std::collections::HashSet::new();
+    // A node unlisted by a scan that began more than UNFINISHED_NODE_AGE after the node's
+    // creation was incomplete when probed, that long after it began: its creator is dead.
+    let Ok(scan_start) = Time::now_with_clock(ClockType::default()) else {
+        return report;
+    };
+    let _ = Node::<ipc::Service>::list(config, |state| {
+        let id = state.node_id().value();
+        match state {
+            NodeState::Dead(view) => match view.try_remove_stale_resources() {
+                Ok(()) => report.dead_removed += 1,
+                // someone else is on it, or it is not ours to remove
+                Err(
+                    e @ (NodeCleanupFailure::AnotherInstanceIsCleaningUpTheNode
+                    | NodeCleanupFailure::InsufficientPermissions),
+                ) => {
+                    tracing::debug!(error = ?e, "cannot remove a dead iceoryx2 node");
+                    listed.insert(id);
+                    report.dead_failed += 1;
+                }
+                // A node whose process died during its own clean-up (or while being removed
+                // by a killed coordinator) keeps files iceoryx2 no longer removes
+                // (`ResourcesAlreadyCleanedUp`): its process is dead, so its files go below.
+                Err(e) => tracing::debug!(error = ?e, "removing a dead node's remnants"),
+            },
+            NodeState::Alive(_) | NodeState::Inaccessible(_) | NodeState::Undefined(_) => {
+                listed.insert(id);
+                report.kept += 1
+            }
         }
         CallbackProgression::Continue
     });
-    cleaned
+    let dir = os_path(&config.global.node_dir());
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        return report;
+    };
+    let prefix = config.global.prefix.as_bytes().to_vec();
+    let monitor = config.global.node.monitor_suffix.as_bytes().to_vec();
+    // node id → its entries (the details directory and the monitor's files)
+    let mut unlisted: std::collections::HashMap<u128, Vec<std::path::PathBuf>> = Default::default();
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let bytes = name.as_encoded_bytes();
+        // `<id>` (directory) or `<prefix><id><monitor suffix>[_context|_owner_lock]`
+        let id_part = match bytes.strip_prefix(prefix.as_slice()) {
+            Some(rest) => match rest.windows(monitor.len()).position(|w| w == monitor) {
+                Some(end) => &rest[..end],
+                None => continue,
+            },
+            None => bytes,
+        };
+        let Some(id) = std::str::from_utf8(id_part)
+            .ok()
+            .and_then(|s| s.parse::<u128>().ok())
+        else {
+            continue;
+        };
+        if !listed.contains(&id) {
+            unlisted.entry(id).or_default().push(entry.path());
+        }
+    }
+    for (id, paths) in unlisted {
+        let created = iceoryx2_bb_posix::unique_system_id::UniqueSystemId::from(id).creation_time();
+        let old = created.clock_type() == scan_start.clock_type()
+            && created.as_duration() + UNFINISHED_NODE_AGE < scan_start.as_duration();
+        if !old {
+            report.kept += 1;
+            continue;
+        }
+        for p in &paths {
+            let _ = if p.is_dir() {
+                std::fs::remove_dir_all(p)
+            } else {
+                std::fs::remove_file(p)
+            };
+        }
+        report.unfinished_removed += 1;
+    }
+    report
 }
 
 /// Worker processes over iceoryx2.
@@ -94,11 +285,19 @@ pub struct IpcHub {
     run_id: String,
     exe: std::path::PathBuf,
     children: Vec<(u32, Child)>,
+    /// The start-up clean-up of stale nodes, running beside the run.
+    cleaner: Option<std::thread::JoinHandle<StaleNodes>>,
+    deferred: Deferred<ActiveRequest>,
 }
 
-/// Subscriber buffer (batches): deep enough to keep workers busy, bounded so that a slow
-/// coordinator throttles them.
-pub const SUBSCRIBER_BUFFER: usize = 512;
+type ActiveRequest =
+    iceoryx2::active_request::ActiveRequest<ipc::Service, WorkRequest, (), WorkResponse, ()>;
+
+/// Subscriber buffer (batches, per worker): deep enough to keep workers busy (tens of
+/// milliseconds of the fastest model's output), bounded so that a slow coordinator throttles
+/// them. Each worker's queue is shared memory of this many 4 KiB batches (256 KiB; it was
+/// 2 MiB at 512, half a gigabyte for 256 workers).
+pub const SUBSCRIBER_BUFFER: usize = 64;
 
 impl IpcHub {
     /// Creates the run's services. `max_workers` bounds the workers alive at once (including
@@ -108,14 +307,30 @@ impl IpcHub {
         worker_exe: std::path::PathBuf,
         max_workers: usize,
     ) -> Result<Self, TransportError> {
-        let cleaned = clean_stale_nodes();
-        if cleaned > 0 {
-            tracing::info!(
-                cleaned,
-                "removed stale iceoryx2 resources of dead processes"
-            );
-        }
+        let config = worker::service::ipc_config().map_err(ipc_err)?;
+        // Stale nodes concern other (crashed) runs, never this run's services: remove them
+        // beside the run instead of making its start wait (iceoryx2 takes milliseconds per
+        // dead node, so thousands of them would cost seconds).
+        let cleaner_config = config.clone();
+        let cleaner = std::thread::Builder::new()
+            .name("stale-node-cleaner".into())
+            .spawn(move || {
+                let started = std::time::Instant::now();
+                let stale = clean_stale_nodes(&cleaner_config);
+                if stale.removed() > 0 || stale.dead_failed > 0 {
+                    tracing::info!(
+                        dead = stale.dead_removed,
+                        unfinished = stale.unfinished_removed,
+                        failed = stale.dead_failed,
+                        ms = started.elapsed().as_millis() as u64,
+                        "removed stale iceoryx2 nodes of crashed processes"
+                    );
+                }
+                stale
+            })
+            .map_err(ipc_err)?;
         let node = NodeBuilder::new()
+            .config(&config)
             .create::<ipc::Service>()
             .map_err(ipc_err)?;
         let work_name: ServiceName = proto::wire::work_service(run_id)
@@ -163,7 +378,16 @@ impl IpcHub {
             run_id: run_id.to_string(),
             exe: worker_exe,
             children: Vec::new(),
+            cleaner: Some(cleaner),
+            deferred: Deferred::default(),
         })
+    }
+
+    /// Waits for the start-up clean-up of stale nodes and returns what it did (None if it
+    /// was already collected, or panicked). A coordinator must not exit half-way through it,
+    /// or it would leave remnants of the nodes it was removing: dropping the hub waits too.
+    pub fn finish_cleaning(&mut self) -> Option<StaleNodes> {
+        self.cleaner.take()?.join().ok()
     }
 
     /// Process ids of the running workers.
@@ -205,12 +429,25 @@ impl Hub for IpcHub {
                 break;
             }
         }
-        while let Some(active) = self.server.receive().map_err(ipc_err)? {
-            let reply = handler.request(active.payload());
-            let uninit = active.loan_uninit().map_err(ipc_err)?;
-            uninit.write_payload(*reply).send().map_err(ipc_err)?;
-            n += 1;
-        }
+        let server = &self.server;
+        n += self.deferred.serve(
+            handler,
+            || {
+                Ok(server.receive().map_err(ipc_err)?.map(|active| {
+                    let req = *active.payload();
+                    (active, req)
+                }))
+            },
+            |active, reply| {
+                // a held request of a worker that died since: nobody to answer
+                if !active.is_connected() {
+                    return Ok(());
+                }
+                let uninit = active.loan_uninit().map_err(ipc_err)?;
+                uninit.write_payload(*reply).send().map_err(ipc_err)?;
+                Ok::<(), TransportError>(())
+            },
+        )?;
         Ok(n)
     }
 
@@ -265,6 +502,7 @@ impl Hub for IpcHub {
 impl Drop for IpcHub {
     fn drop(&mut self) {
         self.shutdown();
+        let _ = self.finish_cleaning();
     }
 }
 
@@ -309,6 +547,7 @@ pub struct InProcHub {
     threads: Vec<(u32, std::thread::JoinHandle<Result<(), String>>)>,
     /// Workers that die after this many batches: (worker, batches).
     pub faults: Vec<(u32, u64)>,
+    deferred: Deferred<mpsc::SyncSender<Box<WorkResponse>>>,
 }
 
 impl InProcHub {
@@ -332,6 +571,7 @@ impl Default for InProcHub {
             batches,
             threads: Vec::new(),
             faults: Vec::new(),
+            deferred: Deferred::default(),
         }
     }
 }
@@ -363,10 +603,15 @@ impl Hub for InProcHub {
             handler.batch(&b);
             n += 1;
         }
-        while let Ok((req, reply)) = self.requests.try_recv() {
-            let _ = reply.send(handler.request(&req));
-            n += 1;
-        }
+        let requests = &self.requests;
+        n += self.deferred.serve(
+            handler,
+            || Ok::<_, TransportError>(requests.try_recv().ok().map(|(req, tx)| (tx, req))),
+            |tx, reply| {
+                let _ = tx.send(reply);
+                Ok(())
+            },
+        )?;
         Ok(n)
     }
 
