@@ -76,7 +76,7 @@ impl TappingParams {
 
     /// Whether record `k` carries a snapshot.
     pub fn snapshot_at(&self, k: u64) -> bool {
-        self.snapshot_every > 0 && (k % self.snapshot_every == 0 || k == self.taps)
+        self.snapshot_every > 0 && (k.is_multiple_of(self.snapshot_every) || k == self.taps)
     }
 }
 
