@@ -212,6 +212,36 @@ fn bad_tapping_input_is_refused_with_exit_code_2_and_no_file() {
         );
         assert!(!dir.join("x.mcap").exists(), "{extra:?} wrote a file");
     }
+    // the example config parses; flags override it (a small run)
+    let example = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/tapping.toml");
+    ok(
+        &dir,
+        &[
+            "run",
+            "--config",
+            example.to_str().unwrap(),
+            "tapping",
+            "--disks",
+            "60",
+            "--xi",
+            "2",
+            "--taps",
+            "2",
+            "--replicas",
+            "2",
+            "--quiet",
+            "--out",
+            "example.mcap",
+        ],
+    );
+    let v = inspect(&dir, "example.mcap");
+    let plan = &v["config"]["plan"];
+    assert_eq!(plan["points"].as_array().unwrap().len(), 1, "{plan}");
+    assert_eq!(
+        plan["points"][0]["model"]["tapping"]["snapshot_every"], 100,
+        "{plan}"
+    );
+    assert_eq!(plan["points"][0]["realizations"], 2, "{plan}");
     // analyze: a tap or replica the file does not hold, and a run without snapshots
     ok(
         &dir,
