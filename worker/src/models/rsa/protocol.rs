@@ -14,8 +14,15 @@
 //! - `linear:P0..P1@T1+DT` — P0 for t ≤ T1, linear from P0 to P1 on (T1, T1 + DT), P1 after
 //!   (DT = 0 is a jump at T1);
 //! - `density` or `density:P1,P2,LAMBDA` or `density:P1,P2,LAMBDA,PI` — PI (default 0.060)
-//!   until t_s, then P_min(θ) = P1 + P2·exp(−LAMBDA·θ) clamped to [0, 1], θ the current
-//!   coverage (defaults: the thesis's fit P1 = −5.915e-2, P2 = 32.30, LAMBDA = 6.393).
+//!   until t_s, then max(P_min(θ), [`DENSITY_FLOOR`]) with P_min(θ) = P1 + P2·exp(−LAMBDA·θ)
+//!   clamped to [0, 1], θ the current coverage (defaults: the thesis's fit P1 = −5.915e-2,
+//!   P2 = 32.30, LAMBDA = 6.393).
+//!
+//! The floor: a fit P_min(θ) with P1 < 0 reaches 0 below θ = 1 (the thesis's constants at
+//! θ ≈ 0.986, the constants refitted to this model at θ ≈ 0.978), and P_des = 0 freezes the
+//! lattice for good (no dimer can leave, so no gap can be closed). The protocol therefore never
+//! goes below [`DENSITY_FLOOR`] = 5·10^−4, the smallest P_des over which P_min(θ) was refitted
+//! (its equilibrium coverage is 0.9842): P_des > 0 on the whole of [θ_start, 1].
 //!
 //! The thesis's P_min fit belongs to its own convention. In this one, P_min(θ) = 0.060 at
 //! θ ≈ 0.876, while constant P_des = 0.060 holds the coverage near θ_eq = 0.829 (no overshoot):
@@ -34,6 +41,11 @@ pub const DENSITY_P2: f64 = 32.30;
 pub const DENSITY_LAMBDA: f64 = 6.393;
 /// Initial P_des of the density-controlled protocol (§9.2.3).
 pub const DENSITY_INITIAL: f64 = 0.060;
+/// Smallest P_des of the density-controlled protocol once it has started: 5·10^−4, the lowest
+/// P_des of the grid over which P_min(θ) was refitted (`figures/rsa/p_min.txt`); the
+/// equilibrium coverage at it is 1 − (1 + 2/P)^(−1/2) = 0.9842. Keeps P_des > 0 where a fit
+/// with P_1 < 0 crosses zero.
+pub const DENSITY_FLOOR: f64 = 5e-4;
 
 /// A parsed desorption protocol.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,7 +79,7 @@ pub enum Protocol {
         ramp: f64,
     },
     /// `initial` until the coverage first reaches `theta_start`, then P_min(θ) clamped to
-    /// [0, 1].
+    /// [[`DENSITY_FLOOR`], 1].
     Density {
         /// P_1 of P_min(θ) = P_1 + P_2·exp(−λθ).
         p1: f64,
@@ -282,6 +294,13 @@ pub fn p_min(p1: f64, p2: f64, lambda: f64, theta: f64) -> f64 {
     (p1 + p2 * (-lambda * theta).exp()).clamp(0.0, 1.0)
 }
 
+/// P_des of the started density-controlled protocol at coverage θ: P_min(θ), raised to
+/// [`DENSITY_FLOOR`] where it falls below it (it never exceeds 1).
+#[inline]
+pub fn density_p_des(p1: f64, p2: f64, lambda: f64, theta: f64) -> f64 {
+    p_min(p1, p2, lambda, theta).max(DENSITY_FLOOR)
+}
+
 /// The protocol of one lattice while it runs: the protocol, the lattice size, and when the
 /// coverage first reached `theta_start` (for the protocols that wait for it).
 #[derive(Debug, Clone)]
@@ -380,7 +399,7 @@ impl Schedule {
                 initial,
             } => match self.started_at {
                 None => initial,
-                Some(_) => p_min(p1, p2, lambda, 2.0 * dimers as f64 / self.lattice),
+                Some(_) => density_p_des(p1, p2, lambda, 2.0 * dimers as f64 / self.lattice),
             },
         }
     }
@@ -443,5 +462,42 @@ mod tests {
         assert!((s.p_des(700 + 1000, 25) - 0.045).abs() < 1e-15);
         assert_eq!(s.p_des(700 + 8000, 25), 0.01);
         assert_eq!(s.p_des(700 + 80_000, 25), 0.01);
+    }
+
+    #[test]
+    fn density_p_des_stays_positive_up_to_full_coverage() {
+        // the thesis's constants and those refitted to this model (figures/rsa/summary.txt)
+        let refit = Protocol::Density {
+            p1: -7.501808e-2,
+            p2: 3.728280e-1,
+            lambda: 1.638655,
+            initial: 1.313725e-2,
+        };
+        for protocol in [Protocol::THESIS_DENSITY, refit] {
+            let Protocol::Density { p1, p2, lambda, .. } = protocol else {
+                unreachable!()
+            };
+            // the fit itself crosses zero below θ = 1 ...
+            assert_eq!(p_min(p1, p2, lambda, 0.999), 0.0);
+            // ... the protocol does not: P_des ≥ the floor on all of [θ_start, 1]
+            let lattice = 1000u64;
+            let mut s = Schedule::new(protocol, lattice, 0.87);
+            s.observe(0, 0);
+            s.observe(10_000, 435);
+            assert_eq!(s.started_at(), Some(10_000));
+            let mut prev = f64::INFINITY;
+            for dimers in 435..=500 {
+                let p = s.p_des(20_000, dimers);
+                assert!(p >= DENSITY_FLOOR && p <= 1.0, "θ = {}: {p}", 2 * dimers);
+                assert!(p <= prev, "P_des must not rise with the coverage");
+                prev = p;
+            }
+            assert_eq!(s.p_des(20_000, 500), DENSITY_FLOOR);
+            // where the fit is above the floor it is used unchanged
+            let theta = 0.9;
+            let want = p_min(p1, p2, lambda, theta);
+            assert!(want > DENSITY_FLOOR);
+            assert_eq!(s.p_des(20_000, 450), want);
+        }
     }
 }
