@@ -165,9 +165,11 @@ fn cmd_replay(args: ReplayArgs) -> Result<ExitCode, AppError> {
 
 fn cmd_ml(args: MlArgs) -> Result<ExitCode, AppError> {
     let alpha = args.alpha.value;
-    if !(alpha > 0.0 && alpha <= 1.0) {
+    let alpha_min = worker::numerics::mittag_leffler::ALPHA_MIN;
+    if !(alpha >= alpha_min && alpha <= 1.0) {
         return Err(InputError(format!(
-            "--alpha {} is outside the allowed range (0, 1]",
+            "--alpha {} is outside the domain [{alpha_min}, 1] where E_α(−x) is computed to \
+             1e-14 relative",
             args.alpha.text
         ))
         .into());

@@ -237,7 +237,7 @@ pub struct ReplayArgs {
 /// `granular ml`.
 #[derive(Debug, Args)]
 pub struct MlArgs {
-    /// Order α, in (0, 1].
+    /// Order α, in [0.001, 1] (the domain where E_α(−x) is accurate to 1e-14).
     #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
     pub alpha: Number,
     /// Arguments x ≥ 0 (comma-separated): prints E_α(−x).

@@ -125,6 +125,7 @@ fn bad_config_files_and_other_subcommands_are_input_errors() {
     assert!(!dir.join("x.mcap").exists());
     for args in [
         &["ml", "--alpha", "1.5", "--x", "1"][..],
+        &["ml", "--alpha", "0.0009", "--x", "1"],
         &["ml", "--alpha", "0.5", "--x", "-1"],
         &["inspect", "nothing.mcap"],
         &["run"],

@@ -1,20 +1,26 @@
-//! Accuracy and shape of `ml_neg` = E_α(−x) against 45-digit mpmath reference values
-//! (`tests/data/ml_reference.csv`, written by `scripts/ml_reference.py`), the exact cases
-//! α = 1 and α = 1/2, and the waiting-time functions built on it.
+//! Accuracy and shape of `ml_neg` = E_α(−x) and `ml_neg_aa` = E_{α,α}(−x) against 45-digit
+//! mpmath reference values (`tests/data/ml_reference.csv`, written by
+//! `scripts/ml_reference.py`; α from 0.001 to 1 with the ladder 1 − 10^−k next to 1), the
+//! exact cases α = 1 and α = 1/2, and the waiting-time functions built on them.
 
 use worker::numerics::mittag_leffler::{
-    gamma, ml_cdf, ml_density, ml_neg, ml_neg_aa, ml_neg_complement, ml_survival,
+    ALPHA_MIN, gamma, ml_cdf, ml_density, ml_neg, ml_neg_aa, ml_neg_complement, ml_survival,
 };
 
 const REFERENCE: &str = include_str!("data/ml_reference.csv");
 
-fn reference() -> Vec<(f64, f64, f64)> {
+/// Rows (α, x, E_α(−x), E_{α,α}(−x)).
+fn reference() -> Vec<(f64, f64, f64, f64)> {
     REFERENCE
         .lines()
         .skip(1)
         .map(|l| {
-            let mut it = l.split(',').map(|s| s.parse::<f64>().expect("number"));
-            (it.next().unwrap(), it.next().unwrap(), it.next().unwrap())
+            let v: Vec<f64> = l
+                .split(',')
+                .map(|s| s.parse::<f64>().expect("number"))
+                .collect();
+            assert_eq!(v.len(), 4, "row {l}");
+            (v[0], v[1], v[2], v[3])
         })
         .collect()
 }
@@ -23,30 +29,67 @@ fn rel(v: f64, r: f64) -> f64 {
     ((v - r) / r).abs()
 }
 
-#[test]
-fn ml_neg_matches_reference_to_1e14() {
+/// The error measure of the contract: relative where the reference is a normal number,
+/// absolute (and at most 1e-300) where it underflows.
+fn contract_error(v: f64, r: f64) -> f64 {
+    if r.is_normal() {
+        rel(v, r)
+    } else if (v - r).abs() <= 1e-300 {
+        0.0
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Checks one function against one column of the reference over the whole table (every α of
+/// it, x ∈ [1e-8, 1e12]); returns the number of points and asserts ≤ 1e-14.
+fn check_column(name: &str, f: fn(f64, f64) -> f64, col: fn(&(f64, f64, f64, f64)) -> f64) {
     let refs = reference();
-    assert!(refs.len() > 2000, "reference has {} rows", refs.len());
     let mut worst = (0.0f64, 0.0, 0.0, 0.0, 0.0);
     let mut checked = 0;
-    for &(a, x, r) in &refs {
-        if !r.is_normal() || !(0.05..=1.0).contains(&a) || !(1e-8..=1e12).contains(&x) {
-            continue;
-        }
+    let mut alphas = Vec::new();
+    for row in &refs {
+        let (a, x) = (row.0, row.1);
+        let r = col(row);
+        assert!((ALPHA_MIN..=1.0).contains(&a) && (1e-8..=1e12).contains(&x));
         checked += 1;
-        let v = ml_neg(a, x);
-        let e = rel(v, r);
+        if alphas.last() != Some(&a) {
+            alphas.push(a);
+        }
+        let v = f(a, x);
+        let e = contract_error(v, r);
         if !(e <= worst.0) {
             worst = (e, a, x, v, r);
         }
     }
-    assert!(checked > 2000);
+    // the table reaches both ends of the domain: α = 0.001 … 0.04, the 0.05 grid, and the
+    // ladder 1 − 10^−k (k = 3 … 15) with 1 − 2^−52
+    assert!(checked > 7000, "{checked} rows");
+    assert_eq!(alphas[0], ALPHA_MIN);
+    assert!(alphas.iter().filter(|&&a| a < 0.05).count() >= 9);
+    for k in 3..=15 {
+        let a = 1.0 - 10f64.powi(-k);
+        assert!(alphas.contains(&a), "alpha = 1 - 1e-{k} missing");
+    }
+    assert!(alphas.contains(&(1.0 - f64::EPSILON)));
     let (e, a, x, v, r) = worst;
-    println!("worst relative error {e:.3e} at alpha = {a}, x = {x:e} (got {v:e}, want {r:e})");
+    println!(
+        "{name}: {checked} points, worst error {e:.3e} at alpha = {a:?}, x = {x:e} (got {v:e}, want {r:e})"
+    );
     assert!(
         e <= 1e-14,
-        "worst relative error {e:.3e} at alpha = {a}, x = {x:e}: got {v:e}, want {r:e}"
+        "{name}: worst error {e:.3e} at alpha = {a:?}, x = {x:e}: got {v:e}, want {r:e}"
     );
+}
+
+#[test]
+fn ml_neg_matches_reference_to_1e14() {
+    check_column("E_a(-x)", ml_neg, |r| r.2);
+}
+
+#[test]
+fn ml_neg_aa_matches_reference_to_1e14() {
+    check_column("E_aa(-x)", ml_neg_aa, |r| r.3);
 }
 
 /// The crate `mittagleffler` (Garrappa's algorithm, ≈ 2–6e-15) as a second, independent
@@ -87,8 +130,21 @@ fn ml_neg_agrees_with_mittagleffler_crate_at_random_alpha() {
 
 #[test]
 fn ml_neg_is_monotone_and_within_unit_interval() {
-    for i in 0..=40 {
-        let a = 0.05 + 0.95 * i as f64 / 40.0;
+    // the 0.05 … 1 grid and both ends of the domain
+    let ends = [
+        ALPHA_MIN,
+        0.002,
+        0.007,
+        0.02,
+        0.035,
+        1.0 - 1e-4,
+        1.0 - 1e-7,
+        1.0 - 1e-10,
+        1.0 - 1e-13,
+        1.0 - f64::EPSILON,
+    ];
+    let grid = (0..=40).map(|i| 0.05 + 0.95 * i as f64 / 40.0);
+    for a in grid.chain(ends) {
         let mut prev = 1.0f64;
         let mut prev_x = 0.0;
         // x log-spaced over [1e-10, 1e14], 200 per decade
@@ -168,13 +224,13 @@ fn erfcx(x: f64) -> f64 {
 #[test]
 fn erfcx_known_values() {
     // erfcx(1) = e·erfc(1), erfcx(0.25), erfcx(10) from mpmath
-    assert!(rel(erfcx(1.0), 0.427_583_576_155_807_004_410_750_344_49) < 1e-15);
+    assert!(rel(erfcx(1.0), 0.427_583_576_155_807) < 1e-15);
     let e = erfcx(0.25);
     assert!(
-        rel(e, 0.770_346_547_730_996_743_916_739_172_3) < 1e-15,
+        rel(e, 0.770_346_547_730_996_7) < 1e-15,
         "{e:e}"
     );
-    assert!(rel(erfcx(10.0), 0.056_140_992_743_822_585_857_517_387_22) < 1e-15);
+    assert!(rel(erfcx(10.0), 0.056_140_992_743_822_59) < 1e-15);
     assert_eq!(erfcx(0.0), 1.0);
 }
 
@@ -231,8 +287,8 @@ fn survival_cdf_density_are_consistent() {
                 "alpha = {a}, t = {t:e}: {s:e} + {c:e}"
             );
             // density against a central difference of the survival function in ln t
-            let h = 1e-5;
-            let (t1, t2) = (t * (-h as f64).exp(), t * (h as f64).exp());
+            let h: f64 = 1e-5;
+            let (t1, t2) = (t * (-h).exp(), t * h.exp());
             let d_num = if c < 0.5 {
                 (ml_cdf(a, nu, t2) - ml_cdf(a, nu, t1)) / (t2 - t1)
             } else {

@@ -1,6 +1,22 @@
 //! The Mittag-Leffler function E_α(−x) on the negative real axis, 0 < α ≤ 1, x ≥ 0, and the
 //! Mittag-Leffler waiting-time law built on it (survival, CDF, density).
 //!
+//! # Contract
+//!
+//! On α ∈ [[`ALPHA_MIN`], 1] = [0.001, 1] and every x ≥ 0, [`ml_neg`] = E_α(−x) and
+//! [`ml_neg_aa`] = E_{α,α}(−x) are accurate to 1e-14 relative (1e-300 absolute where the value
+//! underflows). Tested against 45-digit mpmath values on x ∈ [1e-8, 1e12] at α = 0.001 …
+//! 0.04, the 0.05 grid, and the ladder α = 1 − 10^−k, k = 3 … 15, and 1 − 2^−52
+//! (`worker/tests/data/ml_reference.csv`; worst measured 3.6e-15). Below α = 0.001 no
+//! accuracy is claimed and callers refuse such α. The places where the methods break at the
+//! ends of the domain, and what is done there:
+//! * α → 1: next to the poles of Γ the asymptotic terms 1/Γ(β − αk) ≈ ±m!·kδ (δ = 1 − α) keep
+//!   the digits of kδ only when β − αk is formed as integer + fraction ([`rgamma_split`]); the
+//!   quadrature's kernel becomes a spike of width π δ (node range up to σ = 40) beside the
+//!   cut-off, and its e^(−y) is split at the peak so that e^(−t) is not perturbed by y ulp.
+//! * α → 0: the quadrature's cut-off has width α in ζ, so the node table reaches σ = −12.5;
+//!   the asymptotic fractions (k − b)α are formed from α, not from 1 − α.
+//!
 //! # Method
 //!
 //! With t = x^(1/α), three methods are combined by where each is accurate (the regions were
@@ -19,7 +35,7 @@
 //! * **quadrature** in between, of the Laplace representation
 //!   E_α(−t^α) = ∫_0^∞ e^(−rt) K_α(r) dr with the spectral density
 //!   K_α(r) = (sin απ/π) r^(α−1)/(r^(2α) + 2r^α cos απ + 1), written in ζ = α ln r:
-//!     E_α(−x) = ∫_{−∞}^{∞} exp(−e^((ζ + ln x)/α)) · (sin απ/(απ)) / (2 cosh ζ + 2 cos απ) dζ.
+//!   E_α(−x) = ∫_{−∞}^{∞} exp(−e^((ζ + ln x)/α)) · (sin απ/(απ)) / (2 cosh ζ + 2 cos απ) dζ.
 //!   All contributions are positive (no cancellation). Trapezoidal rule after a sinh map:
 //!   for α < 0.78 centred on the cut-off ζ = −ln x with scale α (one exp per node, the
 //!   cut-off factor tabulated), for α ≥ 0.78 centred on the kernel's peak ζ = 0 with scale
@@ -34,10 +50,20 @@
 use std::f64::consts::PI;
 use std::sync::LazyLock;
 
+/// Smallest order α of the documented domain α ∈ [ALPHA_MIN, 1]: [`ml_neg`] and [`ml_neg_aa`]
+/// are accurate to 1e-14 relative (1e-300 absolute where the value underflows) there, for
+/// every x ≥ 0 (checked on x ∈ [1e-8, 1e12] against `worker/tests/data/ml_reference.csv`).
+/// Below it the series needs ever more terms and the quadrature's cut-off narrows to width α;
+/// callers refuse such α (`granular ml` exits 2).
+pub const ALPHA_MIN: f64 = 1e-3;
+
 /// Largest number of terms the power series may use before it is refused.
 pub const SERIES_MAX_TERMS: usize = 64;
 /// The series is refused when Σ|terms| exceeds this multiple of |sum| (cancellation).
 pub const SERIES_MAX_GROWTH: f64 = 20.0;
+/// The same limit for the series of E_{α,α}(−x), whose terms cancel more at the same t (and
+/// whose rounding, ≈ 4 ulp per unit of growth, must stay below 1e-14).
+pub const SERIES_AA_MAX_GROWTH: f64 = 8.0;
 /// Largest number of terms the asymptotic expansion may use before it is refused.
 pub const ASYMP_MAX_TERMS: usize = 64;
 
@@ -130,8 +156,15 @@ const RECURRENCE_MAX: i64 = 14;
 #[inline]
 pub fn rgamma(z: f64) -> f64 {
     let n = z.round();
-    let f = z - n; // |f| ≤ 1/2, z = 1 + f + (n − 1)
-    let m = n as i64 - 1;
+    rgamma_split(n as i64, z - n)
+}
+
+/// 1/Γ(n + f) for an integer n and |f| ≤ 1/2 given apart, so that next to a pole (n ≤ 0,
+/// f → 0, where 1/Γ ≈ (−1)^n |n|! f) the result keeps the relative accuracy of f itself
+/// (a z = n + f rounded to one double would keep only that of |n| + f).
+#[inline]
+fn rgamma_split(n: i64, f: f64) -> f64 {
+    let m = n - 1; // z = 1 + f + m
     if m >= 0 {
         if m <= RECURRENCE_MAX {
             // Γ(1+f+m) = Γ(1+f) (1+f)(2+f)…(m+f)
@@ -143,7 +176,7 @@ pub fn rgamma(z: f64) -> f64 {
             }
             rgamma1p_small(f) / prod
         } else {
-            1.0 / gamma_stirling(z)
+            1.0 / gamma_stirling(n as f64 + f)
         }
     } else {
         let m = -m; // z = 1 + f − m, m ≥ 1
@@ -159,8 +192,8 @@ pub fn rgamma(z: f64) -> f64 {
         } else {
             // 1/Γ(z) = Γ(1−z) sin(πz)/π, sin(πz) = (−1)^n sin(πf)
             let s = (PI * f).sin();
-            let s = if (n as i64) & 1 == 0 { s } else { -s };
-            gamma_stirling(1.0 - z) * s / PI
+            let s = if n & 1 == 0 { s } else { -s };
+            gamma_stirling((1 - n) as f64 - f) * s / PI
         }
     }
 }
@@ -204,13 +237,13 @@ pub mod methods {
         if !asymptotic_is_accurate(alpha, x) {
             return None;
         }
-        asymptotic_beta(alpha, 1.0, x, ASYMP_MAX_TERMS)
+        asymptotic_beta(alpha, false, x, ASYMP_MAX_TERMS)
     }
 
     /// Asymptotic expansion summed up to its smallest term (at most 400 terms) without the
     /// accuracy check: shows where it fails.
     pub fn asymptotic_unchecked(alpha: f64, x: f64) -> Option<f64> {
-        asymptotic_beta(alpha, 1.0, x, 400)
+        asymptotic_beta(alpha, false, x, 400)
     }
 
     /// Quadrature of the Laplace representation (see the module documentation); meant for
@@ -263,11 +296,14 @@ fn series_beta(alpha: f64, beta: f64, x: f64, max_terms: usize, max_growth: f64)
 /// e^(−36) ≈ 2e-16 of the leading term x^(−1)/Γ(1−α).
 #[inline]
 pub fn asymptotic_is_accurate(alpha: f64, x: f64) -> bool {
-    asymptotic_accurate_lx(alpha, x.ln())
+    asymptotic_accurate_lx(alpha, x.ln(), false)
 }
 
+/// The same for E_{α,α}(−x) when `aa`: its expansion omits −α·d/dx of the exponentially small
+/// part, ≈ e^(−t)·t/(αx), against a leading term ≈ x^(−2)/|Γ(−α)| ≈ (1−α)/x² (α → 1), so the
+/// margin must be larger by ln(t/α).
 #[inline]
-fn asymptotic_accurate_lx(alpha: f64, lx: f64) -> bool {
+fn asymptotic_accurate_lx(alpha: f64, lx: f64, aa: bool) -> bool {
     if alpha >= 1.0 {
         return false;
     }
@@ -278,21 +314,47 @@ fn asymptotic_accurate_lx(alpha: f64, lx: f64) -> bool {
     let t = lt.exp();
     // ln Γ(1−α) ≈ −ln(1−α) for α → 1; for smaller α it is < 1.
     let lg = -rgamma(1.0 - alpha).ln();
-    t - lx - lg - 0.5 * (2.0 / (PI * t)).ln() >= 36.0
+    let need = if aa { 36.0 + lt - alpha.ln() } else { 36.0 };
+    t - lx - lg - 0.5 * (2.0 / (PI * t)).ln() >= need
 }
 
-/// Asymptotic expansion Σ_{k≥1} (−1)^(k+1) x^(−k)/Γ(β−αk).
+/// Asymptotic expansion Σ_{k≥1} (−1)^(k+1) x^(−k)/Γ(β−αk) for β = 1 (`beta_is_alpha` false)
+/// or β = α (true).
+///
+/// Next to the poles of Γ, where 1/Γ(−m + f) ≈ (−1)^m m! f, a term keeps only the relative
+/// accuracy of the fraction f, so the arguments are formed as an integer and a fraction kept
+/// apart ([`rgamma_split`]), with b = 0 for β = 1 and b = 1 for β = α:
+/// * α ≥ 1/2: β − αk = (1 − k) + (k − b)δ with δ = 1 − α (exact); forming β − αk as one
+///   double would lose the fraction f ≈ kδ as α → 1 (δ = 1e-12: 4 digits left);
+/// * α < 1/2: β − αk = (1 − b) − (k − b)α; through δ the fraction −(k − b)α would be the
+///   difference of two numbers ≈ k (α = 0.002: 2 digits lost).
+///
+/// In both, g = (k − b)·δ or (k − b)·α is formed with one rounding and split into round(g)
+/// and g − round(g) (exact).
 #[inline]
-fn asymptotic_beta(alpha: f64, beta: f64, x: f64, max_terms: usize) -> Option<f64> {
+fn asymptotic_beta(alpha: f64, beta_is_alpha: bool, x: f64, max_terms: usize) -> Option<f64> {
     let r = 1.0 / x;
+    let near_one = alpha >= 0.5;
+    let (step, sign) = if near_one {
+        (1.0 - alpha, 1.0)
+    } else {
+        (alpha, -1.0)
+    };
+    let b = i64::from(beta_is_alpha);
     let mut p = -1.0;
     let mut sum = 0.0;
     let mut small = 0;
-    let mut z = beta;
+    let mut kb = -(b as f64); // k − b, before the first step
+    let mut n_int: i64 = if near_one { 1 } else { 1 - b }; // the integer part without g
     for _ in 0..max_terms {
         p *= -r;
-        z -= alpha;
-        let term = p * rgamma(z);
+        kb += 1.0;
+        if near_one {
+            n_int -= 1; // 1 − k
+        }
+        let g = kb * step;
+        let gn = g.round();
+        let term = p * rgamma_split(n_int + (sign * gn) as i64, sign * (g - gn));
         sum += term;
         if term.abs() <= 1e-17 * sum.abs() {
             small += 1;
@@ -317,9 +379,11 @@ fn asymptotic_beta(alpha: f64, beta: f64, x: f64, max_terms: usize) -> Option<f6
 /// at and above which the map centred on the kernel's peak ([`quadrature_peak`]).
 const QUAD_ALPHA_SWITCH: f64 = 0.78;
 
-/// Step of the trapezoidal rule in σ for the centred map, and the table's σ range.
+/// Step of the trapezoidal rule in σ for the centred map, and the table's σ range. The left
+/// end must reach σ = −asinh((max(ζ_c, 0) + 42)/α): −12.5 serves α ≥ 3.5e-4 for ζ_c ≤ 1 (the
+/// quadrature's small-α range, x ≥ 0.55); a node before the first one needed costs nothing.
 const QC_H: f64 = 0.065;
-const QC_SIGMA_MIN: f64 = -8.0;
+const QC_SIGMA_MIN: f64 = -12.5;
 const QC_SIGMA_MAX: f64 = 2.2;
 
 /// Nodes of the centred map: (sinh σ, h cosh σ, e^(−y), y e^(−y)) with y = exp(sinh σ).
@@ -336,19 +400,31 @@ static QC_NODES: LazyLock<Vec<[f64; 4]>> = LazyLock::new(|| {
         .collect()
 });
 
-/// Step of the trapezoidal rule in σ for the peak map, and the table's half-range in steps.
+/// Step of the trapezoidal rule in σ for the peak map, and the table's half-range in steps:
+/// σ must reach asinh(47/ε), ε = π(1 − α) ≥ π·2^−53 (the last double below 1): 40.2.
 const QP_H: f64 = 0.1;
-const QP_J: i64 = 370;
+const QP_J: i64 = 410;
 
 /// Nodes of the peak map: (sinh σ, h cosh σ) for σ = jh, |j| ≤ QP_J.
-static QP_NODES: LazyLock<Vec<[f64; 2]>> = LazyLock::new(|| {
-    (-QP_J..=QP_J)
+static QP_NODES: LazyLock<Vec<[f64; 2]>> = LazyLock::new(|| peak_nodes(QP_H, QP_J));
+
+/// x below which the peak map takes the step QP_H/2 ([`QP_NODES_FINE`]): with the cut-off
+/// ζ_c = −ln x near or right of the peak the step 0.1 leaves errors up to 5e-14 at x = 1
+/// (E_{α,α}, α = 0.8) and 8e-9 at x = 0.1; 0.05 gives ≤ 3e-15 down to x = 0.1. Only the
+/// series' fallback reaches x < 1.6 (E_{α,α} when its series cancels too much).
+const QP_FINE_BELOW_X: f64 = 2.0;
+
+/// Nodes of the peak map with step QP_H/2 (same σ range).
+static QP_NODES_FINE: LazyLock<Vec<[f64; 2]>> = LazyLock::new(|| peak_nodes(0.5 * QP_H, 2 * QP_J));
+
+fn peak_nodes(h: f64, j_max: i64) -> Vec<[f64; 2]> {
+    (-j_max..=j_max)
         .map(|j| {
-            let s = j as f64 * QP_H;
-            [s.sinh(), QP_H * s.cosh()]
+            let s = j as f64 * h;
+            [s.sinh(), h * s.cosh()]
         })
         .collect()
-});
+}
 
 /// (E_α(−x), x·E_{α,α}(−x)) by quadrature, i.e. (∫ e^(−y) K dζ, ∫ y e^(−y) K dζ) — see
 /// [`quadrature_centred`] and [`quadrature_peak`].
@@ -401,7 +477,15 @@ fn quadrature_centred(alpha: f64, x: f64) -> (f64, f64) {
 /// 0.1: the spacing near ζ = 0 is ∝ ε, so the bell of width ε that K becomes as α → 1
 /// (K → δ(ζ)) is resolved, while far from it the spacing grows ∝ |ζ|. The denominator is
 /// written 4 sinh²(ζ/2) + 4 sin²(ε/2) (= 2 cosh ζ + 2 cos απ without cancellation).
-/// Three transcendental functions per node; ≈ 60–100 nodes for α ≤ 0.99, more as α → 1.
+/// Three transcendental functions per node; ≈ 60–100 nodes for α ≤ 0.99, up to ≈ 800 as
+/// α → 1 (ε → π·2^−53).
+///
+/// As α → 1 the value is ≈ e^(−t) + (1 − α)/x (t = x^(1/α)) and for x up to ≈ 40 its first
+/// part, the peak's, dominates. e^(−y) with y = exp((ζ + ln x)/α) formed directly carries
+/// the rounding of ln x and exp amplified by y (≈ 40 ulp at y = 40), so for t ≤ 700 it is
+/// formed as e^(−y) = e^(−x) · exp(−(t − x) − (y − t)) with t − x = x·expm1(ln x·(1/α − 1))
+/// and y − t = t·expm1(ζ/α): both small near the peak, and e^(−x) is one correctly rounded
+/// exp of the exact argument.
 fn quadrature_peak(alpha: f64, x: f64) -> (f64, f64) {
     let eps = PI * (1.0 - alpha);
     let c = eps.sin() / (alpha * PI);
@@ -409,15 +493,31 @@ fn quadrature_peak(alpha: f64, x: f64) -> (f64, f64) {
     let lx = x.ln();
     let zc = -lx;
     let inv_alpha = 1.0 / alpha;
-    let z_max = zc + alpha * 60f64.ln();
+    // t − x and t = x^(1/α) = y(0), with the small exponent ln x·(1/α − 1) kept apart
+    let t_minus_x = x * (lx * ((1.0 - alpha) * inv_alpha)).exp_m1();
+    let t = x + t_minus_x;
+    // upper end: where y has grown to max(60, t + 40): past it e^(−y) is below e^(−40) of its
+    // value at the peak ζ = 0, which must stay inside (as α → 1 both parts of the value count)
+    let z_max = zc + alpha * (t + 40.0).max(60.0).ln();
     let z_min = zc.min(0.0) - 42.0;
-    let j_lo = ((z_min / eps).asinh() / QP_H).floor().max(-(QP_J as f64)) as i64;
-    let j_hi = ((z_max / eps).asinh() / QP_H).ceil().min(QP_J as f64) as i64;
-    let nodes = &QP_NODES[..];
+    let (h, j_max, table) = if x < QP_FINE_BELOW_X {
+        (0.5 * QP_H, 2 * QP_J, &QP_NODES_FINE[..])
+    } else {
+        (QP_H, QP_J, &QP_NODES[..])
+    };
+    let j_lo = ((z_min / eps).asinh() / h).floor().max(-(j_max as f64)) as i64;
+    let j_hi = ((z_max / eps).asinh() / h).ceil().min(j_max as f64) as i64;
+    // nodes with y < t/2 (ζ < −α ln 2) take the direct form, whose error ≈ y·ulp is the
+    // smaller there; the others the form split at the peak, whose error is ≈ |y − t|·ulp
+    let j_split = if t <= 700.0 {
+        let s = ((-alpha * std::f64::consts::LN_2 / eps).asinh() / h).floor() as i64;
+        s.clamp(j_lo - 1, j_hi)
+    } else {
+        j_hi
+    };
     let mut i0 = 0.0;
     let mut i1 = 0.0;
-    for j in j_lo..=j_hi {
-        let n = nodes[(j + QP_J) as usize];
+    for n in &table[(j_lo + j_max) as usize..=(j_split + j_max) as usize] {
         let z = eps * n[0];
         let y = ((z + lx) * inv_alpha).exp();
         let e = (-y).exp();
@@ -425,6 +525,18 @@ fn quadrature_peak(alpha: f64, x: f64) -> (f64, f64) {
         let k = eps * n[1] / (sh * 4.0 * sh + d);
         i0 += k * e;
         i1 += k * y * e;
+    }
+    if j_split < j_hi {
+        let e_t = (-x).exp() * (-t_minus_x).exp();
+        for n in &table[(j_split + 1 + j_max) as usize..=(j_hi + j_max) as usize] {
+            let z = eps * n[0];
+            let y_minus_t = t * (z * inv_alpha).exp_m1();
+            let e = e_t * (-y_minus_t).exp();
+            let sh = (0.5 * z).sinh();
+            let k = eps * n[1] / (sh * 4.0 * sh + d);
+            i0 += k * e;
+            i1 += k * (t + y_minus_t) * e;
+        }
     }
     (c * i0, c * i1)
 }
@@ -461,7 +573,7 @@ fn region(alpha: f64, x: f64) -> Region {
     if lx <= alpha * SERIES_MAX_T.ln() && (alpha >= 0.5 || x <= SERIES_MAX_X) {
         return Region::Series;
     }
-    if x >= 1.8 && asymptotic_accurate_lx(alpha, lx) {
+    if x >= 1.8 && asymptotic_accurate_lx(alpha, lx, false) {
         return Region::Asymptotic;
     }
     Region::Quadrature
@@ -472,7 +584,7 @@ pub fn ml_region(alpha: f64, x: f64) -> Region {
     region(alpha, x)
 }
 
-/// E_α(−x) for 0 < α ≤ 1 and x ≥ 0 (relative error ≤ 1e-14 on α ∈ [0.05, 1],
+/// E_α(−x) for 0 < α ≤ 1 and x ≥ 0 (relative error ≤ 1e-14 on α ∈ [[`ALPHA_MIN`], 1],
 /// x ∈ [1e-8, 1e12]; non-increasing in x; within [0, 1]).
 pub fn ml_neg(alpha: f64, x: f64) -> f64 {
     debug_assert!(
@@ -491,14 +603,15 @@ pub fn ml_neg(alpha: f64, x: f64) -> f64 {
             }
         }
         Region::Series => methods::series(alpha, x).unwrap_or_else(|| quadrature_core(alpha, x).0),
-        Region::Asymptotic => asymptotic_beta(alpha, 1.0, x, ASYMP_MAX_TERMS)
+        Region::Asymptotic => asymptotic_beta(alpha, false, x, ASYMP_MAX_TERMS)
             .unwrap_or_else(|| quadrature_core(alpha, x).0),
         Region::Quadrature => quadrature_core(alpha, x).0,
     };
     v.clamp(0.0, 1.0)
 }
 
-/// E_{α,α}(−x) = −α·d/dx E_α(−x), for 0 < α ≤ 1 and x ≥ 0 (relative error ≈ 1e-13).
+/// E_{α,α}(−x) = −α·d/dx E_α(−x), for 0 < α ≤ 1 and x ≥ 0 (relative error ≤ 1e-14 on
+/// α ∈ [[`ALPHA_MIN`], 1], or 1e-300 absolute where it underflows).
 pub fn ml_neg_aa(alpha: f64, x: f64) -> f64 {
     if alpha >= 1.0 {
         return (-x).exp();
@@ -507,8 +620,10 @@ pub fn ml_neg_aa(alpha: f64, x: f64) -> f64 {
         return rgamma(alpha);
     }
     let v = match region(alpha, x) {
-        Region::Series => series_beta(alpha, alpha, x, SERIES_MAX_TERMS, SERIES_MAX_GROWTH),
-        Region::Asymptotic => asymptotic_beta(alpha, alpha, x, ASYMP_MAX_TERMS),
+        Region::Series => series_beta(alpha, alpha, x, SERIES_MAX_TERMS, SERIES_AA_MAX_GROWTH),
+        Region::Asymptotic if asymptotic_accurate_lx(alpha, x.ln(), true) => {
+            asymptotic_beta(alpha, true, x, ASYMP_MAX_TERMS)
+        }
         _ => None,
     };
     let v = v.unwrap_or_else(|| quadrature_core(alpha, x).1 / x);

@@ -488,7 +488,11 @@ mod tests {
             let mut prev = f64::INFINITY;
             for dimers in 435..=500 {
                 let p = s.p_des(20_000, dimers);
-                assert!(p >= DENSITY_FLOOR && p <= 1.0, "θ = {}: {p}", 2 * dimers);
+                assert!(
+                    (DENSITY_FLOOR..=1.0).contains(&p),
+                    "θ = {}: {p}",
+                    2 * dimers
+                );
                 assert!(p <= prev, "P_des must not rise with the coverage");
                 prev = p;
             }
