@@ -61,7 +61,7 @@ fn point_estimator_mean_follows_the_exact_law_at_every_bin() {
             "run",
             "fractional",
             "--gamma",
-            "2/3,3/2",
+            "2/3,3/2,3/7",
             "--realizations",
             "4000",
             "--seed",
@@ -75,7 +75,7 @@ fn point_estimator_mean_follows_the_exact_law_at_every_bin() {
     let plan: proto::Plan = serde_json::from_value(v["config"]["plan"].clone()).unwrap();
     for (pi, ((t, mean, sem, n), gamma)) in curves(&v["points"])
         .into_iter()
-        .zip([2.0 / 3.0, 1.5])
+        .zip([2.0 / 3.0, 1.5, 3.0 / 7.0])
         .enumerate()
     {
         assert_eq!(t.len(), 500, "default bins");
@@ -201,12 +201,24 @@ fn crossing_time(ga: f64, gb: f64, lo: f64, hi: f64) -> f64 {
     (0.5 * (a + b)).exp()
 }
 
+/// Thesis §8.3: after a sudden change of the intensity γ the density first moves against the
+/// change (a rise of γ, which lowers ρ_∞, first lowers the density even where it lies below
+/// the new ρ_∞; a fall first raises it), and two histories that reach the same mean density
+/// at the same t_w evolve differently under the same γ afterwards, the one whose γ rose
+/// lagging below, the one whose γ fell running ahead.
+///
+/// Every assertion is a significance |z| ≥ 5 in the anomalous direction (the ensemble sizes
+/// give expected |z| ≈ 7–10, measured in `figures/fractional/memory.txt`):
+/// * case (a), γ 3/2 → 3/7 at t_w = 10^4: the density rises (4000 realizations suffice);
+/// * case (b), γ 2/3 → 3/2 at t_w = 2·10^5, 10^5 realizations: at t_w the density is below
+///   the new ρ_∞ = 0.6 and yet at 1.4 t_w (the deepest point of the dip at this t_w) it is
+///   lower than just before t_w;
+/// * the pairs γ 3/2 ⇄ 11/9 switched at their crossing t_w ≈ 1.65·10^4: the one switched
+///   to 11/9 runs above the constant 11/9 curve (16000 realizations), the one switched to 3/2
+///   below the constant 3/2 curve (30000 realizations).
 #[test]
 fn memory_effect_after_an_intensity_switch() {
     let dir = test_dir("memory");
-    // (1) γ 3/2 → 3/7 at t_w = 1e4 (thesis case a), and 2/3 → 3/2 at 2e5 (case b)
-    // (2) γ = 3/2 and 11/9 reach the same mean density at the same t_w; then both are driven at
-    //     the same γ: their later evolution differs (the state is not the density alone).
     let t_w = crossing_time(1.5, 11.0 / 9.0, 10.0, 1e7);
     let rho_w = exact_mean_density(&params(1.5), t_w, ml_neg);
     println!("histories cross at t_w = {t_w:.4e}, rho_w = {rho_w:.4}");
@@ -215,64 +227,36 @@ fn memory_effect_after_an_intensity_switch() {
     let s2 = "2/3:3/2@2e5".to_string();
     let s3 = format!("3/2:11/9@{tw}");
     let s4 = format!("11/9:3/2@{tw}");
-    // run A: the two thesis switches, and the pair driven at 3/2 after t_w (printed only)
-    ok(
-        &dir,
-        &[
-            "run",
-            "fractional",
-            "--gamma",
-            "3/2",
-            "--switch",
-            &s1,
-            "--switch",
-            &s2,
-            "--switch",
-            &s4,
-            "--realizations",
-            "4000",
-            "--bins",
-            "200",
-            "--t-min",
-            "1",
-            "--t-max",
-            "1e6",
-            "--seed",
-            "5",
-            "--out",
-            "memory.mcap",
-            "--quiet",
-        ],
-    );
-    // run B: the pair driven at 11/9 after t_w, asserted; 16000 realizations (4000 give z ≈ 5.5)
-    ok(
-        &dir,
-        &[
-            "run",
-            "fractional",
-            "--gamma",
-            "11/9",
-            "--switch",
-            &s3,
-            "--realizations",
-            "16000",
-            "--bins",
-            "200",
-            "--t-min",
-            "1",
-            "--t-max",
-            "1e6",
-            "--seed",
-            "6",
-            "--out",
-            "pair.mcap",
-            "--quiet",
-        ],
-    );
+    // (base γ, switches, realizations, seed, file)
+    let runs: [(&str, Vec<&str>, &str, &str, &str); 3] = [
+        ("3/2", vec![&s1, &s4], "30000", "5", "memory.mcap"),
+        ("11/9", vec![&s3], "16000", "6", "pair.mcap"),
+        ("2/3", vec![&s2], "100000", "7", "case_b.mcap"),
+    ];
     let mut labels = Vec::new();
     let mut c = Vec::new();
-    for f in ["memory.mcap", "pair.mcap"] {
-        let v = inspect(&dir, f);
+    for (gamma, switches, reals, seed, file) in &runs {
+        let mut args = vec!["run", "fractional", "--gamma", gamma];
+        for s in switches {
+            args.extend_from_slice(&["--switch", s]);
+        }
+        args.extend_from_slice(&[
+            "--realizations",
+            reals,
+            "--bins",
+            "200",
+            "--t-min",
+            "1",
+            "--t-max",
+            "1e6",
+            "--seed",
+            seed,
+            "--out",
+            file,
+            "--quiet",
+        ]);
+        ok(&dir, &args);
+        let v = inspect(&dir, file);
         labels.extend(
             v["points"]
                 .as_array()
@@ -289,52 +273,80 @@ fn memory_effect_after_an_intensity_switch() {
             .unwrap_or_else(|| panic!("{label} in {labels:?}"))]
     };
 
-    // (1) direction of the immediate response: the bin just before t_w against one 1.5 t_w later
-    // Asserted for case (a); case (b) is printed: its immediate response is small at this
-    // ensemble size (measured 0.5812 -> 0.5775, z = -1.5 at seed 5: right sign, not significant).
-    for (label, t_switch, dgamma, asserted) in [
-        ("gamma=3/2->3/7@1e4", 1e4, -1.0, true),
-        ("gamma=2/3->3/2@2e5", 2e5, 1.0, false),
+    // (1) the immediate response: the bin just before t_w against the first bin past
+    // `later`·t_w; its sign must be opposite to the change of γ
+    for (label, t_switch, later, dgamma, gamma_after) in [
+        ("gamma=3/2->3/7@1e4", 1e4, 1.5, -1.0, 3.0 / 7.0),
+        ("gamma=2/3->3/2@2e5", 2e5, 1.4, 1.0, 1.5),
     ] {
         let (t, m, s, _) = get(label);
         let before = t.iter().rposition(|&x| x < t_switch).unwrap();
-        let after = t.iter().position(|&x| x > 1.5 * t_switch).unwrap();
+        let after = t.iter().position(|&x| x > later * t_switch).unwrap();
         let step = m[after] - m[before];
         let z = step / (s[after].powi(2) + s[before].powi(2)).sqrt();
+        let rho_new = worker::models::fractional::stationary_density(1.0 / 3.0, gamma_after);
+        let z_target = (m[before] - rho_new) / s[before];
         println!(
-            "{label}: density {:.4} -> {:.4} (z = {z:.1})",
-            m[before], m[after]
+            "{label}: density {:.5} -> {:.5} at t = {:.3e} (z = {z:.1}); new rho_inf {rho_new:.4} (z of the gap {z_target:.1})",
+            m[before], m[after], t[after]
         );
-        if asserted {
+        assert!(
+            step * dgamma < 0.0 && z.abs() >= 5.0,
+            "{label}: density moved from {} to {} (z = {z}), not significantly opposite to the change of gamma",
+            m[before],
+            m[after]
+        );
+        if dgamma > 0.0 {
+            // the anomaly proper: below the new ρ_∞, and yet falling
             assert!(
-                step * dgamma < 0.0 && z.abs() > 5.0,
-                "{label}: density moved from {} to {} (z = {z}), not opposite to the change of gamma",
-                m[before],
-                m[after]
+                z_target <= -5.0,
+                "{label}: density {} at t_w is not below the new rho_inf {rho_new} (z = {z_target})",
+                m[before]
             );
         }
     }
 
     // (2) same density at t_w, same γ afterwards, different futures
-    for (switched, constant, asserted) in [
-        (format!("gamma=3/2->11/9@{tw}"), "gamma=11/9", true),
-        (format!("gamma=11/9->3/2@{tw}"), "gamma=3/2", false),
+    let exact = |gamma: f64, t: f64| exact_mean_density(&params(gamma), t, ml_neg);
+    for (switched, constant, g_before, g_after) in [
+        (
+            format!("gamma=3/2->11/9@{tw}"),
+            "gamma=11/9",
+            1.5,
+            11.0 / 9.0,
+        ),
+        (
+            format!("gamma=11/9->3/2@{tw}"),
+            "gamma=3/2",
+            11.0 / 9.0,
+            1.5,
+        ),
     ] {
         let (t, ma, sa, _) = get(&switched);
         let (_, mb, sb, _) = get(constant);
+        let sigma = |i: usize| (sa[i].powi(2) + sb[i].powi(2)).sqrt();
+        // before t_w both follow their own exact law (the bin is not exactly at the crossing)
         let i_w = t.iter().rposition(|&x| x < t_w).unwrap();
-        let at_w = (ma[i_w] - mb[i_w]) / (sa[i_w].powi(2) + sb[i_w].powi(2)).sqrt();
-        let later = (i_w + 1..t.len())
-            .map(|i| (ma[i] - mb[i]) / (sa[i].powi(2) + sb[i].powi(2)).sqrt())
-            .fold(0.0f64, |a, z| if z.abs() > a.abs() { z } else { a });
-        println!("{switched} vs {constant}: z at t_w {at_w:.1}, largest later z {later:.1}");
-        assert!(
-            at_w.abs() < 5.0,
-            "{switched} and {constant} differ already at t_w (z = {at_w})"
+        let expected = exact(g_before, t[i_w]) - exact(g_after, t[i_w]);
+        let at_w = (ma[i_w] - mb[i_w] - expected) / sigma(i_w);
+        // afterwards: the largest difference in the anomalous direction, −sign(Δγ)
+        let dir = -(g_after - g_before).signum();
+        let (later, t_later) = (i_w + 1..t.len())
+            .map(|i| ((ma[i] - mb[i]) / sigma(i), t[i]))
+            .fold(
+                (0.0f64, 0.0),
+                |a, b| if b.0 * dir > a.0 * dir { b } else { a },
+            );
+        println!(
+            "{switched} vs {constant}: z at t_w {at_w:.1} (against the exact laws), largest later z {later:.1} at t = {t_later:.3e}"
         );
         assert!(
-            !asserted || later.abs() > 5.0,
-            "{switched} and {constant} never differ by 5 sigma (largest z {later})"
+            at_w.abs() < 5.0,
+            "{switched} and {constant} differ at t_w beyond their exact laws (z = {at_w})"
+        );
+        assert!(
+            later * dir >= 5.0,
+            "{switched} never differs from {constant} by 5 sigma in the anomalous direction (largest z {later})"
         );
     }
 }
