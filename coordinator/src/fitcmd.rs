@@ -5,7 +5,15 @@
 //! fit's own covariance, which treats them as independent, understates the parameters'
 //! uncertainty. Each run also stores the mean curves of 16 independent sub-ensembles
 //! (realization r in batch r mod 16); the same law is fitted to each, and the spread of those
-//! fits gives the batch standard error sd/√16 — the one to quote for ensemble curves.
+//! fits gives the batch standard error sd/√16 — the one to quote for ensemble curves. A batch
+//! fit that errs or does not converge is counted (`batches_failed`) and named in the output;
+//! the standard error is then that of the batches that were fitted, and with fewer than 4 of
+//! them there is none.
+//!
+//! χ²/dof and AIC are printed as the fit's objective only ("naive"): they treat the correlated
+//! bins as independent, so they are not a goodness of fit for an ensemble curve (see
+//! `worker::numerics::fit`). A parameter held on a bound is printed as such, without a
+//! covariance standard error.
 
 use crate::app::AppError;
 use crate::cli::{FitArgs, LawArg};
@@ -25,9 +33,19 @@ pub struct CurveFits {
     pub n_used: usize,
     /// Per law: the fit or why it failed.
     pub fits: Vec<(Law, Result<FitResult, String>)>,
-    /// Per law: (batch standard error per parameter, batches whose fit converged), when the
-    /// file holds batch means.
-    pub batch_errors: Vec<Option<(Vec<f64>, usize)>>,
+    /// Per law: the batch fits, when the file holds batch means and the full fit succeeded.
+    pub batch_errors: Vec<Option<BatchErrors>>,
+}
+
+/// The fits of one law to the 16 stored batch curves.
+pub struct BatchErrors {
+    /// Batch standard error sd/√n per parameter over the n fitted batches; `None` when fewer
+    /// than 4 were fitted.
+    pub stderr: Option<Vec<f64>>,
+    /// Batches whose fit converged.
+    pub fitted: usize,
+    /// Batches whose fit failed or did not converge (not in the standard error).
+    pub failed: usize,
 }
 
 /// The batch mean curves of one series from the file's `batch_means` metadata.
@@ -81,6 +99,7 @@ pub fn fit_run(view: &RunView, laws: &[Law], from: f64) -> Vec<CurveFits> {
                     let (full, batches) = (full.as_ref().ok()?, batches.as_ref()?);
                     let k = batches.len() as f64;
                     let mut values: Vec<[f64; 4]> = Vec::new();
+                    let mut failed = 0;
                     for b in batches {
                         let (mut bt, mut by, mut bs) = (Vec::new(), Vec::new(), Vec::new());
                         for r in &keep {
@@ -104,25 +123,27 @@ pub fn fit_run(view: &RunView, laws: &[Law], from: f64) -> Vec<CurveFits> {
                             start: Some(full.values()),
                             ..options.clone()
                         };
-                        if let Ok(f) = fit(*law, &c, &o)
-                            && f.converged
-                        {
-                            values.push(f.values());
+                        match fit(*law, &c, &o) {
+                            Ok(f) if f.converged => values.push(f.values()),
+                            _ => failed += 1,
                         }
                     }
-                    if values.len() < 4 {
-                        return None;
-                    }
                     let n = values.len() as f64;
-                    let se = (0..4)
-                        .map(|j| {
-                            let m = values.iter().map(|v| v[j]).sum::<f64>() / n;
-                            let var =
-                                values.iter().map(|v| (v[j] - m).powi(2)).sum::<f64>() / (n - 1.0);
-                            (var / n).sqrt()
-                        })
-                        .collect();
-                    Some((se, values.len()))
+                    let stderr = (values.len() >= 4).then(|| {
+                        (0..4)
+                            .map(|j| {
+                                let m = values.iter().map(|v| v[j]).sum::<f64>() / n;
+                                let var = values.iter().map(|v| (v[j] - m).powi(2)).sum::<f64>()
+                                    / (n - 1.0);
+                                (var / n).sqrt()
+                            })
+                            .collect()
+                    });
+                    Some(BatchErrors {
+                        stderr,
+                        fitted: values.len(),
+                        failed,
+                    })
                 })
                 .collect();
             CurveFits {
@@ -136,6 +157,10 @@ pub fn fit_run(view: &RunView, laws: &[Law], from: f64) -> Vec<CurveFits> {
         })
         .collect()
 }
+
+/// What χ² and AIC are (and are not) on an ensemble curve; carried in `fit --json`.
+pub const CHI2_NOTE: &str = "chi2, chi2_per_dof and aic treat the bins as independent; the bins of an \
+     ensemble curve are correlated, so they are the fit's objective, not a goodness of fit";
 
 fn law_name(l: Law) -> &'static str {
     match l {
@@ -169,10 +194,13 @@ pub fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
                         Ok(f) => serde_json::json!({
                             "law": law_name(*law),
                             "result": f,
-                            "batch_stderr": be.as_ref().map(|(se, _)| {
+                            "chi2_note": CHI2_NOTE,
+                            "bound_params": f.params.iter().filter(|p| p.at_bound.is_some()).map(|p| p.name).collect::<Vec<_>>(),
+                            "batch_stderr": be.as_ref().and_then(|b| b.stderr.as_ref()).map(|se| {
                                 f.params.iter().zip(se).map(|(p, s)| (p.name, *s)).collect::<std::collections::BTreeMap<_, _>>()
                             }),
-                            "batches_fitted": be.as_ref().map(|(_, n)| *n),
+                            "batches_fitted": be.as_ref().map(|b| b.fitted),
+                            "batches_failed": be.as_ref().map(|b| b.failed),
                         }),
                         Err(e) => serde_json::json!({"law": law_name(*law), "error": e}),
                     }).collect::<Vec<_>>(),
@@ -192,7 +220,7 @@ pub fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
                 Err(e) => println!("  {:<4} failed: {e}", law_name(*law)),
                 Ok(f) => {
                     println!(
-                        "  {:<4} χ²/dof = {:.3} (dof {}), AIC = {:.2}, {}{}",
+                        "  {:<4} naive χ²/dof = {:.3} (dof {}), naive AIC = {:.2} (bins correlated: not a goodness of fit), {}{}",
                         law_name(*law),
                         f.chi2_per_dof,
                         f.dof,
@@ -205,19 +233,40 @@ pub fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
                         if f.determined { "" } else { ", UNDETERMINED" }
                     );
                     for (j, p) in f.params.iter().enumerate() {
-                        let batch = be
-                            .as_ref()
-                            .map(|(se, n)| format!(" (batch ± {:.3e}, {n} batches)", se[j]))
-                            .unwrap_or_default();
+                        let batch = match be {
+                            Some(BatchErrors {
+                                stderr: Some(se),
+                                fitted,
+                                ..
+                            }) => format!(" (batch ± {:.3e}, {fitted} batches)", se[j]),
+                            _ => String::new(),
+                        };
+                        let own = match p.at_bound {
+                            Some(b) => format!("{:<13}", format!("at bound {b}")),
+                            None => format!("± {:<11.3e}", p.stderr),
+                        };
                         println!(
-                            "       {:<10} {:>14.6e} ± {:<11.3e}{batch}{}",
+                            "       {:<10} {:>14.6e} {own}{batch}{}",
                             p.name,
                             p.value,
-                            p.stderr,
                             match (&p.determined, &p.reason) {
                                 (true, _) => String::new(),
                                 (false, Some(r)) => format!("  undetermined: {r}"),
                                 (false, None) => "  undetermined".into(),
+                            }
+                        );
+                    }
+                    if let Some(b) = be
+                        && b.failed > 0
+                    {
+                        println!(
+                            "       note: {} of {} batch fits failed or did not converge; {}",
+                            b.failed,
+                            b.failed + b.fitted,
+                            if b.stderr.is_some() {
+                                format!("the batch standard errors use the {} others", b.fitted)
+                            } else {
+                                "too few remain for batch standard errors".into()
                             }
                         );
                     }

@@ -4,11 +4,25 @@ mod util;
 
 use util::*;
 
+/// Bound on |pull| = |fitted − truth|/(batch standard error). The batch standard error comes
+/// from 16 sub-ensembles, so a pull of correct code is Student-t with 15 degrees of freedom
+/// (P(|t| > 2) = 0.064: a 2σ bound fails one seed in three over the test's 6 pulls). The
+/// bound is the t₁₅ quantile at 1 − 10⁻³/12, so that all 6 pulls (Bonferroni) pass with
+/// probability ≥ 1 − 10⁻³: computed with mpmath, `findroot(lambda x: 0.5*betainc(7.5, 0.5, 0,
+/// 15/(15+x*x), regularized=True) - 1e-3/12, 4)` = 4.9737.
+const PULL_BOUND: f64 = 4.9737;
+
+/// The run's seed: `GRANULAR_FIT_SEED` (for `scripts/fit_runs_seeds.sh`), else 1.
+fn seed() -> String {
+    std::env::var("GRANULAR_FIT_SEED").unwrap_or_else(|_| "1".into())
+}
+
 /// The batch standard errors (16 independent sub-ensembles) are the honest ones: the fit's own
 /// covariance treats the correlated bins as independent and is ~10× too small here.
 #[test]
-fn fits_of_exact_runs_recover_tau_and_alpha_within_two_batch_sigmas() {
+fn fits_of_exact_runs_recover_tau_and_alpha_within_batch_t_bounds() {
     let dir = test_dir("fit-runs");
+    let seed = seed();
     ok(
         &dir,
         &[
@@ -19,7 +33,7 @@ fn fits_of_exact_runs_recover_tau_and_alpha_within_two_batch_sigmas() {
             "--realizations",
             "4000",
             "--seed",
-            "1",
+            &seed,
             "--out",
             "fit.mcap",
             "--quiet",
@@ -32,6 +46,24 @@ fn fits_of_exact_runs_recover_tau_and_alpha_within_two_batch_sigmas() {
         assert_eq!(f["law"], "ml");
         let r = &f["result"];
         assert_eq!(r["determined"], true, "{}: {r}", c["label"]);
+        // every batch fit is accounted for, and no parameter sits on a bound here (α < 1)
+        assert_eq!(f["batches_fitted"], 16, "{}: {f}", c["label"]);
+        assert_eq!(f["batches_failed"], 0, "{}: {f}", c["label"]);
+        assert_eq!(
+            f["bound_params"],
+            serde_json::json!([]),
+            "{}: {f}",
+            c["label"]
+        );
+        assert!(
+            f["chi2_note"]
+                .as_str()
+                .unwrap()
+                .contains("not a goodness of fit")
+        );
+        for p in r["params"].as_array().unwrap() {
+            assert!(p["at_bound"].is_null(), "{}: {p}", c["label"]);
+        }
         let param = |name: &str| {
             let p = r["params"]
                 .as_array()
@@ -51,12 +83,12 @@ fn fits_of_exact_runs_recover_tau_and_alpha_within_two_batch_sigmas() {
             let (value, naive, batch) = param(name);
             let pull = (value - truth) / batch;
             println!(
-                "{}: {name} = {value:.5} ± {batch:.3e} (naive ± {naive:.3e}), truth {truth:.5}, pull {pull:.2}",
+                "seed {seed} {}: {name} = {value:.5} ± {batch:.3e} (naive ± {naive:.3e}), truth {truth:.5}, pull {pull:.2}",
                 c["label"]
             );
             assert!(
-                pull.abs() < 2.0,
-                "{}: {name} = {value} ± {batch}, truth {truth}",
+                pull.abs() < PULL_BOUND,
+                "{}: {name} = {value} ± {batch}, truth {truth}, pull {pull} beyond {PULL_BOUND}",
                 c["label"]
             );
             assert!(
@@ -65,10 +97,9 @@ fn fits_of_exact_runs_recover_tau_and_alpha_within_two_batch_sigmas() {
                 c["label"]
             );
         }
-        assert_eq!(f["batches_fitted"], 16);
     }
     let text = ok(&dir, &["fit", "fit.mcap", "--law", "all", "--from", "10"]);
-    for needle in ["kww", "log", "alpha", "batch ±"] {
+    for needle in ["kww", "log", "alpha", "batch ±", "not a goodness of fit"] {
         assert!(text.contains(needle), "fit table lacks {needle}:\n{text}");
     }
 }

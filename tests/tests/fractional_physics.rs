@@ -13,6 +13,7 @@ fn params(gamma: f64) -> FractionalParams {
 }
 
 /// Solves S x = d for a symmetric positive definite S (Cholesky); None if not positive definite.
+#[allow(clippy::needless_range_loop)] // index loops read like the factorisation's formulas
 fn spd_solve(s: &[Vec<f64>], d: &[f64]) -> Option<Vec<f64>> {
     let n = d.len();
     let mut l = vec![vec![0.0; n]; n];

@@ -79,9 +79,17 @@ fn truth(law: Law, q: &[f64; 4], t: f64) -> f64 {
     }
 }
 
-/// (fitted − true) / stderr for every parameter.
+/// (fitted − true) / stderr for every parameter. A parameter held on a bound has no standard
+/// error: its pull is 0 when the truth is that bound, NaN (failing every bound) otherwise.
 fn pulls(r: &FitResult, q: &[f64; 4]) -> [f64; 4] {
-    std::array::from_fn(|j| (r.params[j].value - q[j]) / r.params[j].stderr)
+    std::array::from_fn(|j| {
+        let p = &r.params[j];
+        match p.at_bound {
+            Some(b) if b == q[j] => 0.0,
+            Some(_) => f64::NAN,
+            None => (p.value - q[j]) / p.stderr,
+        }
+    })
 }
 
 fn describe(r: &FitResult) -> String {
@@ -491,4 +499,42 @@ fn tap_like_curve_on_a_linear_grid() {
             describe(&r)
         );
     }
+}
+
+/// A parameter that ends on its bound is marked with the bound, has no covariance standard
+/// error, and is held fixed in the covariance of the others (its row and column are zero).
+#[test]
+fn a_parameter_on_its_bound_is_marked_and_has_no_covariance_stderr() {
+    // an exponential (α = 1, the upper bound of the Mittag-Leffler law) ...
+    let q = [0.75, 0.25, 1e2, 1.0];
+    let data = Synthetic::new(Law::MittagLeffler, q, log_times(1.0, 1e5, 200), 1e-3, 41, 0);
+    let r = fit_law(Law::MittagLeffler, &data.curve(), &FitOptions::default()).expect("fit");
+    let alpha = r.param("alpha").unwrap();
+    assert_eq!(alpha.at_bound, Some(1.0), "{}", describe(&r));
+    assert!(alpha.stderr.is_nan());
+    assert!(r.notes.iter().any(|n| n.contains("alpha at its bound 1")));
+    let c = r.covariance.expect("covariance of the others");
+    for k in 0..4 {
+        assert_eq!(c[3][k], 0.0);
+        assert_eq!(c[k][3], 0.0);
+    }
+    for p in r.params.iter().take(3) {
+        assert!(p.at_bound.is_none() && p.stderr.is_finite() && p.stderr > 0.0);
+    }
+    // ... and a KWW curve steeper than the box allows (α = 2 > kww_alpha_max = 1.5)
+    let q = [0.75, 0.25, 1e2, 2.0];
+    let data = Synthetic::new(Law::Kww, q, log_times(1.0, 1e4, 200), 1e-3, 43, 0);
+    let r = fit_law(Law::Kww, &data.curve(), &FitOptions::default()).expect("fit");
+    let alpha = r.param("alpha").unwrap();
+    assert_eq!(alpha.at_bound, Some(1.5), "{}", describe(&r));
+    assert!(alpha.stderr.is_nan());
+    // an interior fit marks nothing
+    let q = [0.75, 0.25, 1e2, 0.6];
+    let data = Synthetic::new(Law::MittagLeffler, q, log_times(1.0, 1e7, 200), 1e-3, 47, 0);
+    let r = fit_law(Law::MittagLeffler, &data.curve(), &FitOptions::default()).expect("fit");
+    assert!(
+        r.params.iter().all(|p| p.at_bound.is_none()),
+        "{}",
+        describe(&r)
+    );
 }

@@ -23,9 +23,17 @@
 //! best grid point starts the iteration.
 //!
 //! Uncertainties: the covariance is C = (JᵀWJ)⁻¹ with J the Jacobian on the natural scale at
-//! the minimum and W = diag(1/σᵢ²). It is **not** scaled by χ²/dof: the σᵢ are real standard
-//! errors, so χ²/dof ≈ 1 is itself the check of the law, reported beside it. AIC = χ² + 2k
-//! (k = 4), valid for comparing laws fitted to the same points with known σ.
+//! the minimum and W = diag(1/σᵢ²). It is **not** scaled by χ²/dof. A parameter that ends on
+//! a bound of its box (α at 0.02 or at its upper bound, ln τ or ln B at the edge of its box) is
+//! held there: it is marked [`Param::at_bound`], gets no covariance standard error (NaN), and C
+//! is the covariance of the other parameters with it fixed (its row and column are zero).
+//!
+//! χ² and AIC: χ² = Σ rᵢ²/σᵢ² and AIC = χ² + 2k (k = 4) treat the points as independent. That
+//! holds for independent points with known σᵢ (then χ²/dof ≈ 1 ± √(2/dof) checks the law and
+//! AIC compares laws on the same points). The bins of one **ensemble curve** are not
+//! independent (every realization contributes to all of them), and there χ²/dof scatters far
+//! more than √(2/dof) from run to run (0.5–2.1 measured for exact runs): it is the objective
+//! the fit minimises, not a goodness of fit, and AIC differences are not likelihood ratios.
 //!
 //! Undetermined parameters: a curve that has not relaxed enough is reported, not fitted
 //! silently. A parameter is marked undetermined (with a reason) when the covariance is
@@ -121,8 +129,12 @@ pub struct Param {
     pub name: &'static str,
     /// Best-fit value.
     pub value: f64,
-    /// Standard error √C_jj from the unscaled covariance; NaN if the covariance is singular.
+    /// Standard error √C_jj from the unscaled covariance; NaN if the covariance is singular or
+    /// the parameter is held on a bound.
     pub stderr: f64,
+    /// The bound (natural scale) the parameter sits on, if the fit ended there; it then has no
+    /// covariance standard error.
+    pub at_bound: Option<f64>,
     /// False if the data do not determine this parameter (see the module documentation).
     pub determined: bool,
     /// Why the parameter is undetermined, or a remark (e.g. at its bound); `None` otherwise.
@@ -136,15 +148,17 @@ pub struct FitResult {
     pub law: Law,
     /// The four parameters, in the order of [`Law::param_names`].
     pub params: Vec<Param>,
-    /// Covariance of the parameters (natural scale, unscaled), `None` if singular.
+    /// Covariance of the parameters (natural scale, unscaled), `None` if singular; rows and
+    /// columns of parameters held on a bound are zero.
     pub covariance: Option<[[f64; 4]; 4]>,
-    /// χ² = Σ ((yᵢ − f(tᵢ))/σᵢ)² at the minimum.
+    /// χ² = Σ ((yᵢ − f(tᵢ))/σᵢ)² at the minimum (the points taken as independent; see the
+    /// module documentation: not a goodness of fit for the correlated bins of an ensemble).
     pub chi2: f64,
     /// Degrees of freedom n − 4.
     pub dof: usize,
-    /// χ²/dof (≈ 1 ± √(2/dof) if the law describes the data and the σᵢ are right).
+    /// χ²/dof (≈ 1 ± √(2/dof) only for independent points with the right σᵢ).
     pub chi2_per_dof: f64,
-    /// Akaike information criterion χ² + 2k, k = 4.
+    /// Akaike information criterion χ² + 2k, k = 4 (same proviso as `chi2`).
     pub aic: f64,
     /// Whether the iteration met [`FitOptions::tolerance`] within the iteration limit.
     pub converged: bool,
@@ -274,7 +288,7 @@ pub fn fit_with_ml(
     if !lm.chi2.is_finite() {
         return Err(FitError::NoStart);
     }
-    Ok(assess(&model, &points, &lm, options))
+    Ok(assess(&model, &points, &lm, &bounds, options))
 }
 
 /// The points of the fit window.
@@ -590,17 +604,60 @@ fn quad(a: &Mat, x: &[f64; K]) -> f64 {
 }
 
 /// Covariance, standard errors, and the undetermined checks.
-fn assess(model: &Model, points: &Points, lm: &Lm, options: &FitOptions) -> FitResult {
+fn assess(
+    model: &Model,
+    points: &Points,
+    lm: &Lm,
+    bounds: &[(f64, f64); K],
+    options: &FitOptions,
+) -> FitResult {
     let q = model.natural(&lm.p);
-    let (a, _, chi2) = normal_equations(model, points, &q);
+    let (mut a, _, chi2) = normal_equations(model, points, &q);
     let names = model.law.param_names();
-    let covariance = spd_inverse(&a, 1e-13);
+    // parameters held on a bound of the box: fixed for the covariance of the others
+    let held: [Option<f64>; K] = std::array::from_fn(|j| {
+        let (lo, hi) = bounds[j];
+        let tol = 1e-9 * (1.0 + lm.p[j].abs());
+        let on = if lm.p[j] <= lo + tol {
+            Some(lo)
+        } else if lm.p[j] >= hi - tol {
+            Some(hi)
+        } else {
+            None
+        };
+        on.map(|b| {
+            let mut p = lm.p;
+            p[j] = b;
+            model.natural(&p)[j]
+        })
+    });
+    for j in 0..K {
+        if held[j].is_some() {
+            for k in 0..K {
+                a[j][k] = 0.0;
+                a[k][j] = 0.0;
+            }
+            a[j][j] = 1.0;
+        }
+    }
+    let covariance = spd_inverse(&a, 1e-13).map(|mut c| {
+        for j in 0..K {
+            if held[j].is_some() {
+                c[j][j] = 0.0;
+            }
+        }
+        c
+    });
     let mut notes = Vec::new();
     let mut params: Vec<Param> = (0..K)
         .map(|j| Param {
             name: names[j],
             value: q[j],
-            stderr: covariance.map_or(f64::NAN, |c| c[j][j].max(0.0).sqrt()),
+            stderr: match (held[j], covariance) {
+                (None, Some(c)) => c[j][j].max(0.0).sqrt(),
+                _ => f64::NAN,
+            },
+            at_bound: held[j],
             determined: true,
             reason: None,
         })
@@ -620,7 +677,7 @@ fn assess(model: &Model, points: &Points, lm: &Lm, options: &FitOptions) -> FitR
             );
         }
     } else {
-        for param in &mut params {
+        for param in params.iter_mut().filter(|p| p.at_bound.is_none()) {
             let rel = param.stderr / param.value.abs();
             if !(rel <= options.max_relative_stderr) {
                 let why = format!(
@@ -650,19 +707,14 @@ fn assess(model: &Model, points: &Points, lm: &Lm, options: &FitOptions) -> FitR
             }
         }
     }
-    if let Law::MittagLeffler | Law::Kww = model.law {
-        let alpha = &mut params[3];
-        let at = if alpha.value >= model.alpha_max - 1e-9 {
-            Some(model.alpha_max)
-        } else if alpha.value <= ALPHA_MIN + 1e-9 {
-            Some(ALPHA_MIN)
-        } else {
-            None
-        };
-        if let Some(bound) = at {
-            let note = format!("alpha at its bound {bound}");
-            if alpha.reason.is_none() {
-                alpha.reason = Some(note.clone());
+    for param in &mut params {
+        if let Some(bound) = param.at_bound {
+            let note = format!(
+                "{} at its bound {bound} (held there: no covariance standard error)",
+                param.name
+            );
+            if param.reason.is_none() {
+                param.reason = Some(note.clone());
             }
             notes.push(note);
         }
