@@ -4,10 +4,12 @@
 //!
 //! `cargo run --release -p granular --example memory_figures -- [OPTIONS]` (see
 //! `scripts/memory_figures.sh`) writes into the output directory:
-//! 1. `dip_depth` — after a rise γ₁ → γ₂ at t_w the density first falls: the depth of that dip,
-//!    ρ(t_w⁻) − min ρ over (t_w, 4 t_w], against t_w for several pairs (γ₁, γ₂), with its
-//!    standard error (the two bins' sems in quadrature; the minimum over ≈ 12 noisy bins biases
-//!    the depth up by ≈ 1.5σ, so depths within ≈ 2σ of zero are no dip);
+//! 1. `dip_depth` — after a rise γ₁ → γ₂ at t_w the density may first fall: the depth of that
+//!    dip, ρ(t_w⁻) − min ρ over (t_w, 4 t_w], against t_w for several pairs (γ₁, γ₂), with its
+//!    standard error (the two bins' sems in quadrature; the minimum over ≈ 15 noisy bins biases
+//!    the depth up by ≈ 1.5σ, so depths within ≈ 2σ of zero are no dip; a negative depth means
+//!    the density kept rising). Only while ρ(t_w⁻) is below the new ρ_∞ is a fall anomalous
+//!    (the table marks it);
 //! 2. `case_b` — thesis case (b), γ 2/3 → 3/2 at t_w = 2·10^5, against constant 2/3 and the new
 //!    ρ_∞ = 0.6;
 //! 3. `pair_difference` — the two histories that reach the same density at the crossing t_w of
@@ -17,7 +19,7 @@
 //!
 //! Options: `--granular PATH` (default `target/release/granular`), `--out DIR` (default
 //! `figures/fractional`), `--work DIR` for the run files (default `target/memory_figures`),
-//! `--realizations N` (default 40000), `--seed S` (default 1).
+//! `--realizations N` (default 30000), `--seed S` (default 1).
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -31,10 +33,11 @@ use worker::numerics::mittag_leffler::ml_neg;
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
-/// The waiting times t_w of the dip scan.
-const T_W: [f64; 7] = [1e3, 3e3, 1e4, 3e4, 1e5, 2e5, 5e5];
+/// The waiting times t_w of the dip scan: dense where ρ(t_w) approaches the new ρ_∞ from
+/// below, where the dip is (measured: far below it the density keeps rising after the switch).
+const T_W: [f64; 10] = [1e4, 3e4, 6e4, 1e5, 1.5e5, 2e5, 2.5e5, 3e5, 5e5, 1e6];
 /// The pairs (γ₁, γ₂) of the dip scan (a rise of γ), as the CLI's fractions.
-const PAIRS: [(&str, &str); 3] = [("2/3", "3/2"), ("3/7", "3/2"), ("2/3", "11/9")];
+const PAIRS: [(&str, &str); 3] = [("2/3", "3/2"), ("1", "3/2"), ("2/3", "11/9")];
 /// ρ_u = a/b of the thesis.
 const RATIO: f64 = 1.0 / 3.0;
 
@@ -152,7 +155,7 @@ fn main() -> Res<()> {
         granular: "target/release/granular".into(),
         out: "figures/fractional".into(),
         work: "target/memory_figures".into(),
-        realizations: 40_000,
+        realizations: 30_000,
         seed: 1,
     };
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -185,7 +188,7 @@ fn main() -> Res<()> {
     )?;
     writeln!(
         table,
-        "{:>6} {:>6} {:>10} {:>9} {:>9} {:>11} {:>10} {:>7} {:>10}",
+        "{:>6} {:>6} {:>10} {:>9} {:>9} {:>11} {:>10} {:>7} {:>10}  anomalous",
         "g1", "g2", "t_w", "rho(t_w-)", "rho_inf2", "depth", "sigma", "z", "t_min"
     )?;
     let mut chart = Chart::new(
@@ -197,6 +200,7 @@ fn main() -> Res<()> {
     .with_legend(LegendPos::TopLeft)
     .with_grid(true);
     let mut case_b = None;
+    let mut best = None;
     for (g1, g2) in PAIRS {
         let switches: Vec<String> = T_W.iter().map(|tw| format!("{g1}:{g2}@{tw:e}")).collect();
         let name = format!("dip_{}_{}", g1.replace('/', "-"), g2.replace('/', "-"));
@@ -213,9 +217,17 @@ fn main() -> Res<()> {
             let (rho_w, depth, sigma, t_min) = dip(c, *tw);
             writeln!(
                 table,
-                "{g1:>6} {g2:>6} {tw:>10.3e} {rho_w:>9.5} {rho_new:>9.4} {depth:>11.3e} {sigma:>10.2e} {:>7.1} {t_min:>10.3e}",
-                depth / sigma
+                "{g1:>6} {g2:>6} {tw:>10.3e} {rho_w:>9.5} {rho_new:>9.4} {depth:>11.3e} {sigma:>10.2e} {:>7.1} {t_min:>10.3e}  {}",
+                depth / sigma,
+                if rho_w < rho_new && depth > 2.0 * sigma {
+                    "yes: below the new rho_inf and falling"
+                } else {
+                    ""
+                }
             )?;
+            if rho_w < rho_new && best.is_none_or(|b: (f64, f64, &str, &str)| depth > b.0) {
+                best = Some((depth, *tw, g1, g2));
+            }
             pts.push((*tw, depth));
             err.push(sigma);
             if g1 == "2/3" && g2 == "3/2" && *tw == 2e5 {
@@ -239,6 +251,12 @@ fn main() -> Res<()> {
         chart.push(Series::line_points(format!("γ {g1} → {g2}"), pts).with_y_err(err));
     }
     chart.write_both(o.out.join("dip_depth"))?;
+    if let Some((depth, tw, g1, g2)) = best {
+        writeln!(
+            table,
+            "# largest anomalous dip (below the new rho_inf): {depth:.3e} at t_w = {tw:.3e}, gamma {g1} -> {g2}"
+        )?;
+    }
 
     // 2. case (b) around its t_w
     if let Some((sw, base)) = case_b {

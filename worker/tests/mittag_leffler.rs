@@ -226,10 +226,7 @@ fn erfcx_known_values() {
     // erfcx(1) = e·erfc(1), erfcx(0.25), erfcx(10) from mpmath
     assert!(rel(erfcx(1.0), 0.427_583_576_155_807) < 1e-15);
     let e = erfcx(0.25);
-    assert!(
-        rel(e, 0.770_346_547_730_996_7) < 1e-15,
-        "{e:e}"
-    );
+    assert!(rel(e, 0.770_346_547_730_996_7) < 1e-15, "{e:e}");
     assert!(rel(erfcx(10.0), 0.056_140_992_743_822_59) < 1e-15);
     assert_eq!(erfcx(0.0), 1.0);
 }
