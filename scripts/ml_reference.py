@@ -27,7 +27,7 @@ Cross-checks (printed; the script fails if any disagree beyond 1e-30 relative):
   representation (u-form Laplace integral) vs quadrature on a sample, and all methods vs the
   exact a = 1/2 and a = 1 values.
 
-Usage: python3 scripts/ml_reference.py [OUT.csv]   (about 10-20 minutes)
+Usage: python3 scripts/ml_reference.py [OUT.csv]   (about 6 minutes on one core)
 """
 
 import math
