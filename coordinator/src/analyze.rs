@@ -15,8 +15,8 @@
 //! class, thesis fig. 5.4.1), `shape_factor.svg/.png` (P(ζ)), `free_volume.svg/.png` (P(v))
 //! and `distributions.csv`.
 
-use crate::app::AppError;
 use crate::cli::{Number, finite_number, positive_number};
+use crate::error::AppError;
 use crate::plot::{Chart, Series};
 use crate::settings::InputError;
 use clap::Args;

@@ -7,21 +7,7 @@ use clap::Parser;
 use std::io::IsTerminal;
 use std::process::ExitCode;
 
-/// Exit code of a usage or input error.
-pub const EXIT_INPUT: u8 = 2;
-/// Exit code of a runtime failure (or a replay mismatch).
-pub const EXIT_FAILURE: u8 = 1;
-
-/// An error of a subcommand, mapped to an exit code.
-#[derive(Debug, thiserror::Error)]
-pub enum AppError {
-    /// Bad input: exit 2, nothing written.
-    #[error("{0}")]
-    Input(#[from] InputError),
-    /// Anything else: exit 1.
-    #[error("{0:#}")]
-    Failure(#[from] anyhow::Error),
-}
+pub use crate::error::{AppError, EXIT_FAILURE, EXIT_INPUT};
 
 fn init_tracing(verbose: u8) {
     let default = match verbose {
@@ -222,10 +208,4 @@ fn cmd_ml(args: MlArgs) -> Result<ExitCode, AppError> {
         }
     }
     Ok(ExitCode::SUCCESS)
-}
-
-impl From<serde_json::Error> for AppError {
-    fn from(e: serde_json::Error) -> Self {
-        AppError::Failure(e.into())
-    }
 }

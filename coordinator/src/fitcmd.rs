@@ -15,8 +15,8 @@
 //! `worker::numerics::fit`). A parameter held on a bound is printed as such, without a
 //! covariance standard error.
 
-use crate::app::AppError;
 use crate::cli::{FitArgs, LawArg};
+use crate::error::AppError;
 use crate::output::RunView;
 use std::process::ExitCode;
 use worker::numerics::fit::{FitOptions, FitResult, Law, fit};
