@@ -106,10 +106,16 @@ pub fn fit_run(view: &RunView, laws: &[Law], from: f64) -> Vec<CurveFits> {
                 .iter()
                 .map(|(law, full)| {
                     let (full, batches) = (full.as_ref().ok()?, batches.as_ref()?);
+                    // batches without data (fewer realizations than batches, as a tapping
+                    // run of 4 replicas) are no fits at all: neither fitted nor failed
+                    let batches: Vec<&Vec<f64>> = batches
+                        .iter()
+                        .filter(|b| b.iter().any(|y| y.is_finite()))
+                        .collect();
                     let k = batches.len() as f64;
                     let mut values: Vec<[f64; 4]> = Vec::new();
                     let mut failed = 0;
-                    for b in batches {
+                    for b in &batches {
                         let (mut bt, mut by, mut bs) = (Vec::new(), Vec::new(), Vec::new());
                         for r in &keep {
                             let i = e
