@@ -10,8 +10,9 @@ use proto::wire::ABSENT;
 /// Largest |q| accepted: keeps Σq² exact in u128 for up to 2^27 realizations.
 pub const MAX_QUANTUM: i64 = 1 << 50;
 
-/// Per-bin exact sums of one observable.
-#[derive(Debug, Clone, PartialEq, Eq, Default)]
+/// Per-bin exact sums of one observable. Its serde form (the run file's `/sums` channel) keeps
+/// every integer exact: JSON integers of any size.
+#[derive(Debug, Clone, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub struct BinSums {
     /// Number of values per bin.
     pub n: Vec<u64>,

@@ -44,6 +44,9 @@ pub enum Command {
     /// Structure of a disk packing (CSV of x,y,d rows): Voronoi shape factors and classes,
     /// Delaunay free volumes, contact numbers.
     Analyze(crate::analyze::AnalyzeArgs),
+    /// Merge the shard files of one run (`run … --shard I/N`) into the run's file: checks they
+    /// belong to one run, combines the exact sums, bit-identical to the unsharded run.
+    Merge(MergeArgs),
 }
 
 /// `granular run`.
@@ -93,6 +96,59 @@ pub struct CommonArgs {
     /// No progress bar even on a terminal.
     #[arg(long, global = true)]
     pub quiet: bool,
+    /// Run only shard I of N (0 ≤ I < N): per point, the I-th of N contiguous blocks of its
+    /// realizations, with the seeds they have in the whole run; `granular merge` combines the
+    /// N shard files into the whole run, bit for bit.
+    #[arg(long, global = true, value_name = "I/N", value_parser = shard_arg)]
+    pub shard: Option<Shard>,
+}
+
+/// `--shard I/N`: shard `index` of `count`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Shard {
+    /// This shard, 0 ≤ index < count.
+    pub index: u32,
+    /// How many shards the run is split into (≥ 1).
+    pub count: u32,
+}
+
+/// Parses `I/N` with 0 ≤ I < N.
+pub fn shard_arg(s: &str) -> Result<Shard, String> {
+    let (i, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("'{s}' is not I/N (e.g. 0/3: the first of three shards)"))?;
+    let index: u32 = i
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}': shard index '{i}' is not an integer ≥ 0"))?;
+    let count: u32 = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}': shard count '{n}' is not an integer ≥ 1"))?;
+    if count == 0 || index >= count {
+        return Err(format!(
+            "'{s}': allowed are 0 ≤ I < N (shards are numbered from 0, as Slurm array tasks)"
+        ));
+    }
+    Ok(Shard { index, count })
+}
+
+/// `granular merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The shard files (`granular run … --shard I/N`), in any order.
+    #[arg(required = true, value_name = "SHARD.mcap")]
+    pub shards: Vec<PathBuf>,
+    /// The merged run file.
+    #[arg(long, value_name = "RUN.mcap")]
+    pub out: PathBuf,
+    /// Overwrite the output file if it exists.
+    #[arg(long)]
+    pub force: bool,
+    /// Merge the shards that are there even if some are missing: the missing ones are named,
+    /// and the file is marked partial (metadata `merge`, `partial = true`).
+    #[arg(long)]
+    pub allow_partial: bool,
 }
 
 /// A number typed as a decimal or a fraction, keeping its text for labels.

@@ -39,9 +39,30 @@ pub struct Unit {
 
 /// Splits each point's realizations into units of at most `unit_size`, point by point.
 pub fn plan_units(realizations_per_point: &[u64], unit_size: u64) -> Vec<Unit> {
+    plan_shard_units(realizations_per_point, unit_size, 0, 1)
+}
+
+/// The realizations of a point with `realizations` of them that shard `index` of `count`
+/// owns: the `index`-th of `count` contiguous blocks, `[⌊R·i/n⌋, ⌊R·(i+1)/n⌋)`. The blocks of
+/// all shards cover every realization exactly once, and do not depend on the unit size or
+/// the worker count.
+pub fn shard_block(realizations: u64, index: u32, count: u32) -> std::ops::Range<u64> {
+    let at = |i: u32| (u128::from(realizations) * u128::from(i) / u128::from(count)) as u64;
+    at(index)..at(index + 1)
+}
+
+/// Units of shard `index` of `count` ([`shard_block`] of each point, split into units of at
+/// most `unit_size`, point by point); ids count from 0 within the shard.
+pub fn plan_shard_units(
+    realizations_per_point: &[u64],
+    unit_size: u64,
+    index: u32,
+    count: u32,
+) -> Vec<Unit> {
     let mut units = Vec::new();
-    for (p, &n) in realizations_per_point.iter().enumerate() {
-        let mut first = 0;
+    for (p, &r) in realizations_per_point.iter().enumerate() {
+        let block = shard_block(r, index, count);
+        let (mut first, n) = (block.start, block.end);
         while first < n {
             let count = unit_size.min(n - first);
             units.push(Unit {
@@ -447,6 +468,24 @@ mod tests {
             vec![4, 4, 2, 3]
         );
         assert_eq!(u[3].point, 1);
+    }
+
+    #[test]
+    fn shards_cover_every_realization_once_whatever_the_unit_size() {
+        for (r, n) in [(10u64, 3u32), (2, 3), (0, 2), (1_000_003, 7), (5, 1)] {
+            let mut seen = vec![0u32; r as usize];
+            for i in 0..n {
+                for u in plan_shard_units(&[r], 4, i, n) {
+                    assert!(shard_block(r, i, n).contains(&u.first_realization));
+                    for k in u.first_realization..u.first_realization + u.realizations {
+                        seen[k as usize] += 1;
+                    }
+                }
+            }
+            assert!(seen.iter().all(|&c| c == 1), "R = {r}, n = {n}");
+        }
+        assert_eq!(shard_block(10, 1, 3), 3..6);
+        assert_eq!(plan_shard_units(&[10, 3], 4, 0, 1), plan_units(&[10, 3], 4));
     }
 
     #[test]

@@ -9,6 +9,7 @@ pub mod cli;
 pub mod fitcmd;
 pub mod ledger;
 pub mod mcaplog;
+pub mod merge;
 pub mod models;
 pub mod output;
 pub mod plot;

@@ -14,6 +14,10 @@
 //! | `/units` | committed unit | [`UnitRecord`] (digests as 16-digit lowercase hex strings) | ns since run start, from the caller |
 //! | `/trace/p<point>` | realization | `{"realization": r, "values": [..]}` | realization index |
 //! | `/ensemble/p<point>/<observable>` | bin | `{"<axis_name>": x, "mean": m, "sem": s, "n": n}` | bin index (the channel's message count) |
+//! | `/sums` | (point, observable), at the end | [`SumsRecord`]: the exact integer sums of the ensemble and of its 16 batches (`n`, `sum`, `sum_sq` per bin, JSON integers of any size) | message index |
+//!
+//! `/sums` is what `granular merge` adds up: means and errors are derived from it, so a merge
+//! of shard files is bit-identical to the run they split.
 //!
 //! Channel metadata: `/trace/…` carries `point`, `label`, `axis_name` and `axis` (the bin axis
 //! as a JSON array, stored once instead of in every message); `/ensemble/…` carries `point`,
@@ -54,6 +58,23 @@ use serde_json::{Value, json};
 
 /// Name of the metadata record that describes the run.
 pub const RUN_METADATA: &str = "run";
+/// Topic of the exact sums ([`SumsRecord`]).
+pub const SUMS_TOPIC: &str = "/sums";
+
+/// The exact sums of one observable at one point, as logged on [`SUMS_TOPIC`].
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SumsRecord {
+    /// The parameter point.
+    pub point: u32,
+    /// The observable's name.
+    pub observable: String,
+    /// Sums over every realization.
+    pub ensemble: crate::accumulate::BinSums,
+    /// Sums per batch (realization r in batch r mod 16).
+    pub batches: Vec<crate::accumulate::BinSums>,
+}
+
+const SUMS_SCHEMA: &str = r##"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"granular exact sums","type":"object","properties":{"point":{"type":"integer"},"observable":{"type":"string"},"ensemble":{"$ref":"#/$defs/sums"},"batches":{"type":"array","items":{"$ref":"#/$defs/sums"}}},"required":["point","observable","ensemble","batches"],"$defs":{"sums":{"type":"object","properties":{"n":{"type":"array","items":{"type":"integer"}},"sum":{"type":"array","items":{"type":"integer"}},"sum_sq":{"type":"array","items":{"type":"integer"}}},"required":["n","sum","sum_sq"]}}}"##;
 /// Topic of the per-unit records.
 pub const UNITS_TOPIC: &str = "/units";
 /// Target uncompressed chunk size in bytes. Units end their chunk early anyway.
@@ -258,6 +279,8 @@ pub struct RecordMessage {
     pub point: u32,
     /// The record kind (the topic's last part): `step` or `snapshot`.
     pub kind: String,
+    /// The message's log time (the record's step index).
+    pub log_time: u64,
     /// The message.
     pub value: Value,
 }
@@ -280,6 +303,8 @@ pub struct RunFile {
     pub trace_axes: Vec<TraceAxis>,
     /// Per-step records and blobs, in file order.
     pub records: Vec<RecordMessage>,
+    /// The exact sums (empty for a file cut short before the run's end).
+    pub sums: Vec<SumsRecord>,
     /// Whether the file was finished (data end, summary and end magic all present); false for
     /// a file cut short, of which everything up to the last whole chunk was read.
     pub complete: bool,
@@ -376,6 +401,7 @@ pub struct RunWriter {
     trace_channels: HashMap<u32, TraceChannel>,
     ensemble_channels: HashMap<(u32, String, String, String), u16>,
     record_channels: HashMap<String, u16>,
+    sums_channel: Option<u16>,
     sequences: HashMap<u16, u32>,
 }
 
@@ -430,6 +456,7 @@ impl RunWriter {
             trace_channels: HashMap::new(),
             ensemble_channels: HashMap::new(),
             record_channels: HashMap::new(),
+            sums_channel: None,
             sequences: HashMap::new(),
         })
     }
@@ -665,6 +692,28 @@ impl RunWriter {
         self.write_json(id, log_time, &data)
     }
 
+    /// Logs the exact sums of one observable at one point on [`SUMS_TOPIC`].
+    pub fn write_sums(&mut self, sums: &SumsRecord) -> Result<(), McapLogError> {
+        let id = match self.sums_channel {
+            Some(id) => id,
+            None => {
+                let schema = self
+                    .writer
+                    .add_schema("granular.Sums", "jsonschema", SUMS_SCHEMA.as_bytes())
+                    .map_err(|e| self.mcap_err(e))?;
+                let id = self
+                    .writer
+                    .add_channel(schema, SUMS_TOPIC, "json", &BTreeMap::new())
+                    .map_err(|e| self.mcap_err(e))?;
+                self.sums_channel = Some(id);
+                id
+            }
+        };
+        let data = serde_json::to_vec(sums)?;
+        let index = u64::from(*self.sequences.get(&id).unwrap_or(&0));
+        self.write_json(id, index, &data)
+    }
+
     /// Writes a metadata record (e.g. `timing`, `fits`) and flushes. The name `run` is
     /// reserved for the record [`Self::create`] writes.
     pub fn write_metadata(
@@ -711,6 +760,7 @@ impl RunWriter {
 /// What a channel is, from its topic and metadata.
 enum ChannelKind {
     Units,
+    Sums,
     Record { point: u32, kind: String },
     Trace { point: u32 },
     Ensemble { series: usize, axis_name: String },
@@ -726,6 +776,7 @@ struct Scan {
     traces: Vec<TraceRecord>,
     trace_axes: Vec<TraceAxis>,
     records: Vec<RecordMessage>,
+    sums: Vec<SumsRecord>,
     data_end: bool,
 }
 
@@ -768,6 +819,8 @@ impl Scan {
                 let md = &c.metadata;
                 let kind = if c.topic == UNITS_TOPIC {
                     ChannelKind::Units
+                } else if c.topic == SUMS_TOPIC {
+                    ChannelKind::Sums
                 } else if let Some(kind) = md.get("record_kind") {
                     ChannelKind::Record {
                         point: self.md_point(md, &c.topic)?,
@@ -818,7 +871,17 @@ impl Scan {
                         let (point, kind) = (*point, kind.clone());
                         let value: Value = serde_json::from_slice(&data)
                             .map_err(|e| self.malformed(format!("{kind} record: {e}")))?;
-                        self.records.push(RecordMessage { point, kind, value });
+                        self.records.push(RecordMessage {
+                            point,
+                            kind,
+                            log_time: header.log_time,
+                            value,
+                        });
+                    }
+                    Some(ChannelKind::Sums) => {
+                        let v: SumsRecord = serde_json::from_slice(&data)
+                            .map_err(|e| self.malformed(format!("sums message: {e}")))?;
+                        self.sums.push(v);
                     }
                     Some(ChannelKind::Units) => {
                         let u: UnitRecord = serde_json::from_slice(&data)
@@ -907,6 +970,7 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
         traces: Vec::new(),
         trace_axes: Vec::new(),
         records: Vec::new(),
+        sums: Vec::new(),
         data_end: false,
     };
     let mut cut_short: Option<mcap::McapError> = None;
@@ -955,6 +1019,7 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
         traces: scan.traces,
         trace_axes: scan.trace_axes,
         records: scan.records,
+        sums: scan.sums,
         complete: cut_short.is_none() && scan.data_end,
     })
 }
@@ -1062,6 +1127,18 @@ mod tests {
             .into_iter()
             .collect();
         w.write_metadata("timing", timing.clone()).unwrap();
+        let big = crate::accumulate::BinSums {
+            n: vec![u64::MAX, 0],
+            sum: vec![i128::MIN + 1, -(1 << 100)],
+            sum_sq: vec![u128::MAX, (1 << 127) + 3],
+        };
+        let sums = SumsRecord {
+            point: 1,
+            observable: "density".into(),
+            ensemble: big.clone(),
+            batches: vec![big.clone(), crate::accumulate::BinSums::new(2)],
+        };
+        w.write_sums(&sums).unwrap();
         assert!(w.write_metadata("run", BTreeMap::new()).is_err());
         w.finish().unwrap();
 
@@ -1069,6 +1146,7 @@ mod tests {
         assert!(f.complete);
         assert_eq!(f.meta, m);
         assert_eq!(f.metadata["timing"], timing);
+        assert_eq!(f.sums, vec![sums], "128-bit sums survive exactly");
         assert_eq!(
             f.metadata["run"]["master_seed"],
             (u64::MAX - 12345).to_string()

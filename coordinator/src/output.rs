@@ -1,8 +1,9 @@
 //! A run end to end: the MCAP log as the run's [`ResultSink`], the iceoryx2 hub, the terminal
 //! summary; and reading a run back for `inspect` and `replay`.
 
+use crate::accumulate::BinSums;
 use crate::ledger::Committed;
-use crate::mcaplog::{EnsembleRow, RunFile, RunMeta, RunWriter, UnitRecord, read_run};
+use crate::mcaplog::{EnsembleRow, RunFile, RunMeta, RunWriter, SumsRecord, UnitRecord, read_run};
 use crate::report;
 use crate::run::{Progress, ResultSink, RunOptions};
 use crate::settings::{InputError, RunSettings};
@@ -156,6 +157,7 @@ pub fn execute(
         unit_size: settings.unit_size,
         traces: settings.traces,
         max_respawns: settings.workers * 2 + 2,
+        shard: settings.shard.map(|s| (s.index, s.count)),
     };
     let result = crate::run::run(&settings.plan, &options, &mut hub, &mut sink, progress);
     drop(hub);
@@ -170,10 +172,42 @@ pub fn execute(
             )));
         }
     };
+    let mut summary = write_results(
+        &mut sink.writer,
+        &settings.plan,
+        &outcome.ensembles,
+        &outcome.batches,
+    )?;
+    if let Some(s) = settings.shard {
+        summary.push_str(&format!(
+            "\nshard {} of {} (numbered from 0): merge the {} shard files with `granular merge`\n",
+            s.index, s.count, s.count
+        ));
+    }
+    let timing = outcome.timing.fields();
+    sink.writer
+        .write_metadata("timing", timing.iter().cloned().collect::<BTreeMap<_, _>>())?;
+    sink.writer.finish()?;
+    summary.push_str("\ntiming:\n");
+    for (k, v) in &timing {
+        summary.push_str(&format!("  {k:<22} {v}\n"));
+    }
+    Ok(Executed { summary })
+}
+
+/// Writes a finished run's results from its exact sums: per point and observable the
+/// ensemble table, the exact sums ([`crate::mcaplog::SumsRecord`]) and the batch means.
+/// Returns the terminal summary (ten sampled bins per curve).
+pub fn write_results(
+    writer: &mut RunWriter,
+    plan: &Plan,
+    ensembles: &[Vec<BinSums>],
+    batches: &[Vec<Vec<BinSums>>],
+) -> anyhow::Result<String> {
     let mut summary = String::new();
-    for (p, point) in settings.plan.points.iter().enumerate() {
+    for (p, point) in plan.points.iter().enumerate() {
         for (o, obs) in models::observables(point).iter().enumerate() {
-            let rows = report::rows(obs, &outcome.ensembles[p][o]);
+            let rows = report::rows(obs, &ensembles[p][o]);
             let mrows: Vec<EnsembleRow> = rows
                 .iter()
                 .map(|r| EnsembleRow {
@@ -183,17 +217,22 @@ pub fn execute(
                     n: r.n,
                 })
                 .collect();
-            sink.writer
-                .write_ensemble(p as u32, &point.label, obs.name, obs.axis_name, &mrows)?;
+            writer.write_ensemble(p as u32, &point.label, obs.name, obs.axis_name, &mrows)?;
+            writer.write_sums(&SumsRecord {
+                point: p as u32,
+                observable: obs.name.to_string(),
+                ensemble: ensembles[p][o].clone(),
+                batches: batches[p][o].clone(),
+            })?;
             summary.push_str(&format!("\npoint {p}: {} — {}\n", point.label, obs.name));
             summary.push_str(&point_table(point, obs.axis_name, &rows));
         }
     }
     // batch means: independent sub-ensembles for honest fit uncertainties (`granular fit`)
     let mut batch_means = BTreeMap::new();
-    for (p, point) in settings.plan.points.iter().enumerate() {
+    for (p, point) in plan.points.iter().enumerate() {
         for (o, obs) in models::observables(point).iter().enumerate() {
-            let curves: Vec<Vec<Option<f64>>> = outcome.batches[p][o]
+            let curves: Vec<Vec<Option<f64>>> = batches[p][o]
                 .iter()
                 .map(|b| {
                     (0..b.len())
@@ -210,16 +249,8 @@ pub fn execute(
             );
         }
     }
-    sink.writer.write_metadata(BATCH_MEANS, batch_means)?;
-    let timing = outcome.timing.fields();
-    sink.writer
-        .write_metadata("timing", timing.iter().cloned().collect::<BTreeMap<_, _>>())?;
-    sink.writer.finish()?;
-    summary.push_str("\ntiming:\n");
-    for (k, v) in &timing {
-        summary.push_str(&format!("  {k:<22} {v}\n"));
-    }
-    Ok(Executed { summary })
+    writer.write_metadata(BATCH_MEANS, batch_means)?;
+    Ok(summary)
 }
 
 /// Ten sampled bins, with the z-score against the exact mean where the model knows one.

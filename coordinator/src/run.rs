@@ -7,7 +7,7 @@
 //! at most one per unit is started; `--workers` itself is bounded by [`max_workers`].
 
 use crate::accumulate::BinSums;
-use crate::ledger::{Committed, Ledger, LedgerError, plan_units};
+use crate::ledger::{Committed, Ledger, LedgerError, plan_shard_units};
 use crate::transport::{Handler, Hub, TransportError};
 use hdrhistogram::Histogram;
 use proto::wire::{SampleBatch, WorkRequest, WorkResponse, request_kind, response_kind, unix_ns};
@@ -82,6 +82,9 @@ pub struct RunOptions {
     pub traces: bool,
     /// Replacements allowed for workers that die (in all).
     pub max_respawns: u32,
+    /// Run only shard `(index, count)` of the realizations (see
+    /// [`crate::ledger::shard_block`]); `None` runs them all.
+    pub shard: Option<(u32, u32)>,
 }
 
 /// Timing of a finished run.
@@ -321,8 +324,9 @@ pub fn run(
         })
         .collect();
     let per_point: Vec<u64> = plan.points.iter().map(|p| p.realizations).collect();
-    let total: u64 = per_point.iter().sum();
-    let units = plan_units(&per_point, options.unit_size);
+    let (index, count) = options.shard.unwrap_or((0, 1));
+    let units = plan_shard_units(&per_point, options.unit_size, index, count);
+    let total: u64 = units.iter().map(|u| u.realizations).sum();
     let workers = options
         .workers
         .min(u32::try_from(units.len()).unwrap_or(u32::MAX));
@@ -492,6 +496,7 @@ mod tests {
             unit_size,
             traces: false,
             max_respawns: 8,
+            shard: None,
         };
         run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap()
     }
@@ -514,10 +519,36 @@ mod tests {
     }
 
     #[test]
+    fn shards_add_up_to_the_whole_run_bit_for_bit() {
+        let whole = run_with(2, 7, vec![]);
+        let mut ensembles: Option<Vec<Vec<BinSums>>> = None;
+        for i in 0..3 {
+            let mut hub = InProcHub::with_faults(vec![]);
+            let opts = RunOptions {
+                workers: 2,
+                unit_size: 5,
+                traces: false,
+                max_respawns: 8,
+                shard: Some((i, 3)),
+            };
+            let part = run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap();
+            match &mut ensembles {
+                None => ensembles = Some(part.ensembles),
+                Some(e) => {
+                    for (a, b) in e.iter_mut().flatten().zip(part.ensembles.iter().flatten()) {
+                        a.merge(b);
+                    }
+                }
+            }
+        }
+        assert_eq!(ensembles.unwrap(), whole.ensembles);
+    }
+
+    #[test]
     fn a_worker_of_another_protocol_version_is_refused_with_a_reason() {
         let p = plan();
         let mut sink = NullSink;
-        let ledger = Ledger::new(plan_units(&[1], 1), vec![vec![40]], false);
+        let ledger = Ledger::new(plan_shard_units(&[1], 1, 0, 1), vec![vec![40]], false);
         let mut core = Core {
             plan: &p,
             plan_bytes: p.to_bytes(),

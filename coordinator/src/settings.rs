@@ -36,6 +36,8 @@ pub struct RunSettings {
     pub traces: bool,
     /// No progress bar.
     pub quiet: bool,
+    /// Run only this shard of the run's realizations.
+    pub shard: Option<crate::cli::Shard>,
     /// The full validated settings, as stored in the file's `run` metadata.
     pub config: serde_json::Value,
 }
@@ -195,6 +197,7 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
         force,
         traces,
         quiet,
+        shard,
     } = args.common;
     let seed = seed.or(file.seed).unwrap_or(1);
     let workers = workers.or(file.workers).unwrap_or_else(|| {
@@ -272,12 +275,15 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
     let unit_size = unit_size
         .or(file.unit_size)
         .unwrap_or_else(|| (largest / (u64::from(workers) * 16)).clamp(1, 500));
-    let config = serde_json::json!({
+    let mut config = serde_json::json!({
         "plan": plan,
         "workers": workers,
         "unit_size": unit_size,
         "traces": traces,
     });
+    if let Some(s) = shard {
+        config["shard"] = serde_json::json!(s);
+    }
     Ok(RunSettings {
         plan,
         workers,
@@ -286,6 +292,7 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
         force,
         traces,
         quiet,
+        shard,
         config,
     })
 }

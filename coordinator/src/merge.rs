@@ -1,0 +1,360 @@
+//! `granular merge`: the shard files of one run (`granular run … --shard I/N`) combined into
+//! the run's file.
+//!
+//! A shard file carries the run's full config (with `shard = {index, count}`) and, on its
+//! `/sums` channel, the exact integer sums of its ensembles and of their 16 batches. The merge
+//! checks that the files belong to one run (same plan — model, points, master seed, traces —
+//! and the same shard count), that no shard appears twice and that none is missing (unless
+//! `--allow-partial`), then adds the sums up (integer addition: exact and order-free) and
+//! derives means and errors from them exactly as a run does: the merged file is bit-identical
+//! in ensembles and digests to the unsharded run. Units, step records, snapshots and traces
+//! are copied; unit ids are renumbered in (point, first realization) order.
+//!
+//! Memory: one shard file at a time plus the summed accumulators; files with step records or
+//! traces are read a second time to copy them.
+
+use crate::accumulate::BinSums;
+use crate::app::AppError;
+use crate::cli::{MergeArgs, Shard};
+use crate::ledger::{BATCHES, shard_block};
+use crate::mcaplog::{RunMeta, RunWriter, UnitRecord, read_run};
+use crate::settings::{InputError, check_output};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use worker::models::{self, Plan};
+
+/// Name of the metadata record a merged file carries: `shards` (the merged ones, `I/N`
+/// comma-separated), `missing` (likewise), `partial` (`true`/`false`), `sources` (file names).
+pub const MERGE_METADATA: &str = "merge";
+
+/// What a merge did.
+#[derive(Debug)]
+pub struct Merged {
+    /// Shards merged.
+    pub shards: Vec<Shard>,
+    /// Shards missing (only with `--allow-partial`).
+    pub missing: Vec<Shard>,
+    /// The terminal summary (ten sampled bins per curve).
+    pub summary: String,
+}
+
+fn input(msg: String) -> AppError {
+    AppError::Input(InputError(msg))
+}
+
+/// One shard file, as checked in the first pass.
+struct ShardFile {
+    path: PathBuf,
+    shard: Shard,
+    units: Vec<UnitRecord>,
+    /// Whether it holds step records or traces (copied in the second pass).
+    has_records: bool,
+}
+
+/// Merges the shard files `paths` into `out`.
+pub fn merge(
+    paths: &[PathBuf],
+    out: &Path,
+    force: bool,
+    allow_partial: bool,
+) -> Result<Merged, AppError> {
+    check_output(out, force)?;
+    let mut reference: Option<(PathBuf, RunMeta, Plan)> = None;
+    let mut files: Vec<ShardFile> = Vec::new();
+    let mut sums: Vec<Vec<(BinSums, Vec<BinSums>)>> = Vec::new();
+    for path in paths {
+        if !path.exists() {
+            return Err(input(format!("{} does not exist", path.display())));
+        }
+        let file = read_run(path).map_err(|e| input(format!("{}: {e}", path.display())))?;
+        let shard: Shard = match file.meta.config.get("shard") {
+            Some(s) => serde_json::from_value(s.clone())
+                .map_err(|e| input(format!("{}: malformed shard identity: {e}", path.display())))?,
+            None => {
+                return Err(input(format!(
+                    "{} is not a shard file (it was not run with --shard I/N)",
+                    path.display()
+                )));
+            }
+        };
+        if !file.complete || file.sums.is_empty() {
+            return Err(input(format!(
+                "{} (shard {}/{}) is incomplete: its run was cut short; run that shard again",
+                path.display(),
+                shard.index,
+                shard.count
+            )));
+        }
+        let plan: Plan = serde_json::from_value(file.meta.config["plan"].clone())
+            .map_err(|e| input(format!("{}: the config holds no plan: {e}", path.display())))?;
+        match &reference {
+            None => {
+                sums = plan
+                    .points
+                    .iter()
+                    .map(|p| {
+                        models::observables(p)
+                            .iter()
+                            .map(|o| {
+                                let b = o.axis.len();
+                                (BinSums::new(b), vec![BinSums::new(b); BATCHES])
+                            })
+                            .collect()
+                    })
+                    .collect();
+                reference = Some((path.clone(), file.meta.clone(), plan.clone()));
+            }
+            Some((rpath, rmeta, rplan)) => {
+                let other = || format!("{} and {}", rpath.display(), path.display());
+                let rshard: Shard = serde_json::from_value(rmeta.config["shard"].clone())
+                    .expect("checked when it was read");
+                if rmeta.master_seed != file.meta.master_seed {
+                    return Err(input(format!(
+                        "{} belong to different runs: master seeds {} and {}",
+                        other(),
+                        rmeta.master_seed,
+                        file.meta.master_seed
+                    )));
+                }
+                if *rplan != plan {
+                    return Err(input(format!(
+                        "{} belong to different runs: their configs (model, points, bins, \
+                         realizations or traces) differ",
+                        other()
+                    )));
+                }
+                if rshard.count != shard.count {
+                    return Err(input(format!(
+                        "{} split the run differently: into {} and {} shards",
+                        other(),
+                        rshard.count,
+                        shard.count
+                    )));
+                }
+            }
+        }
+        if let Some(dup) = files.iter().find(|f| f.shard.index == shard.index) {
+            return Err(input(format!(
+                "{} and {} are both shard {}/{} (a duplicate)",
+                dup.path.display(),
+                path.display(),
+                shard.index,
+                shard.count
+            )));
+        }
+        let plan = &reference.as_ref().expect("set above").2;
+        for u in &file.units {
+            let block = shard_block(
+                plan.points[u.point as usize].realizations,
+                shard.index,
+                shard.count,
+            );
+            if u.first_realization < block.start || u.first_realization + u.realizations > block.end
+            {
+                return Err(input(format!(
+                    "{}: unit of point {} realizations {}..{} lies outside shard {}/{}",
+                    path.display(),
+                    u.point,
+                    u.first_realization,
+                    u.first_realization + u.realizations,
+                    shard.index,
+                    shard.count
+                )));
+            }
+        }
+        for s in &file.sums {
+            let p = s.point as usize;
+            let point = plan.points.get(p).ok_or_else(|| {
+                input(format!("{}: sums of an unknown point {p}", path.display()))
+            })?;
+            let o = models::observables(point)
+                .iter()
+                .position(|o| o.name == s.observable)
+                .ok_or_else(|| {
+                    input(format!(
+                        "{}: sums of an unknown observable {}",
+                        path.display(),
+                        s.observable
+                    ))
+                })?;
+            let (ensemble, batches) = &mut sums[p][o];
+            let fits = |b: &BinSums| b.n.len() == ensemble.len() && b.sum.len() == b.n.len();
+            if !fits(&s.ensemble) || s.batches.len() != BATCHES || !s.batches.iter().all(fits) {
+                return Err(input(format!(
+                    "{}: sums of point {p} {} have the wrong shape",
+                    path.display(),
+                    s.observable
+                )));
+            }
+            ensemble.merge(&s.ensemble);
+            for (a, b) in batches.iter_mut().zip(&s.batches) {
+                a.merge(b);
+            }
+        }
+        files.push(ShardFile {
+            path: path.clone(),
+            shard,
+            units: file.units,
+            has_records: !file.records.is_empty() || !file.traces.is_empty(),
+        });
+    }
+    let (_, rmeta, plan) = reference.expect("at least one shard (clap requires it)");
+    let count = files[0].shard.count;
+    let present: Vec<u32> = files.iter().map(|f| f.shard.index).collect();
+    let missing: Vec<Shard> = (0..count)
+        .filter(|i| !present.contains(i))
+        .map(|index| Shard { index, count })
+        .collect();
+    let names = |v: &[Shard]| {
+        v.iter()
+            .map(|s| format!("{}/{}", s.index, s.count))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut shards: Vec<Shard> = files.iter().map(|f| f.shard).collect();
+    shards.sort_by_key(|s| s.index);
+    if !missing.is_empty() && !allow_partial {
+        return Err(input(format!(
+            "the set is incomplete: shard{} {} missing (given: {}); pass --allow-partial to \
+             merge without {}",
+            if missing.len() == 1 { "" } else { "s" },
+            names(&missing),
+            names(&shards),
+            if missing.len() == 1 { "it" } else { "them" }
+        )));
+    }
+    write_merged(out, force, &rmeta, &plan, &files, &sums, &shards, &missing)
+        .map_err(AppError::Failure)
+        .map(|summary| Merged {
+            shards,
+            missing,
+            summary,
+        })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn write_merged(
+    out: &Path,
+    force: bool,
+    rmeta: &RunMeta,
+    plan: &Plan,
+    files: &[ShardFile],
+    sums: &[Vec<(BinSums, Vec<BinSums>)>],
+    shards: &[Shard],
+    missing: &[Shard],
+) -> anyhow::Result<String> {
+    if force && out.exists() {
+        std::fs::remove_file(out)?;
+    }
+    let mut config = rmeta.config.clone();
+    if let Some(m) = config.as_object_mut() {
+        m.remove("shard");
+    }
+    let meta = RunMeta {
+        config,
+        master_seed: rmeta.master_seed,
+        program_version: proto::PROGRAM_VERSION.to_string(),
+        protocol_version: proto::PROTOCOL_VERSION,
+        run_id: format!("merge-{}-{:x}", std::process::id(), proto::wire::unix_ns()),
+        started: rmeta.started.clone(),
+        command_line: std::env::args().collect::<Vec<_>>().join(" "),
+    };
+    let mut writer = RunWriter::create(out, &meta)?;
+    // step records, snapshots and traces: copied from each shard file (read again)
+    for f in files.iter().filter(|f| f.has_records) {
+        let file = read_run(&f.path)?;
+        for r in &file.records {
+            let point = &plan.points[r.point as usize];
+            writer.write_record(
+                point.model.name(),
+                r.point,
+                &point.label,
+                &r.kind,
+                r.log_time,
+                &r.value,
+            )?;
+        }
+        for t in &file.traces {
+            let axis = file
+                .trace_axes
+                .iter()
+                .find(|a| a.point == t.point)
+                .ok_or_else(|| anyhow::anyhow!("{}: a trace without its axis", f.path.display()))?;
+            writer.write_trace(
+                t.point,
+                &axis.label,
+                t.realization,
+                &axis.axis_name,
+                &axis.axis,
+                &t.values,
+            )?;
+        }
+    }
+    let mut units: Vec<&UnitRecord> = files.iter().flat_map(|f| &f.units).collect();
+    units.sort_by_key(|u| (u.point, u.first_realization));
+    for (id, u) in units.into_iter().enumerate() {
+        let mut u = u.clone();
+        u.unit = id as u64;
+        writer.write_unit(&u, id as u64)?;
+    }
+    let ensembles: Vec<Vec<BinSums>> = sums
+        .iter()
+        .map(|p| p.iter().map(|(e, _)| e.clone()).collect())
+        .collect();
+    let batches: Vec<Vec<Vec<BinSums>>> = sums
+        .iter()
+        .map(|p| p.iter().map(|(_, b)| b.clone()).collect())
+        .collect();
+    let summary = crate::output::write_results(&mut writer, plan, &ensembles, &batches)?;
+    let list = |v: &[Shard]| {
+        v.iter()
+            .map(|s| format!("{}/{}", s.index, s.count))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let mut md = BTreeMap::new();
+    md.insert("shards".to_string(), list(shards));
+    md.insert("missing".to_string(), list(missing));
+    md.insert("partial".to_string(), (!missing.is_empty()).to_string());
+    md.insert(
+        "sources".to_string(),
+        files
+            .iter()
+            .map(|f| {
+                f.path
+                    .file_name()
+                    .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+            })
+            .collect::<Vec<_>>()
+            .join(","),
+    );
+    writer.write_metadata(MERGE_METADATA, md)?;
+    writer.finish()?;
+    Ok(summary)
+}
+
+/// `granular merge SHARD… --out RUN.mcap [--allow-partial]`.
+pub fn cmd_merge(args: MergeArgs) -> Result<ExitCode, AppError> {
+    let merged = merge(&args.shards, &args.out, args.force, args.allow_partial)?;
+    print!("{}", merged.summary);
+    if !merged.missing.is_empty() {
+        eprintln!(
+            "warning: PARTIAL merge: shard{} {} missing; the file is marked partial",
+            if merged.missing.len() == 1 { "" } else { "s" },
+            merged
+                .missing
+                .iter()
+                .map(|s| format!("{}/{}", s.index, s.count))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    println!(
+        "merged {} shard{} into {}",
+        merged.shards.len(),
+        if merged.shards.len() == 1 { "" } else { "s" },
+        args.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
