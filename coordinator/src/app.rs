@@ -65,6 +65,7 @@ where
         Command::Fit(a) => crate::fitcmd::cmd_fit(a),
         Command::Analyze(a) => crate::analyze::cmd_analyze(a),
         Command::Merge(a) => crate::merge::cmd_merge(a),
+        Command::Resume(a) => cmd_resume(a),
     };
     match result {
         Ok(code) => code,
@@ -133,6 +134,14 @@ fn cmd_run(args: RunArgs) -> Result<ExitCode, AppError> {
     let outcome = crate::output::execute(&settings, exe, &mut progress_bar(settings.quiet))?;
     print!("{}", outcome.summary);
     println!("{}", settings.out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_resume(args: crate::cli::ResumeArgs) -> Result<ExitCode, AppError> {
+    let exe = worker_exe()?;
+    let outcome = crate::output::resume(&args.run, exe, args.quiet, &mut progress_bar(args.quiet))?;
+    print!("{}", outcome.summary);
+    println!("{}", args.run.display());
     Ok(ExitCode::SUCCESS)
 }
 

@@ -47,6 +47,19 @@ pub enum Command {
     /// Merge the shard files of one run (`run … --shard I/N`) into the run's file: checks they
     /// belong to one run, combines the exact sums, bit-identical to the unsharded run.
     Merge(MergeArgs),
+    /// Continue a run whose coordinator was killed: committed units are kept, the others run
+    /// again; the finished file is bit-identical to an uninterrupted run.
+    Resume(ResumeArgs),
+}
+
+/// `granular resume`.
+#[derive(Debug, Args)]
+pub struct ResumeArgs {
+    /// The killed run's file (finished in place).
+    pub run: PathBuf,
+    /// No progress bar even on a terminal.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// `granular run`.

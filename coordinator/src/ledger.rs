@@ -139,6 +139,9 @@ pub struct Committed {
     pub traces: Vec<(u64, Vec<(u32, Vec<i64>)>)>,
     /// The unit's blobs, in the order they were sent.
     pub blobs: Vec<Blob>,
+    /// The unit's exact sums, per observable and batch (`None`: no realization of the unit in
+    /// that batch); logged so that `granular resume` can keep the unit.
+    pub sums: Vec<Vec<Option<BinSums>>>,
 }
 
 /// Protocol violations and corruption detected by the ledger.
@@ -355,16 +358,8 @@ impl Ledger {
                 if let Some(h) = self.held.get_mut(&l.worker) {
                     *h = h.saturating_sub(1);
                 }
-                let point = unit.point as usize;
-                for (obs, parts) in l.staging.iter().enumerate() {
-                    for (batch, part) in parts.iter().enumerate() {
-                        if let Some(part) = part {
-                            self.batches[point][obs][batch].merge(part);
-                            self.ensemble[point][obs].merge(part);
-                        }
-                    }
-                }
-                self.state[unit.id as usize] = UnitState::Committed;
+                self.add_sums(unit.point as usize, &l.staging);
+                self.state[l.unit as usize] = UnitState::Committed;
                 self.committed += 1;
                 Ok(Some(Committed {
                     unit,
@@ -375,10 +370,64 @@ impl Ledger {
                     kernel_ns: l.compute_ns,
                     traces: l.traces,
                     blobs: l.blobs,
+                    sums: l.staging,
                 }))
             }
             k => Err(bad(format!("unknown batch kind {k}"))),
         }
+    }
+
+    fn add_sums(&mut self, point: usize, sums: &[Vec<Option<BinSums>>]) {
+        for (obs, parts) in sums.iter().enumerate() {
+            for (batch, part) in parts.iter().enumerate() {
+                if let Some(part) = part {
+                    self.batches[point][obs][batch].merge(part);
+                    self.ensemble[point][obs].merge(part);
+                }
+            }
+        }
+    }
+
+    /// Marks the pending unit of `point` with realizations `first..first + realizations`
+    /// committed with the exact `sums` it committed before (per observable and batch, as in
+    /// [`Committed::sums`]): a unit kept from a killed run's file.
+    pub fn restore(
+        &mut self,
+        point: u32,
+        first: u64,
+        realizations: u64,
+        sums: &[Vec<Option<BinSums>>],
+    ) -> Result<(), LedgerError> {
+        let bad = |reason: String| LedgerError::Malformed { unit: 0, reason };
+        let i = self
+            .units
+            .iter()
+            .position(|u| {
+                u.point == point && u.first_realization == first && u.realizations == realizations
+            })
+            .ok_or_else(|| {
+                bad(format!(
+                    "no unit of point {point} with realizations {first}..{}",
+                    first + realizations
+                ))
+            })?;
+        if self.state[i] != UnitState::Pending {
+            return Err(bad(format!("unit {i} restored twice")));
+        }
+        let shape = &self.shapes[point as usize];
+        let fits = sums.len() == shape.len()
+            && sums.iter().zip(shape).all(|(parts, &bins)| {
+                parts.len() == BATCHES && parts.iter().flatten().all(|b| b.len() == bins)
+            });
+        if !fits {
+            return Err(bad(format!("sums of unit {i} have the wrong shape")));
+        }
+        self.pending.retain(|&u| u != i as u64);
+        self.add_sums(point as usize, sums);
+        self.state[i] = UnitState::Committed;
+        self.committed += 1;
+        self.realizations_received += realizations;
+        Ok(())
     }
 
     /// Whether every unit is committed.
@@ -458,6 +507,25 @@ mod tests {
         }
         l.on_batch(&SampleBatch::new(batch_kind::UNIT_DONE, lease, 0))
             .unwrap()
+    }
+
+    #[test]
+    fn restored_units_count_as_committed_with_their_sums() {
+        let mut whole = Ledger::new(plan_units(&[9], 3), vec![vec![2]], false);
+        let mut kept = Vec::new();
+        while let Some(c) = run_unit(&mut whole, 0, true) {
+            kept.push(c);
+        }
+        let mut l = Ledger::new(plan_units(&[9], 3), vec![vec![2]], false);
+        let c = &kept[1];
+        l.restore(0, c.unit.first_realization, 3, &c.sums).unwrap();
+        assert!(l.restore(0, c.unit.first_realization, 3, &c.sums).is_err());
+        assert!(l.restore(0, 1, 3, &c.sums).is_err(), "no such unit");
+        // the others are run; the restored one is not handed out again
+        while run_unit(&mut l, 0, true).is_some() {}
+        assert!(l.is_complete());
+        assert_eq!(l.ensembles(), whole.ensembles());
+        assert_eq!(l.batches(), whole.batches());
     }
 
     #[test]

@@ -16,7 +16,10 @@
 //! | `/ensemble/p<point>/<observable>` | bin | `{"<axis_name>": x, "mean": m, "sem": s, "n": n}` | bin index (the channel's message count) |
 //! | `/sums` | (point, observable), at the end | [`SumsRecord`]: the exact integer sums of the ensemble and of its 16 batches (`n`, `sum`, `sum_sq` per bin, JSON integers of any size) | message index |
 //!
-//! `/sums` is what `granular merge` adds up: means and errors are derived from it, so a merge
+//! | `/unit_sums` | committed unit, just before its `/units` record | [`UnitSumsRecord`]: the unit's exact sums per observable and batch | ns since run start |
+//!
+//! `/unit_sums` is what `granular resume` keeps of a killed run's committed units; `/sums` is
+//! what `granular merge` adds up: means and errors are derived from it, so a merge
 //! of shard files is bit-identical to the run they split.
 //!
 //! Channel metadata: `/trace/…` carries `point`, `label`, `axis_name` and `axis` (the bin axis
@@ -73,6 +76,25 @@ pub struct SumsRecord {
     /// Sums per batch (realization r in batch r mod 16).
     pub batches: Vec<crate::accumulate::BinSums>,
 }
+
+/// Topic of the per-unit exact sums ([`UnitSumsRecord`]).
+pub const UNIT_SUMS_TOPIC: &str = "/unit_sums";
+
+/// The exact sums of one committed unit, as logged on [`UNIT_SUMS_TOPIC`].
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct UnitSumsRecord {
+    /// The parameter point.
+    pub point: u32,
+    /// Its first realization index.
+    pub first_realization: u64,
+    /// How many realizations it holds.
+    pub realizations: u64,
+    /// Per observable, per batch: the sums of the unit's realizations in that batch (`null`
+    /// where it has none).
+    pub sums: Vec<Vec<Option<crate::accumulate::BinSums>>>,
+}
+
+const UNIT_SUMS_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"granular unit sums","type":"object","properties":{"point":{"type":"integer"},"first_realization":{"type":"integer"},"realizations":{"type":"integer"},"sums":{"type":"array"}},"required":["point","first_realization","realizations","sums"]}"#;
 
 const SUMS_SCHEMA: &str = r##"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"granular exact sums","type":"object","properties":{"point":{"type":"integer"},"observable":{"type":"string"},"ensemble":{"$ref":"#/$defs/sums"},"batches":{"type":"array","items":{"$ref":"#/$defs/sums"}}},"required":["point","observable","ensemble","batches"],"$defs":{"sums":{"type":"object","properties":{"n":{"type":"array","items":{"type":"integer"}},"sum":{"type":"array","items":{"type":"integer"}},"sum_sq":{"type":"array","items":{"type":"integer"}}},"required":["n","sum","sum_sq"]}}}"##;
 /// Topic of the per-unit records.
@@ -305,6 +327,8 @@ pub struct RunFile {
     pub records: Vec<RecordMessage>,
     /// The exact sums (empty for a file cut short before the run's end).
     pub sums: Vec<SumsRecord>,
+    /// The committed units' exact sums, in file order.
+    pub unit_sums: Vec<UnitSumsRecord>,
     /// Whether the file was finished (data end, summary and end magic all present); false for
     /// a file cut short, of which everything up to the last whole chunk was read.
     pub complete: bool,
@@ -402,6 +426,7 @@ pub struct RunWriter {
     ensemble_channels: HashMap<(u32, String, String, String), u16>,
     record_channels: HashMap<String, u16>,
     sums_channel: Option<u16>,
+    unit_sums_channel: Option<u16>,
     sequences: HashMap<u16, u32>,
 }
 
@@ -457,6 +482,7 @@ impl RunWriter {
             ensemble_channels: HashMap::new(),
             record_channels: HashMap::new(),
             sums_channel: None,
+            unit_sums_channel: None,
             sequences: HashMap::new(),
         })
     }
@@ -714,6 +740,36 @@ impl RunWriter {
         self.write_json(id, index, &data)
     }
 
+    /// Logs a committed unit's exact sums on [`UNIT_SUMS_TOPIC`] (call it just before
+    /// [`Self::write_unit`]: a unit record is only trusted with its sums before it).
+    pub fn write_unit_sums(
+        &mut self,
+        sums: &UnitSumsRecord,
+        log_time_ns: u64,
+    ) -> Result<(), McapLogError> {
+        let id = match self.unit_sums_channel {
+            Some(id) => id,
+            None => {
+                let schema = self
+                    .writer
+                    .add_schema(
+                        "granular.UnitSums",
+                        "jsonschema",
+                        UNIT_SUMS_SCHEMA.as_bytes(),
+                    )
+                    .map_err(|e| self.mcap_err(e))?;
+                let id = self
+                    .writer
+                    .add_channel(schema, UNIT_SUMS_TOPIC, "json", &BTreeMap::new())
+                    .map_err(|e| self.mcap_err(e))?;
+                self.unit_sums_channel = Some(id);
+                id
+            }
+        };
+        let data = serde_json::to_vec(sums)?;
+        self.write_json(id, log_time_ns, &data)
+    }
+
     /// Writes a metadata record (e.g. `timing`, `fits`) and flushes. The name `run` is
     /// reserved for the record [`Self::create`] writes.
     pub fn write_metadata(
@@ -761,6 +817,7 @@ impl RunWriter {
 enum ChannelKind {
     Units,
     Sums,
+    UnitSums,
     Record { point: u32, kind: String },
     Trace { point: u32 },
     Ensemble { series: usize, axis_name: String },
@@ -777,6 +834,7 @@ struct Scan {
     trace_axes: Vec<TraceAxis>,
     records: Vec<RecordMessage>,
     sums: Vec<SumsRecord>,
+    unit_sums: Vec<UnitSumsRecord>,
     data_end: bool,
 }
 
@@ -821,6 +879,8 @@ impl Scan {
                     ChannelKind::Units
                 } else if c.topic == SUMS_TOPIC {
                     ChannelKind::Sums
+                } else if c.topic == UNIT_SUMS_TOPIC {
+                    ChannelKind::UnitSums
                 } else if let Some(kind) = md.get("record_kind") {
                     ChannelKind::Record {
                         point: self.md_point(md, &c.topic)?,
@@ -882,6 +942,11 @@ impl Scan {
                         let v: SumsRecord = serde_json::from_slice(&data)
                             .map_err(|e| self.malformed(format!("sums message: {e}")))?;
                         self.sums.push(v);
+                    }
+                    Some(ChannelKind::UnitSums) => {
+                        let v: UnitSumsRecord = serde_json::from_slice(&data)
+                            .map_err(|e| self.malformed(format!("unit sums message: {e}")))?;
+                        self.unit_sums.push(v);
                     }
                     Some(ChannelKind::Units) => {
                         let u: UnitRecord = serde_json::from_slice(&data)
@@ -971,6 +1036,7 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
         trace_axes: Vec::new(),
         records: Vec::new(),
         sums: Vec::new(),
+        unit_sums: Vec::new(),
         data_end: false,
     };
     let mut cut_short: Option<mcap::McapError> = None;
@@ -1020,6 +1086,7 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
         trace_axes: scan.trace_axes,
         records: scan.records,
         sums: scan.sums,
+        unit_sums: scan.unit_sums,
         complete: cut_short.is_none() && scan.data_end,
     })
 }

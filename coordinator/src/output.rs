@@ -1,9 +1,12 @@
 //! A run end to end: the MCAP log as the run's [`ResultSink`], the iceoryx2 hub, the terminal
-//! summary; and reading a run back for `inspect` and `replay`.
+//! summary; `granular resume` of a killed run; and reading a run back for `inspect` and
+//! `replay`.
 
 use crate::accumulate::BinSums;
 use crate::ledger::Committed;
-use crate::mcaplog::{EnsembleRow, RunFile, RunMeta, RunWriter, SumsRecord, UnitRecord, read_run};
+use crate::mcaplog::{
+    EnsembleRow, RunFile, RunMeta, RunWriter, SumsRecord, UnitRecord, UnitSumsRecord, read_run,
+};
 use crate::report;
 use crate::run::{Progress, ResultSink, RunOptions};
 use crate::settings::{InputError, RunSettings};
@@ -49,6 +52,15 @@ impl ResultSink for McapSink {
                 }
             }
         }
+        self.writer.write_unit_sums(
+            &UnitSumsRecord {
+                point: c.unit.point,
+                first_realization: c.unit.first_realization,
+                realizations: c.unit.realizations,
+                sums: c.sums.clone(),
+            },
+            t,
+        )?;
         self.writer.write_unit(
             &UnitRecord {
                 unit: c.unit.id,
@@ -146,18 +158,32 @@ pub fn execute(
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
     };
     let writer = RunWriter::create(&settings.out, &meta)?;
+    drive(settings, writer, Vec::new(), &id, worker_exe, progress)
+}
+
+/// Runs the units of `settings` not in `restored` over worker processes, logging to `writer`,
+/// and finishes the file with the results.
+fn drive(
+    settings: &RunSettings,
+    writer: RunWriter,
+    restored: Vec<crate::run::Restored>,
+    id: &str,
+    worker_exe: PathBuf,
+    progress: &mut dyn Progress,
+) -> anyhow::Result<Executed> {
     let mut sink = McapSink {
         writer,
         started: Instant::now(),
         traces: settings.traces,
     };
-    let mut hub = IpcHub::create(&id, worker_exe, settings.workers as usize * 2 + 2)?;
+    let mut hub = IpcHub::create(id, worker_exe, settings.workers as usize * 2 + 2)?;
     let options = RunOptions {
         workers: settings.workers,
         unit_size: settings.unit_size,
         traces: settings.traces,
         max_respawns: settings.workers * 2 + 2,
         shard: settings.shard.map(|s| (s.index, s.count)),
+        restored,
     };
     let result = crate::run::run(&settings.plan, &options, &mut hub, &mut sink, progress);
     drop(hub);
@@ -165,10 +191,11 @@ pub fn execute(
         Ok(o) => o,
         Err(e) => {
             // keep what was committed readable
+            let path = sink.writer.path().to_owned();
             let _ = sink.writer.finish();
             return Err(anyhow::Error::new(e).context(format!(
-                "run failed; committed units are kept in {}",
-                settings.out.display()
+                "run failed; committed units are kept in {} (`granular resume` continues it)",
+                path.display()
             )));
         }
     };
@@ -193,6 +220,124 @@ pub fn execute(
         summary.push_str(&format!("  {k:<22} {v}\n"));
     }
     Ok(Executed { summary })
+}
+
+/// Name of the metadata record a resumed run carries: `kept_units` (units kept from the
+/// killed run), `killed_run_id`.
+pub const RESUME_METADATA: &str = "resume";
+
+/// `granular resume RUN.mcap`: continues a run whose coordinator was killed. The committed
+/// units (those whose `/unit_sums` and `/units` records are both in the file) are kept with
+/// their exact sums, step records, snapshots and traces; the other units run again from their
+/// seeds; the finished file replaces RUN.mcap (written beside it as `RUN.mcap.resuming`, then
+/// renamed: a resume killed in turn leaves RUN.mcap as it was). The result is bit-identical to
+/// an uninterrupted run.
+pub fn resume(
+    path: &Path,
+    worker_exe: PathBuf,
+    quiet: bool,
+    progress: &mut dyn Progress,
+) -> anyhow::Result<Executed> {
+    if !path.exists() {
+        return Err(anyhow::Error::new(InputError(format!(
+            "{} does not exist",
+            path.display()
+        ))));
+    }
+    let file = read_run(path).map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+    if !file.sums.is_empty() {
+        return Err(anyhow::Error::new(InputError(format!(
+            "{} is a finished run: nothing to resume",
+            path.display()
+        ))));
+    }
+    let config = &file.meta.config;
+    let field = |k: &str| {
+        config
+            .get(k)
+            .cloned()
+            .ok_or_else(|| InputError(format!("{}: the run config lacks `{k}`", path.display())))
+    };
+    let plan: Plan = serde_json::from_value(field("plan")?)?;
+    let shard = match config.get("shard") {
+        Some(s) => Some(serde_json::from_value(s.clone())?),
+        None => None,
+    };
+    let settings = RunSettings {
+        workers: serde_json::from_value(field("workers")?)?,
+        unit_size: serde_json::from_value(field("unit_size")?)?,
+        traces: serde_json::from_value(field("traces")?)?,
+        plan,
+        out: path.to_owned(),
+        force: false,
+        quiet,
+        shard,
+        config: config.clone(),
+    };
+    let tmp = PathBuf::from(format!("{}.resuming", path.display()));
+    if tmp.exists() {
+        std::fs::remove_file(&tmp).with_context(|| format!("removing {}", tmp.display()))?;
+    }
+    let id = run_id();
+    let mut writer = RunWriter::create(&tmp, &file.meta)?;
+    for r in &file.records {
+        let point = &settings.plan.points[r.point as usize];
+        writer.write_record(
+            point.model.name(),
+            r.point,
+            &point.label,
+            &r.kind,
+            r.log_time,
+            &r.value,
+        )?;
+    }
+    for t in &file.traces {
+        if let Some(axis) = file.trace_axes.iter().find(|a| a.point == t.point) {
+            writer.write_trace(
+                t.point,
+                &axis.label,
+                t.realization,
+                &axis.axis_name,
+                &axis.axis,
+                &t.values,
+            )?;
+        }
+    }
+    let mut restored = Vec::new();
+    for u in &file.units {
+        let Some(s) = file.unit_sums.iter().find(|s| {
+            s.point == u.point
+                && s.first_realization == u.first_realization
+                && s.realizations == u.realizations
+        }) else {
+            continue;
+        };
+        writer.write_unit_sums(s, 0)?;
+        writer.write_unit(u, 0)?;
+        restored.push(crate::run::Restored {
+            point: u.point,
+            first_realization: u.first_realization,
+            realizations: u.realizations,
+            sums: s.sums.clone(),
+        });
+    }
+    tracing::info!(
+        kept = restored.len(),
+        "resuming {}: {} committed units kept",
+        path.display(),
+        restored.len()
+    );
+    let mut md = BTreeMap::new();
+    md.insert("kept_units".to_string(), restored.len().to_string());
+    md.insert("killed_run_id".to_string(), file.meta.run_id.clone());
+    writer.write_metadata(RESUME_METADATA, md)?;
+    let kept = restored.len();
+    let mut done = drive(&settings, writer, restored, &id, worker_exe, progress)?;
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
+    done.summary
+        .push_str(&format!("\nresumed: {kept} committed units kept\n"));
+    Ok(done)
 }
 
 /// Writes a finished run's results from its exact sums: per point and observable the

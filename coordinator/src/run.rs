@@ -85,6 +85,22 @@ pub struct RunOptions {
     /// Run only shard `(index, count)` of the realizations (see
     /// [`crate::ledger::shard_block`]); `None` runs them all.
     pub shard: Option<(u32, u32)>,
+    /// Units committed by an earlier, killed run of the same plan (`granular resume`): kept,
+    /// not run again.
+    pub restored: Vec<Restored>,
+}
+
+/// A unit committed by an earlier run, with its exact sums.
+#[derive(Debug, Clone)]
+pub struct Restored {
+    /// Parameter point.
+    pub point: u32,
+    /// First realization index.
+    pub first_realization: u64,
+    /// Number of realizations.
+    pub realizations: u64,
+    /// Exact sums per observable and batch (see [`Committed::sums`]).
+    pub sums: Vec<Vec<Option<BinSums>>>,
 }
 
 /// Timing of a finished run.
@@ -329,7 +345,7 @@ pub fn run(
     let total: u64 = units.iter().map(|u| u.realizations).sum();
     let workers = options
         .workers
-        .min(u32::try_from(units.len()).unwrap_or(u32::MAX));
+        .min(u32::try_from(units.len().saturating_sub(options.restored.len())).unwrap_or(u32::MAX));
     if workers < options.workers {
         tracing::info!(
             requested = options.workers,
@@ -337,7 +353,10 @@ pub fn run(
             "more workers than units: starting one per unit"
         );
     }
-    let ledger = Ledger::new(units, shapes, options.traces);
+    let mut ledger = Ledger::new(units, shapes, options.traces);
+    for r in &options.restored {
+        ledger.restore(r.point, r.first_realization, r.realizations, &r.sums)?;
+    }
     let mut core = Core {
         plan,
         plan_bytes: plan.to_bytes(),
@@ -497,6 +516,7 @@ mod tests {
             traces: false,
             max_respawns: 8,
             shard: None,
+            restored: Vec::new(),
         };
         run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap()
     }
@@ -530,6 +550,7 @@ mod tests {
                 traces: false,
                 max_respawns: 8,
                 shard: Some((i, 3)),
+                restored: Vec::new(),
             };
             let part = run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap();
             match &mut ensembles {

@@ -1,0 +1,196 @@
+//! `granular resume` through the real binaries: the coordinator is killed with SIGKILL at three
+//! moments of a run (before any commit, after a few units, late), the killed file is readable
+//! by `inspect`, and `resume` finishes it bit-identical (ensembles, per-realization digests,
+//! step records) to an uninterrupted run — for fractional, RSA and tapping. A finished run is
+//! refused (exit 2).
+
+mod util;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+use util::*;
+
+fn digests(dir: &Path, file: &str) -> BTreeMap<(u32, u64), u64> {
+    let f = coordinator::mcaplog::read_run(&dir.join(file)).unwrap();
+    let mut m = BTreeMap::new();
+    for u in &f.units {
+        for (k, d) in u.digests.iter().enumerate() {
+            assert!(
+                m.insert((u.point, u.first_realization + k as u64), *d)
+                    .is_none(),
+                "{file}: a realization committed twice"
+            );
+        }
+    }
+    m
+}
+
+fn records(dir: &Path, file: &str) -> Vec<String> {
+    let f = coordinator::mcaplog::read_run(&dir.join(file)).unwrap();
+    let mut v: Vec<String> = f
+        .records
+        .iter()
+        .map(|r| format!("{} {} {} {}", r.point, r.kind, r.log_time, r.value))
+        .collect();
+    v.sort();
+    v
+}
+
+/// Units committed in a (possibly growing) file, 0 if it cannot be read yet.
+fn committed(path: &Path) -> usize {
+    coordinator::mcaplog::read_run(path).map_or(0, |f| f.units.len())
+}
+
+/// Starts `args --out file`, kills the coordinator with SIGKILL once `after_units` units are
+/// committed (0: 150 ms after the start), and returns the units committed at the kill, or None
+/// if the run finished first.
+fn kill_at(dir: &Path, args: &[&str], file: &str, after_units: usize) -> Option<usize> {
+    let mut child = Command::new(granular())
+        .args(args)
+        .args(["--out", file])
+        .current_dir(dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let path = dir.join(file);
+    let start = Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return None;
+        }
+        let ready = if after_units == 0 {
+            start.elapsed() > Duration::from_millis(150)
+        } else {
+            committed(&path) >= after_units
+        };
+        if ready {
+            child.kill().unwrap(); // SIGKILL
+            child.wait().unwrap();
+            return Some(committed(&path));
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+fn resume_is_bit_identical(name: &str, args: &[&str], moments: [usize; 3]) {
+    let dir = test_dir(&format!("resume-{name}"));
+    let mut whole = args.to_vec();
+    whole.extend(["--out", "whole.mcap"]);
+    ok(&dir, &whole);
+    let reference = inspect(&dir, "whole.mcap");
+    let total = reference["units"].as_u64().unwrap() as usize;
+    for (k, &after) in moments.iter().enumerate() {
+        let file = format!("killed{k}.mcap");
+        let at = kill_at(&dir, args, &file, after)
+            .unwrap_or_else(|| panic!("{name}: the run ended before the kill after {after} units"));
+        assert!(at < total, "{name}: killed after all {total} units");
+        // the killed file is readable
+        let v = inspect(&dir, &file);
+        assert_eq!(v["complete"], false, "{name}: {v}");
+        assert_eq!(v["units"].as_u64().unwrap() as usize, at);
+        assert!(v["points"].as_array().unwrap().is_empty());
+        ok(&dir, &["resume", &file, "--quiet"]);
+        let r = inspect(&dir, &file);
+        assert_eq!(r["points"], reference["points"], "{name}: kill {k} ensembles");
+        assert_eq!(r["config"], reference["config"]);
+        assert_eq!(r["complete"], true);
+        assert_eq!(
+            r["metadata"]["resume"]["kept_units"],
+            at.to_string(),
+            "{name}: kill {k}"
+        );
+        assert_eq!(
+            digests(&dir, &file),
+            digests(&dir, "whole.mcap"),
+            "{name}: kill {k} digests"
+        );
+        assert_eq!(records(&dir, &file), records(&dir, "whole.mcap"));
+        assert!(!dir.join(format!("{file}.resuming")).exists());
+    }
+    // a finished run is not resumed
+    let out = run(&dir, &["resume", "whole.mcap"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("finished run"));
+}
+
+#[test]
+fn fractional_resumes_bit_identical_after_coordinator_kills() {
+    resume_is_bit_identical(
+        "fractional",
+        &[
+            "run",
+            "fractional",
+            "--gamma",
+            "2/3,3/2",
+            "--bins",
+            "40",
+            "--t-max",
+            "1e6",
+            "--realizations",
+            "3000",
+            "--unit-size",
+            "25",
+            "--seed",
+            "17",
+            "--workers",
+            "2",
+            "--quiet",
+        ],
+        [0, 7, 60],
+    );
+}
+
+#[test]
+fn rsa_resumes_bit_identical_after_coordinator_kills() {
+    resume_is_bit_identical(
+        "rsa",
+        &[
+            "run",
+            "rsa",
+            "--lattice",
+            "20000",
+            "--lattices",
+            "12",
+            "--t-max",
+            "2000",
+            "--bins",
+            "30",
+            "--protocol",
+            "const:0.02",
+            "--seed",
+            "4",
+            "--workers",
+            "2",
+            "--quiet",
+        ],
+        [0, 2, 7],
+    );
+}
+
+#[test]
+fn tapping_resumes_bit_identical_after_coordinator_kills() {
+    resume_is_bit_identical(
+        "tapping",
+        &[
+            "run",
+            "tapping",
+            "--disks",
+            "150",
+            "--taps",
+            "4",
+            "--replicas",
+            "6",
+            "--snapshot-every",
+            "2",
+            "--seed",
+            "8",
+            "--workers",
+            "2",
+            "--quiet",
+        ],
+        [0, 1, 3],
+    );
+}
