@@ -106,6 +106,20 @@ struct Lease {
     traces: Vec<(u64, Vec<(u32, Vec<i64>)>)>,
     current_trace: SeriesVec,
     blobs: Vec<Blob>,
+    /// Values of the realization being received, (observable, first bin, values): added to
+    /// `staging` once its digest is checked.
+    current: Vec<(u32, u32, Vec<i64>)>,
+}
+
+/// What a dead worker's lease had completed of its unit: the next lease starts from here.
+#[derive(Debug)]
+struct Partial {
+    staging: Vec<Vec<Option<BinSums>>>,
+    next_realization: u64,
+    digests: Vec<u64>,
+    compute_ns: u64,
+    traces: Vec<(u64, Vec<(u32, Vec<i64>)>)>,
+    blobs: Vec<Blob>,
 }
 
 /// An opaque per-step record of a realization (a packing snapshot), reassembled from its
@@ -184,6 +198,10 @@ pub struct Ledger {
     committed: usize,
     keep_traces: bool,
     realizations_received: u64,
+    /// Units of dead workers with completed realizations, by unit index.
+    partial: HashMap<u64, Partial>,
+    units_resumed: u64,
+    realizations_kept: u64,
 }
 
 impl Ledger {
@@ -210,11 +228,16 @@ impl Ledger {
             committed: 0,
             keep_traces,
             realizations_received: 0,
+            partial: HashMap::new(),
+            units_resumed: 0,
+            realizations_kept: 0,
         }
     }
 
-    /// Leases the next pending unit to `worker`: (lease id, unit), or None if nothing is pending
-    /// or the worker already holds [`MAX_LEASES_PER_WORKER`] leases.
+    /// Leases the next pending unit to `worker`: (lease id, the realizations to compute), or
+    /// None if nothing is pending or the worker already holds [`MAX_LEASES_PER_WORKER`]
+    /// leases. For a unit a dead worker had begun, the realizations start at the first one it
+    /// did not complete.
     pub fn lease(&mut self, worker: u32) -> Option<(u64, Unit)> {
         let held = self.held.entry(worker).or_default();
         if *held >= MAX_LEASES_PER_WORKER {
@@ -227,22 +250,36 @@ impl Ledger {
         self.next_lease += 1;
         self.state[id as usize] = UnitState::Leased(lease);
         let observables = self.shapes[unit.point as usize].len();
+        let p = self.partial.remove(&id).unwrap_or_else(|| Partial {
+            staging: vec![vec![None; BATCHES]; observables],
+            next_realization: unit.first_realization,
+            digests: Vec::with_capacity(unit.realizations as usize),
+            compute_ns: 0,
+            traces: Vec::new(),
+            blobs: Vec::new(),
+        });
+        let todo = Unit {
+            first_realization: p.next_realization,
+            realizations: unit.first_realization + unit.realizations - p.next_realization,
+            ..unit
+        };
         self.leases.insert(
             lease,
             Lease {
                 unit: id,
                 worker,
-                staging: vec![vec![None; BATCHES]; observables],
+                staging: p.staging,
                 digest: Digest::default(),
-                next_realization: unit.first_realization,
-                digests: Vec::with_capacity(unit.realizations as usize),
-                compute_ns: 0,
-                traces: Vec::new(),
+                next_realization: p.next_realization,
+                digests: p.digests,
+                compute_ns: p.compute_ns,
+                traces: p.traces,
                 current_trace: SeriesVec::default(),
-                blobs: Vec::new(),
+                blobs: p.blobs,
+                current: Vec::new(),
             },
         );
-        Some((lease, unit))
+        Some((lease, todo))
     }
 
     /// Drops every lease of `worker` (it died): its units go back to the front of the queue.
@@ -256,10 +293,33 @@ impl Ledger {
             .collect();
         self.held.remove(&worker);
         for lease in &lost {
-            let l = self.leases.remove(lease).expect("listed above");
-            self.realizations_received -= l.digests.len() as u64;
+            let mut l = self.leases.remove(lease).expect("listed above");
             self.state[l.unit as usize] = UnitState::Pending;
             self.pending.push_front(l.unit);
+            if !l.digests.is_empty() {
+                // keep the completed realizations; drop what the current one had sent
+                let next = l.next_realization;
+                l.blobs.retain(|b| b.realization < next);
+                tracing::warn!(
+                    unit = self.units[l.unit as usize].id,
+                    completed = l.digests.len(),
+                    resume_at = next,
+                    "unit of a dead worker resumes from its last completed realization"
+                );
+                self.units_resumed += 1;
+                self.realizations_kept += l.digests.len() as u64;
+                self.partial.insert(
+                    l.unit,
+                    Partial {
+                        staging: l.staging,
+                        next_realization: next,
+                        digests: l.digests,
+                        compute_ns: l.compute_ns,
+                        traces: l.traces,
+                        blobs: l.blobs,
+                    },
+                );
+            }
         }
         lost.len()
     }
@@ -289,10 +349,14 @@ impl Ledger {
                 let bins = *self.shapes[unit.point as usize]
                     .get(obs)
                     .ok_or_else(|| bad(format!("no observable {obs}")))?;
-                l.staging[obs][(b.realization % BATCHES as u64) as usize]
-                    .get_or_insert_with(|| BinSums::new(bins))
-                    .add(b.first_bin as usize, values)
-                    .map_err(|e| bad(e.to_string()))?;
+                if b.first_bin as usize + len > bins {
+                    return Err(bad(format!(
+                        "values for bins {}..{} of observable {obs}, which has {bins}",
+                        b.first_bin,
+                        b.first_bin as usize + len
+                    )));
+                }
+                l.current.push((b.observable, b.first_bin, values.to_vec()));
                 worker::models::digest_samples(&mut l.digest, b.observable, b.first_bin, values);
                 if self.keep_traces {
                     l.current_trace.samples(b.observable, b.first_bin, values);
@@ -334,6 +398,14 @@ impl Ledger {
                         unit: unit.id,
                         realization: b.realization,
                     });
+                }
+                let batch = (b.realization % BATCHES as u64) as usize;
+                let shape = &self.shapes[unit.point as usize];
+                for (obs, first, values) in std::mem::take(&mut l.current) {
+                    l.staging[obs as usize][batch]
+                        .get_or_insert_with(|| BinSums::new(shape[obs as usize]))
+                        .add(first as usize, &values)
+                        .map_err(|e| bad(e.to_string()))?;
                 }
                 l.digests.push(digest);
                 l.compute_ns += b.values[1].max(0) as u64;
@@ -443,6 +515,12 @@ impl Ledger {
     /// Units committed so far, and in all.
     pub fn progress(&self) -> (usize, usize) {
         (self.committed, self.units.len())
+    }
+
+    /// Units of dead workers that were resumed from their last completed realization, and the
+    /// realizations that were kept so (not computed again).
+    pub fn resumed(&self) -> (u64, u64) {
+        (self.units_resumed, self.realizations_kept)
     }
 
     /// Realizations received (completed by workers) and not lost.
@@ -563,6 +641,7 @@ mod tests {
         // worker 1 takes unit 1, streams everything but dies before the completion mark
         run_unit(&mut l, 1, false);
         assert_eq!(l.worker_lost(1), 1);
+        assert_eq!(l.resumed(), (1, 3), "its 3 completed realizations are kept");
         // a late mark of the revoked lease is ignored
         assert!(
             l.on_batch(&SampleBatch::new(batch_kind::UNIT_DONE, 2, 0))
@@ -574,6 +653,34 @@ mod tests {
         let e = l.ensemble(0, 0);
         assert_eq!(e.n, vec![9, 9]);
         assert_eq!(e.sum, vec![36, 72]);
+    }
+
+    #[test]
+    fn a_dead_workers_unit_resumes_after_its_last_completed_realization() {
+        let reference = {
+            let mut l = Ledger::new(plan_units(&[10], 10), vec![vec![2]], false);
+            run_unit(&mut l, 0, true).unwrap();
+            l.ensembles().to_vec()
+        };
+        let mut l = Ledger::new(plan_units(&[10], 10), vec![vec![2]], false);
+        let (lease, unit) = l.lease(1).unwrap();
+        assert_eq!((unit.first_realization, unit.realizations), (0, 10));
+        for r in 0..4u64 {
+            let v = [r as i64, 2 * r as i64];
+            l.on_batch(&values(lease, r, &v)).unwrap();
+            l.on_batch(&done(lease, r, &v)).unwrap();
+        }
+        // realization 4 is half sent when the worker dies
+        l.on_batch(&values(lease, 4, &[4, 8])).unwrap();
+        l.worker_lost(1);
+        assert_eq!(l.resumed(), (1, 4));
+        let (_, unit) = l.lease(0).unwrap();
+        assert_eq!((unit.first_realization, unit.realizations), (4, 6));
+        // the new lease's realizations 4..10 complete the unit, exactly once each
+        l.worker_lost(0);
+        let c = run_unit(&mut l, 2, true).unwrap();
+        assert_eq!(c.digests.len(), 10);
+        assert_eq!(l.ensembles(), &reference[..]);
     }
 
     #[test]

@@ -122,6 +122,10 @@ pub struct Timing {
     pub ingest: Duration,
     /// Workers that died and were replaced.
     pub worker_failures: u32,
+    /// Units of dead workers resumed from their last completed realization.
+    pub units_resumed: u64,
+    /// Realizations those units kept (not computed again).
+    pub realizations_kept: u64,
     /// Worker count (started at once: `--workers`, or the unit count if smaller).
     pub workers: u32,
     /// From the start of the run until every first-started worker has said hello (spawned,
@@ -181,6 +185,11 @@ impl Timing {
                 format!("{:.3e}", self.ingest_rate()),
             ),
             ("worker_failures".into(), self.worker_failures.to_string()),
+            ("units_resumed".into(), self.units_resumed.to_string()),
+            (
+                "realizations_kept".into(),
+                self.realizations_kept.to_string(),
+            ),
             (
                 "startup_s".into(),
                 format!("{:.6}", self.startup.as_secs_f64()),
@@ -470,6 +479,8 @@ pub fn run(
         batches: core.batches,
         ingest: core.ingest,
         worker_failures: failures,
+        units_resumed: core.ledger.resumed().0,
+        realizations_kept: core.ledger.resumed().1,
         workers,
         startup: startup.unwrap_or_else(|| started.elapsed()),
         shutdown: completed_at.map_or(Duration::ZERO, |t| t.elapsed()),

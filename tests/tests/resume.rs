@@ -2,7 +2,9 @@
 //! moments of a run (before any commit, after a few units, late), the killed file is readable
 //! by `inspect`, and `resume` finishes it bit-identical (ensembles, per-realization digests,
 //! step records) to an uninterrupted run — for fractional, RSA and tapping. A finished run is
-//! refused (exit 2).
+//! refused (exit 2). A worker killed with SIGKILL during a long unit: the unit resumes on a fresh
+//! worker after its last completed realization (logged, counted in the timing metadata), and
+//! the result is bit-identical.
 
 mod util;
 
@@ -94,7 +96,10 @@ fn resume_is_bit_identical(name: &str, args: &[&str], moments: [usize; 3]) {
         assert!(v["points"].as_array().unwrap().is_empty());
         ok(&dir, &["resume", &file, "--quiet"]);
         let r = inspect(&dir, &file);
-        assert_eq!(r["points"], reference["points"], "{name}: kill {k} ensembles");
+        assert_eq!(
+            r["points"], reference["points"],
+            "{name}: kill {k} ensembles"
+        );
         assert_eq!(r["config"], reference["config"]);
         assert_eq!(r["complete"], true);
         assert_eq!(
@@ -193,4 +198,80 @@ fn tapping_resumes_bit_identical_after_coordinator_kills() {
         ],
         [0, 1, 3],
     );
+}
+
+#[test]
+fn a_killed_workers_long_unit_resumes_after_its_last_completed_realization() {
+    let dir = test_dir("resume-worker-kill");
+    let args = [
+        "run",
+        "fractional",
+        "--gamma",
+        "2/3",
+        "--bins",
+        "40",
+        "--t-max",
+        "1e9",
+        "--realizations",
+        "16000",
+        "--unit-size",
+        "8000",
+        "--seed",
+        "23",
+        "--workers",
+        "2",
+        "--quiet",
+    ];
+    let mut whole = args.to_vec();
+    whole.extend(["--out", "whole.mcap"]);
+    ok(&dir, &whole);
+    let mut child = Command::new(granular())
+        .args(args)
+        .args(["--out", "killed.mcap"])
+        .current_dir(&dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // wait until both workers run their (long) units, then SIGKILL one of them
+    let start = Instant::now();
+    let victim = loop {
+        let workers = children(child.id());
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before a worker was killed"
+        );
+        if workers.len() >= 2 && start.elapsed() > Duration::from_millis(1000) {
+            break workers[0];
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "workers did not start"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let killed = Command::new("kill")
+        .args(["-9", &victim.to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let out = child.wait_with_output().unwrap();
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{log}");
+    assert!(
+        log.contains("resumes from its last completed realization"),
+        "{log}"
+    );
+    let v = inspect(&dir, "killed.mcap");
+    let timing = &v["metadata"]["timing"];
+    assert_eq!(timing["worker_failures"], "1", "{timing}");
+    assert_eq!(timing["units_resumed"], "1", "{timing}");
+    let kept: u64 = timing["realizations_kept"]
+        .as_str()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(kept > 0 && kept < 8000, "kept {kept}");
+    assert_eq!(v["points"], points(&dir, "whole.mcap"));
+    assert_eq!(digests(&dir, "killed.mcap"), digests(&dir, "whole.mcap"));
 }
