@@ -80,10 +80,12 @@ pub fn merge(
         };
         if !file.complete || file.sums.is_empty() {
             return Err(input(format!(
-                "{} (shard {}/{}) is incomplete: its run was cut short; run that shard again",
+                "{} (shard {}/{}) is incomplete: its run was cut short; finish it with \
+                 `granular resume {}`",
                 path.display(),
                 shard.index,
-                shard.count
+                shard.count,
+                path.display()
             )));
         }
         let plan: Plan = serde_json::from_value(file.meta.config["plan"].clone())
