@@ -10,6 +10,7 @@ pub mod error;
 pub mod fitcmd;
 pub mod ledger;
 pub mod mcaplog;
+pub mod merge;
 pub mod models;
 pub mod output;
 pub mod plot;

@@ -7,7 +7,7 @@
 //! at most one per unit is started; `--workers` itself is bounded by [`max_workers`].
 
 use crate::accumulate::BinSums;
-use crate::ledger::{Committed, Ledger, LedgerError, plan_units};
+use crate::ledger::{Committed, Ledger, LedgerError, plan_shard_units};
 use crate::transport::{Handler, Hub, TransportError};
 use hdrhistogram::Histogram;
 use proto::wire::{SampleBatch, WorkRequest, WorkResponse, request_kind, response_kind, unix_ns};
@@ -82,6 +82,25 @@ pub struct RunOptions {
     pub traces: bool,
     /// Replacements allowed for workers that die (in all).
     pub max_respawns: u32,
+    /// Run only shard `(index, count)` of the realizations (see
+    /// [`crate::ledger::shard_block`]); `None` runs them all.
+    pub shard: Option<(u32, u32)>,
+    /// Units committed by an earlier, killed run of the same plan (`granular resume`): kept,
+    /// not run again.
+    pub restored: Vec<Restored>,
+}
+
+/// A unit committed by an earlier run, with its exact sums.
+#[derive(Debug, Clone)]
+pub struct Restored {
+    /// Parameter point.
+    pub point: u32,
+    /// First realization index.
+    pub first_realization: u64,
+    /// Number of realizations.
+    pub realizations: u64,
+    /// Exact sums per observable and batch (see [`Committed::sums`]).
+    pub sums: Vec<Vec<Option<BinSums>>>,
 }
 
 /// Timing of a finished run.
@@ -103,6 +122,10 @@ pub struct Timing {
     pub ingest: Duration,
     /// Workers that died and were replaced.
     pub worker_failures: u32,
+    /// Units of dead workers resumed from their last completed realization.
+    pub units_resumed: u64,
+    /// Realizations those units kept (not computed again).
+    pub realizations_kept: u64,
     /// Worker count (started at once: `--workers`, or the unit count if smaller).
     pub workers: u32,
     /// From the start of the run until every first-started worker has said hello (spawned,
@@ -162,6 +185,11 @@ impl Timing {
                 format!("{:.3e}", self.ingest_rate()),
             ),
             ("worker_failures".into(), self.worker_failures.to_string()),
+            ("units_resumed".into(), self.units_resumed.to_string()),
+            (
+                "realizations_kept".into(),
+                self.realizations_kept.to_string(),
+            ),
             (
                 "startup_s".into(),
                 format!("{:.6}", self.startup.as_secs_f64()),
@@ -321,11 +349,12 @@ pub fn run(
         })
         .collect();
     let per_point: Vec<u64> = plan.points.iter().map(|p| p.realizations).collect();
-    let total: u64 = per_point.iter().sum();
-    let units = plan_units(&per_point, options.unit_size);
+    let (index, count) = options.shard.unwrap_or((0, 1));
+    let units = plan_shard_units(&per_point, options.unit_size, index, count);
+    let total: u64 = units.iter().map(|u| u.realizations).sum();
     let workers = options
         .workers
-        .min(u32::try_from(units.len()).unwrap_or(u32::MAX));
+        .min(u32::try_from(units.len().saturating_sub(options.restored.len())).unwrap_or(u32::MAX));
     if workers < options.workers {
         tracing::info!(
             requested = options.workers,
@@ -333,7 +362,10 @@ pub fn run(
             "more workers than units: starting one per unit"
         );
     }
-    let ledger = Ledger::new(units, shapes, options.traces);
+    let mut ledger = Ledger::new(units, shapes, options.traces);
+    for r in &options.restored {
+        ledger.restore(r.point, r.first_realization, r.realizations, &r.sums)?;
+    }
     let mut core = Core {
         plan,
         plan_bytes: plan.to_bytes(),
@@ -447,6 +479,8 @@ pub fn run(
         batches: core.batches,
         ingest: core.ingest,
         worker_failures: failures,
+        units_resumed: core.ledger.resumed().0,
+        realizations_kept: core.ledger.resumed().1,
         workers,
         startup: startup.unwrap_or_else(|| started.elapsed()),
         shutdown: completed_at.map_or(Duration::ZERO, |t| t.elapsed()),
@@ -492,6 +526,8 @@ mod tests {
             unit_size,
             traces: false,
             max_respawns: 8,
+            shard: None,
+            restored: Vec::new(),
         };
         run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap()
     }
@@ -514,10 +550,37 @@ mod tests {
     }
 
     #[test]
+    fn shards_add_up_to_the_whole_run_bit_for_bit() {
+        let whole = run_with(2, 7, vec![]);
+        let mut ensembles: Option<Vec<Vec<BinSums>>> = None;
+        for i in 0..3 {
+            let mut hub = InProcHub::with_faults(vec![]);
+            let opts = RunOptions {
+                workers: 2,
+                unit_size: 5,
+                traces: false,
+                max_respawns: 8,
+                shard: Some((i, 3)),
+                restored: Vec::new(),
+            };
+            let part = run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap();
+            match &mut ensembles {
+                None => ensembles = Some(part.ensembles),
+                Some(e) => {
+                    for (a, b) in e.iter_mut().flatten().zip(part.ensembles.iter().flatten()) {
+                        a.merge(b);
+                    }
+                }
+            }
+        }
+        assert_eq!(ensembles.unwrap(), whole.ensembles);
+    }
+
+    #[test]
     fn a_worker_of_another_protocol_version_is_refused_with_a_reason() {
         let p = plan();
         let mut sink = NullSink;
-        let ledger = Ledger::new(plan_units(&[1], 1), vec![vec![40]], false);
+        let ledger = Ledger::new(plan_shard_units(&[1], 1, 0, 1), vec![vec![40]], false);
         let mut core = Core {
             plan: &p,
             plan_bytes: p.to_bytes(),
