@@ -166,7 +166,7 @@ fn every_bad_input_is_refused_with_exit_code_2_and_no_file() {
     std::fs::write(dir.join("distributions.csv"), b"keep me").unwrap();
     for (args, needle) in [
         (&["analyze", "missing.csv"][..], "missing.csv"),
-        (&["analyze", "run.mcap"][..], "tapping model"),
+        (&["analyze", "run.mcap"][..], "not a granular run file"),
         (&["analyze", "p.csv", "--out", "."][..], "--force"),
     ] {
         let out = run(&dir, args);
