@@ -289,8 +289,8 @@ pub fn validate_xi(xi: f64) -> Result<(), TapError> {
 /// What one tap (or the initial packing) produced.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TapRecord {
-    /// Bulk packing density (centres counted in a window away from walls, floor and surface;
-    /// see [`packing`]).
+    /// Bulk packing density: disk area over Voronoi-cell area of the disks centred in a window
+    /// away from walls, floor and surface (see [`packing::bulk_density`]).
     pub density: f64,
     /// N·πd²/4 over (width × height).
     pub global_density: f64,

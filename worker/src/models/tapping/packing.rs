@@ -6,12 +6,24 @@
 //! - height `h`: the box width is cut into ⌊W/d⌋ equal columns; in each column that holds a
 //!   disk centre the top of its highest disk (y + d/2) is taken; `h` is their mean — the mean
 //!   height of the free surface;
-//! - bulk density: disk centres counted in the window `[2d, W − 2d] × [2d, h − 3d]` (away from
-//!   the walls, the floor and the rough free surface), times the disk area πd²/4, over the
-//!   window's area. For a homogeneous packing this is unbiased; its spread is set by the disks
-//!   cut by the window's edge (relative σ ≈ perimeter·d / area, about 1 % for N = 1000);
+//! - bulk density ([`bulk_density`]): the disks whose centres lie in the window
+//!   `[2d, W − 2d] × [2d, h − 3d]` (away from the walls, the floor and the rough free surface),
+//!   their area over the area of their Voronoi cells. The cells partition the plane, so every
+//!   counted disk brings exactly its own share of space: the estimate is exact for any lattice
+//!   whatever the window's position (a hexagonal packing gives π/(2√3) to rounding) and has no
+//!   bias from layering. Counting centres in the window instead ([`window_count_density`],
+//!   the estimator of the first engine version) is biased wherever the packing is layered
+//!   against the window's edges: a flat floor layers the disks above it, and a layer whose
+//!   centres fall just inside an edge is counted whole while only part of its strip is in the
+//!   window. For a hexagonal packing of N ≈ 1000 on the floor that overestimates by 4–8 %;
+//!   for the tapped packings, which order as they compact, by 0.02–0.03 in ρ (SPEC §3 asks for
+//!   the estimator to be stated; `figures/tapping/README.md` has the comparison);
 //! - global density: N·πd²/4 over W·h.
 
+use crate::structure::Disk;
+use crate::structure::delaunay::triangulate;
+use crate::structure::pores::polygon_area;
+use crate::structure::voronoi::cell_polygon;
 use crate::uniform::half_open01;
 use rand_chacha::ChaCha20Rng;
 
@@ -80,13 +92,50 @@ pub fn height(centres: &[[f64; 2]], d: f64, width: f64) -> f64 {
     if count == 0 { 0.0 } else { sum / count as f64 }
 }
 
-/// Bulk packing density in the window `[2d, W − 2d] × [2d, h − 3d]` (module doc); NaN if the
-/// packing is too low for a window.
-pub fn bulk_density(centres: &[[f64; 2]], d: f64, width: f64, h: f64) -> f64 {
+/// The window of the bulk estimators: `[2d, W − 2d] × [2d, h − 3d]`, or `None` if the packing
+/// is too low for one.
+fn bulk_window(d: f64, width: f64, h: f64) -> Option<[f64; 4]> {
     let (x0, x1, y0, y1) = (2.0 * d, width - 2.0 * d, 2.0 * d, h - 3.0 * d);
-    if !(x1 > x0 && y1 > y0) {
+    (x1 > x0 && y1 > y0).then_some([x0, x1, y0, y1])
+}
+
+/// Bulk packing density: disk area over Voronoi-cell area of the disks centred in the window
+/// `[2d, W − 2d] × [2d, h − 3d]` (module doc); NaN if the packing is too low for a window or
+/// its centres cannot be triangulated. Cost: one Delaunay triangulation, O(N log N).
+pub fn bulk_density(centres: &[[f64; 2]], d: f64, width: f64, h: f64) -> f64 {
+    let Some([x0, x1, y0, y1]) = bulk_window(d, width, h) else {
+        return f64::NAN;
+    };
+    let disks: Vec<Disk> = centres.iter().map(|&[x, y]| Disk { x, y, d }).collect();
+    let Ok(tri) = triangulate(&disks) else {
+        return f64::NAN;
+    };
+    let (mut count, mut cells) = (0usize, 0.0);
+    for (i, &[x, y]) in centres.iter().enumerate() {
+        if !(x >= x0 && x < x1 && y >= y0 && y < y1) {
+            continue;
+        }
+        match cell_polygon(&tri, i) {
+            Some(cell) => {
+                count += 1;
+                cells += polygon_area(&cell);
+            }
+            None => return f64::NAN, // a hull disk inside the window: no bulk to measure
+        }
+    }
+    if count == 0 {
         return f64::NAN;
     }
+    count as f64 * std::f64::consts::PI * d * d / 4.0 / cells
+}
+
+/// Disk centres counted in the window `[2d, W − 2d] × [2d, h − 3d]`, times πd²/4, over the
+/// window's area: the first engine version's bulk estimator, kept to show its layering bias
+/// (module doc); NaN if the packing is too low for a window.
+pub fn window_count_density(centres: &[[f64; 2]], d: f64, width: f64, h: f64) -> f64 {
+    let Some([x0, x1, y0, y1]) = bulk_window(d, width, h) else {
+        return f64::NAN;
+    };
     let inside = centres
         .iter()
         .filter(|&&[x, y]| x >= x0 && x < x1 && y >= y0 && y < y1)

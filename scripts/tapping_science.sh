@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# Tapping model (SPEC §3): the science runs behind figures/tapping/README.md.
+#   scripts/tapping_science.sh estimators   # type A ξ = 3 %: every density estimator per tap
+#   scripts/tapping_science.sh sweep        # speed against accuracy: stop_speed2 and the rate factor
+#   scripts/tapping_science.sh collapse     # how disks end, types A and B, ξ = 1, 3, 5 %
+#   scripts/tapping_science.sh peer TAPS    # the thesis's program, type A ξ = 3 %, same estimators
+#   scripts/tapping_science.sh thesis TAPS  # the README table's runs through `granular run tapping`
+#   scripts/tapping_science.sh charts       # the charts from the CSVs
+# Output goes to figures/tapping/ (OUT to change). Runs are niced and use 2 threads (THREADS).
+# The machine may be shared: the CPU times are per thread, less disturbed than wall clocks.
+set -euo pipefail
+root=$(git rev-parse --show-toplevel)
+shared=${GRANULAR_SHARED:-$root/../shared}
+out=${OUT:-$root/figures/tapping}
+threads=${THREADS:-2}
+mkdir -p "$out"
+cd "$root"
+study() { cargo build --release -q -p granular-worker --example tapping_study
+  RAYON_NUM_THREADS=$threads nice target/release/examples/tapping_study "$@"; }
+case "${1:-}" in
+estimators)
+  study run a 3 4 60 seed=1 > "$out/estimators_a_xi3.csv" ;;
+sweep)
+  # the threshold swept is the speed² bound stop_speed2 (the speed bound is its root)
+  for s2 in 1e-4 1e-5 1e-6 1e-7; do
+    study run a 3 4 25 seed=2 stop_speed2=$s2 > "$out/sweep_speed2_$s2.csv"
+  done
+  for rf in 100 10000 1e9; do
+    study run a 3 4 25 seed=2 stop_rate_factor=$rf > "$out/sweep_rate_$rf.csv"
+  done ;;
+collapse)
+  for t in a b; do for xi in 1 3 5; do
+    study run $t $xi 2 25 seed=3 > "$out/collapse_${t}_xi$xi.csv"
+  done; done ;;
+peer)
+  taps=${2:-20}
+  dir=$(mktemp -d); bash "$shared/peers/tapsphb/build.sh" "$dir/build" >/dev/null
+  (cd "$dir" && printf 'n\n1000\n0.5\n0.5\n0.6\n0.4\n100000000\n%d\n1\n3\n0.02\n' $((taps + 1)) \
+     | nice "$dir/build/tapsphb" >/dev/null)
+  study peer "$dir/finals.txt" > "$out/peer_a_xi3.csv" ;;
+thesis)
+  taps=${2:-150}
+  cargo build --release -q -p granular -p granular-worker --bins
+  for t in A B; do
+    xi=$([ $t = A ] && echo 1,2,3,5 || echo 1,3,5)
+    nice target/release/granular run tapping --type $t --xi $xi --replicas 4 --taps "$taps" \
+      --workers "$threads" --seed 11 --quiet --out "$out/thesis_$t.mcap"
+    target/release/granular fit "$out/thesis_$t.mcap" --from 5 --json > "$out/thesis_fit_$t.json"
+  done
+  git rev-parse --short HEAD > "$out/thesis_commit.txt" ;;
+charts)
+  cargo run --release -q -p granular --example tapping_chart -- "$out" ;;
+*) sed -n 2,10p "$0"; exit 2 ;;
+esac
