@@ -10,8 +10,11 @@
 #   OUR_TAPS         taps of the engine per type (default 20, after the initial packing)
 #   PEER_SETTLES     settles of the peer per type (default 3: its initial pouring + 2 taps;
 #                    each takes 10-60 s depending on the machine's load)
-#   SCALING=1        also: taps/hour for xi = 0.1, 1, 3 % (type A, N = 1000) and the cost per
-#                    tap for N = 250 ... 16000 (engine only)
+#   SCALING=1        also: taps/hour for xi = 0.1, 1, 3 % (type A, N = 1000), the projected
+#                    wall time of the whole of the thesis's table 4.2 on 2 cores, and the cost
+#                    per tap for N = 250 ... 16000 (engine only)
+#   PROFILE=1        also: a perf sampling profile of 10 taps (type A, xi = 3 %), the top
+#                    symbols in OUTDIR/profile.txt (needs perf)
 #
 # Writes OUTDIR/bench.md (tables), OUTDIR/ours_<type>.txt, OUTDIR/peer_<type>.txt and, with
 # SCALING=1, OUTDIR/scaling.txt. Both are single-threaded. The comparison uses CPU time
@@ -81,12 +84,35 @@ if [ "${SCALING:-0}" = 1 ]; then
         echo "# taps per hour, type A, N = 1000"
         for xi in 0.1 1 3; do
             "$ours" a 1000 "$xi" 10 2 | grep '^summary'
-        done
+        done | tee "$out/scaling.txt.part"
+        # Table 4.2: 9 xi x 2 types x 8 replicas, each run long enough to relax: 6 tau_r of the
+        # thesis (at least 200 taps); the cost of a tap taken from the nearest measured xi
+        # (type B from type A: its settles cost about the same, see bench.md).
+        awk '/^summary/ { for (i = 1; i <= NF; i++) { split($i, kv, "="); f[kv[1]] = kv[2] }
+                          x = f["xi"]; sub("%", "", x); cpu[x] = f["cpu_seconds_per_tap"] }
+             END {
+               split("0.1 0.2 0.3 0.5 0.7 1 2 3 5", xs, " ")
+               split("163 78 67 42 31 26 19 17 13", ta, " "); split("95 45 32 22 17 14 10 7 5", tb, " ")
+               total = 0
+               for (k = 1; k <= 9; k++) {
+                 x = xs[k] + 0; c = (x < 0.5) ? cpu["0.1"] : (x < 2 ? cpu["1"] : cpu["3"])
+                 na = 6 * ta[k]; if (na < 200) na = 200; nb = 6 * tb[k]; if (nb < 200) nb = 200
+                 total += 8 * (na + nb) * c
+               }
+               printf "table_4_2 taps_rule=max(200,6*tau_r) cpu_hours=%.2f wall_hours_on_2_cores=%.2f\n", total / 3600, total / 7200
+             }' "$out/scaling.txt.part" 
         echo "# cost per tap against N, type A, xi = 3 %"
         for n in 250 500 1000 2000 4000 8000 16000; do
             taps=5; [ "$n" -ge 8000 ] && taps=2
             "$ours" a "$n" 3 "$taps" 3 | grep '^summary'
         done
     } > "$out/scaling.txt"
+    rm -f "$out/scaling.txt.part"
+fi
+
+if [ "${PROFILE:-0}" = 1 ]; then
+    perf record -q -F 999 -g -o "$work/perf.data" "$ours" a 1000 3 10 4 > /dev/null 2>&1
+    perf report -q -i "$work/perf.data" --no-children --sort symbol --percent-limit 1.5 \
+        --stdio -g none 2>/dev/null | sed 's/ *$//' | grep -v '^$' > "$out/profile.txt"
 fi
 cat "$out/bench.md"
