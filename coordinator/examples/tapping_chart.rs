@@ -209,7 +209,7 @@ fn speed_accuracy(dir: &Path) -> Result<(), Box<dyn Error>> {
 
 fn collapse(dir: &Path) -> Result<(), Box<dyn Error>> {
     let mut chart = Chart::new(
-        "Disks stopped by the lifting fallback (solid) and the rate criterion (dashed)",
+        "Stopped by the lifting fallback (solid), by the rate criterion (dashed)",
         "tap",
         "fraction of disks",
     )
