@@ -41,8 +41,8 @@ fn tapping_is_bit_identical_for_any_worker_count_and_structure_matches_analyze()
     let dir = test_dir("tapping-determinism");
     ok(&dir, &tapping(&["--workers", "1", "--out", "w1.mcap"]));
     let reference = points(&dir, "w1.mcap");
-    // 9 scalar observables and 7 connectivity fractions, one value per tap 0..=4
-    assert_eq!(reference.as_array().unwrap().len(), 16);
+    // 10 scalar observables and 7 connectivity fractions, one value per tap 0..=4
+    assert_eq!(reference.as_array().unwrap().len(), 17);
     ok(&dir, &tapping(&["--workers", "3", "--out", "w3.mcap"]));
     assert_eq!(
         points(&dir, "w3.mcap"),

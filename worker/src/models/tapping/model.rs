@@ -85,6 +85,8 @@ impl TappingParams {
 pub enum TapObservable {
     /// Bulk packing density (see `packing::bulk_density`).
     Density,
+    /// The thesis's density: the area of all disks over width × height.
+    GlobalDensity,
     /// Mean height of the free surface.
     Height,
     /// Mean coordination number ⟨N_c⟩ at the contact cutoff (disk–disk contacts).
@@ -106,8 +108,9 @@ pub enum TapObservable {
 impl TapObservable {
     /// Every scalar per-tap observable, in index order; the connectivity fractions N_c^(p),
     /// p = 0..=[`MAX_CONTACTS`], follow them.
-    pub const ALL: [TapObservable; 9] = [
+    pub const ALL: [TapObservable; 10] = [
         TapObservable::Density,
+        TapObservable::GlobalDensity,
         TapObservable::Height,
         TapObservable::Coordination,
         TapObservable::Collisions,
@@ -122,6 +125,7 @@ impl TapObservable {
     pub fn name(self) -> &'static str {
         match self {
             TapObservable::Density => "density",
+            TapObservable::GlobalDensity => "global_density",
             TapObservable::Height => "height",
             TapObservable::Coordination => "coordination",
             TapObservable::Collisions => "collisions",
@@ -213,6 +217,7 @@ fn emit(
     for (i, o) in TapObservable::ALL.iter().enumerate() {
         let v = match o {
             TapObservable::Density => quantise(record.density),
+            TapObservable::GlobalDensity => quantise(record.global_density),
             TapObservable::Height => quantise(record.height),
             TapObservable::Coordination => total as i64,
             TapObservable::Collisions => record.collisions as i64,
@@ -289,13 +294,15 @@ impl Model for Tapping {
                 axis_name: "tap",
                 axis: axis.clone(),
                 quantum: match o {
-                    TapObservable::Density | TapObservable::Height => REAL_QUANTUM,
+                    TapObservable::Density
+                    | TapObservable::GlobalDensity
+                    | TapObservable::Height => REAL_QUANTUM,
                     // Σ_i N_c(i) over the disks: ⟨N_c⟩ = sum / N
                     TapObservable::Coordination => 1.0 / n,
                     _ => 1.0,
                 },
                 offset: 0.0,
-                relaxes: matches!(o, TapObservable::Density),
+                relaxes: matches!(o, TapObservable::Density | TapObservable::GlobalDensity),
             })
             .collect();
         v.extend(CONNECTIVITY.iter().map(|name| Observable {
