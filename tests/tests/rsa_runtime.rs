@@ -83,8 +83,9 @@ fn bad_rsa_input_is_refused_with_exit_code_2_and_no_file() {
         (&["--t-max", "-5"], "--t-max"),
         (&["--lattices", "0"], "--lattices"),
     ];
-    for (extra, needle) in cases {
-        let mut args = vec![
+    assert_refused(
+        &dir,
+        &[
             "run",
             "rsa",
             "--lattice",
@@ -95,20 +96,8 @@ fn bad_rsa_input_is_refused_with_exit_code_2_and_no_file() {
             "10",
             "--out",
             "x.mcap",
-        ];
-        args.extend_from_slice(extra);
-        let out = run(&dir, &args);
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(
-            out.status.code(),
-            Some(2),
-            "{extra:?}: {}\n{stderr}",
-            out.status
-        );
-        assert!(
-            stderr.contains(needle),
-            "{extra:?}: message lacks {needle:?}: {stderr}"
-        );
-        assert!(!dir.join("x.mcap").exists(), "{extra:?} wrote a file");
-    }
+        ],
+        cases,
+        "x.mcap",
+    );
 }

@@ -184,8 +184,9 @@ fn bad_tapping_input_is_refused_with_exit_code_2_and_no_file() {
         (&["--switch", "3:0.5@9"], "--switch"),
         (&["--eps0", "nan"], "--eps0"),
     ];
-    for (extra, needle) in cases {
-        let mut args = vec![
+    assert_refused(
+        &dir,
+        &[
             "run",
             "tapping",
             "--disks",
@@ -196,22 +197,10 @@ fn bad_tapping_input_is_refused_with_exit_code_2_and_no_file() {
             "1",
             "--out",
             "x.mcap",
-        ];
-        args.extend_from_slice(extra);
-        let out = run(&dir, &args);
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(
-            out.status.code(),
-            Some(2),
-            "{extra:?}: {}\n{stderr}",
-            out.status
-        );
-        assert!(
-            stderr.contains(needle),
-            "{extra:?}: message lacks {needle:?}: {stderr}"
-        );
-        assert!(!dir.join("x.mcap").exists(), "{extra:?} wrote a file");
-    }
+        ],
+        cases,
+        "x.mcap",
+    );
     // the example config parses; flags override it (a small run)
     let example = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/tapping.toml");
     ok(

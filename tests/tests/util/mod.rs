@@ -155,3 +155,25 @@ pub fn wait_for_children(pid: u32, n: usize, timeout: std::time::Duration) -> Ve
         std::thread::sleep(std::time::Duration::from_millis(25));
     }
 }
+
+/// Runs `granular BASE CASE` for every case and asserts each is refused: exit code 2, a
+/// message on stderr containing the case's needle, and no `out` file written.
+pub fn assert_refused(dir: &Path, base: &[&str], cases: &[(&[&str], &str)], out: &str) {
+    for (extra, needle) in cases {
+        let mut args = base.to_vec();
+        args.extend_from_slice(extra);
+        let o = run(dir, &args);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{extra:?}: {}\n{stderr}",
+            o.status
+        );
+        assert!(
+            stderr.contains(needle),
+            "{extra:?}: message lacks {needle:?}: {stderr}"
+        );
+        assert!(!dir.join(out).exists(), "{extra:?} wrote a file");
+    }
+}

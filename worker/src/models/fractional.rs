@@ -20,7 +20,7 @@
 //! its start (the wait that straddles t_w is drawn with γ_1's α and ν); the flip at an epoch
 //! uses the γ of the epoch's time (γ_2 once the epoch is past t_w).
 
-use super::{Model, ModelError, Observable, Progress, SampleSink};
+use super::{Model, ModelError, Observable, Progress, SampleSink, WholeRealization};
 use crate::numerics::waiting_time::MittagLefflerWaitingTime;
 use crate::uniform::{half_open01, open01};
 use proto::LogBins;
@@ -99,17 +99,10 @@ pub const THESIS_GAMMAS: [&str; 4] = ["3/7", "2/3", "1", "3/2"];
 /// [`Model::advance`] runs it whole.
 pub struct Fractional;
 
-/// A fractional realization: its random stream, and whether it has run.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct FractionalState {
-    rng: ChaCha20Rng,
-    done: bool,
-}
-
 impl Model for Fractional {
     const NAME: &'static str = "fractional";
     type Params = FractionalParams;
-    type State = FractionalState;
+    type State = WholeRealization;
 
     fn validate(p: &FractionalParams, bins: Option<&LogBins>) -> Result<(), String> {
         if p.objects == 0 || p.objects > 1 << 30 {
@@ -141,23 +134,18 @@ impl Model for Fractional {
         _p: &FractionalParams,
         _bins: Option<&LogBins>,
         rng: ChaCha20Rng,
-    ) -> Result<FractionalState, ModelError> {
-        Ok(FractionalState { rng, done: false })
+    ) -> Result<WholeRealization, ModelError> {
+        Ok(WholeRealization::new(rng))
     }
 
     fn advance(
         p: &FractionalParams,
         bins: Option<&LogBins>,
-        state: &mut FractionalState,
+        state: &mut WholeRealization,
         _budget: u64,
         sink: &mut dyn SampleSink,
     ) -> Result<Progress, ModelError> {
-        if !state.done {
-            let bins = bins.ok_or_else(|| ModelError::InvalidParameters("no time bins".into()))?;
-            run(p, bins, &mut state.rng, sink)?;
-            state.done = true;
-        }
-        Ok(Progress::Done)
+        state.run_once(bins, |bins, rng| run(p, bins, rng, sink))
     }
 
     fn exact_mean(p: &FractionalParams, observable: usize, t: f64) -> Option<f64> {

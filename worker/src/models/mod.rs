@@ -127,6 +127,36 @@ pub enum ModelError {
     Failed(String),
 }
 
+/// The state of a model whose realization is short and runs whole in one
+/// [`Model::advance`]: its random stream, and whether it has run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct WholeRealization {
+    rng: ChaCha20Rng,
+    done: bool,
+}
+
+impl WholeRealization {
+    /// A realization not yet run.
+    pub fn new(rng: ChaCha20Rng) -> Self {
+        Self { rng, done: false }
+    }
+
+    /// Runs `realization` on the time bins (once; later calls do nothing): the body of
+    /// [`Model::advance`] for models with time bins that run a realization whole.
+    pub fn run_once(
+        &mut self,
+        bins: Option<&LogBins>,
+        realization: impl FnOnce(&LogBins, &mut ChaCha20Rng) -> Result<(), ModelError>,
+    ) -> Result<Progress, ModelError> {
+        if !self.done {
+            let bins = bins.ok_or_else(|| ModelError::InvalidParameters("no time bins".into()))?;
+            realization(bins, &mut self.rng)?;
+            self.done = true;
+        }
+        Ok(Progress::Done)
+    }
+}
+
 /// What [`Model::advance`] left to do.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Progress {

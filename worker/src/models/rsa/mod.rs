@@ -30,7 +30,7 @@ pub use fast::Fast;
 pub use literal::Literal;
 pub use protocol::{Protocol, Schedule, parse_protocol};
 
-use super::{Model, ModelError, Observable, Progress, SampleSink};
+use super::{Model, ModelError, Observable, Progress, SampleSink, WholeRealization};
 use proto::LogBins;
 use proto::wire::ABSENT;
 use rand_chacha::ChaCha20Rng;
@@ -387,17 +387,10 @@ pub fn run(
 /// lattice of the thesis takes seconds).
 pub struct Rsa;
 
-/// An RSA realization: its random stream, and whether it has run.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct RsaState {
-    rng: ChaCha20Rng,
-    done: bool,
-}
-
 impl Model for Rsa {
     const NAME: &'static str = "rsa";
     type Params = RsaParams;
-    type State = RsaState;
+    type State = WholeRealization;
 
     fn validate(p: &RsaParams, bins: Option<&LogBins>) -> Result<(), String> {
         let bins = bins.ok_or("the rsa model needs time bins")?;
@@ -412,23 +405,18 @@ impl Model for Rsa {
         _p: &RsaParams,
         _bins: Option<&LogBins>,
         rng: ChaCha20Rng,
-    ) -> Result<RsaState, ModelError> {
-        Ok(RsaState { rng, done: false })
+    ) -> Result<WholeRealization, ModelError> {
+        Ok(WholeRealization::new(rng))
     }
 
     fn advance(
         p: &RsaParams,
         bins: Option<&LogBins>,
-        state: &mut RsaState,
+        state: &mut WholeRealization,
         _budget: u64,
         sink: &mut dyn SampleSink,
     ) -> Result<Progress, ModelError> {
-        if !state.done {
-            let bins = bins.ok_or_else(|| ModelError::InvalidParameters("no time bins".into()))?;
-            run(p, bins, &mut state.rng, sink)?;
-            state.done = true;
-        }
-        Ok(Progress::Done)
+        state.run_once(bins, |bins, rng| run(p, bins, rng, sink))
     }
 }
 
