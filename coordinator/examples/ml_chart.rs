@@ -20,7 +20,7 @@ use std::collections::BTreeMap;
 use std::error::Error;
 use std::path::{Path, PathBuf};
 
-use coordinator::plot::{Chart, Color, Dash, LegendPos, Marker, PALETTE, Scale, Series};
+use plot::{Chart, Color, Dash, LegendPos, Marker, PALETTE, Scale, Series};
 
 /// Relative errors below this (in particular 0) are drawn here.
 const ERR_FLOOR: f64 = 1e-17;

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use coordinator::plot::{Chart, Dash, LegendPos, Scale, Series};
+use plot::{Chart, Dash, LegendPos, Scale, Series};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| ".".into()));

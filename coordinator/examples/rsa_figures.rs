@@ -24,7 +24,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::Command;
 
-use coordinator::plot::{Chart, Dash, LegendPos, Scale, Series};
+use plot::{Chart, Dash, LegendPos, Scale, Series};
 use serde_json::Value;
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
@@ -436,7 +436,7 @@ fn main() -> Res<()> {
             vec![(1.0, 1.0 - (-2f64).exp()), (o.t_long, 1.0 - (-2f64).exp())],
         )
         .with_dash(Dash::Dotted)
-        .with_color(coordinator::plot::Color::BLACK),
+        .with_color(plot::Color::BLACK),
     );
     chart.write_both(o.out.join("theta_t_const"))?;
 
@@ -571,7 +571,7 @@ fn main() -> Res<()> {
     let mut chart = Chart::new("Time to reach θ at constant P_{des}", "P_{des}", "t_{θ}")
         .with_scales(Scale::Log10, Scale::Log10)
         .with_legend(LegendPos::TopRight);
-    let palette = coordinator::plot::PALETTE;
+    let palette = plot::PALETTE;
     for (i, &th) in GAMMA_PLOT_LEVELS.iter().enumerate() {
         let color = palette[i % palette.len()];
         let pts: Vec<(f64, f64, f64)> = consts
@@ -874,7 +874,7 @@ fn main() -> Res<()> {
         }
         chart.push(
             Series::line("equal time", vec![(0.88, 1.0), (0.98, 1.0)])
-                .with_color(coordinator::plot::Color::BLACK)
+                .with_color(plot::Color::BLACK)
                 .with_dash(Dash::Dotted),
         );
         chart.write_both(o.out.join(stem))?;

@@ -17,9 +17,9 @@
 
 use crate::app::AppError;
 use crate::cli::{Number, finite_number, positive_number};
-use crate::plot::{Chart, Series};
 use crate::settings::InputError;
 use clap::Args;
+use plot::{Chart, Circle, Polygon, Series, TessellationMap};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -456,9 +456,7 @@ fn write_files(
         }
     }
     std::fs::write(dir.join("distributions.csv"), csv_text)?;
-    let (svg, png) = tessellation(snap, st)?;
-    std::fs::write(dir.join("tessellation.svg"), svg)?;
-    std::fs::write(dir.join("tessellation.png"), png)?;
+    tessellation_map(&snap.disks, snap.container, st).write_both(dir.join("tessellation"))?;
     let chart = |title: &str, x: &str, d: &worker::structure::Distribution| {
         let pts: Vec<(f64, f64)> = d
             .centres()
@@ -482,116 +480,36 @@ fn write_files(
     Ok(())
 }
 
-/// Figure 5.4.1: closed cells filled by class, all disks outlined; as SVG text and PNG bytes.
-fn tessellation(snap: &Snapshot, st: &Structure) -> anyhow::Result<(String, Vec<u8>)> {
-    let (mut x0, mut x1, mut y0, mut y1) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
-    for d in &snap.disks {
-        x0 = x0.min(d.x - d.d);
-        x1 = x1.max(d.x + d.d);
-        y0 = y0.min(d.y - d.d);
-        y1 = y1.max(d.y + d.d);
-    }
-    if let Some(c) = snap.container {
-        x0 = x0.min(c.left);
-        x1 = x1.max(c.right);
-        y0 = y0.min(c.floor);
-    }
-    let width_px = 1200.0;
-    let scale = width_px / (x1 - x0);
-    let height_px = ((y1 - y0) * scale).ceil().max(1.0);
-    let map = |p: [f64; 2]| ((p[0] - x0) * scale, (y1 - p[1]) * scale);
-    let line_w = (0.02 * snap.disks[0].d * scale).clamp(0.3, 2.0);
-    // SVG
-    let mut svg = String::new();
-    let _ = writeln!(
-        svg,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width_px}" height="{height_px}" viewBox="0 0 {width_px} {height_px}">"#
-    );
-    let _ = writeln!(svg, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    let hex = |c: [u8; 3]| format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2]);
-    for cell in &st.cells {
-        let pts: Vec<String> = cell
-            .vertices
-            .iter()
-            .map(|&p| {
-                let (x, y) = map(p);
-                format!("{x:.2},{y:.2}")
-            })
-            .collect();
-        let _ = writeln!(
-            svg,
-            r#"<polygon points="{}" fill="{}" stroke="black" stroke-width="{line_w:.2}"/>"#,
-            pts.join(" "),
-            hex(cell.class.colour())
-        );
-    }
-    for d in &snap.disks {
-        let (x, y) = map([d.x, d.y]);
-        let _ = writeln!(
-            svg,
-            r#"<circle cx="{x:.2}" cy="{y:.2}" r="{:.2}" fill="none" stroke="gray" stroke-width="{:.2}"/>"#,
-            0.5 * d.d * scale,
-            0.5 * line_w
-        );
-    }
-    let _ = writeln!(svg, "</svg>");
-    // PNG
-    use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
-    let mut pixmap = Pixmap::new(width_px as u32, height_px as u32)
-        .ok_or_else(|| anyhow::anyhow!("invalid figure size {width_px}x{height_px}"))?;
-    pixmap.fill(Color::WHITE);
-    let mut paint = Paint {
-        anti_alias: true,
-        ..Paint::default()
-    };
-    let stroke = Stroke {
-        width: line_w as f32,
-        ..Stroke::default()
-    };
-    for cell in &st.cells {
-        let mut pb = PathBuilder::new();
-        for (k, &p) in cell.vertices.iter().enumerate() {
-            let (x, y) = map(p);
-            if k == 0 {
-                pb.move_to(x as f32, y as f32);
-            } else {
-                pb.line_to(x as f32, y as f32);
+/// Figure 5.4.1: closed cells filled by class, all disks outlined, the box included.
+pub fn tessellation_map(
+    disks: &[Disk],
+    container: Option<Container>,
+    st: &Structure,
+) -> TessellationMap {
+    let polygons = st
+        .cells
+        .iter()
+        .map(|cell| {
+            let [r, g, b] = cell.class.colour();
+            Polygon {
+                vertices: cell.vertices.clone(),
+                fill: plot::Color::rgb(r, g, b),
             }
+        })
+        .collect();
+    let circles = disks
+        .iter()
+        .map(|d| Circle {
+            centre: [d.x, d.y],
+            radius: 0.5 * d.d,
+        })
+        .collect();
+    let map = TessellationMap::new(polygons, circles);
+    match container {
+        Some(c) => {
+            let top = disks.iter().map(|d| d.y + d.d).fold(c.floor, f64::max);
+            map.with_frame([c.left, c.floor, c.right, top])
         }
-        pb.close();
-        if let Some(path) = pb.finish() {
-            let c = cell.class.colour();
-            paint.set_color_rgba8(c[0], c[1], c[2], 255);
-            pixmap.fill_path(
-                &path,
-                &paint,
-                FillRule::Winding,
-                Transform::identity(),
-                None,
-            );
-            paint.set_color_rgba8(0, 0, 0, 255);
-            pixmap.stroke_path(&path, &paint, &stroke, Transform::identity(), None);
-        }
+        None => map,
     }
-    paint.set_color_rgba8(128, 128, 128, 255);
-    let thin = Stroke {
-        width: (0.5 * line_w) as f32,
-        ..Stroke::default()
-    };
-    for d in &snap.disks {
-        let (x, y) = map([d.x, d.y]);
-        if let Some(path) = PathBuilder::from_circle(x as f32, y as f32, (0.5 * d.d * scale) as f32)
-        {
-            pixmap.stroke_path(&path, &paint, &thin, Transform::identity(), None);
-        }
-    }
-    let png = pixmap
-        .encode_png()
-        .map_err(|e| anyhow::anyhow!("PNG encoding failed: {e}"))?;
-    Ok((svg, png))
 }

@@ -11,7 +11,6 @@ pub mod ledger;
 pub mod mcaplog;
 pub mod models;
 pub mod output;
-pub mod plot;
 pub mod report;
 pub mod run;
 pub mod settings;

@@ -1,4 +1,6 @@
-//! Publication-quality line and scatter charts, written as SVG and PNG.
+//! Publication-quality line and scatter charts, and tessellation maps ([`TessellationMap`]),
+//! written as SVG and PNG: the figures library of `granular` (used by `granular analyze` and
+//! `granular report`, and by the examples).
 //!
 //! A [`Chart`] holds axis labels, a title, linear or logarithmic scales and any number of
 //! [`Series`] (lines, point markers or both, with optional vertical error bars). The chart is
@@ -6,13 +8,13 @@
 //! rasterised into a PNG, so both files show the same figure.
 //!
 //! ```no_run
-//! use coordinator::plot::{Chart, Scale, Series};
+//! use plot::{Chart, Scale, Series};
 //! let chart = Chart::new("Compaction", "t", "1 \u{2212} \u{03c1}(t)")
 //!     .with_scales(Scale::Log10, Scale::Log10)
 //!     .with_series(Series::line_points("data", vec![(1.0, 0.5), (10.0, 0.2), (100.0, 0.08)])
 //!         .with_y_err(vec![0.05, 0.02, 0.01]));
 //! chart.write_both(std::path::Path::new("figure"))?; // figure.svg and figure.png
-//! # Ok::<(), coordinator::plot::PlotError>(())
+//! # Ok::<(), plot::PlotError>(())
 //! ```
 //!
 //! Points that a scale cannot show (non-finite, or non-positive on a log axis) are skipped;
@@ -27,15 +29,19 @@
 //! in [`FONT_CANDIDATES`] (DejaVu Sans from Debian's `fonts-dejavu-core` first). Without a
 //! font, PNG output fails with [`PlotError::FontNotFound`]; SVG output never needs one.
 
+#![deny(missing_docs)]
+
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 
 mod axis;
+mod map;
 mod raster;
 mod scene;
 mod svg;
 mod text;
 
+pub use map::{Circle, Polygon, TessellationMap};
 pub use text::{FONT_CANDIDATES, FONT_ENV};
 
 /// Errors from writing a chart.
