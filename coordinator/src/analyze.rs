@@ -162,6 +162,36 @@ fn csv_snapshots(path: &Path, container: Option<Container>) -> Result<Vec<Snapsh
     }])
 }
 
+/// Every packing snapshot a run file holds, with its point index, as disks in the run's box
+/// (in file order). Errors name a snapshot record that does not decode.
+pub fn run_snapshots(file: &crate::mcaplog::RunFile) -> Result<Vec<(u32, Snapshot)>, String> {
+    let mut all = Vec::new();
+    for r in file.records.iter().filter(|r| r.kind == "snapshot") {
+        let s: worker::models::tapping::model::Snapshot =
+            serde_json::from_value(r.value.clone())
+                .map_err(|e| format!("a packing snapshot: {e}"))?;
+        let realization = r.value.get("realization").and_then(|v| v.as_u64());
+        all.push((
+            r.point,
+            Snapshot {
+                tap: Some(s.tap),
+                replica: realization,
+                disks: s
+                    .centres
+                    .iter()
+                    .map(|c| Disk {
+                        x: c[0],
+                        y: c[1],
+                        d: s.diameter,
+                    })
+                    .collect(),
+                container: Some(Container::tapping_box(s.width)),
+            },
+        ));
+    }
+    Ok(all)
+}
+
 /// Snapshots of a tapping run: each stored packing as disks in the run's box, filtered by
 /// `tap` and `replica`.
 fn mcap_snapshots(
@@ -171,27 +201,11 @@ fn mcap_snapshots(
 ) -> Result<Vec<Snapshot>, AppError> {
     let file = crate::mcaplog::read_run(path)
         .map_err(|e| input_err(format!("{}: {e}", path.display())))?;
-    let mut all = Vec::new();
-    for r in file.records.iter().filter(|r| r.kind == "snapshot") {
-        let s: worker::models::tapping::model::Snapshot =
-            serde_json::from_value(r.value.clone())
-                .map_err(|e| input_err(format!("{}: a packing snapshot: {e}", path.display())))?;
-        let realization = r.value.get("realization").and_then(|v| v.as_u64());
-        all.push(Snapshot {
-            tap: Some(s.tap),
-            replica: realization,
-            disks: s
-                .centres
-                .iter()
-                .map(|c| Disk {
-                    x: c[0],
-                    y: c[1],
-                    d: s.diameter,
-                })
-                .collect(),
-            container: Some(Container::tapping_box(s.width)),
-        });
-    }
+    let mut all: Vec<Snapshot> = run_snapshots(&file)
+        .map_err(|e| input_err(format!("{}: {e}", path.display())))?
+        .into_iter()
+        .map(|(_, s)| s)
+        .collect();
     if all.is_empty() {
         return Err(input_err(format!(
             "{}: the run holds no packing snapshots (a tapping run stores them with --snapshot-every K)",

@@ -64,6 +64,7 @@ where
         Command::Ml(a) => cmd_ml(a),
         Command::Fit(a) => crate::fitcmd::cmd_fit(a),
         Command::Analyze(a) => crate::analyze::cmd_analyze(a),
+        Command::Report(a) => crate::figures::cmd_report(a),
     };
     match result {
         Ok(code) => code,

@@ -43,6 +43,9 @@ pub enum Command {
     /// Structure of a disk packing (CSV of x,y,d rows): Voronoi shape factors and classes,
     /// Delaunay free volumes, contact numbers.
     Analyze(crate::analyze::AnalyzeArgs),
+    /// Every figure and table that fits a run's model (the thesis's figures), as SVG and PNG
+    /// with an index.html.
+    Report(crate::figures::ReportArgs),
 }
 
 /// `granular run`.

@@ -6,6 +6,7 @@ pub mod accumulate;
 pub mod analyze;
 pub mod app;
 pub mod cli;
+pub mod figures;
 pub mod fitcmd;
 pub mod ledger;
 pub mod mcaplog;

@@ -1,0 +1,377 @@
+//! The fractional model's figures (SPEC §1, thesis ch. 8): ρ(t) families with the exact law
+//! E[ρ(t)] = ρ_∞ − (ρ_∞ − ρ_0)·E_α(−(t/τ_r)^α) and the Mittag-Leffler fit of each curve
+//! (fig. 8.2.2), the thesis's event-weighted estimator against the point estimator when the run
+//! holds both at the same γ (its bias, in standard errors), and the memory-effect curves of
+//! intensity switches (figs. 8.3.1, 8.3.2) beside the exact laws of the two intensities.
+
+use super::thesis_reference as thesis;
+use super::{RunData, Section, curve, pm};
+use plot::{Chart, Color, Dash, LegendPos, PALETTE, Scale, Series};
+use worker::models::ModelSpec;
+use worker::models::fractional::{Estimator, FractionalParams};
+use worker::numerics::fit::{Curve, FitOptions, Law, fit};
+
+/// α = γ/(1 + γ) (eq. 8.1.30).
+pub fn order(gamma: f64) -> f64 {
+    gamma / (1.0 + gamma)
+}
+
+/// The exact mean density of the model without switch at time t.
+pub fn exact_density(p: &FractionalParams, t: f64) -> f64 {
+    let spec = ModelSpec::Fractional(FractionalParams {
+        switch: None,
+        estimator: Estimator::Point,
+        ..p.clone()
+    });
+    spec.exact_mean(0, t).unwrap_or(f64::NAN)
+}
+
+/// τ_r = ω^(−1/α).
+pub fn relaxation_time(p: &FractionalParams) -> f64 {
+    p.omega.powf(-1.0 / order(p.gamma))
+}
+
+fn gamma_text(g: f64) -> String {
+    thesis::FRACTIONAL_ORDERS
+        .iter()
+        .map(|r| r.0)
+        .find(|t| {
+            let (n, d) = t.split_once('/').unwrap_or((t, "1"));
+            let v = n.parse::<f64>().unwrap_or(0.0) / d.parse::<f64>().unwrap_or(1.0);
+            (v - g).abs() < 1e-12
+        })
+        .map_or_else(|| format!("{g:.4}"), str::to_string)
+}
+
+/// The report's fractional sections.
+pub fn sections(run: &RunData) -> Vec<Section> {
+    let pts: Vec<(usize, &FractionalParams, Vec<(f64, f64, f64)>)> = run
+        .plan
+        .points
+        .iter()
+        .enumerate()
+        .filter_map(|(i, p)| match &p.model {
+            ModelSpec::Fractional(f) => Some((i, f, run.series(i, "density").map(curve)?)),
+            _ => None,
+        })
+        .collect();
+    let mut out = Vec::new();
+    let family: Vec<&(usize, &FractionalParams, Vec<(f64, f64, f64)>)> =
+        pts.iter().filter(|p| p.1.switch.is_none()).collect();
+    let grid = |c: &[(f64, f64, f64)]| -> Vec<f64> {
+        let (lo, hi) = c
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |a, r| (a.0.min(r.0), a.1.max(r.0)));
+        (0..=200)
+            .map(|k| lo * (hi / lo).powf(f64::from(k) / 200.0))
+            .collect()
+    };
+
+    for estimator in [Estimator::Point, Estimator::Thesis] {
+        let fam: Vec<_> = family
+            .iter()
+            .filter(|p| p.1.estimator == estimator)
+            .collect();
+        if fam.is_empty() {
+            continue;
+        }
+        let name = match estimator {
+            Estimator::Point => "point",
+            Estimator::Thesis => "thesis (event-weighted)",
+        };
+        let mut s = Section::new(format!(
+            "Density ρ(t), {name} estimator (thesis fig. 8.2.2)"
+        ));
+        let mut chart = Chart::new("Fractional compaction", "t", "ρ(t)")
+            .with_scales(Scale::Log10, Scale::Linear)
+            .with_legend(LegendPos::TopLeft)
+            .with_grid(true);
+        for (k, (_, p, c)) in fam.iter().map(|x| (x.0, x.1, &x.2)).enumerate() {
+            let colour = PALETTE[k % PALETTE.len()];
+            let alpha = order(p.gamma);
+            let label = format!("γ = {}, α = {alpha:.3}", gamma_text(p.gamma));
+            chart.push(
+                Series::points(label, c.iter().map(|r| (r.0, r.1)).collect())
+                    .with_y_err(c.iter().map(|r| r.2).collect())
+                    .with_color(colour),
+            );
+            chart.push(
+                Series::line(
+                    "",
+                    grid(c).iter().map(|&t| (t, exact_density(p, t))).collect(),
+                )
+                .with_color(colour),
+            );
+            let t: Vec<f64> = c.iter().map(|r| r.0).collect();
+            let y: Vec<f64> = c.iter().map(|r| r.1).collect();
+            let sg: Vec<f64> = c.iter().map(|r| r.2.max(1e-12)).collect();
+            let tau_exact = relaxation_time(p);
+            match fit(
+                Law::MittagLeffler,
+                &Curve {
+                    t: &t,
+                    y: &y,
+                    sigma: &sg,
+                },
+                &FitOptions::default(),
+            ) {
+                Ok(f) => {
+                    chart.push(
+                        Series::line("", grid(c).iter().map(|&t| (t, f.evaluate(t))).collect())
+                            .with_color(colour)
+                            .with_dash(Dash::Dashed),
+                    );
+                    let par = |n: &str| {
+                        f.param(n)
+                            .map_or((f64::NAN, f64::NAN), |p| (p.value, p.stderr))
+                    };
+                    let (a, ae) = par("alpha");
+                    let (tau, te) = par("tau");
+                    let thesis_alpha = thesis::FRACTIONAL_ORDERS
+                        .iter()
+                        .find(|r| (r.1 - alpha).abs() < 1e-9)
+                        .map_or(String::new(), |r| {
+                            format!("; thesis: α = {} at γ = {}", r.1, r.0)
+                        });
+                    s.compare(
+                        format!("α of the ML fit, γ = {}", gamma_text(p.gamma)),
+                        format!("{} (χ²/dof {:.2})", pm(a, ae), f.chi2_per_dof),
+                        format!("exact γ/(1+γ) = {alpha:.4}{thesis_alpha}"),
+                    );
+                    s.compare(
+                        format!("τ_r of the ML fit, γ = {}", gamma_text(p.gamma)),
+                        if f.determined {
+                            pm(tau, te)
+                        } else {
+                            format!("{} (undetermined: {})", pm(tau, te), f.notes.join("; "))
+                        },
+                        format!("exact ω^(−1/α) = {tau_exact:.4e}"),
+                    );
+                }
+                Err(e) => s.compare(
+                    format!("ML fit, γ = {}", gamma_text(p.gamma)),
+                    format!("no fit: {e}"),
+                    format!("exact α = {alpha:.4}, τ_r = {tau_exact:.4e}"),
+                ),
+            }
+            if estimator == Estimator::Point {
+                let z_max = c
+                    .iter()
+                    .map(|r| ((r.1 - exact_density(p, r.0)) / r.2).abs())
+                    .filter(|z| z.is_finite())
+                    .fold(0.0, f64::max);
+                s.compare(
+                    format!(
+                        "largest |z| against the exact law, γ = {}",
+                        gamma_text(p.gamma)
+                    ),
+                    format!("{z_max:.2} over {} bins", c.len()),
+                    "exact law: |z| ≲ 3.5 expected for hundreds of bins".to_string(),
+                );
+            }
+        }
+        s.chart(
+            &format!(
+                "fractional_rho_t_{}",
+                if estimator == Estimator::Point {
+                    "point"
+                } else {
+                    "thesis"
+                }
+            ),
+            format!(
+                "Ensemble mean density ρ(t) with standard errors ({name} estimator); solid: the \
+                 exact law ρ_∞ − (ρ_∞ − ρ_0)·E_α(−(t/τ_r)^α), τ_r = ω^(−1/α); dashed: the \
+                 weighted Mittag-Leffler fit."
+            ),
+            chart,
+        );
+        out.push(s);
+    }
+
+    // Thesis estimator against the point estimator at the same γ.
+    let pairs: Vec<_> = family
+        .iter()
+        .filter(|p| p.1.estimator == Estimator::Thesis)
+        .filter_map(|th| {
+            family
+                .iter()
+                .find(|pt| {
+                    pt.1.estimator == Estimator::Point
+                        && FractionalParams {
+                            estimator: Estimator::Thesis,
+                            ..pt.1.clone()
+                        } == *th.1
+                })
+                .map(|pt| (*pt, *th))
+        })
+        .collect();
+    if !pairs.is_empty() {
+        let mut s = Section::new("Thesis estimator against the point estimator");
+        let mut chart = Chart::new(
+            "Bias of the event-weighted estimator",
+            "t",
+            "(ρ_{thesis} − ρ_{exact}) / σ",
+        )
+        .with_scales(Scale::Log10, Scale::Linear)
+        .with_grid(true);
+        for (k, (pt, th)) in pairs.iter().enumerate() {
+            let colour = PALETTE[k % PALETTE.len()];
+            let z = |c: &[(f64, f64, f64)]| -> Vec<(f64, f64)> {
+                c.iter()
+                    .map(|r| (r.0, (r.1 - exact_density(pt.1, r.0)) / r.2))
+                    .collect()
+            };
+            let zt = z(&th.2);
+            let mean_z = zt.iter().map(|q| q.1).sum::<f64>() / zt.len().max(1) as f64;
+            s.compare(
+                format!(
+                    "mean z of the thesis estimator, γ = {}",
+                    gamma_text(th.1.gamma)
+                ),
+                format!("{mean_z:+.2} (point estimator: {:+.2})", {
+                    let zp = z(&pt.2);
+                    zp.iter().map(|q| q.1).sum::<f64>() / zp.len().max(1) as f64
+                }),
+                "unbiased: 0 ± 1/√bins".to_string(),
+            );
+            chart.push(
+                Series::line(format!("thesis, γ = {}", gamma_text(th.1.gamma)), zt)
+                    .with_color(colour),
+            );
+            chart.push(
+                Series::line(format!("point, γ = {}", gamma_text(pt.1.gamma)), z(&pt.2))
+                    .with_color(colour)
+                    .with_dash(Dash::Dotted),
+            );
+        }
+        s.chart(
+            "fractional_estimators",
+            "Deviation of each estimator's ensemble mean from the exact law, in standard errors: \
+             the point estimator scatters around 0, the thesis's event-weighted estimator is \
+             biased.",
+            chart,
+        );
+        out.push(s);
+    }
+
+    // Memory effect: switch points (figs. 8.3.1, 8.3.2).
+    let switches: Vec<_> = pts.iter().filter(|p| p.1.switch.is_some()).collect();
+    if !switches.is_empty() {
+        let mut s = Section::new("Memory effect: intensity switches (thesis figs. 8.3.1, 8.3.2)");
+        let mut chart = Chart::new("Intensity switch γ_1 → γ_2 at t_w", "t", "ρ(t)")
+            .with_scales(Scale::Log10, Scale::Linear)
+            .with_legend(LegendPos::TopLeft)
+            .with_grid(true);
+        let mut colour = 0;
+        for (_, p, c) in switches.iter().map(|x| (x.0, x.1, &x.2)) {
+            let sw = p.switch.expect("a switch point");
+            let col = PALETTE[colour % PALETTE.len()];
+            colour += 1;
+            chart.push(
+                Series::points(
+                    format!(
+                        "γ = {} → {} at t_w = {:.3e}",
+                        gamma_text(sw.gamma_from),
+                        gamma_text(sw.gamma_to),
+                        sw.t_w
+                    ),
+                    c.iter().map(|r| (r.0, r.1)).collect(),
+                )
+                .with_y_err(c.iter().map(|r| r.2).collect())
+                .with_color(col),
+            );
+            for (g, dash) in [(sw.gamma_from, Dash::Dashed), (sw.gamma_to, Dash::Dotted)] {
+                let q = FractionalParams {
+                    gamma: g,
+                    ..(*p).clone()
+                };
+                chart.push(
+                    Series::line(
+                        format!("exact, constant γ = {}", gamma_text(g)),
+                        grid(c).iter().map(|&t| (t, exact_density(&q, t))).collect(),
+                    )
+                    .with_color(col)
+                    .with_dash(dash),
+                );
+            }
+            let at_w = c.iter().min_by(|a, b| {
+                (a.0 / sw.t_w)
+                    .ln()
+                    .abs()
+                    .total_cmp(&(b.0 / sw.t_w).ln().abs())
+            });
+            if let Some(r) = at_w {
+                s.compare(
+                    format!(
+                        "ρ near t_w = {:.3e} (bin at t = {:.3e}), γ {} → {}",
+                        sw.t_w,
+                        r.0,
+                        gamma_text(sw.gamma_from),
+                        gamma_text(sw.gamma_to)
+                    ),
+                    pm(r.1, r.2),
+                    format!(
+                        "thesis fig. 8.3.2: ρ_w = {} at t_w = {:.4e} (γ = 3/2 and 11/9)",
+                        thesis::FRACTIONAL_MEMORY_RHO_W,
+                        thesis::FRACTIONAL_MEMORY_T_W
+                    ),
+                );
+            }
+        }
+        let (lo, hi) = chart_y(&switches.iter().map(|x| &x.2).collect::<Vec<_>>());
+        for sw in switches.iter().filter_map(|x| x.1.switch) {
+            chart.push(
+                Series::line("", vec![(sw.t_w, lo), (sw.t_w, hi)])
+                    .with_color(Color::BLACK)
+                    .with_dash(Dash::Dotted),
+            );
+        }
+        s.chart(
+            "fractional_memory",
+            "Mean density of runs whose intensity switches from γ_1 to γ_2 at t_w (vertical \
+             dotted line), with the exact laws of constant γ_1 (dashed) and γ_2 (dotted): after \
+             the switch the curve leaves γ_1's law and, in time, relaxes to γ_2's ρ_∞.",
+            chart,
+        );
+        out.push(s);
+    }
+    out
+}
+
+fn chart_y(curves: &[&Vec<(f64, f64, f64)>]) -> (f64, f64) {
+    curves
+        .iter()
+        .flat_map(|c| c.iter().map(|r| r.1))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| {
+            (a.0.min(v), a.1.max(v))
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exact_density_runs_from_rho_u_to_rho_inf_on_tau_r() {
+        let p = FractionalParams::thesis(1.0);
+        // ρ_0 = a/b = 1/3; ρ_∞ = (1 + γ/3)/(1 + γ) = 2/3 at γ = 1.
+        assert!((exact_density(&p, 0.0) - 1.0 / 3.0).abs() < 1e-12);
+        assert!((exact_density(&p, 1e30) - 2.0 / 3.0).abs() < 1e-6);
+        // τ_r = ω^(−1/α) = 100² at α = 1/2; E_{1/2}(−1) = e·erfc(1) = 0.4275835762...
+        assert!((relaxation_time(&p) - 1e4).abs() < 1e-6);
+        let e = 0.427_583_576_155_807;
+        let want = 2.0 / 3.0 - (2.0 / 3.0 - 1.0 / 3.0) * e;
+        assert!((exact_density(&p, 1e4) - want).abs() < 1e-12);
+        // A switch is ignored: the law of the starting γ.
+        let mut q = p.clone();
+        q.switch = Some(worker::models::fractional::Switch {
+            gamma_from: 1.0,
+            gamma_to: 1.5,
+            t_w: 10.0,
+        });
+        assert_eq!(exact_density(&q, 1e4), exact_density(&p, 1e4));
+        assert_eq!(gamma_text(3.0 / 7.0), "3/7");
+        assert_eq!(gamma_text(0.9), "0.9000");
+    }
+}

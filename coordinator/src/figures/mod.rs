@@ -1,0 +1,396 @@
+//! `granular report RUN.mcap --out DIR`: a run shown as the thesis's figures. Every figure that
+//! fits the run's model is built in memory first ([`Report`]), then the output directory is
+//! checked (every file the report would write must be absent, unless `--force`), and only then
+//! are the files written: each figure as `stem.svg` and `stem.png`, and `index.html`, which
+//! shows the PNGs with captions, links the SVGs, and puts the fitted parameters beside the
+//! thesis's values (those come from [`thesis_reference`], never from a computation).
+//!
+//! The per-model figures live in [`fractional`] (ch. 8), [`rsa`] (ch. 9: also a library of the
+//! chapter's analyses) and [`tapping`] (ch. 4–6).
+
+pub mod fractional;
+pub mod rsa;
+pub mod tapping;
+pub mod thesis_reference;
+
+use crate::app::AppError;
+use crate::mcaplog::{EnsembleSeries, RunFile};
+use crate::settings::InputError;
+use clap::Args;
+use plot::{Chart, PlotError, TessellationMap};
+use proto::model::Plan;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use worker::models::ModelSpec;
+
+/// `granular report`.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// The run file (from `granular run`).
+    pub run: PathBuf,
+    /// Directory to write the figures (SVG and PNG) and `index.html` into; it must exist.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Overwrite files already in --out.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// A drawable figure.
+pub enum Drawing {
+    /// A line/scatter chart.
+    Chart(Box<Chart>),
+    /// A tessellation map.
+    Map(Box<TessellationMap>),
+}
+
+impl Drawing {
+    fn write_both(&self, stem: &Path) -> Result<(), PlotError> {
+        match self {
+            Drawing::Chart(c) => c.write_both(stem),
+            Drawing::Map(m) => m.write_both(stem),
+        }
+    }
+}
+
+/// One figure of the report.
+pub struct Figure {
+    /// File stem inside the output directory (`stem.svg`, `stem.png`).
+    pub stem: String,
+    /// Caption shown under it (plain text).
+    pub caption: String,
+    /// The figure.
+    pub drawing: Drawing,
+}
+
+/// A table row: a quantity, what this run gives, and what the thesis reports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comparison {
+    /// The quantity (e.g. `α, ξ = 1 %`).
+    pub quantity: String,
+    /// This run's value (with its uncertainty), or why there is none.
+    pub this_run: String,
+    /// The thesis's value, or the exact value when the theory gives one, labelled.
+    pub reference: String,
+}
+
+/// One section (a group of figures and a table).
+pub struct Section {
+    /// Heading.
+    pub title: String,
+    /// Figures, in order.
+    pub figures: Vec<Figure>,
+    /// Parameters beside the reference values.
+    pub comparisons: Vec<Comparison>,
+    /// Remarks (plain text paragraphs).
+    pub notes: Vec<String>,
+}
+
+impl Section {
+    /// An empty section.
+    pub fn new(title: impl Into<String>) -> Section {
+        Section {
+            title: title.into(),
+            figures: Vec::new(),
+            comparisons: Vec::new(),
+            notes: Vec::new(),
+        }
+    }
+
+    /// Adds a chart.
+    pub fn chart(&mut self, stem: &str, caption: impl Into<String>, chart: Chart) {
+        self.figures.push(Figure {
+            stem: stem.to_string(),
+            caption: caption.into(),
+            drawing: Drawing::Chart(Box::new(chart)),
+        });
+    }
+
+    /// Adds a row to the table.
+    pub fn compare(
+        &mut self,
+        quantity: impl Into<String>,
+        this_run: impl Into<String>,
+        reference: impl Into<String>,
+    ) {
+        self.comparisons.push(Comparison {
+            quantity: quantity.into(),
+            this_run: this_run.into(),
+            reference: reference.into(),
+        });
+    }
+}
+
+/// A whole report.
+pub struct Report {
+    /// Page title.
+    pub title: String,
+    /// What run it shows (file name, model, seed, command line).
+    pub provenance: Vec<String>,
+    /// Sections.
+    pub sections: Vec<Section>,
+}
+
+/// The run as read for a report: the file and its plan.
+pub struct RunData {
+    /// The file.
+    pub file: RunFile,
+    /// Its plan.
+    pub plan: Plan<ModelSpec>,
+}
+
+impl RunData {
+    /// The ensemble series of `observable` at `point`.
+    pub fn series(&self, point: usize, observable: &str) -> Option<&EnsembleSeries> {
+        self.file
+            .ensembles
+            .iter()
+            .find(|e| e.point as usize == point && e.observable == observable)
+    }
+}
+
+/// A curve of an ensemble series: (axis, mean, sem) rows with a finite mean.
+pub fn curve(series: &EnsembleSeries) -> Vec<(f64, f64, f64)> {
+    series
+        .rows
+        .iter()
+        .filter(|r| r.mean.is_finite() && r.n > 0)
+        .map(|r| (r.axis, r.mean, r.sem))
+        .collect()
+}
+
+fn input_err(msg: impl Into<String>) -> AppError {
+    AppError::Input(InputError(msg.into()))
+}
+
+/// Reads a run file for a report; a missing file or one that is not a run is an input error.
+pub fn open_run(path: &Path) -> Result<RunData, AppError> {
+    if !path.is_file() {
+        return Err(input_err(format!("{}: no such file", path.display())));
+    }
+    let file = crate::mcaplog::read_run(path)
+        .map_err(|e| input_err(format!("{}: not a granular run file: {e}", path.display())))?;
+    let plan: Plan<ModelSpec> =
+        serde_json::from_value(file.meta.config["plan"].clone()).map_err(|e| {
+            input_err(format!(
+                "{}: the run config holds no plan of a known model: {e}",
+                path.display()
+            ))
+        })?;
+    if plan.points.is_empty() {
+        return Err(input_err(format!(
+            "{}: the run has no points",
+            path.display()
+        )));
+    }
+    if file.ensembles.is_empty() {
+        return Err(input_err(format!(
+            "{}: the run holds no ensemble curves (was it cut short before the first one?)",
+            path.display()
+        )));
+    }
+    Ok(RunData { file, plan })
+}
+
+/// Builds the report of a run (nothing is written).
+pub fn build(run: &RunData, name: &str) -> Result<Report, AppError> {
+    let model = run.plan.points[0].model.name();
+    if run.plan.points.iter().any(|p| p.model.name() != model) {
+        return Err(input_err("the run mixes models; a report shows one model"));
+    }
+    let sections = match &run.plan.points[0].model {
+        ModelSpec::Fractional(_) => fractional::sections(run),
+        ModelSpec::Rsa(_) => rsa::sections(run),
+        ModelSpec::Tapping(_) => tapping::sections(run)?,
+    };
+    let m = &run.file.meta;
+    let mut provenance = vec![
+        format!("run file: {name}"),
+        format!(
+            "model: {model}; {} points; master seed {}",
+            run.plan.points.len(),
+            m.master_seed
+        ),
+        format!(
+            "program {}; run {} started {}",
+            m.program_version, m.run_id, m.started
+        ),
+        format!("command line: {}", m.command_line),
+    ];
+    if !run.file.complete {
+        provenance.push("the file was cut short: figures show what it holds".to_string());
+    }
+    Ok(Report {
+        title: format!("granular report: {model} run {name}"),
+        provenance,
+        sections,
+    })
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+impl Report {
+    /// Every file the report writes, relative to the output directory.
+    pub fn files(&self) -> Vec<String> {
+        let mut f = vec!["index.html".to_string()];
+        for s in &self.sections {
+            for g in &s.figures {
+                f.push(format!("{}.svg", g.stem));
+                f.push(format!("{}.png", g.stem));
+            }
+        }
+        f
+    }
+
+    /// The index page.
+    pub fn html(&self) -> String {
+        let mut h = String::new();
+        let _ = writeln!(
+            h,
+            "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>",
+            html_escape(&self.title)
+        );
+        h.push_str(
+            "<style>body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em}\
+             figure{margin:1.5em 0}img{max-width:100%;border:1px solid #ddd}\
+             figcaption{font-size:0.95em;color:#333}table{border-collapse:collapse}\
+             td,th{border:1px solid #bbb;padding:0.2em 0.6em;text-align:left}\
+             .ref{color:#555}</style>\n</head>\n<body>\n",
+        );
+        let _ = writeln!(h, "<h1>{}</h1>", html_escape(&self.title));
+        h.push_str("<ul>\n");
+        for p in &self.provenance {
+            let _ = writeln!(h, "<li>{}</li>", html_escape(p));
+        }
+        h.push_str("</ul>\n");
+        for s in &self.sections {
+            let _ = writeln!(h, "<h2>{}</h2>", html_escape(&s.title));
+            for n in &s.notes {
+                let _ = writeln!(h, "<p>{}</p>", html_escape(n));
+            }
+            if !s.comparisons.is_empty() {
+                h.push_str(
+                    "<table>\n<tr><th>quantity</th><th>this run</th>\
+                     <th class=\"ref\">reference (thesis or exact, as labelled)</th></tr>\n",
+                );
+                for c in &s.comparisons {
+                    let _ = writeln!(
+                        h,
+                        "<tr><td>{}</td><td>{}</td><td class=\"ref\">{}</td></tr>",
+                        html_escape(&c.quantity),
+                        html_escape(&c.this_run),
+                        html_escape(&c.reference)
+                    );
+                }
+                h.push_str("</table>\n");
+            }
+            for (k, g) in s.figures.iter().enumerate() {
+                let stem = html_escape(&g.stem);
+                let _ = writeln!(
+                    h,
+                    "<figure id=\"{stem}\">\n<img src=\"{stem}.png\" alt=\"{}\">\n\
+                     <figcaption><b>{}.</b> {} (<a href=\"{stem}.svg\">SVG</a>)</figcaption>\n</figure>",
+                    html_escape(&g.caption),
+                    k + 1,
+                    html_escape(&g.caption)
+                );
+            }
+        }
+        h.push_str("</body>\n</html>\n");
+        h
+    }
+
+    /// Writes every figure and the index page into `dir`.
+    pub fn write(&self, dir: &Path) -> anyhow::Result<()> {
+        for s in &self.sections {
+            for g in &s.figures {
+                g.drawing.write_both(&dir.join(&g.stem))?;
+            }
+        }
+        std::fs::write(dir.join("index.html"), self.html())?;
+        Ok(())
+    }
+}
+
+/// `granular report`.
+pub fn cmd_report(args: ReportArgs) -> Result<ExitCode, AppError> {
+    let run = open_run(&args.run)?;
+    if !args.out.is_dir() {
+        return Err(input_err(format!(
+            "--out {}: no such directory (create it first)",
+            args.out.display()
+        )));
+    }
+    let name = args
+        .run
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let report = build(&run, &name)?;
+    if !args.force
+        && let Some(f) = report
+            .files()
+            .iter()
+            .map(|f| args.out.join(f))
+            .find(|f| f.exists())
+    {
+        return Err(input_err(format!(
+            "--out: {} exists (use --force to overwrite)",
+            f.display()
+        )));
+    }
+    report.write(&args.out)?;
+    let figures: usize = report.sections.iter().map(|s| s.figures.len()).sum();
+    println!(
+        "{figures} figures (SVG and PNG) and index.html in {}",
+        args.out.display()
+    );
+    println!("{}", args.out.join("index.html").display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `value ± stderr` with the precision the error allows (two significant digits of it).
+pub fn pm(value: f64, stderr: f64) -> String {
+    if !value.is_finite() {
+        return "–".to_string();
+    }
+    if !(stderr.is_finite() && stderr > 0.0) {
+        return format!("{value:.4}");
+    }
+    let digits = (1 - stderr.log10().floor() as i32).clamp(0, 12) as usize;
+    format!("{value:.digits$} ± {stderr:.digits$}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pm_rounds_to_the_error() {
+        assert_eq!(pm(0.87654, 0.0012), "0.8765 ± 0.0012");
+        assert_eq!(pm(163.2, 12.0), "163 ± 12");
+        assert_eq!(pm(f64::NAN, 1.0), "–");
+    }
+
+    #[test]
+    fn html_escapes_captions_and_lists_every_figure() {
+        let mut s = Section::new("a < b");
+        s.chart("one", "ρ & θ", Chart::new("t", "x", "y"));
+        s.compare("α", "0.5", "thesis 0.6");
+        let r = Report {
+            title: "T".into(),
+            provenance: vec![],
+            sections: vec![s],
+        };
+        let h = r.html();
+        assert!(h.contains("a &lt; b") && h.contains("ρ &amp; θ"));
+        assert!(h.contains("<img src=\"one.png\""));
+        assert_eq!(r.files(), vec!["index.html", "one.svg", "one.png"]);
+    }
+}

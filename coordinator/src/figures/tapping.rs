@@ -1,0 +1,428 @@
+//! The tapping model's figures (SPEC §3–§5, thesis ch. 4–6): density against taps with the
+//! fitted Mittag-Leffler law (fig. 4.1) beside table 4.2, the coloured Voronoi tessellation of
+//! the last stored packing (fig. 5.4.1), P(ζ) and P(v) families across the stored taps (pooled
+//! over replicas; ch. 5), ⟨N_c⟩ and N_c^(p) against taps, and the switch runs (ch. 6) beside
+//! the constant-intensity points they start and end at.
+
+use super::thesis_reference as thesis;
+use super::{Drawing, Figure, RunData, Section, curve, pm};
+use crate::analyze::{Snapshot, run_snapshots, tessellation_map};
+use crate::app::AppError;
+use crate::settings::InputError;
+use plot::{Chart, Color, Dash, LegendPos, PALETTE, Scale, Series};
+use std::collections::BTreeMap;
+use worker::models::ModelSpec;
+use worker::models::tapping::model::TappingParams;
+use worker::numerics::fit::{Curve, FitOptions, Law, fit};
+use worker::structure::{StructureParameters, analyze_many, summarize};
+
+fn label(p: &TappingParams) -> String {
+    match p.switch {
+        Some(s) => format!(
+            "ξ = {}% → {}% after tap {}",
+            100.0 * p.xi,
+            100.0 * s.xi_to,
+            s.at_tap
+        ),
+        None => format!("ξ = {}%", 100.0 * p.xi),
+    }
+}
+
+fn is_type_a(p: &TappingParams) -> Option<bool> {
+    let (e, m) = (p.disks.eps0, p.disks.mu);
+    if (e - 0.6).abs() < 1e-12 && (m - 0.4).abs() < 1e-12 {
+        Some(true)
+    } else if (e - 0.9).abs() < 1e-12 && (m - 0.2).abs() < 1e-12 {
+        Some(false)
+    } else {
+        None
+    }
+}
+
+/// The report's tapping sections.
+pub fn sections(run: &RunData) -> Result<Vec<Section>, AppError> {
+    let pts: Vec<(usize, &TappingParams)> = run
+        .plan
+        .points
+        .iter()
+        .enumerate()
+        .filter_map(|(i, p)| match &p.model {
+            ModelSpec::Tapping(t) => Some((i, t)),
+            _ => None,
+        })
+        .collect();
+    let mut out = Vec::new();
+
+    // Density against taps, fig. 4.1, with ML fits beside table 4.2.
+    let mut s = Section::new("Density against taps (thesis fig. 4.1, table 4.2)");
+    let mut chart = Chart::new("Compaction by tapping", "taps", "ρ")
+        .with_scales(Scale::Log10, Scale::Linear)
+        .with_legend(LegendPos::TopLeft)
+        .with_grid(true);
+    for (k, &(i, p)) in pts.iter().filter(|(_, p)| p.switch.is_none()).enumerate() {
+        let Some(c) = run.series(i, "density").map(curve) else {
+            continue;
+        };
+        let colour = PALETTE[k % PALETTE.len()];
+        let shown: Vec<(f64, f64, f64)> = c.iter().copied().filter(|r| r.0 >= 1.0).collect();
+        chart.push(
+            Series::points(label(p), shown.iter().map(|r| (r.0, r.1)).collect())
+                .with_y_err(shown.iter().map(|r| r.2).collect())
+                .with_color(colour),
+        );
+        let t: Vec<f64> = c.iter().map(|r| r.0).collect();
+        let y: Vec<f64> = c.iter().map(|r| r.1).collect();
+        let sg: Vec<f64> = c.iter().map(|r| r.2.max(1e-9)).collect();
+        let reference = is_type_a(p)
+            .and_then(|a| thesis::tapping_ml_fit(100.0 * p.xi, a).map(|r| (a, r)))
+            .map_or("not in table 4.2".to_string(), |(a, (tau, alpha))| {
+                format!(
+                    "thesis table 4.2, type {}: τ_r = {tau}, α = {alpha}",
+                    if a { "A" } else { "B" }
+                )
+            });
+        match fit(
+            Law::MittagLeffler,
+            &Curve {
+                t: &t,
+                y: &y,
+                sigma: &sg,
+            },
+            &FitOptions::default(),
+        ) {
+            Ok(f) => {
+                let hi = t.iter().copied().fold(1.0, f64::max);
+                chart.push(
+                    Series::line(
+                        "",
+                        (0..=100)
+                            .map(|j| {
+                                let x = hi.powf(f64::from(j) / 100.0);
+                                (x, f.evaluate(x))
+                            })
+                            .collect(),
+                    )
+                    .with_color(colour)
+                    .with_dash(Dash::Dashed),
+                );
+                let par = |n: &str| {
+                    f.param(n)
+                        .map_or((f64::NAN, f64::NAN), |q| (q.value, q.stderr))
+                };
+                let (tau, te) = par("tau");
+                let (a, ae) = par("alpha");
+                let (r_inf, re) = par("rho_inf");
+                s.compare(
+                    format!("ML fit τ_r, α, {}", label(p)),
+                    format!(
+                        "τ_r = {}, α = {}, ρ_∞ = {} (χ²/dof {:.2}{})",
+                        pm(tau, te),
+                        pm(a, ae),
+                        pm(r_inf, re),
+                        f.chi2_per_dof,
+                        if f.determined {
+                            ""
+                        } else {
+                            "; not all determined"
+                        }
+                    ),
+                    reference,
+                );
+            }
+            Err(e) => s.compare(
+                format!("ML fit, {}", label(p)),
+                format!("no fit: {e}"),
+                reference,
+            ),
+        }
+        if let Some(last) = c.last() {
+            s.compare(
+                format!("density at the last tap ({}), {}", last.0, label(p)),
+                pm(last.1, last.2),
+                thesis::tapping_steady_density(100.0 * p.xi)
+                    .map_or("no thesis value".into(), |r| {
+                        format!("thesis steady state, type A: {r}")
+                    }),
+            );
+        }
+        if let Some(h) = run
+            .series(i, "height")
+            .and_then(|s| s.rows.first().copied())
+        {
+            s.compare(
+                format!("initial packing height, {}", label(p)),
+                pm(h.mean, h.sem),
+                format!("thesis: about {}", thesis::TAPPING_INITIAL_HEIGHT),
+            );
+        }
+    }
+    s.chart(
+        "tapping_density",
+        "Mean packing density against taps (replicas' standard errors), with the weighted \
+         Mittag-Leffler fit ρ_∞ − Δρ·E_α(−(n/τ_r)^α) dashed (the fit uses every tap, also 0).",
+        chart,
+    );
+    out.push(s);
+
+    // Coordination and connectivity against taps.
+    let mut s = Section::new("Coordination ⟨N_c⟩ and connectivity N_c^(p) against taps");
+    let mut chart = Chart::new("Mean coordination number", "taps", "⟨N_c⟩")
+        .with_scales(Scale::Log10, Scale::Linear)
+        .with_legend(LegendPos::Auto)
+        .with_grid(true);
+    for (k, &(i, p)) in pts.iter().enumerate() {
+        if let Some(c) = run.series(i, "coordination").map(curve) {
+            let c: Vec<_> = c.into_iter().filter(|r| r.0 >= 1.0).collect();
+            chart.push(
+                Series::line_points(label(p), c.iter().map(|r| (r.0, r.1)).collect())
+                    .with_y_err(c.iter().map(|r| r.2).collect())
+                    .with_color(PALETTE[k % PALETTE.len()]),
+            );
+        }
+    }
+    let cutoff = pts.first().map_or(1.04, |p| p.1.contact_cutoff);
+    s.chart(
+        "tapping_coordination",
+        format!("Mean coordination number at the contact cutoff {cutoff}d against taps."),
+        chart,
+    );
+    if let Some(&(i, p)) = pts.first() {
+        let mut chart = Chart::new(format!("Connectivity, {}", label(p)), "taps", "N_c^{(p)}")
+            .with_scales(Scale::Log10, Scale::Linear)
+            .with_legend(LegendPos::Auto)
+            .with_grid(true);
+        for q in 0..=6 {
+            if let Some(c) = run.series(i, &format!("connectivity_{q}")).map(curve) {
+                let c: Vec<_> = c.into_iter().filter(|r| r.0 >= 1.0).collect();
+                chart.push(
+                    Series::line(format!("p = {q}"), c.iter().map(|r| (r.0, r.1)).collect())
+                        .with_color(PALETTE[q % PALETTE.len()]),
+                );
+            }
+        }
+        s.chart(
+            "tapping_connectivity",
+            format!(
+                "Fraction N_c^(p) of disks with exactly p contacts (p = 0..6) against taps, {}.",
+                label(p)
+            ),
+            chart,
+        );
+    }
+    out.push(s);
+
+    // Structure of the stored packings.
+    let snaps = run_snapshots(&run.file).map_err(|e| AppError::Input(InputError(e)))?;
+    if snaps.is_empty() {
+        let mut s = Section::new("Structure (thesis ch. 5)");
+        s.notes.push(
+            "The run stores no packing snapshots (run with --snapshot-every K): no tessellation, \
+             P(ζ) or P(v)."
+                .into(),
+        );
+        out.push(s);
+    } else {
+        out.push(structure_section(&snaps)?);
+    }
+
+    // Switch runs, ch. 6.
+    let switches: Vec<&(usize, &TappingParams)> =
+        pts.iter().filter(|(_, p)| p.switch.is_some()).collect();
+    if !switches.is_empty() {
+        let mut s = Section::new("Memory: intensity switches (thesis ch. 6)");
+        let mut chart = Chart::new("Intensity switch", "taps", "ρ")
+            .with_scales(Scale::Linear, Scale::Linear)
+            .with_legend(LegendPos::BottomRight)
+            .with_grid(true);
+        let mut colour = 0;
+        for &&(i, p) in &switches {
+            let sw = p.switch.expect("a switch point");
+            let Some(c) = run.series(i, "density").map(curve) else {
+                continue;
+            };
+            chart.push(
+                Series::line_points(label(p), c.iter().map(|r| (r.0, r.1)).collect())
+                    .with_y_err(c.iter().map(|r| r.2).collect())
+                    .with_color(PALETTE[colour % PALETTE.len()]),
+            );
+            colour += 1;
+            for xi in [p.xi, sw.xi_to] {
+                if let Some(&(j, q)) = pts
+                    .iter()
+                    .find(|(_, q)| q.switch.is_none() && (q.xi - xi).abs() < 1e-12)
+                {
+                    if let Some(c) = run.series(j, "density").map(curve) {
+                        chart.push(
+                            Series::line(
+                                format!("constant {}", label(q)),
+                                c.iter().map(|r| (r.0, r.1)).collect(),
+                            )
+                            .with_color(PALETTE[colour % PALETTE.len()])
+                            .with_dash(Dash::Dashed),
+                        );
+                        colour += 1;
+                    }
+                }
+            }
+            if let Some(r) = c.iter().find(|r| r.0 == sw.at_tap as f64) {
+                s.compare(
+                    format!("density at the switch (tap {}), {}", sw.at_tap, label(p)),
+                    pm(r.1, r.2),
+                    format!(
+                        "thesis memory runs: ρ = {} at taps 30 and 39",
+                        thesis::TAPPING_MEMORY_DENSITY
+                    ),
+                );
+            }
+        }
+        s.chart(
+            "tapping_memory",
+            "Density of runs whose intensity changes after a tap, with the constant-intensity \
+             points of the run at the first and second intensity (dashed), when it has them.",
+            chart,
+        );
+        out.push(s);
+    }
+    Ok(out)
+}
+
+fn structure_section(snaps: &[(u32, Snapshot)]) -> Result<Section, AppError> {
+    let mut s = Section::new("Structure of the stored packings (thesis ch. 5, fig. 5.4.1)");
+    let params = StructureParameters::default();
+    let input: Vec<_> = snaps
+        .iter()
+        .map(|(_, sn)| (sn.disks.clone(), sn.container))
+        .collect();
+    let results = analyze_many(&input, &params);
+    let mut structures = Vec::with_capacity(results.len());
+    for (r, (point, sn)) in results.into_iter().zip(snaps) {
+        structures.push(r.map_err(|e| {
+            AppError::Input(InputError(format!(
+                "the snapshot of point {point}, tap {:?}, replica {:?}: {e}",
+                sn.tap, sn.replica
+            )))
+        })?);
+    }
+    // The first point's snapshots: the tessellation of its last tap (lowest replica), and the
+    // families across its taps.
+    let first = snaps[0].0;
+    let mut by_tap: BTreeMap<u64, Vec<usize>> = BTreeMap::new();
+    for (k, (p, sn)) in snaps.iter().enumerate() {
+        if *p == first {
+            by_tap.entry(sn.tap.unwrap_or(0)).or_default().push(k);
+        }
+    }
+    let (&last_tap, ks) = by_tap
+        .iter()
+        .next_back()
+        .expect("a snapshot of the first point");
+    let k_map = *ks
+        .iter()
+        .min_by_key(|&&k| snaps[k].1.replica)
+        .expect("a snapshot");
+    let map = tessellation_map(
+        &snaps[k_map].1.disks,
+        snaps[k_map].1.container,
+        &structures[k_map],
+    );
+    let sum = &structures[k_map].summary;
+    let classes: Vec<String> = sum
+        .shape_classes
+        .iter()
+        .map(|c| format!("{:?} {:.1}%", c.class, 100.0 * c.fraction))
+        .collect();
+    s.figures.push(Figure {
+        stem: "tapping_tessellation".into(),
+        caption: format!(
+            "Closed Voronoi cells of the packing after tap {last_tap} (point {first}, replica {}) \
+             coloured by shape class (table 5.4.1: G1 yellow … G8); disks outlined. {} closed \
+             cells of {} disks; classes: {}.",
+            snaps[k_map].1.replica.unwrap_or(0),
+            sum.closed_cells,
+            sum.disks,
+            classes.join(", ")
+        ),
+        drawing: Drawing::Map(Box::new(map)),
+    });
+    let mut zeta = Chart::new("Voronoi shape factor", "ζ", "P(ζ)")
+        .with_legend(LegendPos::TopRight)
+        .with_grid(true);
+    let mut free = Chart::new("Delaunay free volume", "v (disk areas)", "P(v)")
+        .with_scales(Scale::Linear, Scale::Log10)
+        .with_legend(LegendPos::TopRight)
+        .with_grid(true);
+    let n = by_tap.len();
+    let shown: Vec<u64> = by_tap
+        .keys()
+        .copied()
+        .enumerate()
+        .filter(|(j, _)| n <= 6 || j * 5 % (n - 1) < 5 || *j == n - 1)
+        .map(|x| x.1)
+        .take(7)
+        .collect();
+    for (j, tap) in shown.iter().enumerate() {
+        let parts: Vec<_> = by_tap[tap].iter().map(|&k| &structures[k]).collect();
+        let pooled = summarize(&parts, &params);
+        let colour = PALETTE[j % PALETTE.len()];
+        let hist = |d: &worker::structure::Distribution| -> Vec<(f64, f64)> {
+            d.centres()
+                .into_iter()
+                .zip(d.density.iter().copied())
+                .collect()
+        };
+        zeta.push(
+            Series::line(
+                format!("tap {tap}"),
+                hist(&pooled.shape_factor_distribution),
+            )
+            .with_color(colour),
+        );
+        free.push(
+            Series::line(format!("tap {tap}"), hist(&pooled.free_volume_distribution))
+                .with_color(colour),
+        );
+        let tail = pooled
+            .free_volume_tail
+            .as_ref()
+            .map_or("no tail".to_string(), |t| {
+                format!(
+                    "v₀ = {} ({} triangles above {})",
+                    pm(t.v0, t.v0_error),
+                    t.samples,
+                    t.from
+                )
+            });
+        s.compare(
+            format!("tap {tap} (point {first}, {} replicas pooled)", parts.len()),
+            format!(
+                "⟨ζ⟩ = {:.4}, ⟨v⟩ = {:.4}, bulk packing fraction {:.4}, {tail}",
+                pooled.shape_factor_mean, pooled.free_volume_mean, pooled.packing_fraction
+            ),
+            "thesis: P(v) has an exponential tail; compare the shapes of figs. 5.x".to_string(),
+        );
+    }
+    zeta.push(
+        Series::line(
+            "",
+            vec![
+                (6.0 / (std::f64::consts::PI * 3f64.sqrt()), 0.0),
+                (6.0 / (std::f64::consts::PI * 3f64.sqrt()), 1.0),
+            ],
+        )
+        .with_color(Color::BLACK)
+        .with_dash(Dash::Dotted),
+    );
+    s.chart(
+        "tapping_shape_factor",
+        "P(ζ) of the closed Voronoi cells at stored taps, pooled over replicas (unit area); \
+         dotted: ζ of the regular hexagon, 6/(π√3).",
+        zeta,
+    );
+    s.chart(
+        "tapping_free_volume",
+        "P(v) of the Delaunay free volumes (triangle area not covered by disks, in disk areas) \
+         at stored taps, pooled over replicas (unit area), log scale: the tail is exponential.",
+        free,
+    );
+    Ok(s)
+}
