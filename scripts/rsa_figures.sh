@@ -7,7 +7,8 @@
 # Extra options go to the example (coordinator/examples/rsa_figures.rs), e.g.
 #   scripts/rsa_figures.sh figures/rsa --lattice 20000 --lattices 24 --workers 4
 #   scripts/rsa_figures.sh figures/rsa --reuse     # re-plot from the run files of a previous run
-# Run files (MCAP) go to target/rsa_figures; tables (.txt) and figures (.svg, .png) to OUT_DIR.
+# Run files (MCAP) go to target/rsa_figures; figures (.svg, .png), index.html and summary.txt
+# (the tables) to OUT_DIR.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-figures/rsa}

@@ -93,7 +93,7 @@ impl TessellationMap {
             grow(f[2], f[3]);
         }
         let (w, h) = (b[2] - b[0], b[3] - b[1]);
-        if !(w > 0.0 && h > 0.0) || !(self.width_px >= 1.0) {
+        if !(w > 0.0 && h > 0.0 && self.width_px >= 1.0) {
             return Err(PlotError::InvalidSize {
                 width: self.width_px as u32,
                 height: 0,

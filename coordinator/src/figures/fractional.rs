@@ -263,11 +263,9 @@ pub fn sections(run: &RunData) -> Vec<Section> {
             .with_scales(Scale::Log10, Scale::Linear)
             .with_legend(LegendPos::TopLeft)
             .with_grid(true);
-        let mut colour = 0;
-        for (_, p, c) in switches.iter().map(|x| (x.0, x.1, &x.2)) {
+        for (colour, (_, p, c)) in switches.iter().map(|x| (x.0, x.1, &x.2)).enumerate() {
             let sw = p.switch.expect("a switch point");
             let col = PALETTE[colour % PALETTE.len()];
-            colour += 1;
             chart.push(
                 Series::points(
                     format!(

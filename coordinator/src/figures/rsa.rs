@@ -411,9 +411,25 @@ fn p_label(p: f64) -> String {
     format!("P_{{des}} = {p}")
 }
 
-/// The report's RSA sections.
+/// The report's RSA sections of one run.
 pub fn sections(run: &RunData) -> Vec<Section> {
-    let points = points_of(run);
+    sections_of(&points_of(run))
+}
+
+/// At most `n` items of `v`, evenly spread, the first and the last kept.
+fn spread<T: Copy>(v: &[T], n: usize) -> Vec<T> {
+    if v.len() <= n {
+        return v.to_vec();
+    }
+    if n < 2 {
+        return v.iter().copied().take(n).collect();
+    }
+    (0..n).map(|k| v[k * (v.len() - 1) / (n - 1)]).collect()
+}
+
+/// The RSA sections of any set of points (one run's, or pooled from several runs with the same
+/// lattices and time bins, as `examples/rsa_figures.rs` does).
+pub fn sections_of(points: &[RsaPoint]) -> Vec<Section> {
     let mut out = Vec::new();
     let t_max = points
         .iter()
@@ -435,7 +451,23 @@ pub fn sections(run: &RunData) -> Vec<Section> {
     .with_scales(Scale::Log10, Scale::Linear)
     .with_legend(LegendPos::BottomRight)
     .with_grid(true);
-    for (k, p) in points.iter().enumerate() {
+    let mut by_p: Vec<&RsaPoint> = points.iter().filter(|p| p.constant.is_some()).collect();
+    by_p.sort_by(|a, b| {
+        a.constant
+            .unwrap_or(0.0)
+            .total_cmp(&b.constant.unwrap_or(0.0))
+    });
+    let n_other = points.iter().filter(|p| p.constant.is_none()).count();
+    let mut drawn: Vec<&RsaPoint> = if n_other > 0 && n_other + by_p.len() > PALETTE.len() {
+        // Time-dependent protocols get their own chart below.
+        spread(&by_p, PALETTE.len() - 1)
+    } else {
+        spread(&by_p, PALETTE.len())
+    };
+    if n_other + drawn.len() <= PALETTE.len() {
+        drawn.extend(points.iter().filter(|p| p.constant.is_none()));
+    }
+    for (k, p) in drawn.iter().enumerate() {
         let colour = PALETTE[k % PALETTE.len()];
         chart.push(
             Series::line(
@@ -451,6 +483,11 @@ pub fn sections(run: &RunData) -> Vec<Section> {
                     .with_color(colour)
                     .with_dash(Dash::Dashed),
             );
+        }
+    }
+    for p in &by_p {
+        if let Some(pd) = p.constant.filter(|&x| x > 0.0) {
+            let eq = equilibrium_coverage(pd);
             let last = p.coverage.last().copied();
             let table = thesis::RSA_EQUILIBRIUM_TABLE
                 .iter()
@@ -480,11 +517,36 @@ pub fn sections(run: &RunData) -> Vec<Section> {
     );
     s.chart(
         "rsa_theta_t",
-        "Mean coverage θ(t) per protocol; dashed: the exact equilibrium coverage \
-         θ_eq = 1 − (1 + 2/P_des)^(−1/2) of each constant P_des; dotted: Flory's jamming \
-         coverage 1 − e^(−2).",
+        "Mean coverage θ(t) per protocol (at most seven, evenly spread in P_des); dashed: the \
+         exact equilibrium coverage θ_eq = 1 − (1 + 2/P_des)^(−1/2) of each constant P_des; \
+         dotted: Flory's jamming coverage 1 − e^(−2).",
         chart,
     );
+    if n_other > 0 && !drawn.iter().any(|p| p.constant.is_none()) {
+        let mut chart = Chart::new(
+            "Coverage under time-dependent protocols",
+            "t (attempts per site)",
+            "θ(t)",
+        )
+        .with_scales(Scale::Log10, Scale::Linear)
+        .with_legend(LegendPos::BottomRight)
+        .with_grid(true);
+        let others: Vec<&RsaPoint> = points.iter().filter(|p| p.constant.is_none()).collect();
+        for (k, p) in spread(&others, PALETTE.len()).iter().enumerate() {
+            chart.push(
+                Series::line(
+                    p.protocol.clone(),
+                    p.coverage.iter().map(|r| (r.0, r.1)).collect(),
+                )
+                .with_color(PALETTE[k % PALETTE.len()]),
+            );
+        }
+        s.chart(
+            "rsa_theta_t_protocols",
+            "Mean coverage θ(t) under the time-dependent protocols (at most seven shown).",
+            chart,
+        );
+    }
     let mut consts: Vec<(f64, &RsaPoint)> = points
         .iter()
         .filter_map(|p| p.constant.filter(|&c| c > 0.0).map(|c| (c, p)))
@@ -658,7 +720,8 @@ pub fn sections(run: &RunData) -> Vec<Section> {
         .with_scales(Scale::Linear, Scale::Log10)
         .with_legend(LegendPos::TopLeft)
         .with_grid(true);
-        for (k, pt) in others.iter().enumerate() {
+        let drawn_others = spread(&others, PALETTE.len());
+        for pt in &others {
             let mut ratios = Vec::new();
             for l in &pmin {
                 if let Some((t, e)) = pt.t_at(l.theta) {
@@ -681,6 +744,9 @@ pub fn sections(run: &RunData) -> Vec<Section> {
                     100.0 * thesis::RSA_DENSITY_PROTOCOL_SAVING.1
                 ),
             );
+            let Some(k) = drawn_others.iter().position(|q| std::ptr::eq(*q, *pt)) else {
+                continue;
+            };
             chart.push(
                 Series::line_points(
                     pt.protocol.clone(),
@@ -701,7 +767,7 @@ pub fn sections(run: &RunData) -> Vec<Section> {
         s.chart(
             "rsa_time_ratio",
             "Mean t_θ of each time-dependent protocol over that of the fastest constant P_des \
-             of the run at the same level (below 1: the protocol is faster).",
+             at the same level (below 1: the protocol is faster; at most seven protocols shown).",
             chart,
         );
         out.push(s);
@@ -712,6 +778,14 @@ pub fn sections(run: &RunData) -> Vec<Section> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn spread_keeps_the_ends_and_at_most_n() {
+        let v: Vec<u32> = (0..19).collect();
+        assert_eq!(spread(&v, 4), vec![0, 6, 12, 18]);
+        assert_eq!(spread(&v[..3], 7), vec![0, 1, 2]);
+        assert_eq!(spread(&v, 1), vec![0]);
+    }
 
     #[test]
     fn p_eq_inverts_the_equilibrium_oracle() {

@@ -247,21 +247,21 @@ pub fn sections(run: &RunData) -> Result<Vec<Section>, AppError> {
             );
             colour += 1;
             for xi in [p.xi, sw.xi_to] {
-                if let Some(&(j, q)) = pts
+                let constant = pts
                     .iter()
-                    .find(|(_, q)| q.switch.is_none() && (q.xi - xi).abs() < 1e-12)
+                    .find(|(_, q)| q.switch.is_none() && (q.xi - xi).abs() < 1e-12);
+                if let Some(&(j, q)) = constant
+                    && let Some(c) = run.series(j, "density").map(curve)
                 {
-                    if let Some(c) = run.series(j, "density").map(curve) {
-                        chart.push(
-                            Series::line(
-                                format!("constant {}", label(q)),
-                                c.iter().map(|r| (r.0, r.1)).collect(),
-                            )
-                            .with_color(PALETTE[colour % PALETTE.len()])
-                            .with_dash(Dash::Dashed),
-                        );
-                        colour += 1;
-                    }
+                    chart.push(
+                        Series::line(
+                            format!("constant {}", label(q)),
+                            c.iter().map(|r| (r.0, r.1)).collect(),
+                        )
+                        .with_color(PALETTE[colour % PALETTE.len()])
+                        .with_dash(Dash::Dashed),
+                    );
+                    colour += 1;
                 }
             }
             if let Some(r) = c.iter().find(|r| r.0 == sw.at_tap as f64) {
