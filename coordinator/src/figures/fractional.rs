@@ -189,21 +189,20 @@ pub fn sections(run: &RunData) -> Vec<Section> {
         out.push(s);
     }
 
-    // Thesis estimator against the point estimator at the same γ.
+    // Thesis estimator against the exact law (the point estimator's mean), and against the
+    // point estimator's curve when the run holds one at the same parameters.
     let pairs: Vec<_> = family
         .iter()
         .filter(|p| p.1.estimator == Estimator::Thesis)
-        .filter_map(|th| {
-            family
-                .iter()
-                .find(|pt| {
-                    pt.1.estimator == Estimator::Point
-                        && FractionalParams {
-                            estimator: Estimator::Thesis,
-                            ..pt.1.clone()
-                        } == *th.1
-                })
-                .map(|pt| (*pt, *th))
+        .map(|th| {
+            let twin = family.iter().find(|pt| {
+                pt.1.estimator == Estimator::Point
+                    && FractionalParams {
+                        estimator: Estimator::Thesis,
+                        ..pt.1.clone()
+                    } == *th.1
+            });
+            (*th, twin.copied())
         })
         .collect();
     if !pairs.is_empty() {
@@ -211,45 +210,54 @@ pub fn sections(run: &RunData) -> Vec<Section> {
         let mut chart = Chart::new(
             "Bias of the event-weighted estimator",
             "t",
-            "(ρ_{thesis} − ρ_{exact}) / σ",
+            "(ρ − ρ_{exact}) / σ",
         )
         .with_scales(Scale::Log10, Scale::Linear)
         .with_grid(true);
-        for (k, (pt, th)) in pairs.iter().enumerate() {
+        let z = |p: &FractionalParams, c: &[(f64, f64, f64)]| -> Vec<(f64, f64)> {
+            c.iter()
+                .map(|r| (r.0, (r.1 - exact_density(p, r.0)) / r.2))
+                .filter(|q| q.1.is_finite())
+                .collect()
+        };
+        let mean = |v: &[(f64, f64)]| v.iter().map(|q| q.1).sum::<f64>() / v.len().max(1) as f64;
+        for (k, (th, twin)) in pairs.iter().enumerate() {
             let colour = PALETTE[k % PALETTE.len()];
-            let z = |c: &[(f64, f64, f64)]| -> Vec<(f64, f64)> {
-                c.iter()
-                    .map(|r| (r.0, (r.1 - exact_density(pt.1, r.0)) / r.2))
-                    .collect()
-            };
-            let zt = z(&th.2);
-            let mean_z = zt.iter().map(|q| q.1).sum::<f64>() / zt.len().max(1) as f64;
+            let zt = z(th.1, &th.2);
+            let point_z = twin.map_or("no point-estimator twin in this run".to_string(), |pt| {
+                format!("point estimator: {:+.2}", mean(&z(pt.1, &pt.2)))
+            });
             s.compare(
                 format!(
                     "mean z of the thesis estimator, γ = {}",
                     gamma_text(th.1.gamma)
                 ),
-                format!("{mean_z:+.2} (point estimator: {:+.2})", {
-                    let zp = z(&pt.2);
-                    zp.iter().map(|q| q.1).sum::<f64>() / zp.len().max(1) as f64
-                }),
-                "unbiased: 0 ± 1/√bins".to_string(),
+                format!("{:+.2} over {} bins ({point_z})", mean(&zt), zt.len()),
+                "the point estimator's mean is the exact law: z = 0 ± 1/√bins".to_string(),
             );
             chart.push(
-                Series::line(format!("thesis, γ = {}", gamma_text(th.1.gamma)), zt)
-                    .with_color(colour),
+                Series::line(
+                    format!("thesis estimator, γ = {}", gamma_text(th.1.gamma)),
+                    zt,
+                )
+                .with_color(colour),
             );
-            chart.push(
-                Series::line(format!("point, γ = {}", gamma_text(pt.1.gamma)), z(&pt.2))
+            if let Some(pt) = twin {
+                chart.push(
+                    Series::line(
+                        format!("point estimator, γ = {}", gamma_text(pt.1.gamma)),
+                        z(pt.1, &pt.2),
+                    )
                     .with_color(colour)
                     .with_dash(Dash::Dotted),
-            );
+                );
+            }
         }
         s.chart(
             "fractional_estimators",
-            "Deviation of each estimator's ensemble mean from the exact law, in standard errors: \
-             the point estimator scatters around 0, the thesis's event-weighted estimator is \
-             biased.",
+            "Deviation of the thesis's event-weighted estimator from the exact law (the point \
+             estimator's ensemble mean), in standard errors of each bin; dotted: the point \
+             estimator, when the run holds it at the same parameters.",
             chart,
         );
         out.push(s);
