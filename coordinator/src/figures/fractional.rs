@@ -5,7 +5,7 @@
 //! intensity switches (figs. 8.3.1, 8.3.2) beside the exact laws of the two intensities.
 
 use super::thesis_reference as thesis;
-use super::{RunData, Section, curve, pm};
+use super::{RunData, Section, curve, pm, thin};
 use plot::{Chart, Color, Dash, LegendPos, PALETTE, Scale, Series};
 use worker::models::ModelSpec;
 use worker::models::fractional::{Estimator, FractionalParams};
@@ -90,9 +90,10 @@ pub fn sections(run: &RunData) -> Vec<Section> {
             let colour = PALETTE[k % PALETTE.len()];
             let alpha = order(p.gamma);
             let label = format!("γ = {}, α = {alpha:.3}", gamma_text(p.gamma));
+            let shown = thin(c, 40);
             chart.push(
-                Series::points(label, c.iter().map(|r| (r.0, r.1)).collect())
-                    .with_y_err(c.iter().map(|r| r.2).collect())
+                Series::points(label, shown.iter().map(|r| (r.0, r.1)).collect())
+                    .with_y_err(shown.iter().map(|r| r.2).collect())
                     .with_color(colour),
             );
             chart.push(
@@ -170,6 +171,12 @@ pub fn sections(run: &RunData) -> Vec<Section> {
                 );
             }
         }
+        s.notes.push(
+            "Fit uncertainties treat the bins as independent; they are not (every bin of a \
+             realization comes from one trajectory), which is why χ²/dof falls below 1: read \
+             the ± as indicative, and the largest |z| against the exact law as the test."
+                .to_string(),
+        );
         s.chart(
             &format!(
                 "fractional_rho_t_{}",
@@ -180,7 +187,8 @@ pub fn sections(run: &RunData) -> Vec<Section> {
                 }
             ),
             format!(
-                "Ensemble mean density ρ(t) with standard errors ({name} estimator); solid: the \
+                "Ensemble mean density ρ(t) with standard errors ({name} estimator; markers at most 40 \
+                 of the bins); solid: the \
                  exact law ρ_∞ − (ρ_∞ − ρ_0)·E_α(−(t/τ_r)^α), τ_r = ω^(−1/α); dashed: the \
                  weighted Mittag-Leffler fit."
             ),
@@ -274,6 +282,7 @@ pub fn sections(run: &RunData) -> Vec<Section> {
         for (colour, (_, p, c)) in switches.iter().map(|x| (x.0, x.1, &x.2)).enumerate() {
             let sw = p.switch.expect("a switch point");
             let col = PALETTE[colour % PALETTE.len()];
+            let shown = thin(c, 60);
             chart.push(
                 Series::points(
                     format!(
@@ -282,9 +291,9 @@ pub fn sections(run: &RunData) -> Vec<Section> {
                         gamma_text(sw.gamma_to),
                         sw.t_w
                     ),
-                    c.iter().map(|r| (r.0, r.1)).collect(),
+                    shown.iter().map(|r| (r.0, r.1)).collect(),
                 )
-                .with_y_err(c.iter().map(|r| r.2).collect())
+                .with_y_err(shown.iter().map(|r| r.2).collect())
                 .with_color(col),
             );
             for (g, dash) in [(sw.gamma_from, Dash::Dashed), (sw.gamma_to, Dash::Dotted)] {

@@ -160,6 +160,22 @@ pub fn curve(series: &EnsembleSeries) -> Vec<(f64, f64, f64)> {
         .collect()
 }
 
+/// At most about `n` rows of a curve, evenly spread in index (the first and last kept), for
+/// markers that stay readable; fits and laws use every row.
+pub fn thin(c: &[(f64, f64, f64)], n: usize) -> Vec<(f64, f64, f64)> {
+    if c.len() <= n || n < 2 {
+        return c.to_vec();
+    }
+    let step = c.len().div_ceil(n);
+    let mut v: Vec<_> = c.iter().copied().step_by(step).collect();
+    if let (Some(l), Some(last)) = (v.last(), c.last())
+        && l.0 != last.0
+    {
+        v.push(*last);
+    }
+    v
+}
+
 fn input_err(msg: impl Into<String>) -> AppError {
     AppError::Input(InputError(msg.into()))
 }
@@ -370,6 +386,15 @@ pub fn pm(value: f64, stderr: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn thin_keeps_ends_and_bounds_the_count() {
+        let c: Vec<(f64, f64, f64)> = (0..500).map(|k| (k as f64, 0.0, 0.0)).collect();
+        let t = thin(&c, 40);
+        assert!(t.len() <= 41 && t.len() >= 38, "{}", t.len());
+        assert_eq!((t[0].0, t[t.len() - 1].0), (0.0, 499.0));
+        assert_eq!(thin(&c[..10], 40).len(), 10);
+    }
 
     #[test]
     fn pm_rounds_to_the_error() {

@@ -5,7 +5,7 @@
 //! the constant-intensity points they start and end at.
 
 use super::thesis_reference as thesis;
-use super::{Drawing, Figure, RunData, Section, curve, pm};
+use super::{Drawing, Figure, RunData, Section, curve, pm, thin};
 use crate::analyze::{Snapshot, run_snapshots, tessellation_map};
 use crate::app::AppError;
 use crate::settings::InputError;
@@ -64,7 +64,10 @@ pub fn sections(run: &RunData) -> Result<Vec<Section>, AppError> {
             continue;
         };
         let colour = PALETTE[k % PALETTE.len()];
-        let shown: Vec<(f64, f64, f64)> = c.iter().copied().filter(|r| r.0 >= 1.0).collect();
+        let shown = thin(
+            &c.iter().copied().filter(|r| r.0 >= 1.0).collect::<Vec<_>>(),
+            60,
+        );
         chart.push(
             Series::points(label(p), shown.iter().map(|r| (r.0, r.1)).collect())
                 .with_y_err(shown.iter().map(|r| r.2).collect())
