@@ -237,36 +237,53 @@ pub fn sections(run: &RunData) -> Result<Vec<Section>, AppError> {
             .with_scales(Scale::Linear, Scale::Linear)
             .with_legend(LegendPos::BottomRight)
             .with_grid(true);
+        // The constant-intensity points the switches start or end at, each drawn once.
+        let mut constants: Vec<usize> = Vec::new();
+        for &&(_, p) in &switches {
+            let sw = p.switch.expect("a switch point");
+            for xi in [p.xi, sw.xi_to] {
+                if let Some(&(j, _)) = pts
+                    .iter()
+                    .find(|(_, q)| q.switch.is_none() && (q.xi - xi).abs() < 1e-12)
+                    && !constants.contains(&j)
+                {
+                    constants.push(j);
+                }
+            }
+        }
         let mut colour = 0;
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for &j in &constants {
+            if let (Some(c), Some((_, q))) = (
+                run.series(j, "density").map(curve),
+                pts.iter().find(|x| x.0 == j),
+            ) {
+                chart.push(
+                    Series::line(
+                        format!("constant {}", label(q)),
+                        c.iter().map(|r| (r.0, r.1)).collect(),
+                    )
+                    .with_color(PALETTE[colour % PALETTE.len()])
+                    .with_dash(Dash::Dashed),
+                );
+                colour += 1;
+            }
+        }
         for &&(i, p) in &switches {
             let sw = p.switch.expect("a switch point");
             let Some(c) = run.series(i, "density").map(curve) else {
                 continue;
             };
+            for r in &c {
+                lo = lo.min(r.1 - r.2);
+                hi = hi.max(r.1 + r.2);
+            }
             chart.push(
                 Series::line_points(label(p), c.iter().map(|r| (r.0, r.1)).collect())
                     .with_y_err(c.iter().map(|r| r.2).collect())
                     .with_color(PALETTE[colour % PALETTE.len()]),
             );
             colour += 1;
-            for xi in [p.xi, sw.xi_to] {
-                let constant = pts
-                    .iter()
-                    .find(|(_, q)| q.switch.is_none() && (q.xi - xi).abs() < 1e-12);
-                if let Some(&(j, q)) = constant
-                    && let Some(c) = run.series(j, "density").map(curve)
-                {
-                    chart.push(
-                        Series::line(
-                            format!("constant {}", label(q)),
-                            c.iter().map(|r| (r.0, r.1)).collect(),
-                        )
-                        .with_color(PALETTE[colour % PALETTE.len()])
-                        .with_dash(Dash::Dashed),
-                    );
-                    colour += 1;
-                }
-            }
             if let Some(r) = c.iter().find(|r| r.0 == sw.at_tap as f64) {
                 s.compare(
                     format!("density at the switch (tap {}), {}", sw.at_tap, label(p)),
@@ -278,15 +295,67 @@ pub fn sections(run: &RunData) -> Result<Vec<Section>, AppError> {
                 );
             }
         }
+        let mut at: Vec<u64> = switches
+            .iter()
+            .filter_map(|x| x.1.switch.map(|s| s.at_tap))
+            .collect();
+        at.sort_unstable();
+        at.dedup();
+        if lo < hi {
+            for t in at {
+                chart.push(
+                    Series::line("", vec![(t as f64, lo), (t as f64, hi)])
+                        .with_color(Color::BLACK)
+                        .with_dash(Dash::Dotted),
+                );
+            }
+        }
         s.chart(
             "tapping_memory",
-            "Density of runs whose intensity changes after a tap, with the constant-intensity \
-             points of the run at the first and second intensity (dashed), when it has them.",
+            "Density of runs whose intensity changes after a tap (dotted vertical line), with \
+             the constant-intensity points of the run at the first and second intensity \
+             (dashed), when it has them.",
             chart,
         );
         out.push(s);
     }
     Ok(out)
+}
+
+/// Display bins shared by several samples: from the smallest value to the 99.5th percentile of
+/// all of them pooled (the tail beyond it, a few hull triangles, would stretch the axis), about
+/// √n/1.5 bins (8 to 60) for the smallest sample: (lower edge, width, number of bins).
+pub fn display_bins(samples: &[&[f64]]) -> Option<(f64, f64, usize)> {
+    let mut all: Vec<f64> = samples
+        .iter()
+        .flat_map(|s| s.iter().copied())
+        .filter(|x| x.is_finite())
+        .collect();
+    let n_min = samples.iter().map(|s| s.len()).min()?;
+    if all.len() < 2 || n_min < 2 {
+        return None;
+    }
+    all.sort_by(f64::total_cmp);
+    let lo = all[0];
+    let hi = all[((all.len() - 1) as f64 * 0.995).round() as usize];
+    if !(hi > lo) {
+        return None;
+    }
+    let bins = ((n_min as f64).sqrt() / 1.5).clamp(8.0, 60.0).round() as usize;
+    Some((lo, (hi - lo) / bins as f64, bins))
+}
+
+/// The histogram of `values` on `bins` = (lower, width, count), unit area over all values (those
+/// beyond the last bin count in the normalisation, in no bin): points at the bin centres.
+/// The library's distributions (fixed widths, every value) are what tables and `analyze` give.
+pub fn display_histogram(values: &[f64], bins: (f64, f64, usize)) -> Vec<(f64, f64)> {
+    let (lo, w, n) = bins;
+    let d = worker::structure::Distribution::of(values, lo, w);
+    d.centres()
+        .into_iter()
+        .zip(d.density.iter().copied())
+        .take(n)
+        .collect()
 }
 
 fn structure_section(snaps: &[(u32, Snapshot)]) -> Result<Section, AppError> {
@@ -355,35 +424,48 @@ fn structure_section(snaps: &[(u32, Snapshot)]) -> Result<Section, AppError> {
         .with_legend(LegendPos::TopRight)
         .with_grid(true);
     let n = by_tap.len();
-    let shown: Vec<u64> = by_tap
-        .keys()
-        .copied()
-        .enumerate()
-        .filter(|(j, _)| n <= 6 || j * 5 % (n - 1) < 5 || *j == n - 1)
-        .map(|x| x.1)
-        .take(7)
+    // At most six stored taps, evenly spread, the first and the last kept.
+    let taps: Vec<u64> = by_tap.keys().copied().collect();
+    let mut shown: Vec<u64> = if n <= 6 {
+        taps.clone()
+    } else {
+        (0..6).map(|k| taps[k * (n - 1) / 5]).collect()
+    };
+    shown.dedup();
+    let samples: Vec<(Vec<f64>, Vec<f64>)> = shown
+        .iter()
+        .map(|tap| {
+            let parts: Vec<_> = by_tap[tap].iter().map(|&k| &structures[k]).collect();
+            (
+                parts
+                    .iter()
+                    .flat_map(|st| st.cells.iter().map(|c| c.shape_factor))
+                    .collect(),
+                parts
+                    .iter()
+                    .flat_map(|st| st.pores.iter().map(|p| p.free_volume))
+                    .collect(),
+            )
+        })
         .collect();
+    let zeta_bins = display_bins(&samples.iter().map(|s| s.0.as_slice()).collect::<Vec<_>>());
+    let free_bins = display_bins(&samples.iter().map(|s| s.1.as_slice()).collect::<Vec<_>>());
+    let mut zeta_max: f64 = 0.0;
     for (j, tap) in shown.iter().enumerate() {
         let parts: Vec<_> = by_tap[tap].iter().map(|&k| &structures[k]).collect();
         let pooled = summarize(&parts, &params);
         let colour = PALETTE[j % PALETTE.len()];
-        let hist = |d: &worker::structure::Distribution| -> Vec<(f64, f64)> {
-            d.centres()
-                .into_iter()
-                .zip(d.density.iter().copied())
-                .collect()
-        };
-        zeta.push(
-            Series::line(
-                format!("tap {tap}"),
-                hist(&pooled.shape_factor_distribution),
-            )
-            .with_color(colour),
-        );
-        free.push(
-            Series::line(format!("tap {tap}"), hist(&pooled.free_volume_distribution))
-                .with_color(colour),
-        );
+        let (zetas, vs) = &samples[j];
+        if let Some(bins) = zeta_bins {
+            let h = display_histogram(zetas, bins);
+            zeta_max = h.iter().map(|p| p.1).fold(zeta_max, f64::max);
+            zeta.push(Series::line(format!("tap {tap}"), h).with_color(colour));
+        }
+        if let Some(bins) = free_bins {
+            free.push(
+                Series::line(format!("tap {tap}"), display_histogram(vs, bins)).with_color(colour),
+            );
+        }
         let tail = pooled
             .free_volume_tail
             .as_ref()
@@ -409,7 +491,10 @@ fn structure_section(snaps: &[(u32, Snapshot)]) -> Result<Section, AppError> {
             "",
             vec![
                 (6.0 / (std::f64::consts::PI * 3f64.sqrt()), 0.0),
-                (6.0 / (std::f64::consts::PI * 3f64.sqrt()), 1.0),
+                (
+                    6.0 / (std::f64::consts::PI * 3f64.sqrt()),
+                    zeta_max.max(1.0),
+                ),
             ],
         )
         .with_color(Color::BLACK)
@@ -417,15 +502,38 @@ fn structure_section(snaps: &[(u32, Snapshot)]) -> Result<Section, AppError> {
     );
     s.chart(
         "tapping_shape_factor",
-        "P(ζ) of the closed Voronoi cells at stored taps, pooled over replicas (unit area); \
-         dotted: ζ of the regular hexagon, 6/(π√3).",
+        "P(ζ) of the closed Voronoi cells at stored taps, pooled over replicas (unit area; \
+         display bins, up to the 99.5th percentile); dotted: ζ of the regular hexagon, 6/(π√3).",
         zeta,
     );
     s.chart(
         "tapping_free_volume",
         "P(v) of the Delaunay free volumes (triangle area not covered by disks, in disk areas) \
-         at stored taps, pooled over replicas (unit area), log scale: the tail is exponential.",
+         at stored taps, pooled over replicas (unit area; display bins, up to the 99.5th \
+         percentile), log scale: the tail is exponential.",
         free,
     );
     Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn display_histogram_has_unit_area_up_to_its_cut() {
+        // Uniform values on [0, 1): density 1 in every bin, so the area shown is the range
+        // shown (the pooled 99.5th percentile, here with v's first quarter counted twice).
+        let v: Vec<f64> = (0..10_000).map(|k| k as f64 / 10_000.0).collect();
+        let bins = display_bins(&[&v, &v[..2500]]).unwrap();
+        assert_eq!(bins.2, 33, "√2500/1.5 bins");
+        let h = display_histogram(&v, bins);
+        assert_eq!(h.len(), 33);
+        let area: f64 = h.iter().map(|p| p.1 * bins.1).sum();
+        let range = bins.1 * bins.2 as f64;
+        assert!(range > 0.99 && range < 1.0, "range {range}");
+        assert!((area - range).abs() < 1e-3, "area {area}, range {range}");
+        assert!(h.iter().all(|p| (p.1 - 1.0).abs() < 0.01), "{h:?}");
+        assert!(display_bins(&[&[1.0]]).is_none());
+    }
 }

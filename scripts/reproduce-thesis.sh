@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# Regenerate the thesis's results: the runs behind its figures and, for each, `granular report`
+# (figures as SVG and PNG, index.html with the fitted parameters beside the thesis's values).
+#
+#   scripts/reproduce-thesis.sh [OUT_DIR] [STAGE...]      (OUT_DIR default: thesis-results)
+#
+# Stages (default: all, in this order) and their wall time on a 2-core machine (measured on the
+# development machine, itself shared with other jobs, so read them as upper estimates):
+#   fractional  fig. 8.2.2: 10^4 realizations x γ = 3/7, 2/3, 1, 3/2, point estimator   ~20 s
+#   estimator   the same ensemble with the thesis's event-weighted estimator (its bias) ~20 s
+#   memory      figs. 8.3.1, 8.3.2: γ 3/2→3/7 at 1e4, 2/3→3/2 at 2e5, 3/2↔11/9 at
+#               1.654e4, 10^4 realizations each, t ≤ 1e9                               ~1 min
+#   rsa         ch. 9, one thesis-size run (100 lattices, L = 1e5, t = 1e5, const:0.01)  ~1 min
+#   rsa-sweep   ch. 9 sweeps pooled (constant P_des grid, step/linear/density protocols,
+#               reduced size L = 2e4, 16 lattices; scripts/rsa_figures.sh)              ~5 min
+#   tapping     ch. 4-5: type A and B, ξ = 0.1 … 5 % (table 4.2), N = 1000, 500 taps,
+#               8 replicas, a snapshot every 50 taps                                    ~10 h
+#   tapping-memory  ch. 6: ξ 3 % → 0.5 % and 0.5 % → 3 % after tap 30, with both
+#               constant intensities, type A, 100 taps, 8 replicas                      ~1 h
+# The tapping stages dominate (about 1 s per tap and replica for N = 1000 at ξ = 3 %); set
+# TAP_DISKS, TAPS, REPLICAS to shrink them (e.g. TAP_DISKS=250 TAPS=100 REPLICAS=4: ~10 min).
+# QUICK=1 runs every stage at a size that finishes in about a minute (a check of the script,
+# not of the physics). Each stage prints its own wall time; all go to OUT_DIR/times.txt.
+#
+# Output: OUT_DIR/<stage>.mcap (the run) and OUT_DIR/<stage>/ (its report: open index.html).
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+out=${1:-thesis-results}
+shift || true
+stages=("$@")
+[ ${#stages[@]} -gt 0 ] || stages=(fractional estimator memory rsa rsa-sweep tapping tapping-memory)
+workers=${WORKERS:-$(nproc)}
+disks=${TAP_DISKS:-1000}
+taps=${TAPS:-500}
+replicas=${REPLICAS:-8}
+real=()
+rsa_size=()
+if [ -n "${QUICK:-}" ]; then
+  real=(--realizations 200)
+  rsa_size=(--lattice 5000 --lattices 4 --t-max 1000)
+  disks=200 taps=20 replicas=2  # N = 100 sometimes fails its initial placement
+fi
+cargo build --release --workspace --bins -q --manifest-path "$root/Cargo.toml"
+g="$root/target/release/granular"
+mkdir -p "$out"
+echo "# $(date -u +%FT%TZ) stages: ${stages[*]}" >> "$out/times.txt"
+
+stage() { # stage NAME ARGS...: run `granular run ARGS` into NAME.mcap, then report it
+  local name=$1 s e
+  shift
+  s=$(date +%s)
+  "$g" run "$@" --workers "$workers" --quiet --force --out "$out/$name.mcap" > "$out/$name.txt"
+  mkdir -p "$out/$name"
+  "$g" report "$out/$name.mcap" --out "$out/$name" --force > /dev/null
+  e=$(date +%s)
+  echo "$name: $((e - s)) s wall ($workers workers)" | tee -a "$out/times.txt"
+}
+
+for st in "${stages[@]}"; do
+  case $st in
+    fractional) stage fractional fractional "${real[@]}" ;;
+    estimator) stage estimator fractional --estimator thesis "${real[@]}" ;;
+    memory)
+      stage memory fractional --t-max 1e9 "${real[@]}" \
+        --switch 3/2:3/7@1e4 --switch 2/3:3/2@2e5 \
+        --switch 3/2:11/9@1.654e4 --switch 11/9:3/2@1.654e4 ;;
+    rsa) stage rsa rsa "${rsa_size[@]}" ;;
+    rsa-sweep)
+      s=$(date +%s)
+      if [ -n "${QUICK:-}" ]; then
+        extra=(--lattice 2000 --lattices 2 --t-long 1000 --t-short 300)
+      else
+        extra=()
+      fi
+      "$root/scripts/rsa_figures.sh" "$out/rsa-sweep" --workers "$workers" "${extra[@]}" > /dev/null
+      echo "rsa-sweep: $(($(date +%s) - s)) s wall ($workers workers)" | tee -a "$out/times.txt" ;;
+    tapping)
+      stage tapping-A tapping --type a --xi 0.1,0.2,0.3,0.5,0.7,1,2,3,5 --disks "$disks" \
+        --taps "$taps" --replicas "$replicas" --snapshot-every "$(( taps / 10 > 0 ? taps / 10 : 1 ))"
+      stage tapping-B tapping --type b --xi 0.1,0.2,0.3,0.5,0.7,1,2,3,5 --disks "$disks" \
+        --taps "$taps" --replicas "$replicas" --snapshot-every "$(( taps / 10 > 0 ? taps / 10 : 1 ))" ;;
+    tapping-memory)
+      mt=$(( taps < 100 ? taps : 100 ))
+      sw=$(( mt * 3 / 10 > 0 ? mt * 3 / 10 : 1 ))
+      stage tapping-memory tapping --type a --xi 3,0.5 --switch "3:0.5@$sw" --switch "0.5:3@$sw" \
+        --disks "$disks" --taps "$mt" --replicas "$replicas" --snapshot-every "$(( mt / 5 > 0 ? mt / 5 : 1 ))" ;;
+    *) echo "unknown stage $st (fractional estimator memory rsa rsa-sweep tapping tapping-memory)" >&2; exit 2 ;;
+  esac
+done
+echo "reports: $out/<stage>/index.html; wall times: $out/times.txt"
