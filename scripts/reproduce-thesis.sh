@@ -9,7 +9,7 @@
 #   fractional  fig. 8.2.2: 10^4 realizations x γ = 3/7, 2/3, 1, 3/2, point estimator   ~20 s
 #   estimator   the same ensemble with the thesis's event-weighted estimator (its bias) ~20 s
 #   memory      figs. 8.3.1, 8.3.2: γ 3/2→3/7 at 1e4, 2/3→3/2 at 2e5, 3/2↔11/9 at
-#               1.654e4, 10^4 realizations each, t ≤ 1e9                               ~1 min
+#               1.654e4, 10^4 realizations each, t ≤ 1e9                               ~4 min
 #   rsa         ch. 9, one thesis-size run (100 lattices, L = 1e5, t = 1e5, const:0.01) ~15 min
 #   rsa-sweep   ch. 9 sweeps pooled (constant P_des grid, step/linear/density protocols,
 #               reduced size L = 2e4, 16 lattices; scripts/rsa_figures.sh)              ~5 min

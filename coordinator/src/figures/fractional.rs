@@ -275,13 +275,21 @@ pub fn sections(run: &RunData) -> Vec<Section> {
     let switches: Vec<_> = pts.iter().filter(|p| p.1.switch.is_some()).collect();
     if !switches.is_empty() {
         let mut s = Section::new("Memory effect: intensity switches (thesis figs. 8.3.1, 8.3.2)");
-        let mut chart = Chart::new("Intensity switch γ_1 → γ_2 at t_w", "t", "ρ(t)")
+        for (k, (_, p, c)) in switches.iter().map(|x| (x.0, x.1, &x.2)).enumerate() {
+            let sw = p.switch.expect("a switch point");
+            let col = PALETTE[0];
+            let mut chart = Chart::new(
+                format!(
+                    "Intensity switch γ = {} → {} at t_w",
+                    gamma_text(sw.gamma_from),
+                    gamma_text(sw.gamma_to)
+                ),
+                "t",
+                "ρ(t)",
+            )
             .with_scales(Scale::Log10, Scale::Linear)
             .with_legend(LegendPos::TopLeft)
             .with_grid(true);
-        for (colour, (_, p, c)) in switches.iter().map(|x| (x.0, x.1, &x.2)).enumerate() {
-            let sw = p.switch.expect("a switch point");
-            let col = PALETTE[colour % PALETTE.len()];
             let shown = thin(c, 60);
             chart.push(
                 Series::points(
@@ -306,10 +314,34 @@ pub fn sections(run: &RunData) -> Vec<Section> {
                         format!("exact, constant γ = {}", gamma_text(g)),
                         grid(c).iter().map(|&t| (t, exact_density(&q, t))).collect(),
                     )
-                    .with_color(col)
+                    .with_color(Color::BLACK)
                     .with_dash(dash),
                 );
             }
+            let (lo, hi) = chart_y(&[c]);
+            chart.push(
+                Series::line("", vec![(sw.t_w, lo), (sw.t_w, hi)])
+                    .with_color(Color::BLACK)
+                    .with_dash(Dash::Dotted),
+            );
+            let stem = if switches.len() == 1 {
+                "fractional_memory".to_string()
+            } else {
+                format!("fractional_memory_{}", k + 1)
+            };
+            s.chart(
+                &stem,
+                format!(
+                    "Mean density of the run whose intensity switches from γ = {} to {} at \
+                     t_w = {:.4e} (vertical dotted line), with the exact laws of constant γ_1 \
+                     (dashed) and γ_2 (dotted): after the switch the curve leaves γ_1's law \
+                     and, in time, relaxes to γ_2's ρ_∞.",
+                    gamma_text(sw.gamma_from),
+                    gamma_text(sw.gamma_to),
+                    sw.t_w
+                ),
+                chart,
+            );
             let at_w = c.iter().min_by(|a, b| {
                 (a.0 / sw.t_w)
                     .ln()
@@ -334,21 +366,6 @@ pub fn sections(run: &RunData) -> Vec<Section> {
                 );
             }
         }
-        let (lo, hi) = chart_y(&switches.iter().map(|x| &x.2).collect::<Vec<_>>());
-        for sw in switches.iter().filter_map(|x| x.1.switch) {
-            chart.push(
-                Series::line("", vec![(sw.t_w, lo), (sw.t_w, hi)])
-                    .with_color(Color::BLACK)
-                    .with_dash(Dash::Dotted),
-            );
-        }
-        s.chart(
-            "fractional_memory",
-            "Mean density of runs whose intensity switches from γ_1 to γ_2 at t_w (vertical \
-             dotted line), with the exact laws of constant γ_1 (dashed) and γ_2 (dotted): after \
-             the switch the curve leaves γ_1's law and, in time, relaxes to γ_2's ρ_∞.",
-            chart,
-        );
         out.push(s);
     }
     out
