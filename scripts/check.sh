@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # From a fresh clone to passing tests in one command (what CI runs, `.ci/run`):
-#   1. installs what the tests need: the DejaVu font (PNG charts) and, for a system Python
+#   1. installs what the tests need: the DejaVu font (PNG charts), chromium-headless-shell
+#      (the report test opens its index.html in it) and, for a system Python
 #      without it, python3-venv, through apt (as root, or with passwordless sudo); a Python
 #      virtual environment `.venv/` with mcap, numpy and mpmath (the Python reader test and
 #      the reference scripts);
@@ -20,6 +21,10 @@ need=()
 if [ ! -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] \
   && ! { command -v fc-list >/dev/null && fc-list 2>/dev/null | grep -qi 'DejaVu Sans'; }; then
   need+=(fonts-dejavu-core)
+fi
+# a real headless browser: the report test opens index.html in it
+if ! command -v chromium-headless-shell >/dev/null && ! command -v chromium >/dev/null; then
+  need+=(chromium-headless-shell)
 fi
 if ! command -v python3 >/dev/null; then
   need+=(python3 python3-venv)

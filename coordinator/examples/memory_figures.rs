@@ -25,7 +25,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::Command;
 
-use coordinator::plot::{Chart, LegendPos, Scale, Series};
+use plot::{Chart, LegendPos, Scale, Series};
 use serde_json::Value;
 use worker::models::fractional::FractionalParams;
 use worker::models::fractional::{exact_mean_density, stationary_density};

@@ -15,7 +15,7 @@
 use std::error::Error;
 use std::path::{Path, PathBuf};
 
-use coordinator::plot::{Chart, Color, Dash, LegendPos, Marker, PALETTE, Scale, Series};
+use plot::{Chart, Color, Dash, LegendPos, Marker, PALETTE, Scale, Series};
 
 /// Coordinator peak RSS before the fix, MB, by W (issue 7: 2000 fractional realizations).
 const BEFORE_MB: [(f64, f64); 7] = [

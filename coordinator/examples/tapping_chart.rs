@@ -17,7 +17,7 @@
 use std::error::Error;
 use std::path::Path;
 
-use coordinator::plot::{Chart, Dash, LegendPos, Marker, PALETTE, Scale, Series};
+use plot::{Chart, Dash, LegendPos, Marker, PALETTE, Scale, Series};
 
 /// A CSV of the study: header and numeric rows.
 struct Csv {

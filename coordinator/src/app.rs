@@ -52,6 +52,7 @@ where
         Command::Analyze(a) => crate::analyze::cmd_analyze(a),
         Command::Merge(a) => crate::merge::cmd_merge(a),
         Command::Resume(a) => cmd_resume(a),
+        Command::Report(a) => crate::figures::cmd_report(a),
     };
     match result {
         Ok(code) => code,

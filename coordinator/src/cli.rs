@@ -28,8 +28,9 @@ pub struct Cli {
 }
 
 /// Subcommands.
+// Parsed once per process: the size of the largest variant does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Subcommand)]
-#[allow(clippy::large_enum_variant)] // parsed once per process: boxing would buy nothing
 pub enum Command {
     /// Run an ensemble (a model on built-in thesis defaults, or a TOML config file).
     Run(RunArgs),
@@ -50,6 +51,9 @@ pub enum Command {
     /// Continue a run whose coordinator was killed: committed units are kept, the others run
     /// again; the finished file is bit-identical to an uninterrupted run.
     Resume(ResumeArgs),
+    /// Every figure and table that fits a run's model (the thesis's figures), as SVG and PNG
+    /// with an index.html.
+    Report(crate::figures::ReportArgs),
 }
 
 /// `granular resume`.
