@@ -1,6 +1,6 @@
 //! Golden digests: the seed derivation (model keys) and the per-realization sample digests of
-//! a few fractional and RSA points, pinned to the values the program produced before the model
-//! seam was introduced. A refactor that changes any seed or any sample fails here.
+//! a few points of every model, pinned: fractional and RSA to the values the program produced
+//! before the model seam was introduced, tapping to those of its first version on the seam. A refactor that changes any seed or any sample fails here.
 //!
 //! To print the current values (after a deliberate change of a model's output, which must be
 //! said in the commit): `GRANULAR_PRINT_GOLDEN=1 cargo test --release -p granular-worker --test golden -- --nocapture`.
@@ -8,6 +8,8 @@
 use proto::LogBins;
 use worker::models::fractional::{Estimator, FractionalParams, Switch};
 use worker::models::rsa::RsaParams;
+use worker::models::tapping::TapParameters;
+use worker::models::tapping::model::TappingParams;
 use worker::models::{ModelSpec, Plan, PointSpec};
 
 fn bins(t_min: f64, t_max: f64, count: u32) -> Option<LogBins> {
@@ -40,6 +42,14 @@ fn points() -> Vec<PointSpec> {
         gamma_to: 3.0 / 7.0,
         t_w: 1e4,
     };
+    let tapping = ModelSpec::Tapping(TappingParams {
+        disks: TapParameters {
+            disks: 150,
+            ..TapParameters::type_a()
+        },
+        taps: 2,
+        ..TappingParams::default()
+    });
     let specs = [
         (
             "f-point",
@@ -76,6 +86,7 @@ fn points() -> Vec<PointSpec> {
             rsa("linear:0.05..0.01@12+100", "fast"),
             bins(0.01, 300.0, 30),
         ),
+        ("t-a150", tapping, None),
     ];
     specs
         .into_iter()
@@ -124,6 +135,11 @@ const GOLDEN: &[(&str, u64, [u64; 3])] = &[
         "r-linear",
         0x0e3d4f2c56f3cb1f,
         [0xa5ae17d4cf3c04c5, 0xe05fce834842b426, 0xbeefa6a77012ce5f],
+    ),
+    (
+        "t-a150",
+        0xda696e6f308b160a,
+        [0xc6668ac421f21272, 0xd5563cc3e36b7174, 0x25c183a833ce39f8],
     ),
 ];
 
