@@ -170,12 +170,23 @@ fn main() -> Res<()> {
         .iter()
         .filter_map(|l| l.p_refined.map(|p| (l.theta, p)))
         .collect();
-    let fit = rsa::fit_p_min(&refined).ok_or("too few P_min levels for the exponential fit")?;
-    let [p1, p2, lambda] = fit.params;
-    let density = format!(
-        "density:{p1:.6e},{p2:.6e},{lambda:.6e},{:.6e}",
-        fit.at(0.88).clamp(0.0, 1.0)
-    );
+    // The exponential may be undetermined (best λ on the edge of its range: the levels are
+    // as well described by a straight line); then the density protocol is left out.
+    let density = rsa::fit_p_min(&refined).map(|fit| {
+        let [p1, p2, lambda] = fit.params;
+        format!(
+            "density:{p1:.6e},{p2:.6e},{lambda:.6e},{:.6e}",
+            fit.at(0.88).clamp(0.0, 1.0)
+        )
+    });
+    let density_note = match &density {
+        Some(d) => format!("density (refit to the constant sweeps) = {d}"),
+        None => format!(
+            "density protocol left out: P_min(θ) = P1 + P2·exp(−λθ) is not determined by the {} refined levels (best λ on the edge of [1e-2, 1e4])",
+            refined.len()
+        ),
+    };
+    eprintln!("{density_note}");
     // Thesis form (0.05 → 0.01): θ_eq(0.05) = 0.844 is below jamming here, so the stepwise
     // start θ^(I) is set below it (0.80) or it would never fire.
     let thesis_form: Vec<String> = [
@@ -187,13 +198,13 @@ fn main() -> Res<()> {
     .map(String::from)
     .to_vec();
     // Adapted to this convention (towards P_des = 0.001, θ_eq = 0.978), start θ^(I) = 0.87.
-    let adapted: Vec<String> = vec![
+    let mut adapted: Vec<String> = vec![
         "step:0.02..0.002/0.002@200".into(),
         "step:0.02..0.002/0.002@1000".into(),
         "linear:0.02..0.001@12+2000".into(),
         "linear:0.02..0.001@12+20000".into(),
-        density.clone(),
     ];
+    adapted.extend(density);
     points.extend(sweep(
         &o,
         "protocols_thesis_form",
@@ -209,7 +220,7 @@ fn main() -> Res<()> {
             sizes.clone(),
             "thesis-form protocols: θ_start = 0.80 (θ_eq(0.05) = 0.844 < 0.87 here); others 0.87"
                 .into(),
-            format!("density (refit to the constant sweeps) = {density}"),
+            density_note,
         ],
         sections: rsa::sections_of(&points),
     };
