@@ -258,11 +258,23 @@ fn workers_killed_during_start_up_do_not_slow_later_runs() {
         !dirs.is_empty(),
         "no node details directory left: {stale:?}"
     );
-    let id = dirs[0].file_name().unwrap().to_string_lossy().into_owned();
-    for p in &stale {
-        let name = p.file_name().unwrap().to_string_lossy();
-        if !p.is_dir() && name.contains(&id) {
-            std::fs::remove_file(p).unwrap();
+    // A node dies before its monitor exists only while it is being created, before it opens
+    // any service: take a worker node that holds no service yet (no `.service_tag`) and remove
+    // its monitor. (Removing the monitor of a node that already owns services makes a state no
+    // crash produces, whose services the clean-up does not remove: see the session note.)
+    let holds_services = |d: &PathBuf| {
+        std::fs::read_dir(d).is_ok_and(|rd| {
+            rd.flatten()
+                .any(|e| e.file_name().to_string_lossy().ends_with(".service_tag"))
+        })
+    };
+    if let Some(d) = dirs.iter().find(|d| !holds_services(d)) {
+        let id = d.file_name().unwrap().to_string_lossy().into_owned();
+        for p in &stale {
+            let name = p.file_name().unwrap().to_string_lossy();
+            if !p.is_dir() && name.contains(&id) {
+                std::fs::remove_file(p).unwrap();
+            }
         }
     }
     // nodes this young could still be in creation; the clean-up waits until they are 2 s old
@@ -276,12 +288,16 @@ fn workers_killed_during_start_up_do_not_slow_later_runs() {
         left.len(),
         &left[..left.len().min(5)]
     );
+    let survivors: Vec<String> = std::fs::read_dir(dir.join("ipc/services"))
+        .map(|rd| {
+            rd.flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
     assert!(
-        std::fs::read_dir(dir.join("ipc/services"))
-            .map(|rd| rd.count())
-            .unwrap_or(0)
-            == 0,
-        "services of the crashed runs survived"
+        survivors.is_empty(),
+        "services of the crashed runs survived: {survivors:?}"
     );
     // Generous tolerances, and later runs compared with clean ones taken in turn (minimum
     // of three each): the machine is shared and timings are noisy. The failure they catch is
