@@ -27,9 +27,7 @@ use std::process::Command;
 
 use plot::{Chart, LegendPos, Scale, Series};
 use serde_json::Value;
-use worker::models::fractional::FractionalParams;
-use worker::models::fractional::{exact_mean_density, stationary_density};
-use worker::numerics::mittag_leffler::ml_neg;
+use worker::models::fractional::stationary_density;
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
@@ -108,31 +106,6 @@ fn run(o: &Options, name: &str, base: &str, switches: &[String]) -> Res<Vec<Curv
             s: f(&p["sem"]),
         })
         .collect())
-}
-
-/// The last time in [lo, hi] where the exact means of γ_a and γ_b cross.
-fn crossing_time(ga: f64, gb: f64, lo: f64, hi: f64) -> f64 {
-    let d = |t: f64| {
-        exact_mean_density(&FractionalParams::thesis(ga), t, ml_neg)
-            - exact_mean_density(&FractionalParams::thesis(gb), t, ml_neg)
-    };
-    let grid: Vec<f64> = (0..=200)
-        .map(|i| lo * (hi / lo).powf(i as f64 / 200.0))
-        .collect();
-    let k = (0..200)
-        .rev()
-        .find(|&i| d(grid[i]) * d(grid[i + 1]) < 0.0)
-        .expect("the means cross");
-    let (mut a, mut b) = (grid[k].ln(), grid[k + 1].ln());
-    for _ in 0..100 {
-        let m = 0.5 * (a + b);
-        if d(a.exp()) * d(m.exp()) <= 0.0 {
-            b = m
-        } else {
-            a = m
-        }
-    }
-    (0.5 * (a + b)).exp()
 }
 
 /// (ρ(t_w⁻), depth, σ, t of the minimum) of the dip after a switch at t_w.
@@ -286,7 +259,8 @@ fn main() -> Res<()> {
     }
 
     // 3. the pair that reaches the same density at the same t_w
-    let t_w = crossing_time(1.5, 11.0 / 9.0, 10.0, 1e7);
+    let t_w = worker::models::fractional::exact_crossing_time(1.5, 11.0 / 9.0, 10.0, 1e7)
+        .expect("the means cross");
     let tw = format!("{t_w:.17e}");
     writeln!(
         table,

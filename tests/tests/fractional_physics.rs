@@ -177,31 +177,6 @@ fn point_estimator_mean_follows_the_exact_law_at_every_bin() {
     }
 }
 
-/// The last time in [lo, hi] at which the exact means of γ_a and γ_b cross (scan of a log
-/// grid, then bisection in log t).
-fn crossing_time(ga: f64, gb: f64, lo: f64, hi: f64) -> f64 {
-    let d = |t: f64| {
-        exact_mean_density(&params(ga), t, ml_neg) - exact_mean_density(&params(gb), t, ml_neg)
-    };
-    let grid: Vec<f64> = (0..=200)
-        .map(|i| lo * (hi / lo).powf(i as f64 / 200.0))
-        .collect();
-    let k = (0..200)
-        .rev()
-        .find(|&i| d(grid[i]) * d(grid[i + 1]) < 0.0)
-        .expect("the means cross");
-    let (mut a, mut b) = (grid[k].ln(), grid[k + 1].ln());
-    for _ in 0..200 {
-        let m = 0.5 * (a + b);
-        if d(a.exp()) * d(m.exp()) <= 0.0 {
-            b = m
-        } else {
-            a = m
-        }
-    }
-    (0.5 * (a + b)).exp()
-}
-
 /// Thesis §8.3: after a sudden change of the intensity γ the density first moves against the
 /// change (a rise of γ, which lowers ρ_∞, first lowers the density even where it lies below
 /// the new ρ_∞; a fall first raises it), and two histories that reach the same mean density
@@ -220,7 +195,8 @@ fn crossing_time(ga: f64, gb: f64, lo: f64, hi: f64) -> f64 {
 #[test]
 fn memory_effect_after_an_intensity_switch() {
     let dir = test_dir("memory");
-    let t_w = crossing_time(1.5, 11.0 / 9.0, 10.0, 1e7);
+    let t_w = worker::models::fractional::exact_crossing_time(1.5, 11.0 / 9.0, 10.0, 1e7)
+        .expect("the means cross");
     let rho_w = exact_mean_density(&params(1.5), t_w, ml_neg);
     println!("histories cross at t_w = {t_w:.4e}, rho_w = {rho_w:.4}");
     let tw = format!("{t_w:.17e}");

@@ -192,6 +192,34 @@ pub fn exact_mean_density(p: &FractionalParams, t: f64, ml: impl Fn(f64, f64) ->
     rho_inf - (rho_inf - rho_0) * ml(alpha, x)
 }
 
+/// The latest time in [`lo`, `hi`] at which the exact mean densities of the thesis's model at
+/// intensities `gamma_a` and `gamma_b` cross (they reach the same ρ: the start of the thesis's
+/// figure 8.3.2 memory runs), to machine precision: a scan of 200 log-spaced points, then
+/// bisection in ln t. `None` if they do not cross there.
+pub fn exact_crossing_time(gamma_a: f64, gamma_b: f64, lo: f64, hi: f64) -> Option<f64> {
+    let ml = crate::numerics::mittag_leffler::ml_neg;
+    let d = |t: f64| {
+        exact_mean_density(&FractionalParams::thesis(gamma_a), t, ml)
+            - exact_mean_density(&FractionalParams::thesis(gamma_b), t, ml)
+    };
+    let grid: Vec<f64> = (0..=200)
+        .map(|i| lo * (hi / lo).powf(f64::from(i) / 200.0))
+        .collect();
+    let k = (0..200)
+        .rev()
+        .find(|&i| d(grid[i]) * d(grid[i + 1]) < 0.0)?;
+    let (mut a, mut b) = (grid[k].ln(), grid[k + 1].ln());
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if d(a.exp()) * d(m.exp()) <= 0.0 {
+            b = m
+        } else {
+            a = m
+        }
+    }
+    Some((0.5 * (a + b)).exp())
+}
+
 /// The one observable, `density`, on the point's time bins.
 pub fn observables(p: &FractionalParams, bins: &LogBins) -> Vec<Observable> {
     let per_down = (1.0 - p.ratio) / f64::from(p.objects);
