@@ -5,15 +5,17 @@
 #   scripts/tapping_science.sh collapse     # how disks end, types A and B, ξ = 1, 3, 5 % (from `thesis`)
 #   scripts/tapping_science.sh peer TAPS    # the thesis's program, type A ξ = 3 %, same estimators
 #   scripts/tapping_science.sh thesis TA TB # the README table's runs through `granular run tapping`
-#                                           (TA taps for type A, default 150; TB for B, 100)
+#                                           (TA taps for type A, default 150; TB for B, 100;
+#                                           REPLICAS replicas per ξ, default 4)
 #   scripts/tapping_science.sh charts       # the charts from the CSVs
-# Output goes to figures/tapping/ (OUT to change). Runs are niced and use 2 threads (THREADS).
+# Output goes to figures/tapping/ (OUT to change; GRANULAR_BIN=DIR runs the binaries in DIR unbuilt). Runs are niced and use 2 threads (THREADS).
 # The machine may be shared: the CPU times are per thread, less disturbed than wall clocks.
 set -euo pipefail
 root=$(git rev-parse --show-toplevel)
 shared=${GRANULAR_SHARED:-$root/../shared}
 out=${OUT:-$root/figures/tapping}
 threads=${THREADS:-2}
+replicas=${REPLICAS:-4}
 mkdir -p "$out"
 cd "$root"
 study() { cargo build --release -q -p granular-worker --example tapping_study
@@ -55,13 +57,14 @@ peer)
      | nice "$dir/build/tapsphb" >/dev/null)
   study peer "$dir/finals.txt" > "$out/peer_a_xi3.csv" ;;
 thesis)
-  cargo build --release -q -p granular -p granular-worker --bins
+  [ -n "${GRANULAR_BIN:-}" ] || cargo build --release -q -p granular -p granular-worker --bins
+  bin=${GRANULAR_BIN:-target/release}
   for t in A B; do
     xi=$([ $t = A ] && echo 1,2,3,5 || echo 1,3,5)
     taps=$([ $t = A ] && echo "${2:-150}" || echo "${3:-100}")
-    nice target/release/granular run tapping --type $t --xi $xi --replicas 4 --taps "$taps" \
+    nice "$bin/granular" run tapping --type $t --xi $xi --replicas "$replicas" --taps "$taps" \
       --workers "$threads" --seed 11 --quiet --out "$out/thesis_$t.mcap"
-    target/release/granular fit "$out/thesis_$t.mcap" --from 5 --json > "$out/thesis_fit_$t.json"
+    "$bin/granular" fit "$out/thesis_$t.mcap" --from 5 --json > "$out/thesis_fit_$t.json"
   done
   git rev-parse --short HEAD > "$out/thesis_commit.txt" ;;
 charts)
