@@ -1,10 +1,19 @@
 #!/bin/bash
-# Resume benchmark on RSA (L = 10^5): an uninterrupted run; the same run with its coordinator
-# killed (SIGKILL) once half its units are committed, then `granular resume`; the kept units,
-# the resume's wall time against the uninterrupted run's, the results compared bit for bit, and
-# the share of the file the per-unit exact sums (`/unit_sums`, what resume keeps) take.
+# Checkpoint and resume benchmarks.
+#
+# 1. RSA (L = 10^5), whose lattices run whole (a lattice is its own checkpoint): an
+#    uninterrupted run; the same run with its coordinator killed (SIGKILL) once half its units
+#    are committed, then `granular resume`; the kept units, the resume's wall time against the
+#    uninterrupted run's, the results compared bit for bit, and the share of the file the
+#    per-unit exact sums (`/unit_sums`, what resume keeps) take.
+# 2. Tapping (N = 1000, type A, xi = 3 %), whose replicas checkpoint every K taps (default 20):
+#    the cost of checkpoints, measured at every tap (K = 1, 20x the default's rate) against none
+#    (K = 0), runs alternated, CPU time of the whole process tree; the checkpoint size and the
+#    file's share; a coordinator killed after its replicas' first checkpoints, resumed: the
+#    taps kept and the resume's wall time, the results compared bit for bit.
 #
 #   scripts/bench_checkpoint.sh [LATTICES [T_MAX]]     (defaults 8 and 10^4)
+#   TAPS=40 REPEATS=2 scripts/bench_checkpoint.sh      (tapping: taps per replica, repeats)
 #
 # Times on a shared machine are noisy: the two runs are taken one after the other.
 set -euo pipefail
@@ -54,3 +63,66 @@ for k, v in c.most_common():
     print(f"  /{k}: {v} bytes uncompressed ({100 * v / total:.1f} %)")
 PY
 fi
+
+echo
+echo "== tapping: N = 1000, type A, xi = 3 %, 2 replicas (one per worker) =="
+taps="${TAPS:-40}"
+repeats="${REPEATS:-2}"
+targs=(run tapping --taps "$taps" --replicas 2 --seed 3 --workers 2 --quiet --force)
+cpu_of() { # cpu_of OUT ARGS...: CPU seconds (user + sys) of granular and its workers
+    local out=$1; shift
+    /usr/bin/time -f "%U %S" -o "$dir/time.txt" "$bin/granular" "$@" --out "$out" >/dev/null
+    awk '{print $1 + $2}' "$dir/time.txt"
+}
+declare -A cpu
+for r in $(seq "$repeats"); do
+    for k in 0 1 20; do
+        c=$(cpu_of "$dir/tap_k$k.mcap" "${targs[@]}" --checkpoint-every "$k")
+        cpu[$k]="${cpu[$k]:-} $c"
+    done
+done
+for k in 0 1 20; do
+    echo "checkpoint every $k taps: CPU s per run:${cpu[$k]}"
+done
+python3 - "$taps" "${cpu[0]}" "${cpu[1]}" "${cpu[20]}" <<'PY'
+import statistics as st, sys
+taps = int(sys.argv[1])
+c0, c1, c20 = (st.median(map(float, a.split())) for a in sys.argv[2:5])
+print(f"median CPU: K=0 {c0:.2f} s, K=1 {c1:.2f} s, K=20 {c20:.2f} s")
+per = (c1 - c0) / (2 * taps)
+print(f"cost of one checkpoint (from K=1 against K=0): {1e3 * per:.2f} ms CPU "
+      f"({100 * (c1 - c0) / c0:+.2f} % at every tap)")
+print(f"overhead at the default K=20: {100 * (c1 - c0) / c0 / 20:+.3f} % (derived); "
+      f"measured directly {100 * (c20 - c0) / c0:+.2f} % (within the noise)")
+PY
+for k in 0 1 20; do
+    "$bin/granular" inspect "$dir/tap_k$k.mcap" --json | python3 -c '
+import json, sys
+t = json.load(sys.stdin)["metadata"]["timing"]
+n, b = int(t["checkpoints"]), int(t["checkpoint_bytes"])
+print(f"K={sys.argv[1]}: {n} checkpoints, {b / max(n, 1):.0f} bytes each, file {sys.argv[2]} bytes")
+' "$k" "$(stat -c %s "$dir/tap_k$k.mcap")"
+done
+# a coordinator killed once both replicas have checkpointed twice (K = 5), then resumed
+"$bin/granular" "${targs[@]}" --checkpoint-every 5 --out "$dir/tap_killed.mcap" >/dev/null 2>&1 &
+pid=$!
+while :; do
+    n=$("$bin/granular" inspect "$dir/tap_killed.mcap" --json 2>/dev/null \
+        | python3 -c 'import json,sys; print(json.load(sys.stdin).get("checkpoints", 0))' 2>/dev/null || echo 0)
+    [ "$n" -ge 4 ] && break
+    sleep 0.05
+done
+kill -9 "$pid"; wait "$pid" 2>/dev/null || true
+t4=$(now)
+"$bin/granular" resume "$dir/tap_killed.mcap" --quiet >/dev/null
+t5=$(now)
+"$bin/granular" inspect "$dir/tap_killed.mcap" --json | python3 -c '
+import json, sys
+d = json.load(sys.stdin)["metadata"]
+print(f"killed after {sys.argv[1]} checkpoints; resume: {float(sys.argv[2]):.1f} s wall, "
+      f"{d["resume"]["checkpoints_continued"]} replicas continued, "
+      f"{d["timing"]["steps_kept"]} taps kept of {2 * (int(sys.argv[3]) + 1)}")
+' "$n" "$(echo "$t5 - $t4" | bc)" "$taps"
+a=$("$bin/granular" inspect "$dir/tap_k0.mcap" --json | python3 -c 'import json,sys; print(json.dumps(json.load(sys.stdin)["points"]))')
+b=$("$bin/granular" inspect "$dir/tap_killed.mcap" --json | python3 -c 'import json,sys; print(json.dumps(json.load(sys.stdin)["points"]))')
+[ "$a" = "$b" ] && echo "resumed tapping run == run without checkpoints (inspect --json points)" || { echo "MISMATCH"; exit 1; }

@@ -48,8 +48,9 @@ pub enum Command {
     /// Merge the shard files of one run (`run … --shard I/N`) into the run's file: checks they
     /// belong to one run, combines the exact sums, bit-identical to the unsharded run.
     Merge(MergeArgs),
-    /// Continue a run whose coordinator was killed: committed units are kept, the others run
-    /// again; the finished file is bit-identical to an uninterrupted run.
+    /// Continue a run whose coordinator was killed: committed units are kept, realizations in
+    /// progress continue from their last checkpoint (tapping replicas), the others run again;
+    /// the finished file is bit-identical to an uninterrupted run.
     Resume(ResumeArgs),
     /// Every figure and table that fits a run's model (the thesis's figures), as SVG and PNG
     /// with an index.html.

@@ -6,6 +6,13 @@
 //! back to the front of the queue, and any of its samples still in flight are ignored (they
 //! carry the revoked lease id).
 //!
+//! A unit resumes where its dead worker left it: after its last completed realization, and,
+//! when the realization in progress had sent a checkpoint (a model with
+//! `PointSpec::checkpoint_every` > 0), from that checkpoint — with the samples it had sent
+//! before the checkpoint kept, and those after dropped. Every checkpoint is also handed out as
+//! [`Event::Checkpoint`] (the part of the realization since its previous checkpoint), for the
+//! run file, so that `granular resume` can continue a killed coordinator's realizations too.
+//!
 //! Memory is linear in the worker count with a small constant: a worker holds at most
 //! [`MAX_LEASES_PER_WORKER`] leases (the unit it computes and the one whose samples are still
 //! on their way), and a lease stages one accumulator per batch its realizations touch, at most
@@ -16,6 +23,7 @@
 use crate::accumulate::BinSums;
 use proto::digest::Digest;
 use proto::wire::{SampleBatch, batch_kind};
+use serde::{Deserialize, Serialize};
 use std::collections::{HashMap, VecDeque};
 use worker::models::{SampleSink, SeriesVec};
 
@@ -109,6 +117,36 @@ struct Lease {
     /// Values of the realization being received, (observable, first bin, values): added to
     /// `staging` once its digest is checked.
     current: Vec<(u32, u32, Vec<i64>)>,
+    /// The latest checkpoint of the realization being received.
+    checkpoint: Option<Mark>,
+    /// A checkpoint being received: its step, length, and the bytes so far.
+    incoming: Option<(u64, usize, Vec<u8>)>,
+    /// The checkpoint this lease's first realization continues from (what the worker fetches).
+    resume_from: Option<Vec<u8>>,
+}
+
+/// A checkpoint of the realization being received, and how much of the lease's samples and
+/// blobs it covers.
+#[derive(Debug, Clone)]
+struct Mark {
+    step: u64,
+    envelope: Vec<u8>,
+    /// Entries of `Lease::current` before the checkpoint.
+    values: usize,
+    /// Entries of `Lease::blobs` before the checkpoint.
+    blobs: usize,
+}
+
+/// Where a dead worker's realization in progress continues from.
+#[derive(Debug)]
+struct Resume {
+    /// The envelope ([`proto::Checkpoint`] bytes).
+    envelope: Vec<u8>,
+    /// The digest of `current`.
+    digest: u64,
+    step: u64,
+    /// The realization's samples before the checkpoint.
+    current: Vec<(u32, u32, Vec<i64>)>,
 }
 
 /// What a dead worker's lease had completed of its unit: the next lease starts from here.
@@ -120,18 +158,90 @@ struct Partial {
     compute_ns: u64,
     traces: Vec<(u64, Vec<(u32, Vec<i64>)>)>,
     blobs: Vec<Blob>,
+    /// The realization `next_realization` continues from a checkpoint.
+    resume: Option<Resume>,
 }
 
 /// An opaque per-step record of a realization (a packing snapshot), reassembled from its
 /// chunks.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Blob {
     /// Realization index.
     pub realization: u64,
     /// The model's step index (a tap).
     pub step: u64,
-    /// The record's bytes (the model's encoding).
+    /// The record's bytes (the model's encoding; hex in JSON).
+    #[serde(with = "crate::mcaplog::hex_bytes")]
     pub bytes: Vec<u8>,
+}
+
+/// A realization's checkpoint as the run file keeps it: the part of the realization since its
+/// previous checkpoint (`from_step`; 0 for its first) up to this one (`step`), and the state
+/// to continue from. The records of a realization from step 0 on, chained by their steps, hold
+/// everything it sent before its last checkpoint.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CheckpointRecord {
+    /// Parameter point.
+    pub point: u32,
+    /// Realization index.
+    pub realization: u64,
+    /// Step of the previous checkpoint of the realization (0: this record starts at its
+    /// beginning).
+    pub from_step: u64,
+    /// Steps done at this checkpoint.
+    pub step: u64,
+    /// Digest of everything the realization sent before this checkpoint (16 hex digits).
+    #[serde(with = "crate::mcaplog::hex_u64")]
+    pub digest: u64,
+    /// The model's postcard-encoded state (hex in JSON).
+    #[serde(with = "crate::mcaplog::hex_bytes")]
+    pub state: Vec<u8>,
+    /// Samples sent since `from_step`: (observable, first bin, quantised values).
+    pub values: Vec<(u32, u32, Vec<i64>)>,
+    /// Blobs sent since `from_step`.
+    pub blobs: Vec<Blob>,
+}
+
+impl CheckpointRecord {
+    /// The envelope a worker continues from.
+    pub fn envelope(&self) -> proto::Checkpoint {
+        proto::Checkpoint {
+            step: self.step,
+            digest: self.digest,
+            state: self.state.clone(),
+        }
+    }
+
+    /// Joins the chain of one realization's records (in any order, duplicates allowed) into
+    /// one record from step 0 to the latest checkpoint that the chain reaches; `None` if no
+    /// record starts at step 0.
+    pub fn join(records: &[&CheckpointRecord]) -> Option<CheckpointRecord> {
+        let mut by_from: std::collections::BTreeMap<u64, &CheckpointRecord> =
+            std::collections::BTreeMap::new();
+        for r in records {
+            if r.step > r.from_step {
+                by_from.entry(r.from_step).or_insert(r);
+            }
+        }
+        let mut joined = (*by_from.get(&0)?).clone();
+        while let Some(next) = by_from.get(&joined.step) {
+            joined.values.extend(next.values.iter().cloned());
+            joined.blobs.extend(next.blobs.iter().cloned());
+            joined.step = next.step;
+            joined.digest = next.digest;
+            joined.state = next.state.clone();
+        }
+        Some(joined)
+    }
+}
+
+/// What a batch completed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    /// A unit: every sample is in.
+    Committed(Committed),
+    /// A checkpoint of a realization in progress.
+    Checkpoint(CheckpointRecord),
 }
 
 /// A unit whose samples are all in: ready to be logged.
@@ -202,6 +312,10 @@ pub struct Ledger {
     partial: HashMap<u64, Partial>,
     units_resumed: u64,
     realizations_kept: u64,
+    checkpoints: u64,
+    checkpoint_bytes: u64,
+    resumed_from_checkpoint: u64,
+    steps_kept: u64,
 }
 
 impl Ledger {
@@ -231,13 +345,18 @@ impl Ledger {
             partial: HashMap::new(),
             units_resumed: 0,
             realizations_kept: 0,
+            checkpoints: 0,
+            checkpoint_bytes: 0,
+            resumed_from_checkpoint: 0,
+            steps_kept: 0,
         }
     }
 
     /// Leases the next pending unit to `worker`: (lease id, the realizations to compute), or
     /// None if nothing is pending or the worker already holds [`MAX_LEASES_PER_WORKER`]
     /// leases. For a unit a dead worker had begun, the realizations start at the first one it
-    /// did not complete.
+    /// did not complete, and that one continues from its checkpoint if it sent one
+    /// ([`Ledger::resume_checkpoint`]).
     pub fn lease(&mut self, worker: u32) -> Option<(u64, Unit)> {
         let held = self.held.entry(worker).or_default();
         if *held >= MAX_LEASES_PER_WORKER {
@@ -257,26 +376,53 @@ impl Ledger {
             compute_ns: 0,
             traces: Vec::new(),
             blobs: Vec::new(),
+            resume: None,
         });
         let todo = Unit {
             first_realization: p.next_realization,
             realizations: unit.first_realization + unit.realizations - p.next_realization,
             ..unit
         };
+        let (digest, current, checkpoint, resume_from) = match p.resume {
+            None => (Digest::default(), Vec::new(), None, None),
+            Some(r) => {
+                let mark = Mark {
+                    step: r.step,
+                    envelope: r.envelope.clone(),
+                    values: r.current.len(),
+                    blobs: p.blobs.len(),
+                };
+                (
+                    Digest::resume(r.digest),
+                    r.current,
+                    Some(mark),
+                    Some(r.envelope),
+                )
+            }
+        };
+        let mut current_trace = SeriesVec::default();
+        if self.keep_traces {
+            for (o, first, v) in &current {
+                current_trace.samples(*o, *first, v);
+            }
+        }
         self.leases.insert(
             lease,
             Lease {
                 unit: id,
                 worker,
                 staging: p.staging,
-                digest: Digest::default(),
+                digest,
                 next_realization: p.next_realization,
                 digests: p.digests,
                 compute_ns: p.compute_ns,
                 traces: p.traces,
-                current_trace: SeriesVec::default(),
+                current_trace,
                 blobs: p.blobs,
-                current: Vec::new(),
+                current,
+                checkpoint,
+                incoming: None,
+                resume_from,
             },
         );
         Some((lease, todo))
@@ -296,18 +442,45 @@ impl Ledger {
             let mut l = self.leases.remove(lease).expect("listed above");
             self.state[l.unit as usize] = UnitState::Pending;
             self.pending.push_front(l.unit);
-            if !l.digests.is_empty() {
-                // keep the completed realizations; drop what the current one had sent
+            if !l.digests.is_empty() || l.checkpoint.is_some() {
+                // keep the completed realizations, and what the current one had sent before
+                // its checkpoint; drop the rest
                 let next = l.next_realization;
-                l.blobs.retain(|b| b.realization < next);
+                let resume = l.checkpoint.take().map(|m| {
+                    l.current.truncate(m.values);
+                    l.blobs.truncate(m.blobs);
+                    let digest = proto::Checkpoint::from_bytes(&m.envelope)
+                        .map(|c| c.digest)
+                        .expect("checked when it arrived");
+                    Resume {
+                        envelope: m.envelope,
+                        digest,
+                        step: m.step,
+                        current: std::mem::take(&mut l.current),
+                    }
+                });
+                if resume.is_none() {
+                    l.blobs.retain(|b| b.realization < next);
+                }
+                let step = resume.as_ref().map_or(0, |r| r.step);
                 tracing::warn!(
                     unit = self.units[l.unit as usize].id,
                     completed = l.digests.len(),
                     resume_at = next,
-                    "unit of a dead worker resumes from its last completed realization"
+                    from_step = step,
+                    "unit of a dead worker resumes from its last completed realization{}",
+                    if resume.is_some() {
+                        " and its checkpoint"
+                    } else {
+                        ""
+                    }
                 );
                 self.units_resumed += 1;
                 self.realizations_kept += l.digests.len() as u64;
+                if resume.is_some() {
+                    self.resumed_from_checkpoint += 1;
+                    self.steps_kept += step;
+                }
                 self.partial.insert(
                     l.unit,
                     Partial {
@@ -317,6 +490,7 @@ impl Ledger {
                         compute_ns: l.compute_ns,
                         traces: l.traces,
                         blobs: l.blobs,
+                        resume,
                     },
                 );
             }
@@ -324,9 +498,15 @@ impl Ledger {
         lost.len()
     }
 
+    /// The checkpoint (a [`proto::Checkpoint`]'s bytes) that lease `lease`'s first
+    /// realization continues from, if any.
+    pub fn resume_checkpoint(&self, lease: u64) -> Option<&[u8]> {
+        self.leases.get(&lease)?.resume_from.as_deref()
+    }
+
     /// Handles one batch. Samples of unknown (revoked) leases are ignored. Returns the
-    /// committed unit when the batch completes one.
-    pub fn on_batch(&mut self, b: &SampleBatch) -> Result<Option<Committed>, LedgerError> {
+    /// committed unit when the batch completes one, the checkpoint when it completes one.
+    pub fn on_batch(&mut self, b: &SampleBatch) -> Result<Option<Event>, LedgerError> {
         let Some(l) = self.leases.get_mut(&b.lease) else {
             return Ok(None);
         };
@@ -370,7 +550,6 @@ impl Ledger {
                         b.realization, l.next_realization
                     )));
                 }
-                let len = (b.len as usize).min(b.values.len());
                 let (step, total) = (b.values[0] as u64, b.values[1] as usize);
                 if b.first_bin == 0 {
                     l.blobs.push(Blob {
@@ -384,12 +563,66 @@ impl Ledger {
                     .last_mut()
                     .filter(|x| x.step == step && x.realization == b.realization)
                     .ok_or_else(|| bad("blob chunk without its start".into()))?;
-                let want = (total - blob.bytes.len()).min(proto::wire::BLOB_CHUNK_BYTES);
-                let words = b.values[2.min(len)..len]
-                    .iter()
-                    .flat_map(|w| w.to_le_bytes());
-                blob.bytes.extend(words.take(want));
+                proto::wire::append_chunk(&mut blob.bytes, total, b);
                 Ok(None)
+            }
+            batch_kind::CHECKPOINT => {
+                if b.realization != l.next_realization {
+                    return Err(bad(format!(
+                        "checkpoint of realization {} while expecting {}",
+                        b.realization, l.next_realization
+                    )));
+                }
+                let (step, total) = (b.values[0] as u64, b.values[1] as usize);
+                if b.first_bin == 0 {
+                    l.incoming = Some((step, total, Vec::with_capacity(total)));
+                }
+                let Some((_, _, bytes)) = l.incoming.as_mut().filter(|x| x.0 == step) else {
+                    return Err(bad("checkpoint chunk without its start".into()));
+                };
+                proto::wire::append_chunk(bytes, total, b);
+                if bytes.len() < total {
+                    return Ok(None);
+                }
+                let (_, _, envelope) = l.incoming.take().expect("matched above");
+                let c = proto::Checkpoint::from_bytes(&envelope)
+                    .map_err(|e| bad(format!("undecodable checkpoint: {e}")))?;
+                if c.digest != l.digest.finish() || c.step != step {
+                    return Err(LedgerError::DigestMismatch {
+                        unit: unit.id,
+                        realization: b.realization,
+                    });
+                }
+                let (from_step, from_values, from_blobs) = match &l.checkpoint {
+                    Some(m) => (m.step, m.values, m.blobs),
+                    None => (
+                        0,
+                        0,
+                        l.blobs
+                            .iter()
+                            .position(|x| x.realization == b.realization)
+                            .unwrap_or(l.blobs.len()),
+                    ),
+                };
+                let record = CheckpointRecord {
+                    point: unit.point,
+                    realization: b.realization,
+                    from_step,
+                    step,
+                    digest: c.digest,
+                    state: c.state,
+                    values: l.current[from_values..].to_vec(),
+                    blobs: l.blobs[from_blobs..].to_vec(),
+                };
+                l.checkpoint = Some(Mark {
+                    step,
+                    envelope,
+                    values: l.current.len(),
+                    blobs: l.blobs.len(),
+                });
+                self.checkpoints += 1;
+                self.checkpoint_bytes += total as u64;
+                Ok(Some(Event::Checkpoint(record)))
             }
             batch_kind::REALIZATION_DONE => {
                 let digest = l.digest.finish();
@@ -410,6 +643,7 @@ impl Ledger {
                 l.digests.push(digest);
                 l.compute_ns += b.values[1].max(0) as u64;
                 l.digest = Digest::default();
+                l.checkpoint = None;
                 l.next_realization += 1;
                 if self.keep_traces {
                     l.traces
@@ -433,7 +667,7 @@ impl Ledger {
                 self.add_sums(unit.point as usize, &l.staging);
                 self.state[l.unit as usize] = UnitState::Committed;
                 self.committed += 1;
-                Ok(Some(Committed {
+                Ok(Some(Event::Committed(Committed {
                     unit,
                     worker: l.worker,
                     lease: b.lease,
@@ -443,7 +677,7 @@ impl Ledger {
                     traces: l.traces,
                     blobs: l.blobs,
                     sums: l.staging,
-                }))
+                })))
             }
             k => Err(bad(format!("unknown batch kind {k}"))),
         }
@@ -500,6 +734,56 @@ impl Ledger {
         self.committed += 1;
         self.realizations_received += realizations;
         Ok(())
+    }
+
+    /// Continues realization `c.realization` of point `c.point` from a checkpoint a killed
+    /// run's file kept (`c` joined from step 0, [`CheckpointRecord::join`]): the pending unit
+    /// that starts with that realization will resume from it. Returns false (and changes
+    /// nothing) if no pending unit starts there, for a realization inside a unit would need the
+    /// unit's earlier realizations too, which only a committed unit keeps.
+    pub fn restore_checkpoint(&mut self, c: &CheckpointRecord) -> bool {
+        let Some(i) = self
+            .units
+            .iter()
+            .position(|u| u.point == c.point && u.first_realization == c.realization)
+        else {
+            return false;
+        };
+        if self.state[i] != UnitState::Pending || c.from_step != 0 {
+            return false;
+        }
+        let observables = self.shapes[c.point as usize].len();
+        self.resumed_from_checkpoint += 1;
+        self.steps_kept += c.step;
+        self.partial.insert(
+            i as u64,
+            Partial {
+                staging: vec![vec![None; BATCHES]; observables],
+                next_realization: c.realization,
+                digests: Vec::new(),
+                compute_ns: 0,
+                traces: Vec::new(),
+                blobs: c.blobs.clone(),
+                resume: Some(Resume {
+                    envelope: c.envelope().to_bytes(),
+                    digest: c.digest,
+                    step: c.step,
+                    current: c.values.clone(),
+                }),
+            },
+        );
+        true
+    }
+
+    /// Checkpoints received, and their total size in bytes.
+    pub fn checkpoints(&self) -> (u64, u64) {
+        (self.checkpoints, self.checkpoint_bytes)
+    }
+
+    /// Realizations continued from a checkpoint (of a dead worker, or of a killed run's file),
+    /// and the steps they kept so (not computed again).
+    pub fn resumed_from_checkpoints(&self) -> (u64, u64) {
+        (self.resumed_from_checkpoint, self.steps_kept)
     }
 
     /// Whether every unit is committed.
@@ -583,8 +867,13 @@ mod tests {
         if !finish {
             return None;
         }
-        l.on_batch(&SampleBatch::new(batch_kind::UNIT_DONE, lease, 0))
+        match l
+            .on_batch(&SampleBatch::new(batch_kind::UNIT_DONE, lease, 0))
             .unwrap()
+        {
+            Some(Event::Committed(c)) => Some(c),
+            _ => None,
+        }
     }
 
     #[test]
@@ -681,6 +970,36 @@ mod tests {
         let c = run_unit(&mut l, 2, true).unwrap();
         assert_eq!(c.digests.len(), 10);
         assert_eq!(l.ensembles(), &reference[..]);
+    }
+
+    fn record(from_step: u64, step: u64) -> CheckpointRecord {
+        CheckpointRecord {
+            point: 0,
+            realization: 3,
+            from_step,
+            step,
+            digest: step * 11,
+            state: vec![step as u8],
+            values: vec![(0, from_step as u32, vec![from_step as i64])],
+            blobs: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn checkpoint_records_join_along_their_steps() {
+        let (a, b, c) = (record(0, 2), record(2, 4), record(4, 6));
+        // any order, duplicates (a replica continued twice from step 2), a stray record
+        let stray = record(5, 9);
+        let joined = CheckpointRecord::join(&[&c, &a, &b, &b, &stray]).unwrap();
+        assert_eq!((joined.from_step, joined.step), (0, 6));
+        assert_eq!((joined.digest, joined.state.clone()), (66, vec![6]));
+        assert_eq!(
+            joined.values,
+            vec![(0, 0, vec![0]), (0, 2, vec![2]), (0, 4, vec![4])]
+        );
+        // a gap ends the chain; no record from step 0: nothing to continue from
+        assert_eq!(CheckpointRecord::join(&[&a, &c]).unwrap().step, 2);
+        assert!(CheckpointRecord::join(&[&b, &c]).is_none());
     }
 
     #[test]

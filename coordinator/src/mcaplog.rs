@@ -18,6 +18,16 @@
 //!
 //! | `/unit_sums` | committed unit, just before its `/units` record | [`UnitSumsRecord`]: the unit's exact sums per observable and batch | ns since run start |
 //!
+//! | `/checkpoint` | checkpoint of a realization in progress (flushed at once) | [`crate::ledger::CheckpointRecord`]: the realization's samples and blobs since its previous checkpoint, and the model state (hex) | ns since run start |
+//!
+//! `/checkpoint` is what `granular resume` continues a killed run's realizations in progress
+//! from (a realization's records from step 0 on, chained by their steps, hold all it sent
+//! before its last checkpoint). It is in the run file itself, not beside it: one file is the
+//! whole run (copied, merged and resumed as one), a checkpoint is durable once its chunk is
+//! flushed, exactly as a unit is, and a kill at any moment leaves a file whose checkpoints up
+//! to the last whole chunk read back. Every checkpoint is kept (no rewriting in place): at the
+//! tapping default of one per 20 taps this adds ~20 % to a thesis run's file.
+//!
 //! `/unit_sums` is what `granular resume` keeps of a killed run's committed units; `/sums` is
 //! what `granular merge` adds up: means and errors are derived from it, so a merge
 //! of shard files is bit-identical to the run they split.
@@ -79,6 +89,11 @@ pub struct SumsRecord {
 
 /// Topic of the per-unit exact sums ([`UnitSumsRecord`]).
 pub const UNIT_SUMS_TOPIC: &str = "/unit_sums";
+
+/// Topic of the checkpoints of realizations in progress ([`crate::ledger::CheckpointRecord`]).
+pub const CHECKPOINT_TOPIC: &str = "/checkpoint";
+
+const CHECKPOINT_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"granular checkpoint","type":"object","properties":{"point":{"type":"integer"},"realization":{"type":"integer"},"from_step":{"type":"integer"},"step":{"type":"integer"},"digest":{"type":"string","pattern":"^[0-9a-f]{16}$"},"state":{"type":"string"},"values":{"type":"array"},"blobs":{"type":"array"}},"required":["point","realization","from_step","step","digest","state","values","blobs"]}"#;
 
 /// The exact sums of one committed unit, as logged on [`UNIT_SUMS_TOPIC`].
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -226,6 +241,49 @@ pub struct UnitRecord {
     pub digests: Vec<u64>,
 }
 
+/// Serde of bytes as one lowercase hex string.
+pub mod hex_bytes {
+    use super::*;
+
+    /// Serialises as hex.
+    pub fn serialize<S: Serializer>(b: &[u8], s: S) -> Result<S::Ok, S::Error> {
+        use std::fmt::Write;
+        let mut h = String::with_capacity(2 * b.len());
+        for x in b {
+            let _ = write!(h, "{x:02x}");
+        }
+        s.serialize_str(&h)
+    }
+
+    /// Parses [`serialize`]'s hex.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<u8>, D::Error> {
+        let h = String::deserialize(d)?;
+        if h.len() % 2 != 0 || !h.is_ascii() {
+            return Err(serde::de::Error::custom("odd-length or non-ASCII hex"));
+        }
+        (0..h.len())
+            .step_by(2)
+            .map(|i| u8::from_str_radix(&h[i..i + 2], 16).map_err(serde::de::Error::custom))
+            .collect()
+    }
+}
+
+/// Serde of a `u64` as 16 hex digits (digests).
+pub mod hex_u64 {
+    use super::*;
+
+    /// Serialises as 16 hex digits.
+    pub fn serialize<S: Serializer>(x: &u64, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&format!("{x:016x}"))
+    }
+
+    /// Parses [`serialize`]'s hex.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+        let h = String::deserialize(d)?;
+        u64::from_str_radix(&h, 16).map_err(serde::de::Error::custom)
+    }
+}
+
 mod hex_digests {
     use super::*;
 
@@ -329,6 +387,8 @@ pub struct RunFile {
     pub sums: Vec<SumsRecord>,
     /// The committed units' exact sums, in file order.
     pub unit_sums: Vec<UnitSumsRecord>,
+    /// Checkpoints of realizations in progress, in file order.
+    pub checkpoints: Vec<crate::ledger::CheckpointRecord>,
     /// Whether the file was finished (data end, summary and end magic all present); false for
     /// a file cut short, of which everything up to the last whole chunk was read.
     pub complete: bool,
@@ -427,6 +487,7 @@ pub struct RunWriter {
     record_channels: HashMap<String, u16>,
     sums_channel: Option<u16>,
     unit_sums_channel: Option<u16>,
+    checkpoint_channel: Option<u16>,
     sequences: HashMap<u16, u32>,
 }
 
@@ -483,6 +544,7 @@ impl RunWriter {
             record_channels: HashMap::new(),
             sums_channel: None,
             unit_sums_channel: None,
+            checkpoint_channel: None,
             sequences: HashMap::new(),
         })
     }
@@ -770,6 +832,36 @@ impl RunWriter {
         self.write_json(id, log_time_ns, &data)
     }
 
+    /// Logs a checkpoint on [`CHECKPOINT_TOPIC`] and flushes, so that it survives a kill.
+    pub fn write_checkpoint(
+        &mut self,
+        c: &crate::ledger::CheckpointRecord,
+        log_time_ns: u64,
+    ) -> Result<(), McapLogError> {
+        let id = match self.checkpoint_channel {
+            Some(id) => id,
+            None => {
+                let schema = self
+                    .writer
+                    .add_schema(
+                        "granular.Checkpoint",
+                        "jsonschema",
+                        CHECKPOINT_SCHEMA.as_bytes(),
+                    )
+                    .map_err(|e| self.mcap_err(e))?;
+                let id = self
+                    .writer
+                    .add_channel(schema, CHECKPOINT_TOPIC, "json", &BTreeMap::new())
+                    .map_err(|e| self.mcap_err(e))?;
+                self.checkpoint_channel = Some(id);
+                id
+            }
+        };
+        let data = serde_json::to_vec(c)?;
+        self.write_json(id, log_time_ns, &data)?;
+        self.flush()
+    }
+
     /// Writes a metadata record (e.g. `timing`, `fits`) and flushes. The name `run` is
     /// reserved for the record [`Self::create`] writes.
     pub fn write_metadata(
@@ -818,6 +910,7 @@ enum ChannelKind {
     Units,
     Sums,
     UnitSums,
+    Checkpoint,
     Record { point: u32, kind: String },
     Trace { point: u32 },
     Ensemble { series: usize, axis_name: String },
@@ -835,6 +928,7 @@ struct Scan {
     records: Vec<RecordMessage>,
     sums: Vec<SumsRecord>,
     unit_sums: Vec<UnitSumsRecord>,
+    checkpoints: Vec<crate::ledger::CheckpointRecord>,
     data_end: bool,
 }
 
@@ -881,6 +975,8 @@ impl Scan {
                     ChannelKind::Sums
                 } else if c.topic == UNIT_SUMS_TOPIC {
                     ChannelKind::UnitSums
+                } else if c.topic == CHECKPOINT_TOPIC {
+                    ChannelKind::Checkpoint
                 } else if let Some(kind) = md.get("record_kind") {
                     ChannelKind::Record {
                         point: self.md_point(md, &c.topic)?,
@@ -947,6 +1043,11 @@ impl Scan {
                         let v: UnitSumsRecord = serde_json::from_slice(&data)
                             .map_err(|e| self.malformed(format!("unit sums message: {e}")))?;
                         self.unit_sums.push(v);
+                    }
+                    Some(ChannelKind::Checkpoint) => {
+                        let v = serde_json::from_slice(&data)
+                            .map_err(|e| self.malformed(format!("checkpoint message: {e}")))?;
+                        self.checkpoints.push(v);
                     }
                     Some(ChannelKind::Units) => {
                         let u: UnitRecord = serde_json::from_slice(&data)
@@ -1037,6 +1138,7 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
         records: Vec::new(),
         sums: Vec::new(),
         unit_sums: Vec::new(),
+        checkpoints: Vec::new(),
         data_end: false,
     };
     let mut cut_short: Option<mcap::McapError> = None;
@@ -1087,6 +1189,7 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
         records: scan.records,
         sums: scan.sums,
         unit_sums: scan.unit_sums,
+        checkpoints: scan.checkpoints,
         complete: cut_short.is_none() && scan.data_end,
     })
 }

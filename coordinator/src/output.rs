@@ -3,7 +3,7 @@
 //! `replay`.
 
 use crate::accumulate::BinSums;
-use crate::ledger::Committed;
+use crate::ledger::{CheckpointRecord, Committed};
 use crate::mcaplog::{
     EnsembleRow, RunFile, RunMeta, RunWriter, SumsRecord, UnitRecord, UnitSumsRecord, read_run,
 };
@@ -75,6 +75,12 @@ impl ResultSink for McapSink {
             },
             t,
         )?;
+        Ok(())
+    }
+
+    fn checkpoint(&mut self, _plan: &Plan, c: &CheckpointRecord) -> anyhow::Result<()> {
+        let t = self.started.elapsed().as_nanos() as u64;
+        self.writer.write_checkpoint(c, t)?;
         Ok(())
     }
 }
@@ -158,7 +164,15 @@ pub fn execute(
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
     };
     let writer = RunWriter::create(&settings.out, &meta)?;
-    drive(settings, writer, Vec::new(), &id, worker_exe, progress)
+    drive(
+        settings,
+        writer,
+        Vec::new(),
+        Vec::new(),
+        &id,
+        worker_exe,
+        progress,
+    )
 }
 
 /// Runs the units of `settings` not in `restored` over worker processes, logging to `writer`,
@@ -167,6 +181,7 @@ fn drive(
     settings: &RunSettings,
     writer: RunWriter,
     restored: Vec<crate::run::Restored>,
+    restored_checkpoints: Vec<CheckpointRecord>,
     id: &str,
     worker_exe: PathBuf,
     progress: &mut dyn Progress,
@@ -184,6 +199,7 @@ fn drive(
         max_respawns: settings.workers * 2 + 2,
         shard: settings.shard.map(|s| (s.index, s.count)),
         restored,
+        restored_checkpoints,
     };
     let result = crate::run::run(&settings.plan, &options, &mut hub, &mut sink, progress);
     drop(hub);
@@ -321,22 +337,59 @@ pub fn resume(
             sums: s.sums.clone(),
         });
     }
+    // the realizations in progress: each one's checkpoints joined from step 0, written to
+    // the new file as one record (a later kill then resumes from there too)
+    let mut chains: BTreeMap<(u32, u64), Vec<&CheckpointRecord>> = BTreeMap::new();
+    for c in &file.checkpoints {
+        let committed = restored.iter().any(|u| {
+            u.point == c.point
+                && (u.first_realization..u.first_realization + u.realizations)
+                    .contains(&c.realization)
+        });
+        if !committed {
+            chains.entry((c.point, c.realization)).or_default().push(c);
+        }
+    }
+    let mut restored_checkpoints = Vec::new();
+    for chain in chains.values() {
+        if let Some(joined) = CheckpointRecord::join(chain) {
+            writer.write_checkpoint(&joined, 0)?;
+            restored_checkpoints.push(joined);
+        }
+    }
     tracing::info!(
         kept = restored.len(),
-        "resuming {}: {} committed units kept",
+        checkpoints = restored_checkpoints.len(),
+        "resuming {}: {} committed units kept, {} realizations continue from checkpoints",
         path.display(),
-        restored.len()
+        restored.len(),
+        restored_checkpoints.len()
     );
     let mut md = BTreeMap::new();
     md.insert("kept_units".to_string(), restored.len().to_string());
     md.insert("killed_run_id".to_string(), file.meta.run_id.clone());
+    md.insert(
+        "checkpoints_continued".to_string(),
+        restored_checkpoints.len().to_string(),
+    );
     writer.write_metadata(RESUME_METADATA, md)?;
     let kept = restored.len();
-    let mut done = drive(&settings, writer, restored, &id, worker_exe, progress)?;
+    let continued = restored_checkpoints.len();
+    let mut done = drive(
+        &settings,
+        writer,
+        restored,
+        restored_checkpoints,
+        &id,
+        worker_exe,
+        progress,
+    )?;
     std::fs::rename(&tmp, path)
         .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
     done.summary
-        .push_str(&format!("\nresumed: {kept} committed units kept\n"));
+        .push_str(&format!(
+            "\nresumed: {kept} committed units kept, {continued} realizations continued from checkpoints\n"
+        ));
     Ok(done)
 }
 
@@ -515,11 +568,13 @@ impl RunView {
         Ok(Self { file, plan })
     }
 
-    /// `inspect --json`: {"config", "points": [...]}, plus completeness and unit count.
+    /// `inspect --json`: {"config", "points": [...]}, plus completeness, unit and checkpoint
+    /// counts.
     pub fn to_json(&self) -> serde_json::Value {
         let mut v = self.file.inspect_json();
         v["complete"] = serde_json::json!(self.file.complete);
         v["units"] = serde_json::json!(self.file.units.len());
+        v["checkpoints"] = serde_json::json!(self.file.checkpoints.len());
         v["metadata"] = serde_json::json!(
             self.file
                 .metadata
@@ -547,6 +602,12 @@ impl RunView {
             m.command_line,
             self.file.units.len()
         );
+        if !self.file.checkpoints.is_empty() {
+            s.push_str(&format!(
+                "checkpoints of realizations in progress: {}\n",
+                self.file.checkpoints.len()
+            ));
+        }
         s.push_str("\npoints:\n");
         for (i, p) in self.plan.points.iter().enumerate() {
             s.push_str(&format!(

@@ -7,7 +7,7 @@
 //! at most one per unit is started; `--workers` itself is bounded by [`max_workers`].
 
 use crate::accumulate::BinSums;
-use crate::ledger::{Committed, Ledger, LedgerError, plan_shard_units};
+use crate::ledger::{CheckpointRecord, Committed, Event, Ledger, LedgerError, plan_shard_units};
 use crate::transport::{Handler, Hub, TransportError};
 use hdrhistogram::Histogram;
 use proto::wire::{SampleBatch, WorkRequest, WorkResponse, request_kind, response_kind, unix_ns};
@@ -44,6 +44,11 @@ pub fn peak_rss_kb() -> Option<u64> {
 pub trait ResultSink {
     /// A unit was committed.
     fn unit(&mut self, plan: &Plan, committed: &Committed) -> anyhow::Result<()>;
+
+    /// A realization in progress sent a checkpoint (kept durably by sinks that can).
+    fn checkpoint(&mut self, _plan: &Plan, _checkpoint: &CheckpointRecord) -> anyhow::Result<()> {
+        Ok(())
+    }
 }
 
 /// A sink that keeps nothing.
@@ -88,6 +93,9 @@ pub struct RunOptions {
     /// Units committed by an earlier, killed run of the same plan (`granular resume`): kept,
     /// not run again.
     pub restored: Vec<Restored>,
+    /// Checkpoints of that run's realizations in progress, each joined from step 0
+    /// ([`CheckpointRecord::join`]): their units continue from them.
+    pub restored_checkpoints: Vec<CheckpointRecord>,
 }
 
 /// A unit committed by an earlier run, with its exact sums.
@@ -126,6 +134,14 @@ pub struct Timing {
     pub units_resumed: u64,
     /// Realizations those units kept (not computed again).
     pub realizations_kept: u64,
+    /// Checkpoints received.
+    pub checkpoints: u64,
+    /// Their total size (bytes).
+    pub checkpoint_bytes: u64,
+    /// Realizations continued from a checkpoint (of a dead worker or of a killed run).
+    pub resumed_from_checkpoint: u64,
+    /// Steps those realizations kept (not computed again).
+    pub steps_kept: u64,
     /// Worker count (started at once: `--workers`, or the unit count if smaller).
     pub workers: u32,
     /// From the start of the run until every first-started worker has said hello (spawned,
@@ -186,6 +202,13 @@ impl Timing {
             ),
             ("worker_failures".into(), self.worker_failures.to_string()),
             ("units_resumed".into(), self.units_resumed.to_string()),
+            ("checkpoints".into(), self.checkpoints.to_string()),
+            ("checkpoint_bytes".into(), self.checkpoint_bytes.to_string()),
+            (
+                "resumed_from_checkpoint".into(),
+                self.resumed_from_checkpoint.to_string(),
+            ),
+            ("steps_kept".into(), self.steps_kept.to_string()),
             (
                 "realizations_kept".into(),
                 self.realizations_kept.to_string(),
@@ -275,6 +298,17 @@ impl Handler for Core<'_> {
                 resp.plan_len = self.plan_bytes.len() as u32;
                 Some(resp)
             }
+            request_kind::CHECKPOINT => {
+                let mut resp = Box::new(WorkResponse::of_kind(response_kind::CHECKPOINT));
+                if let Some(bytes) = self.ledger.resume_checkpoint(r.lease) {
+                    let from = (r.offset as usize).min(bytes.len());
+                    let n = (bytes.len() - from).min(proto::wire::PLAN_CAPACITY);
+                    resp.plan[..n].copy_from_slice(&bytes[from..from + n]);
+                    resp.plan_len = n as u32;
+                    resp.checkpoint_len = bytes.len() as u64;
+                }
+                Some(resp)
+            }
             _ => {
                 if self.error.is_some() || self.ledger.is_complete() {
                     return Some(Box::new(WorkResponse::of_kind(response_kind::DONE)));
@@ -287,6 +321,10 @@ impl Handler for Core<'_> {
                         resp.point = unit.point;
                         resp.first_realization = unit.first_realization;
                         resp.realizations = unit.realizations;
+                        resp.checkpoint_len = self
+                            .ledger
+                            .resume_checkpoint(lease)
+                            .map_or(0, |c| c.len() as u64);
                         tracing::trace!(worker = r.worker, unit = unit.id, lease, "leased");
                         Some(resp)
                     }
@@ -307,11 +345,16 @@ impl Handler for Core<'_> {
             .latency_us
             .record(now.saturating_sub(b.sent_unix_ns) / 1000);
         match self.ledger.on_batch(b) {
-            Ok(Some(c)) => {
+            Ok(Some(Event::Committed(c))) => {
                 self.generation += 1;
                 let _ = self.unit_us.record((c.wall_ns / 1000).max(1));
                 self.kernel_ns += c.kernel_ns;
                 if let Err(e) = self.sink.unit(self.plan, &c) {
+                    self.error.get_or_insert(RunError::Sink(e));
+                }
+            }
+            Ok(Some(Event::Checkpoint(c))) => {
+                if let Err(e) = self.sink.checkpoint(self.plan, &c) {
                     self.error.get_or_insert(RunError::Sink(e));
                 }
             }
@@ -365,6 +408,15 @@ pub fn run(
     let mut ledger = Ledger::new(units, shapes, options.traces);
     for r in &options.restored {
         ledger.restore(r.point, r.first_realization, r.realizations, &r.sums)?;
+    }
+    for c in &options.restored_checkpoints {
+        if !ledger.restore_checkpoint(c) {
+            tracing::warn!(
+                point = c.point,
+                realization = c.realization,
+                "a checkpoint of the killed run is not at the start of a pending unit: its unit runs again from its first realization"
+            );
+        }
     }
     let mut core = Core {
         plan,
@@ -481,6 +533,10 @@ pub fn run(
         worker_failures: failures,
         units_resumed: core.ledger.resumed().0,
         realizations_kept: core.ledger.resumed().1,
+        checkpoints: core.ledger.checkpoints().0,
+        checkpoint_bytes: core.ledger.checkpoints().1,
+        resumed_from_checkpoint: core.ledger.resumed_from_checkpoints().0,
+        steps_kept: core.ledger.resumed_from_checkpoints().1,
         workers,
         startup: startup.unwrap_or_else(|| started.elapsed()),
         shutdown: completed_at.map_or(Duration::ZERO, |t| t.elapsed()),
@@ -511,6 +567,7 @@ mod tests {
                 count: 40,
             }),
             realizations: 60,
+            checkpoint_every: 0,
         };
         Plan {
             master_seed: 9,
@@ -528,6 +585,7 @@ mod tests {
             max_respawns: 8,
             shard: None,
             restored: Vec::new(),
+            restored_checkpoints: Vec::new(),
         };
         run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap()
     }
@@ -549,6 +607,80 @@ mod tests {
         assert_eq!(faulty.ensembles, reference);
     }
 
+    fn tapping_run(
+        disks: usize,
+        taps: u64,
+        checkpoint_every: u64,
+        faults: Vec<(u32, u64)>,
+    ) -> RunOutcome {
+        use worker::models::tapping::TapParameters;
+        use worker::models::tapping::model::TappingParams;
+        let point = PointSpec {
+            label: "a150".into(),
+            model: ModelSpec::Tapping(TappingParams {
+                disks: TapParameters {
+                    disks,
+                    ..TapParameters::type_a()
+                },
+                taps,
+                ..TappingParams::default()
+            }),
+            bins: None,
+            realizations: 2,
+            checkpoint_every,
+        };
+        let plan = Plan {
+            master_seed: 4,
+            points: vec![point],
+            traces: false,
+        };
+        let mut hub = InProcHub::with_faults(faults);
+        let opts = RunOptions {
+            workers: 1,
+            unit_size: 1,
+            traces: true,
+            max_respawns: 4,
+            shard: None,
+            restored: Vec::new(),
+            restored_checkpoints: Vec::new(),
+        };
+        run(&plan, &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap()
+    }
+
+    #[test]
+    fn a_dead_workers_replica_continues_from_its_checkpoint_bit_for_bit() {
+        let reference = tapping_run(150, 6, 0, vec![]);
+        assert_eq!(reference.timing.checkpoints, 0);
+        // every 2 steps: records 0..=6 give checkpoints after 2, 4 and 6 records (not after
+        // the 7th, the end)
+        let checkpointed = tapping_run(150, 6, 2, vec![]);
+        assert_eq!(checkpointed.timing.checkpoints, 2 * 3);
+        assert_eq!(checkpointed.ensembles, reference.ensembles);
+        // 17 one-value batches per record and one per checkpoint (its state is < 4 KB): the
+        // worker dies after 90 batches, in record 5 of the first replica, after the checkpoint
+        // at 4 records (batch 70) and before the one at 6 (batch 105)
+        let faulty = tapping_run(150, 6, 2, vec![(0, 90)]);
+        assert_eq!(faulty.timing.worker_failures, 1);
+        assert_eq!(faulty.timing.resumed_from_checkpoint, 1);
+        assert_eq!(faulty.timing.steps_kept, 4);
+        assert_eq!(faulty.ensembles, reference.ensembles);
+        assert_eq!(faulty.batches, reference.batches);
+    }
+
+    #[test]
+    fn a_checkpoint_larger_than_a_reply_travels_in_pieces() {
+        // N = 1100: the state (16 bytes a centre) exceeds a reply's PLAN_CAPACITY of 16 KiB,
+        // so the worker fetches it in two pieces; a checkpoint is 5 batches. Records 0, 1, 2;
+        // the worker dies after 30 batches, in record 1, after the checkpoint at 1 record.
+        let reference = tapping_run(1100, 2, 0, vec![]);
+        let faulty = tapping_run(1100, 2, 1, vec![(0, 30)]);
+        assert_eq!(faulty.timing.resumed_from_checkpoint, 1);
+        assert_eq!(faulty.timing.steps_kept, 1);
+        assert!(faulty.timing.checkpoint_bytes > 2 * proto::wire::PLAN_CAPACITY as u64);
+        assert_eq!(faulty.ensembles, reference.ensembles);
+        assert_eq!(faulty.batches, reference.batches);
+    }
+
     #[test]
     fn shards_add_up_to_the_whole_run_bit_for_bit() {
         let whole = run_with(2, 7, vec![]);
@@ -562,6 +694,7 @@ mod tests {
                 max_respawns: 8,
                 shard: Some((i, 3)),
                 restored: Vec::new(),
+                restored_checkpoints: Vec::new(),
             };
             let part = run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap();
             match &mut ensembles {

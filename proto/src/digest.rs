@@ -30,6 +30,12 @@ impl Digest {
     pub fn finish(&self) -> u64 {
         self.0
     }
+
+    /// A digest that continues from `state`, the [`Digest::finish`] of a digest cut short (a
+    /// checkpoint): feeding it the rest of the bytes gives the digest of the whole.
+    pub fn resume(state: u64) -> Self {
+        Self(state)
+    }
 }
 
 #[cfg(test)]
@@ -44,5 +50,14 @@ mod tests {
         let mut d = Digest::default();
         d.bytes(b"foobar");
         assert_eq!(d.finish(), 0x8594_4171_f739_67e8);
+    }
+
+    #[test]
+    fn a_resumed_digest_equals_the_whole() {
+        let mut cut = Digest::default();
+        cut.bytes(b"foo");
+        let mut rest = Digest::resume(cut.finish());
+        rest.bytes(b"bar");
+        assert_eq!(rest.finish(), 0x8594_4171_f739_67e8);
     }
 }

@@ -1,22 +1,25 @@
 //! The contract between the `granular` coordinator and its `granular-worker` processes.
 //!
 //! Everything both sides must agree on lives here and nothing else: the framing of a run's plan
-//! (its parameter points; the model parameters are the science crate's), work units, log-spaced time bins, seed derivation, the fixed-size iceoryx2
-//! payload types, service names and the protocol version.
+//! (its parameter points; the model parameters are the science crate's), work units, log-spaced time bins, seed derivation, the checkpoint
+//! envelope, the fixed-size iceoryx2 payload types, service names and the protocol version.
 #![deny(missing_docs)]
 
 pub mod bins;
+pub mod checkpoint;
 pub mod digest;
 pub mod model;
 pub mod seed;
 pub mod wire;
 
 pub use bins::LogBins;
+pub use checkpoint::Checkpoint;
 pub use model::{Plan, PointSpec};
 
 /// Version of the coordinator–worker protocol; a worker whose hello carries another version is
-/// refused.
-pub const PROTOCOL_VERSION: u32 = 1;
+/// refused. 2: checkpoints (a `CHECKPOINT` batch kind, the checkpoint fetch request, and the
+/// checkpoint length of a lease).
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Version of this program (all crates share it).
 pub const PROGRAM_VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -22,6 +22,11 @@ pub struct PointSpec<M> {
     pub bins: Option<LogBins>,
     /// Number of realizations (≥ 1).
     pub realizations: u64,
+    /// Checkpoint a realization every this many of the model's steps (taps), 0: never (a
+    /// realization short enough to run whole; the realization boundary is then its
+    /// checkpoint). Not part of the seed: any interval gives the same results.
+    #[serde(default)]
+    pub checkpoint_every: u64,
 }
 
 /// Everything a worker needs to run any unit of a run.

@@ -4,7 +4,9 @@
 //! step records) to an uninterrupted run — for fractional, RSA and tapping. A finished run is
 //! refused (exit 2). A worker killed with SIGKILL during a long unit: the unit resumes on a fresh
 //! worker after its last completed realization (logged, counted in the timing metadata), and
-//! the result is bit-identical.
+//! the result is bit-identical. Tapping replicas checkpoint every few taps: a killed worker's
+//! replica, and a killed coordinator's replicas in progress, continue from their last
+//! checkpoint, bit-identical to a run without checkpoints.
 
 mod util;
 
@@ -75,6 +77,11 @@ fn kill_at(dir: &Path, args: &[&str], file: &str, after_units: usize) -> Option<
         }
         std::thread::sleep(Duration::from_millis(5));
     }
+}
+
+/// Checkpoints in a (possibly growing) file, 0 if it cannot be read yet.
+fn checkpoints(path: &Path) -> usize {
+    coordinator::mcaplog::read_run(path).map_or(0, |f| f.checkpoints.len())
 }
 
 fn resume_is_bit_identical(name: &str, args: &[&str], moments: [usize; 3]) {
@@ -274,4 +281,164 @@ fn a_killed_workers_long_unit_resumes_after_its_last_completed_realization() {
     assert!(kept > 0 && kept < 8000, "kept {kept}");
     assert_eq!(v["points"], points(&dir, "whole.mcap"));
     assert_eq!(digests(&dir, "killed.mcap"), digests(&dir, "whole.mcap"));
+}
+
+/// Tapping with a checkpoint every 3 taps, 2 replicas (one per worker).
+const TAPPING_CHECKPOINTED: [&str; 17] = [
+    "run",
+    "tapping",
+    "--disks",
+    "300",
+    "--taps",
+    "36",
+    "--replicas",
+    "2",
+    "--snapshot-every",
+    "5",
+    "--seed",
+    "31",
+    "--workers",
+    "2",
+    "--quiet",
+    "--checkpoint-every",
+    "3",
+];
+
+/// The reference: the same run without checkpoints.
+fn tapping_reference(dir: &Path) {
+    let mut whole = TAPPING_CHECKPOINTED[..15].to_vec();
+    whole.extend(["--checkpoint-every", "0", "--out", "whole.mcap"]);
+    ok(dir, &whole);
+}
+
+#[test]
+fn a_killed_workers_tapping_replica_continues_from_its_checkpoint() {
+    let dir = test_dir("resume-worker-kill-tapping");
+    tapping_reference(&dir);
+    let mut child = Command::new(granular())
+        .args(TAPPING_CHECKPOINTED)
+        .args(["--out", "killed.mcap"])
+        .current_dir(&dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // once both replicas have checkpointed (and none is done), SIGKILL a worker
+    let start = Instant::now();
+    let path = dir.join("killed.mcap");
+    let victim = loop {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before a worker was killed"
+        );
+        let workers = children(child.id());
+        if workers.len() >= 2 && checkpoints(&path) >= 2 {
+            break workers[0];
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no checkpoints appeared"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    assert_eq!(committed(&path), 0, "a replica finished before the kill");
+    let killed = Command::new("kill")
+        .args(["-9", &victim.to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let out = child.wait_with_output().unwrap();
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{log}");
+    assert!(log.contains("and its checkpoint"), "{log}");
+    let v = inspect(&dir, "killed.mcap");
+    let timing = &v["metadata"]["timing"];
+    assert_eq!(timing["worker_failures"], "1", "{timing}");
+    assert_eq!(timing["resumed_from_checkpoint"], "1", "{timing}");
+    let kept: u64 = timing["steps_kept"].as_str().unwrap().parse().unwrap();
+    assert!(kept >= 3 && kept.is_multiple_of(3) && kept < 37, "steps kept {kept}");
+    assert_eq!(v["points"], points(&dir, "whole.mcap"));
+    assert_eq!(digests(&dir, "killed.mcap"), digests(&dir, "whole.mcap"));
+    assert_eq!(records(&dir, "killed.mcap"), records(&dir, "whole.mcap"));
+}
+
+#[test]
+fn a_killed_coordinators_tapping_replicas_continue_from_their_checkpoints() {
+    let dir = test_dir("resume-tapping-checkpoints");
+    tapping_reference(&dir);
+    let reference = inspect(&dir, "whole.mcap");
+    // kill when the file holds 2, then 4 (then 8) checkpoints and no replica is done, and
+    // resume each time: the second and third resumes continue from checkpoints that a resume
+    // wrote
+    let file = "killed.mcap";
+    let path = dir.join(file);
+    let mut continued = Vec::new();
+    for (k, wanted) in [2usize, 4, 8].into_iter().enumerate() {
+        let mut child = if k == 0 {
+            Command::new(granular())
+                .args(TAPPING_CHECKPOINTED)
+                .args(["--out", file])
+                .current_dir(&dir)
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap()
+        } else {
+            Command::new(granular())
+                .args(["resume", file, "--quiet"])
+                .current_dir(&dir)
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap()
+        };
+        // a resume writes beside the file until it ends
+        let watched = if k == 0 {
+            path.clone()
+        } else {
+            dir.join(format!("{file}.resuming"))
+        };
+        let start = Instant::now();
+        loop {
+            assert!(
+                child.try_wait().unwrap().is_none(),
+                "kill {k}: the run ended before {wanted} checkpoints"
+            );
+            if checkpoints(&watched) >= wanted {
+                break;
+            }
+            assert!(
+                start.elapsed() < Duration::from_secs(60),
+                "kill {k}: no checkpoints"
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        if k > 0 {
+            // the killed resume left the file as it was; its progress is in `.resuming`
+            std::fs::rename(&watched, &path).unwrap();
+        }
+        let v = inspect(&dir, file);
+        assert_eq!(v["complete"], false, "kill {k}: {v}");
+        if let Some(c) = v["metadata"]["resume"]["checkpoints_continued"].as_str() {
+            continued.push(c.to_string());
+        }
+    }
+    ok(&dir, &["resume", file, "--quiet"]);
+    let r = inspect(&dir, file);
+    continued.push(
+        r["metadata"]["resume"]["checkpoints_continued"]
+            .as_str()
+            .unwrap()
+            .to_string(),
+    );
+    assert!(
+        continued.iter().all(|c| c != "0"),
+        "every resume continued from checkpoints: {continued:?}"
+    );
+    assert_eq!(r["points"], reference["points"]);
+    assert_eq!(r["complete"], true);
+    assert_eq!(digests(&dir, file), digests(&dir, "whole.mcap"));
+    assert_eq!(records(&dir, file), records(&dir, "whole.mcap"));
 }

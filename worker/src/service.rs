@@ -5,12 +5,11 @@
 //! unit tests and `--workers 0`).
 
 use crate::models::Plan;
-use crate::models::{self, SampleSink};
+use crate::models::{self, CheckpointSink, SampleSink};
 use iceoryx2::port::BackpressureAction;
 use iceoryx2::prelude::*;
 use proto::wire::{
-    BATCH_VALUES, BLOB_CHUNK_BYTES, SampleBatch, WorkRequest, WorkResponse, batch_kind,
-    response_kind, unix_ns,
+    BATCH_VALUES, SampleBatch, WorkRequest, WorkResponse, batch_kind, response_kind, unix_ns,
 };
 use std::time::{Duration, Instant};
 
@@ -42,17 +41,19 @@ pub trait WorkerLink {
     fn send(&mut self, batch: &SampleBatch) -> Result<(), WorkerError>;
 }
 
-/// Forwards a realization's series to the link in batches of [`BATCH_VALUES`], and keeps its
-/// first error.
+/// Forwards a realization's series to the link in batches of [`BATCH_VALUES`], digesting
+/// what it sends, and sends its checkpoints with that digest; keeps its first error.
 struct BatchingSink<'a> {
     link: &'a mut dyn WorkerLink,
     lease: u64,
     realization: u64,
+    digest: proto::digest::Digest,
     error: Option<WorkerError>,
 }
 
 impl SampleSink for BatchingSink<'_> {
     fn samples(&mut self, observable: u32, first_bin: u32, values: &[i64]) {
+        models::digest_samples(&mut self.digest, observable, first_bin, values);
         if self.error.is_some() {
             return;
         }
@@ -72,29 +73,59 @@ impl SampleSink for BatchingSink<'_> {
 
     fn blob(&mut self, step: u64, bytes: &[u8]) {
         if self.error.is_none() {
-            self.error = self.send_blob(step, bytes).err();
+            self.error = self.send_chunked(batch_kind::BLOB, step, bytes).err();
         }
     }
 }
 
+impl CheckpointSink for BatchingSink<'_> {
+    fn checkpoint(&mut self, step: u64, state: &[u8]) -> Result<(), models::ModelError> {
+        if self.error.is_none() {
+            let c = proto::Checkpoint {
+                step,
+                digest: self.digest.finish(),
+                state: state.to_vec(),
+            };
+            self.error = self
+                .send_chunked(batch_kind::CHECKPOINT, step, &c.to_bytes())
+                .err();
+        }
+        Ok(())
+    }
+}
+
 impl BatchingSink<'_> {
-    fn send_blob(&mut self, step: u64, bytes: &[u8]) -> Result<(), WorkerError> {
-        let mut batch = SampleBatch::new(batch_kind::BLOB, self.lease, self.realization);
-        batch.values[0] = step as i64;
-        batch.values[1] = bytes.len() as i64;
-        for (i, chunk) in bytes.chunks(BLOB_CHUNK_BYTES).enumerate() {
-            batch.first_bin = i as u32;
-            for (w, word) in chunk.chunks(8).enumerate() {
-                let mut le = [0u8; 8];
-                le[..word.len()].copy_from_slice(word);
-                batch.values[2 + w] = i64::from_le_bytes(le);
-            }
-            batch.len = 2 + chunk.len().div_ceil(8) as u32;
+    /// Sends `bytes` as batches of `kind` ([`batch_kind::BLOB`] or
+    /// [`batch_kind::CHECKPOINT`], see [`proto::wire::chunked`]).
+    fn send_chunked(&mut self, kind: u32, step: u64, bytes: &[u8]) -> Result<(), WorkerError> {
+        for mut batch in proto::wire::chunked(kind, self.lease, self.realization, step, bytes) {
             batch.sent_unix_ns = unix_ns();
             self.link.send(&batch)?;
         }
         Ok(())
     }
+}
+
+/// Fetches the checkpoint of `lease` (`len` bytes) from the coordinator.
+fn fetch_checkpoint(
+    link: &mut dyn WorkerLink,
+    worker: u32,
+    lease: u64,
+    len: u64,
+) -> Result<proto::Checkpoint, WorkerError> {
+    let mut bytes = Vec::with_capacity(len as usize);
+    while (bytes.len() as u64) < len {
+        let r = link.request(WorkRequest::checkpoint(worker, lease, bytes.len() as u64))?;
+        if r.kind != response_kind::CHECKPOINT || r.checkpoint_len != len || r.plan_len == 0 {
+            return Err(WorkerError::Transport(format!(
+                "unexpected reply (kind {}, {} of {} bytes) to a checkpoint request",
+                r.kind, r.plan_len, r.checkpoint_len
+            )));
+        }
+        bytes.extend_from_slice(&r.plan[..r.plan_len as usize]);
+    }
+    proto::Checkpoint::from_bytes(&bytes)
+        .map_err(|e| WorkerError::Transport(format!("cannot decode a checkpoint: {e}")))
 }
 
 /// Digest-computing sink wrapper: feeds the same bytes as the coordinator's ledger.
@@ -166,15 +197,47 @@ pub fn work_loop(link: &mut dyn WorkerLink, worker: u32) -> Result<WorkerSummary
         }
         let (lease, point) = (reply.lease, reply.point as usize);
         let unit_start = Instant::now();
+        let mut resume = match reply.checkpoint_len {
+            0 => None,
+            len => Some(fetch_checkpoint(link, worker, lease, len)?),
+        };
+        let spec = plan
+            .points
+            .get(point)
+            .ok_or_else(|| models::ModelError::InvalidParameters(format!("no point {point}")))?;
         for r in reply.first_realization..reply.first_realization + reply.realizations {
             let start = Instant::now();
+            let resumed = resume.take();
             let mut sink = BatchingSink {
                 link,
                 lease,
                 realization: r,
+                digest: resumed.as_ref().map_or_else(Default::default, |c| {
+                    proto::digest::Digest::resume(c.digest)
+                }),
                 error: None,
             };
-            let digest = run_with_digest(&plan, point, r, &mut sink)?;
+            let from = match &resumed {
+                Some(c) => {
+                    tracing::info!(
+                        realization = r,
+                        step = c.step,
+                        "continuing from a checkpoint"
+                    );
+                    models::Start::Resume {
+                        step: c.step,
+                        state: &c.state,
+                    }
+                }
+                None => models::Start::Fresh(Box::new(models::realization_rng(&plan, spec, r))),
+            };
+            spec.model.run_checkpointed(
+                spec.bins.as_ref(),
+                from,
+                spec.checkpoint_every,
+                &mut sink,
+            )?;
+            let digest = sink.digest.finish();
             if let Some(e) = sink.error {
                 return Err(e);
             }

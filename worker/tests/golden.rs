@@ -92,6 +92,7 @@ fn points() -> Vec<PointSpec> {
         .into_iter()
         .map(|(label, model, bins)| PointSpec {
             label: label.into(),
+            checkpoint_every: model.default_checkpoint_every(),
             model,
             bins,
             realizations: 3,

@@ -241,6 +241,7 @@ fn same_seed_same_series() {
                     model: worker::models::ModelSpec::Rsa(p.clone()),
                     bins: Some(bins),
                     realizations: 3,
+                    checkpoint_every: 0,
                 }],
                 traces: false,
             };

@@ -270,6 +270,8 @@ impl ModelSettings for FractionalArgs {
                     count: bins,
                 }),
                 realizations,
+                // realizations run whole (about a millisecond each)
+                checkpoint_every: 0,
             })?);
         }
         Ok(specs)

@@ -161,6 +161,8 @@ impl ModelSettings for RsaArgs {
                 model: ModelSpec::Rsa(params),
                 bins: Some(bins),
                 realizations: lattices,
+                // a lattice runs whole (seconds); its boundary is its checkpoint
+                checkpoint_every: 0,
             });
         }
         Ok(points)

@@ -94,7 +94,9 @@ pub struct TappingArgs {
     /// Store the disk centres every K taps in the run file (0: never) [default: 0].
     #[arg(long, value_parser = clap::value_parser!(u64))]
     pub snapshot_every: Option<u64>,
-    /// Checkpoint a replica every K taps (not built yet: only 0 is accepted) [default: 0].
+    /// Checkpoint a replica every K taps (0: never): a replica whose worker dies, or whose run's
+    /// coordinator is killed (`granular resume`), continues from its last checkpoint
+    /// [default: 20].
     #[arg(long, value_parser = clap::value_parser!(u64))]
     pub checkpoint_every: Option<u64>,
     /// Contact cutoff d_c in diameters, in [1, 2], for the coordination number
@@ -192,11 +194,6 @@ impl ModelSettings for TappingArgs {
     fn points(self) -> Result<Vec<PointSpec>, InputError> {
         let a = self;
         let d = TappingParams::default();
-        if a.checkpoint_every.unwrap_or(0) != 0 {
-            return err(
-                "--checkpoint-every: checkpointing is not built yet (only 0 is accepted); a killed replica restarts from its first tap",
-            );
-        }
         let (kind, mut disks) = match a.disk_type {
             Some(DiskType::B) => ("B", TapParameters::type_b()),
             _ => ("A", TapParameters::type_a()),
@@ -305,11 +302,15 @@ impl ModelSettings for TappingArgs {
             model
                 .validate(None)
                 .map_err(|e| InputError(format!("point {label}: {e}")))?;
+            let checkpoint_every = a
+                .checkpoint_every
+                .unwrap_or_else(|| model.default_checkpoint_every());
             points.push(PointSpec {
                 label,
                 model,
                 bins: None,
                 realizations: replicas,
+                checkpoint_every,
             });
         }
         Ok(points)

@@ -79,6 +79,28 @@ pub trait SampleSink {
     }
 }
 
+/// A sink that also takes a realization's checkpoints (the worker's: it sends them to the
+/// coordinator with the digest of what was sent before).
+pub trait CheckpointSink: SampleSink {
+    /// The realization has done `step` steps; `state` is its postcard-encoded
+    /// [`Model::State`]. Everything sampled so far belongs to the checkpoint.
+    fn checkpoint(&mut self, step: u64, state: &[u8]) -> Result<(), ModelError>;
+}
+
+/// Where a realization starts: afresh from its random stream, or from a checkpoint.
+#[derive(Debug)]
+pub enum Start<'a> {
+    /// Step 0, from the realization's random stream.
+    Fresh(Box<ChaCha20Rng>),
+    /// After `step` steps, from the postcard-encoded state of a [`CheckpointSink::checkpoint`].
+    Resume {
+        /// Steps done.
+        step: u64,
+        /// The model's state.
+        state: &'a [u8],
+    },
+}
+
 /// Feeds one [`SampleSink::samples`] call into a realization's digest: the observable index
 /// when its series starts (bin 0), then the values. The worker, the coordinator's ledger and
 /// `replay` all digest through this, so the digest does not depend on how a series was cut.
@@ -204,6 +226,10 @@ pub trait Model {
     /// as step records, not only the ensemble.
     const STEP_RECORDS: bool = false;
 
+    /// The default checkpoint interval in steps (`PointSpec::checkpoint_every`; 0: the
+    /// realization is short and runs whole, its boundary is its checkpoint).
+    const CHECKPOINT_EVERY: u64 = 0;
+
     /// The JSON form of a blob this model emitted (for the run file).
     fn blob_json(_bytes: &[u8]) -> Result<serde_json::Value, ModelError> {
         Err(ModelError::Failed(format!(
@@ -273,6 +299,13 @@ macro_rules! registry {
                 false
             }
 
+            /// [`Model::CHECKPOINT_EVERY`] of this point's model.
+            pub fn default_checkpoint_every(&self) -> u64 {
+                match self {
+                    $(ModelSpec::$variant(_) => <$model as Model>::CHECKPOINT_EVERY,)+
+                }
+            }
+
             /// [`Model::blob_json`] of this point's model.
             pub fn blob_json(&self, bytes: &[u8]) -> Result<serde_json::Value, ModelError> {
                 match self {
@@ -300,6 +333,20 @@ macro_rules! registry {
                         let mut state = <$model as Model>::start(p, bins, rng)?;
                         <$model as Model>::advance(p, bins, &mut state, steps, sink).map(|_| ())
                     })+
+                }
+            }
+
+            /// Runs a realization to its end from `start`, handing its state to
+            /// [`CheckpointSink::checkpoint`] every `every` steps (0: never) while steps remain.
+            pub fn run_checkpointed(
+                &self,
+                bins: Option<&LogBins>,
+                start: Start<'_>,
+                every: u64,
+                sink: &mut dyn CheckpointSink,
+            ) -> Result<(), ModelError> {
+                match self {
+                    $(ModelSpec::$variant(p) => run_checkpointed::<$model>(p, bins, start, every, sink),)+
                 }
             }
 
@@ -337,6 +384,33 @@ fn run_to_end<M: Model>(
 ) -> Result<(), ModelError> {
     let mut state = M::start(params, bins, rng)?;
     while M::advance(params, bins, &mut state, u64::MAX, sink)? == Progress::More {}
+    Ok(())
+}
+
+fn run_checkpointed<M: Model>(
+    params: &M::Params,
+    bins: Option<&LogBins>,
+    start: Start<'_>,
+    every: u64,
+    sink: &mut dyn CheckpointSink,
+) -> Result<(), ModelError> {
+    let (mut state, mut step) = match start {
+        Start::Fresh(rng) => (M::start(params, bins, *rng)?, 0),
+        Start::Resume { step, state } => (
+            postcard::from_bytes::<M::State>(state).map_err(|e| {
+                ModelError::Checkpoint(format!("cannot decode a {} state: {e}", M::NAME))
+            })?,
+            step,
+        ),
+    };
+    let budget = if every == 0 { u64::MAX } else { every };
+    while M::advance(params, bins, &mut state, budget, &mut *sink)? == Progress::More {
+        step = step.saturating_add(budget);
+        let bytes = postcard::to_allocvec(&state).map_err(|e| {
+            ModelError::Checkpoint(format!("cannot encode a {} state: {e}", M::NAME))
+        })?;
+        sink.checkpoint(step, &bytes)?;
+    }
     Ok(())
 }
 

@@ -254,6 +254,10 @@ impl Model for Tapping {
 
     const STEP_RECORDS: bool = true;
 
+    /// Every 20 taps: a few seconds of a thesis-sized replica (N = 1000), a ~16 KB state
+    /// (the centres and the random stream); a killed replica loses at most that.
+    const CHECKPOINT_EVERY: u64 = 20;
+
     fn blob_json(bytes: &[u8]) -> Result<serde_json::Value, ModelError> {
         let s: Snapshot = postcard::from_bytes(bytes)
             .map_err(|e| ModelError::Failed(format!("snapshot: {e}")))?;
