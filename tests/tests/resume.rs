@@ -356,7 +356,10 @@ fn a_killed_workers_tapping_replica_continues_from_its_checkpoint() {
     assert_eq!(timing["worker_failures"], "1", "{timing}");
     assert_eq!(timing["resumed_from_checkpoint"], "1", "{timing}");
     let kept: u64 = timing["steps_kept"].as_str().unwrap().parse().unwrap();
-    assert!(kept >= 3 && kept.is_multiple_of(3) && kept < 37, "steps kept {kept}");
+    assert!(
+        kept >= 3 && kept.is_multiple_of(3) && kept < 37,
+        "steps kept {kept}"
+    );
     assert_eq!(v["points"], points(&dir, "whole.mcap"));
     assert_eq!(digests(&dir, "killed.mcap"), digests(&dir, "whole.mcap"));
     assert_eq!(records(&dir, "killed.mcap"), records(&dir, "whole.mcap"));
