@@ -2,9 +2,9 @@
 //! moments of a run (before any commit, after a few units, late), the killed file is readable
 //! by `inspect`, and `resume` finishes it bit-identical (ensembles, per-realization digests,
 //! step records) to an uninterrupted run — for fractional, RSA and tapping. A finished run is
-//! refused (exit 2). A worker killed with SIGKILL during a long unit: the unit resumes on a fresh
-//! worker after its last completed realization (logged, counted in the timing metadata), and
-//! the result is bit-identical. Tapping replicas checkpoint every few taps: a killed worker's
+//! refused (exit 2). A worker killed with SIGKILL during a long unit (fractional, RSA): the unit
+//! resumes on a fresh worker after its last completed realization (logged, counted in the
+//! timing metadata), and the result is bit-identical. Tapping replicas checkpoint every few taps: a killed worker's
 //! replica, and a killed coordinator's replicas in progress, continue from their last
 //! checkpoint, bit-identical to a run without checkpoints.
 
@@ -279,6 +279,71 @@ fn a_killed_workers_long_unit_resumes_after_its_last_completed_realization() {
         .parse()
         .unwrap();
     assert!(kept > 0 && kept < 8000, "kept {kept}");
+    assert_eq!(v["points"], points(&dir, "whole.mcap"));
+    assert_eq!(digests(&dir, "killed.mcap"), digests(&dir, "whole.mcap"));
+}
+
+#[test]
+fn a_killed_workers_rsa_unit_resumes_after_its_last_completed_lattice() {
+    // 2 units of 4 lattices, one per worker; a lattice is RSA's step (it runs whole), so the
+    // dead worker's unit keeps its completed lattices
+    let dir = test_dir("resume-worker-kill-rsa");
+    let args = [
+        "run",
+        "rsa",
+        "--lattice",
+        "100000",
+        "--lattices",
+        "8",
+        "--unit-size",
+        "4",
+        "--t-max",
+        "5000",
+        "--bins",
+        "30",
+        "--seed",
+        "6",
+        "--workers",
+        "2",
+        "--quiet",
+    ];
+    let mut whole = args.to_vec();
+    whole.extend(["--out", "whole.mcap"]);
+    let t0 = Instant::now();
+    ok(&dir, &whole);
+    // a lattice takes about a quarter of the run: kill one worker half way into its second
+    let lattice = t0.elapsed() / 4;
+    let mut child = Command::new(granular())
+        .args(args)
+        .args(["--out", "killed.mcap"])
+        .current_dir(&dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let victim = wait_for_children(child.id(), 2, Duration::from_secs(20))[0];
+    std::thread::sleep(lattice * 3 / 2);
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the run ended before a worker was killed"
+    );
+    kill9(victim);
+    let out = child.wait_with_output().unwrap();
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{log}");
+    let v = inspect(&dir, "killed.mcap");
+    let timing = &v["metadata"]["timing"];
+    assert_eq!(timing["worker_failures"], "1", "{timing}");
+    assert_eq!(
+        timing["units_resumed"], "1",
+        "{timing} (lattice {lattice:?})"
+    );
+    let kept: u64 = timing["realizations_kept"]
+        .as_str()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((1..4).contains(&kept), "kept {kept}");
     assert_eq!(v["points"], points(&dir, "whole.mcap"));
     assert_eq!(digests(&dir, "killed.mcap"), digests(&dir, "whole.mcap"));
 }
