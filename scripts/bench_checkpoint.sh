@@ -14,6 +14,7 @@
 #
 #   scripts/bench_checkpoint.sh [LATTICES [T_MAX]]     (defaults 8 and 10^4)
 #   TAPS=40 REPEATS=2 scripts/bench_checkpoint.sh      (tapping: taps per replica, repeats)
+#   SKIP_RSA=1 scripts/bench_checkpoint.sh             (the tapping part only)
 #
 # Times on a shared machine are noisy: the two runs are taken one after the other.
 set -euo pipefail
@@ -24,6 +25,7 @@ bin="${GRANULAR_BIN:-$root/target/release}"
 py="${GRANULAR_PYTHON:-$root/.venv/bin/python3}"
 dir="$(mktemp -d /tmp/granular-bench-resume.XXXXXX)"
 trap 'rm -rf "$dir"' EXIT
+if [ -z "${SKIP_RSA:-}" ]; then
 args=(run rsa --lattice 100000 --lattices "$lattices" --t-max "$tmax" --seed 5 --workers 2 --quiet)
 now() { date +%s.%N; }
 t0=$(now)
@@ -62,6 +64,7 @@ total = sum(c.values())
 for k, v in c.most_common():
     print(f"  /{k}: {v} bytes uncompressed ({100 * v / total:.1f} %)")
 PY
+fi
 fi
 
 echo
@@ -104,12 +107,15 @@ print(f"K={sys.argv[1]}: {n} checkpoints, {b / max(n, 1):.0f} bytes each, file {
 ' "$k" "$(stat -c %s "$dir/tap_k$k.mcap")"
 done
 # a coordinator killed once both replicas have checkpointed twice (K = 5), then resumed
-"$bin/granular" "${targs[@]}" --checkpoint-every 5 --out "$dir/tap_killed.mcap" >/dev/null 2>&1 &
+kargs=(run tapping --taps 100 --replicas 2 --seed 3 --workers 2 --quiet --force)
+"$bin/granular" "${kargs[@]}" --checkpoint-every 0 --out "$dir/tap_whole.mcap" >/dev/null
+"$bin/granular" "${kargs[@]}" --checkpoint-every 5 --out "$dir/tap_killed.mcap" >/dev/null 2>&1 &
 pid=$!
 while :; do
     n=$("$bin/granular" inspect "$dir/tap_killed.mcap" --json 2>/dev/null \
         | python3 -c 'import json,sys; print(json.load(sys.stdin).get("checkpoints", 0))' 2>/dev/null || echo 0)
-    [ "$n" -ge 4 ] && break
+    [ "${n:-0}" -ge 4 ] && break
+    kill -0 "$pid" 2>/dev/null || { echo "the run ended before its 4th checkpoint"; exit 1; }
     sleep 0.05
 done
 kill -9 "$pid"; wait "$pid" 2>/dev/null || true
@@ -119,10 +125,10 @@ t5=$(now)
 "$bin/granular" inspect "$dir/tap_killed.mcap" --json | python3 -c '
 import json, sys
 d = json.load(sys.stdin)["metadata"]
+c, k = d["resume"]["checkpoints_continued"], d["timing"]["steps_kept"]
 print(f"killed after {sys.argv[1]} checkpoints; resume: {float(sys.argv[2]):.1f} s wall, "
-      f"{d["resume"]["checkpoints_continued"]} replicas continued, "
-      f"{d["timing"]["steps_kept"]} taps kept of {2 * (int(sys.argv[3]) + 1)}")
-' "$n" "$(echo "$t5 - $t4" | bc)" "$taps"
-a=$("$bin/granular" inspect "$dir/tap_k0.mcap" --json | python3 -c 'import json,sys; print(json.dumps(json.load(sys.stdin)["points"]))')
+      f"{c} replicas continued, {k} taps kept of {2 * (int(sys.argv[3]) + 1)}")
+' "$n" "$(echo "$t5 - $t4" | bc)" 100
+a=$("$bin/granular" inspect "$dir/tap_whole.mcap" --json | python3 -c 'import json,sys; print(json.dumps(json.load(sys.stdin)["points"]))')
 b=$("$bin/granular" inspect "$dir/tap_killed.mcap" --json | python3 -c 'import json,sys; print(json.dumps(json.load(sys.stdin)["points"]))')
 [ "$a" = "$b" ] && echo "resumed tapping run == run without checkpoints (inspect --json points)" || { echo "MISMATCH"; exit 1; }

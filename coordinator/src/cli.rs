@@ -114,6 +114,12 @@ pub struct CommonArgs {
     /// No progress bar even on a terminal.
     #[arg(long, global = true)]
     pub quiet: bool,
+    /// Checkpoint every K steps (0: never): a tapping replica every K taps (default 20); a
+    /// unit of fractional or RSA realizations, which run whole, every K realizations
+    /// (default 0: a unit is short). A dead worker's unit, or a killed coordinator's
+    /// (`granular resume`), continues from its last checkpoint; results do not depend on K.
+    #[arg(long, global = true, value_name = "K")]
+    pub checkpoint_every: Option<u64>,
     /// Run only shard I of N (0 ≤ I < N): per point, the I-th of N contiguous blocks of its
     /// realizations, with the seeds they have in the whole run; `granular merge` combines the
     /// N shard files into the whole run, bit for bit.

@@ -123,6 +123,8 @@ struct Lease {
     incoming: Option<(u64, usize, Vec<u8>)>,
     /// The checkpoint this lease's first realization continues from (what the worker fetches).
     resume_from: Option<Vec<u8>>,
+    /// Realizations completed since the unit's last [`UnitProgress`].
+    since_progress: u64,
 }
 
 /// A checkpoint of the realization being received, and how much of the lease's samples and
@@ -235,6 +237,33 @@ impl CheckpointRecord {
     }
 }
 
+/// A unit's checkpoint (its point's `checkpoint_every` K > 0): after every K completed
+/// realizations of a unit not yet committed, everything the unit has completed — its exact
+/// sums so far, digests, traces and blobs — as the run file keeps it. The latest record of a
+/// unit supersedes the earlier ones.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct UnitProgress {
+    /// Parameter point.
+    pub point: u32,
+    /// The unit's first realization.
+    pub first_realization: u64,
+    /// The unit's realizations.
+    pub realizations: u64,
+    /// The first realization not completed.
+    pub next_realization: u64,
+    /// Digests of the completed realizations, in order (16 hex digits each).
+    #[serde(with = "crate::mcaplog::hex_digests")]
+    pub digests: Vec<u64>,
+    /// Their compute time (ns).
+    pub compute_ns: u64,
+    /// Their exact sums per observable and batch (as [`Committed::sums`]).
+    pub sums: Vec<Vec<Option<BinSums>>>,
+    /// Their series, when the run keeps them: (realization, [(observable, quanta)]).
+    pub traces: Vec<(u64, Vec<(u32, Vec<i64>)>)>,
+    /// Their blobs.
+    pub blobs: Vec<Blob>,
+}
+
 /// What a batch completed.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Event {
@@ -242,6 +271,8 @@ pub enum Event {
     Committed(Committed),
     /// A checkpoint of a realization in progress.
     Checkpoint(CheckpointRecord),
+    /// A checkpoint of a unit in progress.
+    Progress(UnitProgress),
 }
 
 /// A unit whose samples are all in: ready to be logged.
@@ -316,6 +347,8 @@ pub struct Ledger {
     checkpoint_bytes: u64,
     resumed_from_checkpoint: u64,
     steps_kept: u64,
+    /// Checkpoint interval of each point (`PointSpec::checkpoint_every`).
+    every: Vec<u64>,
 }
 
 impl Ledger {
@@ -349,7 +382,15 @@ impl Ledger {
             checkpoint_bytes: 0,
             resumed_from_checkpoint: 0,
             steps_kept: 0,
+            every: Vec::new(),
         }
+    }
+
+    /// Sets each point's checkpoint interval K (`PointSpec::checkpoint_every`): a unit not yet
+    /// committed then reports its progress ([`Event::Progress`]) after every K completed
+    /// realizations.
+    pub fn set_checkpoint_intervals(&mut self, every: Vec<u64>) {
+        self.every = every;
     }
 
     /// Leases the next pending unit to `worker`: (lease id, the realizations to compute), or
@@ -423,6 +464,7 @@ impl Ledger {
                 checkpoint,
                 incoming: None,
                 resume_from,
+                since_progress: 0,
             },
         );
         Some((lease, todo))
@@ -650,6 +692,23 @@ impl Ledger {
                         .push((b.realization, std::mem::take(&mut l.current_trace).0));
                 }
                 self.realizations_received += 1;
+                l.since_progress += 1;
+                let every = self.every.get(unit.point as usize).copied().unwrap_or(0);
+                let end = unit.first_realization + unit.realizations;
+                if every > 0 && l.since_progress >= every && l.next_realization < end {
+                    l.since_progress = 0;
+                    return Ok(Some(Event::Progress(UnitProgress {
+                        point: unit.point,
+                        first_realization: unit.first_realization,
+                        realizations: unit.realizations,
+                        next_realization: l.next_realization,
+                        digests: l.digests.clone(),
+                        compute_ns: l.compute_ns,
+                        sums: l.staging.clone(),
+                        traces: l.traces.clone(),
+                        blobs: l.blobs.clone(),
+                    })));
+                }
                 Ok(None)
             }
             batch_kind::UNIT_DONE => {
@@ -738,38 +797,89 @@ impl Ledger {
 
     /// Continues realization `c.realization` of point `c.point` from a checkpoint a killed
     /// run's file kept (`c` joined from step 0, [`CheckpointRecord::join`]): the pending unit
-    /// that starts with that realization will resume from it. Returns false (and changes
-    /// nothing) if no pending unit starts there, for a realization inside a unit would need the
-    /// unit's earlier realizations too, which only a committed unit keeps.
+    /// that holds it will resume from it, if the realization is the unit's first or the one
+    /// after the unit's restored progress ([`Ledger::restore_progress`], called first).
+    /// Returns false (and changes nothing) otherwise: the unit's earlier realizations would be
+    /// missing.
     pub fn restore_checkpoint(&mut self, c: &CheckpointRecord) -> bool {
-        let Some(i) = self
-            .units
-            .iter()
-            .position(|u| u.point == c.point && u.first_realization == c.realization)
-        else {
+        let Some(i) = self.units.iter().position(|u| {
+            u.point == c.point
+                && (u.first_realization..u.first_realization + u.realizations)
+                    .contains(&c.realization)
+        }) else {
             return false;
         };
         if self.state[i] != UnitState::Pending || c.from_step != 0 {
             return false;
         }
-        let observables = self.shapes[c.point as usize].len();
+        let resume = Resume {
+            envelope: c.envelope().to_bytes(),
+            digest: c.digest,
+            step: c.step,
+            current: c.values.clone(),
+        };
+        match self.partial.get_mut(&(i as u64)) {
+            // the unit's earlier realizations are restored ([`Ledger::restore_progress`]),
+            // and this is the one after them
+            Some(p) if p.next_realization == c.realization && p.resume.is_none() => {
+                p.blobs.extend(c.blobs.iter().cloned());
+                p.resume = Some(resume);
+            }
+            None if self.units[i].first_realization == c.realization => {
+                let observables = self.shapes[c.point as usize].len();
+                self.partial.insert(
+                    i as u64,
+                    Partial {
+                        staging: vec![vec![None; BATCHES]; observables],
+                        next_realization: c.realization,
+                        digests: Vec::new(),
+                        compute_ns: 0,
+                        traces: Vec::new(),
+                        blobs: c.blobs.clone(),
+                        resume: Some(resume),
+                    },
+                );
+            }
+            _ => return false,
+        }
         self.resumed_from_checkpoint += 1;
         self.steps_kept += c.step;
+        true
+    }
+
+    /// Continues a unit from the [`UnitProgress`] a killed run's file kept: its completed
+    /// realizations count, and its lease starts at `next_realization`. Returns false (and
+    /// changes nothing) if the unit is not pending or the record does not fit it.
+    pub fn restore_progress(&mut self, u: &UnitProgress) -> bool {
+        let Some(i) = self.units.iter().position(|x| {
+            x.point == u.point
+                && x.first_realization == u.first_realization
+                && x.realizations == u.realizations
+        }) else {
+            return false;
+        };
+        let shape = &self.shapes[u.point as usize];
+        let fits = u.sums.len() == shape.len()
+            && u.sums.iter().zip(shape).all(|(parts, &bins)| {
+                parts.len() == BATCHES && parts.iter().flatten().all(|b| b.len() == bins)
+            })
+            && u.next_realization == u.first_realization + u.digests.len() as u64
+            && u.next_realization < u.first_realization + u.realizations;
+        if self.state[i] != UnitState::Pending || self.partial.contains_key(&(i as u64)) || !fits {
+            return false;
+        }
+        self.units_resumed += 1;
+        self.realizations_kept += u.digests.len() as u64;
         self.partial.insert(
             i as u64,
             Partial {
-                staging: vec![vec![None; BATCHES]; observables],
-                next_realization: c.realization,
-                digests: Vec::new(),
-                compute_ns: 0,
-                traces: Vec::new(),
-                blobs: c.blobs.clone(),
-                resume: Some(Resume {
-                    envelope: c.envelope().to_bytes(),
-                    digest: c.digest,
-                    step: c.step,
-                    current: c.values.clone(),
-                }),
+                staging: u.sums.clone(),
+                next_realization: u.next_realization,
+                digests: u.digests.clone(),
+                compute_ns: u.compute_ns,
+                traces: u.traces.clone(),
+                blobs: u.blobs.clone(),
+                resume: None,
             },
         );
         true
@@ -1000,6 +1110,45 @@ mod tests {
         // a gap ends the chain; no record from step 0: nothing to continue from
         assert_eq!(CheckpointRecord::join(&[&a, &c]).unwrap().step, 2);
         assert!(CheckpointRecord::join(&[&b, &c]).is_none());
+    }
+
+    #[test]
+    fn a_unit_continues_from_its_latest_progress() {
+        let reference = {
+            let mut l = Ledger::new(plan_units(&[10], 10), vec![vec![2]], true);
+            run_unit(&mut l, 0, true).unwrap()
+        };
+        // every 3 realizations: progress after 3, 6 and 9 (not after 10: the unit is done)
+        let mut l = Ledger::new(plan_units(&[10], 10), vec![vec![2]], true);
+        l.set_checkpoint_intervals(vec![3]);
+        let (lease, _) = l.lease(0).unwrap();
+        let mut progress = Vec::new();
+        for r in 0..7u64 {
+            let v = [r as i64, 2 * r as i64];
+            l.on_batch(&values(lease, r, &v)).unwrap();
+            if let Some(Event::Progress(p)) = l.on_batch(&done(lease, r, &v)).unwrap() {
+                progress.push(p);
+            }
+        }
+        assert_eq!(
+            progress
+                .iter()
+                .map(|p| p.next_realization)
+                .collect::<Vec<_>>(),
+            vec![3, 6]
+        );
+        // a new coordinator continues the unit after the latest: realizations 6..10 only
+        let mut resumed = Ledger::new(plan_units(&[10], 10), vec![vec![2]], true);
+        assert!(resumed.restore_progress(&progress[1]));
+        assert!(!resumed.restore_progress(&progress[0]), "restored once");
+        assert_eq!(resumed.resumed(), (1, 6));
+        let (_, unit) = resumed.lease(1).unwrap();
+        assert_eq!((unit.first_realization, unit.realizations), (6, 4));
+        resumed.worker_lost(1);
+        let c = run_unit(&mut resumed, 2, true).unwrap();
+        assert_eq!(c.digests, reference.digests);
+        assert_eq!(c.sums, reference.sums);
+        assert_eq!(c.traces, reference.traces);
     }
 
     #[test]

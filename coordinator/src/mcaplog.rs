@@ -20,13 +20,17 @@
 //!
 //! | `/checkpoint` | checkpoint of a realization in progress (flushed at once) | [`crate::ledger::CheckpointRecord`]: the realization's samples and blobs since its previous checkpoint, and the model state (hex) | ns since run start |
 //!
+//! | `/unit_progress` | every K completed realizations of a unit not yet committed (`--checkpoint-every K`; flushed) | [`crate::ledger::UnitProgress`]: the unit's exact sums, digests, traces and blobs so far | ns since run start |
+//!
 //! `/checkpoint` is what `granular resume` continues a killed run's realizations in progress
 //! from (a realization's records from step 0 on, chained by their steps, hold all it sent
 //! before its last checkpoint). It is in the run file itself, not beside it: one file is the
 //! whole run (copied, merged and resumed as one), a checkpoint is durable once its chunk is
 //! flushed, exactly as a unit is, and a kill at any moment leaves a file whose checkpoints up
-//! to the last whole chunk read back. Every checkpoint is kept (no rewriting in place): at the
-//! tapping default of one per 20 taps this adds ~20 % to a thesis run's file.
+//! to the last whole chunk read back. Every checkpoint is kept (no rewriting in place): for
+//! N = 1000 disks a checkpoint is ≈ 16 kB after compression (the centres do not compress), so
+//! at the tapping default of one per 20 taps it adds about half to the step records' size
+//! (`scripts/bench_checkpoint.sh`).
 //!
 //! `/unit_sums` is what `granular resume` keeps of a killed run's committed units; `/sums` is
 //! what `granular merge` adds up: means and errors are derived from it, so a merge
@@ -92,6 +96,11 @@ pub const UNIT_SUMS_TOPIC: &str = "/unit_sums";
 
 /// Topic of the checkpoints of realizations in progress ([`crate::ledger::CheckpointRecord`]).
 pub const CHECKPOINT_TOPIC: &str = "/checkpoint";
+
+/// Topic of the progress of units not yet committed ([`crate::ledger::UnitProgress`]).
+pub const UNIT_PROGRESS_TOPIC: &str = "/unit_progress";
+
+const UNIT_PROGRESS_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"granular unit progress","type":"object","properties":{"point":{"type":"integer"},"first_realization":{"type":"integer"},"realizations":{"type":"integer"},"next_realization":{"type":"integer"},"digests":{"type":"array","items":{"type":"string","pattern":"^[0-9a-f]{16}$"}},"compute_ns":{"type":"integer"},"sums":{"type":"array"},"traces":{"type":"array"},"blobs":{"type":"array"}},"required":["point","first_realization","realizations","next_realization","digests","compute_ns","sums","traces","blobs"]}"#;
 
 const CHECKPOINT_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"granular checkpoint","type":"object","properties":{"point":{"type":"integer"},"realization":{"type":"integer"},"from_step":{"type":"integer"},"step":{"type":"integer"},"digest":{"type":"string","pattern":"^[0-9a-f]{16}$"},"state":{"type":"string"},"values":{"type":"array"},"blobs":{"type":"array"}},"required":["point","realization","from_step","step","digest","state","values","blobs"]}"#;
 
@@ -284,13 +293,16 @@ pub mod hex_u64 {
     }
 }
 
-mod hex_digests {
+/// Serde of digests as 16-digit lowercase hex strings.
+pub mod hex_digests {
     use super::*;
 
+    /// Serialises as hex strings.
     pub fn serialize<S: Serializer>(d: &[u64], s: S) -> Result<S::Ok, S::Error> {
         s.collect_seq(d.iter().map(|x| format!("{x:016x}")))
     }
 
+    /// Parses [`serialize`]'s strings.
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<u64>, D::Error> {
         let v: Vec<String> = Vec::deserialize(d)?;
         v.iter()
@@ -389,6 +401,8 @@ pub struct RunFile {
     pub unit_sums: Vec<UnitSumsRecord>,
     /// Checkpoints of realizations in progress, in file order.
     pub checkpoints: Vec<crate::ledger::CheckpointRecord>,
+    /// Progress of units not yet committed, in file order.
+    pub unit_progress: Vec<crate::ledger::UnitProgress>,
     /// Whether the file was finished (data end, summary and end magic all present); false for
     /// a file cut short, of which everything up to the last whole chunk was read.
     pub complete: bool,
@@ -488,6 +502,7 @@ pub struct RunWriter {
     sums_channel: Option<u16>,
     unit_sums_channel: Option<u16>,
     checkpoint_channel: Option<u16>,
+    unit_progress_channel: Option<u16>,
     sequences: HashMap<u16, u32>,
 }
 
@@ -545,6 +560,7 @@ impl RunWriter {
             sums_channel: None,
             unit_sums_channel: None,
             checkpoint_channel: None,
+            unit_progress_channel: None,
             sequences: HashMap::new(),
         })
     }
@@ -862,6 +878,37 @@ impl RunWriter {
         self.flush()
     }
 
+    /// Logs a unit's progress on [`UNIT_PROGRESS_TOPIC`] and flushes, so that it survives a
+    /// kill.
+    pub fn write_unit_progress(
+        &mut self,
+        u: &crate::ledger::UnitProgress,
+        log_time_ns: u64,
+    ) -> Result<(), McapLogError> {
+        let id = match self.unit_progress_channel {
+            Some(id) => id,
+            None => {
+                let schema = self
+                    .writer
+                    .add_schema(
+                        "granular.UnitProgress",
+                        "jsonschema",
+                        UNIT_PROGRESS_SCHEMA.as_bytes(),
+                    )
+                    .map_err(|e| self.mcap_err(e))?;
+                let id = self
+                    .writer
+                    .add_channel(schema, UNIT_PROGRESS_TOPIC, "json", &BTreeMap::new())
+                    .map_err(|e| self.mcap_err(e))?;
+                self.unit_progress_channel = Some(id);
+                id
+            }
+        };
+        let data = serde_json::to_vec(u)?;
+        self.write_json(id, log_time_ns, &data)?;
+        self.flush()
+    }
+
     /// Writes a metadata record (e.g. `timing`, `fits`) and flushes. The name `run` is
     /// reserved for the record [`Self::create`] writes.
     pub fn write_metadata(
@@ -911,6 +958,7 @@ enum ChannelKind {
     Sums,
     UnitSums,
     Checkpoint,
+    UnitProgress,
     Record { point: u32, kind: String },
     Trace { point: u32 },
     Ensemble { series: usize, axis_name: String },
@@ -929,6 +977,7 @@ struct Scan {
     sums: Vec<SumsRecord>,
     unit_sums: Vec<UnitSumsRecord>,
     checkpoints: Vec<crate::ledger::CheckpointRecord>,
+    unit_progress: Vec<crate::ledger::UnitProgress>,
     data_end: bool,
 }
 
@@ -977,6 +1026,8 @@ impl Scan {
                     ChannelKind::UnitSums
                 } else if c.topic == CHECKPOINT_TOPIC {
                     ChannelKind::Checkpoint
+                } else if c.topic == UNIT_PROGRESS_TOPIC {
+                    ChannelKind::UnitProgress
                 } else if let Some(kind) = md.get("record_kind") {
                     ChannelKind::Record {
                         point: self.md_point(md, &c.topic)?,
@@ -1048,6 +1099,11 @@ impl Scan {
                         let v = serde_json::from_slice(&data)
                             .map_err(|e| self.malformed(format!("checkpoint message: {e}")))?;
                         self.checkpoints.push(v);
+                    }
+                    Some(ChannelKind::UnitProgress) => {
+                        let v = serde_json::from_slice(&data)
+                            .map_err(|e| self.malformed(format!("unit progress message: {e}")))?;
+                        self.unit_progress.push(v);
                     }
                     Some(ChannelKind::Units) => {
                         let u: UnitRecord = serde_json::from_slice(&data)
@@ -1139,6 +1195,7 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
         sums: Vec::new(),
         unit_sums: Vec::new(),
         checkpoints: Vec::new(),
+        unit_progress: Vec::new(),
         data_end: false,
     };
     let mut cut_short: Option<mcap::McapError> = None;
@@ -1190,6 +1247,7 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
         sums: scan.sums,
         unit_sums: scan.unit_sums,
         checkpoints: scan.checkpoints,
+        unit_progress: scan.unit_progress,
         complete: cut_short.is_none() && scan.data_end,
     })
 }

@@ -3,7 +3,7 @@
 //! `replay`.
 
 use crate::accumulate::BinSums;
-use crate::ledger::{CheckpointRecord, Committed};
+use crate::ledger::{CheckpointRecord, Committed, UnitProgress};
 use crate::mcaplog::{
     EnsembleRow, RunFile, RunMeta, RunWriter, SumsRecord, UnitRecord, UnitSumsRecord, read_run,
 };
@@ -81,6 +81,12 @@ impl ResultSink for McapSink {
     fn checkpoint(&mut self, _plan: &Plan, c: &CheckpointRecord) -> anyhow::Result<()> {
         let t = self.started.elapsed().as_nanos() as u64;
         self.writer.write_checkpoint(c, t)?;
+        Ok(())
+    }
+
+    fn unit_progress(&mut self, _plan: &Plan, u: &UnitProgress) -> anyhow::Result<()> {
+        let t = self.started.elapsed().as_nanos() as u64;
+        self.writer.write_unit_progress(u, t)?;
         Ok(())
     }
 }
@@ -167,12 +173,19 @@ pub fn execute(
     drive(
         settings,
         writer,
-        Vec::new(),
-        Vec::new(),
+        Restart::default(),
         &id,
         worker_exe,
         progress,
     )
+}
+
+/// What a resumed run keeps of the killed one.
+#[derive(Default)]
+struct Restart {
+    units: Vec<crate::run::Restored>,
+    checkpoints: Vec<CheckpointRecord>,
+    progress: Vec<UnitProgress>,
 }
 
 /// Runs the units of `settings` not in `restored` over worker processes, logging to `writer`,
@@ -180,8 +193,7 @@ pub fn execute(
 fn drive(
     settings: &RunSettings,
     writer: RunWriter,
-    restored: Vec<crate::run::Restored>,
-    restored_checkpoints: Vec<CheckpointRecord>,
+    restart: Restart,
     id: &str,
     worker_exe: PathBuf,
     progress: &mut dyn Progress,
@@ -198,8 +210,9 @@ fn drive(
         traces: settings.traces,
         max_respawns: settings.workers * 2 + 2,
         shard: settings.shard.map(|s| (s.index, s.count)),
-        restored,
-        restored_checkpoints,
+        restored: restart.units,
+        restored_checkpoints: restart.checkpoints,
+        restored_progress: restart.progress,
     };
     let result = crate::run::run(&settings.plan, &options, &mut hub, &mut sink, progress);
     drop(hub);
@@ -337,16 +350,34 @@ pub fn resume(
             sums: s.sums.clone(),
         });
     }
+    let committed = |point: u32, realization: u64| {
+        restored.iter().any(|u| {
+            u.point == point
+                && (u.first_realization..u.first_realization + u.realizations)
+                    .contains(&realization)
+        })
+    };
+    // the units in progress: the latest progress of each, written to the new file (a later
+    // kill then resumes from there too)
+    let mut latest: BTreeMap<(u32, u64), &UnitProgress> = BTreeMap::new();
+    for u in &file.unit_progress {
+        if !committed(u.point, u.first_realization) {
+            let e = latest.entry((u.point, u.first_realization)).or_insert(u);
+            if u.next_realization > e.next_realization {
+                *e = u;
+            }
+        }
+    }
+    let mut restored_progress = Vec::new();
+    for u in latest.values() {
+        writer.write_unit_progress(u, 0)?;
+        restored_progress.push((*u).clone());
+    }
     // the realizations in progress: each one's checkpoints joined from step 0, written to
-    // the new file as one record (a later kill then resumes from there too)
+    // the new file as one record
     let mut chains: BTreeMap<(u32, u64), Vec<&CheckpointRecord>> = BTreeMap::new();
     for c in &file.checkpoints {
-        let committed = restored.iter().any(|u| {
-            u.point == c.point
-                && (u.first_realization..u.first_realization + u.realizations)
-                    .contains(&c.realization)
-        });
-        if !committed {
+        if !committed(c.point, c.realization) {
             chains.entry((c.point, c.realization)).or_default().push(c);
         }
     }
@@ -372,23 +403,24 @@ pub fn resume(
         "checkpoints_continued".to_string(),
         restored_checkpoints.len().to_string(),
     );
+    md.insert(
+        "units_continued".to_string(),
+        restored_progress.len().to_string(),
+    );
     writer.write_metadata(RESUME_METADATA, md)?;
     let kept = restored.len();
-    let continued = restored_checkpoints.len();
-    let mut done = drive(
-        &settings,
-        writer,
-        restored,
-        restored_checkpoints,
-        &id,
-        worker_exe,
-        progress,
-    )?;
+    let continued = restored_checkpoints.len() + restored_progress.len();
+    let restart = Restart {
+        units: restored,
+        checkpoints: restored_checkpoints,
+        progress: restored_progress,
+    };
+    let mut done = drive(&settings, writer, restart, &id, worker_exe, progress)?;
     std::fs::rename(&tmp, path)
         .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
     done.summary
         .push_str(&format!(
-            "\nresumed: {kept} committed units kept, {continued} realizations continued from checkpoints\n"
+            "\nresumed: {kept} committed units kept, {continued} units or realizations continued from checkpoints\n"
         ));
     Ok(done)
 }

@@ -7,7 +7,9 @@
 //! at most one per unit is started; `--workers` itself is bounded by [`max_workers`].
 
 use crate::accumulate::BinSums;
-use crate::ledger::{CheckpointRecord, Committed, Event, Ledger, LedgerError, plan_shard_units};
+use crate::ledger::{
+    CheckpointRecord, Committed, Event, Ledger, LedgerError, UnitProgress, plan_shard_units,
+};
 use crate::transport::{Handler, Hub, TransportError};
 use hdrhistogram::Histogram;
 use proto::wire::{SampleBatch, WorkRequest, WorkResponse, request_kind, response_kind, unix_ns};
@@ -47,6 +49,11 @@ pub trait ResultSink {
 
     /// A realization in progress sent a checkpoint (kept durably by sinks that can).
     fn checkpoint(&mut self, _plan: &Plan, _checkpoint: &CheckpointRecord) -> anyhow::Result<()> {
+        Ok(())
+    }
+
+    /// A unit not yet committed completed another `checkpoint_every` realizations.
+    fn unit_progress(&mut self, _plan: &Plan, _progress: &UnitProgress) -> anyhow::Result<()> {
         Ok(())
     }
 }
@@ -96,6 +103,8 @@ pub struct RunOptions {
     /// Checkpoints of that run's realizations in progress, each joined from step 0
     /// ([`CheckpointRecord::join`]): their units continue from them.
     pub restored_checkpoints: Vec<CheckpointRecord>,
+    /// The latest progress of that run's units in progress: they continue after it.
+    pub restored_progress: Vec<UnitProgress>,
 }
 
 /// A unit committed by an earlier run, with its exact sums.
@@ -358,6 +367,11 @@ impl Handler for Core<'_> {
                     self.error.get_or_insert(RunError::Sink(e));
                 }
             }
+            Ok(Some(Event::Progress(u))) => {
+                if let Err(e) = self.sink.unit_progress(self.plan, &u) {
+                    self.error.get_or_insert(RunError::Sink(e));
+                }
+            }
             Ok(None) => {}
             Err(e) => {
                 self.generation += 1;
@@ -408,6 +422,16 @@ pub fn run(
     let mut ledger = Ledger::new(units, shapes, options.traces);
     for r in &options.restored {
         ledger.restore(r.point, r.first_realization, r.realizations, &r.sums)?;
+    }
+    ledger.set_checkpoint_intervals(plan.points.iter().map(|p| p.checkpoint_every).collect());
+    for u in &options.restored_progress {
+        if !ledger.restore_progress(u) {
+            tracing::warn!(
+                point = u.point,
+                first_realization = u.first_realization,
+                "a unit's progress in the killed run does not fit a pending unit: it runs again"
+            );
+        }
     }
     for c in &options.restored_checkpoints {
         if !ledger.restore_checkpoint(c) {
@@ -586,6 +610,7 @@ mod tests {
             shard: None,
             restored: Vec::new(),
             restored_checkpoints: Vec::new(),
+            restored_progress: Vec::new(),
         };
         run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap()
     }
@@ -643,6 +668,7 @@ mod tests {
             shard: None,
             restored: Vec::new(),
             restored_checkpoints: Vec::new(),
+            restored_progress: Vec::new(),
         };
         run(&plan, &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap()
     }
@@ -695,6 +721,7 @@ mod tests {
                 shard: Some((i, 3)),
                 restored: Vec::new(),
                 restored_checkpoints: Vec::new(),
+                restored_progress: Vec::new(),
             };
             let part = run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap();
             match &mut ensembles {

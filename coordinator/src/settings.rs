@@ -76,6 +76,7 @@ struct FileConfig {
     out: Option<PathBuf>,
     force: Option<bool>,
     traces: Option<bool>,
+    checkpoint_every: Option<u64>,
     #[serde(flatten)]
     tables: BTreeMap<String, toml::Value>,
 }
@@ -103,7 +104,7 @@ fn read_file(path: &Path) -> Result<FileConfig, InputError> {
         .find(|k| !COMMAND_NAMES.contains(&k.as_str()))
     {
         return err(format!(
-            "--config {}: unknown field `{k}` (allowed: model, seed, workers, unit_size, out, force, traces, and a table per model: {})",
+            "--config {}: unknown field `{k}` (allowed: model, seed, workers, unit_size, out, force, traces, checkpoint_every, and a table per model: {})",
             path.display(),
             COMMAND_NAMES.join(", ")
         ));
@@ -198,7 +199,9 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
         traces,
         quiet,
         shard,
+        checkpoint_every,
     } = args.common;
+    let checkpoint_every = checkpoint_every.or(file.checkpoint_every);
     let seed = seed.or(file.seed).unwrap_or(1);
     let workers = workers.or(file.workers).unwrap_or_else(|| {
         std::thread::available_parallelism()
@@ -239,9 +242,15 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
     let traces = traces || model_keeps_series(&model);
     let mut tables = file.tables;
     let table = tables.remove(model.name());
+    let mut points = model.points(table)?;
+    if let Some(k) = checkpoint_every {
+        for p in &mut points {
+            p.checkpoint_every = k;
+        }
+    }
     let plan = Plan {
         master_seed: seed,
-        points: model.points(table)?,
+        points,
         traces,
     };
     let plan_bytes = plan.to_bytes().len();

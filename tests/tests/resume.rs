@@ -348,6 +348,98 @@ fn a_killed_workers_rsa_unit_resumes_after_its_last_completed_lattice() {
     assert_eq!(digests(&dir, "killed.mcap"), digests(&dir, "whole.mcap"));
 }
 
+/// Starts `args --out file` and kills the coordinator with SIGKILL once the file satisfies
+/// `ready`; false if the run finished first.
+fn kill_when(
+    dir: &Path,
+    args: &[&str],
+    file: &str,
+    ready: impl Fn(&coordinator::mcaplog::RunFile) -> bool,
+) -> bool {
+    let mut child = Command::new(granular())
+        .args(args)
+        .args(["--out", file])
+        .current_dir(dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let path = dir.join(file);
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return false;
+        }
+        if coordinator::mcaplog::read_run(&path).is_ok_and(|f| ready(&f)) {
+            child.kill().unwrap(); // SIGKILL
+            child.wait().unwrap();
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+fn traces(dir: &Path, file: &str) -> Vec<String> {
+    let f = coordinator::mcaplog::read_run(&dir.join(file)).unwrap();
+    let mut v: Vec<String> = f
+        .traces
+        .iter()
+        .map(|t| format!("{} {} {:?}", t.point, t.realization, t.values))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn fractional_units_continue_from_their_progress_after_coordinator_kills() {
+    // units of 500 realizations checkpoint every 50: a killed coordinator's units in progress
+    // continue after their last 50, traces included
+    let dir = test_dir("resume-fractional-progress");
+    let args = [
+        "run",
+        "fractional",
+        "--gamma",
+        "2/3,3/2",
+        "--bins",
+        "40",
+        "--t-max",
+        "1e6",
+        "--realizations",
+        "3000",
+        "--unit-size",
+        "500",
+        "--checkpoint-every",
+        "50",
+        "--traces",
+        "--seed",
+        "19",
+        "--workers",
+        "2",
+        "--quiet",
+    ];
+    let mut whole = args.to_vec();
+    whole[13] = "0"; // the reference checkpoints never
+    whole.extend(["--out", "whole.mcap"]);
+    ok(&dir, &whole);
+    let reference = inspect(&dir, "whole.mcap");
+    for (k, records) in [2usize, 9, 30].into_iter().enumerate() {
+        let file = format!("killed{k}.mcap");
+        assert!(
+            kill_when(&dir, &args, &file, |f| f.unit_progress.len() >= records),
+            "kill {k}: the run ended before {records} progress records"
+        );
+        ok(&dir, &["resume", &file, "--quiet"]);
+        let r = inspect(&dir, &file);
+        assert_ne!(
+            r["metadata"]["resume"]["units_continued"], "0",
+            "kill {k}: {}",
+            r["metadata"]["resume"]
+        );
+        assert_eq!(r["points"], reference["points"], "kill {k} ensembles");
+        assert_eq!(digests(&dir, &file), digests(&dir, "whole.mcap"));
+        assert_eq!(traces(&dir, &file), traces(&dir, "whole.mcap"));
+    }
+}
+
 /// Tapping with a checkpoint every 3 taps, 2 replicas (one per worker).
 const TAPPING_CHECKPOINTED: [&str; 17] = [
     "run",

@@ -94,11 +94,6 @@ pub struct TappingArgs {
     /// Store the disk centres every K taps in the run file (0: never) [default: 0].
     #[arg(long, value_parser = clap::value_parser!(u64))]
     pub snapshot_every: Option<u64>,
-    /// Checkpoint a replica every K taps (0: never): a replica whose worker dies, or whose run's
-    /// coordinator is killed (`granular resume`), continues from its last checkpoint
-    /// [default: 20].
-    #[arg(long, value_parser = clap::value_parser!(u64))]
-    pub checkpoint_every: Option<u64>,
     /// Contact cutoff d_c in diameters, in [1, 2], for the coordination number
     /// [default: 1.04].
     #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
@@ -128,7 +123,6 @@ pub struct FileTapping {
     replicas: Option<u64>,
     switch: Option<Vec<String>>,
     snapshot_every: Option<u64>,
-    checkpoint_every: Option<u64>,
     cutoff: Option<FileNumber>,
     stop_speed2: Option<FileNumber>,
     stop_rate_factor: Option<FileNumber>,
@@ -159,7 +153,6 @@ impl ModelSettings for TappingArgs {
                 .map(|s| xi_switch(s).map_err(|e| InputError(format!("tapping.switch: {e}"))))
                 .collect::<Result<_, _>>()?,
             snapshot_every: f.snapshot_every,
-            checkpoint_every: f.checkpoint_every,
             cutoff: num(f.cutoff, "tapping.cutoff")?,
             stop_speed2: num(f.stop_speed2, "tapping.stop_speed2")?,
             stop_rate_factor: num(f.stop_rate_factor, "tapping.stop_rate_factor")?,
@@ -184,7 +177,6 @@ impl ModelSettings for TappingArgs {
                 cli.switches
             },
             snapshot_every: cli.snapshot_every.or(file.snapshot_every),
-            checkpoint_every: cli.checkpoint_every.or(file.checkpoint_every),
             cutoff: cli.cutoff.or(file.cutoff),
             stop_speed2: cli.stop_speed2.or(file.stop_speed2),
             stop_rate_factor: cli.stop_rate_factor.or(file.stop_rate_factor),
@@ -302,9 +294,8 @@ impl ModelSettings for TappingArgs {
             model
                 .validate(None)
                 .map_err(|e| InputError(format!("point {label}: {e}")))?;
-            let checkpoint_every = a
-                .checkpoint_every
-                .unwrap_or_else(|| model.default_checkpoint_every());
+            // the model's default; `--checkpoint-every` (a run option) overrides it
+            let checkpoint_every = model.default_checkpoint_every();
             points.push(PointSpec {
                 label,
                 model,
