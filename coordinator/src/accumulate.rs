@@ -12,7 +12,9 @@ pub const MAX_QUANTUM: i64 = 1 << 50;
 
 /// Per-bin exact sums of one observable. Its serde form (the run file's `/sums` channel) keeps
 /// every integer exact: JSON integers of any size.
-#[derive(Debug, Clone, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 pub struct BinSums {
     /// Number of values per bin.
     pub n: Vec<u64>,

@@ -23,7 +23,6 @@ use plot::{Chart, Circle, Polygon, Series, TessellationMap};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
 use worker::structure::{
     Container, Disk, Structure, StructureParameters, StructureSummary, analyze_many, csv, summarize,
 };
@@ -299,10 +298,11 @@ fn check_out(args: &AnalyzeArgs) -> Result<(), AppError> {
     Ok(())
 }
 
-/// `granular analyze`.
-pub fn cmd_analyze(args: AnalyzeArgs) -> Result<ExitCode, AppError> {
-    let params = parameters(&args)?;
-    check_out(&args)?;
+/// `granular analyze`: analyses the packings of `args.input` (and writes the `--out` files);
+/// the report is what `--json` prints, its `taps` what the text form shows ([`describe`]).
+pub fn analyze(args: &AnalyzeArgs) -> Result<AnalyzeReport, AppError> {
+    let params = parameters(args)?;
+    check_out(args)?;
     let container = args
         .box_width
         .as_ref()
@@ -357,41 +357,32 @@ pub fn cmd_analyze(args: AnalyzeArgs) -> Result<ExitCode, AppError> {
         })
         .collect();
     if let Some(dir) = &args.out {
-        write_files(dir, &snapshots[0], &structures[0], &tap_reports[0].summary)
-            .map_err(AppError::Failure)?;
+        write_files(dir, &snapshots[0], &structures[0], &tap_reports[0].summary)?;
     }
-    if args.json {
-        let report = AnalyzeReport {
-            input: args.input.display().to_string(),
-            format,
-            parameters: params.clone(),
-            container,
-            taps: tap_reports,
-            snapshots: snapshots
-                .iter()
-                .zip(structures)
-                .map(|(snap, st)| SnapshotReport {
-                    tap: snap.tap,
-                    replica: snap.replica,
-                    disks: (0..snap.disks.len())
-                        .map(|i| DiskContacts {
-                            disk: i,
-                            contacts: st.contact_numbers.iter().map(|c| c[i]).collect(),
-                        })
-                        .collect(),
-                    summary: st.summary,
-                    cells: st.cells,
-                    pores: st.pores,
-                })
-                .collect(),
-        };
-        println!("{}", serde_json::to_string(&report)?);
-    } else {
-        for t in &tap_reports {
-            print!("{}", describe(t));
-        }
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok(AnalyzeReport {
+        input: args.input.display().to_string(),
+        format,
+        parameters: params.clone(),
+        container,
+        taps: tap_reports,
+        snapshots: snapshots
+            .iter()
+            .zip(structures)
+            .map(|(snap, st)| SnapshotReport {
+                tap: snap.tap,
+                replica: snap.replica,
+                disks: (0..snap.disks.len())
+                    .map(|i| DiskContacts {
+                        disk: i,
+                        contacts: st.contact_numbers.iter().map(|c| c[i]).collect(),
+                    })
+                    .collect(),
+                summary: st.summary,
+                cells: st.cells,
+                pores: st.pores,
+            })
+            .collect(),
+    })
 }
 
 /// The text report of one (pooled) summary.
@@ -458,7 +449,7 @@ fn write_files(
     snap: &Snapshot,
     st: &Structure,
     summary: &StructureSummary,
-) -> anyhow::Result<()> {
+) -> Result<(), plot::PlotError> {
     let mut csv_text = String::from("quantity,bin_lower,bin_upper,density\n");
     for (name, d) in [
         ("shape_factor", &summary.shape_factor_distribution),
@@ -469,7 +460,11 @@ fn write_files(
             let _ = writeln!(csv_text, "{name},{lo:?},{:?},{p:?}", lo + d.bin_width);
         }
     }
-    std::fs::write(dir.join("distributions.csv"), csv_text)?;
+    let csv_path = dir.join("distributions.csv");
+    std::fs::write(&csv_path, csv_text).map_err(|source| plot::PlotError::Io {
+        path: csv_path.clone(),
+        source,
+    })?;
     tessellation_map(&snap.disks, snap.container, st).write_both(dir.join("tessellation"))?;
     let chart = |title: &str, x: &str, d: &worker::structure::Distribution| {
         let pts: Vec<(f64, f64)> = d

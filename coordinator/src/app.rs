@@ -1,9 +1,12 @@
-//! The subcommands: each is one function from parsed arguments to an exit code. `main` is a
-//! thin wrapper around [`main_with_args`].
+//! The CLI layer: each subcommand is one function from parsed arguments to an exit code that
+//! calls the library and prints what it returns. This is the only module that prints results
+//! (stdout) and errors; the library returns values and typed errors (progress goes to stderr
+//! through the bar and `tracing`). `main` is a thin wrapper around [`main_with_args`].
 
-use crate::cli::{Cli, Command, InspectArgs, MlArgs, ReplayArgs, RunArgs};
+use crate::cli::{Cli, Command, FitArgs, InspectArgs, MergeArgs, MlArgs, ReplayArgs, RunArgs};
 use crate::settings::{InputError, RunSettings};
 use clap::Parser;
+use serde::Serialize;
 use std::io::IsTerminal;
 use std::process::ExitCode;
 
@@ -48,40 +51,30 @@ where
         Command::Inspect(a) => cmd_inspect(a),
         Command::Replay(a) => cmd_replay(a),
         Command::Ml(a) => cmd_ml(a),
-        Command::Fit(a) => crate::fitcmd::cmd_fit(a),
-        Command::Analyze(a) => crate::analyze::cmd_analyze(a),
-        Command::Merge(a) => crate::merge::cmd_merge(a),
+        Command::Fit(a) => cmd_fit(a),
+        Command::Analyze(a) => cmd_analyze(a),
+        Command::Merge(a) => cmd_merge(a),
         Command::Resume(a) => cmd_resume(a),
-        Command::Report(a) => crate::figures::cmd_report(a),
+        Command::Report(a) => cmd_report(a),
     };
     match result {
         Ok(code) => code,
-        Err(AppError::Input(e)) => {
+        Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::from(EXIT_INPUT)
-        }
-        Err(AppError::Failure(e)) if e.downcast_ref::<InputError>().is_some() => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(EXIT_INPUT)
-        }
-        Err(AppError::Failure(e)) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(EXIT_FAILURE)
+            ExitCode::from(e.exit_code())
         }
     }
 }
 
-fn worker_exe() -> anyhow::Result<std::path::PathBuf> {
+fn worker_exe() -> Result<std::path::PathBuf, AppError> {
     if let Some(p) = std::env::var_os("GRANULAR_WORKER") {
         return Ok(p.into());
     }
-    let me = std::env::current_exe()?;
+    let me = std::env::current_exe().map_err(AppError::CurrentExe)?;
     let exe = me.with_file_name("granular-worker");
-    anyhow::ensure!(
-        exe.exists(),
-        "cannot find the worker executable {} (build it with `cargo build --release`, or set GRANULAR_WORKER)",
-        exe.display()
-    );
+    if !exe.exists() {
+        return Err(AppError::NoWorker(exe));
+    }
     Ok(exe)
 }
 
@@ -135,7 +128,7 @@ fn cmd_resume(args: crate::cli::ResumeArgs) -> Result<ExitCode, AppError> {
 fn cmd_inspect(args: InspectArgs) -> Result<ExitCode, AppError> {
     let view = crate::output::RunView::open(&args.run)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&view.to_json())?);
+        println!("{}", serde_json::to_string_pretty(&view.document())?);
     } else {
         print!("{}", view.describe());
     }
@@ -146,7 +139,7 @@ fn cmd_replay(args: ReplayArgs) -> Result<ExitCode, AppError> {
     let view = crate::output::RunView::open(&args.run)?;
     let replay = view.replay(args.point, args.realization, args.steps)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&replay.to_json())?);
+        println!("{}", serde_json::to_string_pretty(&replay.document())?);
     } else {
         print!("{}", replay.describe());
     }
@@ -207,16 +200,98 @@ fn cmd_ml(args: MlArgs) -> Result<ExitCode, AppError> {
         })
         .collect();
     if args.json {
-        let v: Vec<_> = values
-            .iter()
-            .map(|(x, e)| serde_json::json!({"x": x, "value": e}))
-            .collect();
-        println!("{}", serde_json::json!({"alpha": alpha, "values": v}));
+        let doc = MlDocument {
+            alpha,
+            values: values
+                .iter()
+                .map(|&(x, value)| MlValue { value, x })
+                .collect(),
+        };
+        println!("{}", serde_json::to_string(&doc)?);
     } else {
         println!("{:>24} {:>24}", "x", format!("E_{alpha}(-x)"));
         for (x, e) in values {
             println!("{x:>24.16e} {e:>24.16e}");
         }
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `granular ml --json`: E_α(−x) at each requested x. Fields in alphabetical order (the
+/// document's order since it was first printed).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MlDocument {
+    /// α ∈ [`worker::numerics::mittag_leffler::ALPHA_MIN`], 1].
+    pub alpha: f64,
+    /// One entry per `--x`, in the order given.
+    pub values: Vec<MlValue>,
+}
+
+/// One value of an [`MlDocument`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MlValue {
+    /// E_α(−x), to 1e-14 relative.
+    pub value: f64,
+    /// x ≥ 0.
+    pub x: f64,
+}
+
+fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
+    let view = crate::output::RunView::open(&args.run)?;
+    let from = args.from.map(|f| f.value).unwrap_or(0.0);
+    let results = crate::fitcmd::fit_run(&view, &crate::fitcmd::laws(args.law), from);
+    if args.json {
+        let docs = crate::fitcmd::documents(&results);
+        println!("{}", serde_json::to_string_pretty(&docs)?);
+    } else {
+        print!("{}", crate::fitcmd::describe(&results, from));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_analyze(args: crate::analyze::AnalyzeArgs) -> Result<ExitCode, AppError> {
+    let report = crate::analyze::analyze(&args)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        for t in &report.taps {
+            print!("{}", crate::analyze::describe(t));
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_merge(args: MergeArgs) -> Result<ExitCode, AppError> {
+    let merged = crate::merge::merge(&args.shards, &args.out, args.force, args.allow_partial)?;
+    print!("{}", merged.summary);
+    if !merged.missing.is_empty() {
+        eprintln!(
+            "warning: PARTIAL merge: shard{} {} missing; the file is marked partial",
+            if merged.missing.len() == 1 { "" } else { "s" },
+            merged
+                .missing
+                .iter()
+                .map(|s| format!("{}/{}", s.index, s.count))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    println!(
+        "merged {} shard{} into {}",
+        merged.shards.len(),
+        if merged.shards.len() == 1 { "" } else { "s" },
+        args.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_report(args: crate::figures::ReportArgs) -> Result<ExitCode, AppError> {
+    let written = crate::figures::report(&args)?;
+    println!(
+        "{} figures (SVG and PNG) and index.html in {}",
+        written.figures,
+        args.out.display()
+    );
+    println!("{}", written.index.display());
     Ok(ExitCode::SUCCESS)
 }

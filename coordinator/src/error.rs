@@ -1,27 +1,121 @@
-//! The error of a subcommand and its exit code: input errors exit 2 (nothing written), every
-//! other failure exits 1. Shared by the subcommand modules (`app`, `fitcmd`, `analyze`), so
-//! none of them depends on another.
+//! The error of a subcommand and its exit code: bad input exits 2 (nothing written), every
+//! other failure exits 1. Which one an error is follows from its type ([`AppError::exit_code`]
+//! matches on the variants; nothing is downcast). Shared by the subcommand modules (`app`,
+//! `fitcmd`, `analyze`, `merge`, `figures`), so none of them depends on another.
 
+use crate::mcaplog::McapLogError;
+use crate::merge::MergeError;
+use crate::output::OutputError;
 use crate::settings::InputError;
+use std::path::PathBuf;
 
 /// Exit code of a usage or input error.
 pub const EXIT_INPUT: u8 = 2;
 /// Exit code of a runtime failure (or a replay mismatch).
 pub const EXIT_FAILURE: u8 = 1;
 
-/// An error of a subcommand, mapped to an exit code.
+/// An error of a subcommand, mapped to an exit code by [`AppError::exit_code`].
 #[derive(Debug, thiserror::Error)]
 pub enum AppError {
     /// Bad input: exit 2, nothing written.
     #[error("{0}")]
     Input(#[from] InputError),
-    /// Anything else: exit 1.
-    #[error("{0:#}")]
-    Failure(#[from] anyhow::Error),
+    /// A run, resume, inspect or replay failed (bad input when [`OutputError::is_input`]).
+    #[error(transparent)]
+    Output(OutputError),
+    /// A merge failed (bad input when [`MergeError::is_input`]: the shards do not form one
+    /// run).
+    #[error(transparent)]
+    Merge(#[from] MergeError),
+    /// Reading or writing a run file failed.
+    #[error(transparent)]
+    Log(#[from] McapLogError),
+    /// Writing a chart or a report page failed.
+    #[error(transparent)]
+    Plot(#[from] plot::PlotError),
+    /// Encoding the `--json` output failed.
+    #[error("encoding JSON: {0}")]
+    Json(#[from] serde_json::Error),
+    /// The worker executable is not beside this one (and `GRANULAR_WORKER` is not set).
+    #[error(
+        "cannot find the worker executable {} (build it with `cargo build --release`, or set \
+         GRANULAR_WORKER)",
+        .0.display()
+    )]
+    NoWorker(PathBuf),
+    /// This executable's own path is unknown (needed to find the worker beside it).
+    #[error("cannot locate this executable (to find the worker beside it): {0}")]
+    CurrentExe(std::io::Error),
 }
 
-impl From<serde_json::Error> for AppError {
-    fn from(e: serde_json::Error) -> Self {
-        AppError::Failure(e.into())
+impl From<OutputError> for AppError {
+    fn from(e: OutputError) -> Self {
+        match e {
+            OutputError::Input(i) => AppError::Input(i),
+            e => AppError::Output(e),
+        }
+    }
+}
+
+impl AppError {
+    /// Whether the error is bad input (exit 2) rather than a failure (exit 1).
+    pub fn is_input(&self) -> bool {
+        match self {
+            AppError::Input(_) => true,
+            AppError::Output(e) => e.is_input(),
+            AppError::Merge(e) => e.is_input(),
+            AppError::Log(_)
+            | AppError::Plot(_)
+            | AppError::Json(_)
+            | AppError::NoWorker(_)
+            | AppError::CurrentExe(_) => false,
+        }
+    }
+
+    /// The process exit code: [`EXIT_INPUT`] for bad input, else [`EXIT_FAILURE`].
+    pub fn exit_code(&self) -> u8 {
+        if self.is_input() {
+            EXIT_INPUT
+        } else {
+            EXIT_FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_type_decides_the_exit_code() {
+        let input = InputError("--gamma 0 is outside (0, ∞)".into());
+        assert_eq!(AppError::from(input.clone()).exit_code(), EXIT_INPUT);
+        // an input error found while running or reading a run is still input
+        assert_eq!(
+            AppError::from(OutputError::Input(input.clone())).exit_code(),
+            EXIT_INPUT
+        );
+        assert_eq!(
+            AppError::Output(OutputError::Input(input)).exit_code(),
+            EXIT_INPUT
+        );
+        assert_eq!(
+            AppError::from(MergeError::Invalid("a duplicate".into())).exit_code(),
+            EXIT_INPUT
+        );
+        let failure = McapLogError::InvalidArgument("x".into());
+        assert_eq!(AppError::from(failure).exit_code(), EXIT_FAILURE);
+        assert_eq!(
+            AppError::from(OutputError::NotCommitted {
+                point: 0,
+                realization: 3
+            })
+            .exit_code(),
+            EXIT_FAILURE
+        );
+        assert_eq!(
+            AppError::NoWorker(PathBuf::from("granular-worker")).exit_code(),
+            EXIT_FAILURE
+        );
     }
 }

@@ -15,10 +15,11 @@
 //! `worker::numerics::fit`). A parameter held on a bound is printed as such, without a
 //! covariance standard error.
 
-use crate::cli::{FitArgs, LawArg};
-use crate::error::AppError;
+use crate::cli::LawArg;
 use crate::output::RunView;
-use std::process::ExitCode;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
 use worker::numerics::fit::{FitOptions, FitResult, Law, fit};
 
 /// The fits of one curve.
@@ -185,56 +186,121 @@ fn law_name(l: Law) -> &'static str {
     }
 }
 
-/// Fits relaxation laws to the ensemble curves of a run.
-pub fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
-    let view = RunView::open(&args.run)?;
-    let laws = match args.law {
+/// The laws `--law` selects.
+pub fn laws(arg: LawArg) -> Vec<Law> {
+    match arg {
         LawArg::Ml => vec![Law::MittagLeffler],
         LawArg::Kww => vec![Law::Kww],
         LawArg::Log => vec![Law::InverseLog],
         LawArg::All => vec![Law::MittagLeffler, Law::Kww, Law::InverseLog],
-    };
-    let from = args.from.map(|f| f.value).unwrap_or(0.0);
-    let results = fit_run(&view, &laws, from);
-    if args.json {
-        let v: Vec<_> = results
-            .iter()
-            .map(|c| {
-                serde_json::json!({
-                    "point": c.point,
-                    "label": c.label,
-                    "observable": c.observable,
-                    "bins_used": c.n_used,
-                    "fits": c.fits.iter().zip(&c.batch_errors).map(|((law, r), be)| match r {
-                        Ok(f) => serde_json::json!({
-                            "law": law_name(*law),
-                            "result": f,
-                            "chi2_note": CHI2_NOTE,
-                            "bound_params": f.params.iter().filter(|p| p.at_bound.is_some()).map(|p| p.name).collect::<Vec<_>>(),
-                            "batch_stderr": be.as_ref().and_then(|b| b.stderr.as_ref()).map(|se| {
-                                f.params.iter().zip(se).map(|(p, s)| (p.name, *s)).collect::<std::collections::BTreeMap<_, _>>()
-                            }),
-                            "batches_fitted": be.as_ref().map(|b| b.fitted),
-                            "batches_failed": be.as_ref().map(|b| b.failed),
-                        }),
-                        Err(e) => serde_json::json!({"law": law_name(*law), "error": e}),
-                    }).collect::<Vec<_>>(),
-                })
-            })
-            .collect();
-        println!("{}", serde_json::to_string_pretty(&v)?);
-        return Ok(ExitCode::SUCCESS);
     }
-    for c in &results {
-        println!(
+}
+
+/// `granular fit --json` prints a list of these, one per fitted curve. Fields in alphabetical
+/// order (the document's order since it was first printed).
+#[derive(Debug, Serialize)]
+pub struct CurveDocument<'a> {
+    /// Bins in the fit (finite mean, positive standard error, t ≥ `--from`).
+    pub bins_used: usize,
+    /// One entry per law, in `--law` order.
+    pub fits: Vec<FitDocument<'a>>,
+    /// The point's label.
+    pub label: &'a str,
+    /// The observable's name.
+    pub observable: &'a str,
+    /// The point index.
+    pub point: u32,
+}
+
+/// One law's fit in a [`CurveDocument`]: the fit, or why it failed.
+#[derive(Debug, Serialize)]
+#[serde(untagged)]
+pub enum FitDocument<'a> {
+    /// The fit ran.
+    Fitted {
+        /// Batch standard error sd/√n per parameter name over the fitted batch curves; `null`
+        /// without batch means in the file or with fewer than 4 batch fits.
+        batch_stderr: Option<BTreeMap<&'static str, f64>>,
+        /// Batch fits that failed or did not converge (`null` without batch means).
+        batches_failed: Option<usize>,
+        /// Batch fits that converged (`null` without batch means).
+        batches_fitted: Option<usize>,
+        /// Names of the parameters held on a bound.
+        bound_params: Vec<&'static str>,
+        /// What χ² and AIC are here ([`CHI2_NOTE`]).
+        chi2_note: &'static str,
+        /// The law: `ml`, `kww` or `log`.
+        law: &'static str,
+        /// The fit ([`FitResult`]: parameters, covariance, χ², AIC, convergence, notes).
+        result: &'a FitResult,
+    },
+    /// The fit failed.
+    Failed {
+        /// Why.
+        error: &'a str,
+        /// The law.
+        law: &'static str,
+    },
+}
+
+/// The `--json` documents of `results`.
+pub fn documents(results: &[CurveFits]) -> Vec<CurveDocument<'_>> {
+    results
+        .iter()
+        .map(|c| CurveDocument {
+            bins_used: c.n_used,
+            fits: c
+                .fits
+                .iter()
+                .zip(&c.batch_errors)
+                .map(|((law, r), be)| match r {
+                    Ok(f) => FitDocument::Fitted {
+                        batch_stderr: be
+                            .as_ref()
+                            .and_then(|b| b.stderr.as_ref())
+                            .map(|se| f.params.iter().zip(se).map(|(p, s)| (p.name, *s)).collect()),
+                        batches_failed: be.as_ref().map(|b| b.failed),
+                        batches_fitted: be.as_ref().map(|b| b.fitted),
+                        bound_params: f
+                            .params
+                            .iter()
+                            .filter(|p| p.at_bound.is_some())
+                            .map(|p| p.name)
+                            .collect(),
+                        chi2_note: CHI2_NOTE,
+                        law: law_name(*law),
+                        result: f,
+                    },
+                    Err(e) => FitDocument::Failed {
+                        error: e,
+                        law: law_name(*law),
+                    },
+                })
+                .collect(),
+            label: &c.label,
+            observable: &c.observable,
+            point: c.point,
+        })
+        .collect()
+}
+
+/// The text form of `results` (fitted with bins t ≥ `from`).
+pub fn describe(results: &[CurveFits], from: f64) -> String {
+    let mut o = String::new();
+    for c in results {
+        let _ = writeln!(
+            o,
             "\npoint {}: {} — {} ({} bins with t ≥ {from})",
             c.point, c.label, c.observable, c.n_used
         );
         for ((law, r), be) in c.fits.iter().zip(&c.batch_errors) {
             match r {
-                Err(e) => println!("  {:<4} failed: {e}", law_name(*law)),
+                Err(e) => {
+                    let _ = writeln!(o, "  {:<4} failed: {e}", law_name(*law));
+                }
                 Ok(f) => {
-                    println!(
+                    let _ = writeln!(
+                        o,
                         "  {:<4} naive χ²/dof = {:.3} (dof {}), naive AIC = {:.2} (bins correlated: not a goodness of fit), {}{}",
                         law_name(*law),
                         f.chi2_per_dof,
@@ -260,7 +326,8 @@ pub fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
                             Some(b) => format!("{:<13}", format!("at bound {b}")),
                             None => format!("± {:<11.3e}", p.stderr),
                         };
-                        println!(
+                        let _ = writeln!(
+                            o,
                             "       {:<10} {:>14.6e} {own}{batch}{}",
                             p.name,
                             p.value,
@@ -274,7 +341,8 @@ pub fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
                     if let Some(b) = be
                         && b.failed > 0
                     {
-                        println!(
+                        let _ = writeln!(
+                            o,
                             "       note: {} of {} batch fits failed or did not converge; {}",
                             b.failed,
                             b.failed + b.fitted,
@@ -286,11 +354,11 @@ pub fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
                         );
                     }
                     for n in &f.notes {
-                        println!("       note: {n}");
+                        let _ = writeln!(o, "       note: {n}");
                     }
                 }
             }
         }
     }
-    Ok(ExitCode::SUCCESS)
+    o
 }

@@ -56,8 +56,11 @@ use mcap::{
     records::{MessageHeader, Metadata, Record},
     sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions},
 };
+use schemars::{JsonSchema, Schema};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
-use serde_json::{Value, json};
+use serde_json::Value;
+#[cfg(test)]
+use serde_json::json;
 
 /// Name of the metadata record that describes the run.
 pub const RUN_METADATA: &str = "run";
@@ -65,7 +68,8 @@ pub const RUN_METADATA: &str = "run";
 pub const SUMS_TOPIC: &str = "/sums";
 
 /// The exact sums of one observable at one point, as logged on [`SUMS_TOPIC`].
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "granular exact sums")]
 pub struct SumsRecord {
     /// The parameter point.
     pub point: u32,
@@ -81,7 +85,8 @@ pub struct SumsRecord {
 pub const UNIT_SUMS_TOPIC: &str = "/unit_sums";
 
 /// The exact sums of one committed unit, as logged on [`UNIT_SUMS_TOPIC`].
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "granular unit sums")]
 pub struct UnitSumsRecord {
     /// The parameter point.
     pub point: u32,
@@ -94,9 +99,6 @@ pub struct UnitSumsRecord {
     pub sums: Vec<Vec<Option<crate::accumulate::BinSums>>>,
 }
 
-const UNIT_SUMS_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"granular unit sums","type":"object","properties":{"point":{"type":"integer"},"first_realization":{"type":"integer"},"realizations":{"type":"integer"},"sums":{"type":"array"}},"required":["point","first_realization","realizations","sums"]}"#;
-
-const SUMS_SCHEMA: &str = r##"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"granular exact sums","type":"object","properties":{"point":{"type":"integer"},"observable":{"type":"string"},"ensemble":{"$ref":"#/$defs/sums"},"batches":{"type":"array","items":{"$ref":"#/$defs/sums"}}},"required":["point","observable","ensemble","batches"],"$defs":{"sums":{"type":"object","properties":{"n":{"type":"array","items":{"type":"integer"}},"sum":{"type":"array","items":{"type":"integer"}},"sum_sq":{"type":"array","items":{"type":"integer"}}},"required":["n","sum","sum_sq"]}}}"##;
 /// Topic of the per-unit records.
 pub const UNITS_TOPIC: &str = "/units";
 /// Target uncompressed chunk size in bytes. Units end their chunk early anyway.
@@ -203,7 +205,8 @@ impl RunMeta {
 ///
 /// Its serde form is the JSON message: digests are 16-digit lowercase hex strings, so that
 /// JavaScript tools (which read JSON numbers as doubles) show them exactly.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "granular unit")]
 pub struct UnitRecord {
     /// The unit's index in the plan.
     pub unit: u64,
@@ -223,6 +226,7 @@ pub struct UnitRecord {
     pub wall_ns: u64,
     /// One digest per realization, in realization order.
     #[serde(with = "hex_digests")]
+    #[schemars(with = "Vec<String>", inner(pattern(r"^[0-9a-f]{16}$")))]
     pub digests: Vec<u64>,
 }
 
@@ -335,44 +339,71 @@ pub struct RunFile {
 }
 
 impl RunFile {
-    /// The JSON document `scripts/read_run.py --json` prints (and `granular inspect --json`
-    /// shares): `{"config": …, "points": [{"point", "label", "observable", "axis_name",
-    /// "axis": [..], "mean": [..], "sem": [..], "n": [..]}]}`, points sorted by (point,
-    /// observable), non-finite floats as `null`.
-    pub fn inspect_json(&self) -> Value {
-        let f = |x: f64| if x.is_finite() { json!(x) } else { Value::Null };
-        let points: Vec<Value> = self
-            .ensembles
-            .iter()
-            .map(|s| {
-                json!({
-                    "point": s.point,
-                    "label": s.label,
-                    "observable": s.observable,
-                    "axis_name": s.axis_name,
-                    "axis": s.rows.iter().map(|r| f(r.axis)).collect::<Vec<_>>(),
-                    "mean": s.rows.iter().map(|r| f(r.mean)).collect::<Vec<_>>(),
-                    "sem": s.rows.iter().map(|r| f(r.sem)).collect::<Vec<_>>(),
-                    "n": s.rows.iter().map(|r| r.n).collect::<Vec<_>>(),
+    /// The document `scripts/read_run.py --json` prints and `granular inspect --json` extends
+    /// (see [`RunDocument`]).
+    pub fn inspect_json(&self) -> RunDocument {
+        RunDocument {
+            config: self.meta.config.clone(),
+            points: self
+                .ensembles
+                .iter()
+                .map(|s| SeriesDocument {
+                    axis: s.rows.iter().map(|r| finite(r.axis)).collect(),
+                    axis_name: s.axis_name.clone(),
+                    label: s.label.clone(),
+                    mean: s.rows.iter().map(|r| finite(r.mean)).collect(),
+                    n: s.rows.iter().map(|r| r.n).collect(),
+                    observable: s.observable.clone(),
+                    point: s.point,
+                    sem: s.rows.iter().map(|r| finite(r.sem)).collect(),
                 })
-            })
-            .collect();
-        json!({ "config": self.meta.config, "points": points })
+                .collect(),
+        }
     }
 }
 
-/// A float that is `null` in JSON when not finite.
-#[derive(Clone, Copy)]
-struct JF(f64);
+/// The JSON document `scripts/read_run.py --json` prints (and `granular inspect --json`
+/// shares): `{"config": …, "points": [{"axis", "axis_name", "label", "mean", "n",
+/// "observable", "point", "sem"}]}`. Fields are declared in alphabetical order, the order
+/// the document has always had (it was a sorted JSON map), so the output stays
+/// byte-identical.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunDocument {
+    /// The run's validated config (the `run` metadata's `config`).
+    pub config: Value,
+    /// One entry per ensemble series, sorted by (point, observable).
+    pub points: Vec<SeriesDocument>,
+}
 
-impl Serialize for JF {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        if self.0.is_finite() {
-            s.serialize_f64(self.0)
-        } else {
-            s.serialize_none()
-        }
-    }
+/// One ensemble series of a [`RunDocument`]: the bins in written order; a non-finite float is
+/// `null`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeriesDocument {
+    /// The bin positions.
+    pub axis: Vec<Option<f64>>,
+    /// The axis' name: `t`, `theta` or `tap`.
+    pub axis_name: String,
+    /// The point's label.
+    pub label: String,
+    /// The ensemble mean per bin (in the observable's physical unit).
+    pub mean: Vec<Option<f64>>,
+    /// Realizations that contributed, per bin.
+    pub n: Vec<u64>,
+    /// The observable's name.
+    pub observable: String,
+    /// The parameter point.
+    pub point: u32,
+    /// The standard error of the mean per bin.
+    pub sem: Vec<Option<f64>>,
+}
+
+/// `Some(x)` for a finite `x`, else `None` (JSON `null`: JSON has no NaN or infinity).
+pub fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+fn finite_slice(xs: &[f64]) -> Vec<Option<f64>> {
+    xs.iter().map(|&x| finite(x)).collect()
 }
 
 fn jf_from(v: Option<&Value>) -> Option<f64> {
@@ -382,28 +413,204 @@ fn jf_from(v: Option<&Value>) -> Option<f64> {
     }
 }
 
-fn jf_slice(xs: &[f64]) -> Vec<JF> {
-    xs.iter().map(|&x| JF(x)).collect()
+/// One message of `/trace/p<point>`: a realization's binned values (the bin axis is in the
+/// channel's metadata).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "granular trace")]
+pub struct TraceMessage {
+    /// The realization index.
+    pub realization: u64,
+    /// One value per bin of the channel's axis; `null` where not finite.
+    pub values: Vec<Option<f64>>,
 }
 
-const UNIT_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"granular unit","type":"object","properties":{"unit":{"type":"integer"},"point":{"type":"integer"},"label":{"type":"string"},"first_realization":{"type":"integer"},"realizations":{"type":"integer"},"worker":{"type":"integer"},"lease":{"type":"integer"},"wall_ns":{"type":"integer"},"digests":{"type":"array","items":{"type":"string","pattern":"^[0-9a-f]{16}$"}}},"required":["unit","point","label","first_realization","realizations","worker","lease","wall_ns","digests"]}"#;
+/// One message of `/ensemble/p<point>/<observable>`: a bin of the ensemble,
+/// `{"<axis_name>": x, "mean": m, "sem": s, "n": n}`, the axis first.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "granular ensemble bin")]
+pub struct EnsembleBinMessage {
+    /// The bin's position, under the channel's axis name (`t`, `theta`, `tap`): a map of
+    /// exactly one entry. [`ensemble_schema`] names it in the channel's schema.
+    #[serde(flatten)]
+    pub axis: BTreeMap<String, Option<f64>>,
+    /// The ensemble mean (`null` where not finite).
+    pub mean: Option<f64>,
+    /// The standard error of the mean (`null` where not finite, e.g. n < 2).
+    pub sem: Option<f64>,
+    /// Realizations that contributed.
+    pub n: u64,
+}
 
-const TRACE_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"granular trace","type":"object","properties":{"realization":{"type":"integer"},"values":{"type":"array","items":{"type":["number","null"]}}},"required":["realization","values"]}"#;
+/// One message of `/<model>/p<point>/step`: one step (a tap) of one realization, with every
+/// observable by name.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "granular step record")]
+pub struct StepRecord {
+    /// The realization (replica) index.
+    pub realization: u64,
+    /// The step index (also the message's log_time).
+    pub step: u64,
+    /// Each observable's value at this step, in its physical unit (`null` where not finite);
+    /// the channel's schema names them.
+    #[serde(flatten)]
+    pub observables: BTreeMap<String, Option<f64>>,
+}
 
-fn ensemble_schema(axis_name: &str) -> String {
-    json!({
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "title": format!("granular ensemble bin ({axis_name})"),
-        "type": "object",
-        "properties": {
-            axis_name: {"type": "number"},
-            "mean": {"type": ["number", "null"]},
-            "sem": {"type": ["number", "null"]},
-            "n": {"type": "integer"},
-        },
-        "required": [axis_name, "mean", "sem", "n"],
-    })
-    .to_string()
+/// One message of `/<model>/p<point>/snapshot`: a blob of one realization (the tapping
+/// model's packing snapshot) as the model encodes it in JSON, with the realization index.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "granular snapshot")]
+pub struct SnapshotRecord {
+    /// The realization (replica) index.
+    pub realization: u64,
+    /// The model's fields (for tapping: `tap`, `width`, `diameter`, `centres`, …; see
+    /// `worker::models::Model::blob_json`).
+    #[serde(flatten)]
+    pub body: serde_json::Map<String, Value>,
+}
+
+/// A record of one realization on `/<model>/p<point>/<kind>`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PointRecord {
+    /// A per-step record (kind `step`).
+    Step(StepRecord),
+    /// A blob (kind `snapshot`).
+    Snapshot(SnapshotRecord),
+}
+
+impl PointRecord {
+    /// The record kind: the topic's last part.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            PointRecord::Step(_) => "step",
+            PointRecord::Snapshot(_) => "snapshot",
+        }
+    }
+
+    /// A record read back ([`RecordMessage`]) in its typed form, for copying it into another
+    /// file (`resume`, `merge`).
+    pub fn from_message(m: &RecordMessage) -> Result<Self, String> {
+        match m.kind.as_str() {
+            "step" => serde_json::from_value(m.value.clone())
+                .map(PointRecord::Step)
+                .map_err(|e| format!("step record: {e}")),
+            "snapshot" => serde_json::from_value(m.value.clone())
+                .map(PointRecord::Snapshot)
+                .map_err(|e| format!("snapshot record: {e}")),
+            other => Err(format!("unknown record kind `{other}`")),
+        }
+    }
+
+    /// The channel's schema: the type's, with a step record's observables named.
+    fn schema(&self, model: &str) -> Schema {
+        match self {
+            PointRecord::Step(s) => {
+                let mut schema = message_schema::<StepRecord>();
+                name_properties(
+                    &mut schema,
+                    s.observables.keys().map(String::as_str),
+                    "The observable's value at this step, in its physical unit (`null` where \
+                     not finite).",
+                );
+                schema.insert("title".into(), format!("granular {model} step").into());
+                schema
+            }
+            PointRecord::Snapshot(_) => {
+                let mut schema = message_schema::<SnapshotRecord>();
+                schema.insert("title".into(), format!("granular {model} snapshot").into());
+                schema
+            }
+        }
+    }
+
+    fn to_json(&self) -> Result<Vec<u8>, serde_json::Error> {
+        match self {
+            PointRecord::Step(s) => serde_json::to_vec(s),
+            PointRecord::Snapshot(s) => serde_json::to_vec(s),
+        }
+    }
+}
+
+/// The JSON Schema (draft 2020-12, as MCAP's `jsonschema` encoding and Foxglove read it) of a
+/// message type, derived from the type that is serialized. Every field of a message type is
+/// always written (an absent value as `null`: none skips serializing), so every property is
+/// required, the `Option` ones too (schemars leaves those out of `required`).
+pub fn message_schema<T: JsonSchema>() -> Schema {
+    let mut schema = schemars::SchemaGenerator::default().into_root_schema_for::<T>();
+    let root = schema.ensure_object();
+    require_all(root);
+    if let Some(Value::Object(defs)) = root.get_mut("$defs") {
+        for def in defs.values_mut() {
+            if let Value::Object(d) = def {
+                require_all(d);
+            }
+        }
+    }
+    schema
+}
+
+/// Makes every property of an object schema required (those already required first).
+fn require_all(obj: &mut serde_json::Map<String, Value>) {
+    let Some(Value::Object(props)) = obj.get("properties") else {
+        return;
+    };
+    let mut required: Vec<Value> = match obj.get("required") {
+        Some(Value::Array(r)) => r.clone(),
+        _ => Vec::new(),
+    };
+    for k in props.keys() {
+        if !required.iter().any(|r| r == k) {
+            required.push(Value::from(k.as_str()));
+        }
+    }
+    obj.insert("required".into(), Value::Array(required));
+}
+
+/// Adds the fields `names` (a number or `null`, described by `description`) to a schema as
+/// named, required properties, and closes it to other fields: for messages whose field names
+/// are the channel's (an ensemble's axis, a step record's observables), held in a flattened
+/// map of the type.
+fn name_properties<'a>(
+    schema: &mut Schema,
+    names: impl Iterator<Item = &'a str>,
+    description: &str,
+) {
+    let obj = schema.ensure_object();
+    let names: Vec<&str> = names.collect();
+    if let Some(Value::Object(props)) = obj.get_mut("properties") {
+        for n in &names {
+            props.insert(
+                (*n).to_string(),
+                serde_json::json!({
+                    "description": description,
+                    "type": ["number", "null"],
+                    "format": "double",
+                }),
+            );
+        }
+    }
+    let mut required: Vec<Value> = names.iter().map(|n| Value::from(*n)).collect();
+    if let Some(Value::Array(r)) = obj.get("required") {
+        required.extend(r.iter().cloned());
+    }
+    obj.insert("required".into(), Value::Array(required));
+    obj.insert("additionalProperties".into(), Value::Bool(false));
+}
+
+/// The schema of an ensemble channel whose axis is named `axis_name`
+/// ([`EnsembleBinMessage`] with the axis named).
+pub fn ensemble_schema(axis_name: &str) -> Schema {
+    let mut schema = message_schema::<EnsembleBinMessage>();
+    name_properties(
+        &mut schema,
+        std::iter::once(axis_name),
+        "The bin's position on the axis (`null` where not finite).",
+    );
+    schema.insert(
+        "title".into(),
+        format!("granular ensemble bin ({axis_name})").into(),
+    );
+    schema
 }
 
 /// The trace channel of a point, as last used.
@@ -456,10 +663,18 @@ impl RunWriter {
             .compression_threads(0);
         let mut writer = opts.create(BufWriter::new(file)).map_err(mcap_err)?;
         let units_schema = writer
-            .add_schema("granular.Unit", "jsonschema", UNIT_SCHEMA.as_bytes())
+            .add_schema(
+                "granular.Unit",
+                "jsonschema",
+                &serde_json::to_vec(&message_schema::<UnitRecord>())?,
+            )
             .map_err(mcap_err)?;
         let trace_schema = writer
-            .add_schema("granular.Trace", "jsonschema", TRACE_SCHEMA.as_bytes())
+            .add_schema(
+                "granular.Trace",
+                "jsonschema",
+                &serde_json::to_vec(&message_schema::<TraceMessage>())?,
+            )
             .map_err(mcap_err)?;
         let units_channel = writer
             .add_channel(units_schema, UNITS_TOPIC, "json", &BTreeMap::new())
@@ -568,7 +783,10 @@ impl RunWriter {
                 md.insert("point".to_string(), point.to_string());
                 md.insert("label".to_string(), label.to_string());
                 md.insert("axis_name".to_string(), axis_name.to_string());
-                md.insert("axis".to_string(), serde_json::to_string(&jf_slice(axis))?);
+                md.insert(
+                    "axis".to_string(),
+                    serde_json::to_string(&finite_slice(axis))?,
+                );
                 let topic = format!("/trace/p{point}");
                 let id = self
                     .writer
@@ -586,10 +804,10 @@ impl RunWriter {
                 id
             }
         };
-        let data = serde_json::to_vec(&json!({
-            "realization": realization,
-            "values": jf_slice(values),
-        }))?;
+        let data = serde_json::to_vec(&TraceMessage {
+            realization,
+            values: finite_slice(values),
+        })?;
         self.write_json(id, realization, &data)
     }
 
@@ -623,7 +841,7 @@ impl RunWriter {
                     .add_schema(
                         &format!("granular.EnsembleBin.{axis_name}"),
                         "jsonschema",
-                        ensemble_schema(axis_name).as_bytes(),
+                        &serde_json::to_vec(&ensemble_schema(axis_name))?,
                     )
                     .map_err(|e| self.mcap_err(e))?;
                 self.ensemble_schemas.insert(axis_name.to_string(), id);
@@ -653,54 +871,40 @@ impl RunWriter {
                 id
             }
         };
-        // Written by hand to keep the axis first (a serde_json map would sort the keys).
-        let axis_key = serde_json::to_string(axis_name)?;
         for r in rows {
-            let data = format!(
-                "{{{axis_key}:{},\"mean\":{},\"sem\":{},\"n\":{}}}",
-                serde_json::to_string(&JF(r.axis))?,
-                serde_json::to_string(&JF(r.mean))?,
-                serde_json::to_string(&JF(r.sem))?,
-                r.n
-            );
-            let data = data.into_bytes();
+            let data = serde_json::to_vec(&EnsembleBinMessage {
+                axis: BTreeMap::from([(axis_name.to_string(), finite(r.axis))]),
+                mean: finite(r.mean),
+                sem: finite(r.sem),
+                n: r.n,
+            })?;
             let bin = u64::from(*self.sequences.get(&id).unwrap_or(&0));
             self.write_json(id, bin, &data)?;
         }
         Ok(())
     }
 
-    /// Logs one record of kind `kind` (`step`, `snapshot`) of a point of model `model` on
-    /// `/<model>/p<point>/<kind>` (channel metadata `point`, `label`, `record_kind`), with
-    /// `log_time` the record's step index.
+    /// Logs one record (kind `step` or `snapshot`: [`PointRecord::kind`]) of a point of
+    /// model `model` on `/<model>/p<point>/<kind>` (channel metadata `point`, `label`,
+    /// `record_kind`), with `log_time` the record's step index. A step channel's schema names
+    /// the observables of its first record.
     pub fn write_record(
         &mut self,
         model: &str,
         point: u32,
         label: &str,
-        kind: &str,
         log_time: u64,
-        value: &Value,
+        record: &PointRecord,
     ) -> Result<(), McapLogError> {
+        let kind = record.kind();
         let topic = format!("/{model}/p{point}/{kind}");
         let id = match self.record_channels.get(&topic) {
             Some(&id) => id,
             None => {
-                let schema = json!({
-                    "$schema": "https://json-schema.org/draft/2020-12/schema",
-                    "title": format!("granular {model} {kind}"),
-                    "type": "object",
-                    "properties": {"realization": {"type": "integer"}},
-                    "required": ["realization"],
-                })
-                .to_string();
+                let schema = serde_json::to_vec(&record.schema(model))?;
                 let schema_id = self
                     .writer
-                    .add_schema(
-                        &format!("granular.{model}.{kind}"),
-                        "jsonschema",
-                        schema.as_bytes(),
-                    )
+                    .add_schema(&format!("granular.{model}.{kind}"), "jsonschema", &schema)
                     .map_err(|e| self.mcap_err(e))?;
                 let mut md = BTreeMap::new();
                 md.insert("point".to_string(), point.to_string());
@@ -714,7 +918,7 @@ impl RunWriter {
                 id
             }
         };
-        let data = serde_json::to_vec(value)?;
+        let data = record.to_json()?;
         self.write_json(id, log_time, &data)
     }
 
@@ -725,7 +929,11 @@ impl RunWriter {
             None => {
                 let schema = self
                     .writer
-                    .add_schema("granular.Sums", "jsonschema", SUMS_SCHEMA.as_bytes())
+                    .add_schema(
+                        "granular.Sums",
+                        "jsonschema",
+                        &serde_json::to_vec(&message_schema::<SumsRecord>())?,
+                    )
                     .map_err(|e| self.mcap_err(e))?;
                 let id = self
                     .writer
@@ -755,7 +963,7 @@ impl RunWriter {
                     .add_schema(
                         "granular.UnitSums",
                         "jsonschema",
-                        UNIT_SUMS_SCHEMA.as_bytes(),
+                        &serde_json::to_vec(&message_schema::<UnitSumsRecord>())?,
                     )
                     .map_err(|e| self.mcap_err(e))?;
                 let id = self
@@ -1247,7 +1455,7 @@ mod tests {
         );
         assert_eq!(f.trace_axes.len(), 2);
         assert_eq!(f.trace_axes[0].axis, axis);
-        let doc = f.inspect_json();
+        let doc = serde_json::to_value(f.inspect_json()).unwrap();
         assert_eq!(doc["config"], m.config);
         assert_eq!(doc["points"][0]["sem"][0], Value::Null);
         assert_eq!(doc["points"][2]["n"].as_array().unwrap().len(), 7);
@@ -1357,5 +1565,294 @@ mod tests {
         drop(wr);
         assert!(matches!(read_run(&plain), Err(McapLogError::NotARun(_))));
         std::fs::remove_file(&plain).unwrap();
+    }
+
+    /// A structural check of `value` against the JSON Schema `schema` (its `$ref`s resolved in
+    /// `root`'s `$defs`): `type` (one or a list), `anyOf`, an object's `required` fields and
+    /// its property names (none outside `properties` unless `additionalProperties` allows
+    /// them), each property's and array item's schema, `minimum`, and `pattern` for the one
+    /// pattern the schemas use (16 lowercase hex digits). Enough to catch a schema that does
+    /// not describe its messages; not a full validator.
+    fn check(root: &Value, schema: &Value, value: &Value, at: &str) -> Result<(), String> {
+        if let Some(r) = schema.get("$ref").and_then(Value::as_str) {
+            let name = r
+                .strip_prefix("#/$defs/")
+                .ok_or_else(|| format!("{at}: unsupported $ref {r}"))?;
+            let def = root
+                .pointer(&format!("/$defs/{name}"))
+                .ok_or_else(|| format!("{at}: $ref {r} not in $defs"))?;
+            return check(root, def, value, at);
+        }
+        if let Some(any) = schema.get("anyOf").and_then(Value::as_array)
+            && !any.iter().any(|s| check(root, s, value, at).is_ok())
+        {
+            return Err(format!("{at}: {value} matches no anyOf branch"));
+        }
+        if let Some(t) = schema.get("type") {
+            let types: Vec<&str> = match t {
+                Value::String(s) => vec![s.as_str()],
+                Value::Array(a) => a.iter().filter_map(Value::as_str).collect(),
+                _ => return Err(format!("{at}: bad `type` {t}")),
+            };
+            let is = |t: &str| match t {
+                "object" => value.is_object(),
+                "array" => value.is_array(),
+                "string" => value.is_string(),
+                "boolean" => value.is_boolean(),
+                "null" => value.is_null(),
+                "number" => value.is_number(),
+                // integers beyond 64 bits parse as floats here: integral ones count
+                "integer" => {
+                    value.is_i64()
+                        || value.is_u64()
+                        || value.as_f64().is_some_and(|x| x.fract() == 0.0)
+                }
+                _ => false,
+            };
+            if !types.iter().any(|t| is(t)) {
+                return Err(format!("{at}: {value} is not of type {t}"));
+            }
+        }
+        if let (Some(min), Some(x)) = (
+            schema.get("minimum").and_then(Value::as_f64),
+            value.as_f64(),
+        ) && x < min
+        {
+            return Err(format!("{at}: {x} < minimum {min}"));
+        }
+        if let (Some(p), Some(text)) = (
+            schema.get("pattern").and_then(Value::as_str),
+            value.as_str(),
+        ) {
+            assert_eq!(
+                p, "^[0-9a-f]{16}$",
+                "{at}: a pattern this check does not know"
+            );
+            let hex = text.len() == 16
+                && text
+                    .chars()
+                    .all(|c| c.is_ascii_digit() || ('a'..='f').contains(&c));
+            if !hex {
+                return Err(format!("{at}: {text:?} does not match {p}"));
+            }
+        }
+        if let Value::Object(fields) = value {
+            let empty = serde_json::Map::new();
+            let props = schema
+                .get("properties")
+                .and_then(Value::as_object)
+                .unwrap_or(&empty);
+            if let Some(req) = schema.get("required").and_then(Value::as_array) {
+                for r in req.iter().filter_map(Value::as_str) {
+                    if !fields.contains_key(r) {
+                        return Err(format!("{at}: required field `{r}` missing"));
+                    }
+                }
+            }
+            for (k, v) in fields {
+                let here = format!("{at}.{k}");
+                match (props.get(k), schema.get("additionalProperties")) {
+                    (Some(s), _) => check(root, s, v, &here)?,
+                    (None, Some(Value::Bool(false))) => {
+                        return Err(format!("{at}: field `{k}` is not in the schema"));
+                    }
+                    (None, Some(s @ Value::Object(_))) => check(root, s, v, &here)?,
+                    (None, _) => {}
+                }
+            }
+        }
+        if let (Value::Array(items), Some(s)) = (value, schema.get("items")) {
+            for (i, v) in items.iter().enumerate() {
+                check(root, s, v, &format!("{at}[{i}]"))?;
+            }
+        }
+        Ok(())
+    }
+
+    fn step(realization: u64, step: u64) -> PointRecord {
+        PointRecord::Step(StepRecord {
+            realization,
+            step,
+            observables: [
+                ("density".to_string(), Some(0.8 + step as f64 * 1e-3)),
+                ("coordination".to_string(), None),
+            ]
+            .into_iter()
+            .collect(),
+        })
+    }
+
+    fn snapshot(realization: u64) -> PointRecord {
+        let body = json!({"tap": 3, "width": 12.5, "diameter": 1.0,
+                          "centres": [[0.5, 0.5], [1.5, 0.5]]});
+        PointRecord::Snapshot(SnapshotRecord {
+            realization,
+            body: body.as_object().unwrap().clone(),
+        })
+    }
+
+    /// A file with a message on every kind of channel, written through [`RunWriter`].
+    fn every_channel(path: &Path) {
+        let mut w = RunWriter::create(path, &meta()).unwrap();
+        let axis = [1.0, 2.0, 4.0];
+        w.write_trace(0, "p0", 4, "t", &axis, &[0.5, f64::NAN, -0.0])
+            .unwrap();
+        w.write_ensemble(0, "p0", "density", "t", &rows(3)).unwrap();
+        w.write_ensemble(0, "p0", "angle", "theta", &rows(2))
+            .unwrap();
+        w.write_record("tapping", 1, "xi=1", 0, &step(2, 0))
+            .unwrap();
+        w.write_record("tapping", 1, "xi=1", 1, &step(2, 1))
+            .unwrap();
+        w.write_record("tapping", 1, "xi=1", 1, &snapshot(2))
+            .unwrap();
+        let big = crate::accumulate::BinSums {
+            n: vec![u64::MAX, 0],
+            sum: vec![i128::MIN + 1, -(1 << 100)],
+            sum_sq: vec![u128::MAX, 3],
+        };
+        w.write_unit_sums(
+            &UnitSumsRecord {
+                point: 0,
+                first_realization: 0,
+                realizations: 3,
+                sums: vec![vec![Some(big.clone()), None]],
+            },
+            5,
+        )
+        .unwrap();
+        w.write_unit(&unit(0), 6).unwrap();
+        w.write_sums(&SumsRecord {
+            point: 0,
+            observable: "density".into(),
+            ensemble: big.clone(),
+            batches: vec![big, crate::accumulate::BinSums::new(2)],
+        })
+        .unwrap();
+        w.finish().unwrap();
+    }
+
+    #[test]
+    fn every_message_validates_against_its_channels_derived_schema() {
+        let path = temp_path("schemas");
+        every_channel(&path);
+        let bytes = std::fs::read(&path).unwrap();
+        let mut seen: BTreeMap<String, (String, usize)> = BTreeMap::new();
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            let schema = m
+                .channel
+                .schema
+                .as_ref()
+                .expect("every channel has a schema");
+            assert_eq!(schema.encoding, "jsonschema");
+            assert_eq!(m.channel.message_encoding, "json");
+            let s: Value = serde_json::from_slice(&schema.data).unwrap();
+            assert_eq!(
+                s["$schema"], "https://json-schema.org/draft/2020-12/schema",
+                "{}",
+                schema.name
+            );
+            assert_eq!(s["type"], "object", "{}", schema.name);
+            let msg: Value = serde_json::from_slice(&m.data).unwrap();
+            if let Err(e) = check(&s, &s, &msg, &m.channel.topic) {
+                panic!("{}: {e}\nschema {s}\nmessage {msg}", schema.name);
+            }
+            seen.entry(m.channel.topic.clone())
+                .or_insert((schema.name.clone(), 0))
+                .1 += 1;
+        }
+        let names: Vec<(&str, &str)> = seen
+            .iter()
+            .map(|(t, (n, _))| (t.as_str(), n.as_str()))
+            .collect();
+        assert_eq!(
+            names,
+            [
+                ("/ensemble/p0/angle", "granular.EnsembleBin.theta"),
+                ("/ensemble/p0/density", "granular.EnsembleBin.t"),
+                ("/sums", "granular.Sums"),
+                ("/tapping/p1/snapshot", "granular.tapping.snapshot"),
+                ("/tapping/p1/step", "granular.tapping.step"),
+                ("/trace/p0", "granular.Trace"),
+                ("/unit_sums", "granular.UnitSums"),
+                ("/units", "granular.Unit"),
+            ],
+            "every channel kind, under the schema names old readers know"
+        );
+        assert_eq!(seen["/ensemble/p0/density"].1, 3);
+        assert_eq!(seen["/tapping/p1/step"].1, 2);
+        std::fs::remove_file(&path).unwrap();
+    }
+
+    #[test]
+    fn the_schema_check_rejects_messages_that_do_not_fit() {
+        let unit_schema = serde_json::to_value(message_schema::<UnitRecord>()).unwrap();
+        let good = serde_json::to_value(unit(3)).unwrap();
+        assert_eq!(check(&unit_schema, &unit_schema, &good, "u"), Ok(()));
+        let mut no_digests = good.clone();
+        no_digests.as_object_mut().unwrap().remove("digests");
+        assert!(check(&unit_schema, &unit_schema, &no_digests, "u").is_err());
+        let mut bad_digest = good.clone();
+        bad_digest["digests"][0] = json!("12345");
+        assert!(check(&unit_schema, &unit_schema, &bad_digest, "u").is_err());
+        let mut bad_type = good;
+        bad_type["wall_ns"] = json!("soon");
+        assert!(check(&unit_schema, &unit_schema, &bad_type, "u").is_err());
+
+        let bin = serde_json::to_value(ensemble_schema("t")).unwrap();
+        let mut required: Vec<&str> = bin["required"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(Value::as_str)
+            .collect();
+        required.sort_unstable();
+        assert_eq!(required, ["mean", "n", "sem", "t"]);
+        let no_mean = json!({"t": 1.5, "sem": null, "n": 4});
+        assert!(check(&bin, &bin, &no_mean, "bin").is_err());
+        let ok = json!({"t": 1.5, "mean": 0.7, "sem": null, "n": 4});
+        assert_eq!(check(&bin, &bin, &ok, "bin"), Ok(()));
+        let other_axis = json!({"theta": 1.5, "mean": 0.7, "sem": null, "n": 4});
+        assert!(check(&bin, &bin, &other_axis, "bin").is_err());
+        let negative_n = json!({"t": 1.5, "mean": 0.7, "sem": 0.1, "n": -4});
+        assert!(check(&bin, &bin, &negative_n, "bin").is_err());
+
+        let PointRecord::Step(s) = step(0, 0) else {
+            unreachable!()
+        };
+        let schema = serde_json::to_value(PointRecord::Step(s.clone()).schema("tapping")).unwrap();
+        let mut missing = serde_json::to_value(&s).unwrap();
+        missing.as_object_mut().unwrap().remove("density");
+        assert!(check(&schema, &schema, &missing, "step").is_err());
+
+        let sums = serde_json::to_value(message_schema::<SumsRecord>()).unwrap();
+        let bad = json!({"point": 0, "observable": "density",
+                         "ensemble": {"n": [1], "sum": [0.5], "sum_sq": [1]}, "batches": []});
+        assert!(
+            check(&sums, &sums, &bad, "sums").is_err(),
+            "a fractional sum"
+        );
+    }
+
+    #[test]
+    fn messages_keep_their_json_form() {
+        // the bytes old readers (scripts/read_run.py, older granular) parse
+        let axis_first = serde_json::to_string(&EnsembleBinMessage {
+            axis: BTreeMap::from([("theta".to_string(), Some(0.25))]),
+            mean: Some(-0.0),
+            sem: None,
+            n: 7,
+        })
+        .unwrap();
+        assert_eq!(axis_first, r#"{"theta":0.25,"mean":-0.0,"sem":null,"n":7}"#);
+        let trace = serde_json::to_string(&TraceMessage {
+            realization: 2,
+            values: finite_slice(&[1.0, f64::INFINITY]),
+        })
+        .unwrap();
+        assert_eq!(trace, r#"{"realization":2,"values":[1.0,null]}"#);
+        let u = serde_json::to_value(unit(1)).unwrap();
+        assert_eq!(u["digests"][1], "0000000000000001");
     }
 }

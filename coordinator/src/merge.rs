@@ -14,15 +14,44 @@
 //! traces are read a second time to copy them.
 
 use crate::accumulate::BinSums;
-use crate::app::AppError;
-use crate::cli::{MergeArgs, Shard};
+use crate::cli::Shard;
 use crate::ledger::{BATCHES, shard_block};
-use crate::mcaplog::{RunMeta, RunWriter, UnitRecord, read_run};
+use crate::mcaplog::{McapLogError, PointRecord, RunMeta, RunWriter, UnitRecord, read_run};
 use crate::settings::{InputError, check_output};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
 use worker::models::{self, Plan};
+
+/// Errors of a merge.
+#[derive(Debug, thiserror::Error)]
+pub enum MergeError {
+    /// The output path is bad (`--out`): exit 2.
+    #[error("{0}")]
+    Input(#[from] InputError),
+    /// The shard files do not form one run (missing, not shards, cut short, of different
+    /// runs, duplicated, an incomplete set without `--allow-partial`, malformed sums): exit 2,
+    /// nothing written.
+    #[error("{0}")]
+    Invalid(String),
+    /// Reading a shard again or writing the merged file failed.
+    #[error(transparent)]
+    Log(#[from] McapLogError),
+    /// Replacing the output file (`--force`) failed.
+    #[error("removing {}: {source}", path.display())]
+    Remove {
+        /// The output file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+}
+
+impl MergeError {
+    /// Whether this is bad input (exit 2): a bad `--out` or shards that do not form one run.
+    pub fn is_input(&self) -> bool {
+        matches!(self, MergeError::Input(_) | MergeError::Invalid(_))
+    }
+}
 
 /// Name of the metadata record a merged file carries: `shards` (the merged ones, `I/N`
 /// comma-separated), `missing` (likewise), `partial` (`true`/`false`), `sources` (file names).
@@ -39,8 +68,8 @@ pub struct Merged {
     pub summary: String,
 }
 
-fn input(msg: String) -> AppError {
-    AppError::Input(InputError(msg))
+fn input(msg: String) -> MergeError {
+    MergeError::Invalid(msg)
 }
 
 /// One shard file, as checked in the first pass.
@@ -58,7 +87,7 @@ pub fn merge(
     out: &Path,
     force: bool,
     allow_partial: bool,
-) -> Result<Merged, AppError> {
+) -> Result<Merged, MergeError> {
     check_output(out, force)?;
     let mut reference: Option<(PathBuf, RunMeta, Plan)> = None;
     let mut files: Vec<ShardFile> = Vec::new();
@@ -226,13 +255,13 @@ pub fn merge(
             if missing.len() == 1 { "it" } else { "them" }
         )));
     }
-    write_merged(out, force, &rmeta, &plan, &files, &sums, &shards, &missing)
-        .map_err(AppError::Failure)
-        .map(|summary| Merged {
+    write_merged(out, force, &rmeta, &plan, &files, &sums, &shards, &missing).map(|summary| {
+        Merged {
             shards,
             missing,
             summary,
-        })
+        }
+    })
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -245,9 +274,12 @@ fn write_merged(
     sums: &[Vec<(BinSums, Vec<BinSums>)>],
     shards: &[Shard],
     missing: &[Shard],
-) -> anyhow::Result<String> {
+) -> Result<String, MergeError> {
     if force && out.exists() {
-        std::fs::remove_file(out)?;
+        std::fs::remove_file(out).map_err(|source| MergeError::Remove {
+            path: out.to_owned(),
+            source,
+        })?;
     }
     let mut config = rmeta.config.clone();
     if let Some(m) = config.as_object_mut() {
@@ -266,15 +298,19 @@ fn write_merged(
     // step records, snapshots and traces: copied from each shard file (read again)
     for f in files.iter().filter(|f| f.has_records) {
         let file = read_run(&f.path)?;
+        let malformed = |what: String| McapLogError::Malformed {
+            path: f.path.clone(),
+            what,
+        };
         for r in &file.records {
             let point = &plan.points[r.point as usize];
+            let record = PointRecord::from_message(r).map_err(malformed)?;
             writer.write_record(
                 point.model.name(),
                 r.point,
                 &point.label,
-                &r.kind,
                 r.log_time,
-                &r.value,
+                &record,
             )?;
         }
         for t in &file.traces {
@@ -282,7 +318,7 @@ fn write_merged(
                 .trace_axes
                 .iter()
                 .find(|a| a.point == t.point)
-                .ok_or_else(|| anyhow::anyhow!("{}: a trace without its axis", f.path.display()))?;
+                .ok_or_else(|| malformed("a trace without its axis".into()))?;
             writer.write_trace(
                 t.point,
                 &axis.label,
@@ -334,29 +370,4 @@ fn write_merged(
     writer.write_metadata(MERGE_METADATA, md)?;
     writer.finish()?;
     Ok(summary)
-}
-
-/// `granular merge SHARD… --out RUN.mcap [--allow-partial]`.
-pub fn cmd_merge(args: MergeArgs) -> Result<ExitCode, AppError> {
-    let merged = merge(&args.shards, &args.out, args.force, args.allow_partial)?;
-    print!("{}", merged.summary);
-    if !merged.missing.is_empty() {
-        eprintln!(
-            "warning: PARTIAL merge: shard{} {} missing; the file is marked partial",
-            if merged.missing.len() == 1 { "" } else { "s" },
-            merged
-                .missing
-                .iter()
-                .map(|s| format!("{}/{}", s.index, s.count))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-    }
-    println!(
-        "merged {} shard{} into {}",
-        merged.shards.len(),
-        if merged.shards.len() == 1 { "" } else { "s" },
-        args.out.display()
-    );
-    Ok(ExitCode::SUCCESS)
 }

@@ -5,18 +5,106 @@
 use crate::accumulate::BinSums;
 use crate::ledger::Committed;
 use crate::mcaplog::{
-    EnsembleRow, RunFile, RunMeta, RunWriter, SumsRecord, UnitRecord, UnitSumsRecord, read_run,
+    EnsembleRow, McapLogError, PointRecord, RunFile, RunMeta, RunWriter, SeriesDocument,
+    SnapshotRecord, StepRecord, SumsRecord, UnitRecord, UnitSumsRecord, finite, read_run,
 };
 use crate::report;
-use crate::run::{Progress, ResultSink, RunOptions};
+use crate::run::{Progress, ResultSink, RunError, RunOptions, SinkError};
 use crate::settings::{InputError, RunSettings};
-use crate::transport::IpcHub;
-use anyhow::Context;
+use crate::transport::{IpcHub, TransportError};
+use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use worker::models::{self, SeriesVec};
+use worker::models::{self, ModelError, SeriesVec};
 use worker::models::{Plan, PointSpec};
+
+/// Errors of running, resuming, inspecting and replaying a run.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// Bad input (a missing file, a finished run to resume, a point or realization that does
+    /// not exist): exit 2.
+    #[error("{0}")]
+    Input(#[from] InputError),
+    /// Writing the run file failed.
+    #[error(transparent)]
+    Log(#[from] McapLogError),
+    /// Reading a run file failed.
+    #[error("reading {}: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: McapLogError,
+    },
+    /// The run's services or workers could not be set up.
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    /// The run failed after it started; its file holds the committed units.
+    #[error(
+        "run failed; committed units are kept in {} (`granular resume` continues it): {source}",
+        path.display()
+    )]
+    RunFailed {
+        /// The run file.
+        path: PathBuf,
+        /// The cause.
+        source: RunError,
+    },
+    /// A file operation failed (`what` names it and the file).
+    #[error("{what}: {source}")]
+    Io {
+        /// What was done, e.g. `removing RUN.mcap`.
+        what: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The run config in a file does not decode.
+    #[error("{}: the run config holds no valid `{field}`: {source}", path.display())]
+    Config {
+        /// The file.
+        path: PathBuf,
+        /// The config field.
+        field: &'static str,
+        /// The cause.
+        source: serde_json::Error,
+    },
+    /// The realization to replay is not among the file's committed units.
+    #[error("realization {realization} of point {point} was not committed in this file")]
+    NotCommitted {
+        /// The point.
+        point: u32,
+        /// The realization.
+        realization: u64,
+    },
+    /// The model failed while replaying.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+}
+
+impl OutputError {
+    /// Whether this is bad input (exit 2).
+    pub fn is_input(&self) -> bool {
+        matches!(self, OutputError::Input(_))
+    }
+}
+
+/// Decodes the run config's field `field` of the file `path`.
+fn decode<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    field: &'static str,
+    v: serde_json::Value,
+) -> Result<T, OutputError> {
+    serde_json::from_value(v).map_err(|source| OutputError::Config {
+        path: path.to_owned(),
+        field,
+        source,
+    })
+}
+
+fn io_err(what: String) -> impl FnOnce(std::io::Error) -> OutputError {
+    move |source| OutputError::Io { what, source }
+}
 
 /// Name of the metadata record holding, per `p<point>/<observable>`, the JSON array of the
 /// batch mean curves (batch b holds realizations r ≡ b mod 16; null where a batch has no value).
@@ -30,7 +118,7 @@ struct McapSink {
 }
 
 impl ResultSink for McapSink {
-    fn unit(&mut self, plan: &Plan, c: &Committed) -> anyhow::Result<()> {
+    fn unit(&mut self, plan: &Plan, c: &Committed) -> Result<(), SinkError> {
         let point = &plan.points[c.unit.point as usize];
         let t = self.started.elapsed().as_nanos() as u64;
         if point.model.step_records() {
@@ -86,7 +174,7 @@ fn write_step_records(
     p: u32,
     point: &PointSpec,
     c: &Committed,
-) -> anyhow::Result<()> {
+) -> Result<(), SinkError> {
     let obs = models::observables(point);
     let name = point.model.name();
     for (r, series) in &c.traces {
@@ -96,32 +184,39 @@ fn write_step_records(
             .collect();
         let steps = phys.iter().map(|(_, v)| v.len()).max().unwrap_or(0);
         for k in 0..steps {
-            let mut m = serde_json::Map::new();
-            m.insert("realization".into(), (*r).into());
-            m.insert("step".into(), (k as u64).into());
-            for (n, v) in &phys {
-                let x = v.get(k).copied().unwrap_or(f64::NAN);
-                m.insert(
-                    (*n).into(),
-                    serde_json::Number::from_f64(x).map_or(serde_json::Value::Null, Into::into),
-                );
-            }
-            writer.write_record(
-                name,
-                p,
-                &point.label,
-                "step",
-                k as u64,
-                &serde_json::Value::Object(m),
-            )?;
+            let record = StepRecord {
+                realization: *r,
+                step: k as u64,
+                observables: phys
+                    .iter()
+                    .map(|(n, v)| ((*n).to_string(), v.get(k).copied().and_then(finite)))
+                    .collect(),
+            };
+            writer.write_record(name, p, &point.label, k as u64, &PointRecord::Step(record))?;
         }
     }
     for b in &c.blobs {
-        let mut v = point.model.blob_json(&b.bytes)?;
-        if let Some(m) = v.as_object_mut() {
-            m.insert("realization".into(), b.realization.into());
-        }
-        writer.write_record(name, p, &point.label, "snapshot", b.step, &v)?;
+        let blob = |reason: String| SinkError::Blob {
+            model: name,
+            realization: b.realization,
+            reason,
+        };
+        let body = match point.model.blob_json(&b.bytes) {
+            Ok(serde_json::Value::Object(m)) => m,
+            Ok(_) => return Err(blob("not a JSON object".into())),
+            Err(e) => return Err(blob(e.to_string())),
+        };
+        let record = SnapshotRecord {
+            realization: b.realization,
+            body,
+        };
+        writer.write_record(
+            name,
+            p,
+            &point.label,
+            b.step,
+            &PointRecord::Snapshot(record),
+        )?;
     }
     Ok(())
 }
@@ -142,10 +237,10 @@ pub fn execute(
     settings: &RunSettings,
     worker_exe: PathBuf,
     progress: &mut dyn Progress,
-) -> anyhow::Result<Executed> {
+) -> Result<Executed, OutputError> {
     if settings.force && settings.out.exists() {
         std::fs::remove_file(&settings.out)
-            .with_context(|| format!("removing {}", settings.out.display()))?;
+            .map_err(io_err(format!("removing {}", settings.out.display())))?;
     }
     let id = run_id();
     let meta = RunMeta {
@@ -170,7 +265,7 @@ fn drive(
     id: &str,
     worker_exe: PathBuf,
     progress: &mut dyn Progress,
-) -> anyhow::Result<Executed> {
+) -> Result<Executed, OutputError> {
     let mut sink = McapSink {
         writer,
         started: Instant::now(),
@@ -193,10 +288,7 @@ fn drive(
             // keep what was committed readable
             let path = sink.writer.path().to_owned();
             let _ = sink.writer.finish();
-            return Err(anyhow::Error::new(e).context(format!(
-                "run failed; committed units are kept in {} (`granular resume` continues it)",
-                path.display()
-            )));
+            return Err(OutputError::RunFailed { path, source: e });
         }
     };
     let mut summary = write_results(
@@ -237,19 +329,17 @@ pub fn resume(
     worker_exe: PathBuf,
     quiet: bool,
     progress: &mut dyn Progress,
-) -> anyhow::Result<Executed> {
+) -> Result<Executed, OutputError> {
     if !path.exists() {
-        return Err(anyhow::Error::new(InputError(format!(
-            "{} does not exist",
-            path.display()
-        ))));
+        return Err(InputError(format!("{} does not exist", path.display())).into());
     }
     let file = read_run(path).map_err(|e| InputError(format!("{}: {e}", path.display())))?;
     if !file.sums.is_empty() {
-        return Err(anyhow::Error::new(InputError(format!(
+        return Err(InputError(format!(
             "{} is a finished run: nothing to resume",
             path.display()
-        ))));
+        ))
+        .into());
     }
     let config = &file.meta.config;
     let field = |k: &str| {
@@ -258,15 +348,15 @@ pub fn resume(
             .cloned()
             .ok_or_else(|| InputError(format!("{}: the run config lacks `{k}`", path.display())))
     };
-    let plan: Plan = serde_json::from_value(field("plan")?)?;
+    let plan: Plan = decode(path, "plan", field("plan")?)?;
     let shard = match config.get("shard") {
-        Some(s) => Some(serde_json::from_value(s.clone())?),
+        Some(s) => Some(decode(path, "shard", s.clone())?),
         None => None,
     };
     let settings = RunSettings {
-        workers: serde_json::from_value(field("workers")?)?,
-        unit_size: serde_json::from_value(field("unit_size")?)?,
-        traces: serde_json::from_value(field("traces")?)?,
+        workers: decode(path, "workers", field("workers")?)?,
+        unit_size: decode(path, "unit_size", field("unit_size")?)?,
+        traces: decode(path, "traces", field("traces")?)?,
         plan,
         out: path.to_owned(),
         force: false,
@@ -276,19 +366,22 @@ pub fn resume(
     };
     let tmp = PathBuf::from(format!("{}.resuming", path.display()));
     if tmp.exists() {
-        std::fs::remove_file(&tmp).with_context(|| format!("removing {}", tmp.display()))?;
+        std::fs::remove_file(&tmp).map_err(io_err(format!("removing {}", tmp.display())))?;
     }
     let id = run_id();
     let mut writer = RunWriter::create(&tmp, &file.meta)?;
     for r in &file.records {
         let point = &settings.plan.points[r.point as usize];
+        let record = PointRecord::from_message(r).map_err(|what| McapLogError::Malformed {
+            path: path.to_owned(),
+            what,
+        })?;
         writer.write_record(
             point.model.name(),
             r.point,
             &point.label,
-            &r.kind,
             r.log_time,
-            &r.value,
+            &record,
         )?;
     }
     for t in &file.traces {
@@ -333,8 +426,11 @@ pub fn resume(
     writer.write_metadata(RESUME_METADATA, md)?;
     let kept = restored.len();
     let mut done = drive(&settings, writer, restored, &id, worker_exe, progress)?;
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
+    std::fs::rename(&tmp, path).map_err(io_err(format!(
+        "renaming {} to {}",
+        tmp.display(),
+        path.display()
+    )))?;
     done.summary
         .push_str(&format!("\nresumed: {kept} committed units kept\n"));
     Ok(done)
@@ -348,7 +444,7 @@ pub fn write_results(
     plan: &Plan,
     ensembles: &[Vec<BinSums>],
     batches: &[Vec<Vec<BinSums>>],
-) -> anyhow::Result<String> {
+) -> Result<String, McapLogError> {
     let mut summary = String::new();
     for (p, point) in plan.points.iter().enumerate() {
         for (o, obs) in models::observables(point).iter().enumerate() {
@@ -410,6 +506,62 @@ fn point_table(point: &PointSpec, axis_name: &str, rows: &[report::Row]) -> Stri
     report::table(axis_name, rows, Some(10), Some(("z vs exact", &exact)))
 }
 
+/// `granular replay --json`: one replayed realization. Fields in alphabetical order (the
+/// document's order since it was first printed).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReplayDocument {
+    /// The replay's digest, 16 lowercase hex digits; `null` when only `steps` steps were
+    /// re-run.
+    pub digest: Option<String>,
+    /// The point's label.
+    pub label: String,
+    /// The digest logged in the file, 16 lowercase hex digits.
+    pub logged_digest: String,
+    /// Whether the replay reproduces the file (digest, or every re-run step's values).
+    pub matches: bool,
+    /// With `--steps`: each value that differs from the file's step records.
+    pub mismatches: Vec<String>,
+    /// The point index.
+    pub point: u32,
+    /// The realization index.
+    pub realization: u64,
+    /// The re-run series, one per observable.
+    pub series: Vec<ReplaySeries>,
+    /// Steps re-run (`--steps`), or `null` for the whole realization.
+    pub steps: Option<u64>,
+}
+
+/// One observable's series of a [`ReplayDocument`] (non-finite values as `null`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReplaySeries {
+    /// The bin positions (or step indices).
+    pub axis: Vec<Option<f64>>,
+    /// The axis' name (`t`, `theta`, `tap`).
+    pub axis_name: String,
+    /// The observable's name.
+    pub observable: String,
+    /// The realization's values, in the observable's physical unit.
+    pub values: Vec<Option<f64>>,
+}
+
+/// `granular inspect --json`: the [`crate::mcaplog::RunDocument`] of `scripts/read_run.py
+/// --json` plus completeness, unit count and metadata. Fields in alphabetical order (the
+/// document's order since it was first printed; the scripts read it by name).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct InspectDocument {
+    /// Whether the file was finished (false: cut short by a kill).
+    pub complete: bool,
+    /// The run's validated config.
+    pub config: serde_json::Value,
+    /// Every metadata record by name (`timing`, `resume`, `merge`, `fits`, …), except `run`
+    /// (its fields are `config` and the run's identity) and `batch_means`.
+    pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+    /// The ensemble series, sorted by (point, observable).
+    pub points: Vec<SeriesDocument>,
+    /// Units committed.
+    pub units: usize,
+}
+
 /// A run file opened for `inspect` and `replay`.
 pub struct RunView {
     /// What the file holds.
@@ -447,31 +599,28 @@ impl Replay {
         }
     }
 
-    /// JSON form.
-    pub fn to_json(&self) -> serde_json::Value {
-        let f = |x: f64| {
-            if x.is_finite() {
-                serde_json::json!(x)
-            } else {
-                serde_json::Value::Null
-            }
-        };
-        serde_json::json!({
-            "point": self.point,
-            "label": self.label,
-            "realization": self.realization,
-            "digest": self.digest.map(|d| format!("{d:016x}")),
-            "steps": self.steps,
-            "mismatches": self.mismatches,
-            "logged_digest": format!("{:016x}", self.logged),
-            "matches": self.matches(),
-            "series": self.series.iter().map(|(name, axis_name, axis, values)| serde_json::json!({
-                "observable": name,
-                "axis_name": axis_name,
-                "axis": axis.iter().map(|&x| f(x)).collect::<Vec<_>>(),
-                "values": values.iter().map(|&x| f(x)).collect::<Vec<_>>(),
-            })).collect::<Vec<_>>(),
-        })
+    /// The `replay --json` document.
+    pub fn document(&self) -> ReplayDocument {
+        ReplayDocument {
+            digest: self.digest.map(|d| format!("{d:016x}")),
+            label: self.label.clone(),
+            logged_digest: format!("{:016x}", self.logged),
+            matches: self.matches(),
+            mismatches: self.mismatches.clone(),
+            point: self.point,
+            realization: self.realization,
+            series: self
+                .series
+                .iter()
+                .map(|(name, axis_name, axis, values)| ReplaySeries {
+                    axis: axis.iter().map(|&x| finite(x)).collect(),
+                    axis_name: axis_name.clone(),
+                    observable: name.clone(),
+                    values: values.iter().map(|&x| finite(x)).collect(),
+                })
+                .collect(),
+            steps: self.steps,
+        }
     }
 
     /// Text form.
@@ -502,32 +651,41 @@ impl Replay {
 
 impl RunView {
     /// Reads a run file (also one cut short).
-    pub fn open(path: &Path) -> anyhow::Result<Self> {
+    pub fn open(path: &Path) -> Result<Self, OutputError> {
         if !path.exists() {
-            return Err(anyhow::Error::new(InputError(format!(
-                "{} does not exist",
-                path.display()
-            ))));
+            return Err(InputError(format!("{} does not exist", path.display())).into());
         }
-        let file = read_run(path).with_context(|| format!("reading {}", path.display()))?;
-        let plan: Plan = serde_json::from_value(file.meta.config["plan"].clone())
-            .with_context(|| format!("{}: the run config holds no plan", path.display()))?;
+        let file = read_run(path).map_err(|source| OutputError::Read {
+            path: path.to_owned(),
+            source,
+        })?;
+        let plan: Plan =
+            serde_json::from_value(file.meta.config["plan"].clone()).map_err(|source| {
+                OutputError::Config {
+                    path: path.to_owned(),
+                    field: "plan",
+                    source,
+                }
+            })?;
         Ok(Self { file, plan })
     }
 
-    /// `inspect --json`: {"config", "points": [...]}, plus completeness and unit count.
-    pub fn to_json(&self) -> serde_json::Value {
-        let mut v = self.file.inspect_json();
-        v["complete"] = serde_json::json!(self.file.complete);
-        v["units"] = serde_json::json!(self.file.units.len());
-        v["metadata"] = serde_json::json!(
-            self.file
+    /// The `inspect --json` document.
+    pub fn document(&self) -> InspectDocument {
+        let run = self.file.inspect_json();
+        InspectDocument {
+            complete: self.file.complete,
+            config: run.config,
+            metadata: self
+                .file
                 .metadata
                 .iter()
                 .filter(|(k, _)| *k != "run" && *k != BATCH_MEANS)
-                .collect::<BTreeMap<_, _>>()
-        );
-        v
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .collect(),
+            points: run.points,
+            units: self.file.units.len(),
+        }
     }
 
     /// `inspect` text: config, points, full ensemble tables.
@@ -594,18 +752,19 @@ impl RunView {
         point: u32,
         realization: u64,
         steps: Option<u64>,
-    ) -> anyhow::Result<Replay> {
+    ) -> Result<Replay, OutputError> {
         let spec = self.plan.points.get(point as usize).ok_or_else(|| {
-            anyhow::Error::new(InputError(format!(
+            InputError(format!(
                 "--point {point} does not exist (the run has points 0..{})",
                 self.plan.points.len()
-            )))
+            ))
         })?;
         if realization >= spec.realizations {
-            return Err(anyhow::Error::new(InputError(format!(
+            return Err(InputError(format!(
                 "--realization {realization} does not exist (point {point} has 0..{})",
                 spec.realizations
-            ))));
+            ))
+            .into());
         }
         let logged = self
             .file
@@ -617,11 +776,7 @@ impl RunView {
                         .contains(&realization)
             })
             .map(|u| u.digests[(realization - u.first_realization) as usize])
-            .ok_or_else(|| {
-                anyhow::anyhow!(
-                    "realization {realization} of point {point} was not committed in this file"
-                )
-            })?;
+            .ok_or(OutputError::NotCommitted { point, realization })?;
         let mut out = SeriesVec::default();
         let obs = models::observables(spec);
         let (digest, mismatches) = match steps {
@@ -636,10 +791,11 @@ impl RunView {
             ),
             Some(k) => {
                 if !spec.model.step_records() {
-                    return Err(anyhow::Error::new(InputError(format!(
+                    return Err(InputError(format!(
                         "--steps: the {} model has no step records; replay the whole realization",
                         spec.model.name()
-                    ))));
+                    ))
+                    .into());
                 }
                 let rng = models::realization_rng(&self.plan, spec, realization);
                 spec.model

@@ -8,6 +8,7 @@
 
 use crate::accumulate::BinSums;
 use crate::ledger::{Committed, Ledger, LedgerError, plan_shard_units};
+use crate::mcaplog::McapLogError;
 use crate::transport::{Handler, Hub, TransportError};
 use hdrhistogram::Histogram;
 use proto::wire::{SampleBatch, WorkRequest, WorkResponse, request_kind, response_kind, unix_ns};
@@ -43,14 +44,32 @@ pub fn peak_rss_kb() -> Option<u64> {
 /// Where committed results go (the MCAP log; a vector in tests).
 pub trait ResultSink {
     /// A unit was committed.
-    fn unit(&mut self, plan: &Plan, committed: &Committed) -> anyhow::Result<()>;
+    fn unit(&mut self, plan: &Plan, committed: &Committed) -> Result<(), SinkError>;
+}
+
+/// Why a [`ResultSink`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SinkError {
+    /// Writing the run file failed.
+    #[error(transparent)]
+    Log(#[from] McapLogError),
+    /// A model's blob (a packing snapshot) does not decode to a JSON object for the file.
+    #[error("the {model} blob of realization {realization}: {reason}")]
+    Blob {
+        /// The model.
+        model: &'static str,
+        /// The realization.
+        realization: u64,
+        /// What is wrong.
+        reason: String,
+    },
 }
 
 /// A sink that keeps nothing.
 pub struct NullSink;
 
 impl ResultSink for NullSink {
-    fn unit(&mut self, _: &Plan, _: &Committed) -> anyhow::Result<()> {
+    fn unit(&mut self, _: &Plan, _: &Committed) -> Result<(), SinkError> {
         Ok(())
     }
 }
@@ -226,7 +245,7 @@ pub enum RunError {
     },
     /// The result sink failed.
     #[error("writing results: {0}")]
-    Sink(anyhow::Error),
+    Sink(#[source] SinkError),
 }
 
 /// The finished run: ensemble sums and timing.

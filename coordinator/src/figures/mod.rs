@@ -13,7 +13,7 @@ pub mod rsa;
 pub mod tapping;
 pub mod thesis_reference;
 
-use crate::app::AppError;
+use crate::error::AppError;
 use crate::mcaplog::{EnsembleSeries, RunFile};
 use crate::settings::InputError;
 use clap::Args;
@@ -21,7 +21,6 @@ use plot::{Chart, PlotError, TessellationMap};
 use proto::model::Plan;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
 use worker::models::ModelSpec;
 
 /// `granular report`.
@@ -176,12 +175,12 @@ pub fn thin(c: &[(f64, f64, f64)], n: usize) -> Vec<(f64, f64, f64)> {
     v
 }
 
-fn input_err(msg: impl Into<String>) -> AppError {
-    AppError::Input(InputError(msg.into()))
+fn input_err(msg: impl Into<String>) -> InputError {
+    InputError(msg.into())
 }
 
 /// Reads a run file for a report; a missing file or one that is not a run is an input error.
-pub fn open_run(path: &Path) -> Result<RunData, AppError> {
+pub fn open_run(path: &Path) -> Result<RunData, InputError> {
     if !path.is_file() {
         return Err(input_err(format!("{}: no such file", path.display())));
     }
@@ -210,7 +209,7 @@ pub fn open_run(path: &Path) -> Result<RunData, AppError> {
 }
 
 /// Builds the report of a run (nothing is written).
-pub fn build(run: &RunData, name: &str) -> Result<Report, AppError> {
+pub fn build(run: &RunData, name: &str) -> Result<Report, InputError> {
     let model = run.plan.points[0].model.name();
     if run.plan.points.iter().any(|p| p.model.name() != model) {
         return Err(input_err("the run mixes models; a report shows one model"));
@@ -323,25 +322,38 @@ impl Report {
     }
 
     /// Writes every figure and the index page into `dir`.
-    pub fn write(&self, dir: &Path) -> anyhow::Result<()> {
+    pub fn write(&self, dir: &Path) -> Result<(), PlotError> {
         for s in &self.sections {
             for g in &s.figures {
                 g.drawing.write_both(&dir.join(&g.stem))?;
             }
         }
-        std::fs::write(dir.join("index.html"), self.html())?;
-        Ok(())
+        let index = dir.join("index.html");
+        std::fs::write(&index, self.html()).map_err(|source| PlotError::Io {
+            path: index,
+            source,
+        })
     }
 }
 
-/// `granular report`.
-pub fn cmd_report(args: ReportArgs) -> Result<ExitCode, AppError> {
+/// What `granular report` wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Written {
+    /// Figures written (each as SVG and PNG).
+    pub figures: usize,
+    /// The index page.
+    pub index: PathBuf,
+}
+
+/// `granular report`: builds the report of `args.run` and writes it into `args.out`.
+pub fn report(args: &ReportArgs) -> Result<Written, AppError> {
     let run = open_run(&args.run)?;
     if !args.out.is_dir() {
         return Err(input_err(format!(
             "--out {}: no such directory (create it first)",
             args.out.display()
-        )));
+        ))
+        .into());
     }
     let name = args
         .run
@@ -359,16 +371,14 @@ pub fn cmd_report(args: ReportArgs) -> Result<ExitCode, AppError> {
         return Err(input_err(format!(
             "--out: {} exists (use --force to overwrite)",
             f.display()
-        )));
+        ))
+        .into());
     }
     report.write(&args.out)?;
-    let figures: usize = report.sections.iter().map(|s| s.figures.len()).sum();
-    println!(
-        "{figures} figures (SVG and PNG) and index.html in {}",
-        args.out.display()
-    );
-    println!("{}", args.out.join("index.html").display());
-    Ok(ExitCode::SUCCESS)
+    Ok(Written {
+        figures: report.sections.iter().map(|s| s.figures.len()).sum(),
+        index: args.out.join("index.html"),
+    })
 }
 
 /// `value ± stderr` with the precision the error allows (two significant digits of it).

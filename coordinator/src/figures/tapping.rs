@@ -7,7 +7,6 @@
 use super::thesis_reference as thesis;
 use super::{Drawing, Figure, RunData, Section, curve, pm, thin};
 use crate::analyze::{Snapshot, run_snapshots, tessellation_map};
-use crate::app::AppError;
 use crate::settings::InputError;
 use plot::{Chart, Color, Dash, LegendPos, PALETTE, Scale, Series};
 use std::collections::BTreeMap;
@@ -40,7 +39,7 @@ fn is_type_a(p: &TappingParams) -> Option<bool> {
 }
 
 /// The report's tapping sections.
-pub fn sections(run: &RunData) -> Result<Vec<Section>, AppError> {
+pub fn sections(run: &RunData) -> Result<Vec<Section>, InputError> {
     let pts: Vec<(usize, &TappingParams)> = run
         .plan
         .points
@@ -215,7 +214,7 @@ pub fn sections(run: &RunData) -> Result<Vec<Section>, AppError> {
     out.push(s);
 
     // Structure of the stored packings.
-    let snaps = run_snapshots(&run.file).map_err(|e| AppError::Input(InputError(e)))?;
+    let snaps = run_snapshots(&run.file).map_err(InputError)?;
     if snaps.is_empty() {
         let mut s = Section::new("Structure (thesis ch. 5)");
         s.notes.push(
@@ -358,7 +357,7 @@ pub fn display_histogram(values: &[f64], bins: (f64, f64, usize)) -> Vec<(f64, f
         .collect()
 }
 
-fn structure_section(snaps: &[(u32, Snapshot)]) -> Result<Section, AppError> {
+fn structure_section(snaps: &[(u32, Snapshot)]) -> Result<Section, InputError> {
     let mut s = Section::new("Structure of the stored packings (thesis ch. 5, fig. 5.4.1)");
     let params = StructureParameters::default();
     let input: Vec<_> = snaps
@@ -369,10 +368,10 @@ fn structure_section(snaps: &[(u32, Snapshot)]) -> Result<Section, AppError> {
     let mut structures = Vec::with_capacity(results.len());
     for (r, (point, sn)) in results.into_iter().zip(snaps) {
         structures.push(r.map_err(|e| {
-            AppError::Input(InputError(format!(
+            InputError(format!(
                 "the snapshot of point {point}, tap {:?}, replica {:?}: {e}",
                 sn.tap, sn.replica
-            )))
+            ))
         })?);
     }
     // The first point's snapshots: the tessellation of its last tap (lowest replica), and the
