@@ -7,11 +7,8 @@
 //! in; the rest (analysis, per-tap pooling across replicas, reports, files) does not know where
 //! they came from.
 //!
-//! `--json` prints one [`AnalyzeReport`]: `{input, format, parameters, container, taps:
-//! [{tap, replicas, summary}], snapshots: [{tap, replica, summary, cells: [{disk, area,
-//! perimeter, shape_factor, class, vertices}], pores: [{disks, area, covered, free_volume}],
-//! disks: [{disk, contacts: [one per cutoff]}]}]}`; the summary fields are those of
-//! [`StructureSummary`]. `--out DIR` writes `tessellation.svg/.png` (closed cells filled by
+//! `--json` prints one [`AnalyzeReport`] (its fields document the shape; the summary is a
+//! [`StructureSummary`]). `--out DIR` writes `tessellation.svg/.png` (closed cells filled by
 //! class, thesis fig. 5.4.1), `shape_factor.svg/.png` (P(ζ)), `free_volume.svg/.png` (P(v))
 //! and `distributions.csv`.
 

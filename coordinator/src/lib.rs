@@ -1,5 +1,9 @@
 //! Orchestration of `granular` runs, as a library: the CLI's types, the plan, the transports,
 //! the ledger and exact accumulators, the MCAP log, reports and fits.
+//!
+//! Library functions return values and typed errors (`thiserror` enums; [`error::AppError`]'s
+//! exit code follows from its type) and print nothing; [`app`] is the CLI layer, the one
+//! module that prints results and errors.
 #![deny(missing_docs)]
 
 pub mod accumulate;

@@ -6,16 +6,22 @@
 //! Every file starts with a metadata record named [`RUN_METADATA`] (`run`) whose string fields
 //! are `config` (the full validated config as compact JSON), `master_seed` (decimal),
 //! `program_version`, `protocol_version` (decimal), `run_id`, `started` and `command_line`.
-//! All messages are JSON (`message_encoding` `json`) with a `jsonschema` schema, in zstd
-//! chunks:
+//! All messages are JSON (`message_encoding` `json`) in zstd chunks. Each message is one Rust
+//! type that derives both `Serialize` and `schemars::JsonSchema`, and its channel's
+//! `jsonschema` schema (draft 2020-12) is derived from that type ([`message_schema`]), so the
+//! schema cannot drift from the messages; where a channel names its own fields (an ensemble's
+//! axis, a step record's observables) they are added to the derived schema by name. Schema
+//! names: `granular.Unit`, `granular.Trace`, `granular.EnsembleBin.<axis_name>`,
+//! `granular.Sums`, `granular.UnitSums`, `granular.<model>.<kind>`.
 //!
 //! | topic | one message per | message | log_time |
 //! | --- | --- | --- | --- |
 //! | `/units` | committed unit | [`UnitRecord`] (digests as 16-digit lowercase hex strings) | ns since run start, from the caller |
-//! | `/trace/p<point>` | realization | `{"realization": r, "values": [..]}` | realization index |
-//! | `/ensemble/p<point>/<observable>` | bin | `{"<axis_name>": x, "mean": m, "sem": s, "n": n}` | bin index (the channel's message count) |
+//! | `/trace/p<point>` | realization | [`TraceMessage`] `{"realization": r, "values": [..]}` | realization index |
+//! | `/ensemble/p<point>/<observable>` | bin | [`EnsembleBinMessage`] `{"<axis_name>": x, "mean": m, "sem": s, "n": n}` | bin index (the channel's message count) |
+//! | `/<model>/p<point>/step` | step of a realization | [`StepRecord`] `{"realization", "step", "<observable>": x, …}` | step index |
+//! | `/<model>/p<point>/snapshot` | stored blob | [`SnapshotRecord`] `{"realization", …the model's fields}` | step index |
 //! | `/sums` | (point, observable), at the end | [`SumsRecord`]: the exact integer sums of the ensemble and of its 16 batches (`n`, `sum`, `sum_sq` per bin, JSON integers of any size) | message index |
-//!
 //! | `/unit_sums` | committed unit, just before its `/units` record | [`UnitSumsRecord`]: the unit's exact sums per observable and batch | ns since run start |
 //!
 //! `/unit_sums` is what `granular resume` keeps of a killed run's committed units; `/sums` is

@@ -856,3 +856,85 @@ impl RunView {
         bad
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn keys(v: &serde_json::Value) -> Vec<&str> {
+        v.as_object()
+            .expect("an object")
+            .keys()
+            .map(String::as_str)
+            .collect()
+    }
+
+    /// The `--json` documents the scripts read (`read_run.py`, `tapping_table.py`, the bench
+    /// scripts): their field names, in their printed order.
+    #[test]
+    fn json_documents_keep_their_field_names_and_order() {
+        let series = SeriesDocument {
+            axis: vec![Some(1.0), None],
+            axis_name: "t".into(),
+            label: "gamma=1".into(),
+            mean: vec![Some(0.5), Some(0.25)],
+            n: vec![3, 3],
+            observable: "density".into(),
+            point: 0,
+            sem: vec![None, Some(0.1)],
+        };
+        let inspect = InspectDocument {
+            complete: false,
+            config: serde_json::json!({"plan": {}}),
+            metadata: BTreeMap::from([("timing".to_string(), BTreeMap::new())]),
+            points: vec![series],
+            units: 2,
+        };
+        let text = serde_json::to_string(&inspect).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(
+            keys(&v),
+            ["complete", "config", "metadata", "points", "units"]
+        );
+        assert_eq!(
+            keys(&v["points"][0]),
+            [
+                "axis",
+                "axis_name",
+                "label",
+                "mean",
+                "n",
+                "observable",
+                "point",
+                "sem"
+            ]
+        );
+        assert!(
+            text.contains(r#""axis":[1.0,null]"#),
+            "non-finite as null: {text}"
+        );
+        // a serde_json map sorts its keys: the typed document prints as the untyped one did
+        assert_eq!(text, serde_json::to_string(&v).unwrap());
+
+        let replay = Replay {
+            point: 1,
+            label: "p".into(),
+            realization: 5,
+            logged: 0xabc,
+            digest: Some(0xabc),
+            steps: None,
+            mismatches: Vec::new(),
+            series: vec![("density".into(), "t".into(), vec![1.0], vec![f64::NAN])],
+        };
+        let text = serde_json::to_string(&replay.document()).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(text, serde_json::to_string(&v).unwrap());
+        assert_eq!(v["digest"], "0000000000000abc");
+        assert_eq!(v["matches"], true);
+        assert_eq!(v["series"][0]["values"][0], serde_json::Value::Null);
+        assert_eq!(
+            keys(&v["series"][0]),
+            ["axis", "axis_name", "observable", "values"]
+        );
+    }
+}
