@@ -473,6 +473,11 @@ pub struct SnapshotRecord {
     /// `worker::models::Model::blob_json`).
     #[serde(flatten)]
     pub body: serde_json::Map<String, Value>,
+    /// The schema of `body`, derived from the model's blob type
+    /// (`worker::models::Model::blob_schema`): the channel's schema names its fields. Not
+    /// part of the message.
+    #[serde(skip)]
+    pub body_schema: Option<Schema>,
 }
 
 /// A record of one realization on `/<model>/p<point>/<kind>`.
@@ -494,14 +499,20 @@ impl PointRecord {
     }
 
     /// A record read back ([`RecordMessage`]) in its typed form, for copying it into another
-    /// file (`resume`, `merge`).
-    pub fn from_message(m: &RecordMessage) -> Result<Self, String> {
+    /// file (`resume`, `merge`); `blob_schema` is the model's
+    /// (`worker::models::ModelSpec::blob_schema`), for a snapshot's channel schema.
+    pub fn from_message(m: &RecordMessage, blob_schema: Option<Schema>) -> Result<Self, String> {
         match m.kind.as_str() {
             "step" => serde_json::from_value(m.value.clone())
                 .map(PointRecord::Step)
                 .map_err(|e| format!("step record: {e}")),
             "snapshot" => serde_json::from_value(m.value.clone())
-                .map(PointRecord::Snapshot)
+                .map(|s| {
+                    PointRecord::Snapshot(SnapshotRecord {
+                        body_schema: blob_schema,
+                        ..s
+                    })
+                })
                 .map_err(|e| format!("snapshot record: {e}")),
             other => Err(format!("unknown record kind `{other}`")),
         }
@@ -521,8 +532,11 @@ impl PointRecord {
                 schema.insert("title".into(), format!("granular {model} step").into());
                 schema
             }
-            PointRecord::Snapshot(_) => {
+            PointRecord::Snapshot(s) => {
                 let mut schema = message_schema::<SnapshotRecord>();
+                if let Some(body) = &s.body_schema {
+                    flatten_into(&mut schema, body);
+                }
                 schema.insert("title".into(), format!("granular {model} snapshot").into());
                 schema
             }
@@ -553,6 +567,29 @@ pub fn message_schema<T: JsonSchema>() -> Schema {
         }
     }
     schema
+}
+
+/// Adds the object schema `body` (a flattened field's type, derived on its own) to `schema`:
+/// its properties (each required, as every field is written), its `$defs`, and no other
+/// fields.
+fn flatten_into(schema: &mut Schema, body: &Schema) {
+    let obj = schema.ensure_object();
+    let take = |k: &str| body.get(k).and_then(Value::as_object).cloned();
+    if let (Some(Value::Object(props)), Some(more)) =
+        (obj.get_mut("properties"), take("properties"))
+    {
+        props.extend(more);
+    }
+    if let Some(defs) = take("$defs") {
+        match obj.get_mut("$defs") {
+            Some(Value::Object(d)) => d.extend(defs),
+            _ => {
+                obj.insert("$defs".into(), Value::Object(defs));
+            }
+        }
+    }
+    obj.insert("additionalProperties".into(), Value::Bool(false));
+    require_all(obj);
 }
 
 /// Makes every property of an object schema required (those already required first).
@@ -1688,12 +1725,21 @@ mod tests {
         })
     }
 
+    /// A tapping packing snapshot, as the model's blob type serializes it.
     fn snapshot(realization: u64) -> PointRecord {
-        let body = json!({"tap": 3, "width": 12.5, "diameter": 1.0,
-                          "centres": [[0.5, 0.5], [1.5, 0.5]]});
+        let snap = worker::models::tapping::model::Snapshot {
+            tap: 3,
+            diameter: 1.0,
+            width: 12.5,
+            centres: vec![[0.5, 0.5], [1.5, 0.5]],
+        };
+        let Value::Object(body) = serde_json::to_value(snap).unwrap() else {
+            unreachable!("a struct serializes to an object")
+        };
         PointRecord::Snapshot(SnapshotRecord {
             realization,
-            body: body.as_object().unwrap().clone(),
+            body,
+            body_schema: worker::models::ModelSpec::Tapping(Default::default()).blob_schema(),
         })
     }
 
@@ -1831,6 +1877,28 @@ mod tests {
         let mut missing = serde_json::to_value(&s).unwrap();
         missing.as_object_mut().unwrap().remove("density");
         assert!(check(&schema, &schema, &missing, "step").is_err());
+
+        let PointRecord::Snapshot(snap) = snapshot(1) else {
+            unreachable!()
+        };
+        let schema =
+            serde_json::to_value(PointRecord::Snapshot(snap.clone()).schema("tapping")).unwrap();
+        let good = serde_json::to_value(&snap).unwrap();
+        assert_eq!(check(&schema, &schema, &good, "snapshot"), Ok(()));
+        for field in ["realization", "tap", "centres"] {
+            let mut missing = good.clone();
+            missing.as_object_mut().unwrap().remove(field);
+            assert!(
+                check(&schema, &schema, &missing, "snapshot").is_err(),
+                "{field}"
+            );
+        }
+        let mut flat = good.clone();
+        flat["centres"] = json!([0.5, 0.5]);
+        assert!(
+            check(&schema, &schema, &flat, "snapshot").is_err(),
+            "centres are pairs"
+        );
 
         let sums = serde_json::to_value(message_schema::<SumsRecord>()).unwrap();
         let bad = json!({"point": 0, "observable": "density",

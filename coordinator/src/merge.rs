@@ -304,7 +304,8 @@ fn write_merged(
         };
         for r in &file.records {
             let point = &plan.points[r.point as usize];
-            let record = PointRecord::from_message(r).map_err(malformed)?;
+            let record =
+                PointRecord::from_message(r, point.model.blob_schema()).map_err(malformed)?;
             writer.write_record(
                 point.model.name(),
                 r.point,

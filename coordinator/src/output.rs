@@ -209,6 +209,7 @@ fn write_step_records(
         let record = SnapshotRecord {
             realization: b.realization,
             body,
+            body_schema: point.model.blob_schema(),
         };
         writer.write_record(
             name,
@@ -372,9 +373,11 @@ pub fn resume(
     let mut writer = RunWriter::create(&tmp, &file.meta)?;
     for r in &file.records {
         let point = &settings.plan.points[r.point as usize];
-        let record = PointRecord::from_message(r).map_err(|what| McapLogError::Malformed {
-            path: path.to_owned(),
-            what,
+        let record = PointRecord::from_message(r, point.model.blob_schema()).map_err(|what| {
+            McapLogError::Malformed {
+                path: path.to_owned(),
+                what,
+            }
         })?;
         writer.write_record(
             point.model.name(),

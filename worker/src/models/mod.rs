@@ -212,6 +212,12 @@ pub trait Model {
         )))
     }
 
+    /// The JSON Schema of [`Model::blob_json`]'s output, derived from the blob's type (the run
+    /// file's snapshot channel names its fields with it); `None` for a model without blobs.
+    fn blob_schema() -> Option<schemars::Schema> {
+        None
+    }
+
     /// The exact ensemble mean of observable `observable` at axis value `x`, where the model
     /// knows one (the reports print the z-score against it).
     fn exact_mean(_params: &Self::Params, _observable: usize, _x: f64) -> Option<f64> {
@@ -277,6 +283,13 @@ macro_rules! registry {
             pub fn blob_json(&self, bytes: &[u8]) -> Result<serde_json::Value, ModelError> {
                 match self {
                     $(ModelSpec::$variant(_) => <$model as Model>::blob_json(bytes),)+
+                }
+            }
+
+            /// [`Model::blob_schema`] of this point's model.
+            pub fn blob_schema(&self) -> Option<schemars::Schema> {
+                match self {
+                    $(ModelSpec::$variant(_) => <$model as Model>::blob_schema(),)+
                 }
             }
 

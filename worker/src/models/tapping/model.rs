@@ -150,7 +150,8 @@ const CONNECTIVITY: [&str; MAX_CONTACTS + 1] = [
 ];
 
 /// A packing snapshot as stored in the run file.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[schemars(title = "granular tapping snapshot")]
 pub struct Snapshot {
     /// Record index (0: the initial packing).
     pub tap: u64,
@@ -258,6 +259,10 @@ impl Model for Tapping {
         let s: Snapshot = postcard::from_bytes(bytes)
             .map_err(|e| ModelError::Failed(format!("snapshot: {e}")))?;
         serde_json::to_value(&s).map_err(|e| ModelError::Failed(format!("snapshot: {e}")))
+    }
+
+    fn blob_schema() -> Option<schemars::Schema> {
+        Some(schemars::schema_for!(Snapshot))
     }
 
     fn validate(p: &TappingParams, _bins: Option<&LogBins>) -> Result<(), String> {
