@@ -25,9 +25,9 @@ bin="${GRANULAR_BIN:-$root/target/release}"
 py="${GRANULAR_PYTHON:-$root/.venv/bin/python3}"
 dir="$(mktemp -d /tmp/granular-bench-resume.XXXXXX)"
 trap 'rm -rf "$dir"' EXIT
+now() { date +%s.%N; }
 if [ -z "${SKIP_RSA:-}" ]; then
 args=(run rsa --lattice 100000 --lattices "$lattices" --t-max "$tmax" --seed 5 --workers 2 --quiet)
-now() { date +%s.%N; }
 t0=$(now)
 "$bin/granular" "${args[@]}" --out "$dir/whole.mcap" >/dev/null
 t1=$(now)
@@ -65,6 +65,15 @@ for k, v in c.most_common():
     print(f"  /{k}: {v} bytes uncompressed ({100 * v / total:.1f} %)")
 PY
 fi
+# unit checkpoints: one unit of all lattices, its progress logged after every lattice
+t6=$(now)
+"$bin/granular" "${args[@]}" --unit-size "$lattices" --checkpoint-every 0 --out "$dir/u0.mcap" >/dev/null
+t7=$(now)
+"$bin/granular" "${args[@]}" --unit-size "$lattices" --checkpoint-every 1 --out "$dir/u1.mcap" >/dev/null
+t8=$(now)
+echo "one unit of $lattices lattices: $(echo "$t7 - $t6" | bc) s without unit checkpoints," \
+     "$(echo "$t8 - $t7" | bc) s with one after every lattice;" \
+     "file $(stat -c %s "$dir/u0.mcap") against $(stat -c %s "$dir/u1.mcap") bytes"
 fi
 
 echo

@@ -23,6 +23,7 @@
 use crate::accumulate::BinSums;
 use proto::digest::Digest;
 use proto::wire::{SampleBatch, batch_kind};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::{HashMap, VecDeque};
 use worker::models::{SampleSink, SeriesVec};
@@ -166,7 +167,7 @@ struct Partial {
 
 /// An opaque per-step record of a realization (a packing snapshot), reassembled from its
 /// chunks.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 pub struct Blob {
     /// Realization index.
     pub realization: u64,
@@ -174,6 +175,7 @@ pub struct Blob {
     pub step: u64,
     /// The record's bytes (the model's encoding; hex in JSON).
     #[serde(with = "crate::mcaplog::hex_bytes")]
+    #[schemars(with = "String", pattern(r"^([0-9a-f]{2})*$"))]
     pub bytes: Vec<u8>,
 }
 
@@ -181,7 +183,8 @@ pub struct Blob {
 /// previous checkpoint (`from_step`; 0 for its first) up to this one (`step`), and the state
 /// to continue from. The records of a realization from step 0 on, chained by their steps, hold
 /// everything it sent before its last checkpoint.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "granular checkpoint")]
 pub struct CheckpointRecord {
     /// Parameter point.
     pub point: u32,
@@ -194,9 +197,11 @@ pub struct CheckpointRecord {
     pub step: u64,
     /// Digest of everything the realization sent before this checkpoint (16 hex digits).
     #[serde(with = "crate::mcaplog::hex_u64")]
+    #[schemars(with = "String", pattern(r"^[0-9a-f]{16}$"))]
     pub digest: u64,
     /// The model's postcard-encoded state (hex in JSON).
     #[serde(with = "crate::mcaplog::hex_bytes")]
+    #[schemars(with = "String", pattern(r"^([0-9a-f]{2})*$"))]
     pub state: Vec<u8>,
     /// Samples sent since `from_step`: (observable, first bin, quantised values).
     pub values: Vec<(u32, u32, Vec<i64>)>,
@@ -241,7 +246,8 @@ impl CheckpointRecord {
 /// realizations of a unit not yet committed, everything the unit has completed — its exact
 /// sums so far, digests, traces and blobs — as the run file keeps it. The latest record of a
 /// unit supersedes the earlier ones.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "granular unit progress")]
 pub struct UnitProgress {
     /// Parameter point.
     pub point: u32,
@@ -253,6 +259,7 @@ pub struct UnitProgress {
     pub next_realization: u64,
     /// Digests of the completed realizations, in order (16 hex digits each).
     #[serde(with = "crate::mcaplog::hex_digests")]
+    #[schemars(with = "Vec<String>", inner(pattern(r"^[0-9a-f]{16}$")))]
     pub digests: Vec<u64>,
     /// Their compute time (ns).
     pub compute_ns: u64,

@@ -10,6 +10,7 @@ use crate::accumulate::BinSums;
 use crate::ledger::{
     CheckpointRecord, Committed, Event, Ledger, LedgerError, UnitProgress, plan_shard_units,
 };
+use crate::mcaplog::McapLogError;
 use crate::transport::{Handler, Hub, TransportError};
 use hdrhistogram::Histogram;
 use proto::wire::{SampleBatch, WorkRequest, WorkResponse, request_kind, response_kind, unix_ns};
@@ -45,24 +46,46 @@ pub fn peak_rss_kb() -> Option<u64> {
 /// Where committed results go (the MCAP log; a vector in tests).
 pub trait ResultSink {
     /// A unit was committed.
-    fn unit(&mut self, plan: &Plan, committed: &Committed) -> anyhow::Result<()>;
+    fn unit(&mut self, plan: &Plan, committed: &Committed) -> Result<(), SinkError>;
 
     /// A realization in progress sent a checkpoint (kept durably by sinks that can).
-    fn checkpoint(&mut self, _plan: &Plan, _checkpoint: &CheckpointRecord) -> anyhow::Result<()> {
+    fn checkpoint(
+        &mut self,
+        _plan: &Plan,
+        _checkpoint: &CheckpointRecord,
+    ) -> Result<(), SinkError> {
         Ok(())
     }
 
     /// A unit not yet committed completed another `checkpoint_every` realizations.
-    fn unit_progress(&mut self, _plan: &Plan, _progress: &UnitProgress) -> anyhow::Result<()> {
+    fn unit_progress(&mut self, _plan: &Plan, _progress: &UnitProgress) -> Result<(), SinkError> {
         Ok(())
     }
+}
+
+/// Why a [`ResultSink`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SinkError {
+    /// Writing the run file failed.
+    #[error(transparent)]
+    Log(#[from] McapLogError),
+    /// A model's blob (a packing snapshot) does not decode to a JSON object for the file.
+    #[error("the {model} blob of realization {realization}: {reason}")]
+    Blob {
+        /// The model.
+        model: &'static str,
+        /// The realization.
+        realization: u64,
+        /// What is wrong.
+        reason: String,
+    },
 }
 
 /// A sink that keeps nothing.
 pub struct NullSink;
 
 impl ResultSink for NullSink {
-    fn unit(&mut self, _: &Plan, _: &Committed) -> anyhow::Result<()> {
+    fn unit(&mut self, _: &Plan, _: &Committed) -> Result<(), SinkError> {
         Ok(())
     }
 }
@@ -258,7 +281,7 @@ pub enum RunError {
     },
     /// The result sink failed.
     #[error("writing results: {0}")]
-    Sink(anyhow::Error),
+    Sink(#[source] SinkError),
 }
 
 /// The finished run: ensemble sums and timing.
