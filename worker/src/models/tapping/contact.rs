@@ -26,6 +26,23 @@ pub const GRAZE_TOLERANCE: f64 = 1e-13;
 /// `r` = r₁ − r₂, `v` = v₁ − v₂, contact distance `sigma`.
 #[inline]
 pub fn linear_pair(r: [f64; 2], v: [f64; 2], sigma: f64) -> Option<f64> {
+    linear_pair_before(r, v, sigma, f64::INFINITY)
+}
+
+/// [`linear_pair`] for a caller that only wants a contact earlier than `before`: the same
+/// value whenever that value is `< before`, and `None` in some (not all) of the cases where it
+/// is `≥ before` — a cheap rejection that spares the square root and the division, so the
+/// earliest of several candidates (compared with `<`) comes out bit for bit the same.
+///
+/// Why it is safe. For an approaching pair outside contact (`b = r·v < 0`, `c = |r|² − σ² > 0`)
+/// the time is `c / (−b + √(b² − a c))`. In floating point `a c ≥ 0`, so the computed
+/// discriminant is at most `fl(b²)`, whose correctly rounded square root is exactly `|b|`
+/// (for `b²` normal); the computed denominator is therefore at most `−2b` (exact) and the
+/// computed time at least `fl(c / (−2b))`. That is `≥ before` whenever `c ≥ before·(−2b)`
+/// exactly, which `c ≥ fl(fl(before·(−2b))·(1 + 4ε))` guarantees when the product is normal
+/// (each rounding loses at most a factor 1 − ε/2). Subnormal or infinite cases are not culled.
+#[inline]
+pub fn linear_pair_before(r: [f64; 2], v: [f64; 2], sigma: f64, before: f64) -> Option<f64> {
     let b = r[0] * v[0] + r[1] * v[1];
     if b >= 0.0 {
         return None; // receding or sliding past: linear motion never closes the gap
@@ -33,6 +50,13 @@ pub fn linear_pair(r: [f64; 2], v: [f64; 2], sigma: f64) -> Option<f64> {
     let c = r[0] * r[0] + r[1] * r[1] - sigma * sigma;
     if c <= 0.0 {
         return Some(0.0); // at or inside contact and approaching: collide now
+    }
+    let bound = before * (-2.0 * b);
+    if b * b >= f64::MIN_POSITIVE
+        && bound >= f64::MIN_POSITIVE
+        && c >= bound * (1.0 + 4.0 * f64::EPSILON)
+    {
+        return None; // cannot come before `before` (see the doc)
     }
     let a = v[0] * v[0] + v[1] * v[1];
     let disc = b * b - a * c;
@@ -105,7 +129,38 @@ pub fn against_stopped(r: [f64; 2], v: [f64; 2], g: f64, sigma: f64, horizon: f6
         return None;
     }
     let quartic = [f0, 2.0 * rv, c2, c3, c4];
+    if stays_above(&quartic, horizon, tol) {
+        return None;
+    }
     first_nonpositive(&quartic, 4, horizon, tol)
+}
+
+/// Whether the quartic `c` provably evaluates (by [`eval`], in floating point) to more than
+/// `tol` everywhere on `[0, horizon]`, so that [`first_nonpositive`] would return `None`: a
+/// cheap rejection before the root isolation, which changes no result.
+///
+/// For `0 ≤ t ≤ H` the exact value is at least `L = c₀ + Σ_{k≥1} min(0, c_k) H^k` (each
+/// negative term is largest in magnitude at `t = H`, the positive ones are dropped). Horner's
+/// rule in floating point errs by at most `γ₈ S` with `S = Σ |c_k| H^k` and `γ₈ = 8u/(1 − 8u)`,
+/// u = ε/2 (Higham, *Accuracy and Stability of Numerical Algorithms*, §5.1), and computing `L`
+/// and `S` here errs by under `12u S`. So `L − tol > 32 ε S` (= 64u S, more than both together)
+/// guarantees that every evaluation `first_nonpositive` makes — at `0`, at the critical points
+/// it finds in `(0, H)`, at `H` and inside `refine`, all within `[0, H]` — is above `tol`, and
+/// it then returns `None`. An infinite or NaN horizon never passes (the comparison is false).
+#[inline]
+fn stays_above(c: &[f64; 5], horizon: f64, tol: f64) -> bool {
+    let mut power = 1.0;
+    let mut lower = c[0];
+    let mut scale = c[0].abs();
+    for &ck in &c[1..] {
+        power *= horizon;
+        let term = ck * power;
+        scale += term.abs();
+        if term < 0.0 {
+            lower += term;
+        }
+    }
+    lower - tol > 32.0 * f64::EPSILON * scale
 }
 
 /// Whether the bounding box of the moving disk's path over `[0, horizon]` (relative to the

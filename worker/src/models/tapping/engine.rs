@@ -630,7 +630,7 @@ impl Engine {
                 return;
             }
             let (xj, yj, vxj, vyj) = self.at(j as usize, now);
-            let t = contact::linear_pair([x - xj, y - yj], [vx - vxj, vy - vyj], sigma);
+            let t = contact::linear_pair_before([x - xj, y - yj], [vx - vxj, vy - vyj], sigma, best);
             consider(t, Partner::Disk(j), &mut best, &mut partner);
         });
         let against = |j: u32, best: &mut f64, partner: &mut Partner| {
