@@ -135,3 +135,53 @@ impl EventQueue {
         self.pos[item.1 as usize] = k as u32;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::uniform::below;
+
+    /// Random sets, re-keys and removals against a plain list: the top, the heap order and
+    /// `earliest_excluding` agree after every operation (keys drawn from few values, so ties
+    /// broken by index are exercised).
+    #[test]
+    fn agrees_with_a_sorted_list() {
+        let n = 300;
+        let mut rng = proto::seed::realization_rng(7, 0, 0);
+        let mut q = EventQueue::new(n);
+        let mut keys: Vec<Option<f64>> = vec![None; n];
+        for step in 0..20_000 {
+            let i = below(&mut rng, n as u64) as u32;
+            if below(&mut rng, 4) == 0 {
+                q.remove(i);
+                keys[i as usize] = None;
+            } else {
+                let t = below(&mut rng, 50) as f64 * 0.25;
+                q.set(i, t);
+                keys[i as usize] = Some(t);
+            }
+            let mut live: Vec<(f64, u32)> = keys
+                .iter()
+                .enumerate()
+                .filter_map(|(k, t)| t.map(|t| (t, k as u32)))
+                .collect();
+            live.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            assert_eq!(q.len(), live.len(), "step {step}");
+            assert_eq!(q.top(), live.first().copied(), "step {step}");
+            for (k, &(t, i)) in q.heap.iter().enumerate() {
+                assert_eq!(q.pos[i as usize] as usize, k);
+                if k > 0 {
+                    assert!(!before((t, i), q.heap[(k - 1) / 2]), "heap order");
+                }
+            }
+            let a = below(&mut rng, n as u64) as u32;
+            let b = below(&mut rng, n as u64) as u32;
+            let want = live
+                .iter()
+                .filter(|&&(_, i)| i != a && i != b)
+                .map(|&(t, _)| t)
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(q.earliest_excluding(a, b), want, "step {step}");
+        }
+    }
+}
