@@ -301,12 +301,42 @@ pub fn roots_in(c: &[f64; 5], deg: usize, a: f64, b: f64, out: &mut [f64; 4]) ->
 /// sign at `hi`) by Newton steps kept inside the bracket, bisecting when a step leaves it.
 /// Returns a point within a few ulps of the root on the far side from `lo` (where `p` has
 /// the sign of `p(hi)`), so a contact time returned from it is never early.
-fn refine(c: &[f64; 5], deg: usize, mut lo: f64, mut hi: f64, flo: f64) -> f64 {
-    let d = derivative(c, deg);
+fn refine(c: &[f64; 5], deg: usize, lo: f64, hi: f64, flo: f64) -> f64 {
+    // One copy per degree, so the Horner loops have a fixed length and unroll; the arithmetic
+    // is the same, operation for operation, as with `eval`.
+    match deg {
+        4 => refine_n::<4, 3>(c, lo, hi, flo),
+        3 => refine_n::<3, 2>(c, lo, hi, flo),
+        2 => refine_n::<2, 1>(c, lo, hi, flo),
+        1 => refine_n::<1, 0>(c, lo, hi, flo),
+        _ => unreachable!("refine: degree {deg} not in 1..=4"),
+    }
+}
+
+/// [`eval`] for a degree fixed at compile time.
+#[inline(always)]
+fn eval_n<const D: usize>(c: &[f64; 5], t: f64) -> f64 {
+    let mut y = c[D];
+    let mut k = D;
+    while k > 0 {
+        k -= 1;
+        y = y * t + c[k];
+    }
+    y
+}
+
+/// [`refine`] for a polynomial of degree `D` (`E = D − 1`, the degree of its derivative).
+fn refine_n<const D: usize, const E: usize>(
+    c: &[f64; 5],
+    mut lo: f64,
+    mut hi: f64,
+    flo: f64,
+) -> f64 {
+    let d = derivative(c, D);
     let lo_positive = flo > 0.0;
     let mut x = 0.5 * (lo + hi);
     for _ in 0..200 {
-        let fx = eval(c, deg, x);
+        let fx = eval_n::<D>(c, x);
         if fx == 0.0 {
             return x;
         }
@@ -319,7 +349,7 @@ fn refine(c: &[f64; 5], deg: usize, mut lo: f64, mut hi: f64, flo: f64) -> f64 {
         if width <= 4.0 * f64::EPSILON * lo.abs().max(hi.abs()) {
             return hi;
         }
-        let dfx = eval(&d, deg - 1, x);
+        let dfx = eval_n::<E>(&d, x);
         let newton = x - fx / dfx;
         let (blo, bhi) = if lo < hi { (lo, hi) } else { (hi, lo) };
         if dfx != 0.0 && newton > blo && newton < bhi {
@@ -332,7 +362,7 @@ fn refine(c: &[f64; 5], deg: usize, mut lo: f64, mut hi: f64, flo: f64) -> f64 {
                     if (y - hi) * dir >= 0.0 {
                         return hi;
                     }
-                    let fy = eval(c, deg, y);
+                    let fy = eval_n::<D>(c, y);
                     if fy == 0.0 || (fy > 0.0) != lo_positive {
                         return y;
                     }
