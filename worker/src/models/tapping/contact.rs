@@ -99,6 +99,30 @@ pub fn wall(gap: f64, speed_toward: f64) -> Option<f64> {
     Some(if gap <= 0.0 { 0.0 } else { gap / speed_toward })
 }
 
+/// Whether a contact that must close the gap `gap` by a motion covering at most
+/// `speed·t + accel·t²/2` in time `t` (`speed, accel ≥ 0`: bounds of the approach speed and
+/// acceleration) provably comes strictly after `before` — so that the time [`wall`],
+/// [`floor`] or a uniform approach `gap / speed` computes for it is `> before`, and a caller
+/// keeping the earliest of several candidates (compared with `<`, ties to the first) may skip
+/// computing it when something at `before` is already in hand.
+///
+/// Why it is safe. Let `b = fl(before·(1 + 16ε))`. If the exact reach
+/// `speed·b + accel·b²/2` is `< gap`, no contact happens in `[0, b]`, so the exact contact
+/// time is `> b`. The reach is computed with four roundings (a relative loss under 2ε), which
+/// the factor `1 + 16ε` on it covers. A quotient `gap / speed` then rounds to `≥ b`, and the
+/// floor formulas (relative error under 3ε) to more than `b(1 − 3ε)`; both exceed `before`,
+/// since `b ≥ before·(1 + 15ε)` for `before` normal. Subnormal, infinite or NaN cases are
+/// never skipped (the comparisons are false).
+#[inline]
+pub fn provably_after(gap: f64, speed: f64, accel: f64, before: f64) -> bool {
+    if !(before >= f64::MIN_POSITIVE) {
+        return false;
+    }
+    let b = before * (1.0 + 16.0 * f64::EPSILON);
+    let reach = (speed + 0.5 * accel * b) * b;
+    reach >= f64::MIN_POSITIVE && gap > reach * (1.0 + 16.0 * f64::EPSILON)
+}
+
 /// Time until a disk in free fall touches a stopped disk, within `horizon`: `r` = moving −
 /// stopped centre, `v` the moving disk's velocity, gravity `g` (downwards), contact distance
 /// `sigma`. The squared-distance excess is the quartic
