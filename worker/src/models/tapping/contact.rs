@@ -146,6 +146,9 @@ pub fn against_stopped(r: [f64; 2], v: [f64; 2], g: f64, sigma: f64, horizon: f6
         // Receding: the next return to the present separation, f(t) − f(0) = t·(2r·v + c2 t
         // + c3 t² + c4 t³), i.e. the first time the cubic factor falls to ≤ 0.
         let cubic = [2.0 * rv, c2, c3, c4, 0.0];
+        if stays_above(&cubic, horizon, 0.0) {
+            return None;
+        }
         return first_nonpositive(&cubic, 3, horizon, 0.0);
     }
     // Outside contact: quick rejection if the closest approach over the horizon cannot reach σ.
@@ -159,9 +162,10 @@ pub fn against_stopped(r: [f64; 2], v: [f64; 2], g: f64, sigma: f64, horizon: f6
     first_nonpositive(&quartic, 4, horizon, tol)
 }
 
-/// Whether the quartic `c` provably evaluates (by [`eval`], in floating point) to more than
-/// `tol` everywhere on `[0, horizon]`, so that [`first_nonpositive`] would return `None`: a
-/// cheap rejection before the root isolation, which changes no result.
+/// Whether the polynomial `c` of degree ≤ 4 provably evaluates (by [`eval`], in floating
+/// point) to more than `tol` everywhere on `[0, horizon]`, so that [`first_nonpositive`]
+/// would return `None`: a cheap rejection before the root isolation, which changes no result.
+/// (A cubic's `c[4] = 0` adds nothing; the bound below holds for it a fortiori.)
 ///
 /// For `0 ≤ t ≤ H` the exact value is at least `L = c₀ + Σ_{k≥1} min(0, c_k) H^k` (each
 /// negative term is largest in magnitude at `t = H`, the positive ones are dropped). Horner's
