@@ -5,14 +5,18 @@
 //!
 //! Method (Marín–Risso–Cordero style). Disks carry delayed states (position, velocity, spin at
 //! their own last update time) and are advanced only when they take part in an event. The box
-//! is covered by a grid of square-ish cells of side ≥ d (the top row is open upwards), each
-//! disk linked into its cell. Each moving disk has one predicted event — the earliest of its
+//! is covered by a grid of square-ish cells of side ≥ d (the top row is open upwards); the
+//! disks of all cells are kept in one array, cell after cell, so the cells of a row of a
+//! neighbourhood are one contiguous run. Each moving disk has one predicted event — the earliest of its
 //! contacts with walls, floor, ceiling, the moving and stopped disks of its 3×3 neighbourhood,
 //! and its cell crossing — kept in an indexed heap ([`super::queue`]). A prediction against a
 //! disk records that disk's event counter; a popped event whose partner has changed since is
 //! stale and only triggers a new prediction (lazy invalidation). After an event only the disks
 //! involved are re-predicted; when a disk stops, its moving neighbours are re-predicted, since a
-//! frozen obstacle changes their relative motion (linear → quartic).
+//! frozen obstacle changes their relative motion (linear → quartic). A prediction skips only
+//! work that provably cannot change its answer — contact times shown by cheap bounds to be
+//! later than the best so far (`earliest`, [`contact::linear_pair_before`],
+//! [`contact::provably_after`]) — so the trajectory is bit for bit the one of the plain search.
 //!
 //! Stopping (SPEC §3): after each collision a moving disk whose last `history` collisions all
 //! left it slower than `min(speed2_max, (speed_growth·g·t)²)` in speed² and `spin_factor ×`
@@ -228,9 +232,10 @@ pub struct Engine {
     ny: usize,
     cw: f64,
     ch: f64,
-    head: Vec<u32>,
-    next: Vec<u32>,
-    prev: Vec<u32>,
+    /// The disks of each cell, cell after cell (row by row), most recently entered first;
+    /// cell `c` holds `members[cell_start[c]..cell_start[c + 1]]`.
+    members: Vec<u32>,
+    cell_start: Vec<u32>,
     hist: Vec<Record>,
     hist_len: Vec<u32>,
     hist_head: Vec<u32>,
@@ -274,9 +279,8 @@ impl Engine {
             ny,
             cw: cfg.width / nx as f64,
             ch: top / ny as f64,
-            head: vec![NONE; nx * ny],
-            next: vec![NONE; n],
-            prev: vec![NONE; n],
+            members: vec![NONE; n],
+            cell_start: vec![0; nx * ny + 1],
             hist: vec![Record::default(); n * history],
             hist_len: vec![0; n],
             hist_head: vec![0; n],
@@ -301,8 +305,8 @@ impl Engine {
                 cell,
                 count: 0,
             });
-            e.link(k as u32);
         }
+        e.build_cells();
         for k in 0..n {
             e.predict(k as u32);
         }
@@ -488,27 +492,49 @@ impl Engine {
         (cy * self.nx + cx) as u32
     }
 
-    fn link(&mut self, k: u32) {
-        let c = self.disks[k as usize].cell as usize;
-        let h = self.head[c];
-        self.next[k as usize] = h;
-        self.prev[k as usize] = NONE;
-        if h != NONE {
-            self.prev[h as usize] = k;
+    /// Fills the cell lists from the disks' cells, each cell's disks in decreasing index (the
+    /// order of entering them one by one in increasing index, most recent first).
+    fn build_cells(&mut self) {
+        let cells = self.nx * self.ny;
+        let mut count = vec![0u32; cells + 1];
+        for d in &self.disks {
+            count[d.cell as usize + 1] += 1;
         }
-        self.head[c] = k;
+        for c in 0..cells {
+            count[c + 1] += count[c];
+        }
+        self.cell_start.copy_from_slice(&count);
+        let mut fill = count;
+        for k in (0..self.disks.len()).rev() {
+            let c = self.disks[k].cell as usize;
+            self.members[fill[c] as usize] = k as u32;
+            fill[c] += 1;
+        }
     }
 
-    fn unlink(&mut self, k: u32) {
-        let c = self.disks[k as usize].cell as usize;
-        let (p, n) = (self.prev[k as usize], self.next[k as usize]);
-        if p != NONE {
-            self.next[p as usize] = n;
+    /// Moves disk `k` from cell `from` to the front of cell `to` (possibly the same), keeping
+    /// the order of every other disk: the members between the two places shift by one and the
+    /// cell starts between them move with them — O(distance between the cells).
+    fn relink(&mut self, k: u32, from: usize, to: usize) {
+        let lo = self.cell_start[from] as usize;
+        let hi = self.cell_start[from + 1] as usize;
+        let p = lo
+            + self.members[lo..hi]
+                .iter()
+                .position(|&m| m == k)
+                .expect("disk in its cell");
+        if from < to {
+            let front = self.cell_start[to] as usize;
+            self.members[p..front].rotate_left(1);
+            for c in from + 1..=to {
+                self.cell_start[c] -= 1;
+            }
         } else {
-            self.head[c] = n;
-        }
-        if n != NONE {
-            self.prev[n as usize] = p;
+            let front = self.cell_start[to] as usize;
+            self.members[front..=p].rotate_right(1);
+            for c in to + 1..=from {
+                self.cell_start[c] += 1;
+            }
         }
     }
 
@@ -521,13 +547,14 @@ impl Engine {
         let x1 = (cx + reach).min(self.nx - 1);
         let y0 = cy.saturating_sub(reach);
         let y1 = (cy + reach).min(self.ny - 1);
+        // The cells x0..=x1 of a row are adjacent in `members`: one run per row, visited in
+        // the same order as cell by cell.
         for yy in y0..=y1 {
-            for xx in x0..=x1 {
-                let mut k = self.head[yy * self.nx + xx];
-                while k != NONE {
-                    f(k);
-                    k = self.next[k as usize];
-                }
+            let row = yy * self.nx;
+            let a = self.cell_start[row + x0] as usize;
+            let b = self.cell_start[row + x1 + 1] as usize;
+            for &k in &self.members[a..b] {
+                f(k);
             }
         }
     }
@@ -586,12 +613,8 @@ impl Engine {
                 return;
             }
             let (xj, yj, vxj, vyj) = self.at(j as usize, now);
-            let t = contact::linear_pair_before(
-                [x - xj, y - yj],
-                [vx - vxj, vy - vyj],
-                sigma,
-                best,
-            );
+            let t =
+                contact::linear_pair_before([x - xj, y - yj], [vx - vxj, vy - vyj], sigma, best);
             consider(t, Partner::Disk(j), &mut best, &mut partner);
         });
         let moving_best = best;
@@ -742,7 +765,6 @@ impl Engine {
     fn cross(&mut self, i: u32, dir: Partner) {
         let iu = i as usize;
         self.advance(iu);
-        self.unlink(i);
         let c = self.disks[iu].cell as usize;
         let nc = match dir {
             Partner::CellLeft => c - 1,
@@ -751,7 +773,7 @@ impl Engine {
             _ => c + self.nx,
         };
         self.disks[iu].cell = nc as u32;
-        self.link(i);
+        self.relink(i, c, nc);
         self.predict(i);
     }
 
@@ -992,9 +1014,9 @@ impl Engine {
         d.y += s * u[1];
         d.count += 1;
         self.counters.lifts += 1;
-        self.unlink(k);
+        let from = self.disks[ku].cell as usize;
         self.disks[ku].cell = self.cell_of(self.disks[ku].x, self.disks[ku].y);
-        self.link(k);
+        self.relink(k, from, self.disks[ku].cell as usize);
         // Slow down until the next collision is not imminent.
         let partner_id = match partner {
             Partner::Disk(j) => j,
