@@ -405,3 +405,164 @@ fn refine_n<const D: usize, const E: usize>(
     }
     hi
 }
+
+#[cfg(test)]
+mod tests {
+    //! The rejections must never hide a contact that the full solve would put before the
+    //! bound: checked on random states against the full solves, at bounds placed exactly on,
+    //! just above and just below the computed times (where a missing rounding margin would
+    //! show), and checked to reject something (not vacuous).
+
+    use super::*;
+    use crate::uniform::half_open01;
+    use rand_chacha::ChaCha20Rng;
+
+    fn next_up(x: f64) -> f64 {
+        f64::from_bits(x.to_bits() + 1)
+    }
+
+    fn next_down(x: f64) -> f64 {
+        f64::from_bits(x.to_bits() - 1)
+    }
+
+    fn uniform(rng: &mut ChaCha20Rng, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * half_open01(rng)
+    }
+
+    /// Bounds around a computed time `t > 0`: on it, one ulp either side, relative steps of
+    /// 1e-15 … 1e-9 either side, and far either side.
+    fn bounds_around(t: f64) -> Vec<f64> {
+        let mut b = vec![t, next_up(t), next_down(t), 0.5 * t, 2.0 * t];
+        for e in [1e-15, 1e-13, 1e-11, 1e-9] {
+            b.push(t * (1.0 + e));
+            b.push(t * (1.0 - e));
+        }
+        b
+    }
+
+    #[test]
+    fn linear_pair_rejection_never_hides_an_earlier_contact() {
+        let mut rng = proto::seed::realization_rng(11, 1, 0);
+        let sigma = 0.017841;
+        let mut rejected = 0;
+        for _ in 0..200_000 {
+            let dist = sigma * uniform(&mut rng, 1.0, 3.0);
+            let phi = uniform(&mut rng, 0.0, std::f64::consts::TAU);
+            let r = [dist * phi.cos(), dist * phi.sin()];
+            let speed = 10f64.powf(uniform(&mut rng, -6.0, 1.0));
+            let psi = uniform(&mut rng, 0.0, std::f64::consts::TAU);
+            let v = [speed * psi.cos(), speed * psi.sin()];
+            let Some(t) = linear_pair(r, v, sigma) else {
+                assert_eq!(linear_pair_before(r, v, sigma, 1.0), None);
+                continue;
+            };
+            if t == 0.0 {
+                continue;
+            }
+            for before in bounds_around(t) {
+                let got = linear_pair_before(r, v, sigma, before);
+                if t < before {
+                    assert_eq!(got, Some(t), "r {r:?} v {v:?} before {before:e}");
+                } else {
+                    assert!(got.is_none() || got == Some(t));
+                    rejected += usize::from(got.is_none());
+                }
+            }
+        }
+        assert!(rejected > 10_000, "rejections {rejected}");
+    }
+
+    #[test]
+    fn fixed_rejection_never_hides_an_earlier_contact() {
+        let mut rng = proto::seed::realization_rng(11, 2, 0);
+        let mut rejected = 0;
+        for _ in 0..200_000 {
+            let gap = 10f64.powf(uniform(&mut rng, -9.0, 0.0));
+            let vy = uniform(&mut rng, -2.0, 2.0) * 10f64.powf(uniform(&mut rng, -6.0, 0.0));
+            let g = if half_open01(&mut rng) < 0.2 {
+                0.0
+            } else {
+                1.0
+            };
+            // Floor (and cell-down) contact.
+            if let Some(t) = floor(gap, vy, g) {
+                for before in bounds_around(t) {
+                    if provably_after(gap, (-vy).max(0.0), g, before) {
+                        assert!(t > before, "gap {gap:e} vy {vy:e} g {g} before {before:e}");
+                        rejected += 1;
+                    }
+                }
+            }
+            // Wall, cell crossing sideways, and the crossing upwards (computed as in the
+            // engine), each against the uniform-approach bound.
+            let s = vy.abs();
+            if let Some(t) = wall(gap, s) {
+                for before in bounds_around(t) {
+                    if provably_after(gap, s, 0.0, before) {
+                        assert!(t > before);
+                        rejected += 1;
+                    }
+                }
+            }
+            let disc = s * s - 2.0 * g * gap;
+            if g > 0.0 && disc >= 0.0 && s * s >= f64::MIN_POSITIVE {
+                let t = 2.0 * gap / (s + disc.sqrt());
+                for before in bounds_around(t) {
+                    if provably_after(gap, s, 0.0, before) {
+                        assert!(t > before, "up: gap {gap:e} v {s:e} before {before:e}");
+                        rejected += 1;
+                    }
+                }
+            }
+        }
+        assert!(rejected > 100_000, "rejections {rejected}");
+    }
+
+    #[test]
+    fn polynomial_bound_never_rejects_a_contact() {
+        let mut rng = proto::seed::realization_rng(11, 3, 0);
+        let sigma = 0.017841;
+        let g = 1.0;
+        let tol = GRAZE_TOLERANCE * sigma * sigma;
+        let (mut rejected, mut checked) = (0, 0);
+        for _ in 0..100_000 {
+            let dist = sigma * (1.0 + 10f64.powf(uniform(&mut rng, -12.0, 0.0)));
+            let phi = uniform(&mut rng, 0.0, std::f64::consts::PI);
+            let r = [dist * phi.cos(), dist * phi.sin()];
+            let speed = 10f64.powf(uniform(&mut rng, -5.0, 0.0));
+            let psi = uniform(&mut rng, 0.0, std::f64::consts::TAU);
+            let v = [speed * psi.cos(), speed * psi.sin()];
+            let rv = r[0] * v[0] + r[1] * v[1];
+            let vv = v[0] * v[0] + v[1] * v[1];
+            let f0 = r[0] * r[0] + r[1] * r[1] - sigma * sigma;
+            let (c2, c3, c4) = (vv - g * r[1], -g * v[1], 0.25 * g * g);
+            let quartic = [f0, 2.0 * rv, c2, c3, c4];
+            let cubic = [2.0 * rv, c2, c3, c4, 0.0];
+            for (poly, deg, tol) in [(quartic, 4, tol), (cubic, 3, 0.0)] {
+                if poly[0] <= tol {
+                    continue;
+                }
+                let far = first_nonpositive(&poly, deg, 1.0, tol);
+                let mut horizons = vec![1.0, 1e-3, 1e-6];
+                if let Some(t) = far.filter(|&t| t > 0.0) {
+                    horizons.extend(bounds_around(t));
+                }
+                for h in horizons {
+                    checked += 1;
+                    if stays_above(&poly, h, tol) {
+                        rejected += 1;
+                        assert_eq!(
+                            first_nonpositive(&poly, deg, h, tol),
+                            None,
+                            "{poly:?} {h:e}"
+                        );
+                    }
+                }
+            }
+        }
+        assert!(
+            rejected > checked / 10,
+            "rejections {rejected} of {checked}"
+        );
+    }
+}

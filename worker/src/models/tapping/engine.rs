@@ -1045,3 +1045,80 @@ impl Engine {
         // (made by the caller) covers every pair involving k.
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::uniform::below;
+
+    /// Random moves between cells against a model of per-cell lists (enter at the front,
+    /// leave keeping the order of the rest — what the engine's neighbour scans rely on for
+    /// their order): every cell's run and every 3×3 and 5×5 scan agree with the model.
+    #[test]
+    fn cell_moves_keep_the_order_of_per_cell_lists() {
+        let mut rng = proto::seed::realization_rng(13, 0, 0);
+        let n = 80;
+        let d = 0.05;
+        let positions: Vec<[f64; 2]> = (0..n)
+            .map(|_| {
+                let x = 0.01 + 0.98 * crate::uniform::half_open01(&mut rng);
+                let y = 0.01 + 0.48 * crate::uniform::half_open01(&mut rng);
+                [x, y]
+            })
+            .collect();
+        let cfg = EngineConfig {
+            diameter: d,
+            width: 1.0,
+            gravity: 1.0,
+            ceiling: None,
+            grid_height: 0.5,
+            material: Material {
+                eps0: 0.9,
+                mu: 0.2,
+                beta0: 0.5,
+                v0: 0.02,
+                q: 0.5,
+            },
+            stopping: None,
+        };
+        let mut e = Engine::new(cfg, &positions, &vec![[0.0; 2]; n], &vec![0.0; n]);
+        let cells = e.nx * e.ny;
+        let mut model: Vec<Vec<u32>> = vec![Vec::new(); cells];
+        for k in 0..n {
+            model[e.disks[k].cell as usize].insert(0, k as u32);
+        }
+        for step in 0..5000 {
+            let k = below(&mut rng, n as u64) as u32;
+            let from = e.disks[k as usize].cell as usize;
+            // Mostly near moves (as crossings and lifts make), sometimes anywhere.
+            let to = if below(&mut rng, 4) == 0 {
+                below(&mut rng, cells as u64) as usize
+            } else {
+                let steps = [from.saturating_sub(1), from, (from + 1).min(cells - 1)];
+                steps[below(&mut rng, 3) as usize]
+            };
+            e.disks[k as usize].cell = to as u32;
+            e.relink(k, from, to);
+            let p = model[from].iter().position(|&m| m == k).unwrap();
+            model[from].remove(p);
+            model[to].insert(0, k);
+            for (c, want) in model.iter().enumerate() {
+                let run = &e.members[e.cell_start[c] as usize..e.cell_start[c + 1] as usize];
+                assert_eq!(run, &want[..], "step {step}, cell {c}");
+            }
+            let centre = below(&mut rng, cells as u64) as u32;
+            for reach in [1, 2] {
+                let mut got = Vec::new();
+                e.for_neighbours(centre, reach, |j| got.push(j));
+                let (cx, cy) = (centre as usize % e.nx, centre as usize / e.nx);
+                let mut want = Vec::new();
+                for yy in cy.saturating_sub(reach)..=(cy + reach).min(e.ny - 1) {
+                    for xx in cx.saturating_sub(reach)..=(cx + reach).min(e.nx - 1) {
+                        want.extend_from_slice(&model[yy * e.nx + xx]);
+                    }
+                }
+                assert_eq!(got, want, "step {step}, scan around {centre}");
+            }
+        }
+    }
+}
