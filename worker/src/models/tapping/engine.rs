@@ -794,9 +794,13 @@ impl Engine {
         let dx = self.disks[iu].x - self.disks[ju].x;
         let dy = self.disks[iu].y - self.disks[ju].y;
         let dist = (dx * dx + dy * dy).sqrt();
-        let overlap = (self.cfg.diameter - dist) / self.cfg.diameter;
-        if overlap > self.max_overlap {
-            self.max_overlap = overlap;
+        // Only an overlap can raise the maximum (which starts at 0): no division otherwise.
+        let excess = self.cfg.diameter - dist;
+        if excess > 0.0 {
+            let overlap = excess / self.cfg.diameter;
+            if overlap > self.max_overlap {
+                self.max_overlap = overlap;
+            }
         }
         let n = [dx / dist, dy / dist];
         let mut b1 = self.body(iu);
@@ -873,7 +877,8 @@ impl Engine {
             spin: d.spin.abs(),
             partner,
         };
-        self.hist_head[k] = ((self.hist_head[k] as usize + 1) % h) as u32;
+        let next = self.hist_head[k] as usize + 1;
+        self.hist_head[k] = if next == h { 0 } else { next as u32 }; // (head + 1) mod h
         if (self.hist_len[k] as usize) < h {
             self.hist_len[k] += 1;
         }
@@ -898,7 +903,7 @@ impl Engine {
         // The ring is full: its oldest record is at the write position, the newest before it.
         let head = self.hist_head[ku] as usize;
         let t_first = recs[head].time;
-        let t_last = recs[(head + h - 1) % h].time;
+        let t_last = recs[if head == 0 { h - 1 } else { head - 1 }].time; // (head − 1) mod h
         let collisions = self.counters.collisions;
         let rate = collisions > rules.rate_min_collisions
             && (t_last - t_first) * rules.rate_factor < self.now / collisions as f64;
