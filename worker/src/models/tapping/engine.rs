@@ -5,14 +5,18 @@
 //!
 //! Method (Marín–Risso–Cordero style). Disks carry delayed states (position, velocity, spin at
 //! their own last update time) and are advanced only when they take part in an event. The box
-//! is covered by a grid of square-ish cells of side ≥ d (the top row is open upwards), each
-//! disk linked into its cell. Each moving disk has one predicted event — the earliest of its
+//! is covered by a grid of square-ish cells of side ≥ d (the top row is open upwards); the
+//! disks of all cells are kept in one array, cell after cell, so the cells of a row of a
+//! neighbourhood are one contiguous run. Each moving disk has one predicted event — the earliest of its
 //! contacts with walls, floor, ceiling, the moving and stopped disks of its 3×3 neighbourhood,
 //! and its cell crossing — kept in an indexed heap ([`super::queue`]). A prediction against a
 //! disk records that disk's event counter; a popped event whose partner has changed since is
 //! stale and only triggers a new prediction (lazy invalidation). After an event only the disks
 //! involved are re-predicted; when a disk stops, its moving neighbours are re-predicted, since a
-//! frozen obstacle changes their relative motion (linear → quartic).
+//! frozen obstacle changes their relative motion (linear → quartic). A prediction skips only
+//! work that provably cannot change its answer — contact times shown by cheap bounds to be
+//! later than the best so far (`earliest`, [`contact::linear_pair_before`],
+//! [`contact::provably_after`]) — so the trajectory is bit for bit the one of the plain search.
 //!
 //! Stopping (SPEC §3): after each collision a moving disk whose last `history` collisions all
 //! left it slower than `min(speed2_max, (speed_growth·g·t)²)` in speed² and `spin_factor ×`
@@ -228,9 +232,10 @@ pub struct Engine {
     ny: usize,
     cw: f64,
     ch: f64,
-    head: Vec<u32>,
-    next: Vec<u32>,
-    prev: Vec<u32>,
+    /// The disks of each cell, cell after cell (row by row), most recently entered first;
+    /// cell `c` holds `members[cell_start[c]..cell_start[c + 1]]`.
+    members: Vec<u32>,
+    cell_start: Vec<u32>,
     hist: Vec<Record>,
     hist_len: Vec<u32>,
     hist_head: Vec<u32>,
@@ -274,9 +279,8 @@ impl Engine {
             ny,
             cw: cfg.width / nx as f64,
             ch: top / ny as f64,
-            head: vec![NONE; nx * ny],
-            next: vec![NONE; n],
-            prev: vec![NONE; n],
+            members: vec![NONE; n],
+            cell_start: vec![0; nx * ny + 1],
             hist: vec![Record::default(); n * history],
             hist_len: vec![0; n],
             hist_head: vec![0; n],
@@ -301,8 +305,8 @@ impl Engine {
                 cell,
                 count: 0,
             });
-            e.link(k as u32);
         }
+        e.build_cells();
         for k in 0..n {
             e.predict(k as u32);
         }
@@ -488,27 +492,49 @@ impl Engine {
         (cy * self.nx + cx) as u32
     }
 
-    fn link(&mut self, k: u32) {
-        let c = self.disks[k as usize].cell as usize;
-        let h = self.head[c];
-        self.next[k as usize] = h;
-        self.prev[k as usize] = NONE;
-        if h != NONE {
-            self.prev[h as usize] = k;
+    /// Fills the cell lists from the disks' cells, each cell's disks in decreasing index (the
+    /// order of entering them one by one in increasing index, most recent first).
+    fn build_cells(&mut self) {
+        let cells = self.nx * self.ny;
+        let mut count = vec![0u32; cells + 1];
+        for d in &self.disks {
+            count[d.cell as usize + 1] += 1;
         }
-        self.head[c] = k;
+        for c in 0..cells {
+            count[c + 1] += count[c];
+        }
+        self.cell_start.copy_from_slice(&count);
+        let mut fill = count;
+        for k in (0..self.disks.len()).rev() {
+            let c = self.disks[k].cell as usize;
+            self.members[fill[c] as usize] = k as u32;
+            fill[c] += 1;
+        }
     }
 
-    fn unlink(&mut self, k: u32) {
-        let c = self.disks[k as usize].cell as usize;
-        let (p, n) = (self.prev[k as usize], self.next[k as usize]);
-        if p != NONE {
-            self.next[p as usize] = n;
+    /// Moves disk `k` from cell `from` to the front of cell `to` (possibly the same), keeping
+    /// the order of every other disk: the members between the two places shift by one and the
+    /// cell starts between them move with them — O(distance between the cells).
+    fn relink(&mut self, k: u32, from: usize, to: usize) {
+        let lo = self.cell_start[from] as usize;
+        let hi = self.cell_start[from + 1] as usize;
+        let p = lo
+            + self.members[lo..hi]
+                .iter()
+                .position(|&m| m == k)
+                .expect("disk in its cell");
+        if from < to {
+            let front = self.cell_start[to] as usize;
+            self.members[p..front].rotate_left(1);
+            for c in from + 1..=to {
+                self.cell_start[c] -= 1;
+            }
         } else {
-            self.head[c] = n;
-        }
-        if n != NONE {
-            self.prev[n as usize] = p;
+            let front = self.cell_start[to] as usize;
+            self.members[front..=p].rotate_right(1);
+            for c in to + 1..=from {
+                self.cell_start[c] += 1;
+            }
         }
     }
 
@@ -521,13 +547,14 @@ impl Engine {
         let x1 = (cx + reach).min(self.nx - 1);
         let y0 = cy.saturating_sub(reach);
         let y1 = (cy + reach).min(self.ny - 1);
+        // The cells x0..=x1 of a row are adjacent in `members`: one run per row, visited in
+        // the same order as cell by cell.
         for yy in y0..=y1 {
-            for xx in x0..=x1 {
-                let mut k = self.head[yy * self.nx + xx];
-                while k != NONE {
-                    f(k);
-                    k = self.next[k as usize];
-                }
+            let row = yy * self.nx;
+            let a = self.cell_start[row + x0] as usize;
+            let b = self.cell_start[row + x1 + 1] as usize;
+            for &k in &self.members[a..b] {
+                f(k);
             }
         }
     }
@@ -537,6 +564,17 @@ impl Engine {
     /// Earliest event of disk `i` (moving) from now: returns (dt, partner). With `crossings`
     /// the cell crossings count; `reach` is the neighbourhood (1: 3×3); contacts later than
     /// `horizon` are not searched for.
+    ///
+    /// The answer is defined by one order of candidates — left wall, right wall, floor,
+    /// ceiling, cell crossings, moving partners, stopped partners — each replacing the best so
+    /// far only when strictly earlier (a tie goes to the first), the stopped ones searched only
+    /// up to the best so far (their quartic solve depends on that horizon). The moving
+    /// partners are searched before the fixed candidates, though, and a fixed candidate's time
+    /// (a square root and a division) is computed only when a cheap bound cannot show it
+    /// strictly later than the best moving one ([`contact::provably_after`]): the winner of
+    /// the first two groups is the same — the fixed one when it is earlier than or equal to
+    /// the moving one, and a candidate skipped is strictly later than that — and so is the
+    /// horizon handed to the stopped partners.
     fn earliest(&self, i: u32, crossings: bool, reach: usize, horizon: f64) -> (f64, Partner) {
         let iu = i as usize;
         let d = &self.disks[iu];
@@ -544,8 +582,6 @@ impl Engine {
         debug_assert!(d.t == self.now);
         let r = self.radius;
         let g = self.cfg.gravity;
-        let mut best = horizon;
-        let mut partner = Partner::Nothing;
         let consider = |t: Option<f64>, p: Partner, best: &mut f64, partner: &mut Partner| {
             if let Some(t) = t
                 && t < *best
@@ -554,64 +590,11 @@ impl Engine {
                 *partner = p;
             }
         };
-        consider(
-            contact::wall(x - r, -vx),
-            Partner::LeftWall,
-            &mut best,
-            &mut partner,
-        );
-        consider(
-            contact::wall(self.cfg.width - r - x, vx),
-            Partner::RightWall,
-            &mut best,
-            &mut partner,
-        );
-        consider(
-            contact::floor(y - r, vy, g),
-            Partner::Floor,
-            &mut best,
-            &mut partner,
-        );
-        if let Some(c) = self.cfg.ceiling {
-            consider(
-                contact::wall(c - r - y, vy),
-                Partner::Ceiling,
-                &mut best,
-                &mut partner,
-            );
-        }
-        if crossings {
-            let cx = d.cell as usize % self.nx;
-            let cy = d.cell as usize / self.nx;
-            if vx > 0.0 && cx + 1 < self.nx {
-                let t = (((cx + 1) as f64 * self.cw - x) / vx).max(0.0);
-                consider(Some(t), Partner::CellRight, &mut best, &mut partner);
-            } else if vx < 0.0 && cx > 0 {
-                let t = ((cx as f64 * self.cw - x) / vx).max(0.0);
-                consider(Some(t), Partner::CellLeft, &mut best, &mut partner);
-            }
-            let mut up = None;
-            if cy + 1 < self.ny && vy > 0.0 {
-                let gap = ((cy + 1) as f64 * self.ch - y).max(0.0);
-                if g == 0.0 {
-                    up = Some(gap / vy);
-                } else {
-                    let disc = vy * vy - 2.0 * g * gap;
-                    if disc >= 0.0 {
-                        up = Some(2.0 * gap / (vy + disc.sqrt()));
-                    }
-                }
-            }
-            if let Some(t) = up {
-                consider(Some(t), Partner::CellUp, &mut best, &mut partner);
-            } else if cy > 0 {
-                let t = contact::floor(y - cy as f64 * self.ch, vy, g);
-                consider(t, Partner::CellDown, &mut best, &mut partner);
-            }
-        }
         let sigma = self.cfg.diameter;
         let now = self.now;
-        // Moving partners first (cheap), then stopped ones with the horizon found so far.
+        // Moving partners (cheap); the stopped ones are kept for the end.
+        let mut best = horizon;
+        let mut partner = Partner::Nothing;
         let mut stopped_buf = [0u32; 64];
         let mut n_stopped = 0usize;
         let mut overflow = false;
@@ -630,9 +613,105 @@ impl Engine {
                 return;
             }
             let (xj, yj, vxj, vyj) = self.at(j as usize, now);
-            let t = contact::linear_pair([x - xj, y - yj], [vx - vxj, vy - vyj], sigma);
+            let t =
+                contact::linear_pair_before([x - xj, y - yj], [vx - vxj, vy - vyj], sigma, best);
             consider(t, Partner::Disk(j), &mut best, &mut partner);
         });
+        let moving_best = best;
+        // Fixed candidates, in their order, from the horizon; each is skipped when the time to
+        // close its gap — at most the approach speed (and g, for a drop) — is provably
+        // strictly later than `moving_best`.
+        let later = |gap: f64, speed: f64, accel: f64| {
+            contact::provably_after(gap, speed.max(0.0), accel, moving_best)
+        };
+        let mut fixed_best = horizon;
+        let mut fixed = Partner::Nothing;
+        if !later(x - r, -vx, 0.0) {
+            consider(
+                contact::wall(x - r, -vx),
+                Partner::LeftWall,
+                &mut fixed_best,
+                &mut fixed,
+            );
+        }
+        let gap = self.cfg.width - r - x;
+        if !later(gap, vx, 0.0) {
+            consider(
+                contact::wall(gap, vx),
+                Partner::RightWall,
+                &mut fixed_best,
+                &mut fixed,
+            );
+        }
+        if !later(y - r, -vy, g) {
+            consider(
+                contact::floor(y - r, vy, g),
+                Partner::Floor,
+                &mut fixed_best,
+                &mut fixed,
+            );
+        }
+        if let Some(c) = self.cfg.ceiling {
+            consider(
+                contact::wall(c - r - y, vy),
+                Partner::Ceiling,
+                &mut fixed_best,
+                &mut fixed,
+            );
+        }
+        if crossings {
+            let cx = d.cell as usize % self.nx;
+            let cy = d.cell as usize / self.nx;
+            if vx > 0.0 && cx + 1 < self.nx {
+                let gap = (cx + 1) as f64 * self.cw - x;
+                if !later(gap, vx, 0.0) {
+                    let t = (gap / vx).max(0.0);
+                    consider(Some(t), Partner::CellRight, &mut fixed_best, &mut fixed);
+                }
+            } else if vx < 0.0 && cx > 0 {
+                let toward = cx as f64 * self.cw - x;
+                // (−toward)/(−vx) is the same quotient, bit for bit.
+                if !later(-toward, -vx, 0.0) {
+                    let t = (toward / vx).max(0.0);
+                    consider(Some(t), Partner::CellLeft, &mut fixed_best, &mut fixed);
+                }
+            }
+            // Whether the disk reaches the row above decides whether the one below counts.
+            let mut up = None;
+            if cy + 1 < self.ny && vy > 0.0 {
+                let gap = ((cy + 1) as f64 * self.ch - y).max(0.0);
+                if g == 0.0 {
+                    up = Some((gap, None));
+                } else {
+                    let disc = vy * vy - 2.0 * g * gap;
+                    if disc >= 0.0 {
+                        up = Some((gap, Some(disc)));
+                    }
+                }
+            }
+            if let Some((gap, disc)) = up {
+                // The computed time is at least fl(gap / vy) (the computed √disc is at most
+                // v_y when v_y² is normal), so the bound for a uniform approach holds for it.
+                if !(vy * vy >= f64::MIN_POSITIVE && later(gap, vy, 0.0)) {
+                    let t = match disc {
+                        None => gap / vy,
+                        Some(disc) => 2.0 * gap / (vy + disc.sqrt()),
+                    };
+                    consider(Some(t), Partner::CellUp, &mut fixed_best, &mut fixed);
+                }
+            } else if cy > 0 {
+                let gap = y - cy as f64 * self.ch;
+                if !later(gap, -vy, g) {
+                    let t = contact::floor(gap, vy, g);
+                    consider(t, Partner::CellDown, &mut fixed_best, &mut fixed);
+                }
+            }
+        }
+        if fixed != Partner::Nothing && fixed_best <= best {
+            best = fixed_best;
+            partner = fixed;
+        }
+        // Stopped partners, with the horizon found so far.
         let against = |j: u32, best: &mut f64, partner: &mut Partner| {
             let dj = &self.disks[j as usize];
             let t = contact::against_stopped([x - dj.x, y - dj.y], [vx, vy], g, sigma, *best);
@@ -686,7 +765,6 @@ impl Engine {
     fn cross(&mut self, i: u32, dir: Partner) {
         let iu = i as usize;
         self.advance(iu);
-        self.unlink(i);
         let c = self.disks[iu].cell as usize;
         let nc = match dir {
             Partner::CellLeft => c - 1,
@@ -695,7 +773,7 @@ impl Engine {
             _ => c + self.nx,
         };
         self.disks[iu].cell = nc as u32;
-        self.link(i);
+        self.relink(i, c, nc);
         self.predict(i);
     }
 
@@ -716,9 +794,13 @@ impl Engine {
         let dx = self.disks[iu].x - self.disks[ju].x;
         let dy = self.disks[iu].y - self.disks[ju].y;
         let dist = (dx * dx + dy * dy).sqrt();
-        let overlap = (self.cfg.diameter - dist) / self.cfg.diameter;
-        if overlap > self.max_overlap {
-            self.max_overlap = overlap;
+        // Only an overlap can raise the maximum (which starts at 0): no division otherwise.
+        let excess = self.cfg.diameter - dist;
+        if excess > 0.0 {
+            let overlap = excess / self.cfg.diameter;
+            if overlap > self.max_overlap {
+                self.max_overlap = overlap;
+            }
         }
         let n = [dx / dist, dy / dist];
         let mut b1 = self.body(iu);
@@ -795,7 +877,8 @@ impl Engine {
             spin: d.spin.abs(),
             partner,
         };
-        self.hist_head[k] = ((self.hist_head[k] as usize + 1) % h) as u32;
+        let next = self.hist_head[k] as usize + 1;
+        self.hist_head[k] = if next == h { 0 } else { next as u32 }; // (head + 1) mod h
         if (self.hist_len[k] as usize) < h {
             self.hist_len[k] += 1;
         }
@@ -820,7 +903,7 @@ impl Engine {
         // The ring is full: its oldest record is at the write position, the newest before it.
         let head = self.hist_head[ku] as usize;
         let t_first = recs[head].time;
-        let t_last = recs[(head + h - 1) % h].time;
+        let t_last = recs[if head == 0 { h - 1 } else { head - 1 }].time; // (head − 1) mod h
         let collisions = self.counters.collisions;
         let rate = collisions > rules.rate_min_collisions
             && (t_last - t_first) * rules.rate_factor < self.now / collisions as f64;
@@ -936,9 +1019,9 @@ impl Engine {
         d.y += s * u[1];
         d.count += 1;
         self.counters.lifts += 1;
-        self.unlink(k);
+        let from = self.disks[ku].cell as usize;
         self.disks[ku].cell = self.cell_of(self.disks[ku].x, self.disks[ku].y);
-        self.link(k);
+        self.relink(k, from, self.disks[ku].cell as usize);
         // Slow down until the next collision is not imminent.
         let partner_id = match partner {
             Partner::Disk(j) => j,
@@ -965,5 +1048,82 @@ impl Engine {
         }
         // Moving neighbours may now meet k earlier than they predicted: k's own prediction
         // (made by the caller) covers every pair involving k.
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::uniform::below;
+
+    /// Random moves between cells against a model of per-cell lists (enter at the front,
+    /// leave keeping the order of the rest — what the engine's neighbour scans rely on for
+    /// their order): every cell's run and every 3×3 and 5×5 scan agree with the model.
+    #[test]
+    fn cell_moves_keep_the_order_of_per_cell_lists() {
+        let mut rng = proto::seed::realization_rng(13, 0, 0);
+        let n = 80;
+        let d = 0.05;
+        let positions: Vec<[f64; 2]> = (0..n)
+            .map(|_| {
+                let x = 0.01 + 0.98 * crate::uniform::half_open01(&mut rng);
+                let y = 0.01 + 0.48 * crate::uniform::half_open01(&mut rng);
+                [x, y]
+            })
+            .collect();
+        let cfg = EngineConfig {
+            diameter: d,
+            width: 1.0,
+            gravity: 1.0,
+            ceiling: None,
+            grid_height: 0.5,
+            material: Material {
+                eps0: 0.9,
+                mu: 0.2,
+                beta0: 0.5,
+                v0: 0.02,
+                q: 0.5,
+            },
+            stopping: None,
+        };
+        let mut e = Engine::new(cfg, &positions, &vec![[0.0; 2]; n], &vec![0.0; n]);
+        let cells = e.nx * e.ny;
+        let mut model: Vec<Vec<u32>> = vec![Vec::new(); cells];
+        for k in 0..n {
+            model[e.disks[k].cell as usize].insert(0, k as u32);
+        }
+        for step in 0..5000 {
+            let k = below(&mut rng, n as u64) as u32;
+            let from = e.disks[k as usize].cell as usize;
+            // Mostly near moves (as crossings and lifts make), sometimes anywhere.
+            let to = if below(&mut rng, 4) == 0 {
+                below(&mut rng, cells as u64) as usize
+            } else {
+                let steps = [from.saturating_sub(1), from, (from + 1).min(cells - 1)];
+                steps[below(&mut rng, 3) as usize]
+            };
+            e.disks[k as usize].cell = to as u32;
+            e.relink(k, from, to);
+            let p = model[from].iter().position(|&m| m == k).unwrap();
+            model[from].remove(p);
+            model[to].insert(0, k);
+            for (c, want) in model.iter().enumerate() {
+                let run = &e.members[e.cell_start[c] as usize..e.cell_start[c + 1] as usize];
+                assert_eq!(run, &want[..], "step {step}, cell {c}");
+            }
+            let centre = below(&mut rng, cells as u64) as u32;
+            for reach in [1, 2] {
+                let mut got = Vec::new();
+                e.for_neighbours(centre, reach, |j| got.push(j));
+                let (cx, cy) = (centre as usize % e.nx, centre as usize / e.nx);
+                let mut want = Vec::new();
+                for yy in cy.saturating_sub(reach)..=(cy + reach).min(e.ny - 1) {
+                    for xx in cx.saturating_sub(reach)..=(cx + reach).min(e.nx - 1) {
+                        want.extend_from_slice(&model[yy * e.nx + xx]);
+                    }
+                }
+                assert_eq!(got, want, "step {step}, scan around {centre}");
+            }
+        }
     }
 }
