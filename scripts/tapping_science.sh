@@ -64,7 +64,7 @@ thesis)
     taps=$([ $t = A ] && echo "${2:-150}" || echo "${3:-100}")
     nice "$bin/granular" run tapping --type $t --xi $xi --replicas "$replicas" --taps "$taps" \
       --workers "$threads" --seed 11 --quiet --out "$out/thesis_$t.mcap"
-    "$bin/granular" fit "$out/thesis_$t.mcap" --from 5 --json > "$out/thesis_fit_$t.json"
+    "$bin/granular" fit "$out/thesis_$t.mcap" --from 1 --json > "$out/thesis_fit_$t.json"
   done
   git rev-parse --short HEAD > "$out/thesis_commit.txt" ;;
 charts)
