@@ -216,3 +216,39 @@ fn bad_parameters_are_refused_naming_the_parameter() {
         }
     }
 }
+
+#[test]
+fn a_jammed_initial_placement_of_few_disks_starts_again() {
+    // N = 40: the walls make RSA at ρ₀ = 0.5 jam short of N in about a third of the streams;
+    // the placement starts again from the continuing stream, so every replica gets its packing
+    // (before, 4 of these 12 streams failed with PackingFailed)
+    let p = TapParameters {
+        disks: 40,
+        ..TapParameters::type_a()
+    };
+    let mut retried = 0;
+    for rep in 0..12 {
+        let mut rng = proto::seed::realization_rng(5, 40, rep);
+        let first_try = packing::rsa(
+            40,
+            p.diameter(),
+            1.0,
+            0.5,
+            20_000 * 40 + 1_000_000,
+            &mut rng.clone(),
+        );
+        retried += usize::from(first_try.is_err());
+        let (replica, r) = Replica::new(&p, 0.03, &mut rng).expect("a packing");
+        // (too few disks for the bulk window: only the global density is defined)
+        assert_eq!(
+            r.stopped_by_speed + r.stopped_by_rate + r.stopped_by_lift + r.stopped_by_cap,
+            40
+        );
+        assert!(packing::max_overlap(replica.disks(), replica.diameter(), 1.0) <= 1e-9);
+        assert!(r.global_density > 0.6 && r.global_density < 0.91, "{r:?}");
+    }
+    assert!(
+        retried > 0,
+        "no stream jammed at once: the test shows nothing"
+    );
+}

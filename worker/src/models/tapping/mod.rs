@@ -49,9 +49,15 @@ pub enum TapError {
         /// What is wrong.
         reason: String,
     },
-    /// Random sequential adsorption did not place all disks (too dense for RSA).
-    #[error("disks: RSA placed only {placed} of {wanted} disks at density {density}")]
+    /// Random sequential adsorption did not place all disks in [`PLACEMENT_TRIES`] tries (too
+    /// dense for RSA in this box).
+    #[error(
+        "disks: RSA placed at most {placed} of {wanted} disks at density {density} in {tries} tries; \
+         with few disks the walls make the box jam below that density: use more disks"
+    )]
     PackingFailed {
+        /// Tries made.
+        tries: u32,
         /// Disks placed.
         placed: usize,
         /// Disks asked for.
@@ -329,6 +335,9 @@ pub struct Replica {
     total_collisions: u64,
 }
 
+/// Tries of the initial RSA placement before a replica gives up (see [`Replica::new`]).
+pub const PLACEMENT_TRIES: u32 = 20;
+
 impl Replica {
     /// RSA placement at ρ₀ in [0,1]×[0,0.5], one settle from rest, then one tap at intensity
     /// `xi`; the record is that tap's. The replica then counts 0 taps.
@@ -340,16 +349,32 @@ impl Replica {
         p.validate()?;
         validate_xi(xi)?;
         let d = p.diameter();
-        let centres = packing::rsa(
-            p.disks,
-            d,
-            WIDTH,
-            INITIAL_HEIGHT,
-            20_000 * p.disks as u64 + 1_000_000,
-            rng,
-        )
-        .map_err(|placed| TapError::PackingFailed {
-            placed,
+        // RSA at ρ₀ = 0.5 is close to its jamming coverage (≈ 0.547 without walls); in a small
+        // box the walls lower it, and a placement can jam short of N (about one in three at
+        // N = 40). A jammed placement starts again from the continuing random stream: the
+        // result is still a function of the stream alone, and a placement that succeeds at
+        // once is unchanged.
+        let mut best = 0;
+        let mut centres = None;
+        for _ in 0..PLACEMENT_TRIES {
+            match packing::rsa(
+                p.disks,
+                d,
+                WIDTH,
+                INITIAL_HEIGHT,
+                20_000 * p.disks as u64 + 1_000_000,
+                rng,
+            ) {
+                Ok(c) => {
+                    centres = Some(c);
+                    break;
+                }
+                Err(placed) => best = best.max(placed),
+            }
+        }
+        let centres = centres.ok_or(TapError::PackingFailed {
+            tries: PLACEMENT_TRIES,
+            placed: best,
             wanted: p.disks,
             density: p.initial_density,
         })?;

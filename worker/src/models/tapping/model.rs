@@ -186,8 +186,15 @@ impl TappingState {
 /// The tapping model.
 pub struct Tapping;
 
+/// Quanta of a real observable; a value that is not defined (NaN: the bulk window of a packing
+/// of very few disks holds no disk) is [`proto::wire::ABSENT`], so it is left out of the
+/// ensemble rather than counted as 0.
 fn quantise(x: f64) -> i64 {
-    (x / REAL_QUANTUM).round() as i64
+    if x.is_finite() {
+        (x / REAL_QUANTUM).round() as i64
+    } else {
+        proto::wire::ABSENT
+    }
 }
 
 fn emit(
