@@ -271,6 +271,17 @@ pub enum RunError {
     /// The ledger found corrupted or malformed samples.
     #[error(transparent)]
     Ledger(#[from] LedgerError),
+    /// A worker's model failed on its parameters or state: deterministic, so the run stops
+    /// rather than give the unit to another worker that would fail the same way.
+    #[error(
+        "worker {worker}'s model failed ({status}; its message is above): the same unit would fail on any worker"
+    )]
+    ModelFailed {
+        /// The worker.
+        worker: u32,
+        /// Its exit status.
+        status: String,
+    },
     /// Workers kept dying.
     #[error("workers keep failing ({failures} failures; last: {last})")]
     WorkersFailing {
@@ -520,6 +531,13 @@ pub fn run(
             if exit.success {
                 continue;
             }
+            if exit.model_failed {
+                hub.shutdown();
+                return Err(RunError::ModelFailed {
+                    worker: exit.worker,
+                    status: exit.description,
+                });
+            }
             failures += 1;
             let lost = core.ledger.worker_lost(exit.worker);
             core.generation += 1;
@@ -714,6 +732,50 @@ mod tests {
         assert_eq!(faulty.timing.steps_kept, 4);
         assert_eq!(faulty.ensembles, reference.ensembles);
         assert_eq!(faulty.batches, reference.batches);
+    }
+
+    #[test]
+    fn a_failing_model_stops_the_run_instead_of_failing_on_every_worker() {
+        use worker::models::tapping::TapParameters;
+        use worker::models::tapping::model::TappingParams;
+        // 10 disks do not fit the box (the coordinator's validation refuses them; this plan
+        // bypasses it): the model fails on the first worker, deterministically
+        let plan = Plan {
+            master_seed: 1,
+            points: vec![PointSpec {
+                label: "ten".into(),
+                model: ModelSpec::Tapping(TappingParams {
+                    disks: TapParameters {
+                        disks: 10,
+                        ..TapParameters::type_a()
+                    },
+                    taps: 2,
+                    ..TappingParams::default()
+                }),
+                bins: None,
+                realizations: 2,
+                checkpoint_every: 0,
+            }],
+            traces: false,
+        };
+        let mut hub = InProcHub::default();
+        let opts = RunOptions {
+            workers: 2,
+            unit_size: 1,
+            traces: true,
+            max_respawns: 8,
+            shard: None,
+            restored: Vec::new(),
+            restored_checkpoints: Vec::new(),
+            restored_progress: Vec::new(),
+        };
+        match run(&plan, &opts, &mut hub, &mut NullSink, &mut NoProgress) {
+            Err(RunError::ModelFailed { status, .. }) => {
+                assert!(status.contains("disks"), "{status}")
+            }
+            Err(e) => panic!("another error: {e}"),
+            Ok(_) => panic!("the run succeeded"),
+        }
     }
 
     #[test]

@@ -103,6 +103,9 @@ pub struct WorkerExit {
     pub success: bool,
     /// Exit status or error, for messages.
     pub description: String,
+    /// Whether its model failed ([`proto::EXIT_MODEL_FAILED`]): deterministic, so a
+    /// replacement would fail the same way.
+    pub model_failed: bool,
 }
 
 /// Transport errors.
@@ -459,6 +462,7 @@ impl Hub for IpcHub {
                     worker: *w,
                     success: status.success(),
                     description: status.to_string(),
+                    model_failed: status.code() == Some(i32::from(proto::EXIT_MODEL_FAILED)),
                 });
                 false
             }
@@ -468,6 +472,7 @@ impl Hub for IpcHub {
                     worker: *w,
                     success: false,
                     description: e.to_string(),
+                    model_failed: false,
                 });
                 false
             }
@@ -544,7 +549,8 @@ pub struct InProcHub {
     requests: mpsc::Receiver<RequestMsg>,
     batches_tx: mpsc::SyncSender<SampleBatch>,
     batches: mpsc::Receiver<SampleBatch>,
-    threads: Vec<(u32, std::thread::JoinHandle<Result<(), String>>)>,
+    /// Worker threads; an error is (message, whether the model failed).
+    threads: Vec<(u32, std::thread::JoinHandle<Result<(), (String, bool)>>)>,
     /// Workers that die after this many batches: (worker, batches).
     pub faults: Vec<(u32, u64)>,
     deferred: Deferred<mpsc::SyncSender<Box<WorkResponse>>>,
@@ -591,7 +597,10 @@ impl Hub for InProcHub {
         let handle = std::thread::spawn(move || {
             worker::service::work_loop(&mut link, worker)
                 .map(|_| ())
-                .map_err(|e| e.to_string())
+                .map_err(|e| {
+                    let model = matches!(e, worker::service::WorkerError::Model(_));
+                    (e.to_string(), model)
+                })
         });
         self.threads.push((worker, handle));
         Ok(())
@@ -620,11 +629,14 @@ impl Hub for InProcHub {
         let mut still = Vec::new();
         for (w, h) in self.threads.drain(..) {
             if h.is_finished() {
-                let r = h.join().unwrap_or_else(|_| Err("panicked".into()));
+                let r = h.join().unwrap_or_else(|_| Err(("panicked".into(), false)));
+                let success = r.is_ok();
+                let (description, model_failed) = r.err().unwrap_or_else(|| ("ok".into(), false));
                 out.push(WorkerExit {
                     worker: w,
-                    success: r.is_ok(),
-                    description: r.err().unwrap_or_else(|| "ok".into()),
+                    success,
+                    description,
+                    model_failed,
                 });
             } else {
                 still.push((w, h));

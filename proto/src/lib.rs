@@ -21,5 +21,10 @@ pub use model::{Plan, PointSpec};
 /// checkpoint length of a lease).
 pub const PROTOCOL_VERSION: u32 = 2;
 
+/// Exit code of a worker whose model failed on its parameters or state (a deterministic
+/// failure: a fresh worker would fail the same way, so the coordinator stops the run instead of
+/// replacing it).
+pub const EXIT_MODEL_FAILED: u8 = 4;
+
 /// Version of this program (all crates share it).
 pub const PROGRAM_VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -78,6 +78,10 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(worker::service::WorkerError::CoordinatorGone) => ExitCode::from(EXIT_ORPHANED),
+        Err(e @ worker::service::WorkerError::Model(_)) => {
+            eprintln!("granular-worker {worker}: {e}");
+            ExitCode::from(proto::EXIT_MODEL_FAILED)
+        }
         Err(e) => {
             eprintln!("granular-worker {worker}: {e}");
             ExitCode::from(1)
