@@ -564,14 +564,24 @@ impl Ledger {
             unit: unit.id,
             reason,
         };
+        // a realization's samples, blobs and checkpoints come in order, realization by
+        // realization
+        let part = match b.kind {
+            batch_kind::VALUES => Some("values"),
+            batch_kind::BLOB => Some("blob"),
+            batch_kind::CHECKPOINT => Some("checkpoint"),
+            _ => None,
+        };
+        if let Some(part) = part
+            && b.realization != l.next_realization
+        {
+            return Err(bad(format!(
+                "{part} of realization {} while expecting {}",
+                b.realization, l.next_realization
+            )));
+        }
         match b.kind {
             batch_kind::VALUES => {
-                if b.realization != l.next_realization {
-                    return Err(bad(format!(
-                        "values of realization {} while expecting {}",
-                        b.realization, l.next_realization
-                    )));
-                }
                 let obs = b.observable as usize;
                 let len = (b.len as usize).min(b.values.len());
                 let values = &b.values[..len];
@@ -593,12 +603,6 @@ impl Ledger {
                 Ok(None)
             }
             batch_kind::BLOB => {
-                if b.realization != l.next_realization {
-                    return Err(bad(format!(
-                        "blob of realization {} while expecting {}",
-                        b.realization, l.next_realization
-                    )));
-                }
                 let (step, total) = (b.values[0] as u64, b.values[1] as usize);
                 if b.first_bin == 0 {
                     l.blobs.push(Blob {
@@ -616,12 +620,6 @@ impl Ledger {
                 Ok(None)
             }
             batch_kind::CHECKPOINT => {
-                if b.realization != l.next_realization {
-                    return Err(bad(format!(
-                        "checkpoint of realization {} while expecting {}",
-                        b.realization, l.next_realization
-                    )));
-                }
                 let (step, total) = (b.values[0] as u64, b.values[1] as usize);
                 if b.first_bin == 0 {
                     l.incoming = Some((step, total, Vec::with_capacity(total)));

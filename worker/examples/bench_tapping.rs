@@ -9,33 +9,22 @@
 //! much less than the wall clock.
 
 use std::time::Instant;
-use worker::models::tapping::{Replica, TapParameters};
+use worker::models::tapping::Replica;
 
-/// CPU time (user + system) of this process in seconds, from /proc/self/stat (Linux).
-fn cpu_seconds() -> f64 {
-    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
-    let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let ticks = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
-    (ticks(11) + ticks(12)) / 100.0
-}
+#[path = "support/tap_bench.rs"]
+mod tap_bench;
+use tap_bench::cpu_seconds;
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let kind = args.get(1).map(String::as_str).unwrap_or("a");
-    let n: usize = args.get(2).map_or(1000, |s| s.parse().expect("N"));
-    let xi_percent: f64 = args.get(3).map_or(3.0, |s| s.parse().expect("xi"));
-    let taps: u64 = args.get(4).map_or(10, |s| s.parse().expect("taps"));
-    let seed: u64 = args.get(5).map_or(1, |s| s.parse().expect("seed"));
-    let mut p = match kind {
-        "a" => TapParameters::type_a(),
-        "b" => TapParameters::type_b(),
-        other => panic!("type {other}: a or b"),
-    };
-    p.disks = n;
-    let xi = xi_percent / 100.0;
-    let mut rng = proto::seed::realization_rng(seed, 0x7a9, 0);
+    let tap_bench::TapBench {
+        kind,
+        params: p,
+        xi,
+        xi_percent,
+        taps,
+        mut rng,
+    } = tap_bench::from_args();
+    let n = p.disks;
     let start = Instant::now();
     let (mut replica, first) = Replica::new(&p, xi, &mut rng).expect("initial packing");
     let t0 = start.elapsed().as_secs_f64();
