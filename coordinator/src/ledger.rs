@@ -118,12 +118,12 @@ struct Lease {
     /// Values of the realization being received, (observable, first bin, values): added to
     /// `staging` once its digest is checked.
     current: Vec<(u32, u32, Vec<i64>)>,
-    /// The latest checkpoint of the realization being received.
+    /// The latest checkpoint of the realization being received; when the lease starts, the
+    /// one its first realization continues from (what its worker fetches before it sends
+    /// anything).
     checkpoint: Option<Mark>,
     /// A checkpoint being received: its step, length, and the bytes so far.
     incoming: Option<(u64, usize, Vec<u8>)>,
-    /// The checkpoint this lease's first realization continues from (what the worker fetches).
-    resume_from: Option<Vec<u8>>,
     /// Realizations completed since the unit's last [`UnitProgress`].
     since_progress: u64,
 }
@@ -133,6 +133,8 @@ struct Lease {
 #[derive(Debug, Clone)]
 struct Mark {
     step: u64,
+    /// The digest of the samples before the checkpoint (the envelope's).
+    digest: u64,
     envelope: Vec<u8>,
     /// Entries of `Lease::current` before the checkpoint.
     values: usize,
@@ -431,21 +433,17 @@ impl Ledger {
             realizations: unit.first_realization + unit.realizations - p.next_realization,
             ..unit
         };
-        let (digest, current, checkpoint, resume_from) = match p.resume {
-            None => (Digest::default(), Vec::new(), None, None),
+        let (digest, current, checkpoint) = match p.resume {
+            None => (Digest::default(), Vec::new(), None),
             Some(r) => {
                 let mark = Mark {
                     step: r.step,
-                    envelope: r.envelope.clone(),
+                    digest: r.digest,
+                    envelope: r.envelope,
                     values: r.current.len(),
                     blobs: p.blobs.len(),
                 };
-                (
-                    Digest::resume(r.digest),
-                    r.current,
-                    Some(mark),
-                    Some(r.envelope),
-                )
+                (Digest::resume(r.digest), r.current, Some(mark))
             }
         };
         let mut current_trace = SeriesVec::default();
@@ -470,7 +468,6 @@ impl Ledger {
                 current,
                 checkpoint,
                 incoming: None,
-                resume_from,
                 since_progress: 0,
             },
         );
@@ -498,12 +495,9 @@ impl Ledger {
                 let resume = l.checkpoint.take().map(|m| {
                     l.current.truncate(m.values);
                     l.blobs.truncate(m.blobs);
-                    let digest = proto::Checkpoint::from_bytes(&m.envelope)
-                        .map(|c| c.digest)
-                        .expect("checked when it arrived");
                     Resume {
                         envelope: m.envelope,
-                        digest,
+                        digest: m.digest,
                         step: m.step,
                         current: std::mem::take(&mut l.current),
                     }
@@ -548,9 +542,10 @@ impl Ledger {
     }
 
     /// The checkpoint (a [`proto::Checkpoint`]'s bytes) that lease `lease`'s first
-    /// realization continues from, if any.
+    /// realization continues from, if any: asked when the lease is handed out and by its
+    /// worker before it sends anything (later, it is the lease's latest checkpoint).
     pub fn resume_checkpoint(&self, lease: u64) -> Option<&[u8]> {
-        self.leases.get(&lease)?.resume_from.as_deref()
+        Some(&self.leases.get(&lease)?.checkpoint.as_ref()?.envelope)
     }
 
     /// Handles one batch. Samples of unknown (revoked) leases are ignored. Returns the
@@ -663,6 +658,7 @@ impl Ledger {
                 };
                 l.checkpoint = Some(Mark {
                     step,
+                    digest: c.digest,
                     envelope,
                     values: l.current.len(),
                     blobs: l.blobs.len(),

@@ -1035,6 +1035,51 @@ impl RunWriter {
         self.write_json(id, log_time, &data)
     }
 
+    /// Copies the step records, snapshots and traces of `file` (read from `path`, run with
+    /// `plan`) into this file: what `merge` takes from each shard and `resume` from the killed
+    /// run.
+    pub fn copy_records(
+        &mut self,
+        file: &RunFile,
+        plan: &worker::models::Plan,
+        path: &Path,
+    ) -> Result<(), McapLogError> {
+        let malformed = |what: String| McapLogError::Malformed {
+            path: path.to_owned(),
+            what,
+        };
+        for r in &file.records {
+            let point = plan.points.get(r.point as usize).ok_or_else(|| {
+                malformed(format!("a record of point {}, not in the plan", r.point))
+            })?;
+            let record =
+                PointRecord::from_message(r, point.model.blob_schema()).map_err(malformed)?;
+            self.write_record(
+                point.model.name(),
+                r.point,
+                &point.label,
+                r.log_time,
+                &record,
+            )?;
+        }
+        for t in &file.traces {
+            let axis = file
+                .trace_axes
+                .iter()
+                .find(|a| a.point == t.point)
+                .ok_or_else(|| malformed("a trace without its axis".into()))?;
+            self.write_trace(
+                t.point,
+                &axis.label,
+                t.realization,
+                &axis.axis_name,
+                &axis.axis,
+                &t.values,
+            )?;
+        }
+        Ok(())
+    }
+
     /// The channel of `topic`, whose messages are `T` (schema `schema_name`, derived from
     /// `T`), created on first use.
     fn fixed_channel<T: JsonSchema>(

@@ -16,7 +16,7 @@
 use crate::accumulate::BinSums;
 use crate::cli::Shard;
 use crate::ledger::{BATCHES, shard_block};
-use crate::mcaplog::{McapLogError, PointRecord, RunMeta, RunWriter, UnitRecord, read_run};
+use crate::mcaplog::{McapLogError, RunMeta, RunWriter, UnitRecord, read_run};
 use crate::settings::{InputError, check_output};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -298,37 +298,7 @@ fn write_merged(
     // step records, snapshots and traces: copied from each shard file (read again)
     for f in files.iter().filter(|f| f.has_records) {
         let file = read_run(&f.path)?;
-        let malformed = |what: String| McapLogError::Malformed {
-            path: f.path.clone(),
-            what,
-        };
-        for r in &file.records {
-            let point = &plan.points[r.point as usize];
-            let record =
-                PointRecord::from_message(r, point.model.blob_schema()).map_err(malformed)?;
-            writer.write_record(
-                point.model.name(),
-                r.point,
-                &point.label,
-                r.log_time,
-                &record,
-            )?;
-        }
-        for t in &file.traces {
-            let axis = file
-                .trace_axes
-                .iter()
-                .find(|a| a.point == t.point)
-                .ok_or_else(|| malformed("a trace without its axis".into()))?;
-            writer.write_trace(
-                t.point,
-                &axis.label,
-                t.realization,
-                &axis.axis_name,
-                &axis.axis,
-                &t.values,
-            )?;
-        }
+        writer.copy_records(&file, plan, &f.path)?;
     }
     let mut units: Vec<&UnitRecord> = files.iter().flat_map(|f| &f.units).collect();
     units.sort_by_key(|u| (u.point, u.first_realization));

@@ -400,34 +400,7 @@ pub fn resume(
     }
     let id = run_id();
     let mut writer = RunWriter::create(&tmp, &file.meta)?;
-    for r in &file.records {
-        let point = &settings.plan.points[r.point as usize];
-        let record = PointRecord::from_message(r, point.model.blob_schema()).map_err(|what| {
-            McapLogError::Malformed {
-                path: path.to_owned(),
-                what,
-            }
-        })?;
-        writer.write_record(
-            point.model.name(),
-            r.point,
-            &point.label,
-            r.log_time,
-            &record,
-        )?;
-    }
-    for t in &file.traces {
-        if let Some(axis) = file.trace_axes.iter().find(|a| a.point == t.point) {
-            writer.write_trace(
-                t.point,
-                &axis.label,
-                t.realization,
-                &axis.axis_name,
-                &axis.axis,
-                &t.values,
-            )?;
-        }
-    }
+    writer.copy_records(&file, &settings.plan, path)?;
     let mut restored = Vec::new();
     for u in &file.units {
         let Some(s) = file.unit_sums.iter().find(|s| {
