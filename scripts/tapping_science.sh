@@ -7,6 +7,8 @@
 #   scripts/tapping_science.sh thesis TA TB # the README table's runs through `granular run tapping`
 #                                           (TA taps for type A, default 150; TB for B, 100;
 #                                           REPLICAS replicas per ξ, default 4)
+#   scripts/tapping_science.sh window       # fit windows and the joint test of the thesis's
+#                                           (τ_r, α), from the `thesis` runs: fit_window.md
 #   scripts/tapping_science.sh charts       # the charts from the CSVs
 # Output goes to figures/tapping/ (OUT to change; GRANULAR_BIN=DIR runs the binaries in DIR unbuilt). Runs are niced and use 2 threads (THREADS).
 # The machine may be shared: the CPU times are per thread, less disturbed than wall clocks.
@@ -67,7 +69,11 @@ thesis)
     "$bin/granular" fit "$out/thesis_$t.mcap" --from 1 --json > "$out/thesis_fit_$t.json"
   done
   git rev-parse --short HEAD > "$out/thesis_commit.txt" ;;
+window)
+  [ -n "${GRANULAR_BIN:-}" ] || cargo build --release -q -p granular
+  GRANULAR_SHARED=$shared python3 scripts/tapping_fit_window.py "$out/thesis_A.mcap" \
+    "$out/thesis_B.mcap" --from 1,5,10 --to 100,200,0 > "$out/fit_window.md" ;;
 charts)
   cargo run --release -q -p granular --example tapping_chart -- "$out" ;;
-*) sed -n 2,10p "$0"; exit 2 ;;
+*) sed -n 2,12p "$0"; exit 2 ;;
 esac

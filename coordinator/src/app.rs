@@ -237,14 +237,18 @@ pub struct MlValue {
 }
 
 fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
-    let view = crate::output::RunView::open(&args.run)?;
     let from = args.from.map(|f| f.value).unwrap_or(0.0);
-    let results = crate::fitcmd::fit_run(&view, &crate::fitcmd::laws(args.law), from);
+    let to = args.to.map(|t| t.value).unwrap_or(f64::INFINITY);
+    let laws = crate::fitcmd::laws(args.law);
+    let options = crate::fitcmd::law_options(&laws, (from, to), &args.fix)?;
+    let view = crate::output::RunView::open(&args.run)?;
+    let laws: Vec<_> = laws.into_iter().zip(options).collect();
+    let results = crate::fitcmd::fit_run(&view, &laws);
     if args.json {
         let docs = crate::fitcmd::documents(&results);
         println!("{}", serde_json::to_string_pretty(&docs)?);
     } else {
-        print!("{}", crate::fitcmd::describe(&results, from));
+        print!("{}", crate::fitcmd::describe(&results, (from, to)));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -265,9 +265,38 @@ pub struct FitArgs {
     /// Fit only bins with t ≥ FROM.
     #[arg(long, value_parser = finite_number, allow_hyphen_values = true)]
     pub from: Option<Number>,
+    /// … and t ≤ TO (default: to the last bin). A shorter window shows how the fit depends on
+    /// the length of the run.
+    #[arg(long, value_parser = finite_number, allow_hyphen_values = true)]
+    pub to: Option<Number>,
+    /// Hold a parameter at a value instead of fitting it, e.g. `--fix alpha=0.956` (repeat for
+    /// several). Names: rho_inf, delta_rho, tau, alpha (ml, kww); rho_inf, rho_0, B, tau
+    /// (log); a name applies to the selected laws that have it. Refitting with α (or τ) fixed
+    /// at a series of values traces the χ² profile along it.
+    #[arg(long = "fix", value_name = "NAME=VALUE", value_parser = parse_fix)]
+    pub fix: Vec<FixedParam>,
     /// Machine-readable output.
     #[arg(long)]
     pub json: bool,
+}
+
+/// A `--fix NAME=VALUE` of `granular fit`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FixedParam {
+    /// The parameter's name (as in the fit output).
+    pub name: String,
+    /// The value it is held at.
+    pub value: f64,
+}
+
+fn parse_fix(s: &str) -> Result<FixedParam, String> {
+    let (name, value) = s
+        .split_once('=')
+        .ok_or_else(|| format!("'{s}' is not NAME=VALUE (e.g. alpha=0.9)"))?;
+    Ok(FixedParam {
+        name: name.trim().to_string(),
+        value: finite_number(value)?.value,
+    })
 }
 
 /// Parses a decimal or `p/q` fraction; refuses NaN and infinities.

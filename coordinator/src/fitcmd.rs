@@ -10,13 +10,18 @@
 //! the standard error is then that of the batches that were fitted, and with fewer than 4 of
 //! them there is none.
 //!
+//! The window is `--from` ≤ t ≤ `--to`; `--fix NAME=VALUE` holds parameters at given values
+//! (batches included), and the batch covariance of the parameters is kept beside their batch
+//! standard errors, so that reference values can be tested jointly.
+//!
 //! χ²/dof and AIC are printed as the fit's objective only ("naive"): they treat the correlated
 //! bins as independent, so they are not a goodness of fit for an ensemble curve (see
 //! `worker::numerics::fit`). A parameter held on a bound is printed as such, without a
 //! covariance standard error.
 
-use crate::cli::LawArg;
+use crate::cli::{FixedParam, LawArg};
 use crate::output::RunView;
+use crate::settings::InputError;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -43,6 +48,11 @@ pub struct BatchErrors {
     /// Batch standard error sd/√n per parameter over the n fitted batches; `None` when fewer
     /// than 4 were fitted.
     pub stderr: Option<Vec<f64>>,
+    /// Batch covariance of the parameters, the sample covariance over the n fitted batches
+    /// divided by n (its diagonal is `stderr`²; rows of fixed parameters are zero); `None` when
+    /// fewer than 4 were fitted. With it a set of reference values can be tested jointly,
+    /// correlations included.
+    pub covariance: Option<[[f64; 4]; 4]>,
     /// Batches whose fit converged.
     pub fitted: usize,
     /// Batches whose fit failed or did not converge (not in the standard error).
@@ -73,12 +83,56 @@ fn relaxes(view: &RunView, point: u32, name: &str) -> bool {
     })
 }
 
-/// Fits `laws` to every curve of `view`, using bins with t ≥ `from`.
-pub fn fit_run(view: &RunView, laws: &[Law], from: f64) -> Vec<CurveFits> {
-    let options = FitOptions {
-        from,
-        ..FitOptions::default()
-    };
+/// The options of each of `laws`: bins `from` ≤ t ≤ `to`, and the parameters of `fix` that the law
+/// has held at their values. Refused (bad input) when a name belongs to none of the laws or a
+/// value lies outside a law's domain.
+pub fn law_options(
+    laws: &[Law],
+    (from, to): (f64, f64),
+    fix: &[FixedParam],
+) -> Result<Vec<FitOptions>, InputError> {
+    if !(to >= from) {
+        return Err(InputError(format!(
+            "--to {to} lies before --from {from}: the fit window is empty"
+        )));
+    }
+    for f in fix {
+        if !laws
+            .iter()
+            .any(|l| l.param_names().contains(&f.name.as_str()))
+        {
+            let names: Vec<String> = laws
+                .iter()
+                .map(|l| format!("{}: {}", law_name(*l), l.param_names().join(", ")))
+                .collect();
+            return Err(InputError(format!(
+                "--fix {}: no such parameter in the selected law(s) ({})",
+                f.name,
+                names.join("; ")
+            )));
+        }
+    }
+    laws.iter()
+        .map(|&law| {
+            let mut options = FitOptions {
+                from,
+                to,
+                ..FitOptions::default()
+            };
+            for f in fix {
+                if let Some(j) = law.param_names().iter().position(|n| *n == f.name) {
+                    options.fixed[j] = Some(f.value);
+                }
+            }
+            worker::numerics::fit::check_options(law, &options)
+                .map_err(|e| InputError(format!("--fix for the {} law: {e}", law_name(law))))?;
+            Ok(options)
+        })
+        .collect()
+}
+
+/// Fits each of `laws` with its options (from [`law_options`]) to every curve of `view`.
+pub fn fit_run(view: &RunView, laws: &[(Law, FitOptions)]) -> Vec<CurveFits> {
     view.file
         .ensembles
         .iter()
@@ -100,12 +154,13 @@ pub fn fit_run(view: &RunView, laws: &[Law], from: f64) -> Vec<CurveFits> {
             };
             let fits: Vec<(Law, Result<FitResult, String>)> = laws
                 .iter()
-                .map(|&law| (law, fit(law, &curve, &options).map_err(|e| e.to_string())))
+                .map(|(law, options)| (*law, fit(*law, &curve, options).map_err(|e| e.to_string())))
                 .collect();
             let batches = batch_curves(view, e.point, &e.observable);
             let batch_errors = fits
                 .iter()
-                .map(|(law, full)| {
+                .zip(laws)
+                .map(|((law, full), (_, options))| {
                     let (full, batches) = (full.as_ref().ok()?, batches.as_ref()?);
                     // batches without data (fewer realizations than batches, as a tapping
                     // run of 4 replicas) are no fits at all: neither fitted nor failed
@@ -145,18 +200,36 @@ pub fn fit_run(view: &RunView, laws: &[Law], from: f64) -> Vec<CurveFits> {
                         }
                     }
                     let n = values.len() as f64;
-                    let stderr = (values.len() >= 4).then(|| {
+                    let covariance = (values.len() >= 4).then(|| {
+                        let mean: [f64; 4] =
+                            std::array::from_fn(|j| values.iter().map(|v| v[j]).sum::<f64>() / n);
+                        std::array::from_fn(|j| {
+                            std::array::from_fn(|k| {
+                                if full.params[j].fixed || full.params[k].fixed {
+                                    return 0.0; // the same value in every batch
+                                }
+                                values
+                                    .iter()
+                                    .map(|v| (v[j] - mean[j]) * (v[k] - mean[k]))
+                                    .sum::<f64>()
+                                    / ((n - 1.0) * n)
+                            })
+                        })
+                    });
+                    let stderr = covariance.map(|c: [[f64; 4]; 4]| {
                         (0..4)
                             .map(|j| {
-                                let m = values.iter().map(|v| v[j]).sum::<f64>() / n;
-                                let var = values.iter().map(|v| (v[j] - m).powi(2)).sum::<f64>()
-                                    / (n - 1.0);
-                                (var / n).sqrt()
+                                if full.params[j].fixed {
+                                    f64::NAN
+                                } else {
+                                    c[j][j].sqrt()
+                                }
                             })
                             .collect()
                     });
                     Some(BatchErrors {
                         stderr,
+                        covariance,
                         fitted: values.len(),
                         failed,
                     })
@@ -166,7 +239,9 @@ pub fn fit_run(view: &RunView, laws: &[Law], from: f64) -> Vec<CurveFits> {
                 point: e.point,
                 label: e.label.clone(),
                 observable: e.observable.clone(),
-                n_used: t.len(),
+                n_used: laws.first().map_or(t.len(), |(_, o)| {
+                    t.iter().filter(|&&t| t >= o.from && t <= o.to).count()
+                }),
                 fits,
                 batch_errors,
             }
@@ -200,7 +275,7 @@ pub fn laws(arg: LawArg) -> Vec<Law> {
 /// order (the document's order since it was first printed).
 #[derive(Debug, Serialize)]
 pub struct CurveDocument<'a> {
-    /// Bins in the fit (finite mean, positive standard error, t ≥ `--from`).
+    /// Bins in the fit (finite mean, positive standard error, `--from` ≤ t ≤ `--to`).
     pub bins_used: usize,
     /// One entry per law, in `--law` order.
     pub fits: Vec<FitDocument<'a>>,
@@ -218,9 +293,14 @@ pub struct CurveDocument<'a> {
 pub enum FitDocument<'a> {
     /// The fit ran.
     Fitted {
-        /// Batch standard error sd/√n per parameter name over the fitted batch curves; `null`
-        /// without batch means in the file or with fewer than 4 batch fits.
+        /// Batch standard error sd/√n per parameter name (fixed ones left out) over the fitted
+        /// batch curves; `null` without batch means in the file or with fewer than 4 batch
+        /// fits.
         batch_stderr: Option<BTreeMap<&'static str, f64>>,
+        /// Batch covariance of the parameters (sample covariance over the fitted batches / n,
+        /// rows in the order of `result.params`, fixed ones zero); `null` where `batch_stderr`
+        /// is.
+        batch_covariance: Option<&'a [[f64; 4]; 4]>,
         /// Batch fits that failed or did not converge (`null` without batch means).
         batches_failed: Option<usize>,
         /// Batch fits that converged (`null` without batch means).
@@ -255,10 +335,15 @@ pub fn documents(results: &[CurveFits]) -> Vec<CurveDocument<'_>> {
                 .zip(&c.batch_errors)
                 .map(|((law, r), be)| match r {
                     Ok(f) => FitDocument::Fitted {
-                        batch_stderr: be
-                            .as_ref()
-                            .and_then(|b| b.stderr.as_ref())
-                            .map(|se| f.params.iter().zip(se).map(|(p, s)| (p.name, *s)).collect()),
+                        batch_stderr: be.as_ref().and_then(|b| b.stderr.as_ref()).map(|se| {
+                            f.params
+                                .iter()
+                                .zip(se)
+                                .filter(|(p, _)| !p.fixed)
+                                .map(|(p, s)| (p.name, *s))
+                                .collect()
+                        }),
+                        batch_covariance: be.as_ref().and_then(|b| b.covariance.as_ref()),
                         batches_failed: be.as_ref().map(|b| b.failed),
                         batches_fitted: be.as_ref().map(|b| b.fitted),
                         bound_params: f
@@ -284,13 +369,18 @@ pub fn documents(results: &[CurveFits]) -> Vec<CurveDocument<'_>> {
         .collect()
 }
 
-/// The text form of `results` (fitted with bins t ≥ `from`).
-pub fn describe(results: &[CurveFits], from: f64) -> String {
+/// The text form of `results` (fitted with bins `from` ≤ t ≤ `to`).
+pub fn describe(results: &[CurveFits], (from, to): (f64, f64)) -> String {
+    let window = if to.is_finite() {
+        format!("{from} ≤ t ≤ {to}")
+    } else {
+        format!("t ≥ {from}")
+    };
     let mut o = String::new();
     for c in results {
         let _ = writeln!(
             o,
-            "\npoint {}: {} — {} ({} bins with t ≥ {from})",
+            "\npoint {}: {} — {} ({} bins with {window})",
             c.point, c.label, c.observable, c.n_used
         );
         for ((law, r), be) in c.fits.iter().zip(&c.batch_errors) {
@@ -315,6 +405,7 @@ pub fn describe(results: &[CurveFits], from: f64) -> String {
                     );
                     for (j, p) in f.params.iter().enumerate() {
                         let batch = match be {
+                            _ if p.fixed => String::new(),
                             Some(BatchErrors {
                                 stderr: Some(se),
                                 fitted,
@@ -323,6 +414,7 @@ pub fn describe(results: &[CurveFits], from: f64) -> String {
                             _ => String::new(),
                         };
                         let own = match p.at_bound {
+                            _ if p.fixed => format!("{:<13}", "fixed"),
                             Some(b) => format!("{:<13}", format!("at bound {b}")),
                             None => format!("± {:<11.3e}", p.stderr),
                         };

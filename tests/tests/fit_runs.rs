@@ -98,6 +98,76 @@ fn fits_of_exact_runs_recover_tau_and_alpha_within_batch_t_bounds() {
             );
         }
     }
+    // α held at its exact value: τ alone is fitted and still recovered; α is marked fixed,
+    // leaves the degrees of freedom and the batch errors; the batch covariance's diagonal is
+    // the batch standard errors squared
+    let fixed: Vec<serde_json::Value> = [2.0 / 3.0, 1.0, 1.5]
+        .iter()
+        .map(|g| {
+            let arg = format!("alpha={}", g / (1.0 + g));
+            let text = ok(&dir, &["fit", "fit.mcap", "--json", "--fix", &arg]);
+            serde_json::from_str(&text).unwrap()
+        })
+        .collect();
+    for (k, gamma) in [2.0 / 3.0, 1.0, 1.5].into_iter().enumerate() {
+        let c = &fixed[k][k];
+        let f = &c["fits"][0];
+        let r = &f["result"];
+        let alpha = gamma / (1.0 + gamma);
+        let tau_r = 0.01f64.powf(-1.0 / alpha);
+        let params = r["params"].as_array().unwrap();
+        assert_eq!(params[3]["name"], "alpha");
+        assert_eq!(params[3]["fixed"], true, "{}: {r}", c["label"]);
+        assert_eq!(params[3]["value"].as_f64().unwrap(), alpha);
+        assert_eq!(params[2]["fixed"], false);
+        assert_eq!(
+            r["dof"].as_u64().unwrap() + 3,
+            c["bins_used"].as_u64().unwrap()
+        );
+        assert!(f["batch_stderr"].get("alpha").is_none(), "{f}");
+        let cov = f["batch_covariance"].as_array().unwrap();
+        for (j, name) in ["rho_inf", "delta_rho", "tau"].iter().enumerate() {
+            let se = f["batch_stderr"][name].as_f64().unwrap();
+            let var = cov[j][j].as_f64().unwrap();
+            assert!(
+                (var.sqrt() - se).abs() <= 1e-12 * se,
+                "{name}: {var} vs {se}²"
+            );
+        }
+        assert_eq!(cov[3][3].as_f64().unwrap(), 0.0);
+        let tau = params[2]["value"].as_f64().unwrap();
+        let se = f["batch_stderr"]["tau"].as_f64().unwrap();
+        let pull = (tau - tau_r) / se;
+        assert!(
+            pull.abs() < PULL_BOUND,
+            "{}: τ = {tau} ± {se} with α fixed, truth {tau_r}, pull {pull}",
+            c["label"]
+        );
+    }
+    assert_refused(
+        &dir,
+        &["fit", "fit.mcap"],
+        &[
+            (&["--fix", "beta=1"], "no such parameter"),
+            (&["--fix", "alpha=1.5"], "a fixed alpha must lie in"),
+            (&["--fix", "tau=-3"], "must be positive"),
+            (&["--fix", "alpha"], "NAME=VALUE"),
+            (&["--law", "log", "--fix", "alpha=0.5"], "no such parameter"),
+            (&["--from", "10", "--to", "5"], "the fit window is empty"),
+        ],
+        "fit-fixed.out",
+    );
+    // a window's end: fewer bins, and the table names the window
+    let cut: serde_json::Value =
+        serde_json::from_str(&ok(&dir, &["fit", "fit.mcap", "--json", "--to", "1000"])).unwrap();
+    let all_bins = v[0]["bins_used"].as_u64().unwrap();
+    let cut_bins = cut[0]["bins_used"].as_u64().unwrap();
+    assert!(
+        0 < cut_bins && cut_bins < all_bins,
+        "{cut_bins} of {all_bins}"
+    );
+    let text = ok(&dir, &["fit", "fit.mcap", "--from", "10", "--to", "1000"]);
+    assert!(text.contains("10 ≤ t ≤ 1000"), "{text}");
     let text = ok(&dir, &["fit", "fit.mcap", "--law", "all", "--from", "10"]);
     for needle in ["kww", "log", "alpha", "batch ±", "not a goodness of fit"] {
         assert!(text.contains(needle), "fit table lacks {needle}:\n{text}");

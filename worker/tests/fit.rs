@@ -9,7 +9,7 @@
 use mittagleffler::MittagLeffler;
 use rand_chacha::ChaCha20Rng;
 use worker::numerics::fit::{
-    Curve, FitError, FitOptions, FitResult, Law, evaluate, fit, fit_with_ml,
+    Curve, FitError, FitOptions, FitResult, Law, Param, evaluate, fit, fit_with_ml,
 };
 use worker::uniform::open01;
 
@@ -291,6 +291,50 @@ fn start_values_from_the_data_alone() {
 }
 
 /// The fit window drops early points: a transient before `from` does not bias the fit.
+/// The window's end: points after `to` are left out, a late drift that no law describes
+/// (here a creep added after t = 10⁵) spoils the full fit but not the cut one, and an end
+/// before the start is refused.
+#[test]
+fn fit_window_drops_points_after_to() {
+    let q = [0.8, 0.3, 1e3, 0.6];
+    let mut data = Synthetic::new(Law::MittagLeffler, q, log_times(1.0, 1e7, 200), 1e-3, 5, 0);
+    for (t, y) in data.t.iter().zip(data.y.iter_mut()) {
+        if *t > 1e5 {
+            *y += 0.01 * (t / 1e5).ln(); // a slow second process
+        }
+    }
+    let all = fit_law(Law::MittagLeffler, &data.curve(), &FitOptions::default()).expect("fit");
+    let options = FitOptions {
+        to: 1e5,
+        ..FitOptions::default()
+    };
+    let cut = fit_law(Law::MittagLeffler, &data.curve(), &options).expect("fit");
+    let kept = data.t.iter().filter(|&&t| t <= 1e5).count();
+    assert_eq!(cut.n_points, kept);
+    assert!(cut.t_range.1 <= 1e5);
+    assert!(
+        all.chi2_per_dof > 3.0,
+        "drift not visible: {}",
+        describe(&all)
+    );
+    assert!(cut.converged && cut.determined, "{}", describe(&cut));
+    let pull = pulls(&cut, &q);
+    assert!(
+        pull.iter().all(|p| p.abs() < 4.0),
+        "pulls {pull:?}; {}",
+        describe(&cut)
+    );
+    let empty = FitOptions {
+        from: 10.0,
+        to: 5.0,
+        ..FitOptions::default()
+    };
+    assert!(matches!(
+        fit_law(Law::MittagLeffler, &data.curve(), &empty),
+        Err(FitError::InvalidOptions(_))
+    ));
+}
+
 #[test]
 fn fit_window_drops_points_before_from() {
     let q = [0.8, 0.3, 1e3, 0.6];
@@ -537,4 +581,89 @@ fn a_parameter_on_its_bound_is_marked_and_has_no_covariance_stderr() {
         "{}",
         describe(&r)
     );
+}
+
+/// A fixed parameter is held at its value: marked, without a standard error, out of the
+/// degrees of freedom and the AIC. Fixed at its true value, the others are recovered within
+/// their errors; fixed away from it, χ² rises and τ moves with α (the trade-off a χ² profile
+/// shows); values outside a law's domain are refused.
+#[test]
+fn a_fixed_parameter_is_held_and_the_others_refit() {
+    let q = [0.86, 0.06, 20.0, 0.9];
+    let t: Vec<f64> = (1..=500).map(f64::from).collect();
+    let data = Synthetic::new(Law::MittagLeffler, q, t, 2e-3, 53, 0);
+    let free = fit_law(Law::MittagLeffler, &data.curve(), &FitOptions::default()).expect("fit");
+    assert!(free.converged && free.determined, "{}", describe(&free));
+    let fixed_at = |alpha: f64| {
+        let options = FitOptions {
+            fixed: [None, None, None, Some(alpha)],
+            ..FitOptions::default()
+        };
+        fit_law(Law::MittagLeffler, &data.curve(), &options).expect("fit")
+    };
+    let r = fixed_at(0.9);
+    assert!(r.converged, "{}", describe(&r));
+    let alpha = r.param("alpha").unwrap();
+    assert!(alpha.fixed && alpha.at_bound.is_none() && alpha.stderr.is_nan());
+    assert_eq!(alpha.value, 0.9);
+    assert!(r.notes.iter().any(|n| n.contains("alpha fixed at 0.9")));
+    assert_eq!(r.dof, 500 - 3);
+    assert!((r.aic - (r.chi2 + 6.0)).abs() < 1e-9);
+    let c = r.covariance.expect("covariance of the others");
+    assert!((0..4).all(|k| c[3][k] == 0.0 && c[k][3] == 0.0));
+    let pull = pulls(&r, &q);
+    assert!(
+        pull[..3].iter().all(|p| p.abs() < 4.0),
+        "pulls {pull:?}; {}",
+        describe(&r)
+    );
+    // fixing cannot beat the free minimum (up to the solver's tolerance)
+    assert!(r.chi2 >= free.chi2 - 1e-6, "{} vs {}", r.chi2, free.chi2);
+    // α held low: the fit pays in χ² and τ moves by many of its standard errors
+    let low = fixed_at(0.7);
+    assert!(
+        low.chi2 > free.chi2 + 25.0,
+        "χ² {} vs free {}",
+        low.chi2,
+        free.chi2
+    );
+    fn tau(r: &FitResult) -> &Param {
+        r.param("tau").unwrap()
+    }
+    let shift = (tau(&low).value - tau(&r).value).abs();
+    assert!(
+        shift > 5.0 * tau(&r).stderr,
+        "τ {} at α 0.7, {} ± {} at 0.9",
+        tau(&low).value,
+        tau(&r).value,
+        tau(&r).stderr
+    );
+    // fixing τ and α together leaves the linear pair
+    let options = FitOptions {
+        fixed: [None, None, Some(20.0), Some(0.9)],
+        ..FitOptions::default()
+    };
+    let both = fit_law(Law::MittagLeffler, &data.curve(), &options).expect("fit");
+    assert_eq!(both.dof, 500 - 2);
+    assert!(both.params[2].fixed && both.params[3].fixed && both.params[2].value == 20.0);
+    assert!((both.params[0].value - q[0]).abs() < 4.0 * both.params[0].stderr);
+    // out of the domain
+    for bad in [
+        [None, None, None, Some(1.2)],
+        [None, None, None, Some(0.0)],
+        [None, None, Some(-1.0), None],
+        [Some(f64::NAN), None, None, None],
+    ] {
+        let options = FitOptions {
+            fixed: bad,
+            ..FitOptions::default()
+        };
+        assert!(
+            matches!(
+                fit_law(Law::MittagLeffler, &data.curve(), &options),
+                Err(FitError::InvalidOptions(_))
+            ),
+            "{bad:?} accepted"
+        );
+    }
 }

@@ -92,6 +92,8 @@ pub struct Curve<'a> {
 pub struct FitOptions {
     /// Fit window: only points with t ≥ `from` are used. Default 0 (all points).
     pub from: f64,
+    /// … and t ≤ `to`. Default ∞ (all points).
+    pub to: f64,
     /// Iteration limit of Levenberg–Marquardt. Default 200.
     pub max_iterations: usize,
     /// Convergence: the predicted decrease of χ² by a further Gauss–Newton step (the
@@ -107,17 +109,25 @@ pub struct FitOptions {
     /// Start values on the natural scale, in the order of [`Law::param_names`], instead of the
     /// grid search. Default `None`.
     pub start: Option<[f64; 4]>,
+    /// Parameters held at a given value (natural scale, order of [`Law::param_names`]) instead
+    /// of fitted: `Some(v)` fixes that parameter at v. A fixed parameter has no standard error,
+    /// is marked [`Param::fixed`], and does not count in the degrees of freedom or the AIC.
+    /// Fixing α (or τ) and refitting traces the χ² profile along it, which shows how the
+    /// fitted parameters trade off against each other. Default: none fixed.
+    pub fixed: [Option<f64>; 4],
 }
 
 impl Default for FitOptions {
     fn default() -> Self {
         Self {
             from: 0.0,
+            to: f64::INFINITY,
             max_iterations: 200,
             tolerance: 1e-8,
             max_relative_stderr: 1.0,
             kww_alpha_max: 1.5,
             start: None,
+            fixed: [None; 4],
         }
     }
 }
@@ -135,6 +145,9 @@ pub struct Param {
     /// The bound (natural scale) the parameter sits on, if the fit ended there; it then has no
     /// covariance standard error.
     pub at_bound: Option<f64>,
+    /// Whether the parameter was held at a given value ([`FitOptions::fixed`]), not fitted; it
+    /// then has no standard error.
+    pub fixed: bool,
     /// False if the data do not determine this parameter (see the module documentation).
     pub determined: bool,
     /// Why the parameter is undetermined, or a remark (e.g. at its bound); `None` otherwise.
@@ -154,11 +167,12 @@ pub struct FitResult {
     /// χ² = Σ ((yᵢ − f(tᵢ))/σᵢ)² at the minimum (the points taken as independent; see the
     /// module documentation: not a goodness of fit for the correlated bins of an ensemble).
     pub chi2: f64,
-    /// Degrees of freedom n − 4.
+    /// Degrees of freedom: points minus free (not fixed) parameters.
     pub dof: usize,
     /// χ²/dof (≈ 1 ± √(2/dof) only for independent points with the right σᵢ).
     pub chi2_per_dof: f64,
-    /// Akaike information criterion χ² + 2k, k = 4 (same proviso as `chi2`).
+    /// Akaike information criterion χ² + 2k, k the free parameters (4 unless some are fixed;
+    /// same proviso as `chi2`).
     pub aic: f64,
     /// Whether the iteration met [`FitOptions::tolerance`] within the iteration limit.
     pub converged: bool,
@@ -217,12 +231,14 @@ pub enum FitError {
         sigma: f64,
     },
     /// Fewer than 5 points in the fit window (4 parameters need at least one dof).
-    #[error("{n} points in the fit window (t ≥ {from}); at least 5 are needed")]
+    #[error("{n} points in the fit window ({from} ≤ t ≤ {to}); at least 5 are needed")]
     TooFewPoints {
         /// Points in the window.
         n: usize,
         /// The window's start.
         from: f64,
+        /// The window's end.
+        to: f64,
     },
     /// The window holds no positive time (a time scale cannot be fitted).
     #[error("no positive time in the fit window")]
@@ -260,26 +276,26 @@ pub fn fit_with_ml(
     ml: &dyn Fn(f64, f64) -> f64,
 ) -> Result<FitResult, FitError> {
     let points = window(curve, options)?;
-    if !(options.kww_alpha_max > ALPHA_MIN && options.kww_alpha_max.is_finite()) {
-        return Err(FitError::InvalidOptions("kww_alpha_max must exceed 0.02"));
-    }
-    if !(options.tolerance > 0.0) {
-        return Err(FitError::InvalidOptions("tolerance must be positive"));
-    }
+    check_options(law, options)?;
     let model = Model {
         law,
-        alpha_max: match law {
-            Law::Kww => options.kww_alpha_max,
-            _ => ML_ALPHA_MAX,
-        },
+        alpha_max: alpha_max(law, options),
         ml,
     };
-    let q_start = match options.start {
+    let mut q_start = match options.start {
         Some(q) => q,
-        None => start_values(&model, &points).ok_or(FitError::NoStart)?,
+        None => start_values(&model, &points, &options.fixed).ok_or(FitError::NoStart)?,
     };
     let (t_lo, t_hi) = points.positive_range();
-    let bounds = solver_bounds(&model, t_lo, t_hi);
+    let mut bounds = solver_bounds(&model, t_lo, t_hi);
+    for (j, v) in options.fixed.iter().enumerate() {
+        if let Some(v) = *v {
+            q_start[j] = v;
+            // a box of zero width: the solver holds the parameter (see `levenberg_marquardt`)
+            let s = model.solver(&q_start)[j];
+            bounds[j] = (s, s);
+        }
+    }
     let mut p = model.solver(&q_start);
     for j in 0..K {
         p[j] = p[j].clamp(bounds[j].0, bounds[j].1);
@@ -328,6 +344,9 @@ fn window(curve: &Curve, options: &FitOptions) -> Result<Points, FitError> {
     if !options.from.is_finite() {
         return Err(FitError::InvalidOptions("from must be finite"));
     }
+    if !(options.to >= options.from) {
+        return Err(FitError::InvalidOptions("to must not be below from"));
+    }
     let mut points = Points {
         t: Vec::new(),
         y: Vec::new(),
@@ -344,7 +363,7 @@ fn window(curve: &Curve, options: &FitOptions) -> Result<Points, FitError> {
                 sigma: s[i],
             });
         }
-        if t[i] >= options.from {
+        if t[i] >= options.from && t[i] <= options.to {
             points.t.push(t[i]);
             points.y.push(y[i]);
             points.w.push(1.0 / s[i]);
@@ -354,12 +373,56 @@ fn window(curve: &Curve, options: &FitOptions) -> Result<Points, FitError> {
         return Err(FitError::TooFewPoints {
             n: points.len(),
             from: options.from,
+            to: options.to,
         });
     }
     if !points.t.iter().any(|&t| t > 0.0) {
         return Err(FitError::NoPositiveTime);
     }
     Ok(points)
+}
+
+/// The upper bound of α for `law`.
+fn alpha_max(law: Law, options: &FitOptions) -> f64 {
+    match law {
+        Law::Kww => options.kww_alpha_max,
+        _ => ML_ALPHA_MAX,
+    }
+}
+
+/// Whether `options` are valid for fitting `law` (what [`fit`] checks before it starts):
+/// `kww_alpha_max` above 0.02, a positive tolerance, and fixed values inside the law's
+/// domain — finite, τ and B positive, α within [0.02, the law's upper bound].
+pub fn check_options(law: Law, options: &FitOptions) -> Result<(), FitError> {
+    if !(options.kww_alpha_max > ALPHA_MIN && options.kww_alpha_max.is_finite()) {
+        return Err(FitError::InvalidOptions("kww_alpha_max must exceed 0.02"));
+    }
+    if !(options.tolerance > 0.0) {
+        return Err(FitError::InvalidOptions("tolerance must be positive"));
+    }
+    let alpha_max = alpha_max(law, options);
+    for (j, v) in options.fixed.iter().enumerate() {
+        let Some(v) = *v else { continue };
+        if !v.is_finite() {
+            return Err(FitError::InvalidOptions("a fixed parameter must be finite"));
+        }
+        let positive = match law {
+            Law::MittagLeffler | Law::Kww => j == 2,
+            Law::InverseLog => j >= 2,
+        };
+        if positive && v <= 0.0 {
+            return Err(FitError::InvalidOptions(
+                "a fixed tau or B must be positive",
+            ));
+        }
+        let is_alpha = matches!(law, Law::MittagLeffler | Law::Kww) && j == 3;
+        if is_alpha && !(ALPHA_MIN..=alpha_max).contains(&v) {
+            return Err(FitError::InvalidOptions(
+                "a fixed alpha must lie in [0.02, 1] (Mittag-Leffler) or [0.02, kww_alpha_max] (KWW)",
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Box on the solver scale: keeps ln τ within 25 e-folds of the data's times and ln B within
@@ -374,25 +437,33 @@ fn solver_bounds(model: &Model, t_lo: f64, t_hi: f64) -> [(f64, f64); K] {
 }
 
 /// Variable-projection grid: for each (θ₀, θ₁) the weighted linear least squares for the
-/// first two parameters, on at most 64 points spread evenly over the window.
-fn start_values(model: &Model, points: &Points) -> Option<[f64; K]> {
+/// first two parameters, on at most 64 points spread evenly over the window. A fixed θ takes
+/// only its value; fixed linear parameters are set by the caller after the search.
+fn start_values(model: &Model, points: &Points, fixed: &[Option<f64>; K]) -> Option<[f64; K]> {
     let n = points.len();
     let stride = n.div_ceil(64);
     let idx: Vec<usize> = (0..n).step_by(stride).collect();
     let (t_lo, t_hi) = points.positive_range();
     let ln10 = std::f64::consts::LN_10;
     let third = ln10 / 3.0;
-    let tau_grid: Vec<f64> = {
-        let (a, b) = (t_lo.ln() - 2.0 * ln10, t_hi.ln() + ln10);
-        let m = ((b - a) / third).ceil() as usize;
-        (0..=m).map(|i| (a + i as f64 * third).exp()).collect()
+    let it = model.tau_index();
+    let tau_grid: Vec<f64> = match fixed[it] {
+        Some(tau) => vec![tau],
+        None => {
+            let (a, b) = (t_lo.ln() - 2.0 * ln10, t_hi.ln() + ln10);
+            let m = ((b - a) / third).ceil() as usize;
+            (0..=m).map(|i| (a + i as f64 * third).exp()).collect()
+        }
     };
-    let grid2: Vec<f64> = match model.law {
-        Law::MittagLeffler | Law::Kww => {
+    // the other nonlinear parameter: α (Mittag-Leffler, KWW) or B (inverse log)
+    let other = if it == 2 { 3 } else { 2 };
+    let grid2: Vec<f64> = match (fixed[other], model.law) {
+        (Some(v), _) => vec![v],
+        (None, Law::MittagLeffler | Law::Kww) => {
             let m = ((model.alpha_max - 0.1) / 0.1 + 1e-9).floor() as usize;
             (0..=m).map(|i| 0.1 + 0.1 * i as f64).collect()
         }
-        Law::InverseLog => (-6..=6).map(|i| (i as f64 * third).exp()).collect(),
+        (None, Law::InverseLog) => (-6..=6).map(|i| (i as f64 * third).exp()).collect(),
     };
     let mut best: Option<(f64, [f64; K])> = None;
     for &tau in &tau_grid {
@@ -521,7 +592,9 @@ fn levenberg_marquardt(
         // active set: a parameter on its bound whose descent direction (+g) points out of the
         // box is held; its row and column become the identity, its gradient zero
         for j in 0..K {
-            let out = (p[j] <= bounds[j].0 && g[j] < 0.0) || (p[j] >= bounds[j].1 && g[j] > 0.0);
+            let fixed = bounds[j].0 == bounds[j].1;
+            let out =
+                fixed || (p[j] <= bounds[j].0 && g[j] < 0.0) || (p[j] >= bounds[j].1 && g[j] > 0.0);
             if out {
                 g[j] = 0.0;
                 for k in 0..K {
@@ -614,7 +687,9 @@ fn assess(
     let q = model.natural(&lm.p);
     let (mut a, _, chi2) = normal_equations(model, points, &q);
     let names = model.law.param_names();
-    // parameters held on a bound of the box: fixed for the covariance of the others
+    // parameters held on a bound of the box, or fixed by the caller (a box of zero width):
+    // fixed for the covariance of the others
+    let fixed: [bool; K] = std::array::from_fn(|j| bounds[j].0 == bounds[j].1);
     let held: [Option<f64>; K] = std::array::from_fn(|j| {
         let (lo, hi) = bounds[j];
         let tol = 1e-9 * (1.0 + lm.p[j].abs());
@@ -652,12 +727,18 @@ fn assess(
     let mut params: Vec<Param> = (0..K)
         .map(|j| Param {
             name: names[j],
-            value: q[j],
+            // a fixed value as given (exp(ln τ) may differ from τ in its last bit)
+            value: if fixed[j] {
+                options.fixed[j].unwrap_or(q[j])
+            } else {
+                q[j]
+            },
             stderr: match (held[j], covariance) {
                 (None, Some(c)) => c[j][j].max(0.0).sqrt(),
                 _ => f64::NAN,
             },
-            at_bound: held[j],
+            at_bound: if fixed[j] { None } else { held[j] },
+            fixed: fixed[j],
             determined: true,
             reason: None,
         })
@@ -677,7 +758,10 @@ fn assess(
             );
         }
     } else {
-        for param in params.iter_mut().filter(|p| p.at_bound.is_none()) {
+        for param in params
+            .iter_mut()
+            .filter(|p| p.at_bound.is_none() && !p.fixed)
+        {
             let rel = param.stderr / param.value.abs();
             if !(rel <= options.max_relative_stderr) {
                 let why = format!(
@@ -691,6 +775,7 @@ fn assess(
     let (_, t_last) = points.positive_range();
     let it = model.tau_index();
     match model.law {
+        _ if fixed[it] => {}
         Law::MittagLeffler | Law::Kww => {
             if q[it] > t_last {
                 let why = format!("tau = {:.4e} lies beyond the last time {t_last:.4e}", q[it]);
@@ -708,6 +793,11 @@ fn assess(
         }
     }
     for param in &mut params {
+        if param.fixed {
+            let note = format!("{} fixed at {} (not fitted)", param.name, param.value);
+            param.reason = Some(note.clone());
+            notes.push(note);
+        }
         if let Some(bound) = param.at_bound {
             let note = format!(
                 "{} at its bound {bound} (held there: no covariance standard error)",
@@ -722,7 +812,8 @@ fn assess(
     if !lm.converged {
         notes.push(format!("not converged after {} iterations", lm.iterations));
     }
-    let dof = points.len() - K;
+    let free = K - fixed.iter().filter(|&&f| f).count();
+    let dof = points.len() - free;
     let determined = covariance.is_some() && params.iter().all(|p| p.determined);
     FitResult {
         law: model.law,
@@ -731,7 +822,7 @@ fn assess(
         chi2,
         dof,
         chi2_per_dof: chi2 / dof as f64,
-        aic: chi2 + 2.0 * K as f64,
+        aic: chi2 + 2.0 * free as f64,
         converged: lm.converged,
         iterations: lm.iterations,
         n_points: points.len(),
