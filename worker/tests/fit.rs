@@ -290,31 +290,34 @@ fn start_values_from_the_data_alone() {
     }
 }
 
-/// The fit window drops early points: a transient before `from` does not bias the fit.
-/// The window's end: points after `to` are left out, a late drift that no law describes
-/// (here a creep added after t = 10⁵) spoils the full fit but not the cut one, and an end
-/// before the start is refused.
-#[test]
-fn fit_window_drops_points_after_to() {
-    let q = [0.8, 0.3, 1e3, 0.6];
-    let mut data = Synthetic::new(Law::MittagLeffler, q, log_times(1.0, 1e7, 200), 1e-3, 5, 0);
+/// Fits `law` with truth `q` to a synthetic curve (200 log-spaced times over 1…10⁷) spoiled by
+/// `spoil(t)` outside the window of `options`: the fit of all points shows the spoiling
+/// (χ²/dof > 3), the windowed fit keeps only the window's points and recovers `q` (|pulls| < 4).
+/// Returns the windowed fit.
+fn fit_in_window(
+    law: Law,
+    q: [f64; 4],
+    seed: u64,
+    spoil: impl Fn(f64) -> f64,
+    options: &FitOptions,
+) -> FitResult {
+    let mut data = Synthetic::new(law, q, log_times(1.0, 1e7, 200), 1e-3, seed, 0);
     for (t, y) in data.t.iter().zip(data.y.iter_mut()) {
-        if *t > 1e5 {
-            *y += 0.01 * (t / 1e5).ln(); // a slow second process
-        }
+        *y += spoil(*t);
     }
-    let all = fit_law(Law::MittagLeffler, &data.curve(), &FitOptions::default()).expect("fit");
-    let options = FitOptions {
-        to: 1e5,
-        ..FitOptions::default()
-    };
-    let cut = fit_law(Law::MittagLeffler, &data.curve(), &options).expect("fit");
-    let kept = data.t.iter().filter(|&&t| t <= 1e5).count();
+    let all = fit_law(law, &data.curve(), &FitOptions::default()).expect("fit");
+    let cut = fit_law(law, &data.curve(), options).expect("fit");
+    let kept = data
+        .t
+        .iter()
+        .filter(|&&t| t >= options.from && t <= options.to)
+        .count();
     assert_eq!(cut.n_points, kept);
-    assert!(cut.t_range.1 <= 1e5);
+    assert_eq!(cut.dof, kept - 4);
+    assert!(cut.t_range.0 >= options.from && cut.t_range.1 <= options.to);
     assert!(
         all.chi2_per_dof > 3.0,
-        "drift not visible: {}",
+        "spoiling not visible: {}",
         describe(&all)
     );
     assert!(cut.converged && cut.determined, "{}", describe(&cut));
@@ -323,6 +326,40 @@ fn fit_window_drops_points_after_to() {
         pull.iter().all(|p| p.abs() < 4.0),
         "pulls {pull:?}; {}",
         describe(&cut)
+    );
+    cut
+}
+
+/// The fit window drops early points: a transient before `from` does not bias the fit.
+#[test]
+fn fit_window_drops_points_before_from() {
+    let options = FitOptions {
+        from: 10.0,
+        ..FitOptions::default()
+    };
+    // a start-up transient that no law describes
+    let transient = |t: f64| if t < 10.0 { 0.05 } else { 0.0 };
+    fit_in_window(Law::Kww, [0.8, 0.3, 1e3, 0.6], 3, transient, &options);
+}
+
+/// The window's end: a late drift that no law describes (a slow second process after
+/// t = 10⁵) spoils the full fit but not the one ending there; an end before the start is
+/// refused.
+#[test]
+fn fit_window_drops_points_after_to() {
+    let options = FitOptions {
+        to: 1e5,
+        ..FitOptions::default()
+    };
+    let creep = |t: f64| if t > 1e5 { 0.01 * (t / 1e5).ln() } else { 0.0 };
+    fit_in_window(Law::MittagLeffler, [0.8, 0.3, 1e3, 0.6], 5, creep, &options);
+    let data = Synthetic::new(
+        Law::Kww,
+        [0.8, 0.3, 1e3, 0.6],
+        log_times(1.0, 1e7, 50),
+        1e-3,
+        5,
+        0,
     );
     let empty = FitOptions {
         from: 10.0,
@@ -330,42 +367,9 @@ fn fit_window_drops_points_after_to() {
         ..FitOptions::default()
     };
     assert!(matches!(
-        fit_law(Law::MittagLeffler, &data.curve(), &empty),
+        fit_law(Law::Kww, &data.curve(), &empty),
         Err(FitError::InvalidOptions(_))
     ));
-}
-
-#[test]
-fn fit_window_drops_points_before_from() {
-    let q = [0.8, 0.3, 1e3, 0.6];
-    let mut data = Synthetic::new(Law::Kww, q, log_times(1.0, 1e7, 200), 1e-3, 3, 0);
-    for (t, y) in data.t.iter().zip(data.y.iter_mut()) {
-        if *t < 10.0 {
-            *y += 0.05; // a start-up transient that no law describes
-        }
-    }
-    let all = fit_law(Law::Kww, &data.curve(), &FitOptions::default()).expect("fit");
-    let options = FitOptions {
-        from: 10.0,
-        ..FitOptions::default()
-    };
-    let cut = fit_law(Law::Kww, &data.curve(), &options).expect("fit");
-    let dropped = data.t.iter().filter(|&&t| t < 10.0).count();
-    assert_eq!(cut.n_points, 200 - dropped);
-    assert_eq!(cut.dof, cut.n_points - 4);
-    assert!(cut.t_range.0 >= 10.0);
-    assert!(
-        all.chi2_per_dof > 3.0,
-        "transient not visible: {}",
-        describe(&all)
-    );
-    assert!(cut.converged && cut.determined, "{}", describe(&cut));
-    let pull = pulls(&cut, &q);
-    assert!(
-        pull.iter().all(|p| p.abs() < 4.0),
-        "pulls {pull:?}; {}",
-        describe(&cut)
-    );
 }
 
 /// Goodness of fit: χ², dof, AIC are consistent, and AIC prefers the true law.
