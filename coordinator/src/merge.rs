@@ -17,6 +17,7 @@ use crate::accumulate::BinSums;
 use crate::cli::Shard;
 use crate::ledger::{BATCHES, shard_block};
 use crate::mcaplog::{McapLogError, RunMeta, RunWriter, UnitRecord, read_run};
+use crate::settings::StoredConfig;
 use crate::settings::{InputError, check_output};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -97,15 +98,13 @@ pub fn merge(
             return Err(input(format!("{} does not exist", path.display())));
         }
         let file = read_run(path).map_err(|e| input(format!("{}: {e}", path.display())))?;
-        let shard: Shard = match file.meta.config.get("shard") {
-            Some(s) => serde_json::from_value(s.clone())
-                .map_err(|e| input(format!("{}: malformed shard identity: {e}", path.display())))?,
-            None => {
-                return Err(input(format!(
-                    "{} is not a shard file (it was not run with --shard I/N)",
-                    path.display()
-                )));
-            }
+        let stored = StoredConfig::read(&file.meta.config)
+            .map_err(|e| input(format!("{}: malformed run config: {e}", path.display())))?;
+        let Some(shard) = stored.shard else {
+            return Err(input(format!(
+                "{} is not a shard file (it was not run with --shard I/N)",
+                path.display()
+            )));
         };
         if !file.complete || file.sums.is_empty() {
             return Err(input(format!(
@@ -117,8 +116,7 @@ pub fn merge(
                 path.display()
             )));
         }
-        let plan: Plan = serde_json::from_value(file.meta.config["plan"].clone())
-            .map_err(|e| input(format!("{}: the config holds no plan: {e}", path.display())))?;
+        let plan = stored.plan;
         match &reference {
             None => {
                 sums = plan
@@ -138,7 +136,9 @@ pub fn merge(
             }
             Some((rpath, rmeta, rplan)) => {
                 let other = || format!("{} and {}", rpath.display(), path.display());
-                let rshard: Shard = serde_json::from_value(rmeta.config["shard"].clone())
+                let rshard = StoredConfig::read(&rmeta.config)
+                    .ok()
+                    .and_then(|c| c.shard)
                     .expect("checked when it was read");
                 if rmeta.master_seed != file.meta.master_seed {
                     return Err(input(format!(
@@ -281,12 +281,12 @@ fn write_merged(
             source,
         })?;
     }
-    let mut config = rmeta.config.clone();
-    if let Some(m) = config.as_object_mut() {
-        m.remove("shard");
-    }
+    let whole = StoredConfig {
+        shard: None,
+        ..StoredConfig::read(&rmeta.config).expect("checked when it was read")
+    };
     let meta = RunMeta {
-        config,
+        config: whole.to_value(),
         master_seed: rmeta.master_seed,
         program_version: proto::PROGRAM_VERSION.to_string(),
         protocol_version: proto::PROTOCOL_VERSION,

@@ -10,7 +10,7 @@ use crate::mcaplog::{
 };
 use crate::report;
 use crate::run::{Progress, ResultSink, RunError, RunOptions, SinkError};
-use crate::settings::{InputError, RunSettings};
+use crate::settings::{InputError, RunSettings, StoredConfig};
 use crate::transport::{IpcHub, TransportError};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -87,19 +87,6 @@ impl OutputError {
     pub fn is_input(&self) -> bool {
         matches!(self, OutputError::Input(_))
     }
-}
-
-/// Decodes the run config's field `field` of the file `path`.
-fn decode<T: serde::de::DeserializeOwned>(
-    path: &Path,
-    field: &'static str,
-    v: serde_json::Value,
-) -> Result<T, OutputError> {
-    serde_json::from_value(v).map_err(|source| OutputError::Config {
-        path: path.to_owned(),
-        field,
-        source,
-    })
 }
 
 fn io_err(what: String) -> impl FnOnce(std::io::Error) -> OutputError {
@@ -257,7 +244,7 @@ pub fn execute(
     }
     let id = run_id();
     let meta = RunMeta {
-        config: settings.config.clone(),
+        config: settings.stored().to_value(),
         master_seed: settings.plan.master_seed,
         program_version: proto::PROGRAM_VERSION.to_string(),
         protocol_version: proto::PROTOCOL_VERSION,
@@ -371,28 +358,20 @@ pub fn resume(
         ))
         .into());
     }
-    let config = &file.meta.config;
-    let field = |k: &str| {
-        config
-            .get(k)
-            .cloned()
-            .ok_or_else(|| InputError(format!("{}: the run config lacks `{k}`", path.display())))
-    };
-    let plan: Plan = decode(path, "plan", field("plan")?)?;
-    let shard = match config.get("shard") {
-        Some(s) => Some(decode(path, "shard", s.clone())?),
-        None => None,
-    };
+    let stored = StoredConfig::read(&file.meta.config).map_err(|source| OutputError::Config {
+        path: path.to_owned(),
+        field: "config",
+        source,
+    })?;
     let settings = RunSettings {
-        workers: decode(path, "workers", field("workers")?)?,
-        unit_size: decode(path, "unit_size", field("unit_size")?)?,
-        traces: decode(path, "traces", field("traces")?)?,
-        plan,
+        workers: stored.workers,
+        unit_size: stored.unit_size,
+        traces: stored.traces,
+        plan: stored.plan,
         out: path.to_owned(),
         force: false,
         quiet,
-        shard,
-        config: config.clone(),
+        shard: stored.shard,
     };
     let tmp = PathBuf::from(format!("{}.resuming", path.display()));
     if tmp.exists() {
@@ -722,14 +701,13 @@ impl RunView {
             path: path.to_owned(),
             source,
         })?;
-        let plan: Plan =
-            serde_json::from_value(file.meta.config["plan"].clone()).map_err(|source| {
-                OutputError::Config {
-                    path: path.to_owned(),
-                    field: "plan",
-                    source,
-                }
-            })?;
+        let plan = StoredConfig::read(&file.meta.config)
+            .map_err(|source| OutputError::Config {
+                path: path.to_owned(),
+                field: "config",
+                source,
+            })?
+            .plan;
         Ok(Self { file, plan })
     }
 

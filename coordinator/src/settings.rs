@@ -38,8 +38,49 @@ pub struct RunSettings {
     pub quiet: bool,
     /// Run only this shard of the run's realizations.
     pub shard: Option<crate::cli::Shard>,
-    /// The full validated settings, as stored in the file's `run` metadata.
-    pub config: serde_json::Value,
+}
+
+impl RunSettings {
+    /// What the run's file stores of these settings.
+    pub fn stored(&self) -> StoredConfig {
+        StoredConfig {
+            plan: self.plan.clone(),
+            shard: self.shard,
+            traces: self.traces,
+            unit_size: self.unit_size,
+            workers: self.workers,
+        }
+    }
+}
+
+/// What a run file stores of its run's settings (the metadata record `run`, key `config`):
+/// what `resume`, `merge`, `inspect`, `replay` and `report` need to read it back. The fields
+/// are in alphabetical order, the order of the JSON files have carried from the first version.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, Deserialize)]
+pub struct StoredConfig {
+    /// The plan every worker ran.
+    pub plan: Plan,
+    /// The shard this file holds (`run … --shard I/N`); absent for a whole run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<crate::cli::Shard>,
+    /// Whether traces were stored.
+    pub traces: bool,
+    /// Realizations per unit.
+    pub unit_size: u64,
+    /// Worker processes.
+    pub workers: u32,
+}
+
+impl StoredConfig {
+    /// Reads the stored config of a run file's metadata.
+    pub fn read(config: &serde_json::Value) -> Result<Self, serde_json::Error> {
+        Self::deserialize(config)
+    }
+
+    /// The JSON the file stores.
+    pub fn to_value(&self) -> serde_json::Value {
+        serde_json::to_value(self).expect("a plan and plain fields encode as JSON")
+    }
 }
 
 /// A number in a TOML file: a float, an integer, or a string such as "3/7".
@@ -284,15 +325,6 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
     let unit_size = unit_size
         .or(file.unit_size)
         .unwrap_or_else(|| (largest / (u64::from(workers) * 16)).clamp(1, 500));
-    let mut config = serde_json::json!({
-        "plan": plan,
-        "workers": workers,
-        "unit_size": unit_size,
-        "traces": traces,
-    });
-    if let Some(s) = shard {
-        config["shard"] = serde_json::json!(s);
-    }
     Ok(RunSettings {
         plan,
         workers,
@@ -302,7 +334,6 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
         traces,
         quiet,
         shard,
-        config,
     })
 }
 

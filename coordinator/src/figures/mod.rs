@@ -186,13 +186,14 @@ pub fn open_run(path: &Path) -> Result<RunData, InputError> {
     }
     let file = crate::mcaplog::read_run(path)
         .map_err(|e| input_err(format!("{}: not a granular run file: {e}", path.display())))?;
-    let plan: Plan<ModelSpec> =
-        serde_json::from_value(file.meta.config["plan"].clone()).map_err(|e| {
+    let plan: Plan<ModelSpec> = crate::settings::StoredConfig::read(&file.meta.config)
+        .map_err(|e| {
             input_err(format!(
                 "{}: the run config holds no plan of a known model: {e}",
                 path.display()
             ))
-        })?;
+        })?
+        .plan;
     if plan.points.is_empty() {
         return Err(input_err(format!(
             "{}: the run has no points",
