@@ -302,9 +302,11 @@ fn workers_killed_during_start_up_do_not_slow_later_runs() {
     // Generous tolerances, and later runs compared with clean ones taken in turn (minimum
     // of three each): the machine is shared and timings are noisy. The failure they catch is
     // the 60 ms → 900 ms. (The first run after the crashes removes the stale nodes
-    // beside its own start, competing with it for the cores.)
+    // beside its own start, competing with it for the cores; at a load of 8–9 that once took
+    // 0.38 s against a clean 0.01 s, so the bound leaves room to 0.45 s + 4× and still fails
+    // at 0.9 s.)
     assert!(
-        startup <= 3.0 * clean_startup + 0.3,
+        startup <= 4.0 * clean_startup + 0.45,
         "the run after the crashes started in {startup:.3} s, a clean one in {clean_startup:.3} s"
     );
     let (mut later, mut clean) = (Vec::new(), Vec::new());
