@@ -1,138 +1,146 @@
-//! The event queue of the tapping engine: an indexed binary min-heap holding at most one entry
+//! The event queue of the tapping engine: a tournament (winner) tree holding at most one entry
 //! per disk (its earliest predicted event), keyed by (time, disk index) so equal times are
-//! popped in index order and the run is deterministic. Re-keying a disk is O(log N); the
-//! smallest entries other than one or two given disks are read in O(1) (they lie within the
-//! top three levels).
+//! popped in index order and the run is deterministic. The leaves are the disks, padded to a
+//! power of two; every inner node holds the index of the smaller of its children's winners,
+//! whose times are read from one flat array. Re-keying or removing a disk recomputes the
+//! winners on its path to the root — O(log N), without data-dependent branches, and with every
+//! sibling read known in advance; the earliest entry other than one or two given disks is the
+//! smallest winner among the siblings of their paths. The minimum under this total order is
+//! unique, so the queue pops the same disk as any other structure keyed the same way (it
+//! replaced an indexed binary heap without changing a trajectory).
 
-const ABSENT: u32 = u32::MAX;
-
-/// Indexed binary min-heap of disks keyed by their predicted event time.
+/// Indexed min-queue of disks keyed by (predicted event time, index).
 #[derive(Debug, Clone, Default)]
 pub struct EventQueue {
-    heap: Vec<(f64, u32)>,
-    pos: Vec<u32>,
+    /// Number of leaves, a power of two ≥ the number of disks; also the index of the
+    /// sentinel "no disk", whose time is ∞ and which loses every tie (its index is the largest).
+    leaves: usize,
+    /// `winner[k]` for node k in `1..2·leaves` (children 2k and 2k + 1; leaf of disk i at
+    /// `leaves + i`): the disk with the smallest (time, index) in k's subtree, or the sentinel.
+    winner: Vec<u32>,
+    /// Event time of each disk (meaningful only while it is queued), and ∞ for the sentinel.
+    time: Vec<f64>,
+    len: usize,
 }
 
-#[inline]
-fn before(a: (f64, u32), b: (f64, u32)) -> bool {
-    a.0 < b.0 || (a.0 == b.0 && a.1 < b.1)
+/// (ta, a) strictly before (tb, b), evaluated without branches.
+#[inline(always)]
+fn before(ta: f64, a: u32, tb: f64, b: u32) -> bool {
+    (ta < tb) | ((ta == tb) & (a < b))
 }
 
 impl EventQueue {
     /// An empty queue for disks `0..n`.
     pub fn new(n: usize) -> Self {
+        let leaves = n.next_power_of_two();
         Self {
-            heap: Vec::with_capacity(n),
-            pos: vec![ABSENT; n],
+            leaves,
+            winner: vec![leaves as u32; 2 * leaves],
+            time: vec![f64::INFINITY; leaves + 1],
+            len: 0,
         }
     }
 
     /// Number of disks queued.
     pub fn len(&self) -> usize {
-        self.heap.len()
+        self.len
     }
 
     /// Whether no disk is queued.
     pub fn is_empty(&self) -> bool {
-        self.heap.is_empty()
+        self.len == 0
     }
 
     /// The disk with the earliest event and its time.
     #[inline]
     pub fn top(&self) -> Option<(f64, u32)> {
-        self.heap.first().copied()
+        let w = self.winner[1];
+        if w as usize == self.leaves {
+            None
+        } else {
+            Some((self.time[w as usize], w))
+        }
     }
 
     /// The earliest event time among disks other than `a` and `b` (∞ if none).
     pub fn earliest_excluding(&self, a: u32, b: u32) -> f64 {
-        let mut best = f64::INFINITY;
-        for &(t, i) in self.heap.iter().take(7) {
-            if i != a && i != b && t < best {
-                best = t;
+        // Leaf positions; an index past the leaves excludes nothing (node 0 is no subtree's).
+        let leaf = |i: u32| {
+            if (i as usize) < self.leaves {
+                self.leaves + i as usize
+            } else {
+                0
             }
+        };
+        self.min_excluding(1, leaf(a), leaf(b))
+    }
+
+    /// The smallest time in the subtree of node `k` over disks other than those at leaves
+    /// `la` and `lb`: the winner's time when the subtree holds neither, else the smaller of
+    /// the children's answers (only the nodes on the two paths are opened).
+    fn min_excluding(&self, k: usize, la: usize, lb: usize) -> f64 {
+        let w = self.winner[k] as usize;
+        if w == self.leaves {
+            return f64::INFINITY;
         }
-        best
+        // Whether `leaf` lies in k's subtree: k is `leaf` without its last few bits.
+        let holds = |leaf: usize| {
+            let shift = k.leading_zeros() as i64 - leaf.leading_zeros() as i64;
+            leaf != 0 && shift >= 0 && leaf >> shift == k
+        };
+        if !holds(la) && !holds(lb) {
+            return self.time[w];
+        }
+        if k >= self.leaves {
+            return f64::INFINITY; // the leaf of `a` or `b`
+        }
+        let l = self.min_excluding(2 * k, la, lb);
+        let r = self.min_excluding(2 * k + 1, la, lb);
+        if r < l { r } else { l }
     }
 
     /// Inserts disk `i` with event time `t`, or re-keys it if present.
+    #[inline]
     pub fn set(&mut self, i: u32, t: f64) {
-        let p = self.pos[i as usize];
-        if p == ABSENT {
-            let k = self.heap.len();
-            self.heap.push((t, i));
-            self.pos[i as usize] = k as u32;
-            self.sift_up(k);
-        } else {
-            let k = p as usize;
-            let old = self.heap[k];
-            self.heap[k] = (t, i);
-            if before((t, i), old) {
-                self.sift_up(k);
-            } else {
-                self.sift_down(k);
-            }
+        let leaf = self.leaves + i as usize;
+        if self.winner[leaf] as usize == self.leaves {
+            self.len += 1;
         }
+        self.time[i as usize] = t;
+        self.winner[leaf] = i;
+        self.replay(leaf);
     }
 
     /// Removes disk `i` if present.
+    #[inline]
     pub fn remove(&mut self, i: u32) {
-        let p = self.pos[i as usize];
-        if p == ABSENT {
+        let leaf = self.leaves + i as usize;
+        if self.winner[leaf] as usize == self.leaves {
             return;
         }
-        let k = p as usize;
-        self.pos[i as usize] = ABSENT;
-        let last = self.heap.pop().expect("non-empty");
-        if k < self.heap.len() {
-            let old = self.heap[k];
-            self.heap[k] = last;
-            self.pos[last.1 as usize] = k as u32;
-            if before(last, old) {
-                self.sift_up(k);
-            } else {
-                self.sift_down(k);
-            }
-        }
+        self.len -= 1;
+        self.winner[leaf] = self.leaves as u32;
+        self.replay(leaf);
     }
 
-    fn sift_up(&mut self, mut k: usize) {
-        let item = self.heap[k];
-        while k > 0 {
-            let parent = (k - 1) / 2;
-            if !before(item, self.heap[parent]) {
-                break;
-            }
-            self.heap[k] = self.heap[parent];
-            self.pos[self.heap[k].1 as usize] = k as u32;
-            k = parent;
+    /// Recomputes the winners on the path from node `k` to the root. The choice at each level
+    /// is a select rather than a branch: which child wins is unpredictable.
+    #[inline]
+    fn replay(&mut self, mut k: usize) {
+        let winner = &mut self.winner[..];
+        let time = &self.time[..];
+        let mut w = winner[k];
+        // The time is carried as bits so that its select is a conditional move too.
+        let mut tw = time[w as usize].to_bits();
+        while k > 1 {
+            let s = winner[k ^ 1];
+            let ts = time[s as usize];
+            let take = before(ts, s, f64::from_bits(tw), w);
+            w = std::hint::select_unpredictable(take, s, w);
+            tw = std::hint::select_unpredictable(take, ts.to_bits(), tw);
+            k >>= 1;
+            winner[k] = w;
         }
-        self.heap[k] = item;
-        self.pos[item.1 as usize] = k as u32;
-    }
-
-    fn sift_down(&mut self, mut k: usize) {
-        let n = self.heap.len();
-        let item = self.heap[k];
-        loop {
-            let l = 2 * k + 1;
-            if l >= n {
-                break;
-            }
-            let r = l + 1;
-            let c = if r < n && before(self.heap[r], self.heap[l]) {
-                r
-            } else {
-                l
-            };
-            if !before(self.heap[c], item) {
-                break;
-            }
-            self.heap[k] = self.heap[c];
-            self.pos[self.heap[k].1 as usize] = k as u32;
-            k = c;
-        }
-        self.heap[k] = item;
-        self.pos[item.1 as usize] = k as u32;
     }
 }
 
@@ -141,47 +149,61 @@ mod tests {
     use super::*;
     use crate::uniform::below;
 
-    /// Random sets, re-keys and removals against a plain list: the top, the heap order and
-    /// `earliest_excluding` agree after every operation (keys drawn from few values, so ties
-    /// broken by index are exercised).
+    /// Random sets, re-keys and removals against a plain list, for queue sizes that are and are
+    /// not powers of two: the length, the top, every inner node's winner and
+    /// `earliest_excluding` (with the two disks equal, queued or not, and an index past the
+    /// disks) agree after every operation. Keys are drawn from few values, ∞ included, so ties
+    /// broken by index are exercised — also against the sentinel.
     #[test]
     fn agrees_with_a_sorted_list() {
-        let n = 300;
         let mut rng = proto::seed::realization_rng(7, 0, 0);
-        let mut q = EventQueue::new(n);
-        let mut keys: Vec<Option<f64>> = vec![None; n];
-        for step in 0..20_000 {
-            let i = below(&mut rng, n as u64) as u32;
-            if below(&mut rng, 4) == 0 {
-                q.remove(i);
-                keys[i as usize] = None;
-            } else {
-                let t = below(&mut rng, 50) as f64 * 0.25;
-                q.set(i, t);
-                keys[i as usize] = Some(t);
-            }
-            let mut live: Vec<(f64, u32)> = keys
-                .iter()
-                .enumerate()
-                .filter_map(|(k, t)| t.map(|t| (t, k as u32)))
-                .collect();
-            live.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            assert_eq!(q.len(), live.len(), "step {step}");
-            assert_eq!(q.top(), live.first().copied(), "step {step}");
-            for (k, &(t, i)) in q.heap.iter().enumerate() {
-                assert_eq!(q.pos[i as usize] as usize, k);
-                if k > 0 {
-                    assert!(!before((t, i), q.heap[(k - 1) / 2]), "heap order");
+        for (n, steps) in [(1, 500), (2, 500), (5, 2000), (64, 5000), (300, 20_000)] {
+            let mut q = EventQueue::new(n);
+            let mut keys: Vec<Option<f64>> = vec![None; n];
+            assert_eq!(q.top(), None);
+            assert_eq!(q.earliest_excluding(0, 0), f64::INFINITY);
+            for step in 0..steps {
+                let i = below(&mut rng, n as u64) as u32;
+                if below(&mut rng, 4) == 0 {
+                    q.remove(i);
+                    keys[i as usize] = None;
+                } else {
+                    let v = below(&mut rng, 51);
+                    let t = if v == 50 {
+                        f64::INFINITY
+                    } else {
+                        v as f64 * 0.25
+                    };
+                    q.set(i, t);
+                    keys[i as usize] = Some(t);
                 }
+                let mut live: Vec<(f64, u32)> = keys
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(k, t)| t.map(|t| (t, k as u32)))
+                    .collect();
+                live.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                assert_eq!(q.len(), live.len(), "n {n} step {step}");
+                assert_eq!(q.top(), live.first().copied(), "n {n} step {step}");
+                for k in 1..q.leaves {
+                    let (l, r) = (q.winner[2 * k], q.winner[2 * k + 1]);
+                    let (tl, tr) = (q.time[l as usize], q.time[r as usize]);
+                    let want = if before(tr, r, tl, l) { r } else { l };
+                    assert_eq!(q.winner[k], want, "n {n} step {step} node {k}");
+                }
+                let a = below(&mut rng, n as u64 + 1) as u32;
+                let b = if below(&mut rng, 5) == 0 {
+                    a
+                } else {
+                    below(&mut rng, n as u64) as u32
+                };
+                let want = live
+                    .iter()
+                    .filter(|&&(_, i)| i != a && i != b)
+                    .map(|&(t, _)| t)
+                    .fold(f64::INFINITY, f64::min);
+                assert_eq!(q.earliest_excluding(a, b), want, "n {n} step {step}");
             }
-            let a = below(&mut rng, n as u64) as u32;
-            let b = below(&mut rng, n as u64) as u32;
-            let want = live
-                .iter()
-                .filter(|&&(_, i)| i != a && i != b)
-                .map(|&(t, _)| t)
-                .fold(f64::INFINITY, f64::min);
-            assert_eq!(q.earliest_excluding(a, b), want, "step {step}");
         }
     }
 }
