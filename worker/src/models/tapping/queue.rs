@@ -23,10 +23,15 @@ pub struct EventQueue {
     len: usize,
 }
 
-/// (ta, a) strictly before (tb, b), evaluated without branches.
+/// A time's bits mapped so that their unsigned order is the floating-point order (negative
+/// times reversed below the positive ones). Compared so, (time, index) pairs are ordered as by
+/// `(ta < tb) || (ta == tb && a < b)` for all times except the pair −0, +0 (here −0 comes
+/// first) and NaN (here after ∞) — neither of which the engine makes: its times are
+/// `now + dt` with `now ≥ +0` and `dt ≥ 0`, never −0.
 #[inline(always)]
-fn before(ta: f64, a: u32, tb: f64, b: u32) -> bool {
-    (ta < tb) | ((ta == tb) & (a < b))
+fn ordered(t: f64) -> u64 {
+    let b = t.to_bits();
+    b ^ ((((b as i64) >> 63) as u64) | (1 << 63))
 }
 
 impl EventQueue {
@@ -124,20 +129,20 @@ impl EventQueue {
     }
 
     /// Recomputes the winners on the path from node `k` to the root. The choice at each level
-    /// is a select rather than a branch: which child wins is unpredictable.
+    /// is made by integer comparisons of [`ordered`] times and conditional moves rather than
+    /// a branch: which child wins is unpredictable.
     #[inline]
     fn replay(&mut self, mut k: usize) {
         let winner = &mut self.winner[..];
         let time = &self.time[..];
         let mut w = winner[k];
-        // The time is carried as bits so that its select is a conditional move too.
-        let mut tw = time[w as usize].to_bits();
+        let mut tw = ordered(time[w as usize]);
         while k > 1 {
             let s = winner[k ^ 1];
-            let ts = time[s as usize];
-            let take = before(ts, s, f64::from_bits(tw), w);
+            let ts = ordered(time[s as usize]);
+            let take = (ts < tw) | ((ts == tw) & (s < w));
+            tw = std::hint::select_unpredictable(take, ts, tw);
             w = std::hint::select_unpredictable(take, s, w);
-            tw = std::hint::select_unpredictable(take, ts.to_bits(), tw);
             k >>= 1;
             winner[k] = w;
         }
@@ -188,7 +193,7 @@ mod tests {
                 for k in 1..q.leaves {
                     let (l, r) = (q.winner[2 * k], q.winner[2 * k + 1]);
                     let (tl, tr) = (q.time[l as usize], q.time[r as usize]);
-                    let want = if before(tr, r, tl, l) { r } else { l };
+                    let want = if tr < tl || (tr == tl && r < l) { r } else { l };
                     assert_eq!(q.winner[k], want, "n {n} step {step} node {k}");
                 }
                 let a = below(&mut rng, n as u64 + 1) as u32;
