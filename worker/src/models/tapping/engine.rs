@@ -166,16 +166,20 @@ pub struct Event {
     pub stale: bool,
 }
 
+/// A disk's delayed state. The fields a neighbour's prediction reads (x, y, vx, vy, t,
+/// stopped) come first and the struct fills one cache line, so a scan loads one line per
+/// candidate (the default layout put `stopped` at the far end).
 #[derive(Debug, Clone, Copy, Default)]
+#[repr(C, align(64))]
 struct Disk {
     x: f64,
     y: f64,
     vx: f64,
     vy: f64,
-    spin: f64,
     t: f64,
     stopped: bool,
     cell: u32,
+    spin: f64,
     count: u64,
 }
 
