@@ -173,11 +173,12 @@ mod tests {
                     q.remove(i);
                     keys[i as usize] = None;
                 } else {
+                    // Negative times too: the integer keys must order them as well.
                     let v = below(&mut rng, 51);
                     let t = if v == 50 {
                         f64::INFINITY
                     } else {
-                        v as f64 * 0.25
+                        (v as f64 - 10.0) * 0.25
                     };
                     q.set(i, t);
                     keys[i as usize] = Some(t);
