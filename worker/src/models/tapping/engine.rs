@@ -7,13 +7,14 @@
 //! their own last update time) and are advanced only when they take part in an event. The box
 //! is covered by a grid of square-ish cells of side ≥ d (the top row is open upwards); the
 //! disks of all cells are kept in one array, cell after cell, so the cells of a row of a
-//! neighbourhood are one contiguous run. Each moving disk has one predicted event — the earliest of its
-//! contacts with walls, floor, ceiling, the moving and stopped disks of its 3×3 neighbourhood,
-//! and its cell crossing — kept in an indexed heap ([`super::queue`]). A prediction against a
-//! disk records that disk's event counter; a popped event whose partner has changed since is
-//! stale and only triggers a new prediction (lazy invalidation). After an event only the disks
-//! involved are re-predicted; when a disk stops, its moving neighbours are re-predicted, since a
-//! frozen obstacle changes their relative motion (linear → quartic). A prediction skips only
+//! neighbourhood are one contiguous run. Each moving disk has one predicted event — the
+//! earliest of its contacts with walls, floor, ceiling, the moving and stopped disks of its 3×3
+//! neighbourhood, and its cell crossing — kept in an indexed min-queue (a tournament tree,
+//! [`super::queue`]). A prediction against a disk records that disk's event counter; a popped
+//! event whose partner has changed since is stale and only triggers a new prediction (lazy
+//! invalidation). After an event only the disks involved are re-predicted; when a disk stops,
+//! its moving neighbours are re-predicted, since a frozen obstacle changes their relative
+//! motion (linear → quartic). A prediction skips only
 //! work that provably cannot change its answer — contact times shown by cheap bounds to be
 //! later than the best so far (`earliest`, [`contact::linear_pair_before`],
 //! [`contact::provably_after`]) — so the trajectory is bit for bit the one of the plain search.
