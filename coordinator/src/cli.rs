@@ -265,8 +265,8 @@ pub struct FitArgs {
     /// Fit only bins with t ≥ FROM.
     #[arg(long, value_parser = finite_number, allow_hyphen_values = true)]
     pub from: Option<Number>,
-    /// … and t ≤ TO (default: to the last bin). A shorter window shows how the fit depends on
-    /// the length of the run.
+    /// Fit only bins with t ≤ TO (default: up to the last bin). Shorter windows show how the
+    /// fit depends on the length of the run.
     #[arg(long, value_parser = finite_number, allow_hyphen_values = true)]
     pub to: Option<Number>,
     /// Hold a parameter at a value instead of fitting it, e.g. `--fix alpha=0.956` (repeat for
