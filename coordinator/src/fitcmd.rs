@@ -138,115 +138,124 @@ pub fn fit_run(view: &RunView, laws: &[(Law, FitOptions)]) -> Vec<CurveFits> {
         .iter()
         // relaxation laws describe relaxing observables, not e.g. first-passage times per level
         .filter(|e| relaxes(view, e.point, &e.observable))
-        .map(|e| {
-            let keep: Vec<_> = e
-                .rows
+        .map(|e| fit_series(view, e, laws))
+        .collect()
+}
+
+/// Fits each of `laws` with its options to the ensemble curve `e` of `view` (bins with a
+/// finite mean, a positive standard error and t > 0), and to its batch curves for the batch
+/// standard errors.
+pub fn fit_series(
+    view: &RunView,
+    e: &crate::mcaplog::EnsembleSeries,
+    laws: &[(Law, FitOptions)],
+) -> CurveFits {
+    let keep: Vec<_> = e
+        .rows
+        .iter()
+        .filter(|r| r.sem.is_finite() && r.sem > 0.0 && r.mean.is_finite() && r.axis > 0.0)
+        .collect();
+    let t: Vec<f64> = keep.iter().map(|r| r.axis).collect();
+    let y: Vec<f64> = keep.iter().map(|r| r.mean).collect();
+    let sigma: Vec<f64> = keep.iter().map(|r| r.sem).collect();
+    let curve = worker::numerics::fit::Curve {
+        t: &t,
+        y: &y,
+        sigma: &sigma,
+    };
+    let fits: Vec<(Law, Result<FitResult, String>)> = laws
+        .iter()
+        .map(|(law, options)| (*law, fit(*law, &curve, options).map_err(|e| e.to_string())))
+        .collect();
+    let batches = batch_curves(view, e.point, &e.observable);
+    let batch_errors = fits
+        .iter()
+        .zip(laws)
+        .map(|((law, full), (_, options))| {
+            let (full, batches) = (full.as_ref().ok()?, batches.as_ref()?);
+            // batches without data (fewer realizations than batches, as a tapping
+            // run of 4 replicas) are no fits at all: neither fitted nor failed
+            let batches: Vec<&Vec<f64>> = batches
                 .iter()
-                .filter(|r| r.sem.is_finite() && r.sem > 0.0 && r.mean.is_finite() && r.axis > 0.0)
+                .filter(|b| b.iter().any(|y| y.is_finite()))
                 .collect();
-            let t: Vec<f64> = keep.iter().map(|r| r.axis).collect();
-            let y: Vec<f64> = keep.iter().map(|r| r.mean).collect();
-            let sigma: Vec<f64> = keep.iter().map(|r| r.sem).collect();
-            let curve = worker::numerics::fit::Curve {
-                t: &t,
-                y: &y,
-                sigma: &sigma,
-            };
-            let fits: Vec<(Law, Result<FitResult, String>)> = laws
-                .iter()
-                .map(|(law, options)| (*law, fit(*law, &curve, options).map_err(|e| e.to_string())))
-                .collect();
-            let batches = batch_curves(view, e.point, &e.observable);
-            let batch_errors = fits
-                .iter()
-                .zip(laws)
-                .map(|((law, full), (_, options))| {
-                    let (full, batches) = (full.as_ref().ok()?, batches.as_ref()?);
-                    // batches without data (fewer realizations than batches, as a tapping
-                    // run of 4 replicas) are no fits at all: neither fitted nor failed
-                    let batches: Vec<&Vec<f64>> = batches
+            let k = batches.len() as f64;
+            let mut values: Vec<[f64; 4]> = Vec::new();
+            let mut failed = 0;
+            for b in &batches {
+                let (mut bt, mut by, mut bs) = (Vec::new(), Vec::new(), Vec::new());
+                for r in &keep {
+                    let i = e
+                        .rows
                         .iter()
-                        .filter(|b| b.iter().any(|y| y.is_finite()))
-                        .collect();
-                    let k = batches.len() as f64;
-                    let mut values: Vec<[f64; 4]> = Vec::new();
-                    let mut failed = 0;
-                    for b in &batches {
-                        let (mut bt, mut by, mut bs) = (Vec::new(), Vec::new(), Vec::new());
-                        for r in &keep {
-                            let i = e
-                                .rows
-                                .iter()
-                                .position(|x| std::ptr::eq(x, *r))
-                                .expect("row of e");
-                            if b.get(i).is_some_and(|y| y.is_finite()) {
-                                bt.push(r.axis);
-                                by.push(b[i]);
-                                bs.push(r.sem * k.sqrt());
-                            }
-                        }
-                        let c = worker::numerics::fit::Curve {
-                            t: &bt,
-                            y: &by,
-                            sigma: &bs,
-                        };
-                        let o = FitOptions {
-                            start: Some(full.values()),
-                            ..options.clone()
-                        };
-                        match fit(*law, &c, &o) {
-                            Ok(f) if f.converged => values.push(f.values()),
-                            _ => failed += 1,
-                        }
+                        .position(|x| std::ptr::eq(x, *r))
+                        .expect("row of e");
+                    if b.get(i).is_some_and(|y| y.is_finite()) {
+                        bt.push(r.axis);
+                        by.push(b[i]);
+                        bs.push(r.sem * k.sqrt());
                     }
-                    let n = values.len() as f64;
-                    let covariance = (values.len() >= 4).then(|| {
-                        let mean: [f64; 4] =
-                            std::array::from_fn(|j| values.iter().map(|v| v[j]).sum::<f64>() / n);
-                        std::array::from_fn(|j| {
-                            std::array::from_fn(|k| {
-                                if full.params[j].fixed || full.params[k].fixed {
-                                    return 0.0; // the same value in every batch
-                                }
-                                values
-                                    .iter()
-                                    .map(|v| (v[j] - mean[j]) * (v[k] - mean[k]))
-                                    .sum::<f64>()
-                                    / ((n - 1.0) * n)
-                            })
-                        })
-                    });
-                    let stderr = covariance.map(|c: [[f64; 4]; 4]| {
-                        (0..4)
-                            .map(|j| {
-                                if full.params[j].fixed {
-                                    f64::NAN
-                                } else {
-                                    c[j][j].sqrt()
-                                }
-                            })
-                            .collect()
-                    });
-                    Some(BatchErrors {
-                        stderr,
-                        covariance,
-                        fitted: values.len(),
-                        failed,
+                }
+                let c = worker::numerics::fit::Curve {
+                    t: &bt,
+                    y: &by,
+                    sigma: &bs,
+                };
+                let o = FitOptions {
+                    start: Some(full.values()),
+                    ..options.clone()
+                };
+                match fit(*law, &c, &o) {
+                    Ok(f) if f.converged => values.push(f.values()),
+                    _ => failed += 1,
+                }
+            }
+            let n = values.len() as f64;
+            let covariance = (values.len() >= 4).then(|| {
+                let mean: [f64; 4] =
+                    std::array::from_fn(|j| values.iter().map(|v| v[j]).sum::<f64>() / n);
+                std::array::from_fn(|j| {
+                    std::array::from_fn(|k| {
+                        if full.params[j].fixed || full.params[k].fixed {
+                            return 0.0; // the same value in every batch
+                        }
+                        values
+                            .iter()
+                            .map(|v| (v[j] - mean[j]) * (v[k] - mean[k]))
+                            .sum::<f64>()
+                            / ((n - 1.0) * n)
                     })
                 })
-                .collect();
-            CurveFits {
-                point: e.point,
-                label: e.label.clone(),
-                observable: e.observable.clone(),
-                n_used: laws.first().map_or(t.len(), |(_, o)| {
-                    t.iter().filter(|&&t| t >= o.from && t <= o.to).count()
-                }),
-                fits,
-                batch_errors,
-            }
+            });
+            let stderr = covariance.map(|c: [[f64; 4]; 4]| {
+                (0..4)
+                    .map(|j| {
+                        if full.params[j].fixed {
+                            f64::NAN
+                        } else {
+                            c[j][j].sqrt()
+                        }
+                    })
+                    .collect()
+            });
+            Some(BatchErrors {
+                stderr,
+                covariance,
+                fitted: values.len(),
+                failed,
+            })
         })
-        .collect()
+        .collect();
+    CurveFits {
+        point: e.point,
+        label: e.label.clone(),
+        observable: e.observable.clone(),
+        n_used: laws.first().map_or(t.len(), |(_, o)| {
+            t.iter().filter(|&&t| t >= o.from && t <= o.to).count()
+        }),
+        fits,
+        batch_errors,
+    }
 }
 
 /// What χ² and AIC are (and are not) on an ensemble curve; carried in `fit --json`.

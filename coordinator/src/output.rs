@@ -711,6 +711,18 @@ impl RunView {
         Ok(Self { file, plan })
     }
 
+    /// The ensemble series of `observable` at `point`.
+    pub fn series(
+        &self,
+        point: usize,
+        observable: &str,
+    ) -> Option<&crate::mcaplog::EnsembleSeries> {
+        self.file
+            .ensembles
+            .iter()
+            .find(|e| e.point as usize == point && e.observable == observable)
+    }
+
     /// The `inspect --json` document.
     pub fn document(&self) -> InspectDocument {
         let run = self.file.inspect_json();

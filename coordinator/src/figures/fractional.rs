@@ -5,11 +5,10 @@
 //! intensity switches (figs. 8.3.1, 8.3.2) beside the exact laws of the two intensities.
 
 use super::thesis_reference as thesis;
-use super::{RunData, Section, curve, pm, thin};
+use super::{RunData, Section, curve, ml_fit, pm, thin};
 use plot::{Chart, Color, Dash, LegendPos, PALETTE, Scale, Series};
 use worker::models::ModelSpec;
 use worker::models::fractional::{Estimator, FractionalParams};
-use worker::numerics::fit::{Curve, FitOptions, Law, fit};
 
 /// α = γ/(1 + γ) (eq. 8.1.30).
 pub fn order(gamma: f64) -> f64 {
@@ -86,7 +85,7 @@ pub fn sections(run: &RunData) -> Vec<Section> {
             .with_scales(Scale::Log10, Scale::Linear)
             .with_legend(LegendPos::TopLeft)
             .with_grid(true);
-        for (k, (_, p, c)) in fam.iter().map(|x| (x.0, x.1, &x.2)).enumerate() {
+        for (k, (i, p, c)) in fam.iter().map(|x| (x.0, x.1, &x.2)).enumerate() {
             let colour = PALETTE[k % PALETTE.len()];
             let alpha = order(p.gamma);
             let label = format!("γ = {}, α = {alpha:.3}", gamma_text(p.gamma));
@@ -103,31 +102,20 @@ pub fn sections(run: &RunData) -> Vec<Section> {
                 )
                 .with_color(colour),
             );
-            let t: Vec<f64> = c.iter().map(|r| r.0).collect();
-            let y: Vec<f64> = c.iter().map(|r| r.1).collect();
-            let sg: Vec<f64> = c.iter().map(|r| r.2.max(1e-12)).collect();
             let tau_exact = relaxation_time(p);
-            match fit(
-                Law::MittagLeffler,
-                &Curve {
-                    t: &t,
-                    y: &y,
-                    sigma: &sg,
-                },
-                &FitOptions::default(),
-            ) {
+            match ml_fit(run, i, "density", 0.0).unwrap_or_else(|| Err("no curve".into())) {
                 Ok(f) => {
                     chart.push(
-                        Series::line("", grid(c).iter().map(|&t| (t, f.evaluate(t))).collect())
-                            .with_color(colour)
-                            .with_dash(Dash::Dashed),
+                        Series::line(
+                            "",
+                            grid(c).iter().map(|&t| (t, f.fit.evaluate(t))).collect(),
+                        )
+                        .with_color(colour)
+                        .with_dash(Dash::Dashed),
                     );
-                    let par = |n: &str| {
-                        f.param(n)
-                            .map_or((f64::NAN, f64::NAN), |p| (p.value, p.stderr))
-                    };
-                    let (a, ae) = par("alpha");
-                    let (tau, te) = par("tau");
+                    let (a, ae) = f.param("alpha");
+                    let (tau, te) = f.param("tau");
+                    let f = &f.fit;
                     let thesis_alpha = thesis::FRACTIONAL_ORDERS
                         .iter()
                         .find(|r| (r.1 - alpha).abs() < 1e-9)
@@ -172,9 +160,11 @@ pub fn sections(run: &RunData) -> Vec<Section> {
             }
         }
         s.notes.push(
-            "Fit uncertainties treat the bins as independent; they are not (every bin of a \
-             realization comes from one trajectory), which is why χ²/dof falls below 1: read \
-             the ± as indicative, and the largest |z| against the exact law as the test."
+            "Fit uncertainties are the batch standard errors (the fit repeated on 16 \
+             independent sub-ensembles), as `granular fit` gives them; χ²/dof treats the bins \
+             as independent, which they are not (every bin of a realization comes from one \
+             trajectory), so it is no goodness of fit: the largest |z| against the exact law \
+             is the test."
                 .to_string(),
         );
         s.chart(

@@ -14,7 +14,7 @@ pub mod tapping;
 pub mod thesis_reference;
 
 use crate::error::AppError;
-use crate::mcaplog::{EnsembleSeries, RunFile};
+use crate::mcaplog::EnsembleSeries;
 use crate::settings::InputError;
 use clap::Args;
 use plot::{Chart, PlotError, TessellationMap};
@@ -131,22 +131,67 @@ pub struct Report {
     pub sections: Vec<Section>,
 }
 
-/// The run as read for a report: the file and its plan.
-pub struct RunData {
-    /// The file.
-    pub file: RunFile,
-    /// Its plan.
-    pub plan: Plan<ModelSpec>,
+/// The run as read for a report: the file and its plan (the view `inspect` and `fit` use).
+pub type RunData = crate::output::RunView;
+
+/// A Mittag-Leffler fit of a report, made by `granular fit`'s code ([`crate::fitcmd`]), with
+/// the standard errors to quote.
+pub struct MlFit {
+    /// The fit.
+    pub fit: worker::numerics::fit::FitResult,
+    /// Per parameter (order of the law's names): the batch standard error when the file holds
+    /// batch means and enough batches were fitted, else the fit's own (naive) one.
+    pub stderr: [f64; 4],
+    /// Whether `stderr` are batch standard errors.
+    pub batch: bool,
 }
 
-impl RunData {
-    /// The ensemble series of `observable` at `point`.
-    pub fn series(&self, point: usize, observable: &str) -> Option<&EnsembleSeries> {
-        self.file
-            .ensembles
+impl MlFit {
+    /// Value and quoted standard error of parameter `name` (NaN for a name the law lacks).
+    pub fn param(&self, name: &str) -> (f64, f64) {
+        self.fit
+            .params
             .iter()
-            .find(|e| e.point as usize == point && e.observable == observable)
+            .position(|p| p.name == name)
+            .map_or((f64::NAN, f64::NAN), |j| {
+                (self.fit.params[j].value, self.stderr[j])
+            })
     }
+}
+
+/// The Mittag-Leffler fit of `observable` at `point` over the bins with t ≥ `from` (and
+/// t > 0), as `granular fit --from FROM` makes it; `None` without that series, `Err` with why
+/// the fit failed.
+pub fn ml_fit(
+    run: &RunData,
+    point: usize,
+    observable: &str,
+    from: f64,
+) -> Option<Result<MlFit, String>> {
+    use worker::numerics::fit::{FitOptions, Law};
+    let e = run.series(point, observable)?;
+    let options = FitOptions {
+        from,
+        ..FitOptions::default()
+    };
+    let mut c = crate::fitcmd::fit_series(run, e, &[(Law::MittagLeffler, options)]);
+    let (_, result) = c.fits.pop()?;
+    let batch = c.batch_errors.pop().flatten().and_then(|b| b.stderr);
+    Some(result.map(|fit| {
+        let own: [f64; 4] = std::array::from_fn(|j| fit.params[j].stderr);
+        match batch {
+            Some(se) => MlFit {
+                stderr: std::array::from_fn(|j| se[j]),
+                batch: true,
+                fit,
+            },
+            None => MlFit {
+                stderr: own,
+                batch: false,
+                fit,
+            },
+        }
+    }))
 }
 
 /// A curve of an ensemble series: (axis, mean, sem) rows with a finite mean.
@@ -171,6 +216,27 @@ pub fn thin(c: &[(f64, f64, f64)], n: usize) -> Vec<(f64, f64, f64)> {
         && l.0 != last.0
     {
         v.push(*last);
+    }
+    v
+}
+
+/// At most about `n` rows of a curve with positive axis values, evenly spread in ln(axis) (the
+/// first and last kept): markers for a log axis whose bins are linear, such as taps, where
+/// [`thin`] would leave the early, fast part with one marker.
+pub fn thin_log(c: &[(f64, f64, f64)], n: usize) -> Vec<(f64, f64, f64)> {
+    let pos: Vec<_> = c.iter().copied().filter(|r| r.0 > 0.0).collect();
+    let (Some(first), Some(last)) = (pos.first(), pos.last()) else {
+        return Vec::new();
+    };
+    if pos.len() <= n || n < 2 {
+        return pos;
+    }
+    let step = (last.0.ln() - first.0.ln()) / (n - 1) as f64;
+    let mut v = vec![*first];
+    for r in &pos[1..] {
+        if r.0.ln() >= v.last().expect("first kept").0.ln() + step || r.0 == last.0 {
+            v.push(*r);
+        }
     }
     v
 }
@@ -396,6 +462,27 @@ pub fn pm(value: f64, stderr: f64) -> String {
 
 #[cfg(test)]
 mod tests {
+    /// Taps 1…500 thinned for a log axis: the first taps are all kept, the late ones sparse,
+    /// the ends kept, and never more than about the asked number.
+    #[test]
+    fn thin_log_spreads_markers_evenly_in_log_time() {
+        let c: Vec<(f64, f64, f64)> = (0..=500).map(|t| (f64::from(t), 0.0, 0.0)).collect();
+        let v = super::thin_log(&c, 60);
+        let taps: Vec<f64> = v.iter().map(|r| r.0).collect();
+        assert_eq!(taps[..4], [1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(*taps.last().unwrap(), 500.0);
+        assert!(
+            taps.len() <= 61 && taps.len() >= 40,
+            "{} markers",
+            taps.len()
+        );
+        // consecutive markers at least a log step apart (but for the last)
+        let step = 500f64.ln() / 59.0;
+        for w in taps[..taps.len() - 1].windows(2) {
+            assert!(w[1].ln() - w[0].ln() >= step - 1e-12, "{w:?}");
+        }
+    }
+
     use super::*;
 
     #[test]

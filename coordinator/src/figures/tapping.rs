@@ -5,14 +5,16 @@
 //! the constant-intensity points they start and end at.
 
 use super::thesis_reference as thesis;
-use super::{Drawing, Figure, RunData, Section, curve, pm, thin};
+use super::{Drawing, Figure, RunData, Section, curve, ml_fit, pm, thin_log};
+
+/// The global density observable (the thesis's definition).
+const GLOBAL: &str = "global_density";
 use crate::analyze::{Snapshot, run_snapshots, tessellation_map};
 use crate::settings::InputError;
 use plot::{Chart, Color, Dash, LegendPos, PALETTE, Scale, Series};
 use std::collections::BTreeMap;
 use worker::models::ModelSpec;
 use worker::models::tapping::model::TappingParams;
-use worker::numerics::fit::{Curve, FitOptions, Law, fit};
 use worker::structure::{StructureParameters, analyze_many, summarize};
 
 fn label(p: &TappingParams) -> String {
@@ -59,22 +61,22 @@ pub fn sections(run: &RunData) -> Result<Vec<Section>, InputError> {
         .with_legend(LegendPos::TopLeft)
         .with_grid(true);
     for (k, &(i, p)) in pts.iter().filter(|(_, p)| p.switch.is_none()).enumerate() {
-        let Some(c) = run.series(i, "density").map(curve) else {
+        // the thesis's density: the global one (disk area over W·h); files without it: bulk
+        let observable = if run.series(i, GLOBAL).is_some() {
+            GLOBAL
+        } else {
+            "density"
+        };
+        let Some(c) = run.series(i, observable).map(curve) else {
             continue;
         };
         let colour = PALETTE[k % PALETTE.len()];
-        let shown = thin(
-            &c.iter().copied().filter(|r| r.0 >= 1.0).collect::<Vec<_>>(),
-            60,
-        );
+        let shown = thin_log(&c, 60);
         chart.push(
             Series::points(label(p), shown.iter().map(|r| (r.0, r.1)).collect())
                 .with_y_err(shown.iter().map(|r| r.2).collect())
                 .with_color(colour),
         );
-        let t: Vec<f64> = c.iter().map(|r| r.0).collect();
-        let y: Vec<f64> = c.iter().map(|r| r.1).collect();
-        let sg: Vec<f64> = c.iter().map(|r| r.2.max(1e-9)).collect();
         let reference = is_type_a(p)
             .and_then(|a| thesis::tapping_ml_fit(100.0 * p.xi, a).map(|r| (a, r)))
             .map_or("not in table 4.2".to_string(), |(a, (tau, alpha))| {
@@ -83,63 +85,55 @@ pub fn sections(run: &RunData) -> Result<Vec<Section>, InputError> {
                     if a { "A" } else { "B" }
                 )
             });
-        match fit(
-            Law::MittagLeffler,
-            &Curve {
-                t: &t,
-                y: &y,
-                sigma: &sg,
-            },
-            &FitOptions::default(),
-        ) {
-            Ok(f) => {
-                let hi = t.iter().copied().fold(1.0, f64::max);
-                chart.push(
-                    Series::line(
-                        "",
-                        (0..=100)
-                            .map(|j| {
-                                let x = hi.powf(f64::from(j) / 100.0);
-                                (x, f.evaluate(x))
-                            })
-                            .collect(),
-                    )
-                    .with_color(colour)
-                    .with_dash(Dash::Dashed),
-                );
-                let par = |n: &str| {
-                    f.param(n)
-                        .map_or((f64::NAN, f64::NAN), |q| (q.value, q.stderr))
-                };
-                let (tau, te) = par("tau");
-                let (a, ae) = par("alpha");
-                let (r_inf, re) = par("rho_inf");
-                s.compare(
-                    format!("ML fit τ_r, α, {}", label(p)),
-                    format!(
-                        "τ_r = {}, α = {}, ρ_∞ = {} (χ²/dof {:.2}{})",
-                        pm(tau, te),
-                        pm(a, ae),
-                        pm(r_inf, re),
-                        f.chi2_per_dof,
-                        if f.determined {
-                            ""
-                        } else {
-                            "; not all determined"
-                        }
-                    ),
-                    reference,
-                );
+        // from tap 1 (drawn) and from tap 10, the thesis's window (README: the window moves
+        // the fit more than its errors)
+        for from in [1.0, 10.0] {
+            let what = format!("ML fit τ_r, α, taps ≥ {from}, {}", label(p));
+            match ml_fit(run, i, observable, from) {
+                None => {}
+                Some(Err(e)) => s.compare(what, format!("no fit: {e}"), reference.clone()),
+                Some(Ok(f)) => {
+                    if from == 1.0 {
+                        let hi = c.iter().map(|r| r.0).fold(1.0, f64::max);
+                        chart.push(
+                            Series::line(
+                                "",
+                                (0..=100)
+                                    .map(|j| {
+                                        let x = hi.powf(f64::from(j) / 100.0);
+                                        (x, f.fit.evaluate(x))
+                                    })
+                                    .collect(),
+                            )
+                            .with_color(colour)
+                            .with_dash(Dash::Dashed),
+                        );
+                    }
+                    let (tau, te) = f.param("tau");
+                    let (a, ae) = f.param("alpha");
+                    let (r_inf, re) = f.param("rho_inf");
+                    s.compare(
+                        what,
+                        format!(
+                            "τ_r = {}, α = {}, ρ_∞ = {} ({} errors{})",
+                            pm(tau, te),
+                            pm(a, ae),
+                            pm(r_inf, re),
+                            if f.batch { "batch" } else { "naive" },
+                            if f.fit.determined {
+                                ""
+                            } else {
+                                "; not all determined"
+                            }
+                        ),
+                        reference.clone(),
+                    );
+                }
             }
-            Err(e) => s.compare(
-                format!("ML fit, {}", label(p)),
-                format!("no fit: {e}"),
-                reference,
-            ),
         }
         if let Some(last) = c.last() {
             s.compare(
-                format!("density at the last tap ({}), {}", last.0, label(p)),
+                format!("{observable} at the last tap ({}), {}", last.0, label(p)),
                 pm(last.1, last.2),
                 thesis::tapping_steady_density(100.0 * p.xi)
                     .map_or("no thesis value".into(), |r| {
@@ -160,8 +154,11 @@ pub fn sections(run: &RunData) -> Result<Vec<Section>, InputError> {
     }
     s.chart(
         "tapping_density",
-        "Mean packing density against taps (replicas' standard errors), with the weighted \
-         Mittag-Leffler fit ρ_∞ − Δρ·E_α(−(n/τ_r)^α) dashed (the fit uses every tap, also 0).",
+        "Mean packing density against taps — the global density, disk area over W·h, the \
+         thesis's definition (replicas' standard errors) — with the weighted Mittag-Leffler fit \
+         ρ_∞ − Δρ·E_α(−(n/τ_r)^α) of taps ≥ 1 dashed. The table gives it and the fit of taps \
+         ≥ 10 (the thesis's window), with the batch standard errors (the spread of the \
+         per-replica fits): the window moves τ_r and α by more than those errors.",
         chart,
     );
     out.push(s);
