@@ -28,7 +28,11 @@
 //! held there: it is marked [`Param::at_bound`], gets no covariance standard error (NaN), and C
 //! is the covariance of the other parameters with it fixed (its row and column are zero).
 //!
-//! χ² and AIC: χ² = Σ rᵢ²/σᵢ² and AIC = χ² + 2k (k = 4) treat the points as independent. That
+//! Fixed parameters ([`FitOptions::fixed`]) get a box of zero width: the solver holds them,
+//! the start-value grid takes only their value, and they count neither in the degrees of
+//! freedom nor in k of the AIC; the window is `from ≤ t ≤ to`.
+//!
+//! χ² and AIC: χ² = Σ rᵢ²/σᵢ² and AIC = χ² + 2k (k = 4 free parameters) treat the points as independent. That
 //! holds for independent points with known σᵢ (then χ²/dof ≈ 1 ± √(2/dof) checks the law and
 //! AIC compares laws on the same points). The bins of one **ensemble curve** are not
 //! independent (every realization contributes to all of them), and there χ²/dof scatters far
