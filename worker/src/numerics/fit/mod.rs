@@ -32,8 +32,9 @@
 //! the start-value grid takes only their value, and they count neither in the degrees of
 //! freedom nor in k of the AIC; the window is `from ≤ t ≤ to`.
 //!
-//! χ² and AIC: χ² = Σ rᵢ²/σᵢ² and AIC = χ² + 2k (k = 4 free parameters) treat the points as independent. That
-//! holds for independent points with known σᵢ (then χ²/dof ≈ 1 ± √(2/dof) checks the law and
+//! χ² and AIC: χ² = Σ rᵢ²/σᵢ² and AIC = χ² + 2k (k free parameters, 4 unless some are fixed)
+//! treat the points as independent. That holds for independent points with known σᵢ (then
+//! χ²/dof ≈ 1 ± √(2/dof) checks the law and
 //! AIC compares laws on the same points). The bins of one **ensemble curve** are not
 //! independent (every realization contributes to all of them), and there χ²/dof scatters far
 //! more than √(2/dof) from run to run (0.5–2.1 measured for exact runs): it is the objective
