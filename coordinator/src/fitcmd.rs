@@ -150,14 +150,16 @@ pub fn fit_series(
     e: &crate::mcaplog::EnsembleSeries,
     laws: &[(Law, FitOptions)],
 ) -> CurveFits {
-    let keep: Vec<_> = e
+    // the rows fitted, with their bin index (the batch curves are indexed by bin)
+    let keep: Vec<(usize, _)> = e
         .rows
         .iter()
-        .filter(|r| r.sem.is_finite() && r.sem > 0.0 && r.mean.is_finite() && r.axis > 0.0)
+        .enumerate()
+        .filter(|(_, r)| r.sem.is_finite() && r.sem > 0.0 && r.mean.is_finite() && r.axis > 0.0)
         .collect();
-    let t: Vec<f64> = keep.iter().map(|r| r.axis).collect();
-    let y: Vec<f64> = keep.iter().map(|r| r.mean).collect();
-    let sigma: Vec<f64> = keep.iter().map(|r| r.sem).collect();
+    let t: Vec<f64> = keep.iter().map(|(_, r)| r.axis).collect();
+    let y: Vec<f64> = keep.iter().map(|(_, r)| r.mean).collect();
+    let sigma: Vec<f64> = keep.iter().map(|(_, r)| r.sem).collect();
     let curve = worker::numerics::fit::Curve {
         t: &t,
         y: &y,
@@ -184,12 +186,7 @@ pub fn fit_series(
             let mut failed = 0;
             for b in &batches {
                 let (mut bt, mut by, mut bs) = (Vec::new(), Vec::new(), Vec::new());
-                for r in &keep {
-                    let i = e
-                        .rows
-                        .iter()
-                        .position(|x| std::ptr::eq(x, *r))
-                        .expect("row of e");
+                for &(i, r) in &keep {
                     if b.get(i).is_some_and(|y| y.is_finite()) {
                         bt.push(r.axis);
                         by.push(b[i]);

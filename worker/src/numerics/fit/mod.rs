@@ -28,7 +28,7 @@
 //! held there: it is marked [`Param::at_bound`], gets no covariance standard error (NaN), and C
 //! is the covariance of the other parameters with it fixed (its row and column are zero).
 //!
-//! Fixed parameters ([`FitOptions::fixed`]) get a box of zero width: the solver holds them,
+//! Fixed parameters ([`FitOptions::fixed`]) get a box of zero width and the solver holds them,
 //! the start-value grid takes only their value, and they count neither in the degrees of
 //! freedom nor in k of the AIC; the window is `from ≤ t ≤ to`.
 //!
@@ -296,7 +296,7 @@ pub fn fit_with_ml(
     for (j, v) in options.fixed.iter().enumerate() {
         if let Some(v) = *v {
             q_start[j] = v;
-            // a box of zero width: the solver holds the parameter (see `levenberg_marquardt`)
+            // a box of zero width; the solver also holds it out of every step
             let s = model.solver(&q_start)[j];
             bounds[j] = (s, s);
         }
@@ -597,9 +597,9 @@ fn levenberg_marquardt(
         // active set: a parameter on its bound whose descent direction (+g) points out of the
         // box is held; its row and column become the identity, its gradient zero
         for j in 0..K {
-            let fixed = bounds[j].0 == bounds[j].1;
-            let out =
-                fixed || (p[j] <= bounds[j].0 && g[j] < 0.0) || (p[j] >= bounds[j].1 && g[j] > 0.0);
+            let out = options.fixed[j].is_some()
+                || (p[j] <= bounds[j].0 && g[j] < 0.0)
+                || (p[j] >= bounds[j].1 && g[j] > 0.0);
             if out {
                 g[j] = 0.0;
                 for k in 0..K {
@@ -692,9 +692,9 @@ fn assess(
     let q = model.natural(&lm.p);
     let (mut a, _, chi2) = normal_equations(model, points, &q);
     let names = model.law.param_names();
-    // parameters held on a bound of the box, or fixed by the caller (a box of zero width):
-    // fixed for the covariance of the others
-    let fixed: [bool; K] = std::array::from_fn(|j| bounds[j].0 == bounds[j].1);
+    // parameters held on a bound of the box, or fixed by the caller: fixed for the covariance
+    // of the others
+    let fixed: [bool; K] = std::array::from_fn(|j| options.fixed[j].is_some());
     let held: [Option<f64>; K] = std::array::from_fn(|j| {
         let (lo, hi) = bounds[j];
         let tol = 1e-9 * (1.0 + lm.p[j].abs());
