@@ -7,7 +7,7 @@
     python3 scripts/read_run.py RUN.mcap           # the config, then a table per series
     python3 scripts/read_run.py RUN.mcap --json    # one JSON document on stdout
 
-The file's layout (see coordinator/src/mcaplog.rs): a metadata record `run` whose field
+The file's layout (see coordinator/src/runfile/): a metadata record `run` whose field
 `config` is the validated config as JSON (plus master_seed, program_version, ...); channels
 `/ensemble/p<point>/<observable>` with one JSON message per bin,
 {"<axis_name>": x, "mean": m, "sem": s, "n": n}, and channel metadata point, label,

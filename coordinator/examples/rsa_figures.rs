@@ -7,7 +7,7 @@
 //! above 0.01; thesis-form and adapted time-dependent protocols, the latter with a
 //! density-controlled protocol whose P_1, P_2, λ are refitted to the constant sweeps), reads
 //! them back with the run-file reader, and writes the report of all their points (the analyses
-//! of `coordinator::figures::rsa`: θ(t), crossings, t_θ(P_des) with γ, P_min(θ) with its
+//! of `coordinator::ops::report::rsa`: θ(t), crossings, t_θ(P_des) with γ, P_min(θ) with its
 //! exponential fit, protocols against the best constant P_des) into the output directory, as
 //! SVG, PNG and `index.html`, and the tables as `summary.txt`.
 //!
@@ -20,8 +20,8 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::Command;
 
-use coordinator::figures::rsa::{self, RsaPoint};
-use coordinator::figures::{Report, open_run};
+use coordinator::ops::report::rsa::{self, RsaPoint};
+use coordinator::ops::report::{Report, open_run};
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 

@@ -4,11 +4,13 @@
 //! `cargo run -p granular --example write_sample_run -- OUT.mcap [--expect OUT.json]`
 //!
 //! With `--expect`, also writes what the Rust reader makes of the file, as the `inspect --json`
-//! document ([`coordinator::mcaplog::RunFile::inspect_json`]).
+//! document ([`coordinator::runfile::reader::RunFile::inspect_json`]).
 
 use std::{collections::BTreeMap, path::PathBuf};
 
-use coordinator::mcaplog::{EnsembleRow, RunMeta, RunWriter, UnitRecord, read_run};
+use coordinator::runfile::reader::read_run;
+use coordinator::runfile::records::{EnsembleRow, RunMeta, UnitRecord};
+use coordinator::runfile::writer::RunWriter;
 
 fn awkward(i: usize) -> f64 {
     let xs = [

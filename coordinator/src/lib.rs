@@ -1,24 +1,19 @@
-//! Orchestration of `granular` runs, as a library: the CLI's types, the plan, the transports,
-//! the ledger and exact accumulators, the MCAP log, reports and fits.
+//! Orchestration of `granular` runs, as a library, in layers whose imports point down only:
 //!
-//! Library functions return values and typed errors (`thiserror` enums; [`error::AppError`]'s
-//! exit code follows from its type) and print nothing; [`app`] is the CLI layer, the one
-//! module that prints results and errors.
+//! 1. [`cli`] — the command line: clap types, flags and config files resolved into the
+//!    operations' options, the one module that prints, and the exit codes;
+//! 2. [`ops`] — the operations, one per subcommand (run, resume, merge, inspect, replay, fit,
+//!    analyze, report): typed options in, typed errors out;
+//! 3. [`runtime`] (plan, ledger, transport, accumulators, the run loop) and [`runfile`] (the
+//!    MCAP run file: records and their schemas, writer, reader);
+//! 4. [`domain`] — checked numbers, shards, fixed fit parameters, input errors;
+//!
+//! and below them the `worker` and `proto` crates. `coordinator/tests/layers.rs` fails when a
+//! module imports from a layer above its own or modules import each other in a cycle.
 #![deny(missing_docs)]
 
-pub mod accumulate;
-pub mod analyze;
-pub mod app;
 pub mod cli;
-pub mod error;
-pub mod figures;
-pub mod fitcmd;
-pub mod ledger;
-pub mod mcaplog;
-pub mod merge;
-pub mod models;
-pub mod output;
-pub mod report;
-pub mod run;
-pub mod settings;
-pub mod transport;
+pub mod domain;
+pub mod ops;
+pub mod runfile;
+pub mod runtime;

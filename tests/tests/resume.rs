@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 use util::*;
 
 fn digests(dir: &Path, file: &str) -> BTreeMap<(u32, u64), u64> {
-    let f = coordinator::mcaplog::read_run(&dir.join(file)).unwrap();
+    let f = coordinator::runfile::reader::read_run(&dir.join(file)).unwrap();
     let mut m = BTreeMap::new();
     for u in &f.units {
         for (k, d) in u.digests.iter().enumerate() {
@@ -32,7 +32,7 @@ fn digests(dir: &Path, file: &str) -> BTreeMap<(u32, u64), u64> {
 }
 
 fn records(dir: &Path, file: &str) -> Vec<String> {
-    let f = coordinator::mcaplog::read_run(&dir.join(file)).unwrap();
+    let f = coordinator::runfile::reader::read_run(&dir.join(file)).unwrap();
     let mut v: Vec<String> = f
         .records
         .iter()
@@ -44,7 +44,7 @@ fn records(dir: &Path, file: &str) -> Vec<String> {
 
 /// Units committed in a (possibly growing) file, 0 if it cannot be read yet.
 fn committed(path: &Path) -> usize {
-    coordinator::mcaplog::read_run(path).map_or(0, |f| f.units.len())
+    coordinator::runfile::reader::read_run(path).map_or(0, |f| f.units.len())
 }
 
 /// Starts `args --out file`, kills the coordinator with SIGKILL once `after_units` units are
@@ -81,7 +81,7 @@ fn kill_at(dir: &Path, args: &[&str], file: &str, after_units: usize) -> Option<
 
 /// Checkpoints in a (possibly growing) file, 0 if it cannot be read yet.
 fn checkpoints(path: &Path) -> usize {
-    coordinator::mcaplog::read_run(path).map_or(0, |f| f.checkpoints.len())
+    coordinator::runfile::reader::read_run(path).map_or(0, |f| f.checkpoints.len())
 }
 
 fn resume_is_bit_identical(name: &str, args: &[&str], moments: [usize; 3]) {
@@ -354,7 +354,7 @@ fn kill_when(
     dir: &Path,
     args: &[&str],
     file: &str,
-    ready: impl Fn(&coordinator::mcaplog::RunFile) -> bool,
+    ready: impl Fn(&coordinator::runfile::reader::RunFile) -> bool,
 ) -> bool {
     let mut child = Command::new(granular())
         .args(args)
@@ -369,7 +369,7 @@ fn kill_when(
         if child.try_wait().unwrap().is_some() {
             return false;
         }
-        if coordinator::mcaplog::read_run(&path).is_ok_and(|f| ready(&f)) {
+        if coordinator::runfile::reader::read_run(&path).is_ok_and(|f| ready(&f)) {
             child.kill().unwrap(); // SIGKILL
             child.wait().unwrap();
             return true;
@@ -379,7 +379,7 @@ fn kill_when(
 }
 
 fn traces(dir: &Path, file: &str) -> Vec<String> {
-    let f = coordinator::mcaplog::read_run(&dir.join(file)).unwrap();
+    let f = coordinator::runfile::reader::read_run(&dir.join(file)).unwrap();
     let mut v: Vec<String> = f
         .traces
         .iter()

@@ -14,7 +14,7 @@ use util::*;
 
 /// (point, realization) → digest, over every committed unit of a file.
 fn digests(dir: &Path, file: &str) -> BTreeMap<(u32, u64), u64> {
-    let f = coordinator::mcaplog::read_run(&dir.join(file)).unwrap();
+    let f = coordinator::runfile::reader::read_run(&dir.join(file)).unwrap();
     let mut m = BTreeMap::new();
     for u in &f.units {
         for (k, d) in u.digests.iter().enumerate() {
@@ -32,7 +32,7 @@ fn digests(dir: &Path, file: &str) -> BTreeMap<(u32, u64), u64> {
 
 /// Step records and snapshots of a file, in a canonical order.
 fn records(dir: &Path, file: &str) -> Vec<String> {
-    let f = coordinator::mcaplog::read_run(&dir.join(file)).unwrap();
+    let f = coordinator::runfile::reader::read_run(&dir.join(file)).unwrap();
     let mut v: Vec<String> = f
         .records
         .iter()

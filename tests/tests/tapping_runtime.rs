@@ -123,7 +123,7 @@ fn tapping_is_bit_identical_for_any_worker_count_and_structure_matches_analyze()
         "⟨N_c⟩ at tap 2: analyze {analyzed}, run {streamed}"
     );
     // the same packing from CSV gives the same structure as from the MCAP file
-    let file = coordinator::mcaplog::read_run(&dir.join("w1.mcap")).unwrap();
+    let file = coordinator::runfile::reader::read_run(&dir.join("w1.mcap")).unwrap();
     let snap = file
         .records
         .iter()

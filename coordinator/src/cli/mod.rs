@@ -3,14 +3,29 @@
 //! (stdout) and errors; the library returns values and typed errors (progress goes to stderr
 //! through the bar and `tracing`). `main` is a thin wrapper around [`main_with_args`].
 
-use crate::cli::{Cli, Command, FitArgs, InspectArgs, MergeArgs, MlArgs, ReplayArgs, RunArgs};
-use crate::settings::{InputError, RunSettings};
+pub mod args;
+pub mod error;
+pub mod models;
+pub mod settings;
+
+use crate::cli::args::Cli;
+use crate::cli::args::Command;
+use crate::cli::args::FitArgs;
+use crate::cli::args::InspectArgs;
+use crate::cli::args::MergeArgs;
+use crate::cli::args::MlArgs;
+use crate::cli::args::ReplayArgs;
+use crate::cli::args::RunArgs;
+use crate::domain::input::InputError;
+use crate::ops::run::RunSettings;
 use clap::Parser;
 use serde::Serialize;
 use std::io::IsTerminal;
 use std::process::ExitCode;
 
-pub use crate::error::{AppError, EXIT_FAILURE, EXIT_INPUT};
+pub use crate::cli::error::AppError;
+pub use crate::cli::error::EXIT_FAILURE;
+pub use crate::cli::error::EXIT_INPUT;
 
 fn init_tracing(verbose: u8) {
     let default = match verbose {
@@ -80,7 +95,7 @@ fn worker_exe() -> Result<std::path::PathBuf, AppError> {
 
 struct Bar(Option<indicatif::ProgressBar>);
 
-impl crate::run::Progress for Bar {
+impl crate::runtime::run_loop::Progress for Bar {
     fn update(&mut self, done: u64, total: u64) {
         if let Some(b) = &self.0 {
             b.set_length(total);
@@ -109,35 +124,39 @@ fn progress_bar(quiet: bool) -> Bar {
 }
 
 fn cmd_run(args: RunArgs) -> Result<ExitCode, AppError> {
-    let settings: RunSettings = crate::settings::resolve(args)?;
+    let settings: RunSettings = crate::cli::settings::resolve(args)?;
     let exe = worker_exe()?;
-    let outcome = crate::output::execute(&settings, exe, &mut progress_bar(settings.quiet))?;
+    let outcome = crate::ops::run::execute(&settings, exe, &mut progress_bar(settings.quiet))?;
     print!("{}", outcome.summary);
     println!("{}", settings.out.display());
     Ok(ExitCode::SUCCESS)
 }
 
-fn cmd_resume(args: crate::cli::ResumeArgs) -> Result<ExitCode, AppError> {
+fn cmd_resume(args: crate::cli::args::ResumeArgs) -> Result<ExitCode, AppError> {
     let exe = worker_exe()?;
-    let outcome = crate::output::resume(&args.run, exe, args.quiet, &mut progress_bar(args.quiet))?;
+    let outcome =
+        crate::ops::resume::resume(&args.run, exe, args.quiet, &mut progress_bar(args.quiet))?;
     print!("{}", outcome.summary);
     println!("{}", args.run.display());
     Ok(ExitCode::SUCCESS)
 }
 
 fn cmd_inspect(args: InspectArgs) -> Result<ExitCode, AppError> {
-    let view = crate::output::RunView::open(&args.run)?;
+    let view = crate::runfile::view::RunView::open(&args.run)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&view.document())?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&crate::ops::inspect::document(&view))?
+        );
     } else {
-        print!("{}", view.describe());
+        print!("{}", crate::ops::inspect::describe(&view));
     }
     Ok(ExitCode::SUCCESS)
 }
 
 fn cmd_replay(args: ReplayArgs) -> Result<ExitCode, AppError> {
-    let view = crate::output::RunView::open(&args.run)?;
-    let replay = view.replay(args.point, args.realization, args.steps)?;
+    let view = crate::runfile::view::RunView::open(&args.run)?;
+    let replay = crate::ops::replay::replay(&view, args.point, args.realization, args.steps)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&replay.document())?);
     } else {
@@ -239,34 +258,34 @@ pub struct MlValue {
 fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
     let from = args.from.map(|f| f.value).unwrap_or(0.0);
     let to = args.to.map(|t| t.value).unwrap_or(f64::INFINITY);
-    let laws = crate::fitcmd::laws(args.law);
-    let options = crate::fitcmd::law_options(&laws, (from, to), &args.fix)?;
-    let view = crate::output::RunView::open(&args.run)?;
+    let laws = args.law.laws();
+    let options = crate::ops::fit::law_options(&laws, (from, to), &args.fix)?;
+    let view = crate::runfile::view::RunView::open(&args.run)?;
     let laws: Vec<_> = laws.into_iter().zip(options).collect();
-    let results = crate::fitcmd::fit_run(&view, &laws);
+    let results = crate::ops::fit::fit_run(&view, &laws);
     if args.json {
-        let docs = crate::fitcmd::documents(&results);
+        let docs = crate::ops::fit::documents(&results);
         println!("{}", serde_json::to_string_pretty(&docs)?);
     } else {
-        print!("{}", crate::fitcmd::describe(&results, (from, to)));
+        print!("{}", crate::ops::fit::describe(&results, (from, to)));
     }
     Ok(ExitCode::SUCCESS)
 }
 
-fn cmd_analyze(args: crate::analyze::AnalyzeArgs) -> Result<ExitCode, AppError> {
-    let report = crate::analyze::analyze(&args)?;
+fn cmd_analyze(args: crate::cli::args::AnalyzeArgs) -> Result<ExitCode, AppError> {
+    let report = crate::ops::analyze::analyze(&args.options())?;
     if args.json {
         println!("{}", serde_json::to_string(&report)?);
     } else {
         for t in &report.taps {
-            print!("{}", crate::analyze::describe(t));
+            print!("{}", crate::ops::analyze::describe(t));
         }
     }
     Ok(ExitCode::SUCCESS)
 }
 
 fn cmd_merge(args: MergeArgs) -> Result<ExitCode, AppError> {
-    let merged = crate::merge::merge(&args.shards, &args.out, args.force, args.allow_partial)?;
+    let merged = crate::ops::merge::merge(&args.shards, &args.out, args.force, args.allow_partial)?;
     print!("{}", merged.summary);
     if !merged.missing.is_empty() {
         eprintln!(
@@ -289,8 +308,8 @@ fn cmd_merge(args: MergeArgs) -> Result<ExitCode, AppError> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn cmd_report(args: crate::figures::ReportArgs) -> Result<ExitCode, AppError> {
-    let written = crate::figures::report(&args)?;
+fn cmd_report(args: crate::cli::args::ReportArgs) -> Result<ExitCode, AppError> {
+    let written = crate::ops::report::report(&args.options())?;
     println!(
         "{} figures (SVG and PNG) and index.html in {}",
         written.figures,

@@ -1,10 +1,16 @@
-//! Command-line types (clap only). Parsing of single values (fractions, positive numbers,
+//! Command-line types (clap), and their conversion to the operations' options. Parsing of single values (fractions, positive numbers,
 //! switches) lives here so that a bad value is reported by clap with the flag's name and exit
-//! code 2; cross-field checks happen in [`crate::settings`].
+//! code 2; cross-field checks happen in [`crate::cli::settings`].
 
-use crate::models::ModelCommand;
+use crate::cli::models::ModelCommand;
+use crate::domain::fixed::{FixedParam, parse_fix};
+use crate::domain::number::{Number, finite_number, positive_number, positive_u32, positive_u64};
+use crate::domain::shard::{Shard, shard_arg};
+use crate::ops::analyze::AnalyzeOptions;
+use crate::ops::report::ReportOptions;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
+use worker::numerics::fit::Law;
 
 /// Exactly reproducible ensembles of granular-compaction models.
 ///
@@ -44,7 +50,7 @@ pub enum Command {
     Fit(FitArgs),
     /// Structure of a disk packing (CSV of x,y,d rows): Voronoi shape factors and classes,
     /// Delaunay free volumes, contact numbers.
-    Analyze(crate::analyze::AnalyzeArgs),
+    Analyze(AnalyzeArgs),
     /// Merge the shard files of one run (`run … --shard I/N`) into the run's file: checks they
     /// belong to one run, combines the exact sums, bit-identical to the unsharded run.
     Merge(MergeArgs),
@@ -54,7 +60,83 @@ pub enum Command {
     Resume(ResumeArgs),
     /// Every figure and table that fits a run's model (the thesis's figures), as SVG and PNG
     /// with an index.html.
-    Report(crate::figures::ReportArgs),
+    Report(ReportArgs),
+}
+
+/// `granular analyze`.
+#[derive(Debug, Args)]
+pub struct AnalyzeArgs {
+    /// The packing: a CSV of `x,y,d` rows (header and `#` comments allowed), or a tapping
+    /// run's MCAP file (its packing snapshots, stored with `--snapshot-every K`).
+    pub input: PathBuf,
+    /// MCAP input: analyse only this tap.
+    #[arg(long)]
+    pub tap: Option<u64>,
+    /// MCAP input: analyse only this replica.
+    #[arg(long)]
+    pub replica: Option<u64>,
+    /// Contact cutoffs c (contact when the centre distance is ≤ c·d), comma-separated, each
+    /// ≥ 1 [default: 1.02,1.04,1.06].
+    #[arg(long, value_delimiter = ',', value_parser = finite_number, allow_hyphen_values = true)]
+    pub cutoff: Option<Vec<Number>>,
+    /// The box: walls at x = 0 and x = W, floor at y = 0; disks must lie inside it, and the
+    /// figure shows it [default: no walls].
+    #[arg(long, value_name = "W", value_parser = positive_number, allow_hyphen_values = true)]
+    pub box_width: Option<Number>,
+    /// Relative overlap allowed between disks: pairs closer than (1 − TOL)·d are refused
+    /// [default: 1e-6; measured positions need more, e.g. 0.05].
+    #[arg(long, value_name = "TOL", value_parser = finite_number, allow_hyphen_values = true)]
+    pub overlap_tolerance: Option<Number>,
+    /// Machine-readable output: summaries and per-cell, per-triangle, per-disk data.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the tessellation figure, P(ζ) and P(v) charts and distributions.csv into this
+    /// (existing) directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Overwrite files in --out.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl AnalyzeArgs {
+    /// The operation's options.
+    pub fn options(&self) -> AnalyzeOptions {
+        AnalyzeOptions {
+            input: self.input.clone(),
+            tap: self.tap,
+            replica: self.replica,
+            cutoff: self.cutoff.clone(),
+            box_width: self.box_width.clone(),
+            overlap_tolerance: self.overlap_tolerance.clone(),
+            out: self.out.clone(),
+            force: self.force,
+        }
+    }
+}
+
+/// `granular report`.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// The run file (from `granular run`).
+    pub run: PathBuf,
+    /// Directory to write the figures (SVG and PNG) and `index.html` into; it must exist.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Overwrite files already in --out.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl ReportArgs {
+    /// The operation's options.
+    pub fn options(&self) -> ReportOptions {
+        ReportOptions {
+            run: self.run.clone(),
+            out: self.out.clone(),
+            force: self.force,
+        }
+    }
 }
 
 /// `granular resume`.
@@ -127,36 +209,6 @@ pub struct CommonArgs {
     pub shard: Option<Shard>,
 }
 
-/// `--shard I/N`: shard `index` of `count`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct Shard {
-    /// This shard, 0 ≤ index < count.
-    pub index: u32,
-    /// How many shards the run is split into (≥ 1).
-    pub count: u32,
-}
-
-/// Parses `I/N` with 0 ≤ I < N.
-pub fn shard_arg(s: &str) -> Result<Shard, String> {
-    let (i, n) = s
-        .split_once('/')
-        .ok_or_else(|| format!("'{s}' is not I/N (e.g. 0/3: the first of three shards)"))?;
-    let index: u32 = i
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{s}': shard index '{i}' is not an integer ≥ 0"))?;
-    let count: u32 = n
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{s}': shard count '{n}' is not an integer ≥ 1"))?;
-    if count == 0 || index >= count {
-        return Err(format!(
-            "'{s}': allowed are 0 ≤ I < N (shards are numbered from 0, as Slurm array tasks)"
-        ));
-    }
-    Ok(Shard { index, count })
-}
-
 /// `granular merge`.
 #[derive(Debug, Args)]
 pub struct MergeArgs {
@@ -173,15 +225,6 @@ pub struct MergeArgs {
     /// and the file is marked partial (metadata `merge`, `partial = true`).
     #[arg(long)]
     pub allow_partial: bool,
-}
-
-/// A number typed as a decimal or a fraction, keeping its text for labels.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Number {
-    /// As typed (`3/7`).
-    pub text: String,
-    /// Its value.
-    pub value: f64,
 }
 
 /// `--switch G1:G2@TW`.
@@ -254,6 +297,18 @@ pub enum LawArg {
     All,
 }
 
+impl LawArg {
+    /// The laws `--law` selects.
+    pub fn laws(self) -> Vec<Law> {
+        match self {
+            LawArg::Ml => vec![Law::MittagLeffler],
+            LawArg::Kww => vec![Law::Kww],
+            LawArg::Log => vec![Law::InverseLog],
+            LawArg::All => vec![Law::MittagLeffler, Law::Kww, Law::InverseLog],
+        }
+    }
+}
+
 /// `granular fit`.
 #[derive(Debug, Args)]
 pub struct FitArgs {
@@ -280,94 +335,6 @@ pub struct FitArgs {
     pub json: bool,
 }
 
-/// A `--fix NAME=VALUE` of `granular fit`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FixedParam {
-    /// The parameter's name (as in the fit output).
-    pub name: String,
-    /// The value it is held at.
-    pub value: f64,
-}
-
-fn parse_fix(s: &str) -> Result<FixedParam, String> {
-    let (name, value) = s
-        .split_once('=')
-        .ok_or_else(|| format!("'{s}' is not NAME=VALUE (e.g. alpha=0.9)"))?;
-    Ok(FixedParam {
-        name: name.trim().to_string(),
-        value: finite_number(value)?.value,
-    })
-}
-
-/// Parses a decimal or `p/q` fraction; refuses NaN and infinities.
-pub fn finite_number(s: &str) -> Result<Number, String> {
-    let t = s.trim();
-    let value = if let Some((p, q)) = t.split_once('/') {
-        let p: f64 = p
-            .trim()
-            .parse()
-            .map_err(|_| format!("'{s}' is not a number or fraction"))?;
-        let q: f64 = q
-            .trim()
-            .parse()
-            .map_err(|_| format!("'{s}' is not a number or fraction"))?;
-        if q == 0.0 {
-            return Err(format!("'{s}': division by zero"));
-        }
-        p / q
-    } else {
-        t.parse::<f64>()
-            .map_err(|_| format!("'{s}' is not a number"))?
-    };
-    if !value.is_finite() {
-        return Err(format!(
-            "'{s}' is not finite (NaN and infinities are not allowed)"
-        ));
-    }
-    Ok(Number {
-        text: t.to_string(),
-        value,
-    })
-}
-
-/// A finite number > 0.
-pub fn positive_number(s: &str) -> Result<Number, String> {
-    let n = finite_number(s)?;
-    if n.value > 0.0 {
-        Ok(n)
-    } else {
-        Err(format!("{s} is not > 0 (allowed: finite numbers > 0)"))
-    }
-}
-
-/// A finite number in (0, 1).
-pub fn unit_interval_number(s: &str) -> Result<Number, String> {
-    let n = finite_number(s)?;
-    if n.value > 0.0 && n.value < 1.0 {
-        Ok(n)
-    } else {
-        Err(format!("{s} is outside the allowed range (0, 1)"))
-    }
-}
-
-/// An integer ≥ 1 (u32).
-pub fn positive_u32(s: &str) -> Result<u32, String> {
-    match s.trim().parse::<u32>() {
-        Ok(0) => Err("0 is not allowed (allowed: integers ≥ 1)".into()),
-        Ok(v) => Ok(v),
-        Err(_) => Err(format!("'{s}' is not an integer in 1..={}", u32::MAX)),
-    }
-}
-
-/// An integer ≥ 1 (u64).
-pub fn positive_u64(s: &str) -> Result<u64, String> {
-    match s.trim().parse::<u64>() {
-        Ok(0) => Err("0 is not allowed (allowed: integers ≥ 1)".into()),
-        Ok(v) => Ok(v),
-        Err(_) => Err(format!("'{s}' is not an integer in 1..={}", u64::MAX)),
-    }
-}
-
 /// `G1:G2@TW` with G1, G2, TW > 0.
 pub fn switch(s: &str) -> Result<SwitchArg, String> {
     let bad = || format!("'{s}' is not of the form G1:G2@TW (e.g. 3/2:3/7@1e4)");
@@ -382,6 +349,7 @@ pub fn switch(s: &str) -> Result<SwitchArg, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::domain::number::unit_interval_number;
     use clap::CommandFactory;
 
     #[test]

@@ -3,8 +3,13 @@
 //! taps. Intensities are given in percent of the height, as in the thesis.
 
 use super::ModelSettings;
-use crate::cli::{Number, finite_number, positive_number, positive_u64};
-use crate::settings::{FileNumber, InputError, err};
+use crate::cli::settings::FileNumber;
+use crate::domain::input::InputError;
+use crate::domain::input::err;
+use crate::domain::number::Number;
+use crate::domain::number::finite_number;
+use crate::domain::number::positive_number;
+use crate::domain::number::positive_u64;
 use clap::{Args, ValueEnum};
 use serde::Deserialize;
 use worker::models::tapping::TapParameters;

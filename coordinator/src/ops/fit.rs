@@ -19,9 +19,9 @@
 //! `worker::numerics::fit`). A parameter held on a bound is printed as such, without a
 //! covariance standard error.
 
-use crate::cli::{FixedParam, LawArg};
-use crate::output::RunView;
-use crate::settings::InputError;
+use crate::domain::fixed::FixedParam;
+use crate::domain::input::InputError;
+use crate::runfile::view::RunView;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -64,7 +64,7 @@ fn batch_curves(view: &RunView, point: u32, observable: &str) -> Option<Vec<Vec<
     let text = view
         .file
         .metadata
-        .get(crate::output::BATCH_MEANS)?
+        .get(crate::ops::run::BATCH_MEANS)?
         .get(&format!("p{point}/{observable}"))?;
     let v: Vec<Vec<Option<f64>>> = serde_json::from_str(text).ok()?;
     Some(
@@ -147,7 +147,7 @@ pub fn fit_run(view: &RunView, laws: &[(Law, FitOptions)]) -> Vec<CurveFits> {
 /// standard errors.
 pub fn fit_series(
     view: &RunView,
-    e: &crate::mcaplog::EnsembleSeries,
+    e: &crate::runfile::records::EnsembleSeries,
     laws: &[(Law, FitOptions)],
 ) -> CurveFits {
     // the rows fitted, with their bin index (the batch curves are indexed by bin)
@@ -264,16 +264,6 @@ fn law_name(l: Law) -> &'static str {
         Law::MittagLeffler => "ml",
         Law::Kww => "kww",
         Law::InverseLog => "log",
-    }
-}
-
-/// The laws `--law` selects.
-pub fn laws(arg: LawArg) -> Vec<Law> {
-    match arg {
-        LawArg::Ml => vec![Law::MittagLeffler],
-        LawArg::Kww => vec![Law::Kww],
-        LawArg::Log => vec![Law::InverseLog],
-        LawArg::All => vec![Law::MittagLeffler, Law::Kww, Law::InverseLog],
     }
 }
 

@@ -9,8 +9,10 @@ use super::{Drawing, Figure, RunData, Section, curve, ml_fit, pm, thin_log};
 
 /// The global density observable (the thesis's definition).
 const GLOBAL: &str = "global_density";
-use crate::analyze::{Snapshot, run_snapshots, tessellation_map};
-use crate::settings::InputError;
+use crate::domain::input::InputError;
+use crate::ops::analyze::Snapshot;
+use crate::ops::analyze::run_snapshots;
+use crate::ops::analyze::tessellation_map;
 use plot::{Chart, Color, Dash, LegendPos, PALETTE, Scale, Series};
 use std::collections::BTreeMap;
 use worker::models::ModelSpec;

@@ -1,12 +1,14 @@
 //! The error of a subcommand and its exit code: bad input exits 2 (nothing written), every
 //! other failure exits 1. Which one an error is follows from its type ([`AppError::exit_code`]
-//! matches on the variants; nothing is downcast). Shared by the subcommand modules (`app`,
-//! `fitcmd`, `analyze`, `merge`, `figures`), so none of them depends on another.
+//! matches on the variants; nothing is downcast). It is the CLI's alone: each operation
+//! returns its own typed error, and this maps them to exit codes.
 
-use crate::mcaplog::McapLogError;
-use crate::merge::MergeError;
-use crate::output::OutputError;
-use crate::settings::InputError;
+use crate::domain::input::InputError;
+use crate::ops::analyze::AnalyzeError;
+use crate::ops::error::OpError;
+use crate::ops::merge::MergeError;
+use crate::ops::report::ReportError;
+use crate::runfile::error::McapLogError;
 use std::path::PathBuf;
 
 /// Exit code of a usage or input error.
@@ -20,9 +22,9 @@ pub enum AppError {
     /// Bad input: exit 2, nothing written.
     #[error("{0}")]
     Input(#[from] InputError),
-    /// A run, resume, inspect or replay failed (bad input when [`OutputError::is_input`]).
+    /// A run, resume, inspect or replay failed (bad input when [`OpError::is_input`]).
     #[error(transparent)]
-    Output(OutputError),
+    Output(OpError),
     /// A merge failed (bad input when [`MergeError::is_input`]: the shards do not form one
     /// run).
     #[error(transparent)]
@@ -30,6 +32,15 @@ pub enum AppError {
     /// Reading or writing a run file failed.
     #[error(transparent)]
     Log(#[from] McapLogError),
+    /// Opening a run file failed (bad input when the file does not exist).
+    #[error(transparent)]
+    View(#[from] crate::runfile::view::ViewError),
+    /// `granular analyze` failed (bad input when [`AnalyzeError::is_input`]).
+    #[error(transparent)]
+    Analyze(#[from] AnalyzeError),
+    /// `granular report` failed (bad input when [`ReportError::is_input`]).
+    #[error(transparent)]
+    Report(#[from] ReportError),
     /// Writing a chart or a report page failed.
     #[error(transparent)]
     Plot(#[from] plot::PlotError),
@@ -48,10 +59,10 @@ pub enum AppError {
     CurrentExe(std::io::Error),
 }
 
-impl From<OutputError> for AppError {
-    fn from(e: OutputError) -> Self {
+impl From<OpError> for AppError {
+    fn from(e: OpError) -> Self {
         match e {
-            OutputError::Input(i) => AppError::Input(i),
+            OpError::Input(i) => AppError::Input(i),
             e => AppError::Output(e),
         }
     }
@@ -64,6 +75,9 @@ impl AppError {
             AppError::Input(_) => true,
             AppError::Output(e) => e.is_input(),
             AppError::Merge(e) => e.is_input(),
+            AppError::View(e) => e.is_input(),
+            AppError::Analyze(e) => e.is_input(),
+            AppError::Report(e) => e.is_input(),
             AppError::Log(_)
             | AppError::Plot(_)
             | AppError::Json(_)
@@ -92,11 +106,11 @@ mod tests {
         assert_eq!(AppError::from(input.clone()).exit_code(), EXIT_INPUT);
         // an input error found while running or reading a run is still input
         assert_eq!(
-            AppError::from(OutputError::Input(input.clone())).exit_code(),
+            AppError::from(OpError::Input(input.clone())).exit_code(),
             EXIT_INPUT
         );
         assert_eq!(
-            AppError::Output(OutputError::Input(input)).exit_code(),
+            AppError::Output(OpError::Input(input)).exit_code(),
             EXIT_INPUT
         );
         assert_eq!(
@@ -106,7 +120,7 @@ mod tests {
         let failure = McapLogError::InvalidArgument("x".into());
         assert_eq!(AppError::from(failure).exit_code(), EXIT_FAILURE);
         assert_eq!(
-            AppError::from(OutputError::NotCommitted {
+            AppError::from(OpError::NotCommitted {
                 point: 0,
                 realization: 3
             })

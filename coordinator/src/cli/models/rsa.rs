@@ -2,8 +2,15 @@
 //! reproduce the thesis's chapter-9 ensembles.
 
 use super::ModelSettings;
-use crate::cli::{Number, positive_number, positive_u32, positive_u64, unit_interval_number};
-use crate::settings::{FileNumber, InputError, err, positive};
+use crate::cli::settings::FileNumber;
+use crate::cli::settings::positive;
+use crate::domain::input::InputError;
+use crate::domain::input::err;
+use crate::domain::number::Number;
+use crate::domain::number::positive_number;
+use crate::domain::number::positive_u32;
+use crate::domain::number::positive_u64;
+use crate::domain::number::unit_interval_number;
 use clap::{Args, ValueEnum};
 use proto::LogBins;
 use serde::Deserialize;

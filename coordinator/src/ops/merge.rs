@@ -13,12 +13,18 @@
 //! Memory: one shard file at a time plus the summed accumulators; files with step records or
 //! traces are read a second time to copy them.
 
-use crate::accumulate::BinSums;
-use crate::cli::Shard;
-use crate::ledger::{BATCHES, shard_block};
-use crate::mcaplog::{McapLogError, RunMeta, RunWriter, UnitRecord, read_run};
-use crate::settings::StoredConfig;
-use crate::settings::{InputError, check_output};
+use crate::domain::input::InputError;
+use crate::domain::input::check_output;
+use crate::domain::shard::Shard;
+use crate::runfile::config::StoredConfig;
+use crate::runfile::error::McapLogError;
+use crate::runfile::reader::read_run;
+use crate::runfile::records::RunMeta;
+use crate::runfile::records::UnitRecord;
+use crate::runfile::writer::RunWriter;
+use crate::runtime::accumulate::BinSums;
+use crate::runtime::ledger::BATCHES;
+use crate::runtime::ledger::shard_block;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use worker::models::{self, Plan};
@@ -315,7 +321,7 @@ fn write_merged(
         .iter()
         .map(|p| p.iter().map(|(_, b)| b.clone()).collect())
         .collect();
-    let summary = crate::output::write_results(&mut writer, plan, &ensembles, &batches)?;
+    let summary = crate::ops::run::write_results(&mut writer, plan, &ensembles, &batches)?;
     let list = |v: &[Shard]| {
         v.iter()
             .map(|s| format!("{}/{}", s.index, s.count))

@@ -12,10 +12,8 @@
 //! class, thesis fig. 5.4.1), `shape_factor.svg/.png` (P(ζ)), `free_volume.svg/.png` (P(v))
 //! and `distributions.csv`.
 
-use crate::cli::{Number, finite_number, positive_number};
-use crate::error::AppError;
-use crate::settings::InputError;
-use clap::Args;
+use crate::domain::input::InputError;
+use crate::domain::number::Number;
 use plot::{Chart, Circle, Polygon, Series, TessellationMap};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -24,40 +22,44 @@ use worker::structure::{
     Container, Disk, Structure, StructureParameters, StructureSummary, analyze_many, csv, summarize,
 };
 
-/// `granular analyze`.
-#[derive(Debug, Args)]
-pub struct AnalyzeArgs {
-    /// The packing: a CSV of `x,y,d` rows (header and `#` comments allowed), or a tapping
-    /// run's MCAP file (its packing snapshots, stored with `--snapshot-every K`).
+/// What `granular analyze` analyses and where it writes (the CLI's `AnalyzeArgs`, less its
+/// output format).
+#[derive(Debug, Clone, Default)]
+pub struct AnalyzeOptions {
+    /// The packing: a CSV of `x,y,d` rows, or a tapping run's MCAP file (its snapshots).
     pub input: PathBuf,
     /// MCAP input: analyse only this tap.
-    #[arg(long)]
     pub tap: Option<u64>,
     /// MCAP input: analyse only this replica.
-    #[arg(long)]
     pub replica: Option<u64>,
-    /// Contact cutoffs c (contact when the centre distance is ≤ c·d), comma-separated, each
-    /// ≥ 1 [default: 1.02,1.04,1.06].
-    #[arg(long, value_delimiter = ',', value_parser = finite_number, allow_hyphen_values = true)]
+    /// Contact cutoffs c (contact when the centre distance is ≤ c·d), each ≥ 1 [default: 1.02, 1.04, 1.06].
     pub cutoff: Option<Vec<Number>>,
-    /// The box: walls at x = 0 and x = W, floor at y = 0; disks must lie inside it, and the
-    /// figure shows it [default: no walls].
-    #[arg(long, value_name = "W", value_parser = positive_number, allow_hyphen_values = true)]
+    /// The box width W (walls at x = 0 and W, floor at y = 0) [default: no walls].
     pub box_width: Option<Number>,
-    /// Relative overlap allowed between disks: pairs closer than (1 − TOL)·d are refused
-    /// [default: 1e-6; measured positions need more, e.g. 0.05].
-    #[arg(long, value_name = "TOL", value_parser = finite_number, allow_hyphen_values = true)]
+    /// Relative overlap allowed between disks [default: 1e-6].
     pub overlap_tolerance: Option<Number>,
-    /// Machine-readable output: summaries and per-cell, per-triangle, per-disk data.
-    #[arg(long)]
-    pub json: bool,
-    /// Write the tessellation figure, P(ζ) and P(v) charts and distributions.csv into this
-    /// (existing) directory.
-    #[arg(long, value_name = "DIR")]
+    /// Write the figures and distributions.csv into this existing directory.
     pub out: Option<PathBuf>,
-    /// Overwrite files in --out.
-    #[arg(long)]
+    /// Overwrite files in `out`.
     pub force: bool,
+}
+
+/// Why `granular analyze` failed.
+#[derive(Debug, thiserror::Error)]
+pub enum AnalyzeError {
+    /// Bad input (a missing or malformed packing, a bad parameter, an existing output): exit 2.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// Writing a figure or the distributions failed.
+    #[error(transparent)]
+    Plot(#[from] plot::PlotError),
+}
+
+impl AnalyzeError {
+    /// Whether this is bad input (exit 2).
+    pub fn is_input(&self) -> bool {
+        matches!(self, AnalyzeError::Input(_))
+    }
 }
 
 /// One packing to analyse, from any input kind.
@@ -140,12 +142,12 @@ fn input_kind(path: &Path) -> InputKind {
     }
 }
 
-fn input_err(msg: impl Into<String>) -> AppError {
-    AppError::Input(InputError(msg.into()))
+fn input_err(msg: impl Into<String>) -> AnalyzeError {
+    AnalyzeError::Input(InputError(msg.into()))
 }
 
 /// Snapshots of a CSV file: one packing.
-fn csv_snapshots(path: &Path, container: Option<Container>) -> Result<Vec<Snapshot>, AppError> {
+fn csv_snapshots(path: &Path, container: Option<Container>) -> Result<Vec<Snapshot>, AnalyzeError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| input_err(format!("cannot read {}: {e}", path.display())))?;
     let disks =
@@ -160,7 +162,9 @@ fn csv_snapshots(path: &Path, container: Option<Container>) -> Result<Vec<Snapsh
 
 /// Every packing snapshot a run file holds, with its point index, as disks in the run's box
 /// (in file order). Errors name a snapshot record that does not decode.
-pub fn run_snapshots(file: &crate::mcaplog::RunFile) -> Result<Vec<(u32, Snapshot)>, String> {
+pub fn run_snapshots(
+    file: &crate::runfile::reader::RunFile,
+) -> Result<Vec<(u32, Snapshot)>, String> {
     let mut all = Vec::new();
     for r in file.records.iter().filter(|r| r.kind == "snapshot") {
         let s: worker::models::tapping::model::Snapshot =
@@ -194,8 +198,8 @@ fn mcap_snapshots(
     path: &Path,
     tap: Option<u64>,
     replica: Option<u64>,
-) -> Result<Vec<Snapshot>, AppError> {
-    let file = crate::mcaplog::read_run(path)
+) -> Result<Vec<Snapshot>, AnalyzeError> {
+    let file = crate::runfile::reader::read_run(path)
         .map_err(|e| input_err(format!("{}: {e}", path.display())))?;
     let mut all: Vec<Snapshot> = run_snapshots(&file)
         .map_err(|e| input_err(format!("{}: {e}", path.display())))?
@@ -240,7 +244,7 @@ fn mcap_snapshots(
     Ok(all)
 }
 
-fn parameters(args: &AnalyzeArgs) -> Result<StructureParameters, AppError> {
+fn parameters(args: &AnalyzeOptions) -> Result<StructureParameters, AnalyzeError> {
     let mut p = StructureParameters::default();
     if let Some(c) = &args.cutoff {
         if let Some(bad) = c.iter().find(|c| c.value < 1.0) {
@@ -273,7 +277,7 @@ const OUTPUT_FILES: [&str; 7] = [
     "distributions.csv",
 ];
 
-fn check_out(args: &AnalyzeArgs) -> Result<(), AppError> {
+fn check_out(args: &AnalyzeOptions) -> Result<(), AnalyzeError> {
     let Some(dir) = &args.out else { return Ok(()) };
     if !dir.is_dir() {
         return Err(input_err(format!(
@@ -297,7 +301,7 @@ fn check_out(args: &AnalyzeArgs) -> Result<(), AppError> {
 
 /// `granular analyze`: analyses the packings of `args.input` (and writes the `--out` files);
 /// the report is what `--json` prints, its `taps` what the text form shows ([`describe`]).
-pub fn analyze(args: &AnalyzeArgs) -> Result<AnalyzeReport, AppError> {
+pub fn analyze(args: &AnalyzeOptions) -> Result<AnalyzeReport, AnalyzeError> {
     let params = parameters(args)?;
     check_out(args)?;
     let container = args

@@ -6,7 +6,7 @@ pub mod fractional;
 pub mod rsa;
 pub mod tapping;
 
-use crate::settings::InputError;
+use crate::domain::input::InputError;
 use clap::Subcommand;
 use worker::models::PointSpec;
 

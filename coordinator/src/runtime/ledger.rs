@@ -20,11 +20,10 @@
 //! the full ensemble plus all [`BATCHES`] batches whatever its size, and a worker could hold as
 //! many leases as its unread samples spanned: with 64 workers on 2 cores, ~10⁴ leases, 1–2 GB.)
 
-use crate::accumulate::BinSums;
+use crate::runfile::records::{Blob, CheckpointRecord, UnitProgress};
+use crate::runtime::accumulate::BinSums;
 use proto::digest::Digest;
 use proto::wire::{SampleBatch, batch_kind};
-use schemars::JsonSchema;
-use serde::{Deserialize, Serialize};
 use std::collections::{HashMap, VecDeque};
 use worker::models::{SampleSink, SeriesVec};
 
@@ -165,112 +164,6 @@ struct Partial {
     blobs: Vec<Blob>,
     /// The realization `next_realization` continues from a checkpoint.
     resume: Option<Resume>,
-}
-
-/// An opaque per-step record of a realization (a packing snapshot), reassembled from its
-/// chunks.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
-pub struct Blob {
-    /// Realization index.
-    pub realization: u64,
-    /// The model's step index (a tap).
-    pub step: u64,
-    /// The record's bytes (the model's encoding; hex in JSON).
-    #[serde(with = "crate::mcaplog::hex_bytes")]
-    #[schemars(with = "String", pattern(r"^([0-9a-f]{2})*$"))]
-    pub bytes: Vec<u8>,
-}
-
-/// A realization's checkpoint as the run file keeps it: the part of the realization since its
-/// previous checkpoint (`from_step`; 0 for its first) up to this one (`step`), and the state
-/// to continue from. The records of a realization from step 0 on, chained by their steps, hold
-/// everything it sent before its last checkpoint.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
-#[schemars(title = "granular checkpoint")]
-pub struct CheckpointRecord {
-    /// Parameter point.
-    pub point: u32,
-    /// Realization index.
-    pub realization: u64,
-    /// Step of the previous checkpoint of the realization (0: this record starts at its
-    /// beginning).
-    pub from_step: u64,
-    /// Steps done at this checkpoint.
-    pub step: u64,
-    /// Digest of everything the realization sent before this checkpoint (16 hex digits).
-    #[serde(with = "crate::mcaplog::hex_u64")]
-    #[schemars(with = "String", pattern(r"^[0-9a-f]{16}$"))]
-    pub digest: u64,
-    /// The model's postcard-encoded state (hex in JSON).
-    #[serde(with = "crate::mcaplog::hex_bytes")]
-    #[schemars(with = "String", pattern(r"^([0-9a-f]{2})*$"))]
-    pub state: Vec<u8>,
-    /// Samples sent since `from_step`: (observable, first bin, quantised values).
-    pub values: Vec<(u32, u32, Vec<i64>)>,
-    /// Blobs sent since `from_step`.
-    pub blobs: Vec<Blob>,
-}
-
-impl CheckpointRecord {
-    /// The envelope a worker continues from.
-    pub fn envelope(&self) -> proto::Checkpoint {
-        proto::Checkpoint {
-            step: self.step,
-            digest: self.digest,
-            state: self.state.clone(),
-        }
-    }
-
-    /// Joins the chain of one realization's records (in any order, duplicates allowed) into
-    /// one record from step 0 to the latest checkpoint that the chain reaches; `None` if no
-    /// record starts at step 0.
-    pub fn join(records: &[&CheckpointRecord]) -> Option<CheckpointRecord> {
-        let mut by_from: std::collections::BTreeMap<u64, &CheckpointRecord> =
-            std::collections::BTreeMap::new();
-        for r in records {
-            if r.step > r.from_step {
-                by_from.entry(r.from_step).or_insert(r);
-            }
-        }
-        let mut joined = (*by_from.get(&0)?).clone();
-        while let Some(next) = by_from.get(&joined.step) {
-            joined.values.extend(next.values.iter().cloned());
-            joined.blobs.extend(next.blobs.iter().cloned());
-            joined.step = next.step;
-            joined.digest = next.digest;
-            joined.state = next.state.clone();
-        }
-        Some(joined)
-    }
-}
-
-/// A unit's checkpoint (its point's `checkpoint_every` K > 0): after every K completed
-/// realizations of a unit not yet committed, everything the unit has completed — its exact
-/// sums so far, digests, traces and blobs — as the run file keeps it. The latest record of a
-/// unit supersedes the earlier ones.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
-#[schemars(title = "granular unit progress")]
-pub struct UnitProgress {
-    /// Parameter point.
-    pub point: u32,
-    /// The unit's first realization.
-    pub first_realization: u64,
-    /// The unit's realizations.
-    pub realizations: u64,
-    /// The first realization not completed.
-    pub next_realization: u64,
-    /// Digests of the completed realizations, in order (16 hex digits each).
-    #[serde(with = "crate::mcaplog::hex_digests")]
-    #[schemars(with = "Vec<String>", inner(pattern(r"^[0-9a-f]{16}$")))]
-    pub digests: Vec<u64>,
-    /// Their compute time (ns).
-    pub compute_ns: u64,
-    /// Their exact sums per observable and batch (as [`Committed::sums`]).
-    pub sums: Vec<Vec<Option<BinSums>>>,
-    /// Their series, when the run keeps them: (realization, [(observable, quanta)]).
-    pub traces: Vec<(u64, Vec<(u32, Vec<i64>)>)>,
-    /// Their blobs.
-    pub blobs: Vec<Blob>,
 }
 
 /// What a batch completed.

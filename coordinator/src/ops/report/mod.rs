@@ -13,27 +13,41 @@ pub mod rsa;
 pub mod tapping;
 pub mod thesis_reference;
 
-use crate::error::AppError;
-use crate::mcaplog::EnsembleSeries;
-use crate::settings::InputError;
-use clap::Args;
+use crate::domain::input::InputError;
+use crate::runfile::records::EnsembleSeries;
 use plot::{Chart, PlotError, TessellationMap};
 use proto::model::Plan;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use worker::models::ModelSpec;
 
-/// `granular report`.
-#[derive(Debug, Args)]
-pub struct ReportArgs {
-    /// The run file (from `granular run`).
+/// What `granular report` reads and where it writes it (the CLI's `ReportArgs`).
+#[derive(Debug, Clone)]
+pub struct ReportOptions {
+    /// The run file.
     pub run: PathBuf,
-    /// Directory to write the figures (SVG and PNG) and `index.html` into; it must exist.
-    #[arg(long, value_name = "DIR")]
+    /// The existing directory the figures and `index.html` go into.
     pub out: PathBuf,
-    /// Overwrite files already in --out.
-    #[arg(long)]
+    /// Overwrite files already in `out`.
     pub force: bool,
+}
+
+/// Why `granular report` failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// Bad input (not a run file, no output directory, files in the way): exit 2.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// Writing a figure or the page failed.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+}
+
+impl ReportError {
+    /// Whether this is bad input (exit 2).
+    pub fn is_input(&self) -> bool {
+        matches!(self, ReportError::Input(_))
+    }
 }
 
 /// A drawable figure.
@@ -132,9 +146,9 @@ pub struct Report {
 }
 
 /// The run as read for a report: the file and its plan (the view `inspect` and `fit` use).
-pub type RunData = crate::output::RunView;
+pub type RunData = crate::runfile::view::RunView;
 
-/// A Mittag-Leffler fit of a report, made by `granular fit`'s code ([`crate::fitcmd`]), with
+/// A Mittag-Leffler fit of a report, made by `granular fit`'s code ([`crate::ops::fit`]), with
 /// the standard errors to quote.
 pub struct MlFit {
     /// The fit.
@@ -174,7 +188,7 @@ pub fn ml_fit(
         from,
         ..FitOptions::default()
     };
-    let mut c = crate::fitcmd::fit_series(run, e, &[(Law::MittagLeffler, options)]);
+    let mut c = crate::ops::fit::fit_series(run, e, &[(Law::MittagLeffler, options)]);
     let (_, result) = c.fits.pop()?;
     let batch = c.batch_errors.pop().flatten().and_then(|b| b.stderr);
     Some(result.map(|fit| {
@@ -250,9 +264,9 @@ pub fn open_run(path: &Path) -> Result<RunData, InputError> {
     if !path.is_file() {
         return Err(input_err(format!("{}: no such file", path.display())));
     }
-    let file = crate::mcaplog::read_run(path)
+    let file = crate::runfile::reader::read_run(path)
         .map_err(|e| input_err(format!("{}: not a granular run file: {e}", path.display())))?;
-    let plan: Plan<ModelSpec> = crate::settings::StoredConfig::read(&file.meta.config)
+    let plan: Plan<ModelSpec> = crate::runfile::config::StoredConfig::read(&file.meta.config)
         .map_err(|e| {
             input_err(format!(
                 "{}: the run config holds no plan of a known model: {e}",
@@ -413,7 +427,7 @@ pub struct Written {
 }
 
 /// `granular report`: builds the report of `args.run` and writes it into `args.out`.
-pub fn report(args: &ReportArgs) -> Result<Written, AppError> {
+pub fn report(args: &ReportOptions) -> Result<Written, ReportError> {
     let run = open_run(&args.run)?;
     if !args.out.is_dir() {
         return Err(input_err(format!(

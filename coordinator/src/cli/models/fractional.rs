@@ -2,10 +2,17 @@
 //! switch) points. Defaults reproduce the thesis's figure 8.2.2.
 
 use super::{ModelSettings, validated};
-use crate::cli::{
-    Number, SwitchArg, positive_number, positive_u32, positive_u64, switch, unit_interval_number,
-};
-use crate::settings::{FileNumber, InputError, err, positive};
+use crate::cli::args::SwitchArg;
+use crate::cli::args::switch;
+use crate::cli::settings::FileNumber;
+use crate::cli::settings::positive;
+use crate::domain::input::InputError;
+use crate::domain::input::err;
+use crate::domain::number::Number;
+use crate::domain::number::positive_number;
+use crate::domain::number::positive_u32;
+use crate::domain::number::positive_u64;
+use crate::domain::number::unit_interval_number;
 use clap::{Args, ValueEnum};
 use proto::LogBins;
 use serde::Deserialize;

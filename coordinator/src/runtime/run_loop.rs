@@ -3,15 +3,21 @@
 //! Scaling with the worker count W: start-up spawns W processes and shutdown waits for them
 //! (both O(W)); the loop polls for exited workers every [`EXIT_POLL`] rather than on every
 //! iteration (a poll is one `waitpid` per worker); the ledger bounds the coordinator's memory
-//! (see [`crate::ledger::MAX_LEASES_PER_WORKER`]). More workers than units would only idle, so
+//! (see [`crate::runtime::ledger::MAX_LEASES_PER_WORKER`]). More workers than units would only idle, so
 //! at most one per unit is started; `--workers` itself is bounded by [`max_workers`].
 
-use crate::accumulate::BinSums;
-use crate::ledger::{
-    CheckpointRecord, Committed, Event, Ledger, LedgerError, UnitProgress, plan_shard_units,
-};
-use crate::mcaplog::McapLogError;
-use crate::transport::{Handler, Hub, TransportError};
+use crate::runfile::error::McapLogError;
+use crate::runfile::records::CheckpointRecord;
+use crate::runfile::records::UnitProgress;
+use crate::runtime::accumulate::BinSums;
+use crate::runtime::ledger::Committed;
+use crate::runtime::ledger::Event;
+use crate::runtime::ledger::Ledger;
+use crate::runtime::ledger::LedgerError;
+use crate::runtime::ledger::plan_shard_units;
+use crate::runtime::transport::Handler;
+use crate::runtime::transport::Hub;
+use crate::runtime::transport::TransportError;
 use hdrhistogram::Histogram;
 use proto::wire::{SampleBatch, WorkRequest, WorkResponse, request_kind, response_kind, unix_ns};
 use std::time::{Duration, Instant};
@@ -118,7 +124,7 @@ pub struct RunOptions {
     /// Replacements allowed for workers that die (in all).
     pub max_respawns: u32,
     /// Run only shard `(index, count)` of the realizations (see
-    /// [`crate::ledger::shard_block`]); `None` runs them all.
+    /// [`crate::runtime::ledger::shard_block`]); `None` runs them all.
     pub shard: Option<(u32, u32)>,
     /// Units committed by an earlier, killed run of the same plan (`granular resume`): kept,
     /// not run again.
@@ -617,7 +623,7 @@ pub fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::transport::InProcHub;
+    use crate::runtime::transport::InProcHub;
     use proto::LogBins;
     use worker::models::fractional::FractionalParams;
     use worker::models::{ModelSpec, PointSpec};

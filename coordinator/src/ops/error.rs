@@ -1,0 +1,89 @@
+//! The error of the run, resume, inspect and replay operations.
+
+use crate::domain::input::InputError;
+use crate::runfile::error::McapLogError;
+use crate::runtime::run_loop::RunError;
+use crate::runtime::transport::TransportError;
+use std::path::PathBuf;
+use worker::models::ModelError;
+
+/// Errors of running, resuming, inspecting and replaying a run.
+#[derive(Debug, thiserror::Error)]
+pub enum OpError {
+    /// Bad input (a missing file, a finished run to resume, a point or realization that does
+    /// not exist): exit 2.
+    #[error("{0}")]
+    Input(#[from] InputError),
+    /// Writing the run file failed.
+    #[error(transparent)]
+    Log(#[from] McapLogError),
+    /// Reading a run file failed.
+    #[error("reading {}: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: McapLogError,
+    },
+    /// The run's services or workers could not be set up.
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    /// The run failed after it started; its file holds the committed units.
+    #[error(
+        "run failed; committed units are kept in {} (`granular resume` continues it): {source}",
+        path.display()
+    )]
+    RunFailed {
+        /// The run file.
+        path: PathBuf,
+        /// The cause.
+        source: RunError,
+    },
+    /// A file operation failed (`what` names it and the file).
+    #[error("{what}: {source}")]
+    Io {
+        /// What was done, e.g. `removing RUN.mcap`.
+        what: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The run config in a file does not decode.
+    #[error("{}: the run config holds no valid `{field}`: {source}", path.display())]
+    Config {
+        /// The file.
+        path: PathBuf,
+        /// The config field.
+        field: &'static str,
+        /// The cause.
+        source: serde_json::Error,
+    },
+    /// The realization to replay is not among the file's committed units.
+    #[error("realization {realization} of point {point} was not committed in this file")]
+    NotCommitted {
+        /// The point.
+        point: u32,
+        /// The realization.
+        realization: u64,
+    },
+    /// Opening a run file failed.
+    #[error(transparent)]
+    View(#[from] crate::runfile::view::ViewError),
+    /// The model failed while replaying.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+}
+
+impl OpError {
+    /// Whether this is bad input (exit 2).
+    pub fn is_input(&self) -> bool {
+        match self {
+            OpError::Input(_) => true,
+            OpError::View(e) => e.is_input(),
+            _ => false,
+        }
+    }
+}
+
+pub(crate) fn io_err(what: String) -> impl FnOnce(std::io::Error) -> OpError {
+    move |source| OpError::Io { what, source }
+}

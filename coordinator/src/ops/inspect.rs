@@ -1,0 +1,201 @@
+//! `granular inspect`: what a run file holds, as a table or a JSON document.
+
+use crate::ops::ensemble_table as report;
+use crate::ops::run::BATCH_MEANS;
+use crate::runfile::reader::SeriesDocument;
+use crate::runfile::view::RunView;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// `granular inspect --json`: the [`crate::runfile::reader::RunDocument`] of `scripts/read_run.py
+/// --json` plus completeness, unit count and metadata. Fields in alphabetical order (the
+/// document's order since it was first printed; the scripts read it by name).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct InspectDocument {
+    /// Checkpoints of realizations in progress in the file (`/checkpoint`).
+    pub checkpoints: usize,
+    /// Whether the file was finished (false: cut short by a kill).
+    pub complete: bool,
+    /// The run's validated config.
+    pub config: serde_json::Value,
+    /// Every metadata record by name (`timing`, `resume`, `merge`, `fits`, …), except `run`
+    /// (its fields are `config` and the run's identity) and `batch_means`.
+    pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+    /// The ensemble series, sorted by (point, observable).
+    pub points: Vec<SeriesDocument>,
+    /// Units committed.
+    pub units: usize,
+}
+
+/// The `inspect --json` document.
+pub fn document(view: &RunView) -> InspectDocument {
+    let run = view.file.inspect_json();
+    InspectDocument {
+        checkpoints: view.file.checkpoints.len(),
+        complete: view.file.complete,
+        config: run.config,
+        metadata: view
+            .file
+            .metadata
+            .iter()
+            .filter(|(k, _)| *k != "run" && *k != BATCH_MEANS)
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect(),
+        points: run.points,
+        units: view.file.units.len(),
+    }
+}
+
+/// `inspect` text: config, points, full ensemble tables.
+pub fn describe(view: &RunView) -> String {
+    let m = &view.file.meta;
+    let mut s = format!(
+        "run {} (granular {}, protocol {}), master seed {}\n{}\ncommand: {}\nunits committed: {}\n",
+        m.run_id,
+        m.program_version,
+        m.protocol_version,
+        m.master_seed,
+        if view.file.complete {
+            "complete"
+        } else {
+            "INCOMPLETE (file cut short)"
+        },
+        m.command_line,
+        view.file.units.len()
+    );
+    if !view.file.checkpoints.is_empty() {
+        s.push_str(&format!(
+            "checkpoints of realizations in progress: {}\n",
+            view.file.checkpoints.len()
+        ));
+    }
+    s.push_str("\npoints:\n");
+    for (i, p) in view.plan.points.iter().enumerate() {
+        s.push_str(&format!(
+            "  {i}: {} — {} realizations, {}\n      {}\n",
+            p.label,
+            p.realizations,
+            match &p.bins {
+                Some(b) => format!("{} bins on [{}, {}]", b.count, b.t_min, b.t_max),
+                None => "one value per step".to_string(),
+            },
+            serde_json::to_string(&p.model).unwrap_or_default()
+        ));
+    }
+    for e in &view.file.ensembles {
+        let rows: Vec<report::Row> = e
+            .rows
+            .iter()
+            .map(|r| report::Row {
+                axis: r.axis,
+                mean: r.mean,
+                sem: r.sem,
+                n: r.n,
+            })
+            .collect();
+        s.push_str(&format!(
+            "\npoint {}: {} — {}\n",
+            e.point, e.label, e.observable
+        ));
+        s.push_str(&report::table(&e.axis_name, &rows, None, None));
+    }
+    if let Some(t) = view.file.metadata.get("timing") {
+        s.push_str("\ntiming:\n");
+        for (k, v) in t {
+            s.push_str(&format!("  {k:<22} {v}\n"));
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ops::replay::Replay;
+    use crate::runfile::reader::SeriesDocument;
+
+    fn keys(v: &serde_json::Value) -> Vec<&str> {
+        v.as_object()
+            .expect("an object")
+            .keys()
+            .map(String::as_str)
+            .collect()
+    }
+
+    /// The `--json` documents the scripts read (`read_run.py`, `tapping_table.py`, the bench
+    /// scripts): their field names, in their printed order.
+    #[test]
+    fn json_documents_keep_their_field_names_and_order() {
+        let series = SeriesDocument {
+            axis: vec![Some(1.0), None],
+            axis_name: "t".into(),
+            label: "gamma=1".into(),
+            mean: vec![Some(0.5), Some(0.25)],
+            n: vec![3, 3],
+            observable: "density".into(),
+            point: 0,
+            sem: vec![None, Some(0.1)],
+        };
+        let inspect = InspectDocument {
+            checkpoints: 1,
+            complete: false,
+            config: serde_json::json!({"plan": {}}),
+            metadata: BTreeMap::from([("timing".to_string(), BTreeMap::new())]),
+            points: vec![series],
+            units: 2,
+        };
+        let text = serde_json::to_string(&inspect).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(
+            keys(&v),
+            [
+                "checkpoints",
+                "complete",
+                "config",
+                "metadata",
+                "points",
+                "units"
+            ]
+        );
+        assert_eq!(
+            keys(&v["points"][0]),
+            [
+                "axis",
+                "axis_name",
+                "label",
+                "mean",
+                "n",
+                "observable",
+                "point",
+                "sem"
+            ]
+        );
+        assert!(
+            text.contains(r#""axis":[1.0,null]"#),
+            "non-finite as null: {text}"
+        );
+        // a serde_json map sorts its keys: the typed document prints as the untyped one did
+        assert_eq!(text, serde_json::to_string(&v).unwrap());
+
+        let replay = Replay {
+            point: 1,
+            label: "p".into(),
+            realization: 5,
+            logged: 0xabc,
+            digest: Some(0xabc),
+            steps: None,
+            mismatches: Vec::new(),
+            series: vec![("density".into(), "t".into(), vec![1.0], vec![f64::NAN])],
+        };
+        let text = serde_json::to_string(&replay.document()).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(text, serde_json::to_string(&v).unwrap());
+        assert_eq!(v["digest"], "0000000000000abc");
+        assert_eq!(v["matches"], true);
+        assert_eq!(v["series"][0]["values"][0], serde_json::Value::Null);
+        assert_eq!(
+            keys(&v["series"][0]),
+            ["axis", "axis_name", "observable", "values"]
+        );
+    }
+}

@@ -1,0 +1,24 @@
+//! The operations, one per subcommand: typed options in, typed errors out, nothing printed
+//! (the CLI prints what they return).
+//!
+//! - [`run`]: `granular run` — a run end to end, its file and terminal summary;
+//! - [`resume`]: `granular resume` — continues a killed run;
+//! - [`merge`]: `granular merge` — shard files into the whole run, bit for bit;
+//! - [`inspect`]: `granular inspect` — what a run file holds;
+//! - [`replay`]: `granular replay` — one realization re-run from its seed;
+//! - [`fit`]: `granular fit` — relaxation laws fitted to a run's ensembles;
+//! - [`analyze`]: `granular analyze` — structure of disk packings;
+//! - [`report`]: `granular report` — the thesis's figures and tables of a run;
+//! - [`ensemble_table`]: the ensemble table that `run` and `inspect` print;
+//! - [`error`]: [`error::OpError`], the error of run, resume, inspect and replay.
+
+pub mod analyze;
+pub mod ensemble_table;
+pub mod error;
+pub mod fit;
+pub mod inspect;
+pub mod merge;
+pub mod replay;
+pub mod report;
+pub mod resume;
+pub mod run;

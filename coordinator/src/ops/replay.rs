@@ -1,0 +1,237 @@
+//! `granular replay`: re-runs one realization from its seed and checks it against the file.
+
+use crate::domain::input::InputError;
+use crate::ops::error::OpError;
+use crate::runfile::records::finite;
+use crate::runfile::view::RunView;
+use serde::Serialize;
+use worker::models::{self, SeriesVec};
+
+/// `granular replay --json`: one replayed realization. Fields in alphabetical order (the
+/// document's order since it was first printed).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReplayDocument {
+    /// The replay's digest, 16 lowercase hex digits; `null` when only `steps` steps were
+    /// re-run.
+    pub digest: Option<String>,
+    /// The point's label.
+    pub label: String,
+    /// The digest logged in the file, 16 lowercase hex digits.
+    pub logged_digest: String,
+    /// Whether the replay reproduces the file (digest, or every re-run step's values).
+    pub matches: bool,
+    /// With `--steps`: each value that differs from the file's step records.
+    pub mismatches: Vec<String>,
+    /// The point index.
+    pub point: u32,
+    /// The realization index.
+    pub realization: u64,
+    /// The re-run series, one per observable.
+    pub series: Vec<ReplaySeries>,
+    /// Steps re-run (`--steps`), or `null` for the whole realization.
+    pub steps: Option<u64>,
+}
+
+/// One observable's series of a [`ReplayDocument`] (non-finite values as `null`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReplaySeries {
+    /// The bin positions (or step indices).
+    pub axis: Vec<Option<f64>>,
+    /// The axis' name (`t`, `theta`, `tap`).
+    pub axis_name: String,
+    /// The observable's name.
+    pub observable: String,
+    /// The realization's values, in the observable's physical unit.
+    pub values: Vec<Option<f64>>,
+}
+
+/// One replayed realization.
+pub struct Replay {
+    /// Point index.
+    pub point: u32,
+    /// Point label.
+    pub label: String,
+    /// Realization index.
+    pub realization: u64,
+    /// Digest logged in the file.
+    pub logged: u64,
+    /// Digest of the replay (`None` when only the first `steps` steps were re-run).
+    pub digest: Option<u64>,
+    /// Steps re-run, when not the whole realization.
+    pub steps: Option<u64>,
+    /// Values of the re-run steps that differ from the file's step records.
+    pub mismatches: Vec<String>,
+    /// Per observable: name, axis name, axis, values.
+    pub series: Vec<(String, String, Vec<f64>, Vec<f64>)>,
+}
+
+impl Replay {
+    /// Whether the replay reproduces the logged digest.
+    pub fn matches(&self) -> bool {
+        match self.digest {
+            Some(d) => d == self.logged,
+            None => self.mismatches.is_empty(),
+        }
+    }
+
+    /// The `replay --json` document.
+    pub fn document(&self) -> ReplayDocument {
+        ReplayDocument {
+            digest: self.digest.map(|d| format!("{d:016x}")),
+            label: self.label.clone(),
+            logged_digest: format!("{:016x}", self.logged),
+            matches: self.matches(),
+            mismatches: self.mismatches.clone(),
+            point: self.point,
+            realization: self.realization,
+            series: self
+                .series
+                .iter()
+                .map(|(name, axis_name, axis, values)| ReplaySeries {
+                    axis: axis.iter().map(|&x| finite(x)).collect(),
+                    axis_name: axis_name.clone(),
+                    observable: name.clone(),
+                    values: values.iter().map(|&x| finite(x)).collect(),
+                })
+                .collect(),
+            steps: self.steps,
+        }
+    }
+
+    /// Text form.
+    pub fn describe(&self) -> String {
+        let verdict = if self.matches() { "ok" } else { "MISMATCH" };
+        let mut s = match (self.digest, self.steps) {
+            (Some(d), _) => format!(
+                "point {} ({}), realization {}\ndigest {d:016x} (file: {:016x}) {verdict}\n",
+                self.point, self.label, self.realization, self.logged
+            ),
+            (None, k) => format!(
+                "point {} ({}), realization {}\nfirst {} steps against the file's records: {verdict}\n",
+                self.point,
+                self.label,
+                self.realization,
+                k.unwrap_or(0)
+            ),
+        };
+        for (name, axis_name, axis, values) in &self.series {
+            s.push_str(&format!("\n{name}\n{axis_name:>14} {:>20}\n", "value"));
+            for (a, v) in axis.iter().zip(values) {
+                s.push_str(&format!("{a:>14.6e} {v:>20.15}\n"));
+            }
+        }
+        s
+    }
+}
+
+/// Re-runs one realization and compares its digest with the file's; with `steps`, re-runs
+/// only its first `steps` steps (records 0..=steps) and compares them with the file's step
+/// records, value by value.
+pub fn replay(
+    view: &RunView,
+    point: u32,
+    realization: u64,
+    steps: Option<u64>,
+) -> Result<Replay, OpError> {
+    let spec = view.plan.points.get(point as usize).ok_or_else(|| {
+        InputError(format!(
+            "--point {point} does not exist (the run has points 0..{})",
+            view.plan.points.len()
+        ))
+    })?;
+    if realization >= spec.realizations {
+        return Err(InputError(format!(
+            "--realization {realization} does not exist (point {point} has 0..{})",
+            spec.realizations
+        ))
+        .into());
+    }
+    let logged = view
+        .file
+        .units
+        .iter()
+        .find(|u| {
+            u.point == point
+                && (u.first_realization..u.first_realization + u.realizations)
+                    .contains(&realization)
+        })
+        .map(|u| u.digests[(realization - u.first_realization) as usize])
+        .ok_or(OpError::NotCommitted { point, realization })?;
+    let mut out = SeriesVec::default();
+    let obs = models::observables(spec);
+    let (digest, mismatches) = match steps {
+        None => (
+            Some(worker::service::run_with_digest(
+                &view.plan,
+                point as usize,
+                realization,
+                &mut out,
+            )?),
+            Vec::new(),
+        ),
+        Some(k) => {
+            if !spec.model.step_records() {
+                return Err(InputError(format!(
+                    "--steps: the {} model has no step records; replay the whole realization",
+                    spec.model.name()
+                ))
+                .into());
+            }
+            let rng = models::realization_rng(&view.plan, spec, realization);
+            spec.model
+                .run_steps(spec.bins.as_ref(), rng, k + 1, &mut out)?;
+            (None, step_mismatches(view, point, realization, &obs, &out))
+        }
+    };
+    let series = out
+        .0
+        .iter()
+        .map(|(o, values)| {
+            let ob = &obs[*o as usize];
+            let phys = ob.physical(values);
+            (
+                ob.name.to_string(),
+                ob.axis_name.to_string(),
+                ob.axis.clone(),
+                phys,
+            )
+        })
+        .collect();
+    Ok(Replay {
+        point,
+        label: spec.label.clone(),
+        realization,
+        logged,
+        digest,
+        steps,
+        mismatches,
+        series,
+    })
+}
+
+/// Where a re-run's values differ from the file's step records of the same realization.
+fn step_mismatches(
+    view: &RunView,
+    point: u32,
+    realization: u64,
+    obs: &[models::Observable],
+    out: &SeriesVec,
+) -> Vec<String> {
+    let mut bad = Vec::new();
+    for (o, values) in &out.0 {
+        let ob = &obs[*o as usize];
+        for (k, x) in ob.physical(values).iter().enumerate() {
+            let stored = view.file.records.iter().find(|r| {
+                r.point == point
+                    && r.kind == "step"
+                    && r.value["realization"] == realization
+                    && r.value["step"] == k as u64
+            });
+            let y = stored.and_then(|r| r.value[ob.name].as_f64());
+            if y.map(f64::to_bits) != Some(x.to_bits()) {
+                bad.push(format!("{} at step {k}: replay {x}, file {y:?}", ob.name));
+            }
+        }
+    }
+    bad
+}

@@ -1,0 +1,159 @@
+//! `granular resume`: continues a run whose coordinator was killed.
+
+use crate::domain::input::InputError;
+use crate::ops::error::{OpError, io_err};
+use crate::ops::run::RunSettings;
+use crate::ops::run::{Executed, Restart, drive, run_id};
+use crate::runfile::config::StoredConfig;
+use crate::runfile::reader::read_run;
+use crate::runfile::records::CheckpointRecord;
+use crate::runfile::records::UnitProgress;
+use crate::runfile::writer::RunWriter;
+use crate::runtime::run_loop::Progress;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Name of the metadata record a resumed run carries: `kept_units` (units kept from the
+/// killed run), `killed_run_id`.
+pub const RESUME_METADATA: &str = "resume";
+
+/// `granular resume RUN.mcap`: continues a run whose coordinator was killed. The committed
+/// units (those whose `/unit_sums` and `/units` records are both in the file) are kept with
+/// their exact sums, step records, snapshots and traces; the other units run again from their
+/// seeds; the finished file replaces RUN.mcap (written beside it as `RUN.mcap.resuming`, then
+/// renamed: a resume killed in turn leaves RUN.mcap as it was). The result is bit-identical to
+/// an uninterrupted run.
+pub fn resume(
+    path: &Path,
+    worker_exe: PathBuf,
+    quiet: bool,
+    progress: &mut dyn Progress,
+) -> Result<Executed, OpError> {
+    if !path.exists() {
+        return Err(InputError(format!("{} does not exist", path.display())).into());
+    }
+    let file = read_run(path).map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+    if !file.sums.is_empty() {
+        return Err(InputError(format!(
+            "{} is a finished run: nothing to resume",
+            path.display()
+        ))
+        .into());
+    }
+    let stored = StoredConfig::read(&file.meta.config).map_err(|source| OpError::Config {
+        path: path.to_owned(),
+        field: "config",
+        source,
+    })?;
+    let settings = RunSettings {
+        workers: stored.workers,
+        unit_size: stored.unit_size,
+        traces: stored.traces,
+        plan: stored.plan,
+        out: path.to_owned(),
+        force: false,
+        quiet,
+        shard: stored.shard,
+    };
+    let tmp = PathBuf::from(format!("{}.resuming", path.display()));
+    if tmp.exists() {
+        std::fs::remove_file(&tmp).map_err(io_err(format!("removing {}", tmp.display())))?;
+    }
+    let id = run_id();
+    let mut writer = RunWriter::create(&tmp, &file.meta)?;
+    writer.copy_records(&file, &settings.plan, path)?;
+    let mut restored = Vec::new();
+    for u in &file.units {
+        let Some(s) = file.unit_sums.iter().find(|s| {
+            s.point == u.point
+                && s.first_realization == u.first_realization
+                && s.realizations == u.realizations
+        }) else {
+            continue;
+        };
+        writer.write_unit_sums(s, 0)?;
+        writer.write_unit(u, 0)?;
+        restored.push(crate::runtime::run_loop::Restored {
+            point: u.point,
+            first_realization: u.first_realization,
+            realizations: u.realizations,
+            sums: s.sums.clone(),
+        });
+    }
+    let committed = |point: u32, realization: u64| {
+        restored.iter().any(|u| {
+            u.point == point
+                && (u.first_realization..u.first_realization + u.realizations)
+                    .contains(&realization)
+        })
+    };
+    // the units in progress: the latest progress of each, written to the new file (a later
+    // kill then resumes from there too)
+    let mut latest: BTreeMap<(u32, u64), &UnitProgress> = BTreeMap::new();
+    for u in &file.unit_progress {
+        if !committed(u.point, u.first_realization) {
+            let e = latest.entry((u.point, u.first_realization)).or_insert(u);
+            if u.next_realization > e.next_realization {
+                *e = u;
+            }
+        }
+    }
+    let mut restored_progress = Vec::new();
+    for u in latest.values() {
+        writer.write_unit_progress(u, 0)?;
+        restored_progress.push((*u).clone());
+    }
+    // the realizations in progress: each one's checkpoints joined from step 0, written to
+    // the new file as one record
+    let mut chains: BTreeMap<(u32, u64), Vec<&CheckpointRecord>> = BTreeMap::new();
+    for c in &file.checkpoints {
+        if !committed(c.point, c.realization) {
+            chains.entry((c.point, c.realization)).or_default().push(c);
+        }
+    }
+    let mut restored_checkpoints = Vec::new();
+    for chain in chains.values() {
+        if let Some(joined) = CheckpointRecord::join(chain) {
+            writer.write_checkpoint(&joined, 0)?;
+            restored_checkpoints.push(joined);
+        }
+    }
+    tracing::info!(
+        kept = restored.len(),
+        checkpoints = restored_checkpoints.len(),
+        "resuming {}: {} committed units kept, {} realizations continue from checkpoints",
+        path.display(),
+        restored.len(),
+        restored_checkpoints.len()
+    );
+    let mut md = BTreeMap::new();
+    md.insert("kept_units".to_string(), restored.len().to_string());
+    md.insert("killed_run_id".to_string(), file.meta.run_id.clone());
+    md.insert(
+        "checkpoints_continued".to_string(),
+        restored_checkpoints.len().to_string(),
+    );
+    md.insert(
+        "units_continued".to_string(),
+        restored_progress.len().to_string(),
+    );
+    writer.write_metadata(RESUME_METADATA, md)?;
+    let kept = restored.len();
+    let continued = restored_checkpoints.len() + restored_progress.len();
+    let restart = Restart {
+        units: restored,
+        checkpoints: restored_checkpoints,
+        progress: restored_progress,
+    };
+    let mut done = drive(&settings, writer, restart, &id, worker_exe, progress)?;
+    std::fs::rename(&tmp, path).map_err(io_err(format!(
+        "renaming {} to {}",
+        tmp.display(),
+        path.display()
+    )))?;
+    done.summary
+        .push_str(&format!(
+            "\nresumed: {kept} committed units kept, {continued} units or realizations continued from checkpoints\n"
+        ));
+    Ok(done)
+}

@@ -1,0 +1,374 @@
+//! `granular run`: a run end to end — the MCAP log as the run's result sink, the iceoryx2
+//! hub, the terminal summary.
+
+use crate::ops::ensemble_table as report;
+use crate::ops::error::{OpError, io_err};
+use crate::runfile::config::StoredConfig;
+use crate::runfile::error::McapLogError;
+use crate::runfile::records::CheckpointRecord;
+use crate::runfile::records::EnsembleRow;
+use crate::runfile::records::PointRecord;
+use crate::runfile::records::RunMeta;
+use crate::runfile::records::SnapshotRecord;
+use crate::runfile::records::StepRecord;
+use crate::runfile::records::SumsRecord;
+use crate::runfile::records::UnitProgress;
+use crate::runfile::records::UnitRecord;
+use crate::runfile::records::UnitSumsRecord;
+use crate::runfile::records::finite;
+use crate::runfile::writer::RunWriter;
+use crate::runtime::accumulate::BinSums;
+use crate::runtime::ledger::Committed;
+use crate::runtime::run_loop::Progress;
+use crate::runtime::run_loop::ResultSink;
+use crate::runtime::run_loop::RunOptions;
+use crate::runtime::run_loop::SinkError;
+use crate::runtime::transport::IpcHub;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::Instant;
+use worker::models::{self};
+use worker::models::{Plan, PointSpec};
+
+/// A validated run.
+#[derive(Debug, Clone)]
+pub struct RunSettings {
+    /// What every worker needs.
+    pub plan: Plan,
+    /// Worker processes.
+    pub workers: u32,
+    /// Realizations per unit.
+    pub unit_size: u64,
+    /// Output file.
+    pub out: PathBuf,
+    /// Overwrite an existing output.
+    pub force: bool,
+    /// Store traces.
+    pub traces: bool,
+    /// No progress bar.
+    pub quiet: bool,
+    /// Run only this shard of the run's realizations.
+    pub shard: Option<crate::domain::shard::Shard>,
+}
+
+impl RunSettings {
+    /// What the run's file stores of these settings.
+    pub fn stored(&self) -> StoredConfig {
+        StoredConfig {
+            plan: self.plan.clone(),
+            shard: self.shard,
+            traces: self.traces,
+            unit_size: self.unit_size,
+            workers: self.workers,
+        }
+    }
+}
+
+/// Name of the metadata record holding, per `p<point>/<observable>`, the JSON array of the
+/// batch mean curves (batch b holds realizations r ≡ b mod 16; null where a batch has no value).
+pub const BATCH_MEANS: &str = "batch_means";
+
+/// The MCAP log of a run in progress.
+struct McapSink {
+    writer: RunWriter,
+    started: Instant,
+    traces: bool,
+}
+
+impl ResultSink for McapSink {
+    fn unit(&mut self, plan: &Plan, c: &Committed) -> Result<(), SinkError> {
+        let point = &plan.points[c.unit.point as usize];
+        let t = self.started.elapsed().as_nanos() as u64;
+        if point.model.step_records() {
+            write_step_records(&mut self.writer, c.unit.point, point, c)?;
+        } else if self.traces {
+            let obs = models::observables(point);
+            for (r, series) in &c.traces {
+                for (o, values) in series {
+                    let ob = &obs[*o as usize];
+                    let phys = ob.physical(values);
+                    self.writer.write_trace(
+                        c.unit.point,
+                        &point.label,
+                        *r,
+                        ob.axis_name,
+                        &ob.axis,
+                        &phys,
+                    )?;
+                }
+            }
+        }
+        self.writer.write_unit_sums(
+            &UnitSumsRecord {
+                point: c.unit.point,
+                first_realization: c.unit.first_realization,
+                realizations: c.unit.realizations,
+                sums: c.sums.clone(),
+            },
+            t,
+        )?;
+        self.writer.write_unit(
+            &UnitRecord {
+                unit: c.unit.id,
+                point: c.unit.point,
+                label: point.label.clone(),
+                first_realization: c.unit.first_realization,
+                realizations: c.unit.realizations,
+                worker: c.worker,
+                lease: c.lease,
+                wall_ns: c.wall_ns,
+                digests: c.digests.clone(),
+            },
+            t,
+        )?;
+        Ok(())
+    }
+
+    fn checkpoint(&mut self, _plan: &Plan, c: &CheckpointRecord) -> Result<(), SinkError> {
+        let t = self.started.elapsed().as_nanos() as u64;
+        self.writer.write_checkpoint(c, t)?;
+        Ok(())
+    }
+
+    fn unit_progress(&mut self, _plan: &Plan, u: &UnitProgress) -> Result<(), SinkError> {
+        let t = self.started.elapsed().as_nanos() as u64;
+        self.writer.write_unit_progress(u, t)?;
+        Ok(())
+    }
+}
+
+/// A step-record model's realizations, one message per (realization, step) with every
+/// observable by name, and its blobs.
+fn write_step_records(
+    writer: &mut RunWriter,
+    p: u32,
+    point: &PointSpec,
+    c: &Committed,
+) -> Result<(), SinkError> {
+    let obs = models::observables(point);
+    let name = point.model.name();
+    for (r, series) in &c.traces {
+        let phys: Vec<(&str, Vec<f64>)> = series
+            .iter()
+            .map(|(o, v)| (obs[*o as usize].name, obs[*o as usize].physical(v)))
+            .collect();
+        let steps = phys.iter().map(|(_, v)| v.len()).max().unwrap_or(0);
+        for k in 0..steps {
+            let record = StepRecord {
+                realization: *r,
+                step: k as u64,
+                observables: phys
+                    .iter()
+                    .map(|(n, v)| ((*n).to_string(), v.get(k).copied().and_then(finite)))
+                    .collect(),
+            };
+            writer.write_record(name, p, &point.label, k as u64, &PointRecord::Step(record))?;
+        }
+    }
+    for b in &c.blobs {
+        let blob = |reason: String| SinkError::Blob {
+            model: name,
+            realization: b.realization,
+            reason,
+        };
+        let body = match point.model.blob_json(&b.bytes) {
+            Ok(serde_json::Value::Object(m)) => m,
+            Ok(_) => return Err(blob("not a JSON object".into())),
+            Err(e) => return Err(blob(e.to_string())),
+        };
+        let record = SnapshotRecord {
+            realization: b.realization,
+            body,
+            body_schema: point.model.blob_schema(),
+        };
+        writer.write_record(
+            name,
+            p,
+            &point.label,
+            b.step,
+            &PointRecord::Snapshot(record),
+        )?;
+    }
+    Ok(())
+}
+
+/// What `granular run` prints at the end.
+pub struct Executed {
+    /// Tables and timing, for the terminal.
+    pub summary: String,
+}
+
+pub(crate) fn run_id() -> String {
+    let nanos = proto::wire::unix_ns();
+    format!("{}-{:x}", std::process::id(), nanos)
+}
+
+/// Runs `settings` over worker processes and writes the MCAP file.
+pub fn execute(
+    settings: &RunSettings,
+    worker_exe: PathBuf,
+    progress: &mut dyn Progress,
+) -> Result<Executed, OpError> {
+    if settings.force && settings.out.exists() {
+        std::fs::remove_file(&settings.out)
+            .map_err(io_err(format!("removing {}", settings.out.display())))?;
+    }
+    let id = run_id();
+    let meta = RunMeta {
+        config: settings.stored().to_value(),
+        master_seed: settings.plan.master_seed,
+        program_version: proto::PROGRAM_VERSION.to_string(),
+        protocol_version: proto::PROTOCOL_VERSION,
+        run_id: id.clone(),
+        started: proto::wire::unix_ns().to_string(),
+        command_line: std::env::args().collect::<Vec<_>>().join(" "),
+    };
+    let writer = RunWriter::create(&settings.out, &meta)?;
+    drive(
+        settings,
+        writer,
+        Restart::default(),
+        &id,
+        worker_exe,
+        progress,
+    )
+}
+
+/// What a resumed run keeps of the killed one.
+#[derive(Default)]
+pub(crate) struct Restart {
+    pub(crate) units: Vec<crate::runtime::run_loop::Restored>,
+    pub(crate) checkpoints: Vec<CheckpointRecord>,
+    pub(crate) progress: Vec<UnitProgress>,
+}
+
+/// Runs the units of `settings` not in `restored` over worker processes, logging to `writer`,
+/// and finishes the file with the results.
+pub(crate) fn drive(
+    settings: &RunSettings,
+    writer: RunWriter,
+    restart: Restart,
+    id: &str,
+    worker_exe: PathBuf,
+    progress: &mut dyn Progress,
+) -> Result<Executed, OpError> {
+    let mut sink = McapSink {
+        writer,
+        started: Instant::now(),
+        traces: settings.traces,
+    };
+    let mut hub = IpcHub::create(id, worker_exe, settings.workers as usize * 2 + 2)?;
+    let options = RunOptions {
+        workers: settings.workers,
+        unit_size: settings.unit_size,
+        traces: settings.traces,
+        max_respawns: settings.workers * 2 + 2,
+        shard: settings.shard.map(|s| (s.index, s.count)),
+        restored: restart.units,
+        restored_checkpoints: restart.checkpoints,
+        restored_progress: restart.progress,
+    };
+    let result =
+        crate::runtime::run_loop::run(&settings.plan, &options, &mut hub, &mut sink, progress);
+    drop(hub);
+    let outcome = match result {
+        Ok(o) => o,
+        Err(e) => {
+            // keep what was committed readable
+            let path = sink.writer.path().to_owned();
+            let _ = sink.writer.finish();
+            return Err(OpError::RunFailed { path, source: e });
+        }
+    };
+    let mut summary = write_results(
+        &mut sink.writer,
+        &settings.plan,
+        &outcome.ensembles,
+        &outcome.batches,
+    )?;
+    if let Some(s) = settings.shard {
+        summary.push_str(&format!(
+            "\nshard {} of {} (numbered from 0): merge the {} shard files with `granular merge`\n",
+            s.index, s.count, s.count
+        ));
+    }
+    let timing = outcome.timing.fields();
+    sink.writer
+        .write_metadata("timing", timing.iter().cloned().collect::<BTreeMap<_, _>>())?;
+    sink.writer.finish()?;
+    summary.push_str("\ntiming:\n");
+    for (k, v) in &timing {
+        summary.push_str(&format!("  {k:<22} {v}\n"));
+    }
+    Ok(Executed { summary })
+}
+
+/// Writes a finished run's results from its exact sums: per point and observable the
+/// ensemble table, the exact sums ([`crate::runfile::records::SumsRecord`]) and the batch means.
+/// Returns the terminal summary (ten sampled bins per curve).
+pub fn write_results(
+    writer: &mut RunWriter,
+    plan: &Plan,
+    ensembles: &[Vec<BinSums>],
+    batches: &[Vec<Vec<BinSums>>],
+) -> Result<String, McapLogError> {
+    let mut summary = String::new();
+    for (p, point) in plan.points.iter().enumerate() {
+        for (o, obs) in models::observables(point).iter().enumerate() {
+            let rows = report::rows(obs, &ensembles[p][o]);
+            let mrows: Vec<EnsembleRow> = rows
+                .iter()
+                .map(|r| EnsembleRow {
+                    axis: r.axis,
+                    mean: r.mean,
+                    sem: r.sem,
+                    n: r.n,
+                })
+                .collect();
+            writer.write_ensemble(p as u32, &point.label, obs.name, obs.axis_name, &mrows)?;
+            writer.write_sums(&SumsRecord {
+                point: p as u32,
+                observable: obs.name.to_string(),
+                ensemble: ensembles[p][o].clone(),
+                batches: batches[p][o].clone(),
+            })?;
+            summary.push_str(&format!("\npoint {p}: {} — {}\n", point.label, obs.name));
+            summary.push_str(&point_table(point, obs.axis_name, &rows));
+        }
+    }
+    // batch means: independent sub-ensembles for honest fit uncertainties (`granular fit`)
+    let mut batch_means = BTreeMap::new();
+    for (p, point) in plan.points.iter().enumerate() {
+        for (o, obs) in models::observables(point).iter().enumerate() {
+            let curves: Vec<Vec<Option<f64>>> = batches[p][o]
+                .iter()
+                .map(|b| {
+                    (0..b.len())
+                        .map(|i| {
+                            let m = obs.value(b.stats(i).mean);
+                            m.is_finite().then_some(m)
+                        })
+                        .collect()
+                })
+                .collect();
+            batch_means.insert(
+                format!("p{p}/{}", obs.name),
+                serde_json::to_string(&curves)?,
+            );
+        }
+    }
+    writer.write_metadata(BATCH_MEANS, batch_means)?;
+    Ok(summary)
+}
+
+/// Ten sampled bins, with the z-score against the exact mean where the model knows one.
+fn point_table(point: &PointSpec, axis_name: &str, rows: &[report::Row]) -> String {
+    if point.model.exact_mean(0, 1.0).is_none() {
+        return report::table(axis_name, rows, Some(10), None);
+    }
+    let exact = |r: &report::Row| match point.model.exact_mean(0, r.axis) {
+        Some(e) => format!("{:+.2}", (r.mean - e) / r.sem),
+        None => String::new(),
+    };
+    report::table(axis_name, rows, Some(10), Some(("z vs exact", &exact)))
+}

@@ -1,0 +1,13 @@
+//! The runtime of a run: exact accumulators, the plan of work units and the ledger that
+//! commits them, the transports to the workers, and the run loop.
+//!
+//! - [`accumulate`]: exact integer sums of quantised samples ([`accumulate::BinSums`]);
+//! - [`ledger`]: work units, leases, checkpoints and the exact commit of samples;
+//! - [`transport`]: worker processes over iceoryx2 ([`transport::IpcHub`]), or in-process
+//!   workers for tests;
+//! - [`run_loop`]: the coordinator's loop: hands out units, ingests batches, reports progress.
+
+pub mod accumulate;
+pub mod ledger;
+pub mod run_loop;
+pub mod transport;
