@@ -1,84 +1,153 @@
 #!/usr/bin/env bash
-# Benchmark of the tapping engine (worker/src/models/tapping) against the thesis's own program
-# (Tapsphb.cpp, built from ../shared/peers/tapsphb, tangent bug fixed), side by side in one run
-# on the same machine: N = 1000, types A and B, xi = 3 %.
+# Benchmark of the tapping engine against the thesis's own program (Tapsphb.cpp, built from
+# ../shared/peers/tapsphb by its build.sh into a temporary directory, tangent bug fixed), per
+# STEADY tap, side by side in one run on the same machine: N = 1000, xi = 3 %, types A and B.
 #
 #   scripts/bench_tapping.sh [OUTDIR]        (default: figures/tapping)
 #
+# What is compared. The program's pouring (settle 0) and tap 1 carry a one-off overlap elimination
+# (all N^2 pairs, repeatedly), so they are reported apart and not used in the ratio. Its steady
+# taps 2..STEADY+1 are timed from /proc/<pid>/stat (utime + stime) at the moment each tap's block
+# appears in its finals.txt. The engine's steady taps are timed through `granular run tapping`
+# (one replica, one worker; coordinator and worker CPU both counted, as the children's rusage of
+# /usr/bin/time): (CPU of 1 + STEADY taps - CPU of 1 tap) / STEADY, i.e. the mean of the same taps
+# 2..STEADY+1. The engine is run while the program is in its steady taps (both nice 10, one core
+# each), so both see the same machine. RUNS runs per type with seeds 1..RUNS, the types
+# alternated; the program's cost varies a lot from packing to packing.
+#
+# The program is run as a copy instrumented by scripts/tapsphb_count.py (seed from TAPSPHB_SEED,
+# collisions counted by kind per settle: a few increments per collision). PEER_PLAIN=1 times the
+# program exactly as build.sh makes it instead (seeded from the clock; no collision kinds).
+#
 # Environment:
 #   GRANULAR_SHARED  the shared project directory (default: <repo>/../shared)
-#   OUR_TAPS         taps of the engine per type (default 20, after the initial packing)
-#   PEER_SETTLES     settles of the peer per type (default 3: its initial pouring + 2 taps;
-#                    each takes 10-60 s depending on the machine's load)
+#   DISKS            N (default 1000)
+#   TYPES            the types (default "a b")
+#   RUNS             runs per type (default 3), seeds 1..RUNS
+#   SEEDS            the seeds instead (e.g. "2 3"; invocations with different SEEDS or TYPES
+#                    can run at once into different OUTDIRs and bench_tapping_table.py joins
+#                    their bench_runs.txt)
+#   STEADY           steady taps per run (default 4: taps 2-5)
+#   ENGINE_REPEATS   engine measurements per run (default 3; the median is used)
+#   GRANULAR_BIN     the granular binary to time (default: a fresh release build)
 #   SCALING=1        also: taps/hour for xi = 0.1, 1, 3 % (type A, N = 1000), the projected
 #                    wall time of the whole of the thesis's table 4.2 on 2 cores, and the cost
-#                    per tap for N = 250 ... 16000 (engine only)
+#                    per tap for N = 250 ... 16000 (engine only; see scripts/bench_tapping_scaling.sh
+#                    for N up to 64000)
 #   PROFILE=1        also: a perf sampling profile of 10 taps (type A, xi = 3 %), the top
 #                    symbols in OUTDIR/profile.txt (needs perf)
 #
-# Writes OUTDIR/bench.md (tables), OUTDIR/ours_<type>.txt, OUTDIR/peer_<type>.txt and, with
-# SCALING=1, OUTDIR/scaling.txt. Both are single-threaded. The comparison uses CPU time
-# (user + system) of each process, which other load on a shared machine disturbs far less than
-# the wall clock; wall-clock figures are in the raw files.
+# Writes OUTDIR/bench.md (tables) and OUTDIR/bench_runs.txt (one line per settle and per engine
+# measurement: the raw data the tables are made from).
 set -euo pipefail
 root=$(git rev-parse --show-toplevel)
 shared=${GRANULAR_SHARED:-$root/../shared}
 out=${1:-$root/figures/tapping}
-our_taps=${OUR_TAPS:-20}
-peer_settles=${PEER_SETTLES:-3}
+runs=${RUNS:-3}
+types=${TYPES:-a b}
+disks=${DISKS:-1000}
+steady=${STEADY:-4}
+engine_repeats=${ENGINE_REPEATS:-3}
 mkdir -p "$out"
 work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+peer_pid=
+cleanup() {
+    if [ -n "$peer_pid" ]; then kill "$peer_pid" 2>/dev/null || true; fi
+    rm -rf "$work"
+}
+trap cleanup EXIT
 
-peer=$(bash "$shared/peers/tapsphb/build.sh" "$work/peer" | tail -1)
-(cd "$root" && cargo build --release -q -p granular-worker --example bench_tapping)
-ours="$root/target/release/examples/bench_tapping"
+plain=$(bash "$shared/peers/tapsphb/build.sh" "$work/peer" | tail -1)
+if [ "${PEER_PLAIN:-0}" = 1 ]; then
+    peer=$plain
+else
+    python3 "$root/scripts/tapsphb_count.py" "$work/peer/tapsphb.cpp" "$work/peer/count.cpp"
+    g++ -O2 -o "$work/peer/tapsphb_count" "$work/peer/count.cpp" 2> "$work/peer/count.log"
+    peer=$work/peer/tapsphb_count
+fi
+# GRANULAR_BIN: a frozen granular binary (granular-worker beside it) instead of a fresh build
+if [ -z "${GRANULAR_BIN:-}" ]; then
+    (cd "$root" && cargo build --release -q -p granular -p granular-worker)
+fi
+granular=${GRANULAR_BIN:-$root/target/release/granular}
+tck=$(getconf CLK_TCK)
+raw="$out/bench_runs.txt"
+{
+    echo "# scripts/bench_tapping.sh: N = $disks, xi = 3 %, runs $runs, steady taps 2-$((steady + 1))"
+    echo "# machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(date -u +%Y-%m-%d)"
+    echo "# program $( [ "${PEER_PLAIN:-0}" = 1 ] && echo plain || echo counting) copy"
+} > "$raw"
 
-field() { # field KEY FILE -> value of key=value on the summary line
-    grep '^summary' "$2" | tr ' ' '\n' | sed -n "s/^$1=//p"
+# peer_cpu PID -> CPU seconds (user + system) of the process so far
+peer_cpu() { awk -v t="$tck" '{ printf "%.3f", ($14 + $15) / t }' "/proc/$1/stat"; }
+
+# watch_blocks RUNDIR PID LAST: one line "block=K cpu_s=X" per block of finals.txt as it appears, until
+# block LAST; then the program is stopped (its further settles are not needed).
+watch_blocks() {
+    local dir=$1 pid=$2 last=$3 seen=0 now
+    while kill -0 "$pid" 2>/dev/null; do
+        now=$(grep -c '^[0-9]*:$' "$dir/finals.txt" 2>/dev/null || true)
+        now=${now:-0}
+        if [ "$now" -gt "$seen" ]; then
+            local c; c=$(peer_cpu "$pid" 2>/dev/null) || break
+            while [ "$seen" -lt "$now" ]; do echo "block=$seen cpu_s=$c"; seen=$((seen + 1)); done
+            if [ "$seen" -gt "$last" ]; then kill "$pid"; break; fi
+        fi
+        sleep 0.2
+    done > "$dir/cpu.log"
 }
 
-{
-    echo "# Tapping engine vs the thesis's program (N = 1000, xi = 3 %)"
-    echo
-    echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(date -u +%Y-%m-%d)."
-    echo "Both single-threaded, run back to back. Engine: $our_taps taps after its initial packing;"
-    echo "peer: $peer_settles settles (its initial pouring counts as one)."
-    echo
-    echo "| type | program | collisions/settle | CPU s/settle | collisions/CPU s | speed-up per settle |"
-    echo "|---|---|---|---|---|---|"
-} > "$out/bench.md"
+# engine_cpu TYPE SEED TAPS -> "cpu_s" of one `granular run tapping` (coordinator + worker)
+engine_cpu() {
+    local f="$work/engine_$1_$2_$3"
+    /usr/bin/time -f '%U %S' -o "$f.time" nice -n 10 "$granular" run tapping --type "$1" \
+        --disks "$disks" --xi 3 --taps "$3" --replicas 1 --workers 1 --seed "$2" \
+        --out "$f.mcap" --force > /dev/null 2>&1
+    awk '{ printf "%.3f", $1 + $2 }' "$f.time"
+}
 
-for type in a b; do
-    if [ "$type" = a ]; then eps=0.6; mu=0.4; else eps=0.9; mu=0.2; fi
-    "$ours" "$type" 1000 3 "$our_taps" 1 > "$out/ours_$type.txt"
-    run="$work/run_$type"
-    mkdir -p "$run"
-    (cd "$run" && printf 'n\n1000\n0.5\n0.5\n%s\n%s\n100000000\n%s\n1\n3\n0.02\n' \
-        "$eps" "$mu" "$peer_settles" | /usr/bin/time -f 'cpu %U %S wall %e' -o "$run/time" \
-        "$peer" > /dev/null 2>&1)
-    cp "$run/stats.txt" "$out/peer_$type.txt"
-    cat "$run/time" >> "$out/peer_$type.txt"
-    peer_secs=$(awk '/^cpu/ {print ($2 + $3) / '"$peer_settles"'}' "$run/time")
-    peer_coll=$(sed -n 's/^Collisions per tap: //p' "$run/stats.txt")
-    our_secs=$(field cpu_seconds_per_tap "$out/ours_$type.txt")
-    our_coll=$(field collisions_per_tap "$out/ours_$type.txt")
-    our_rate=$(field cpu_collisions_per_second "$out/ours_$type.txt")
-    printf '| %s | engine | %.0f | %.3f | %.3g | %.0f× |\n' "$type" "$our_coll" "$our_secs" \
-        "$our_rate" "$(echo "$peer_secs / $our_secs" | bc -l)" >> "$out/bench.md"
-    printf '| %s | thesis program | %.0f | %.2f | %.3g | 1 |\n' "$type" "$peer_coll" "$peer_secs" \
-        "$(echo "$peer_coll / $peer_secs" | bc -l)" >> "$out/bench.md"
-    echo "peer $type stopping:" >> "$out/bench.md.tail"
-    sed -n '2,$p' "$run/stats.txt" | sed 's/^/    /' >> "$out/bench.md.tail"
+for seed in ${SEEDS:-$(seq 1 "$runs")}; do
+    for type in $types; do
+        if [ "$type" = a ]; then eps=0.6; mu=0.4; else eps=0.9; mu=0.2; fi
+        run="$work/run_${type}_$seed"
+        mkdir -p "$run"
+        printf 'n\n%s\n0.5\n0.5\n%s\n%s\n100000000\n%s\n1\n3\n0.02\n' "$disks" "$eps" "$mu" \
+            "$((steady + 3))" > "$run/answers"
+        ( cd "$run" && TAPSPHB_SEED=$seed exec nice -n 10 "$peer" < answers > /dev/null 2>&1 ) &
+        peer_pid=$!
+        watch_blocks "$run" "$peer_pid" "$((steady + 1))" &
+        watcher=$!
+        # The engine runs while the program is in its steady taps.
+        until grep -q '^block=1 ' "$run/cpu.log" 2>/dev/null || ! kill -0 "$peer_pid" 2>/dev/null; do
+            sleep 1
+        done
+        for rep in $(seq 1 "$engine_repeats"); do
+            one=$(engine_cpu "$type" "$seed" 1)
+            many=$(engine_cpu "$type" "$seed" "$((steady + 1))")
+            echo "engine type=$type seed=$seed rep=$rep cpu_1_tap=$one cpu_$((steady + 1))_taps=$many steady_cpu_s=$(echo "($many - $one) / $steady" | bc -l | xargs printf '%.4f')" >> "$raw"
+        done
+        "$granular" inspect --json "$work/engine_${type}_${seed}_$((steady + 1)).mcap" \
+            | python3 -c '
+import json, sys
+p = next(x for x in json.load(sys.stdin)["points"] if x["observable"] == "collisions")
+print(" ".join("tap=%d:%d" % (t, c) for t, c in zip(p["axis"], p["mean"])))' \
+            | sed "s/^/engine_collisions type=$type seed=$seed /" >> "$raw"
+        wait "$watcher" || true
+        wait "$peer_pid" 2>/dev/null || true
+        peer_pid=
+        sed "s/^/program type=$type seed=$seed /" "$run/cpu.log" >> "$raw"
+        if [ -f "$run/colkinds.txt" ]; then
+            sed "s/^/program_kinds type=$type seed=$seed /" "$run/colkinds.txt" >> "$raw"
+        fi
+    done
 done
-{
-    echo
-    echo "Peer's stopping statistics (all its settles):"
-    echo
-    cat "$out/bench.md.tail"
-} >> "$out/bench.md"
-rm -f "$out/bench.md.tail"
 
+python3 "$root/scripts/bench_tapping_table.py" "$raw" "$steady" > "$out/bench.md"
+
+if [ "${SCALING:-0}" = 1 ] || [ "${PROFILE:-0}" = 1 ]; then
+    (cd "$root" && cargo build --release -q -p granular-worker --example bench_tapping)
+    ours="$root/target/release/examples/bench_tapping"
+fi
 if [ "${SCALING:-0}" = 1 ]; then
     {
         echo "# taps per hour, type A, N = 1000"
