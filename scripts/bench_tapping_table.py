@@ -151,3 +151,31 @@ for t in ("a", "b"):
                 f"{st.mean(eng_rows) / st.mean([r['collisions'] for r in kinds_rows]):.2f}."
             )
             print()
+
+# Every settle of the program by kind, and the engine's collisions per tap, per seed.
+if kinds:
+    cols = [
+        "collisions",
+        "disk_moving_moving",
+        "disk_moving_stopped",
+        "floor",
+        "wall",
+        "zero_time",
+        "lifted_disk",
+        "last_10pct",
+    ]
+    print("## Every settle (program: pouring = settle 0; engine: tap 0 is its initial packing)")
+    print()
+    print("| type | seed | settle | program CPU s | " + " | ".join(cols) + " | engine collisions |")
+    print("|---|---|---|---|" + "---|" * len(cols) + "---|")
+    for k in sorted(kinds):
+        b = prog.get(k, {})
+        for i in sorted(kinds[k]):
+            cpu = b[i] - b[i - 1] if i in b and i - 1 in b else b.get(i) if i == 0 else None
+            e = eng_coll.get(k, {}).get(i)
+            print(
+                f"| {k[0].upper()} | {k[1]} | {i} | {'%.1f' % cpu if cpu is not None else '—'} | "
+                + " | ".join("%.0f" % kinds[k][i].get(c, float("nan")) for c in cols)
+                + f" | {'%.0f' % e if e is not None else '—'} |"
+            )
+    print()
