@@ -20,6 +20,15 @@ use worker::models::Plan;
 /// How often the loop asks the hub for workers that exited.
 pub const EXIT_POLL: Duration = Duration::from_millis(10);
 
+/// The loop's first wait when a turn found nothing to do; each further idle turn doubles it, up
+/// to [`IDLE_MAX`], and any message brings it back here. Waking every 100 µs through a long
+/// quiet stretch (a tapping worker sends one batch per tap, every 0.1 s or so) cost the
+/// coordinator 13-20 % of one worker's CPU; backing off to [`IDLE_MAX`] takes 5 turns.
+pub const IDLE_MIN: Duration = Duration::from_micros(100);
+/// The longest idle wait: the most a message that arrives after a quiet stretch waits for
+/// the coordinator.
+pub const IDLE_MAX: Duration = Duration::from_millis(2);
+
 /// Workers allowed per available core, and at least [`MIN_WORKER_LIMIT`] whatever the cores.
 pub const WORKERS_PER_CORE_LIMIT: u32 = 4;
 /// The worker limit on small machines: oversubscribing them is allowed (for tests and
@@ -501,6 +510,7 @@ pub fn run(
     let mut last_exit_poll = Instant::now();
     let mut startup = None;
     let mut completed_at = None;
+    let mut idle_wait = IDLE_MIN;
     loop {
         let n = match hub.pump(&mut core) {
             Ok(n) => n,
@@ -578,11 +588,14 @@ pub fn run(
             progress.update(core.ledger.realizations_received(), total);
             last_report = Instant::now();
         }
-        if n == 0
-            && let Err(e) = hub.idle()
-        {
-            hub.shutdown();
-            return Err(e.into());
+        if n > 0 {
+            idle_wait = IDLE_MIN;
+        } else {
+            if let Err(e) = hub.idle(idle_wait) {
+                hub.shutdown();
+                return Err(e.into());
+            }
+            idle_wait = (idle_wait * 2).min(IDLE_MAX);
         }
     }
     progress.update(total, total);

@@ -139,8 +139,8 @@ pub trait Hub {
     fn exited(&mut self) -> Vec<WorkerExit>;
     /// Number of workers still running.
     fn running(&self) -> usize;
-    /// Waits a little when there was nothing to do.
-    fn idle(&self) -> Result<(), TransportError>;
+    /// Waits up to `wait` when there was nothing to do (less if a signal arrives).
+    fn idle(&self, wait: Duration) -> Result<(), TransportError>;
     /// Stops every worker still running.
     fn shutdown(&mut self);
 }
@@ -484,8 +484,8 @@ impl Hub for IpcHub {
         self.children.len()
     }
 
-    fn idle(&self) -> Result<(), TransportError> {
-        match self.node.wait(Duration::from_micros(100)) {
+    fn idle(&self, wait: Duration) -> Result<(), TransportError> {
+        match self.node.wait(wait) {
             // any signal (SIGCONT after a SIGSTOP, SIGWINCH, …) cuts the sleep short: go on; a
             // SIGINT/SIGTERM is reported as a termination request by this or the next wait
             Ok(()) | Err(NodeWaitFailure::Interrupt) => Ok(()),
@@ -650,8 +650,8 @@ impl Hub for InProcHub {
         self.threads.len()
     }
 
-    fn idle(&self) -> Result<(), TransportError> {
-        std::thread::sleep(Duration::from_micros(100));
+    fn idle(&self, wait: Duration) -> Result<(), TransportError> {
+        std::thread::sleep(wait);
         Ok(())
     }
 
