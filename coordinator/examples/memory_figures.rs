@@ -165,7 +165,7 @@ fn main() -> Res<()> {
         "g1", "g2", "t_w", "rho(t_w-)", "rho_inf2", "depth", "sigma", "z", "t_min"
     )?;
     let mut chart = Chart::new(
-        "Dip after a rise of γ at t_w",
+        "Dip after a rise of γ at t_{w}",
         "t_{w}",
         "ρ(t_{w}^{−}) − min ρ over (t_{w}, 4t_{w}]",
     )

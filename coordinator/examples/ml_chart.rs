@@ -86,7 +86,7 @@ const LOOKS: [Look; 7] = [
     },
     Look {
         name: "composite",
-        label: "composite (ml\\_neg)",
+        label: "composite (ml_neg)",
         color: BLACK,
         marker: Marker::Circle,
         dash: Dash::Dashed,
@@ -373,7 +373,7 @@ fn error_vs_x(dir: &Path, curves: &Curves) -> Result<Vec<PathBuf>, Box<dyn Error
     for (alpha, name, pts) in binned {
         let k = alphas.iter().position(|a| **a == alpha).unwrap_or(0);
         let (label, dash, marker, open) = if name == "composite" {
-            ("composite (ml\\_neg)", Dash::Solid, Marker::Circle, false)
+            ("composite (ml_neg)", Dash::Solid, Marker::Circle, false)
         } else {
             ("mittagleffler crate", Dash::Dashed, Marker::Square, true)
         };

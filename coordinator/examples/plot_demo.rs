@@ -24,7 +24,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let chart = Chart::new(
         "Compaction of a tapped granular column",
         "tap number t",
-        "1 \u{2212} \u{03c1}(t)/\u{03c1}_\u{221e}",
+        "1 \u{2212} \u{03c1}(t)/\u{03c1}_{\u{221e}}",
     )
     .with_scales(Scale::Log10, Scale::Log10)
     .with_series(Series::points("fractional model, \u{03b1} = 0.4", power).with_y_err(err))

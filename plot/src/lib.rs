@@ -20,9 +20,15 @@
 //! Points that a scale cannot show (non-finite, or non-positive on a log axis) are skipped;
 //! lines are broken there rather than bridged.
 //!
-//! Text (title, labels, legend entries) accepts a small markup: `^x` or `^{...}` for
-//! superscripts, `_x` or `_{...}` for subscripts, and `\^`, `\_`, `\\`, `\{`, `\}` for the
-//! literal characters. Log-axis ticks are labelled `10^k` at whole decades.
+//! Text (title, labels, legend entries) is plain except in explicit spans: `_{...}` is a
+//! subscript and `^{...}` a superscript (`N_{c}^{(p)}`, `10^{−3}`). A `_` or `^` that does not
+//! open a braced span is an ordinary character, so `stop_speed2` or `x^2` print as typed;
+//! `\_`, `\^`, `\{`, `\}` and `\\` give the literal characters where a brace follows.
+//! Log-axis ticks are labelled 10 with a superscript exponent at whole decades.
+//!
+//! A title wider than the figure is broken into lines at its spaces (and shrunk if one word
+//! is still too wide); an axis label too long for its side is shrunk. The legend never
+//! hides data (see [`LegendPos`]).
 //!
 //! PNG text is drawn from a TrueType font found at run time: [`Chart::font_path`], else the
 //! file named by the `GRANULAR_PLOT_FONT` environment variable, else the first existing file
@@ -35,6 +41,7 @@ use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 
 mod axis;
+mod legend;
 mod map;
 mod raster;
 mod scene;
@@ -161,20 +168,26 @@ pub enum Dash {
     DashDot,
 }
 
-/// Legend placement inside the plot area.
+/// Legend placement. A legend never hides data: a corner is used only when its box covers no
+/// marker, line or error bar of the chart; the asked corner is tried first, then upper right,
+/// upper left, lower left, lower right. When every corner covers data, the legend goes
+/// outside the axes: to the right of the plot area (which is narrowed for it), or below the
+/// x-axis label when it is too wide for that.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LegendPos {
-    /// The corner where the legend covers the fewest data points (upper right on ties).
+    /// The first free corner in the default order (upper right first).
     #[default]
     Auto,
-    /// Upper right corner.
+    /// Upper right corner if free.
     TopRight,
-    /// Upper left corner.
+    /// Upper left corner if free.
     TopLeft,
-    /// Lower left corner.
+    /// Lower left corner if free.
     BottomLeft,
-    /// Lower right corner.
+    /// Lower right corner if free.
     BottomRight,
+    /// Outside the axes, to the right of the plot area.
+    Right,
     /// No legend.
     None,
 }
@@ -449,7 +462,8 @@ impl Chart {
         let font = text::Font::load(self.font_path.as_deref()).ok();
         let m = text::Measurer::new(font.as_ref());
         let (w, h) = self.nominal();
-        Ok(svg::render(&self.scene(w, h, &m), &self.title))
+        let title = text::plain(&text::parse_markup(&self.title));
+        Ok(svg::render(&self.scene(w, h, &m), &title))
     }
 
     /// The chart as PNG bytes of `width` × `height` pixels. The layout is that of the nominal
@@ -619,6 +633,26 @@ mod tests {
             Err(e) => panic!("png: {e}"),
         }
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn underscores_and_carets_are_literal_in_svg() {
+        let chart = Chart::new("rate_factor^2 against x_{0}", "stop_speed2", "y")
+            .with_series(Series::points("stop_speed2 = 1e-4", vec![(1.0, 1.0)]));
+        let svg = chart.to_svg().expect("svg");
+        for literal in [
+            "stop_speed2</tspan>",
+            "stop_speed2 = 1e-4</tspan>",
+            "rate_factor^2",
+        ] {
+            assert!(svg.contains(literal), "SVG lacks {literal:?}: {svg}");
+        }
+        // Only the explicit span is shifted: one dy (into the subscript, which ends the title).
+        assert_eq!(svg.matches(" dy=\"").count(), 1, "{svg}");
+        assert!(
+            svg.contains("<title>rate_factor^2 against x0</title>"),
+            "{svg}"
+        );
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //! Both the SVG writer and the PNG rasteriser draw the same scene.
 
 use super::axis::{Axis, valid};
-use super::text::{Measurer, Span, parse_markup};
+use super::legend::{Boxed, Placement, data_samples};
+use super::text::{Measurer, Span, fit, parse_markup, wrap};
 use super::{Chart, Color, Dash, LegendPos, Marker, PALETTE, PlotError, Style};
 
 /// A path command in scene coordinates (px, y down).
@@ -306,23 +307,73 @@ impl Chart {
             .iter()
             .map(|(_, l)| m.width(l, fs))
             .fold(0.0, f64::max);
-        let title = parse_markup(&self.title);
         let xl = parse_markup(&self.x_label);
         let yl = parse_markup(&self.y_label);
+        // The title is broken into lines that fit the canvas, inside the outer padding.
+        let text_w = (width - 2.0 * pad).max(1.0);
+        let (title, title_fs) = wrap(&parse_markup(&self.title), title_fs, text_w, m);
+        let title_lines = title.iter().filter(|l| !l.is_empty()).count();
+        let title_row = 1.2 * title_fs;
         let top = pad
-            + if title.is_empty() {
+            + if title_lines == 0 {
                 0.5 * fs
             } else {
-                title_fs * 1.5
+                title_fs * 1.5 + title_row * (title_lines - 1) as f64
             };
         let left = pad + if yl.is_empty() { 0.0 } else { label_fs * 1.45 } + y_tick_w + gap;
-        let bottom = pad + if xl.is_empty() { 0.0 } else { label_fs * 1.45 } + tick_h + gap;
+        let x_label_h = if xl.is_empty() { 0.0 } else { label_fs * 1.45 };
+        let bottom = pad + x_label_h + tick_h + gap;
         let last_x_w = xa.major.last().map(|(_, l)| m.width(l, fs)).unwrap_or(0.0);
         let right = pad.max(0.5 * last_x_w + 0.3 * fs);
         let x0 = left;
         let y0 = top;
-        let x1 = (width - right).max(x0 + 1.0);
-        let y1 = (height - bottom).max(y0 + 1.0);
+        let mut x1 = (width - right).max(x0 + 1.0);
+        let mut y1 = (height - bottom).max(y0 + 1.0);
+
+        // Legend: its size, then a corner that hides no data, else room outside the axes.
+        let mr = 0.27 * fs; // marker radius
+        let entries: Vec<(usize, Vec<Span>)> = self
+            .series
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| !s.label.is_empty())
+            .map(|(i, s)| (i, parse_markup(&s.label)))
+            .collect();
+        let row = 1.4 * fs;
+        let sample = 2.4 * fs;
+        let inner = 0.55 * fs;
+        let inset = 0.6 * fs;
+        let legend_box = if self.legend != LegendPos::None && !entries.is_empty() {
+            let entry_w = entries
+                .iter()
+                .map(|(_, l)| m.width(l, fs))
+                .fold(0.0, f64::max);
+            let bw = inner + sample + 0.5 * fs + entry_w + inner;
+            let bh = 2.0 * 0.35 * fs + row * entries.len() as f64;
+            let samples = data_samples(self, &xa, &ya);
+            let boxed = Boxed {
+                size: (bw, bh),
+                inset,
+                margin: mr,
+                samples: &samples,
+            };
+            let (bx, by) = match boxed.place(self.legend, (x0, y0, x1, y1)) {
+                Placement::Corner(pos) => boxed.corner(pos, (x0, y0, x1, y1)),
+                Placement::Right => {
+                    x1 = (x1 - bw - inset).max(x0 + 1.0);
+                    (x1 + inset, y0)
+                }
+                Placement::Below => {
+                    y1 = (y1 - bh - inset).max(y0 + 1.0);
+                    let bx = (0.5 * (x0 + x1) - 0.5 * bw).min(width - pad - bw).max(pad);
+                    (bx, y1 + gap + tick_h + x_label_h + inset)
+                }
+            };
+            Some((bx, by, bw, bh))
+        } else {
+            None
+        };
+        let (x1, y1) = (x1, y1);
         let px = |v: f64| clamp_px(x0 + xa.frac(v) * (x1 - x0));
         let py = |v: f64| clamp_px(y1 - ya.frac(v) * (y1 - y0));
 
@@ -356,9 +407,6 @@ impl Chart {
         }
 
         // Series: error bars, then lines, then markers, each series on top of the previous.
-        let mr = 0.27 * fs; // marker radius
-        // Pixels covered by data, for choosing the legend corner.
-        let mut occupied: Vec<(f64, f64)> = Vec::new();
         for (si, s) in self.series.iter().enumerate() {
             let r = self.resolved(si);
             let ok = |&(x, y): &(f64, f64)| valid(self.x_scale, x) && valid(self.y_scale, y);
@@ -400,19 +448,9 @@ impl Chart {
                 // Unshowable points break the line rather than being bridged.
                 let mut cmds = Vec::new();
                 let mut pen_down = false;
-                let mut last = (0.0, 0.0);
                 for p in &s.points {
                     if ok(p) {
                         let (x, y) = (px(p.0), py(p.1));
-                        if pen_down {
-                            for k in 1..8 {
-                                let f = f64::from(k) / 8.0;
-                                occupied
-                                    .push((last.0 + f * (x - last.0), last.1 + f * (y - last.1)));
-                            }
-                        }
-                        last = (x, y);
-                        occupied.push((x, y));
                         cmds.push(if pen_down { Cmd::L(x, y) } else { Cmd::M(x, y) });
                         pen_down = true;
                     } else {
@@ -436,7 +474,6 @@ impl Chart {
             }
             if r.points {
                 for p in s.points.iter().filter(|p| ok(p)) {
-                    occupied.push((px(p.0), py(p.1)));
                     marker(&mut items, &r, (px(p.0), py(p.1)), mr, lw, true);
                 }
             }
@@ -534,34 +571,44 @@ impl Chart {
             });
         }
 
-        // Axis labels and title.
+        // Axis labels (shrunk to fit their side) and title lines (each centred over the plot
+        // area as far as the canvas allows).
         if !xl.is_empty() {
+            let size = fit(m.width(&xl, label_fs), label_fs, text_w);
+            let half = 0.5 * m.width(&xl, size);
             items.push(Item::Text {
-                x: 0.5 * (x0 + x1),
+                x: (0.5 * (x0 + x1)).min(width - pad - half).max(pad + half),
                 y: y1 + gap + tick_h + label_fs * 1.1,
                 spans: xl,
-                size: label_fs,
+                size,
                 anchor: Anchor::Middle,
                 rotate: false,
                 color: TEXT,
             });
         }
         if !yl.is_empty() {
+            let size = fit(
+                m.width(&yl, label_fs),
+                label_fs,
+                (height - 2.0 * pad).max(1.0),
+            );
+            let half = 0.5 * m.width(&yl, size);
             items.push(Item::Text {
                 x: pad + label_fs * 0.85,
-                y: 0.5 * (y0 + y1),
+                y: (0.5 * (y0 + y1)).min(height - pad - half).max(pad + half),
                 spans: yl,
-                size: label_fs,
+                size,
                 anchor: Anchor::Middle,
                 rotate: true,
                 color: TEXT,
             });
         }
-        if !title.is_empty() {
+        for (k, line) in title.into_iter().filter(|l| !l.is_empty()).enumerate() {
+            let half = 0.5 * m.width(&line, title_fs);
             items.push(Item::Text {
-                x: 0.5 * (x0 + x1),
-                y: pad + title_fs * 0.9,
-                spans: title,
+                x: (0.5 * (x0 + x1)).min(width - pad - half).max(pad + half),
+                y: pad + title_fs * 0.9 + title_row * k as f64,
+                spans: line,
                 size: title_fs,
                 anchor: Anchor::Middle,
                 rotate: false,
@@ -570,55 +617,7 @@ impl Chart {
         }
 
         // Legend.
-        let entries: Vec<(usize, Vec<Span>)> = self
-            .series
-            .iter()
-            .enumerate()
-            .filter(|(_, s)| !s.label.is_empty())
-            .map(|(i, s)| (i, parse_markup(&s.label)))
-            .collect();
-        if self.legend != LegendPos::None && !entries.is_empty() {
-            let row = 1.4 * fs;
-            let sample = 2.4 * fs;
-            let inner = 0.55 * fs;
-            let text_w = entries
-                .iter()
-                .map(|(_, l)| m.width(l, fs))
-                .fold(0.0, f64::max);
-            let bw = inner + sample + 0.5 * fs + text_w + inner;
-            let bh = 2.0 * 0.35 * fs + row * entries.len() as f64;
-            let inset = 0.6 * fs;
-            let corner = |pos: LegendPos| match pos {
-                LegendPos::TopLeft => (x0 + inset, y0 + inset),
-                LegendPos::BottomLeft => (x0 + inset, y1 - inset - bh),
-                LegendPos::BottomRight => (x1 - inset - bw, y1 - inset - bh),
-                _ => (x1 - inset - bw, y0 + inset),
-            };
-            let pos = if self.legend == LegendPos::Auto {
-                // The corner whose box covers the fewest data pixels (first one on ties).
-                let covered = |pos: LegendPos| {
-                    let (bx, by) = corner(pos);
-                    occupied
-                        .iter()
-                        .filter(|&&(x, y)| {
-                            x > bx - mr && x < bx + bw + mr && y > by - mr && y < by + bh + mr
-                        })
-                        .count()
-                };
-                let order = [
-                    LegendPos::TopRight,
-                    LegendPos::TopLeft,
-                    LegendPos::BottomLeft,
-                    LegendPos::BottomRight,
-                ];
-                order
-                    .into_iter()
-                    .min_by_key(|&p| covered(p))
-                    .unwrap_or(LegendPos::TopRight)
-            } else {
-                self.legend
-            };
-            let (bx, by) = corner(pos);
+        if let Some((bx, by, bw, bh)) = legend_box {
             items.push(Item::Path {
                 cmds: rect_cmds(bx, by, bx + bw, by + bh),
                 fill: Some(Paint {
@@ -754,5 +753,163 @@ mod tests {
         assert!(legend_x(&c) < 400.0);
         let fixed = c.with_legend(LegendPos::BottomRight);
         assert!(legend_x(&fixed) > 400.0);
+    }
+
+    /// The legend box (the only translucent fill) as (x0, y0, x1, y1).
+    fn legend_rect(s: &Scene) -> (f64, f64, f64, f64) {
+        s.items
+            .iter()
+            .find_map(|it| match it {
+                Item::Path {
+                    cmds,
+                    fill: Some(Paint { alpha, .. }),
+                    ..
+                } if *alpha < 1.0 => match (cmds[0], cmds[2]) {
+                    (Cmd::M(a, b), Cmd::L(c, d)) => Some((a, b, c, d)),
+                    _ => None,
+                },
+                _ => None,
+            })
+            .expect("legend box")
+    }
+
+    /// Centres of the data markers (circles clipped to the plot area).
+    fn data_markers(s: &Scene) -> Vec<(f64, f64)> {
+        s.items
+            .iter()
+            .filter_map(|it| match it {
+                Item::Circle {
+                    cx, cy, clip: true, ..
+                } => Some((*cx, *cy)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    fn inside((x0, y0, x1, y1): (f64, f64, f64, f64), (x, y): (f64, f64)) -> bool {
+        x >= x0 && x <= x1 && y >= y0 && y <= y1
+    }
+
+    #[test]
+    fn legend_hides_no_point() {
+        let m = Measurer::new(None);
+        // A dense grid over the upper right quarter: the default corner is taken.
+        let corner: Vec<(f64, f64)> = (0..400)
+            .map(|i| {
+                (
+                    50.0 + f64::from(i % 20) * 2.5,
+                    50.0 + f64::from(i / 20) * 2.5,
+                )
+            })
+            .collect();
+        // A grid over the whole plot area: no corner is free.
+        let full: Vec<(f64, f64)> = (0..900)
+            .map(|i| {
+                (
+                    f64::from(i % 30) * 100.0 / 29.0,
+                    f64::from(i / 30) * 100.0 / 29.0,
+                )
+            })
+            .collect();
+        for (name, pts, want_inside) in [("corner", corner, true), ("full", full, false)] {
+            let c = Chart::new("", "x", "y")
+                .with_x_range(0.0, 100.0)
+                .with_y_range(0.0, 100.0)
+                .with_series(Series::points("first series", pts))
+                .with_series(Series::points("second", vec![]));
+            let s = c.scene(800.0, 600.0, &m);
+            let b = legend_rect(&s);
+            let pts = data_markers(&s);
+            assert!(pts.len() > 300, "{name}");
+            let hidden = pts.iter().filter(|&&p| inside(b, p)).count();
+            assert_eq!(hidden, 0, "{name}: legend {b:?} hides {hidden} points");
+            let (x0, y0, x1, y1) = s.clip;
+            assert_eq!(
+                inside((x0, y0, x1, y1), (b.0, b.1)) && inside((x0, y0, x1, y1), (b.2, b.3)),
+                want_inside,
+                "{name}: legend {b:?}, plot area {:?}",
+                s.clip
+            );
+            if !want_inside {
+                // Outside to the right: the canvas keeps its size, the plot area gives way.
+                assert!(b.0 > x1 && b.2 <= 800.0, "{name}: {b:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn legend_avoids_error_bars_and_lines() {
+        let m = Measurer::new(None);
+        // Markers only in the lower half; an error bar and a two-point line reach up through
+        // the upper right and upper left corners, the lower corners hold markers.
+        let mut low: Vec<(f64, f64)> = (0..=20).map(|i| (f64::from(i) * 5.0, 0.0)).collect();
+        low.extend((0..=20).map(|i| (f64::from(i) * 5.0, 10.0)));
+        let errs: Vec<f64> = low
+            .iter()
+            .map(|&(x, _)| if x == 95.0 { 200.0 } else { 0.0 })
+            .collect();
+        let c = Chart::new("", "x", "y")
+            .with_y_range(0.0, 100.0)
+            .with_series(Series::points("with an error bar", low).with_y_err(errs))
+            .with_series(Series::line("line", vec![(0.0, 100.0), (50.0, 0.0)]));
+        let s = c.scene(800.0, 600.0, &m);
+        let b = legend_rect(&s);
+        let (x0, y0, x1, y1) = s.clip;
+        let fx = |x: f64| x0 + x / 100.0 * (x1 - x0);
+        let fy = |y: f64| y1 - y / 100.0 * (y1 - y0);
+        for k in 0..=100 {
+            let t = f64::from(k) / 100.0;
+            let bar = (fx(95.0), fy(100.0 * t));
+            let line = (fx(50.0 * t), fy(100.0 * (1.0 - t)));
+            assert!(
+                !inside(b, bar),
+                "legend {b:?} covers the error bar at {bar:?}"
+            );
+            assert!(!inside(b, line), "legend {b:?} covers the line at {line:?}");
+        }
+    }
+
+    #[test]
+    fn long_title_lines_fit_the_width() {
+        let m = Measurer::new(None);
+        let title = "Type A, ξ = 3 %: cost of a tap against the density reached (taps 11–20), \
+                     one point per setting of stop_speed2 and of the rate factor";
+        for width in [800.0, 500.0] {
+            let c = Chart::new(title, "x", "y").with_series(Series::line("", vec![(0.0, 0.0)]));
+            let s = c.scene(width, 600.0, &m);
+            let (y0, pad) = (s.clip.1, 0.7 * c.font_size);
+            let lines: Vec<(f64, f64, String)> = s
+                .items
+                .iter()
+                .filter_map(|it| match it {
+                    Item::Text {
+                        x, y, spans, size, ..
+                    } if *y < y0 => {
+                        Some((*x, m.width(spans, *size), super::super::text::plain(spans)))
+                    }
+                    _ => None,
+                })
+                .collect();
+            assert!(lines.len() >= 2, "width {width}: {lines:?}");
+            for (x, w, text) in &lines {
+                assert!(
+                    x - 0.5 * w >= pad - 1e-9 && x + 0.5 * w <= width - pad + 1e-9,
+                    "width {width}: line {text:?} spans {}..{}",
+                    x - 0.5 * w,
+                    x + 0.5 * w
+                );
+            }
+            let joined: Vec<String> = lines.iter().map(|l| l.2.clone()).collect();
+            assert_eq!(joined.join(" "), title, "width {width}");
+        }
+        // A short title stays one line at the full size.
+        let c = Chart::new("Short", "x", "y");
+        let s = c.scene(800.0, 600.0, &m);
+        let n = s
+            .items
+            .iter()
+            .filter(|it| matches!(it, Item::Text { y, .. } if *y < s.clip.1))
+            .count();
+        assert_eq!(n, 1);
     }
 }

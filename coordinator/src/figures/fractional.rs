@@ -270,7 +270,7 @@ pub fn sections(run: &RunData) -> Vec<Section> {
             let col = PALETTE[0];
             let mut chart = Chart::new(
                 format!(
-                    "Intensity switch γ = {} → {} at t_w",
+                    "Intensity switch γ = {} → {} at t_{{w}}",
                     gamma_text(sw.gamma_from),
                     gamma_text(sw.gamma_to)
                 ),
@@ -284,7 +284,7 @@ pub fn sections(run: &RunData) -> Vec<Section> {
             chart.push(
                 Series::points(
                     format!(
-                        "γ = {} → {} at t_w = {:.3e}",
+                        "γ = {} → {} at t_{{w}} = {:.3e}",
                         gamma_text(sw.gamma_from),
                         gamma_text(sw.gamma_to),
                         sw.t_w

@@ -669,7 +669,7 @@ pub fn sections_of(points: &[RsaPoint]) -> Vec<Section> {
         match fit_p_min(&refined) {
             Some(f) => {
                 chart.push(Series::line(
-                    format!("fit P_1 + P_2 e^{{−λθ}}, λ = {:.2}", f.params[2]),
+                    format!("fit P_{{1}} + P_{{2}} e^{{−λθ}}, λ = {:.2}", f.params[2]),
                     grid.iter().map(|&t| (t, f.at(t))).collect(),
                 ));
                 for (k, (name, r)) in [("P_1", t1), ("P_2", t2), ("λ", t3)].iter().enumerate() {

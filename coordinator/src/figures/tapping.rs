@@ -165,7 +165,7 @@ pub fn sections(run: &RunData) -> Result<Vec<Section>, InputError> {
 
     // Coordination and connectivity against taps.
     let mut s = Section::new("Coordination ⟨N_c⟩ and connectivity N_c^(p) against taps");
-    let mut chart = Chart::new("Mean coordination number", "taps", "⟨N_c⟩")
+    let mut chart = Chart::new("Mean coordination number", "taps", "⟨N_{c}⟩")
         .with_scales(Scale::Log10, Scale::Linear)
         .with_legend(LegendPos::Auto)
         .with_grid(true);
@@ -186,7 +186,7 @@ pub fn sections(run: &RunData) -> Result<Vec<Section>, InputError> {
         chart,
     );
     if let Some(&(i, p)) = pts.first() {
-        let mut chart = Chart::new(format!("Connectivity, {}", label(p)), "taps", "N_c^{(p)}")
+        let mut chart = Chart::new(format!("Connectivity, {}", label(p)), "taps", "N_{c}^{(p)}")
             .with_scales(Scale::Log10, Scale::Linear)
             .with_legend(LegendPos::Auto)
             .with_grid(true);
