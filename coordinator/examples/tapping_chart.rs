@@ -9,7 +9,7 @@
 //!   (`estimators_a_xi3.csv`), and the same estimators on the thesis's program's packings
 //!   (`peer_a_xi3.csv`, one run);
 //! * `speed_accuracy`: thread CPU seconds per tap against the density reached (mean over taps
-//!   16–25 and replicas, ± the standard error of the replicas' means), one point per setting of
+//!   11–20 and replicas, ± the standard error of the replicas' means), one point per setting of
 //!   `stop_speed2` (`sweep_speed2_*.csv`) and of the rate factor (`sweep_rate_*.csv`);
 //! * `collapse`: per tap, the fraction of disks stopped by the lifting fallback and by the rate
 //!   criterion, types A and B at ξ = 1, 3, 5 % (`collapse_*.csv`).
