@@ -156,7 +156,7 @@ impl Boxed<'_> {
 
     /// Where the legend goes for the chart's setting `pref` (not [`LegendPos::None`]): a
     /// corner, the asked one first, whose box hides no data; else outside the axes, to the
-    /// right when the box is narrow enough, else below.
+    /// right when that keeps half the plot area's width, else below.
     pub(crate) fn place(&self, pref: LegendPos, area: (f64, f64, f64, f64)) -> Placement {
         const ORDER: [LegendPos; 4] = [
             LegendPos::TopRight,
@@ -171,7 +171,8 @@ impl Boxed<'_> {
                 return Placement::Corner(p);
             }
         }
-        if self.size.0 + 2.0 * self.inset <= 0.4 * (area.2 - area.0) {
+        // Outside: to the right while that keeps half the plot area's width, else below.
+        if self.size.0 + self.inset <= 0.5 * (area.2 - area.0) {
             Placement::Right
         } else {
             Placement::Below

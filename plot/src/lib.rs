@@ -171,8 +171,8 @@ pub enum Dash {
 /// Legend placement. A legend never hides data: a corner is used only when its box covers no
 /// marker, line or error bar of the chart; the asked corner is tried first, then upper right,
 /// upper left, lower left, lower right. When every corner covers data, the legend goes
-/// outside the axes: to the right of the plot area (which is narrowed for it), or below the
-/// x-axis label when it is too wide for that.
+/// outside the axes: to the right of the plot area (which is narrowed for it) or below the
+/// x-axis label (the plot area is lowered) when the right would take half its width.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LegendPos {
     /// The first free corner in the default order (upper right first).

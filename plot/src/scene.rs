@@ -831,10 +831,30 @@ mod tests {
                 s.clip
             );
             if !want_inside {
-                // Outside to the right: the canvas keeps its size, the plot area gives way.
-                assert!(b.0 > x1 && b.2 <= 800.0, "{name}: {b:?}");
+                // Outside, right of the plot area, which gives way: the canvas keeps its size.
+                assert!(b.0 > x1 && b.2 <= 800.0 && b.3 <= 600.0, "{name}: {b:?}");
             }
         }
+    }
+
+    #[test]
+    fn a_tall_legend_goes_right_of_full_axes() {
+        let m = Measurer::new(None);
+        let full: Vec<(f64, f64)> = (0..900)
+            .map(|i| (f64::from(i % 30), f64::from(i / 30)))
+            .collect();
+        let mut c = Chart::new("", "x", "y").with_series(Series::points("data", full));
+        for k in 0..9 {
+            c.push(Series::line(format!("entry {k}"), vec![]));
+        }
+        let s = c.scene(800.0, 600.0, &m);
+        let b = legend_rect(&s);
+        assert!(
+            b.0 > s.clip.2 && b.2 <= 800.0,
+            "legend {b:?}, area {:?}",
+            s.clip
+        );
+        assert!(data_markers(&s).iter().all(|&p| !inside(b, p)));
     }
 
     #[test]
