@@ -153,7 +153,9 @@ fn model_keys_and_sample_digests_are_unchanged() {
     };
     let mut got = Vec::new();
     for (i, p) in plan.points.iter().enumerate() {
-        let key = proto::model::model_key(&p.model);
+        // the seed key (for tapping it leaves out the default rules and the diagnostics
+        // flag, which did not exist when these values were pinned)
+        let key = p.model.key();
         let mut d = [0u64; 3];
         for (r, slot) in d.iter_mut().enumerate() {
             let mut sink = worker::models::SeriesVec::default();

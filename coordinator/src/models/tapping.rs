@@ -9,6 +9,7 @@ use clap::{Args, ValueEnum};
 use serde::Deserialize;
 use worker::models::tapping::TapParameters;
 use worker::models::tapping::model::{TappingParams, XiSwitch};
+use worker::models::tapping::rules::{self, Preset};
 use worker::models::{ModelSpec, PointSpec};
 
 /// Thesis defaults that are not model parameters: the ensemble.
@@ -105,6 +106,32 @@ pub struct TappingArgs {
     /// [default: 1000].
     #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
     pub stop_rate_factor: Option<Number>,
+    /// The rules where the engine, the thesis's program and its text differ, all at once:
+    /// engine, program or text [default: engine].
+    #[arg(long, value_parser = preset)]
+    pub rules: Option<Preset>,
+    /// One rule NAME=VALUE, over --rules (repeatable): lift-move=engine|program,
+    /// lift-off=any|stopped, floor-kick=program|none, momentum=kept|zeroed,
+    /// spin-threshold=codes|text.
+    #[arg(long = "rule", value_parser = rule_setting)]
+    pub rule: Vec<(String, String)>,
+    /// Also record the diagnostic observables per tap (disks stopped while moving, unsupported
+    /// disks, collisions by kind); the trajectories and seeds are the same without.
+    #[arg(long)]
+    pub diagnostics: bool,
+}
+
+fn preset(s: &str) -> Result<Preset, String> {
+    Preset::parse(s).ok_or_else(|| format!("'{s}' is not one of {}", Preset::NAMES.join(", ")))
+}
+
+/// Parses `NAME=VALUE` of a known rule with one of its values.
+fn rule_setting(s: &str) -> Result<(String, String), String> {
+    let (name, value) = s
+        .split_once('=')
+        .ok_or_else(|| format!("'{s}' is not of the form NAME=VALUE (e.g. lift-off=stopped)"))?;
+    rules::set_rule(&mut TapParameters::type_a(), name, value)?;
+    Ok((name.to_string(), value.to_string()))
 }
 
 /// The `[tapping]` table of a config file (the flags' names with `_` for `-`).
@@ -126,6 +153,9 @@ pub struct FileTapping {
     cutoff: Option<FileNumber>,
     stop_speed2: Option<FileNumber>,
     stop_rate_factor: Option<FileNumber>,
+    rules: Option<String>,
+    rule: Option<Vec<String>>,
+    diagnostics: Option<bool>,
 }
 
 impl ModelSettings for TappingArgs {
@@ -156,6 +186,17 @@ impl ModelSettings for TappingArgs {
             cutoff: num(f.cutoff, "tapping.cutoff")?,
             stop_speed2: num(f.stop_speed2, "tapping.stop_speed2")?,
             stop_rate_factor: num(f.stop_rate_factor, "tapping.stop_rate_factor")?,
+            rules: f
+                .rules
+                .map(|s| preset(&s).map_err(|e| InputError(format!("tapping.rules: {e}"))))
+                .transpose()?,
+            rule: f
+                .rule
+                .unwrap_or_default()
+                .iter()
+                .map(|s| rule_setting(s).map_err(|e| InputError(format!("tapping.rule: {e}"))))
+                .collect::<Result<_, _>>()?,
+            diagnostics: f.diagnostics.unwrap_or(false),
         })
     }
 
@@ -180,6 +221,9 @@ impl ModelSettings for TappingArgs {
             cutoff: cli.cutoff.or(file.cutoff),
             stop_speed2: cli.stop_speed2.or(file.stop_speed2),
             stop_rate_factor: cli.stop_rate_factor.or(file.stop_rate_factor),
+            rules: cli.rules.or(file.rules),
+            rule: [file.rule, cli.rule].concat(),
+            diagnostics: cli.diagnostics || file.diagnostics,
         }
     }
 
@@ -217,6 +261,13 @@ impl ModelSettings for TappingArgs {
         if let Some(x) = &a.stop_rate_factor {
             disks.stop_rate_factor = x.value;
         }
+        if let Some(p) = a.rules {
+            rules::apply_preset(&mut disks, p);
+        }
+        for (name, value) in &a.rule {
+            rules::set_rule(&mut disks, name, value)
+                .map_err(|e| InputError(format!("--rule {e}")))?;
+        }
         let flag_of = |name: &str| match name {
             "disks" => "--disks",
             "eps0" => "--eps0",
@@ -245,7 +296,7 @@ impl ModelSettings for TappingArgs {
         for x in &xis {
             non_negative_percent(&x.text).map_err(|e| InputError(format!("--xi {e}")))?;
         }
-        let material = if custom {
+        let mut material = if custom {
             format!(
                 "eps0={},mu={},beta0={},v0={}",
                 disks.eps0, disks.mu, disks.beta0, disks.v0
@@ -253,6 +304,10 @@ impl ModelSettings for TappingArgs {
         } else {
             format!("type={kind}")
         };
+        let rules_label = rules::label(&disks);
+        if !rules_label.is_empty() {
+            material = format!("{material} {rules_label}");
+        }
         let mut raw: Vec<(String, f64, Option<XiSwitch>)> = Vec::new();
         if xis_given || a.switches.is_empty() {
             for x in &xis {
@@ -290,6 +345,7 @@ impl ModelSettings for TappingArgs {
                 taps,
                 snapshot_every,
                 contact_cutoff,
+                diagnostics: a.diagnostics,
             });
             model
                 .validate(None)

@@ -249,6 +249,13 @@ pub trait Model {
     fn exact_mean(_params: &Self::Params, _observable: usize, _x: f64) -> Option<f64> {
         None
     }
+
+    /// The bytes of the parameters that the seed key hashes after the variant index
+    /// ([`ModelSpec::key`]): their postcard encoding. A model that gains a parameter may leave
+    /// its old value out of them, so that the points it had keep their seeds.
+    fn key_bytes(params: &Self::Params) -> Vec<u8> {
+        postcard::to_allocvec(params).expect("parameters always serialise")
+    }
 }
 
 /// The registry: one line per model, `Variant => model type`. The variant order is part of
@@ -324,6 +331,26 @@ macro_rules! registry {
                 match self {
                     $(ModelSpec::$variant(_) => <$model as Model>::blob_schema(),)+
                 }
+            }
+
+            /// The seed key of this point's parameters: FNV-1a of the variant index (postcard
+            /// varint) and [`Model::key_bytes`] — by default the bytes of
+            /// `proto::model::model_key` of the whole enum.
+            pub fn key(&self) -> u64 {
+                let (index, bytes) = match self {
+                    $(ModelSpec::$variant(p) => (
+                        ModelSpec::index_of(<$model as Model>::NAME),
+                        <$model as Model>::key_bytes(p),
+                    ),)+
+                };
+                let mut d = Digest::default();
+                d.bytes(&postcard::to_allocvec(&index).expect("an index serialises"));
+                d.bytes(&bytes);
+                d.finish()
+            }
+
+            fn index_of(name: &str) -> u32 {
+                MODEL_NAMES.iter().position(|&n| n == name).expect("a registered model") as u32
             }
 
             /// [`Model::exact_mean`] of this point's model.
@@ -450,6 +477,5 @@ pub fn run_realization(
 /// The random stream of a realization: depends only on the master seed, the point's model
 /// parameters and the realization index.
 pub fn realization_rng(plan: &Plan, spec: &PointSpec, realization: u64) -> ChaCha20Rng {
-    let key = proto::model::model_key(&spec.model);
-    proto::seed::realization_rng(plan.master_seed, key, realization)
+    proto::seed::realization_rng(plan.master_seed, spec.model.key(), realization)
 }

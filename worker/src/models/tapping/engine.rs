@@ -35,8 +35,18 @@
 use super::collision::{self, Body, Material};
 use super::contact;
 use super::queue::EventQueue;
+use super::rules::{LiftMove, LiftOff};
 
 const NONE: u32 = u32::MAX;
+
+/// The program's sideways shove of a lifted pair, in units of `d − 0.9·|Δx|`.
+const PROGRAM_SHOVE: f64 = 0.1;
+/// The weight of the pair's horizontal separation in the program's shove.
+const PROGRAM_SHOVE_OVERLAP: f64 = 0.9;
+/// The program's vertical lift after a shove, in diameters.
+const PROGRAM_LIFT: f64 = 0.1;
+/// The program's lift off the floor, in diameters.
+const PROGRAM_FLOOR_LIFT: f64 = 0.5;
 
 /// What stopped a disk.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -78,6 +88,10 @@ pub struct StoppingRules {
     pub slow_steps_max: u32,
     /// Collisions after which a settle stops its remaining disks (default 10⁸).
     pub max_collisions: u64,
+    /// How a disk is lifted (default the engine's move along the contact normal).
+    pub lift_move: LiftMove,
+    /// Off which partners a disk may be lifted (default any).
+    pub lift_off: LiftOff,
 }
 
 impl Default for StoppingRules {
@@ -93,6 +107,8 @@ impl Default for StoppingRules {
             slow_factor: 3.0,
             slow_steps_max: 40,
             max_collisions: 100_000_000,
+            lift_move: LiftMove::Engine,
+            lift_off: LiftOff::Any,
         }
     }
 }
@@ -218,8 +234,20 @@ pub struct Counters {
     pub stopped_by_lift: u64,
     /// … by the collision cap.
     pub stopped_by_cap: u64,
-    /// Lifts performed.
+    /// Lifts performed (with the program's move: disks shoved or raised).
     pub lifts: u64,
+    /// Disk–disk collisions of two moving disks.
+    pub collisions_moving: u64,
+    /// Collisions of a moving disk with a stopped one.
+    pub collisions_stopped: u64,
+    /// Collisions with the floor.
+    pub collisions_floor: u64,
+    /// Collisions with a side wall (or the ceiling).
+    pub collisions_wall: u64,
+    /// Collisions (of any kind) of a disk lifted earlier in the settle.
+    pub collisions_lifted: u64,
+    /// Disks stopped (by any criterion) while faster than the speed threshold.
+    pub stopped_moving: u64,
 }
 
 /// The event-driven engine (see the module doc). Its scratch lives here; the caller keeps only
@@ -248,6 +276,8 @@ pub struct Engine {
     moving: usize,
     counters: Counters,
     max_overlap: f64,
+    /// Whether each disk has been lifted in this settle (for [`Counters::collisions_lifted`]).
+    lifted: Vec<bool>,
 }
 
 impl Engine {
@@ -293,6 +323,7 @@ impl Engine {
             moving: n,
             counters: Counters::default(),
             max_overlap: 0.0,
+            lifted: vec![false; n],
             rules: StoppingRules { history, ..rules },
             cfg,
         };
@@ -814,6 +845,14 @@ impl Engine {
         self.set_body(iu, &b1);
         self.set_body(ju, &b2);
         self.counters.collisions += 1;
+        if self.disks[ju].stopped {
+            self.counters.collisions_stopped += 1;
+        } else {
+            self.counters.collisions_moving += 1;
+        }
+        if self.lifted[iu] || self.lifted[ju] {
+            self.counters.collisions_lifted += 1;
+        }
         self.record(iu, ju as u32);
         self.record(ju, iu as u32);
         self.after_collision(i, Partner::Disk(j));
@@ -852,6 +891,14 @@ impl Engine {
         collision::collide(&self.cfg.material, n, &mut b1, &mut b2);
         self.set_body(iu, &b1);
         self.counters.collisions += 1;
+        if wall == Partner::Floor {
+            self.counters.collisions_floor += 1;
+        } else {
+            self.counters.collisions_wall += 1;
+        }
+        if self.lifted[iu] {
+            self.counters.collisions_lifted += 1;
+        }
         let code = wall.code(self.disks.len());
         self.record(iu, code);
         self.after_collision(i, wall);
@@ -916,8 +963,11 @@ impl Engine {
             self.stop(k, StopCause::Speed, true);
         } else if rate {
             self.stop(k, StopCause::Rate, true);
-        } else if recs.iter().all(|r| r.partner == recs[0].partner) {
-            self.lift(k, partner);
+        } else if recs.iter().all(|r| r.partner == recs[0].partner) && self.may_lift_off(partner) {
+            match rules.lift_move {
+                LiftMove::Engine => self.lift(k, partner),
+                LiftMove::Program => self.lift_program(k, partner),
+            }
         }
     }
 
@@ -925,7 +975,12 @@ impl Engine {
     fn stop(&mut self, k: u32, cause: StopCause, refresh: bool) {
         let ku = k as usize;
         self.advance(ku);
+        let v_thr = (self.rules.speed_growth * self.cfg.gravity * self.now)
+            .min(self.rules.speed2_max.sqrt());
         let d = &mut self.disks[ku];
+        if d.vx * d.vx + d.vy * d.vy > v_thr * v_thr {
+            self.counters.stopped_moving += 1;
+        }
         d.vx = 0.0;
         d.vy = 0.0;
         d.spin = 0.0;
@@ -1022,26 +1077,56 @@ impl Engine {
         }
         d.x += s * u[0];
         d.y += s * u[1];
-        d.count += 1;
-        self.counters.lifts += 1;
-        let from = self.disks[ku].cell as usize;
-        self.disks[ku].cell = self.cell_of(self.disks[ku].x, self.disks[ku].y);
-        self.relink(k, from, self.disks[ku].cell as usize);
-        // Slow down until the next collision is not imminent.
+        self.moved(k);
         let partner_id = match partner {
             Partner::Disk(j) => j,
             _ => k,
         };
+        self.slow_down(k, partner_id);
+    }
+
+    /// Whether the rules allow lifting a disk off `partner`.
+    fn may_lift_off(&self, partner: Partner) -> bool {
+        match self.rules.lift_off {
+            LiftOff::Any => true,
+            LiftOff::Stopped => {
+                matches!(partner, Partner::Disk(j) if self.disks[j as usize].stopped)
+            }
+        }
+    }
+
+    /// Bookkeeping after disk `k` was moved by a lift: its event counter, its cell, the lift
+    /// counters.
+    fn moved(&mut self, k: u32) {
+        let ku = k as usize;
+        self.disks[ku].count += 1;
+        self.counters.lifts += 1;
+        self.lifted[ku] = true;
+        let from = self.disks[ku].cell as usize;
+        self.disks[ku].cell = self.cell_of(self.disks[ku].x, self.disks[ku].y);
+        self.relink(k, from, self.disks[ku].cell as usize);
+    }
+
+    /// The time scale a lifted disk's next collision must not come within `1/slow_factor` of:
+    /// the longer of the mean time between collisions and the next event of any disk but `k`
+    /// and `partner_id`; and `k`'s next event within it.
+    fn lift_horizon(&self, k: u32, partner_id: u32) -> (f64, f64, Partner) {
         let mean = self.now / self.counters.collisions.max(1) as f64;
         let others = self.queue.earliest_excluding(k, partner_id) - self.now;
         let limit = mean.max(others);
+        let (dt, p) = self.earliest(k, false, 2, limit);
+        (limit, dt, p)
+    }
+
+    /// Slows lifted disk `k` down by factors of `slow_factor` until its next collision is not
+    /// imminent; stops it ("lift failure") if it collides at once or that takes more than
+    /// `slow_steps_max` slow-downs.
+    fn slow_down(&mut self, k: u32, partner_id: u32) {
+        let ku = k as usize;
+        let (limit, mut dt, mut p) = self.lift_horizon(k, partner_id);
         let factor = self.rules.slow_factor;
         let mut steps = 0;
-        loop {
-            let (dt, p) = self.earliest(k, false, 2, limit);
-            if p == Partner::Nothing || dt * factor >= limit {
-                break;
-            }
+        while p != Partner::Nothing && dt * factor < limit {
             let d = &mut self.disks[ku];
             if dt == 0.0 || steps >= self.rules.slow_steps_max || (d.vx == 0.0 && d.vy == 0.0) {
                 self.stop(k, StopCause::Lift, true);
@@ -1050,9 +1135,117 @@ impl Engine {
             d.vx /= factor;
             d.vy /= factor;
             steps += 1;
+            (dt, p) = self.earliest(k, false, 2, limit);
         }
         // Moving neighbours may now meet k earlier than they predicted: k's own prediction
         // (made by the caller) covers every pair involving k.
+    }
+
+    /// The largest move `s ≤ max` of disk `ku` along the unit vector `u` that leaves every
+    /// disk the move brings closer (its centre more than `max/2` ahead along `u`: the others
+    /// do not get closer) at least `s` away: the program's check, with the engine's clearance.
+    fn clearance(&self, ku: usize, u: [f64; 2], max: f64) -> f64 {
+        let dia = self.cfg.diameter;
+        let (x, y) = (self.disks[ku].x, self.disks[ku].y);
+        let mut s = max;
+        let now = self.now;
+        self.for_neighbours(self.disks[ku].cell, 2, |m| {
+            if m as usize == ku {
+                return;
+            }
+            let (xm, ym, _, _) = self.at(m as usize, now);
+            let w = [x - xm, y - ym];
+            let ahead = -(w[0] * u[0] + w[1] * u[1]);
+            if ahead > 0.5 * max {
+                let a = w[0] * w[0] + w[1] * w[1] - dia * dia;
+                s = s.min(0.5 * a / (dia + ahead));
+            }
+        });
+        s.max(0.0)
+    }
+
+    /// The program's lifting of disk `k`, which hit `partner` `history` times in a row: never
+    /// off a side wall (or the ceiling); off the floor a vertical lift by up to d/2; off a disk,
+    /// each moving disk of the pair is shoved horizontally away from the other by
+    /// `PROGRAM_SHOVE·(d − 0.9|Δx|)` (at most half its gap to the wall on that side), and if
+    /// its next collision is still imminent, lifted by up to `PROGRAM_LIFT·d` and slowed
+    /// down.
+    fn lift_program(&mut self, k: u32, partner: Partner) {
+        let dia = self.cfg.diameter;
+        match partner {
+            Partner::Floor => {
+                self.advance(k as usize);
+                self.raise(k, PROGRAM_FLOOR_LIFT * dia);
+                self.slow_down(k, k);
+            }
+            Partner::Disk(j) => {
+                self.advance(k as usize);
+                self.advance(j as usize);
+                let (xk, xj) = (self.disks[k as usize].x, self.disks[j as usize].x);
+                let (left, right) = if xk <= xj { (k, j) } else { (j, k) };
+                let shove = PROGRAM_SHOVE * (dia - PROGRAM_SHOVE_OVERLAP * (xk - xj).abs());
+                for (m, other, dir) in [(left, right, -1.0), (right, left, 1.0)] {
+                    if !self.disks[m as usize].stopped {
+                        self.shove(m, other, dir, shove);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// The program's sideways shove of disk `m` (direction `dir` = ±1) away from `other`.
+    fn shove(&mut self, m: u32, other: u32, dir: f64, max: f64) {
+        let mu = m as usize;
+        let r = self.radius;
+        let x = self.disks[mu].x;
+        let wall_gap = if dir < 0.0 {
+            x - r
+        } else {
+            self.cfg.width - r - x
+        };
+        let s = self
+            .clearance(mu, [dir, 0.0], max)
+            .min(0.5 * wall_gap)
+            .max(0.0);
+        self.disks[mu].x += dir * s;
+        self.moved(m);
+        let (limit, dt, p) = self.lift_horizon(m, other);
+        if p == Partner::Nothing || dt * self.rules.slow_factor >= limit {
+            return;
+        }
+        self.raise(m, PROGRAM_LIFT * self.cfg.diameter);
+        self.slow_down(m, other);
+    }
+
+    /// The program's vertical lift of disk `k` by up to `max`, checked against the disks above
+    /// (and the ceiling); the height is paid from v_y² if it suffices (v_y becomes the positive
+    /// root), else from the whole speed (v_y = 0, v_x the positive root), else the lift is cut
+    /// to what the speed pays and the disk is left at rest.
+    fn raise(&mut self, k: u32, max: f64) {
+        let ku = k as usize;
+        let mut s = self.clearance(ku, [0.0, 1.0], max);
+        if let Some(c) = self.cfg.ceiling {
+            s = s.min(0.5 * (c - self.radius - self.disks[ku].y)).max(0.0);
+        }
+        let g = self.cfg.gravity;
+        let cost = 2.0 * g * s;
+        let d = &mut self.disks[ku];
+        let vy2 = d.vy * d.vy;
+        if vy2 >= cost {
+            d.vy = (vy2 - cost).sqrt();
+        } else {
+            let rest = vy2 + d.vx * d.vx - cost;
+            d.vy = 0.0;
+            if rest >= 0.0 {
+                d.vx = rest.sqrt();
+            } else {
+                s += rest / (2.0 * g);
+                d.vx = 0.0;
+            }
+        }
+        d.y += s;
+        self.moved(k);
     }
 }
 

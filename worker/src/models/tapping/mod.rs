@@ -26,11 +26,13 @@ pub mod engine;
 pub mod model;
 pub mod packing;
 pub mod queue;
+pub mod rules;
 
 use crate::uniform::half_open01;
 use collision::Material;
 use engine::{Engine, EngineConfig, StoppingRules};
 use rand_chacha::ChaCha20Rng;
+use rules::{Momentum, SpinThreshold, TapRules};
 use serde::{Deserialize, Serialize};
 
 /// Box width L (units of length).
@@ -112,6 +114,11 @@ pub struct TapParameters {
     pub lift_slow_steps: u32,
     /// Collisions per settle after which the remaining disks are stopped (default 10⁸).
     pub max_collisions: u64,
+    /// The rules where the engine, the thesis's program and its text differ (see [`rules`]);
+    /// default the engine's. Must stay the last field: the seed key leaves the default rules
+    /// out, so points without rules keep their seeds ([`model::Tapping`]'s `key_bytes`).
+    #[serde(default)]
+    pub rules: TapRules,
 }
 
 impl Default for TapParameters {
@@ -143,6 +150,7 @@ impl TapParameters {
             lift_slow_factor: rules.slow_factor,
             lift_slow_steps: rules.slow_steps_max,
             max_collisions: rules.max_collisions,
+            rules: TapRules::default(),
         }
     }
 
@@ -266,10 +274,17 @@ impl TapParameters {
 
     /// The stopping rules of a settle.
     pub fn stopping_rules(&self) -> StoppingRules {
+        let spin_factor = match self.rules.spin_threshold {
+            SpinThreshold::Codes => self.stop_spin_factor,
+            // ½ q (d/2)² ω² = ratio · ½ v²  ⇔  ω = (v / d) · √(4 ratio / q)
+            SpinThreshold::Text => {
+                (4.0 * rules::TEXT_SPIN_ENERGY_RATIO / self.inertia_factor).sqrt()
+            }
+        };
         StoppingRules {
             speed2_max: self.stop_speed2,
             speed_growth: self.stop_speed_growth,
-            spin_factor: self.stop_spin_factor,
+            spin_factor,
             history: self.stop_history,
             rate_factor: self.stop_rate_factor,
             rate_min_collisions: 1000,
@@ -277,6 +292,8 @@ impl TapParameters {
             slow_factor: self.lift_slow_factor,
             slow_steps_max: self.lift_slow_steps,
             max_collisions: self.max_collisions,
+            lift_move: self.rules.lift_move,
+            lift_off: self.rules.lift_off,
         }
     }
 }
@@ -320,6 +337,18 @@ pub struct TapRecord {
     pub settle_time: f64,
     /// Largest overlap seen at any collision, in diameters.
     pub max_overlap: f64,
+    /// Disk–disk collisions of two moving disks.
+    pub collisions_moving: u64,
+    /// Collisions of a moving disk with a stopped one.
+    pub collisions_stopped: u64,
+    /// Collisions with the floor.
+    pub collisions_floor: u64,
+    /// Collisions with a side wall.
+    pub collisions_wall: u64,
+    /// Collisions of disks lifted earlier in the settle.
+    pub collisions_lifted: u64,
+    /// Disks stopped while faster than the speed threshold.
+    pub stopped_moving: u64,
 }
 
 /// Everything of a replica between taps, when all disks are stopped.
@@ -440,6 +469,16 @@ impl Replica {
             velocities.push([vx, vy]);
             spins.push(w);
         }
+        if p.rules.momentum == Momentum::Zeroed {
+            let mean = velocities
+                .iter()
+                .fold([0.0; 2], |a, v| [a[0] + v[0], a[1] + v[1]])
+                .map(|c| c / n as f64);
+            for v in &mut velocities {
+                v[0] -= mean[0];
+                v[1] -= mean[1];
+            }
+        }
         let (positions, record) = self.settle(p, velocities, spins);
         self.positions = positions;
         self.taps += 1;
@@ -482,6 +521,12 @@ impl Replica {
             lifted: c.lifts,
             settle_time: engine.now(),
             max_overlap: engine.max_overlap(),
+            collisions_moving: c.collisions_moving,
+            collisions_stopped: c.collisions_stopped,
+            collisions_floor: c.collisions_floor,
+            collisions_wall: c.collisions_wall,
+            collisions_lifted: c.collisions_lifted,
+            stopped_moving: c.stopped_moving,
         };
         (positions, record)
     }

@@ -50,7 +50,32 @@ pub struct TappingParams {
     pub snapshot_every: u64,
     /// Contact cutoff d_c/d of the coordination number (≥ 1). Default 1.04.
     pub contact_cutoff: f64,
+    /// Also emit the diagnostic observables ([`DIAGNOSTICS`]: stopped while moving,
+    /// unsupported, collisions by kind). They do not change the trajectory, so they are not
+    /// part of the seed key. Default false. Must stay the last field (see
+    /// [`Tapping`]'s `key_bytes`).
+    #[serde(default)]
+    pub diagnostics: bool,
 }
+
+/// The diagnostic observables, emitted after the connectivity fractions when
+/// [`TappingParams::diagnostics`] is set.
+pub const DIAGNOSTICS: [&str; 7] = [
+    // disks stopped (by any criterion) while faster than the speed threshold
+    "stopped_moving",
+    // disks with fewer than two supporting contacts (see `packing::unsupported`)
+    "unsupported",
+    // collisions of two moving disks
+    "collisions_moving",
+    // collisions of a moving disk with a stopped one
+    "collisions_stopped",
+    // collisions with the floor
+    "collisions_floor",
+    // collisions with a side wall
+    "collisions_wall",
+    // collisions of disks lifted earlier in the settle
+    "collisions_lifted",
+];
 
 impl Default for TappingParams {
     fn default() -> Self {
@@ -61,6 +86,7 @@ impl Default for TappingParams {
             taps: 500,
             snapshot_every: 0,
             contact_cutoff: 1.04,
+            diagnostics: false,
         }
     }
 }
@@ -241,6 +267,22 @@ fn emit(
     for (c, &n) in classes.iter().enumerate() {
         sink.samples(first + c as u32, bin, &[n]);
     }
+    if p.diagnostics {
+        let unsupported = super::packing::unsupported(centres, d, super::WIDTH, p.contact_cutoff);
+        let values = [
+            record.stopped_moving,
+            unsupported as u64,
+            record.collisions_moving,
+            record.collisions_stopped,
+            record.collisions_floor,
+            record.collisions_wall,
+            record.collisions_lifted,
+        ];
+        let first = first + CONNECTIVITY.len() as u32;
+        for (c, &v) in values.iter().enumerate() {
+            sink.samples(first + c as u32, bin, &[v as i64]);
+        }
+    }
     if p.snapshot_at(k) {
         let snapshot = Snapshot {
             tap: k,
@@ -329,7 +371,38 @@ impl Model for Tapping {
             offset: 0.0,
             relaxes: false,
         }));
+        if p.diagnostics {
+            v.extend(DIAGNOSTICS.iter().map(|name| Observable {
+                name,
+                axis_name: "tap",
+                axis: axis.clone(),
+                quantum: 1.0,
+                offset: 0.0,
+                relaxes: false,
+            }));
+        }
         v
+    }
+
+    /// The seed key's bytes leave out what points written before a field existed did not
+    /// have: the rules when they are the engine's ([`TapParameters::rules`], the last field of
+    /// the disk parameters, which come first) and the diagnostics flag (the last field, which
+    /// does not change the trajectory). Non-default rules are appended after those bytes, so
+    /// the key stays injective (a postcard encoding is never a prefix of another of its type).
+    fn key_bytes(p: &TappingParams) -> Vec<u8> {
+        fn enc<T: Serialize>(v: &T) -> Vec<u8> {
+            postcard::to_allocvec(v).expect("parameters always serialise")
+        }
+        let all = enc(p);
+        let disks = enc(&p.disks);
+        let rules = enc(&p.disks.rules);
+        let diagnostics = enc(&p.diagnostics);
+        let mut key = disks[..disks.len() - rules.len()].to_vec();
+        key.extend_from_slice(&all[disks.len()..all.len() - diagnostics.len()]);
+        if p.disks.rules != super::rules::TapRules::default() {
+            key.extend_from_slice(&rules);
+        }
+        key
     }
 
     fn start(

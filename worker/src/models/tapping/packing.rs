@@ -189,3 +189,56 @@ pub fn max_overlap(centres: &[[f64; 2]], d: f64, width: f64) -> f64 {
     }
     worst
 }
+
+/// The disks with fewer than two supporting contacts: a disk touching the floor (gap below
+/// `(cutoff − 1)·d`) is supported; otherwise its supports are the disks within `cutoff·d`
+/// whose centres lie below its own, and the side walls it touches (within the same gap), and
+/// it needs two. Disks are sorted by height and scanned in a window of `cutoff·d`.
+pub fn unsupported(positions: &[[f64; 2]], d: f64, width: f64, cutoff: f64) -> usize {
+    let reach = cutoff * d;
+    let gap = (cutoff - 1.0) * d;
+    let r = 0.5 * d;
+    let mut order: Vec<usize> = (0..positions.len()).collect();
+    order.sort_by(|&a, &b| positions[a][1].total_cmp(&positions[b][1]));
+    let mut count = 0;
+    for (rank, &k) in order.iter().enumerate() {
+        let [x, y] = positions[k];
+        if y - r < gap {
+            continue;
+        }
+        let mut supports = usize::from(x - r < gap) + usize::from(width - r - x < gap);
+        for &j in order[..rank].iter().rev() {
+            let [xj, yj] = positions[j];
+            if y - yj > reach {
+                break;
+            }
+            if yj < y && (x - xj).powi(2) + (y - yj).powi(2) < reach * reach {
+                supports += 1;
+            }
+        }
+        if supports < 2 {
+            count += 1;
+        }
+    }
+    count
+}
+
+#[cfg(test)]
+mod support_tests {
+    use super::unsupported;
+
+    #[test]
+    fn a_disk_on_two_disks_or_the_floor_is_supported_and_one_on_a_single_disk_is_not() {
+        let d = 0.1;
+        // two disks on the floor, one resting in the groove between them: all supported
+        let h = (0.75f64).sqrt() * d;
+        let groove = [[0.3, 0.05], [0.4, 0.05], [0.35, 0.05 + h]];
+        assert_eq!(unsupported(&groove, d, 1.0, 1.04), 0);
+        // a disk balanced on top of one disk: unsupported
+        let tower = [[0.3, 0.05], [0.3, 0.15]];
+        assert_eq!(unsupported(&tower, d, 1.0, 1.04), 1);
+        // the same against a wall: the wall is the second support
+        let walled = [[0.05, 0.05], [0.05, 0.15]];
+        assert_eq!(unsupported(&walled, d, 1.0, 1.04), 0);
+    }
+}
