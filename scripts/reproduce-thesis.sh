@@ -17,6 +17,16 @@
 #               8 replicas, a snapshot every 50 taps                                    ~10 h
 #   tapping-memory  ch. 6: ξ 3 % → 0.5 % and 0.5 % → 3 % after tap 30, with both
 #               constant intensities, type A, 100 taps, 8 replicas                      ~1 h
+#   table-4.2   table 4.2 run, not projected: types A and B at the 9 ξ, one run per (type, ξ),
+#               8 replicas, taps ≥ max(200, 6 τ_r of table 4.2) (1000 for ξ ≤ 0.2 %, 500 for
+#               ξ ≤ 0.5 %, 200 above), rules preset RULES; then the ML fit of taps 10 … the
+#               run's last tap (FIT_FROM=10, FIT_TO=0: the window's end is the end of each run,
+#               fixed here before any result was seen) and the joint test of the thesis's
+#               (τ_r, α) (scripts/tapping_fit_window.py), into OUT_DIR/table-4.2.md     ~8 h
+#   chapter-6   ch. 6 with the rules preset RULES: ξ 3 % → 0.5 % and 0.5 % → 3 % after
+#               tap 30 beside both constant intensities, type A, 100 taps, 8 replicas  ~1 h
+# RULES (default program): the tapping rules preset of the last two stages (engine, program or
+# text; see worker/src/models/tapping/rules.rs and figures/tapping/rules.md).
 # The tapping stages dominate (about 1 s per tap and replica for N = 1000 at ξ = 3 %); set
 # TAP_DISKS, TAPS, REPLICAS to shrink them (e.g. TAP_DISKS=250 TAPS=100 REPLICAS=4: ~10 min).
 # QUICK=1 runs every stage at a size that finishes in about a minute (a check of the script,
@@ -33,6 +43,10 @@ workers=${WORKERS:-$(nproc)}
 disks=${TAP_DISKS:-1000}
 taps=${TAPS:-500}
 replicas=${REPLICAS:-8}
+rules=${RULES:-program}
+# the ML fit window of table-4.2: from tap 10 to the end of each run (fixed before any result)
+fit_from=10
+fit_to=0
 real=()
 rsa_size=()
 if [ -n "${QUICK:-}" ]; then
@@ -84,7 +98,32 @@ for st in "${stages[@]}"; do
       sw=$(( mt * 3 / 10 > 0 ? mt * 3 / 10 : 1 ))
       stage tapping-memory tapping --type a --xi 3,0.5 --switch "3:0.5@$sw" --switch "0.5:3@$sw" \
         --disks "$disks" --taps "$mt" --replicas "$replicas" --snapshot-every "$(( mt / 5 > 0 ? mt / 5 : 1 ))" ;;
-    *) echo "unknown stage $st (fractional estimator memory rsa rsa-sweep tapping tapping-memory)" >&2; exit 2 ;;
+    table-4.2)
+      s=$(date +%s)
+      files=()
+      for type in a b; do
+        for xi in 0.1 0.2 0.3 0.5 0.7 1 2 3 5; do
+          case $xi in
+            0.1|0.2) n=1000 ;;
+            0.3|0.5) n=500 ;;
+            *) n=200 ;;
+          esac
+          [ -n "${QUICK:-}" ] && n=$taps
+          stage "table-4.2-$type-$xi" tapping --type "$type" --xi "$xi" --disks "$disks" \
+            --taps "$n" --replicas "$replicas" --rules "$rules" --diagnostics
+          files+=("$out/table-4.2-$type-$xi.mcap")
+        done
+      done
+      GRANULAR_BIN="$(dirname "$g")" python3 "$root/scripts/tapping_fit_window.py" "${files[@]}" \
+        --from "$fit_from" --to "$fit_to" > "$out/table-4.2.md"
+      echo "table-4.2: $(($(date +%s) - s)) s wall ($workers workers)" | tee -a "$out/times.txt" ;;
+    chapter-6)
+      mt=$(( taps < 100 ? taps : 100 ))
+      sw=$(( mt * 3 / 10 > 0 ? mt * 3 / 10 : 1 ))
+      stage chapter-6 tapping --type a --xi 3,0.5 --switch "3:0.5@$sw" --switch "0.5:3@$sw" \
+        --disks "$disks" --taps "$mt" --replicas "$replicas" --rules "$rules" \
+        --snapshot-every "$(( mt / 5 > 0 ? mt / 5 : 1 ))" ;;
+    *) echo "unknown stage $st (fractional estimator memory rsa rsa-sweep tapping tapping-memory table-4.2 chapter-6)" >&2; exit 2 ;;
   esac
 done
 echo "reports: $out/<stage>/index.html; wall times: $out/times.txt"

@@ -63,8 +63,8 @@ def fit(binary, run, window, observable, fix=None):
 
 
 def label_key(label):
-    """("A", 3.0) from a point label such as `type=A xi=3%`."""
-    m = re.search(r"type=(\w+) xi=([0-9.]+)%", label)
+    """("A", 3.0) from a point label such as `type=A xi=3%` or `type=A rules=program xi=3%`."""
+    m = re.search(r"type=(\w+) (?:\S+ )?xi=([0-9.]+)%", label)
     return (m.group(1), float(m.group(2))) if m else None
 
 

@@ -10,6 +10,8 @@
 #   scripts/tapping_rules.sh                 # reduced size (REPLICAS=4 TAPS=80)
 #   FULL=1 scripts/tapping_rules.sh          # the full size: 8 replicas x 150 taps
 #   REPLICAS=.. TAPS=.. DISKS=.. OUT=.. scripts/tapping_rules.sh
+#   ONLY_DONE=1 scripts/tapping_rules.sh     # tabulate the cases already run, run no more
+#   TYPES=B scripts/tapping_rules.sh         # one disk type only (default: A B)
 #
 # Output: $OUT/rules.md (committed as figures/tapping/rules.md); the run files stay in $RUNS.
 set -euo pipefail
@@ -48,12 +50,17 @@ CASES=(
 )
 
 summaries=()
-for type in A B; do
+skipped=()
+for type in ${TYPES:-A B}; do
   for c in "${CASES[@]}"; do
     IFS='|' read -r name xi flags <<<"$c"
     tag="${type}_xi${xi}_${name%% *}"
     tag="${tag//=/-}"
     run="$RUNS/$tag.mcap"
+    if [[ ! -s "$RUNS/$tag.time" && -n "${ONLY_DONE:-}" ]]; then
+      skipped+=("$type ξ = $xi % $name")
+      continue
+    fi
     if [[ ! -s "$RUNS/$tag.time" ]]; then
       # CPU of the coordinator and its workers (children), in seconds
       # shellcheck disable=SC2086
@@ -78,6 +85,10 @@ done
     echo
     echo "**Reduced size** ($REPLICAS replicas × $TAPS taps per case, not the full 8 × ≥ 150):"
     echo "the CPU did not allow more. \`FULL=1 scripts/tapping_rules.sh\` runs the full size."
+  fi
+  if [[ ${#skipped[@]} -gt 0 ]]; then
+    echo
+    echo "Not run (out of time): ${skipped[*]}."
   fi
   echo
   python3 scripts/tapping_rules.py "$DISKS" "$TAPS" "$PLATEAU_FROM" "${summaries[@]}"

@@ -208,6 +208,34 @@ fn tapping_resumes_bit_identical_after_coordinator_kills() {
 }
 
 #[test]
+fn tapping_with_the_text_rules_resumes_bit_identical_after_coordinator_kills() {
+    resume_is_bit_identical(
+        "tapping-rules",
+        &[
+            "run",
+            "tapping",
+            "--disks",
+            "150",
+            "--taps",
+            "4",
+            "--replicas",
+            "4",
+            "--rules",
+            "text",
+            "--rule",
+            "lift-move=program",
+            "--diagnostics",
+            "--seed",
+            "9",
+            "--workers",
+            "2",
+            "--quiet",
+        ],
+        [0, 1, 2],
+    );
+}
+
+#[test]
 fn a_killed_workers_long_unit_resumes_after_its_last_completed_realization() {
     let dir = test_dir("resume-worker-kill");
     let args = [

@@ -262,3 +262,110 @@ fn bad_tapping_input_is_refused_with_exit_code_2_and_no_file() {
         assert!(stderr.contains(needle), "{extra:?}: {stderr}");
     }
 }
+
+/// Non-default rules through the binaries: bit-identical for 1 and 3 workers, replay matches,
+/// the rules are in the label and the stored config, they change the result, and
+/// `--diagnostics` adds its 7 observables without changing the others (nor the seeds).
+#[test]
+fn non_default_rules_are_bit_identical_for_any_worker_count_and_diagnostics_change_nothing() {
+    let dir = test_dir("tapping-rules");
+    let rules = [
+        "--rules",
+        "text",
+        "--rule",
+        "lift-move=program",
+        "--diagnostics",
+    ];
+    let with = |extra: &[&'static str]| {
+        let mut v = rules.to_vec();
+        v.extend_from_slice(extra);
+        v
+    };
+    ok(
+        &dir,
+        &tapping(&with(&["--workers", "1", "--out", "r1.mcap"])),
+    );
+    let reference = points(&dir, "r1.mcap");
+    // 10 scalar observables, 7 connectivity fractions, 7 diagnostics
+    assert_eq!(reference.as_array().unwrap().len(), 24);
+    ok(
+        &dir,
+        &tapping(&with(&["--workers", "3", "--out", "r3.mcap"])),
+    );
+    assert_eq!(
+        points(&dir, "r3.mcap"),
+        reference,
+        "workers 3 differ from 1"
+    );
+    let v = inspect(&dir, "r1.mcap");
+    let label = v["points"][0]["label"].as_str().unwrap().to_string();
+    assert!(
+        label.contains("floor-kick=none") && label.contains("lift-off=stopped"),
+        "{label}"
+    );
+    let stored = v["config"]["plan"]["points"][0]["model"]["tapping"]["disks"].clone();
+    assert_eq!(stored["rules"]["lift_move"], "program", "{stored}");
+    assert_eq!(stored["rules"]["momentum"], "zeroed", "{stored}");
+    assert_eq!(stored["floor_kick"], 0.0, "{stored}");
+    let replay: serde_json::Value = serde_json::from_str(&ok(
+        &dir,
+        &[
+            "replay",
+            "r3.mcap",
+            "--point",
+            "0",
+            "--realization",
+            "1",
+            "--json",
+        ],
+    ))
+    .unwrap();
+    assert_eq!(replay["matches"], true, "{replay}");
+    // the engine's rules, with and without diagnostics
+    ok(&dir, &tapping(&["--workers", "2", "--out", "e.mcap"]));
+    ok(
+        &dir,
+        &tapping(&["--workers", "2", "--diagnostics", "--out", "ed.mcap"]),
+    );
+    let (e, ed) = (points(&dir, "e.mcap"), points(&dir, "ed.mcap"));
+    for p in e.as_array().unwrap() {
+        let o = p["observable"].as_str().unwrap();
+        assert_eq!(
+            series(&ed, o)["mean"],
+            p["mean"],
+            "{o} changed by --diagnostics"
+        );
+        assert_eq!(series(&ed, o)["sem"], p["sem"], "{o}");
+    }
+    assert_ne!(
+        series(&reference, "density")["mean"],
+        series(&e, "density")["mean"],
+        "the rules made no difference"
+    );
+    // the diagnostics are counts of disks and collisions: the collisions by kind add up
+    let tap = |o: &str, k: usize| series(&ed, o)["mean"][k].as_f64().unwrap();
+    for k in 0..5 {
+        let kinds: f64 = [
+            "collisions_moving",
+            "collisions_stopped",
+            "collisions_floor",
+            "collisions_wall",
+        ]
+        .iter()
+        .map(|o| tap(o, k))
+        .sum();
+        assert!(
+            (kinds - tap("collisions", k)).abs() < 1e-9,
+            "tap {k}: {kinds}"
+        );
+        assert!(tap("unsupported", k) <= 150.0 && tap("stopped_moving", k) <= 150.0);
+    }
+    // a bad rule is refused with exit code 2 and no file
+    let out = run(
+        &dir,
+        &tapping(&["--rule", "lift-off=never", "--out", "bad.mcap"]),
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("any, stopped"));
+    assert!(!dir.join("bad.mcap").exists());
+}

@@ -18,7 +18,8 @@ use worker::models::tapping::model::TappingParams;
 use worker::structure::{StructureParameters, analyze_many, summarize};
 
 fn label(p: &TappingParams) -> String {
-    match p.switch {
+    let rules = worker::models::tapping::rules::label(&p.disks);
+    let xi = match p.switch {
         Some(s) => format!(
             "ξ = {}% → {}% after tap {}",
             100.0 * p.xi,
@@ -26,6 +27,11 @@ fn label(p: &TappingParams) -> String {
             s.at_tap
         ),
         None => format!("ξ = {}%", 100.0 * p.xi),
+    };
+    if rules.is_empty() {
+        xi
+    } else {
+        format!("{xi}, {rules}")
     }
 }
 
@@ -85,15 +91,28 @@ pub fn sections(run: &RunData) -> Result<Vec<Section>, InputError> {
                     if a { "A" } else { "B" }
                 )
             });
-        // from tap 1 (drawn) and from tap 10, the thesis's window (README: the window moves
-        // the fit more than its errors)
-        for from in [1.0, 10.0] {
-            let what = format!("ML fit τ_r, α, taps ≥ {from}, {}", label(p));
-            match ml_fit(run, i, observable, from) {
+        let rules = worker::models::tapping::rules::describe(&p.disks)
+            .iter()
+            .map(|(name, value)| format!("{name}={value}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let preset = worker::models::tapping::rules::preset_of(&p.disks)
+            .map_or("no preset".to_string(), |r| format!("preset {}", r.name()));
+        s.compare(format!("rules, {}", label(p)), rules, preset);
+        // both estimators (their relaxations differ), from tap 1 (the global one drawn) and
+        // from tap 10, the thesis's window (README: the window moves the fit more than its
+        // errors)
+        let mut estimators = vec![observable];
+        if observable != "density" && run.series(i, "density").is_some() {
+            estimators.push("density");
+        }
+        for (estimator, from) in estimators.iter().flat_map(|&e| [(e, 1.0), (e, 10.0)]) {
+            let what = format!("ML fit of {estimator} τ_r, α, taps ≥ {from}, {}", label(p));
+            match ml_fit(run, i, estimator, from) {
                 None => {}
                 Some(Err(e)) => s.compare(what, format!("no fit: {e}"), reference.clone()),
                 Some(Ok(f)) => {
-                    if from == 1.0 {
+                    if from == 1.0 && estimator == observable {
                         let hi = c.iter().map(|r| r.0).fold(1.0, f64::max);
                         chart.push(
                             Series::line(
@@ -157,7 +176,7 @@ pub fn sections(run: &RunData) -> Result<Vec<Section>, InputError> {
         "Mean packing density against taps — the global density, disk area over W·h, the \
          thesis's definition (replicas' standard errors) — with the weighted Mittag-Leffler fit \
          ρ_∞ − Δρ·E_α(−(n/τ_r)^α) of taps ≥ 1 dashed. The table gives it and the fit of taps \
-         ≥ 10 (the thesis's window), with the batch standard errors (the spread of the \
+         ≥ 10 (the thesis's window), of the global and of the bulk (Voronoi) density, with the batch standard errors (the spread of the \
          per-replica fits): the window moves τ_r and α by more than those errors.",
         chart,
     );

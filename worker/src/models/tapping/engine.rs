@@ -248,6 +248,9 @@ pub struct Counters {
     pub collisions_lifted: u64,
     /// Disks stopped (by any criterion) while faster than the speed threshold.
     pub stopped_moving: u64,
+    /// Lifting procedures begun, by the partner the disk kept hitting: a moving disk, a
+    /// stopped disk, the floor, a side wall (or the ceiling).
+    pub lifts_off: [u64; 4],
 }
 
 /// The event-driven engine (see the module doc). Its scratch lives here; the caller keeps only
@@ -964,6 +967,13 @@ impl Engine {
         } else if rate {
             self.stop(k, StopCause::Rate, true);
         } else if recs.iter().all(|r| r.partner == recs[0].partner) && self.may_lift_off(partner) {
+            let kind = match partner {
+                Partner::Disk(j) if !self.disks[j as usize].stopped => 0,
+                Partner::Disk(_) => 1,
+                Partner::Floor => 2,
+                _ => 3,
+            };
+            self.counters.lifts_off[kind] += 1;
             match rules.lift_move {
                 LiftMove::Engine => self.lift(k, partner),
                 LiftMove::Program => self.lift_program(k, partner),
@@ -1142,26 +1152,36 @@ impl Engine {
     }
 
     /// The largest move `s ≤ max` of disk `ku` along the unit vector `u` that leaves every
-    /// disk the move brings closer (its centre more than `max/2` ahead along `u`: the others
-    /// do not get closer) at least `s` away: the program's check, with the engine's clearance.
+    /// disk the move brings closer at least `s` away (the engine's clearance). A move by `s`
+    /// brings a disk closer only if its centre lies more than `s/2` ahead along `u`; the
+    /// program checks the disks more than `max/2` ahead, which lets a move cut short by one
+    /// disk run into another: here the check is repeated with the shorter move until no new
+    /// disk comes into it (the set only grows, so this ends), and no move makes an overlap.
     fn clearance(&self, ku: usize, u: [f64; 2], max: f64) -> f64 {
         let dia = self.cfg.diameter;
         let (x, y) = (self.disks[ku].x, self.disks[ku].y);
-        let mut s = max;
         let now = self.now;
-        self.for_neighbours(self.disks[ku].cell, 2, |m| {
-            if m as usize == ku {
-                return;
+        let mut s = max.max(0.0);
+        loop {
+            let mut next = s;
+            self.for_neighbours(self.disks[ku].cell, 2, |m| {
+                if m as usize == ku {
+                    return;
+                }
+                let (xm, ym, _, _) = self.at(m as usize, now);
+                let w = [x - xm, y - ym];
+                let ahead = -(w[0] * u[0] + w[1] * u[1]);
+                if ahead > 0.5 * s {
+                    let a = w[0] * w[0] + w[1] * w[1] - dia * dia;
+                    next = next.min(0.5 * a / (dia + ahead));
+                }
+            });
+            let next = next.max(0.0);
+            if next >= s {
+                return s;
             }
-            let (xm, ym, _, _) = self.at(m as usize, now);
-            let w = [x - xm, y - ym];
-            let ahead = -(w[0] * u[0] + w[1] * u[1]);
-            if ahead > 0.5 * max {
-                let a = w[0] * w[0] + w[1] * w[1] - dia * dia;
-                s = s.min(0.5 * a / (dia + ahead));
-            }
-        });
-        s.max(0.0)
+            s = next;
+        }
     }
 
     /// The program's lifting of disk `k`, which hit `partner` `history` times in a row: never
@@ -1204,10 +1224,7 @@ impl Engine {
         } else {
             self.cfg.width - r - x
         };
-        let s = self
-            .clearance(mu, [dir, 0.0], max)
-            .min(0.5 * wall_gap)
-            .max(0.0);
+        let s = self.clearance(mu, [dir, 0.0], max.min(0.5 * wall_gap));
         self.disks[mu].x += dir * s;
         self.moved(m);
         let (limit, dt, p) = self.lift_horizon(m, other);
@@ -1219,16 +1236,22 @@ impl Engine {
     }
 
     /// The program's vertical lift of disk `k` by up to `max`, checked against the disks above
-    /// (and the ceiling); the height is paid from v_y² if it suffices (v_y becomes the positive
-    /// root), else from the whole speed (v_y = 0, v_x the positive root), else the lift is cut
-    /// to what the speed pays and the disk is left at rest.
+    /// (and the ceiling) and no higher than the speed pays for; the height is paid from v_y²
+    /// if it suffices (v_y becomes the positive root), else from the whole speed (v_y = 0, v_x
+    /// the positive root; at rest if the lift took it all).
     fn raise(&mut self, k: u32, max: f64) {
         let ku = k as usize;
-        let mut s = self.clearance(ku, [0.0, 1.0], max);
-        if let Some(c) = self.cfg.ceiling {
-            s = s.min(0.5 * (c - self.radius - self.disks[ku].y)).max(0.0);
-        }
         let g = self.cfg.gravity;
+        let mut room = match self.cfg.ceiling {
+            Some(c) => max.min(0.5 * (c - self.radius - self.disks[ku].y)),
+            None => max,
+        };
+        // no higher than the speed pays for (the clearance is then checked for the move made)
+        let (vx, vy) = (self.disks[ku].vx, self.disks[ku].vy);
+        if g > 0.0 {
+            room = room.min((vx * vx + vy * vy) / (2.0 * g));
+        }
+        let mut s = self.clearance(ku, [0.0, 1.0], room);
         let cost = 2.0 * g * s;
         let d = &mut self.disks[ku];
         let vy2 = d.vy * d.vy;
@@ -1240,7 +1263,8 @@ impl Engine {
             if rest >= 0.0 {
                 d.vx = rest.sqrt();
             } else {
-                s += rest / (2.0 * g);
+                // only by rounding: the move is no longer than the speed pays for
+                s = (s + rest / (2.0 * g)).max(0.0);
                 d.vx = 0.0;
             }
         }

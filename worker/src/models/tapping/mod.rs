@@ -16,6 +16,10 @@
 //! - lifting (see [`engine`]) moves the disk along the contact normal; the program shoves disk
 //!   pairs apart horizontally first and does not lift off walls.
 //!
+//! Those are the default rules; [`rules`] makes each rule where the engine, the program and
+//! the text differ an option ([`TapParameters::rules`], `--rules engine|program|text`,
+//! `--rule NAME=VALUE`).
+//!
 //! Randomness: every random number comes from the caller's `ChaCha20Rng` in a fixed order (RSA
 //! centres x then y; per tap and disk: v_x, v_y unless the disk gets the floor kick, ω), so a
 //! replica is a deterministic function of (parameters, stream).
@@ -349,6 +353,8 @@ pub struct TapRecord {
     pub collisions_lifted: u64,
     /// Disks stopped while faster than the speed threshold.
     pub stopped_moving: u64,
+    /// Lifting procedures begun off a moving disk, a stopped disk, the floor, a side wall.
+    pub lifts_off: [u64; 4],
 }
 
 /// Everything of a replica between taps, when all disks are stopped.
@@ -362,6 +368,50 @@ pub struct Replica {
     taps: u64,
     /// Collisions of all settles so far.
     total_collisions: u64,
+}
+
+/// A tap's kicks for disks of diameter `d` at `positions`, intensity `xi` (see the module
+/// doc): the velocities and spins drawn, with the floor kick and the momentum rule applied;
+/// the positions are dilated by 1 + ξ.
+pub fn kicks(
+    p: &TapParameters,
+    positions: &mut [[f64; 2]],
+    d: f64,
+    xi: f64,
+    rng: &mut ChaCha20Rng,
+) -> (Vec<[f64; 2]>, Vec<f64>) {
+    let n = positions.len();
+    let g = p.gravity;
+    let mean_y = positions.iter().map(|q| q[1]).sum::<f64>() / n as f64;
+    let gain = g * xi * mean_y; // ⟨ΔE⟩ per unit mass
+    let v_t = (2.0 * gain).sqrt();
+    let inertia = p.inertia_factor * 0.25 * d * d;
+    let w_t = (2.0 * gain / inertia).sqrt();
+    let mut velocities = Vec::with_capacity(n);
+    let mut spins = Vec::with_capacity(n);
+    for q in positions.iter_mut() {
+        let vx = (4.0 * half_open01(rng) - 2.0) * v_t;
+        let vy = if p.floor_kick > 0.0 && q[1] < d {
+            p.floor_kick * 100.0 * xi + v_t
+        } else {
+            (4.0 * half_open01(rng) - 2.0) * v_t
+        };
+        let w = (4.0 * half_open01(rng) - 2.0) * w_t;
+        q[1] *= 1.0 + xi;
+        velocities.push([vx, vy]);
+        spins.push(w);
+    }
+    if p.rules.momentum == Momentum::Zeroed {
+        let mean = velocities
+            .iter()
+            .fold([0.0; 2], |a, v| [a[0] + v[0], a[1] + v[1]])
+            .map(|c| c / n as f64);
+        for v in &mut velocities {
+            v[0] -= mean[0];
+            v[1] -= mean[1];
+        }
+    }
+    (velocities, spins)
 }
 
 /// Tries of the initial RSA placement before a replica gives up (see [`Replica::new`]).
@@ -447,38 +497,7 @@ impl Replica {
     }
 
     fn tap_inner(&mut self, p: &TapParameters, xi: f64, rng: &mut ChaCha20Rng) -> TapRecord {
-        let n = self.positions.len();
-        let d = self.diameter;
-        let g = p.gravity;
-        let mean_y = self.positions.iter().map(|q| q[1]).sum::<f64>() / n as f64;
-        let gain = g * xi * mean_y; // ⟨ΔE⟩ per unit mass
-        let v_t = (2.0 * gain).sqrt();
-        let inertia = p.inertia_factor * 0.25 * d * d;
-        let w_t = (2.0 * gain / inertia).sqrt();
-        let mut velocities = Vec::with_capacity(n);
-        let mut spins = Vec::with_capacity(n);
-        for q in &mut self.positions {
-            let vx = (4.0 * half_open01(rng) - 2.0) * v_t;
-            let vy = if p.floor_kick > 0.0 && q[1] < d {
-                p.floor_kick * 100.0 * xi + v_t
-            } else {
-                (4.0 * half_open01(rng) - 2.0) * v_t
-            };
-            let w = (4.0 * half_open01(rng) - 2.0) * w_t;
-            q[1] *= 1.0 + xi;
-            velocities.push([vx, vy]);
-            spins.push(w);
-        }
-        if p.rules.momentum == Momentum::Zeroed {
-            let mean = velocities
-                .iter()
-                .fold([0.0; 2], |a, v| [a[0] + v[0], a[1] + v[1]])
-                .map(|c| c / n as f64);
-            for v in &mut velocities {
-                v[0] -= mean[0];
-                v[1] -= mean[1];
-            }
-        }
+        let (velocities, spins) = kicks(p, &mut self.positions, self.diameter, xi, rng);
         let (positions, record) = self.settle(p, velocities, spins);
         self.positions = positions;
         self.taps += 1;
@@ -527,6 +546,7 @@ impl Replica {
             collisions_wall: c.collisions_wall,
             collisions_lifted: c.collisions_lifted,
             stopped_moving: c.stopped_moving,
+            lifts_off: c.lifts_off,
         };
         (positions, record)
     }
