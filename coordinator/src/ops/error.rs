@@ -71,6 +71,9 @@ pub enum OpError {
     /// The model failed while replaying.
     #[error(transparent)]
     Model(#[from] ModelError),
+    /// The run file's lock is held by another process (exit 2) or could not be taken.
+    #[error(transparent)]
+    Lock(#[from] crate::runfile::lock::LockError),
 }
 
 impl OpError {
@@ -79,6 +82,7 @@ impl OpError {
         match self {
             OpError::Input(_) => true,
             OpError::View(e) => e.is_input(),
+            OpError::Lock(e) => matches!(e, crate::runfile::lock::LockError::Held { .. }),
             _ => false,
         }
     }

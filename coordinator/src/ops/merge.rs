@@ -95,6 +95,17 @@ pub fn merge(
     force: bool,
     allow_partial: bool,
 ) -> Result<Merged, MergeError> {
+    if let Ok(o) = out.canonicalize()
+        && let Some(p) = paths
+            .iter()
+            .find(|p| p.canonicalize().is_ok_and(|p| p == o))
+    {
+        return Err(input(format!(
+            "--out {} is the input {}: merge into a new file (the inputs are never overwritten)",
+            out.display(),
+            p.display()
+        )));
+    }
     check_output(out, force)?;
     let mut reference: Option<(PathBuf, RunMeta, Plan)> = None;
     let mut files: Vec<ShardFile> = Vec::new();
@@ -104,6 +115,9 @@ pub fn merge(
             return Err(input(format!("{} does not exist", path.display())));
         }
         let file = read_run(path).map_err(|e| input(format!("{}: {e}", path.display())))?;
+        if let Some(m) = crate::ops::resume::version_mismatch(&file.meta) {
+            return Err(input(format!("{} {m}", path.display())));
+        }
         let stored = StoredConfig::read(&file.meta.config)
             .map_err(|e| input(format!("{}: malformed run config: {e}", path.display())))?;
         let Some(shard) = stored.shard else {

@@ -5,8 +5,10 @@ use crate::ops::error::{OpError, io_err};
 use crate::ops::run::RunSettings;
 use crate::ops::run::{Executed, Restart, drive, run_id};
 use crate::runfile::config::StoredConfig;
-use crate::runfile::reader::read_run;
+use crate::runfile::lock::RunLock;
+use crate::runfile::reader::{RunFile, read_run};
 use crate::runfile::records::CheckpointRecord;
+use crate::runfile::records::RunMeta;
 use crate::runfile::records::UnitProgress;
 use crate::runfile::writer::RunWriter;
 use crate::runtime::run_loop::Progress;
@@ -21,8 +23,12 @@ pub const RESUME_METADATA: &str = "resume";
 /// units (those whose `/unit_sums` and `/units` records are both in the file) are kept with
 /// their exact sums, step records, snapshots and traces; the other units run again from their
 /// seeds; the finished file replaces RUN.mcap (written beside it as `RUN.mcap.resuming`, then
-/// renamed: a resume killed in turn leaves RUN.mcap as it was). The result is bit-identical to
-/// an uninterrupted run.
+/// renamed: a resume killed in turn leaves RUN.mcap as it was, and the next resume continues
+/// from the killed resume's file when it holds more). The result is bit-identical to an
+/// uninterrupted run. The run's lock ([`RunLock`]) is held throughout: a second resume, or a
+/// resume of a run whose coordinator is alive, is refused. A file cut after its `/sums` records
+/// (before the footer) is finished; a complete file with its sums is refused, and so is a file
+/// of another program or protocol version.
 pub fn resume(
     path: &Path,
     worker_exe: PathBuf,
@@ -32,13 +38,40 @@ pub fn resume(
     if !path.exists() {
         return Err(InputError(format!("{} does not exist", path.display())).into());
     }
-    let file = read_run(path).map_err(|e| InputError(format!("{}: {e}", path.display())))?;
-    if !file.sums.is_empty() {
+    // one resume at a time, and none of a run whose coordinator is alive
+    let _lock = RunLock::acquire(path)?;
+    let tmp = PathBuf::from(format!("{}.resuming", path.display()));
+    let mut file = read_run(path).map_err(|e| InputError(format!("{}: {e}", path.display())))?;
+    check_version(path, &file.meta)?;
+    if file.complete && !file.sums.is_empty() {
         return Err(InputError(format!(
             "{} is a finished run: nothing to resume",
             path.display()
         ))
         .into());
+    }
+    if tmp.exists() {
+        // a killed resume's file: a superset of RUN.mcap written from a copy of it; kept when
+        // it holds more
+        match read_run(&tmp) {
+            Ok(t) if t.meta.run_id == file.meta.run_id && held(&t) > held(&file) => {
+                let (units, steps, realizations) = held(&t);
+                tracing::info!(
+                    "continuing from {} (a killed resume's file): {units} committed units, \
+                     {steps} checkpointed steps, {realizations} realizations of units in progress",
+                    tmp.display()
+                );
+                std::fs::rename(&tmp, path).map_err(io_err(format!(
+                    "renaming {} to {}",
+                    tmp.display(),
+                    path.display()
+                )))?;
+                file = t;
+            }
+            _ => {
+                std::fs::remove_file(&tmp).map_err(io_err(format!("removing {}", tmp.display())))?
+            }
+        }
     }
     let stored = StoredConfig::read(&file.meta.config).map_err(|source| OpError::Config {
         path: path.to_owned(),
@@ -55,10 +88,6 @@ pub fn resume(
         quiet,
         shard: stored.shard,
     };
-    let tmp = PathBuf::from(format!("{}.resuming", path.display()));
-    if tmp.exists() {
-        std::fs::remove_file(&tmp).map_err(io_err(format!("removing {}", tmp.display())))?;
-    }
     let id = run_id();
     let mut writer = RunWriter::create(&tmp, &file.meta)?;
     writer.copy_records(&file, &settings.plan, path)?;
@@ -156,4 +185,56 @@ pub fn resume(
             "\nresumed: {kept} committed units kept, {continued} units or realizations continued from checkpoints\n"
         ));
     Ok(done)
+}
+
+/// What a run file holds of its run, for choosing between a killed run and a killed resume
+/// of it: (committed units, steps of the realizations' checkpoint chains, completed
+/// realizations of the units in progress), compared in that order.
+fn held(f: &RunFile) -> (usize, u64, u64) {
+    let committed = f
+        .units
+        .iter()
+        .filter(|u| {
+            f.unit_sums.iter().any(|s| {
+                s.point == u.point
+                    && s.first_realization == u.first_realization
+                    && s.realizations == u.realizations
+            })
+        })
+        .count();
+    let mut steps: BTreeMap<(u32, u64), u64> = BTreeMap::new();
+    for c in &f.checkpoints {
+        let e = steps.entry((c.point, c.realization)).or_default();
+        *e = (*e).max(c.step);
+    }
+    let mut done: BTreeMap<(u32, u64), u64> = BTreeMap::new();
+    for u in &f.unit_progress {
+        let e = done.entry((u.point, u.first_realization)).or_default();
+        *e = (*e).max(u.next_realization - u.first_realization);
+    }
+    (committed, steps.values().sum(), done.values().sum())
+}
+
+/// Refuses a file written by another program or protocol version: bit-identity with the
+/// uninterrupted run (and between shards) holds only within one version.
+pub(crate) fn version_mismatch(meta: &RunMeta) -> Option<String> {
+    (meta.program_version != proto::PROGRAM_VERSION
+        || meta.protocol_version != proto::PROTOCOL_VERSION)
+        .then(|| {
+            format!(
+                "was written by granular {} (protocol {}), this is granular {} (protocol {}): \
+                 results are bit-identical only within one version; use the granular that wrote it",
+                meta.program_version,
+                meta.protocol_version,
+                proto::PROGRAM_VERSION,
+                proto::PROTOCOL_VERSION
+            )
+        })
+}
+
+fn check_version(path: &Path, meta: &RunMeta) -> Result<(), InputError> {
+    match version_mismatch(meta) {
+        Some(m) => Err(InputError(format!("{} {m}", path.display()))),
+        None => Ok(()),
+    }
 }

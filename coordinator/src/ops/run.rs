@@ -5,6 +5,7 @@ use crate::ops::ensemble_table as report;
 use crate::ops::error::{OpError, io_err};
 use crate::runfile::config::StoredConfig;
 use crate::runfile::error::McapLogError;
+use crate::runfile::lock::RunLock;
 use crate::runfile::records::CheckpointRecord;
 use crate::runfile::records::EnsembleRow;
 use crate::runfile::records::PointRecord;
@@ -209,6 +210,8 @@ pub fn execute(
     worker_exe: PathBuf,
     progress: &mut dyn Progress,
 ) -> Result<Executed, OpError> {
+    // held until the run ends: a resume of this file, or another run onto it, is refused
+    let _lock = RunLock::acquire(&settings.out)?;
     if settings.force && settings.out.exists() {
         std::fs::remove_file(&settings.out)
             .map_err(io_err(format!("removing {}", settings.out.display())))?;

@@ -72,10 +72,12 @@
 //! - [`writer`]: [`writer::RunWriter`], which writes a run file while the run goes;
 //! - [`reader`]: [`reader::read_run`], which reads a file back (a damaged or cut file too);
 //! - [`view`]: [`view::RunView`], a run read back with its plan, for the operations;
-//! - [`error`]: the error of reading and writing, [`error::McapLogError`].
+//! - [`error`]: the error of reading and writing, [`error::McapLogError`];
+//! - [`lock`]: [`lock::RunLock`], the exclusive lock of a run file held while it is run or resumed.
 
 pub mod config;
 pub mod error;
+pub mod lock;
 pub mod reader;
 pub mod records;
 pub mod schema;
