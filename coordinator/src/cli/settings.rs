@@ -131,6 +131,14 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
     let traces = traces || file.traces.unwrap_or(false);
     let force = force || file.force.unwrap_or(false);
     let model = match (args.model, file.model.as_deref()) {
+        (Some(m), Some(name)) if m.name() != name => {
+            return err(format!(
+                "--config {} is for model = \"{name}\", not the {} run here; run `granular run \
+                 {name} --config …`, or change its model",
+                args.config.as_deref().unwrap_or(Path::new("")).display(),
+                m.name()
+            ));
+        }
         (Some(m), _) => m,
         (None, Some(name)) => ModelCommand::named(name).ok_or_else(|| {
             InputError(format!(
@@ -149,6 +157,15 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
     let traces = traces || model_keeps_series(&model);
     let mut tables = file.tables;
     let table = tables.remove(model.name());
+    if let Some(other) = tables.keys().next() {
+        return err(format!(
+            "--config {}: its [{other}] table is for another model than the one run ({}); \
+             run `granular run {other}`, or rename the table [{}]",
+            args.config.as_deref().unwrap_or(Path::new("")).display(),
+            model.name(),
+            model.name()
+        ));
+    }
     let mut points = model.points(table)?;
     if let Some(k) = checkpoint_every {
         for p in &mut points {

@@ -85,7 +85,7 @@ fn relaxes(view: &RunView, point: u32, name: &str) -> bool {
 
 /// The options of each of `laws`: bins `from` ≤ t ≤ `to`, and the parameters of `fix` that the law
 /// has held at their values. Refused (bad input) when a name belongs to none of the laws or a
-/// value lies outside a law's domain.
+/// value lies outside a law's domain, or a parameter is fixed twice.
 pub fn law_options(
     laws: &[Law],
     (from, to): (f64, f64),
@@ -96,7 +96,13 @@ pub fn law_options(
             "--to {to} lies before --from {from}: the fit window is empty"
         )));
     }
-    for f in fix {
+    for (k, f) in fix.iter().enumerate() {
+        if fix[..k].iter().any(|g| g.name == f.name) {
+            return Err(InputError(format!(
+                "--fix {} is given more than once: fix each parameter once",
+                f.name
+            )));
+        }
         if !laws
             .iter()
             .any(|l| l.param_names().contains(&f.name.as_str()))
