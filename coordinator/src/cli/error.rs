@@ -57,6 +57,9 @@ pub enum AppError {
     /// This executable's own path is unknown (needed to find the worker beside it).
     #[error("cannot locate this executable (to find the worker beside it): {0}")]
     CurrentExe(std::io::Error),
+    /// Writing to standard output failed (a broken pipe is not reported: the CLI exits 0).
+    #[error("writing to standard output: {0}")]
+    Stdout(std::io::Error),
 }
 
 impl From<OpError> for AppError {
@@ -82,7 +85,8 @@ impl AppError {
             | AppError::Plot(_)
             | AppError::Json(_)
             | AppError::NoWorker(_)
-            | AppError::CurrentExe(_) => false,
+            | AppError::CurrentExe(_)
+            | AppError::Stdout(_) => false,
         }
     }
 

@@ -74,11 +74,23 @@ where
     };
     match result {
         Ok(code) => code,
+        // the reader went away (`| head`): what it wanted it has
+        Err(AppError::Stdout(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(e.exit_code())
         }
     }
+}
+
+/// Writes `text` to standard output: every result the CLI prints goes through here, so a
+/// closed or full stdout is an error ([`AppError::Stdout`]), never a panic.
+fn emit(text: impl std::fmt::Display) -> Result<(), AppError> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    write!(out, "{text}")
+        .and_then(|()| out.flush())
+        .map_err(AppError::Stdout)
 }
 
 fn worker_exe() -> Result<std::path::PathBuf, AppError> {
@@ -127,8 +139,8 @@ fn cmd_run(args: RunArgs) -> Result<ExitCode, AppError> {
     let settings: RunSettings = crate::cli::settings::resolve(args)?;
     let exe = worker_exe()?;
     let outcome = crate::ops::run::execute(&settings, exe, &mut progress_bar(settings.quiet))?;
-    print!("{}", outcome.summary);
-    println!("{}", settings.out.display());
+    emit(&outcome.summary)?;
+    emit(format_args!("{}\n", settings.out.display()))?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -136,20 +148,20 @@ fn cmd_resume(args: crate::cli::args::ResumeArgs) -> Result<ExitCode, AppError> 
     let exe = worker_exe()?;
     let outcome =
         crate::ops::resume::resume(&args.run, exe, args.quiet, &mut progress_bar(args.quiet))?;
-    print!("{}", outcome.summary);
-    println!("{}", args.run.display());
+    emit(&outcome.summary)?;
+    emit(format_args!("{}\n", args.run.display()))?;
     Ok(ExitCode::SUCCESS)
 }
 
 fn cmd_inspect(args: InspectArgs) -> Result<ExitCode, AppError> {
     let view = crate::runfile::view::RunView::open(&args.run)?;
     if args.json {
-        println!(
-            "{}",
+        emit(format_args!(
+            "{}\n",
             serde_json::to_string_pretty(&crate::ops::inspect::document(&view))?
-        );
+        ))?;
     } else {
-        print!("{}", crate::ops::inspect::describe(&view));
+        emit(crate::ops::inspect::describe(&view))?;
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -158,9 +170,12 @@ fn cmd_replay(args: ReplayArgs) -> Result<ExitCode, AppError> {
     let view = crate::runfile::view::RunView::open(&args.run)?;
     let replay = crate::ops::replay::replay(&view, args.point, args.realization, args.steps)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&replay.document())?);
+        emit(format_args!(
+            "{}\n",
+            serde_json::to_string_pretty(&replay.document())?
+        ))?;
     } else {
-        print!("{}", replay.describe());
+        emit(replay.describe())?;
     }
     if replay.matches() {
         Ok(ExitCode::SUCCESS)
@@ -226,11 +241,15 @@ fn cmd_ml(args: MlArgs) -> Result<ExitCode, AppError> {
                 .map(|&(x, value)| MlValue { value, x })
                 .collect(),
         };
-        println!("{}", serde_json::to_string(&doc)?);
+        emit(format_args!("{}\n", serde_json::to_string(&doc)?))?;
     } else {
-        println!("{:>24} {:>24}", "x", format!("E_{alpha}(-x)"));
+        emit(format_args!(
+            "{:>24} {:>24}\n",
+            "x",
+            format!("E_{alpha}(-x)")
+        ))?;
         for (x, e) in values {
-            println!("{x:>24.16e} {e:>24.16e}");
+            emit(format_args!("{x:>24.16e} {e:>24.16e}\n"))?;
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -265,9 +284,9 @@ fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
     let results = crate::ops::fit::fit_run(&view, &laws);
     if args.json {
         let docs = crate::ops::fit::documents(&results);
-        println!("{}", serde_json::to_string_pretty(&docs)?);
+        emit(format_args!("{}\n", serde_json::to_string_pretty(&docs)?))?;
     } else {
-        print!("{}", crate::ops::fit::describe(&results, (from, to)));
+        emit(crate::ops::fit::describe(&results, (from, to)))?;
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -275,10 +294,10 @@ fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
 fn cmd_analyze(args: crate::cli::args::AnalyzeArgs) -> Result<ExitCode, AppError> {
     let report = crate::ops::analyze::analyze(&args.options())?;
     if args.json {
-        println!("{}", serde_json::to_string(&report)?);
+        emit(format_args!("{}\n", serde_json::to_string(&report)?))?;
     } else {
         for t in &report.taps {
-            print!("{}", crate::ops::analyze::describe(t));
+            emit(crate::ops::analyze::describe(t))?;
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -286,7 +305,7 @@ fn cmd_analyze(args: crate::cli::args::AnalyzeArgs) -> Result<ExitCode, AppError
 
 fn cmd_merge(args: MergeArgs) -> Result<ExitCode, AppError> {
     let merged = crate::ops::merge::merge(&args.shards, &args.out, args.force, args.allow_partial)?;
-    print!("{}", merged.summary);
+    emit(&merged.summary)?;
     if !merged.missing.is_empty() {
         eprintln!(
             "warning: PARTIAL merge: shard{} {} missing; the file is marked partial",
@@ -299,22 +318,22 @@ fn cmd_merge(args: MergeArgs) -> Result<ExitCode, AppError> {
                 .join(", ")
         );
     }
-    println!(
-        "merged {} shard{} into {}",
+    emit(format_args!(
+        "merged {} shard{} into {}\n",
         merged.shards.len(),
         if merged.shards.len() == 1 { "" } else { "s" },
         args.out.display()
-    );
+    ))?;
     Ok(ExitCode::SUCCESS)
 }
 
 fn cmd_report(args: crate::cli::args::ReportArgs) -> Result<ExitCode, AppError> {
     let written = crate::ops::report::report(&args.options())?;
-    println!(
-        "{} figures (SVG and PNG) and index.html in {}",
+    emit(format_args!(
+        "{} figures (SVG and PNG) and index.html in {}\n",
         written.figures,
         args.out.display()
-    );
-    println!("{}", written.index.display());
+    ))?;
+    emit(format_args!("{}\n", written.index.display()))?;
     Ok(ExitCode::SUCCESS)
 }

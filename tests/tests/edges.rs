@@ -1,0 +1,362 @@
+//! Reliability at the edges, through the real binaries: a file cut after its `/sums` records
+//! is finished by `resume`; a run's lock refuses a second resume and a resume of a live run;
+//! a killed resume's progress is kept; files of another version are refused by resume and
+//! merge; merge never writes onto one of its inputs; a config table or model for another model,
+//! and a repeated `--fix`, are refused; a closed stdout ends quietly and a full one exits 1
+//! with one line.
+
+mod util;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+use util::*;
+
+/// A small fractional run (2 points, 120 units of 25 realizations).
+const FRACTIONAL: [&str; 17] = [
+    "run",
+    "fractional",
+    "--gamma",
+    "2/3,3/2",
+    "--bins",
+    "40",
+    "--t-max",
+    "1e6",
+    "--realizations",
+    "3000",
+    "--unit-size",
+    "25",
+    "--seed",
+    "17",
+    "--workers",
+    "2",
+    "--quiet",
+];
+
+fn with_out<'a>(args: &[&'a str], out: &'a str) -> Vec<&'a str> {
+    let mut v = args.to_vec();
+    v.extend(["--out", out]);
+    v
+}
+
+fn digests(path: &Path) -> BTreeMap<(u32, u64), u64> {
+    let f = coordinator::runfile::reader::read_run(path).unwrap();
+    let mut m = BTreeMap::new();
+    for u in &f.units {
+        for (k, d) in u.digests.iter().enumerate() {
+            m.insert((u.point, u.first_realization + k as u64), *d);
+        }
+    }
+    m
+}
+
+/// Units committed in a (possibly growing) file, 0 if it cannot be read yet.
+fn committed(path: &Path) -> usize {
+    coordinator::runfile::reader::read_run(path).map_or(0, |f| f.units.len())
+}
+
+fn start(dir: &Path, args: &[&str]) -> Child {
+    Command::new(granular())
+        .args(args)
+        .current_dir(dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
+/// Waits until `path` holds `units` committed units (panics if `child` ends first).
+fn wait_units(child: &mut Child, path: &Path, units: usize) {
+    let t0 = Instant::now();
+    while committed(path) < units {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "{} ended before {units} units",
+            path.display()
+        );
+        assert!(t0.elapsed() < Duration::from_secs(120), "no progress");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+fn sigkill(mut child: Child) {
+    child.kill().unwrap();
+    child.wait().unwrap();
+}
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn a_file_cut_after_its_sums_is_finished_by_resume() {
+    let dir = test_dir("edge-cut-after-sums");
+    ok(&dir, &with_out(&FRACTIONAL, "whole.mcap"));
+    assert!(
+        !dir.join("whole.mcap.lock").exists(),
+        "a clean exit removes the lock file"
+    );
+    let whole = std::fs::read(dir.join("whole.mcap")).unwrap();
+    // the largest cut (in 1/200 steps of the size) that is incomplete yet holds the /sums
+    // records: what a disk that fills during the final write leaves
+    let t = dir.join("t.mcap");
+    let cut = (100..200).rev().find(|k| {
+        std::fs::write(&t, &whole[..whole.len() * k / 200]).unwrap();
+        coordinator::runfile::reader::read_run(&t).is_ok_and(|f| !f.sums.is_empty() && !f.complete)
+    });
+    assert!(cut.is_some(), "no cut falls after /sums");
+    ok(&dir, &["resume", "t.mcap", "--quiet"]);
+    let (a, b) = (inspect(&dir, "whole.mcap"), inspect(&dir, "t.mcap"));
+    assert_eq!(b["complete"], true);
+    assert_eq!(b["points"], a["points"]);
+    assert_eq!(
+        digests(&dir.join("t.mcap")),
+        digests(&dir.join("whole.mcap"))
+    );
+    // a complete file is still refused
+    let o = run(&dir, &["resume", "whole.mcap"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("finished run"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_run_is_locked_while_its_coordinator_or_a_resume_is_alive() {
+    let dir = test_dir("edge-lock");
+    let mut long = FRACTIONAL.to_vec();
+    long[9] = "400000";
+    let file = "live.mcap";
+    let path = dir.join(file);
+    let mut child = start(&dir, &with_out(&long, file));
+    wait_units(&mut child, &path, 2);
+    let o = run(&dir, &["resume", file, "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!("process {}", child.id())),
+        "the holder is named: {}",
+        stderr(&o)
+    );
+    sigkill(child);
+    // the kernel released the dead coordinator's lock: a resume runs, and a second is refused
+    let kept = committed(&path);
+    let mut first = start(&dir, &["resume", file, "--quiet"]);
+    wait_units(&mut first, &dir.join(format!("{file}.resuming")), kept + 1);
+    let o = run(&dir, &["resume", file, "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!("process {}", first.id())),
+        "{}",
+        stderr(&o)
+    );
+    // and the refused resume did not disturb the one running
+    assert!(first.try_wait().unwrap().is_none());
+    sigkill(first);
+}
+
+#[test]
+fn a_killed_resumes_progress_is_kept() {
+    let dir = test_dir("edge-killed-resume");
+    ok(&dir, &with_out(&FRACTIONAL, "whole.mcap"));
+    let file = "killed.mcap";
+    let path = dir.join(file);
+    let resuming = dir.join(format!("{file}.resuming"));
+    let mut child = start(&dir, &with_out(&FRACTIONAL, file));
+    wait_units(&mut child, &path, 3);
+    sigkill(child);
+    let at_kill = committed(&path);
+    let mut resume = start(&dir, &["resume", file, "--quiet"]);
+    wait_units(&mut resume, &resuming, at_kill + 20);
+    sigkill(resume);
+    let in_resuming = committed(&resuming);
+    assert!(in_resuming >= at_kill + 20);
+    ok(&dir, &["resume", file, "--quiet"]);
+    let v = inspect(&dir, file);
+    let kept: usize = v["metadata"]["resume"]["kept_units"]
+        .as_str()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        kept >= in_resuming,
+        "kept {kept} units; the killed resume held {in_resuming} (the killed run {at_kill})"
+    );
+    assert!(!resuming.exists());
+    assert_eq!(v["points"], points(&dir, "whole.mcap"));
+    assert_eq!(digests(&path), digests(&dir.join("whole.mcap")));
+}
+
+/// Rewrites the `program_version` of a run file in place (same length, so the file stays
+/// readable), and returns the version written.
+fn other_version(path: &Path) -> String {
+    let mut bytes = std::fs::read(path).unwrap();
+    let ours = proto::PROGRAM_VERSION.as_bytes();
+    let key = b"program_version";
+    let at = bytes
+        .windows(key.len())
+        .position(|w| w == key)
+        .expect("a run metadata record");
+    let v = at
+        + bytes[at..]
+            .windows(ours.len())
+            .position(|w| w == ours)
+            .expect("the version follows its key");
+    let mut other = ours.to_vec();
+    other[0] = if other[0] == b'9' { b'8' } else { b'9' };
+    bytes[v..v + ours.len()].copy_from_slice(&other);
+    std::fs::write(path, bytes).unwrap();
+    String::from_utf8(other).unwrap()
+}
+
+#[test]
+fn files_of_another_version_are_refused_by_resume_and_merge() {
+    let dir = test_dir("edge-version");
+    let file = "killed.mcap";
+    let mut child = start(&dir, &with_out(&FRACTIONAL, file));
+    wait_units(&mut child, &dir.join(file), 2);
+    sigkill(child);
+    let v = other_version(&dir.join(file));
+    let before = std::fs::read(dir.join(file)).unwrap();
+    let o = run(&dir, &["resume", file, "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&v) && stderr(&o).contains(proto::PROGRAM_VERSION),
+        "both versions named: {}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read(dir.join(file)).unwrap(), before, "clobbered");
+    let mut shard = FRACTIONAL.to_vec();
+    shard.extend(["--shard", "0/2"]);
+    ok(&dir, &with_out(&shard, "s0.mcap"));
+    *shard.last_mut().unwrap() = "1/2";
+    ok(&dir, &with_out(&shard, "s1.mcap"));
+    let v = other_version(&dir.join("s1.mcap"));
+    let o = run(&dir, &["merge", "s0.mcap", "s1.mcap", "--out", "m.mcap"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&v) && stderr(&o).contains(proto::PROGRAM_VERSION),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("m.mcap").exists());
+}
+
+#[test]
+fn merge_never_writes_onto_one_of_its_inputs() {
+    let dir = test_dir("edge-merge-out");
+    let mut shard = FRACTIONAL.to_vec();
+    shard.extend(["--shard", "0/2"]);
+    ok(&dir, &with_out(&shard, "s0.mcap"));
+    *shard.last_mut().unwrap() = "1/2";
+    ok(&dir, &with_out(&shard, "s1.mcap"));
+    let before = std::fs::read(dir.join("s1.mcap")).unwrap();
+    std::fs::create_dir(dir.join("sub")).unwrap();
+    for out in ["s1.mcap", "./sub/../s1.mcap"] {
+        let o = run(
+            &dir,
+            &["merge", "s0.mcap", "s1.mcap", "--out", out, "--force"],
+        );
+        assert_eq!(o.status.code(), Some(2), "{out}: {}", stderr(&o));
+        assert!(stderr(&o).contains("is the input"), "{}", stderr(&o));
+        assert_eq!(std::fs::read(dir.join("s1.mcap")).unwrap(), before);
+    }
+}
+
+#[test]
+fn a_config_for_another_model_and_a_repeated_fix_are_refused() {
+    let dir = test_dir("edge-misconfig");
+    std::fs::write(
+        dir.join("tapping.toml"),
+        "model = \"tapping\"\n[fractional]\nrealizations = 10\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("tapping2.toml"),
+        "model = \"tapping\"\n[tapping]\ntaps = 4\n",
+    )
+    .unwrap();
+    assert_refused(
+        &dir,
+        &["run", "--out", "x.mcap", "--quiet"],
+        &[
+            (
+                &["--config", "tapping.toml"],
+                "[fractional] table is for another model",
+            ),
+            (&["rsa", "--config", "tapping2.toml"], "model = \"tapping\""),
+        ],
+        "x.mcap",
+    );
+    ok(&dir, &with_out(&FRACTIONAL, "f.mcap"));
+    let o = run(
+        &dir,
+        &[
+            "fit",
+            "f.mcap",
+            "--law",
+            "ml",
+            "--fix",
+            "alpha=0.9",
+            "--fix",
+            "alpha=0.8",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("more than once"), "{}", stderr(&o));
+}
+
+/// Runs `granular ARGS` with its stdout closed before it writes (a reader that went away).
+fn closed_stdout(dir: &Path, args: &[&str]) -> std::process::Output {
+    let mut child = Command::new(granular())
+        .args(args)
+        .current_dir(dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    child.wait_with_output().unwrap()
+}
+
+fn full_stdout(dir: &Path, args: &[&str]) -> std::process::Output {
+    Command::new(granular())
+        .args(args)
+        .current_dir(dir)
+        .stdout(std::fs::File::create("/dev/full").unwrap())
+        .stderr(Stdio::piped())
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_closed_stdout_ends_quietly_and_a_full_one_with_one_line() {
+    let dir = test_dir("edge-stdout");
+    ok(&dir, &with_out(&FRACTIONAL, "f.mcap"));
+    let cases: [&[&str]; 5] = [
+        &["inspect", "f.mcap"],
+        &["inspect", "f.mcap", "--json"],
+        &["ml", "--alpha", "0.5", "--x", "1,2,3"],
+        &["replay", "f.mcap", "--point", "0", "--realization", "3"],
+        &["fit", "f.mcap", "--law", "ml"],
+    ];
+    for args in cases {
+        let o = closed_stdout(&dir, args);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{args:?}: {}", stderr(&o));
+        let o = full_stdout(&dir, args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+        assert_eq!(
+            stderr(&o).trim_end().lines().collect::<Vec<_>>(),
+            ["error: writing to standard output: No space left on device (os error 28)"],
+            "{args:?}"
+        );
+    }
+    let o = full_stdout(&dir, &with_out(&FRACTIONAL, "g.mcap"));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("error: writing to standard output")
+            && !stderr(&o).contains("panicked"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(inspect(&dir, "g.mcap")["complete"], true);
+}
