@@ -360,3 +360,26 @@ fn a_closed_stdout_ends_quietly_and_a_full_one_with_one_line() {
     );
     assert_eq!(inspect(&dir, "g.mcap")["complete"], true);
 }
+
+#[test]
+fn fit_refuses_a_killed_run() {
+    let dir = test_dir("edge-fit-killed");
+    let file = "killed.mcap";
+    let mut child = start(&dir, &with_out(&FRACTIONAL, file));
+    wait_units(&mut child, &dir.join(file), 2);
+    sigkill(child);
+    for json in [false, true] {
+        let mut args = vec!["fit", file, "--law", "ml"];
+        if json {
+            args.push("--json");
+        }
+        let o = run(&dir, &args);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("unfinished run") && stderr(&o).contains("granular resume"),
+            "{}",
+            stderr(&o)
+        );
+        assert!(o.stdout.is_empty());
+    }
+}

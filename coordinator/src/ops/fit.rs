@@ -137,6 +137,21 @@ pub fn law_options(
         .collect()
 }
 
+/// Refuses a run with nothing to fit: one whose coordinator was killed before it wrote its
+/// ensembles (bad input: `granular resume` finishes it).
+pub fn check_fittable(view: &RunView, path: &std::path::Path) -> Result<(), InputError> {
+    if view.file.ensembles.is_empty() {
+        return Err(InputError(format!(
+            "{} is an unfinished run (its coordinator was killed; it holds {} committed units \
+             and no ensembles): finish it with `granular resume {}`, then fit",
+            path.display(),
+            view.file.units.len(),
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
 /// Fits each of `laws` with its options (from [`law_options`]) to every curve of `view`.
 pub fn fit_run(view: &RunView, laws: &[(Law, FitOptions)]) -> Vec<CurveFits> {
     view.file
