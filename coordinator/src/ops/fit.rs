@@ -85,7 +85,7 @@ fn relaxes(view: &RunView, point: u32, name: &str) -> bool {
 
 /// The options of each of `laws`: bins `from` ≤ t ≤ `to`, and the parameters of `fix` that the law
 /// has held at their values. Refused (bad input) when a name belongs to none of the laws or a
-/// value lies outside a law's domain.
+/// value lies outside a law's domain, or a parameter is fixed twice.
 pub fn law_options(
     laws: &[Law],
     (from, to): (f64, f64),
@@ -96,7 +96,13 @@ pub fn law_options(
             "--to {to} lies before --from {from}: the fit window is empty"
         )));
     }
-    for f in fix {
+    for (k, f) in fix.iter().enumerate() {
+        if fix[..k].iter().any(|g| g.name == f.name) {
+            return Err(InputError(format!(
+                "--fix {} is given more than once: fix each parameter once",
+                f.name
+            )));
+        }
         if !laws
             .iter()
             .any(|l| l.param_names().contains(&f.name.as_str()))
@@ -129,6 +135,21 @@ pub fn law_options(
             Ok(options)
         })
         .collect()
+}
+
+/// Refuses a run with nothing to fit: one whose coordinator was killed before it wrote its
+/// ensembles (bad input: `granular resume` finishes it).
+pub fn check_fittable(view: &RunView, path: &std::path::Path) -> Result<(), InputError> {
+    if view.file.ensembles.is_empty() {
+        return Err(InputError(format!(
+            "{} is an unfinished run (its coordinator was killed; it holds {} committed units \
+             and no ensembles): finish it with `granular resume {}`, then fit",
+            path.display(),
+            view.file.units.len(),
+            path.display()
+        )));
+    }
+    Ok(())
 }
 
 /// Fits each of `laws` with its options (from [`law_options`]) to every curve of `view`.
