@@ -18,8 +18,9 @@ pub use model::{Plan, PointSpec};
 
 /// Version of the coordinator–worker protocol; a worker whose hello carries another version is
 /// refused. 2: checkpoints (a `CHECKPOINT` batch kind, the checkpoint fetch request, and the
-/// checkpoint length of a lease).
-pub const PROTOCOL_VERSION: u32 = 2;
+/// checkpoint length of a lease). 3: the RSA parameters carry their convention (the plan's
+/// postcard encoding gained a field).
+pub const PROTOCOL_VERSION: u32 = 3;
 
 /// Exit code of a worker whose model failed on its parameters or state (a deterministic
 /// failure: a fresh worker would fail the same way, so the coordinator stops the run instead of

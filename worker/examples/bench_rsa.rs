@@ -1,22 +1,22 @@
 //! Benchmark of the two RSA algorithms (run through `scripts/bench_rsa.sh`).
 //!
-//! `bench_rsa ratio P L T0 N REPS`: brings a lattice of L sites to time T0 under `const:P`
-//! with the fast algorithm, then from that same state times N attempts of `literal` once and
-//! of `fast` REPS times, and prints attempts per second (on-CPU time of the thread, and wall)
-//! of both and their ratio.
+//! `bench_rsa ratio CONVENTION P L T0 N REPS`: brings a lattice of L sites to time T0 under
+//! `const:P` in CONVENTION (`thesis`, `text`) with the fast algorithm, then from that same
+//! state times N attempts of `literal` once and of `fast` REPS times, and prints attempts per
+//! second (on-CPU time of the thread, and wall) of both and their ratio.
 //!
-//! `bench_rsa ensemble PROTOCOL L T_MAX LATTICES THREADS [THETA_START [ALGORITHM]]`: runs
-//! LATTICES lattices (default `fast`, θ_start 0.87) on THREADS threads and prints the wall
-//! time, the on-CPU time per lattice, the 100-lattice estimate on 2 cores, and the mean final
-//! coverage.
+//! `bench_rsa ensemble PROTOCOL L T_MAX LATTICES THREADS [THETA_START [ALGORITHM
+//! [CONVENTION]]]`: runs LATTICES lattices (default `fast`, θ_start 0.87, `thesis`) on THREADS
+//! threads and prints the wall time, the on-CPU time per lattice, the 100-lattice estimate on 2
+//! cores, and the mean final coverage.
 //!
-//! `bench_rsa curve PROTOCOL ALGORITHM L T_MAX LATTICES`: mean coverage at 12 log-spaced times
-//! (exploration).
+//! `bench_rsa curve PROTOCOL ALGORITHM L T_MAX LATTICES [CONVENTION]`: mean coverage at 12
+//! log-spaced times (exploration; default `thesis`).
 
 use proto::LogBins;
 use std::time::Instant;
 use worker::models::rsa::RsaParams;
-use worker::models::rsa::{self, Fast, Literal, Protocol, Recorder, Schedule};
+use worker::models::rsa::{self, Convention, Fast, Literal, Protocol, Recorder, Schedule};
 
 fn arg<T: std::str::FromStr>(args: &[String], i: usize, what: &str) -> T {
     args.get(i)
@@ -46,21 +46,24 @@ fn timed(f: impl FnOnce()) -> (f64, f64) {
 }
 
 fn ratio(args: &[String]) {
-    let p: f64 = arg(args, 2, "P");
-    let l: u64 = arg(args, 3, "L");
-    let t0: f64 = arg(args, 4, "T0");
-    let span: u64 = arg(args, 5, "N");
-    let reps: u64 = arg(args, 6, "REPS");
+    let convention: Convention = arg(args, 2, "CONVENTION");
+    let p: f64 = arg(args, 3, "P");
+    let l: u64 = arg(args, 4, "L");
+    let t0: f64 = arg(args, 5, "T0");
+    let span: u64 = arg(args, 6, "N");
+    let reps: u64 = arg(args, 7, "REPS");
     let schedule = Schedule::new(Protocol::Constant { p }, l, 0.0);
     let mut rng = proto::seed::realization_rng(2026, 1, 0);
-    let mut prep = Fast::new(l as usize, schedule.clone());
+    let mut prep = Fast::new(l as usize, convention, schedule.clone());
     let start = (t0 * l as f64) as u64;
     let (wall, _) = timed(|| prep.advance(&mut rng, start, &mut Recorder::none()));
     let theta = 2.0 * prep.dimer_count() as f64 / l as f64;
-    println!("prepared L = {l}, P_des = {p}, t = {t0}: θ = {theta:.5} (fast, {wall:.1} s)");
+    println!(
+        "prepared {convention}, L = {l}, P_des = {p}, t = {t0}: θ = {theta:.5} (fast, {wall:.1} s)"
+    );
     let sites = prep.lattice().sites().to_vec();
 
-    let mut lit = Literal::from_sites(sites.clone(), start, schedule.clone());
+    let mut lit = Literal::from_sites(sites.clone(), convention, start, schedule.clone());
     let (w_lit, c_lit) = timed(|| lit.advance(&mut rng, start + span, &mut Recorder::none()));
     let theta_lit = 2.0 * lit.dimer_count() as f64 / l as f64;
 
@@ -68,7 +71,7 @@ fn ratio(args: &[String]) {
     let mut theta_fast = 0.0;
     let (w_fast, c_fast) = timed(|| {
         for _ in 0..reps {
-            let mut fast = Fast::from_sites(&sites, start, schedule.clone());
+            let mut fast = Fast::from_sites(&sites, convention, start, schedule.clone());
             fast.advance(&mut rng, start + span, &mut Recorder::none());
             events += fast.events();
             theta_fast += 2.0 * fast.dimer_count() as f64 / l as f64 / reps as f64;
@@ -96,13 +99,21 @@ fn ratio(args: &[String]) {
     );
 }
 
-fn params(protocol: &str, algorithm: &str, l: u64) -> RsaParams {
+fn params(protocol: &str, algorithm: &str, l: u64, convention: Convention) -> RsaParams {
     RsaParams {
         lattice: l,
         protocol: protocol.parse().expect("a valid protocol"),
         algorithm: algorithm.parse().expect("a valid algorithm"),
         theta_start: 0.80,
+        convention,
     }
+}
+
+/// The optional convention argument at `i` (default `thesis`).
+fn convention_at(args: &[String], i: usize) -> Convention {
+    args.get(i)
+        .map(|s| s.parse().expect("a convention: thesis or text"))
+        .unwrap_or(Convention::Thesis)
 }
 
 fn ensemble(args: &[String]) {
@@ -113,7 +124,7 @@ fn ensemble(args: &[String]) {
     let threads: u64 = arg(args, 6, "THREADS");
     let theta_start: f64 = args.get(7).and_then(|s| s.parse().ok()).unwrap_or(0.87);
     let algorithm: String = args.get(8).cloned().unwrap_or_else(|| "fast".into());
-    let mut p = params(&protocol, &algorithm, l);
+    let mut p = params(&protocol, &algorithm, l, convention_at(args, 9));
     p.theta_start = theta_start;
     rsa::validate(&p).expect("valid parameters");
     let bins = LogBins {
@@ -155,8 +166,9 @@ fn ensemble(args: &[String]) {
     let mean = results.iter().map(|r| r.0).sum::<f64>() / n;
     let cpu = results.iter().map(|r| r.1).sum::<f64>();
     println!(
-        "ensemble {protocol} (theta_start {theta_start}, {algorithm}): {lattices} lattices, L = {l}, t_max = {t_max:e}, {threads} threads: \
+        "ensemble {protocol} ({}, theta_start {theta_start}, {algorithm}): {lattices} lattices, L = {l}, t_max = {t_max:e}, {threads} threads: \
          wall {wall:.1} s, CPU {cpu:.1} s ({:.1} s per lattice); mean θ(last centre) = {mean:.5}",
+        p.convention,
         cpu / n
     );
     println!(
@@ -172,7 +184,7 @@ fn curve(args: &[String]) {
     let l: u64 = arg(args, 4, "L");
     let t_max: f64 = arg(args, 5, "T_MAX");
     let lattices: u64 = arg(args, 6, "LATTICES");
-    let p = params(&protocol, &algorithm, l);
+    let p = params(&protocol, &algorithm, l, convention_at(args, 7));
     let bins = LogBins {
         t_min: 1e-1,
         t_max,

@@ -1,13 +1,15 @@
 //! Golden digests: the seed derivation (model keys) and the per-realization sample digests of
-//! a few points of every model, pinned: fractional and RSA to the values the program produced
-//! before the model seam was introduced, tapping to those of its first version on the seam. A refactor that changes any seed or any sample fails here.
+//! a few points of every model, pinned: fractional and RSA (`text` convention) to the values
+//! the program produced before the model seam was introduced, tapping to those of its first
+//! version on the seam, RSA's `thesis` convention to those of its first version. A refactor
+//! that changes any seed or any sample fails here.
 //!
 //! To print the current values (after a deliberate change of a model's output, which must be
 //! said in the commit): `GRANULAR_PRINT_GOLDEN=1 cargo test --release -p granular-worker --test golden -- --nocapture`.
 
 use proto::LogBins;
 use worker::models::fractional::{Estimator, FractionalParams, Switch};
-use worker::models::rsa::RsaParams;
+use worker::models::rsa::{Convention, RsaParams};
 use worker::models::tapping::TapParameters;
 use worker::models::tapping::model::TappingParams;
 use worker::models::{ModelSpec, Plan, PointSpec};
@@ -29,14 +31,16 @@ fn points() -> Vec<PointSpec> {
             ..FractionalParams::thesis(gamma)
         })
     };
-    let rsa = |protocol: &str, algorithm: &str| {
+    let rsa_in = |protocol: &str, algorithm: &str, convention: Convention| {
         ModelSpec::Rsa(RsaParams {
             lattice: 2000,
             protocol: protocol.parse().expect("valid protocol"),
             algorithm: algorithm.parse().expect("valid algorithm"),
             theta_start: 0.87,
+            convention,
         })
     };
+    let rsa = |protocol: &str, algorithm: &str| rsa_in(protocol, algorithm, Convention::Text);
     let sw = Switch {
         gamma_from: 1.5,
         gamma_to: 3.0 / 7.0,
@@ -87,6 +91,16 @@ fn points() -> Vec<PointSpec> {
             bins(0.01, 300.0, 30),
         ),
         ("t-a150", tapping, None),
+        (
+            "r-thesis-fast",
+            rsa_in("const:0.01", "fast", Convention::Thesis),
+            bins(0.01, 200.0, 30),
+        ),
+        (
+            "r-thesis-literal",
+            rsa_in("linear:0.05..0.01@12+100", "literal", Convention::Thesis),
+            bins(0.01, 50.0, 20),
+        ),
     ];
     specs
         .into_iter()
@@ -142,6 +156,16 @@ const GOLDEN: &[(&str, u64, [u64; 3])] = &[
         0xda696e6f308b160a,
         [0xc6668ac421f21272, 0xd5563cc3e36b7174, 0x25c183a833ce39f8],
     ),
+    (
+        "r-thesis-fast",
+        0xba703705c8ffe737,
+        [0x55d160c7752841e5, 0x1affc511893613dd, 0xee91844f2f0e9494],
+    ),
+    (
+        "r-thesis-literal",
+        0xadf18e939de0028f,
+        [0x449d4501e3182d44, 0x15962194b79132df, 0x3c88ae0e2f0ff7ad],
+    ),
 ];
 
 #[test]
@@ -153,7 +177,11 @@ fn model_keys_and_sample_digests_are_unchanged() {
     };
     let mut got = Vec::new();
     for (i, p) in plan.points.iter().enumerate() {
-        let key = proto::model::model_key(&p.model);
+        let key = p.model.seed_key();
+        if !matches!(p.model, ModelSpec::Rsa(_)) {
+            // the models without their own seed bytes hash their parameters' encoding
+            assert_eq!(key, proto::model::model_key(&p.model), "{}", p.label);
+        }
         let mut d = [0u64; 3];
         for (r, slot) in d.iter_mut().enumerate() {
             let mut sink = worker::models::SeriesVec::default();

@@ -25,7 +25,11 @@ use super::{RunData, Section, curve, pm};
 use plot::{Chart, Color, Dash, LegendPos, PALETTE, Scale, Series};
 use worker::models::ModelSpec;
 use worker::models::rsa::protocol::Protocol;
-use worker::models::rsa::{equilibrium_coverage, jamming_coverage};
+use worker::models::rsa::{Convention, jamming_coverage};
+
+fn equilibrium_coverage(p: f64) -> f64 {
+    worker::models::rsa::equilibrium_coverage(Convention::Text, p).unwrap_or(f64::NAN)
+}
 
 /// One protocol's curves.
 #[derive(Debug, Clone, PartialEq)]
@@ -439,7 +443,7 @@ pub fn sections_of(points: &[RsaPoint]) -> Vec<Section> {
         .iter()
         .flat_map(|p| p.coverage.iter().map(|r| r.0))
         .fold(t_max, f64::min);
-    let jam = jamming_coverage();
+    let jam = jamming_coverage(Convention::Text);
 
     // θ(t), figs. 9.2.1 / 9.2.6 analogue.
     let mut s = Section::new("Coverage θ(t) (thesis figs. 9.2.1, 9.2.6)");

@@ -7,7 +7,7 @@ use crate::settings::{FileNumber, InputError, err, positive};
 use clap::{Args, ValueEnum};
 use proto::LogBins;
 use serde::Deserialize;
-use worker::models::rsa::{Algorithm, RsaParams};
+use worker::models::rsa::{Algorithm, Convention, RsaParams};
 use worker::models::{ModelSpec, PointSpec};
 
 /// Thesis defaults that are not model parameters: the ensemble and its bins.
@@ -26,6 +26,18 @@ pub enum AlgorithmArg {
     Fast,
 }
 
+/// Conventions of the RSA model's elementary step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ConventionArg {
+    /// The rules the thesis's numbers follow: adsorption at an empty site tries the other
+    /// direction when the first neighbour is occupied; each dimer leaves at rate P_des.
+    Thesis,
+    /// The thesis's algorithm paragraph to the letter: one direction per attempt; either
+    /// covered site may be picked, so each dimer leaves at rate 2·P_des.
+    Text,
+}
+
 /// `granular run rsa`: defaults reproduce the thesis's chapter 9 ensembles.
 #[derive(Debug, Args, Clone, Default)]
 pub struct RsaArgs {
@@ -39,7 +51,8 @@ pub struct RsaArgs {
     /// linear:P0..P1@T1+DT, density [default: const:0.01].
     #[arg(long, allow_hyphen_values = true)]
     pub protocol: Vec<String>,
-    /// Coverage above which a stepwise protocol starts stepping [default: 0.87].
+    /// Coverage whose first passage starts a stepwise protocol's steps and switches the
+    /// density-controlled protocol to P_min(θ) [default: 0.88].
     #[arg(long, value_parser = unit_interval_number, allow_hyphen_values = true)]
     pub theta_start: Option<Number>,
     /// Log-spaced time bins (≥ 1) [default: 200].
@@ -54,6 +67,9 @@ pub struct RsaArgs {
     /// Algorithm [default: fast].
     #[arg(long, value_enum)]
     pub algorithm: Option<AlgorithmArg>,
+    /// Rules of the elementary step [default: thesis].
+    #[arg(long, value_enum)]
+    pub convention: Option<ConventionArg>,
 }
 
 /// The `[rsa]` table of a config file (the flags' names with `_` for `-`).
@@ -68,6 +84,7 @@ pub struct FileRsa {
     t_min: Option<FileNumber>,
     t_max: Option<FileNumber>,
     algorithm: Option<AlgorithmArg>,
+    convention: Option<ConventionArg>,
 }
 
 impl ModelSettings for RsaArgs {
@@ -84,6 +101,7 @@ impl ModelSettings for RsaArgs {
             t_min: num(f.t_min, "rsa.t_min")?,
             t_max: num(f.t_max, "rsa.t_max")?,
             algorithm: f.algorithm,
+            convention: f.convention,
         })
     }
 
@@ -102,6 +120,7 @@ impl ModelSettings for RsaArgs {
             t_min: cli.t_min.or(file.t_min),
             t_max: cli.t_max.or(file.t_max),
             algorithm: cli.algorithm.or(file.algorithm),
+            convention: cli.convention.or(file.convention),
         }
     }
 
@@ -133,6 +152,11 @@ impl ModelSettings for RsaArgs {
             Some(AlgorithmArg::Literal) => Algorithm::Literal,
             Some(AlgorithmArg::Fast) => Algorithm::Fast,
         };
+        let convention = match a.convention {
+            None => d.convention,
+            Some(ConventionArg::Thesis) => Convention::Thesis,
+            Some(ConventionArg::Text) => Convention::Text,
+        };
         let protocols = if a.protocol.is_empty() {
             vec![d.protocol.text().to_string()]
         } else {
@@ -145,6 +169,7 @@ impl ModelSettings for RsaArgs {
                 protocol: protocol.parse().map_err(InputError)?,
                 algorithm,
                 theta_start,
+                convention,
             };
             let bins = LogBins {
                 t_min: t_min.value,

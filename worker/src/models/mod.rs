@@ -249,6 +249,13 @@ pub trait Model {
     fn exact_mean(_params: &Self::Params, _observable: usize, _x: f64) -> Option<f64> {
         None
     }
+
+    /// The bytes of a point's parameters that its seed derivation hashes: their postcard
+    /// encoding. A model that adds a parameter may leave it out at its old value, so that the
+    /// points it had keep their seeds.
+    fn seed_bytes(params: &Self::Params) -> Vec<u8> {
+        postcard::to_allocvec(params).expect("parameters always serialise")
+    }
 }
 
 /// The registry: one line per model, `Variant => model type`. The variant order is part of
@@ -324,6 +331,27 @@ macro_rules! registry {
                 match self {
                     $(ModelSpec::$variant(_) => <$model as Model>::blob_schema(),)+
                 }
+            }
+
+            /// Stable 64-bit key of this point's model and parameters for the seed derivation:
+            /// FNV-1a of the variant index (postcard varint) followed by
+            /// [`Model::seed_bytes`]. With the default `seed_bytes` this is
+            /// [`proto::model::model_key`] of the spec; it does not depend on the point's
+            /// position in the sweep.
+            pub fn seed_key(&self) -> u64 {
+                let (index, bytes) = match self {
+                    $(ModelSpec::$variant(p) => (
+                        MODEL_NAMES
+                            .iter()
+                            .position(|n| *n == <$model as Model>::NAME)
+                            .expect("a registered model") as u32,
+                        <$model as Model>::seed_bytes(p),
+                    ),)+
+                };
+                let mut d = Digest::default();
+                d.bytes(&postcard::to_allocvec(&index).expect("an index serialises"));
+                d.bytes(&bytes);
+                d.finish()
             }
 
             /// [`Model::exact_mean`] of this point's model.
@@ -450,6 +478,6 @@ pub fn run_realization(
 /// The random stream of a realization: depends only on the master seed, the point's model
 /// parameters and the realization index.
 pub fn realization_rng(plan: &Plan, spec: &PointSpec, realization: u64) -> ChaCha20Rng {
-    let key = proto::model::model_key(&spec.model);
+    let key = spec.model.seed_key();
     proto::seed::realization_rng(plan.master_seed, key, realization)
 }

@@ -1,27 +1,33 @@
-//! The rejection-free algorithm: exact in distribution for the attempt-by-attempt process.
+//! The rejection-free algorithm: exact in distribution for the attempt-by-attempt process, in
+//! either convention.
 //!
-//! In a state with E empty pairs and D dimers, an elementary step's adsorption attempt
-//! (site i, direction ±1: 2L equally likely choices) succeeds iff it names an empty pair; each
-//! pair is named by exactly two choices (L ≥ 3), so it succeeds with probability a = E/L and the
-//! pair is uniform among the empty ones. If it fails, the desorption attempt finds a covered site
-//! with probability 2D/L, the dimer uniform among the D, and removes it with probability p_n
-//! (the step's P_des). If it succeeds, the desorption attempt of the same step sees D + 1 dimers.
+//! In a state with A adsorption places (`text`: empty pairs; `thesis`: open sites, empty with
+//! an empty neighbour) and D dimers, an elementary step's adsorption attempt (site i,
+//! direction ±1: 2L equally likely choices) succeeds with probability a = A/L. `text`: it
+//! succeeds iff it names an empty pair, and each pair is named by exactly two choices (L ≥ 3),
+//! so the pair is uniform among the empty ones. `thesis`: it succeeds iff i is open, whatever
+//! the direction, so i is uniform among the open sites; the dimer goes towards i's empty
+//! neighbour, or towards either with probability 1/2 if both are empty. If it fails, the
+//! desorption attempt removes a dimer with probability b_n = c·D·p_n/L, the dimer uniform
+//! among the D, where p_n is the step's P_des and c the number of a dimer's sites that count
+//! (`text`: both, c = 2; `thesis`: its origin, c = 1). If it succeeds, the desorption attempt
+//! of the same step sees D + 1 dimers.
 //!
 //! Over a window of steps in which the state is fixed and p_n ≤ p̄, a step is a *candidate*
-//! with probability 1 − q̄, q̄ = (1 − a)(1 − b̄), b̄ = 2D·p̄/L: either the adsorption succeeds
-//! (probability a), or it fails and the desorption attempt hits a dimer and passes a p̄-coin
+//! with probability 1 − q̄, q̄ = (1 − a)(1 − b̄), b̄ = c·D·p̄/L: either the adsorption succeeds
+//! (probability a), or it fails and the desorption attempt finds a dimer and passes a p̄-coin
 //! (probability (1 − a)·b̄). Steps are independent, so the number of steps up to the next
 //! candidate is geometric(1 − q̄). At a candidate the kind is drawn with the conditional weights
 //! a : (1 − a)·b̄; a desorption candidate is accepted with probability p_n/p̄ (thinning), which
-//! makes its total probability (1 − a)·2D·p_n/L as in the literal step; a rejected one is a
+//! makes its total probability (1 − a)·c·D·p_n/L as in the literal step; a rejected one is a
 //! failed step and the search goes on from there. An adsorption is followed by the same step's
 //! desorption attempt, drawn directly. A window ends at the next event, at most one time unit
 //! later when P_des depends on the clock (geometric draws are memoryless, so restarting at a
 //! window's end is exact), and at the end of the run.
 
-use super::Recorder;
 use super::lattice::{IndexedLattice, Site};
 use super::protocol::Schedule;
+use super::{Convention, Recorder};
 use crate::uniform::{half_open01, open01};
 use rand_chacha::ChaCha20Rng;
 
@@ -33,17 +39,17 @@ pub struct Fast {
     schedule: Schedule,
     /// Events (steps that changed the state, plus rejected candidates) so far.
     events: u64,
-    /// Memo of ln(1 − E/L) by E (NaN: not yet computed).
+    /// Memo of ln(1 − A/L) by A (NaN: not yet computed).
     ln_no_adsorption: Vec<f64>,
-    /// Memo of ln(1 − 2D·p̄/L) by D, with the p̄ it holds for (NaN: none).
+    /// Memo of ln(1 − c·D·p̄/L) by D, with the p̄ it holds for (NaN: none).
     ln_no_desorption: Vec<(f64, f64)>,
 }
 
 impl Fast {
     /// An empty lattice of `l` ≥ 3 sites under `schedule`.
-    pub fn new(l: usize, mut schedule: Schedule) -> Self {
+    pub fn new(l: usize, convention: Convention, mut schedule: Schedule) -> Self {
         schedule.observe(0, 0);
-        Self::with_lattice(IndexedLattice::empty(l), 0, schedule)
+        Self::with_lattice(IndexedLattice::empty(l, convention), 0, schedule)
     }
 
     fn with_lattice(lattice: IndexedLattice, attempts: u64, schedule: Schedule) -> Self {
@@ -59,8 +65,13 @@ impl Fast {
     }
 
     /// A lattice in state `sites` after `attempts` attempts.
-    pub fn from_sites(sites: &[Site], attempts: u64, mut schedule: Schedule) -> Self {
-        let lattice = IndexedLattice::from_sites(sites);
+    pub fn from_sites(
+        sites: &[Site],
+        convention: Convention,
+        attempts: u64,
+        mut schedule: Schedule,
+    ) -> Self {
+        let lattice = IndexedLattice::from_sites(sites, convention);
         schedule.observe(attempts, lattice.dimer_count());
         Self::with_lattice(lattice, attempts, schedule)
     }
@@ -89,6 +100,7 @@ impl Fast {
     pub fn advance(&mut self, rng: &mut ChaCha20Rng, until: u64, rec: &mut Recorder) {
         let l = self.lattice.sites().len() as u64;
         let lf = l as f64;
+        let c = self.lattice.convention().sites_per_dimer();
         while self.attempts < until {
             // window: steps attempts+1 ..= window_end, state fixed
             let window_end = if self.schedule.depends_on_time() {
@@ -96,13 +108,13 @@ impl Fast {
             } else {
                 until
             };
-            let e = self.lattice.empty_pair_count();
+            let e = self.lattice.adsorbing_count();
             let d = self.lattice.dimer_count();
             let p_bar = self.schedule.p_des_bound(self.attempts, window_end - 1, d);
             let a = e as f64 / lf;
-            let b = (2 * d) as f64 * p_bar / lf;
+            let b = (c * d) as f64 * p_bar / lf;
             // ln q̄ = ln(1 − a) + ln(1 − b̄), accurate when q̄ is close to 1; both terms are
-            // memoised (a deterministic function of E, resp. of D and p̄)
+            // memoised (a deterministic function of A, resp. of D and p̄)
             let ln_a = match self.ln_no_adsorption[e as usize] {
                 v if v.is_nan() => {
                     let v = (-a).ln_1p();
@@ -146,7 +158,7 @@ impl Fast {
                 self.lattice.adsorb_random(rng);
                 // the same step's desorption attempt, on D + 1 dimers
                 let d1 = d + 1;
-                if half_open01(rng) * lf < (2 * d1) as f64 * p_n {
+                if half_open01(rng) * lf < (c * d1) as f64 * p_n {
                     self.lattice.desorb_random(rng);
                 }
             } else {

@@ -1,9 +1,13 @@
 //! The periodic lattice of dimers: site occupancy, and for the rejection-free algorithm the
-//! indexable sets of empty pairs and of dimers (vector + position map: O(1) insert, remove and
-//! uniform sampling).
+//! indexable sets of the places where an adsorption attempt can succeed and of the dimers
+//! (vector + position map: O(1) insert, remove and uniform sampling).
 //!
 //! Pair `j` is the bond between sites `j` and `j + 1 (mod L)`; a dimer is named by its pair.
+//! Where an attempt can succeed depends on the [`Convention`]: `text` needs an empty pair (the
+//! set holds pairs), `thesis` an empty site with at least one empty neighbour (the set holds
+//! such *open* sites).
 
+use super::Convention;
 use crate::uniform::below;
 use rand_chacha::ChaCha20Rng;
 
@@ -85,42 +89,37 @@ impl IndexSet {
     }
 }
 
-/// The lattice with its empty pairs and dimers indexed, for the rejection-free algorithm.
+/// The lattice with its adsorption places and dimers indexed, for the rejection-free algorithm.
 #[derive(Debug, Clone)]
 pub struct IndexedLattice {
     sites: Vec<Site>,
-    empty_pairs: IndexSet,
+    convention: Convention,
+    /// `text`: the empty pairs; `thesis`: the open sites (empty, with an empty neighbour).
+    adsorbing: IndexSet,
     dimers: IndexSet,
 }
 
 impl IndexedLattice {
-    /// An empty lattice of `l` ≥ 3 sites (every pair empty).
-    pub fn empty(l: usize) -> Self {
-        let mut empty_pairs = IndexSet::new(l);
-        for j in 0..l {
-            empty_pairs.insert(j as u32);
-        }
-        Self {
-            sites: vec![Site::Empty; l],
-            empty_pairs,
-            dimers: IndexSet::new(l),
-        }
+    /// An empty lattice of `l` ≥ 3 sites (every pair empty, every site open).
+    pub fn empty(l: usize, convention: Convention) -> Self {
+        Self::from_sites(&vec![Site::Empty; l], convention)
     }
 
     /// The lattice with the occupancy `sites` (a valid dimer covering).
-    pub fn from_sites(sites: &[Site]) -> Self {
+    pub fn from_sites(sites: &[Site], convention: Convention) -> Self {
         let l = sites.len();
         let mut lattice = Self {
             sites: sites.to_vec(),
-            empty_pairs: IndexSet::new(l),
+            convention,
+            adsorbing: IndexSet::new(l),
             dimers: IndexSet::new(l),
         };
-        for j in 0..l {
-            let k = (j + 1) % l;
-            match (sites[j], sites[k]) {
-                (Site::Empty, Site::Empty) => lattice.empty_pairs.insert(j as u32),
-                (Site::Left, Site::Right) => lattice.dimers.insert(j as u32),
-                _ => {}
+        for j in 0..l as u32 {
+            if lattice.can_adsorb(j) {
+                lattice.adsorbing.insert(j);
+            }
+            if sites[j as usize] == Site::Left {
+                lattice.dimers.insert(j);
             }
         }
         lattice
@@ -131,10 +130,16 @@ impl IndexedLattice {
         &self.sites
     }
 
-    /// Number of empty pairs.
+    /// The convention whose adsorption places are indexed.
+    pub fn convention(&self) -> Convention {
+        self.convention
+    }
+
+    /// Number of places where an adsorption attempt succeeds: empty pairs (`text`) or open
+    /// sites (`thesis`). Either way an attempt succeeds with probability (this count)/L.
     #[inline]
-    pub fn empty_pair_count(&self) -> u64 {
-        self.empty_pairs.len() as u64
+    pub fn adsorbing_count(&self) -> u64 {
+        self.adsorbing.len() as u64
     }
 
     /// Number of dimers.
@@ -161,17 +166,68 @@ impl IndexedLattice {
         }
     }
 
-    /// Places a dimer on a uniformly drawn empty pair (there is one).
+    #[inline]
+    fn is_free(&self, j: u32) -> bool {
+        self.sites[j as usize] == Site::Empty
+    }
+
+    /// Whether `j` belongs to the adsorption set: pair j empty (`text`), or site j open
+    /// (`thesis`).
+    #[inline]
+    fn can_adsorb(&self, j: u32) -> bool {
+        match self.convention {
+            Convention::Text => self.is_free(j) && self.is_free(self.next(j)),
+            Convention::Thesis => {
+                self.is_free(j) && (self.is_free(self.prev(j)) || self.is_free(self.next(j)))
+            }
+        }
+    }
+
+    /// Brings `j`'s membership of the adsorption set up to date.
+    #[inline]
+    fn refresh(&mut self, j: u32) {
+        match (self.can_adsorb(j), self.adsorbing.contains(j)) {
+            (true, false) => self.adsorbing.insert(j),
+            (false, true) => self.adsorbing.remove(j),
+            _ => {}
+        }
+    }
+
+    /// Places a dimer where a uniformly drawn successful adsorption attempt puts it (there is
+    /// one): on a uniform empty pair (`text`); for `thesis`, at a uniform open site i, towards
+    /// its empty neighbour, or, if both are empty, towards either with probability 1/2.
     #[inline]
     pub fn adsorb_random(&mut self, rng: &mut ChaCha20Rng) {
-        let j = self.empty_pairs.sample(rng);
+        let j = match self.convention {
+            Convention::Text => self.adsorbing.sample(rng),
+            Convention::Thesis => {
+                let i = self.adsorbing.sample(rng);
+                let (before, after) = (self.prev(i), self.next(i));
+                let right = match (self.is_free(before), self.is_free(after)) {
+                    (true, true) => below(rng, 2) == 0,
+                    (left_empty, _) => !left_empty,
+                };
+                if right { i } else { before }
+            }
+        };
         let k = self.next(j);
         self.sites[j as usize] = Site::Left;
         self.sites[k as usize] = Site::Right;
-        self.empty_pairs.remove(self.prev(j));
-        self.empty_pairs.remove(j);
-        self.empty_pairs.remove(k);
         self.dimers.insert(j);
+        match self.convention {
+            Convention::Text => {
+                // (this order fixes the set's layout, hence the `text` streams: keep it)
+                self.adsorbing.remove(self.prev(j));
+                self.adsorbing.remove(j);
+                self.adsorbing.remove(k);
+            }
+            Convention::Thesis => {
+                self.adsorbing.remove(j);
+                self.adsorbing.remove(k);
+                self.refresh(self.prev(j));
+                self.refresh(self.next(k));
+            }
+        }
     }
 
     /// Removes a uniformly drawn dimer (there is one).
@@ -179,33 +235,48 @@ impl IndexedLattice {
     pub fn desorb_random(&mut self, rng: &mut ChaCha20Rng) {
         let j = self.dimers.sample(rng);
         let k = self.next(j);
-        let before = self.prev(j);
-        let after = self.next(k);
         self.sites[j as usize] = Site::Empty;
         self.sites[k as usize] = Site::Empty;
         self.dimers.remove(j);
-        self.empty_pairs.insert(j);
-        if self.sites[before as usize] == Site::Empty {
-            self.empty_pairs.insert(before);
-        }
-        if self.sites[after as usize] == Site::Empty {
-            self.empty_pairs.insert(k);
+        let (before, after) = (self.prev(j), self.next(k));
+        match self.convention {
+            Convention::Text => {
+                self.adsorbing.insert(j);
+                if self.is_free(before) {
+                    self.adsorbing.insert(before);
+                }
+                if self.is_free(after) {
+                    self.adsorbing.insert(k);
+                }
+            }
+            Convention::Thesis => {
+                self.adsorbing.insert(j);
+                self.adsorbing.insert(k);
+                self.refresh(before);
+                self.refresh(after);
+            }
         }
     }
 
     /// Checks the indexes against the occupancy (tests).
     pub fn check(&self) -> Result<(), String> {
-        let rebuilt = Self::from_sites(&self.sites);
+        let rebuilt = Self::from_sites(&self.sites, self.convention);
         let l = self.sites.len() as u32;
         for j in 0..l {
-            if rebuilt.empty_pairs.contains(j) != self.empty_pairs.contains(j) {
-                return Err(format!("empty pair {j} misindexed"));
+            if rebuilt.adsorbing.contains(j) != self.adsorbing.contains(j) {
+                return Err(format!("adsorption place {j} misindexed"));
             }
             if rebuilt.dimers.contains(j) != self.dimers.contains(j) {
                 return Err(format!("dimer {j} misindexed"));
             }
         }
-        if rebuilt.dimers.len() * 2 != self.sites.iter().filter(|&&s| s != Site::Empty).count() {
+        let pairs_ok = (0..l).all(|j| {
+            (self.sites[j as usize] == Site::Left)
+                == (self.sites[self.next(j) as usize] == Site::Right)
+        });
+        if !pairs_ok
+            || rebuilt.dimers.len() * 2 != self.sites.iter().filter(|&&s| s != Site::Empty).count()
+        {
             return Err("sites do not form dimers".into());
         }
         Ok(())

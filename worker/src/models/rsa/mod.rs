@@ -2,10 +2,18 @@
 //! ch. 9).
 //!
 //! L sites on a ring; the clock is t = (adsorption attempts)/L. An elementary step is an
-//! adsorption attempt (site i and direction ±1 uniform; a dimer is placed if both sites are
-//! empty) followed by a desorption attempt (site j uniform; if covered, its dimer leaves with
-//! probability P_des). P_des follows a [`Protocol`]. The state at time t is the lattice after
-//! ⌊t·L⌋ steps.
+//! adsorption attempt followed by a desorption attempt; P_des follows a [`Protocol`]. The state
+//! at time t is the lattice after ⌊t·L⌋ steps. The step has two readings, the [`Convention`]s:
+//! - `thesis` (the default; the rules the thesis's numbers follow): adsorption picks site i
+//!   uniformly and fails if it is occupied; otherwise a direction d = ±1 uniformly, and the
+//!   dimer goes on {i, i + d} if that site is empty, else on {i, i − d} if that one is, else
+//!   the attempt fails. Desorption picks site j uniformly; if j is the *origin* of a dimer (the
+//!   site its adsorption picked), the dimer leaves with probability P_des. In rates: every
+//!   empty site with an empty neighbour adsorbs at rate 1, every dimer leaves at rate P_des.
+//! - `text` (the thesis's algorithm paragraph read to the letter): adsorption picks site i and
+//!   direction ±1 uniformly and places a dimer iff both sites are empty; desorption picks site
+//!   j uniformly and, if j is covered, its dimer leaves with probability P_des. In rates: every
+//!   empty pair adsorbs at rate 1, every dimer leaves at rate 2·P_des.
 //!
 //! Two algorithms produce the same process: [`literal`] makes every step (the reference),
 //! [`fast`] jumps from event to event (see its documentation for why it is exact).
@@ -17,9 +25,11 @@
 //!   coverage after a step is ≥ θ_k, sent as the attempt count (quantum 1/L), or
 //!   [`proto::wire::ABSENT`] if the level is not reached by t_max.
 //!
-//! Exact oracles (this convention): jamming at P_des = 0, θ_jam = 1 − e^(−2); equilibrium at
-//! constant P_des (detailed balance, dimer activity z = 1/(2·P_des)),
-//! θ_eq = 1 − (1 + 2/P_des)^(−1/2).
+//! Exact oracles: jamming at P_des = 0 ([`jamming_coverage`]): `text` 1 − e^(−2) (Flory),
+//! `thesis` 2 − √(2πe)·[erf(√2) − erf(1/√2)] = 0.876681 (a ring of L sites differs from either
+//! by less than 10^−8 from L = 20 on, the difference falling like 2^L/L!); equilibrium at constant P_des ([`equilibrium_coverage`]), `text` only
+//! (detailed balance, dimer activity z = 1/(2·P_des)): θ_eq = 1 − (1 + 2/P_des)^(−1/2). The
+//! `thesis` convention breaks detailed balance and has no closed-form θ_eq.
 
 pub mod fast;
 pub mod lattice;
@@ -50,8 +60,13 @@ pub struct RsaParams {
     pub algorithm: Algorithm,
     /// Coverage θ_start in [0, 1] whose first passage starts a stepwise protocol's steps and
     /// switches the density-controlled protocol from its initial P_des to P_min(θ); unused by
-    /// `const` and `linear`. Default 0.87 (just above jamming).
+    /// `const` and `linear`. Default 0.88 (just above the jamming coverage, 0.8767 in the
+    /// `thesis` convention, 0.8647 in `text`).
     pub theta_start: f64,
+    /// The rules of the elementary step ([`Convention`]). Default `thesis`; a plan written
+    /// before the field existed reads as `text`, the only rules there were then.
+    #[serde(default = "Convention::before_conventions")]
+    pub convention: Convention,
 }
 
 impl Default for RsaParams {
@@ -60,8 +75,102 @@ impl Default for RsaParams {
             lattice: 100_000,
             protocol: "const:0.01".parse().expect("a valid protocol"),
             algorithm: Algorithm::Fast,
-            theta_start: 0.87,
+            theta_start: 0.88,
+            convention: Convention::Thesis,
         }
+    }
+}
+
+impl RsaParams {
+    /// The bytes the seed derivation hashes: the postcard encoding of the fields, except that
+    /// the `text` convention leaves its field out, so a `text` point keeps the seeds (and the
+    /// sample digests) it had before conventions existed.
+    pub fn seed_bytes(&self) -> Vec<u8> {
+        let legacy = (
+            self.lattice,
+            &self.protocol,
+            self.algorithm,
+            self.theta_start,
+        );
+        let mut bytes = postcard::to_allocvec(&legacy).expect("parameters always serialise");
+        if self.convention != Convention::Text {
+            bytes.extend(postcard::to_allocvec(&self.convention).expect("a name serialises"));
+        }
+        bytes
+    }
+}
+
+/// The rules of an elementary step (module documentation). Serialised as its name (`thesis`,
+/// `text`), which is also what the seed derivation hashes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(into = "String", try_from = "String")]
+pub enum Convention {
+    /// The rules the thesis's numbers follow: adsorption tries the other direction when the
+    /// first neighbour is occupied; each dimer leaves at rate P_des (only its origin counts).
+    Thesis,
+    /// The thesis's algorithm paragraph to the letter: one direction per attempt; either
+    /// covered site may be picked, so each dimer leaves at rate 2·P_des.
+    Text,
+}
+
+impl Convention {
+    /// Both conventions, the default first.
+    pub const ALL: [Convention; 2] = [Convention::Thesis, Convention::Text];
+
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Convention::Thesis => "thesis",
+            Convention::Text => "text",
+        }
+    }
+
+    /// The convention of a plan written before conventions existed.
+    pub fn before_conventions() -> Self {
+        Convention::Text
+    }
+
+    /// Expected number of sites a desorption attempt can pick per dimer: 1 (its origin) for
+    /// `thesis`, 2 (either covered site) for `text`.
+    #[inline]
+    pub fn sites_per_dimer(self) -> u64 {
+        match self {
+            Convention::Thesis => 1,
+            Convention::Text => 2,
+        }
+    }
+}
+
+impl fmt::Display for Convention {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Convention {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim() {
+            "thesis" => Ok(Convention::Thesis),
+            "text" => Ok(Convention::Text),
+            other => Err(format!(
+                "convention `{other}`: expected `thesis` (the rules of the thesis's numbers) or \
+                 `text` (its algorithm paragraph to the letter)"
+            )),
+        }
+    }
+}
+
+impl TryFrom<String> for Convention {
+    type Error = String;
+    fn try_from(s: String) -> Result<Self, String> {
+        s.parse()
+    }
+}
+
+impl From<Convention> for String {
+    fn from(c: Convention) -> String {
+        c.name().to_string()
     }
 }
 
@@ -136,14 +245,66 @@ pub fn level_dimers(k: usize, lattice: u64) -> u64 {
     num.div_ceil(2000) as u64
 }
 
-/// Jamming coverage of irreversible dimer RSA, 1 − e^(−2) (Flory).
-pub fn jamming_coverage() -> f64 {
-    1.0 - (-2.0f64).exp()
+/// Jamming coverage of irreversible dimer RSA (P_des = 0) on an infinite lattice: `text`
+/// 1 − e^(−2) (Flory); `thesis` 2 − √(2πe)·[erf(√2) − erf(1/√2)] = 0.8766813 (the gap
+/// recursion of [`jamming_empty_sites`] solved by its generating function).
+pub fn jamming_coverage(convention: Convention) -> f64 {
+    match convention {
+        Convention::Text => 1.0 - (-2.0f64).exp(),
+        Convention::Thesis => {
+            let e = std::f64::consts::E;
+            2.0 - (2.0 * std::f64::consts::PI * e).sqrt()
+                * (erf(std::f64::consts::SQRT_2) - erf(std::f64::consts::FRAC_1_SQRT_2))
+        }
+    }
 }
 
-/// Equilibrium coverage at constant P_des > 0: 1 − (1 + 2/P_des)^(−1/2).
-pub fn equilibrium_coverage(p_des: f64) -> f64 {
-    1.0 - (1.0 + 2.0 / p_des).powf(-0.5)
+/// Expected numbers E_0..=E_n of sites left empty when a gap of k sites between two occupied
+/// sites (or lattice ends) jams at P_des = 0. A dimer lands on the pair {j, j+1} of the gap
+/// with probability 1/(k − 1) (`text`), or, for `thesis`, 1/k per interior pair and 3/(2k) per
+/// end pair (an end site can only go inwards), which gives
+/// `text`: (k − 1)·E_k = 2·Σ_{j ≤ k−2} E_j, `thesis`: k·E_k = 2·Σ_{j ≤ k−2} E_j + E_{k−2},
+/// with E_0 = 0, E_1 = 1. On a ring of L sites the first dimer leaves one such gap of L − 2
+/// sites, so the exact mean jamming coverage of the ring is 1 − E_{L−2}/L.
+pub fn jamming_empty_sites(convention: Convention, n: usize) -> Vec<f64> {
+    let mut e = vec![0.0; n + 1];
+    if n >= 1 {
+        e[1] = 1.0;
+    }
+    // running Σ_{j ≤ k−2} E_j
+    let mut below = 0.0;
+    for k in 2..=n {
+        below += e[k - 2];
+        e[k] = match convention {
+            Convention::Text => 2.0 * below / (k - 1) as f64,
+            Convention::Thesis => (2.0 * below + e[k - 2]) / k as f64,
+        };
+    }
+    e
+}
+
+/// The error function, by its Maclaurin series (|x| ≤ 2 here: relative error below 10^−15).
+fn erf(x: f64) -> f64 {
+    let (mut term, mut sum) = (x, x);
+    for k in 1..60 {
+        term *= -x * x / k as f64;
+        let add = term / (2 * k + 1) as f64;
+        sum += add;
+        if add.abs() < 1e-17 * sum.abs() {
+            break;
+        }
+    }
+    sum * 2.0 / std::f64::consts::PI.sqrt()
+}
+
+/// Equilibrium coverage at constant P_des > 0 where it is known exactly: for `text`,
+/// 1 − (1 + 2/P_des)^(−1/2) (detailed balance, dimer activity z = 1/(2·P_des), the 1D
+/// hard-dimer gas); `None` for `thesis` (no detailed balance, no closed form).
+pub fn equilibrium_coverage(convention: Convention, p_des: f64) -> Option<f64> {
+    match convention {
+        Convention::Text => Some(1.0 - (1.0 + 2.0 / p_des).powf(-0.5)),
+        Convention::Thesis => None,
+    }
 }
 
 /// The algorithm of a point. Serialised as its name (`literal`, `fast`), which is also what
@@ -357,12 +518,12 @@ pub fn simulate(
     // the empty lattice may already pass levels (never: θ_0 > 0) — no initial after_step
     let dimers = match p.algorithm {
         Algorithm::Literal => {
-            let mut lattice = Literal::new(l, schedule);
+            let mut lattice = Literal::new(l, p.convention, schedule);
             lattice.advance(rng, until, &mut rec);
             lattice.dimer_count()
         }
         Algorithm::Fast => {
-            let mut lattice = Fast::new(l, schedule);
+            let mut lattice = Fast::new(l, p.convention, schedule);
             lattice.advance(rng, until, &mut rec);
             lattice.dimer_count()
         }
@@ -418,6 +579,10 @@ impl Model for Rsa {
     ) -> Result<Progress, ModelError> {
         state.run_once(bins, |bins, rng| run(p, bins, rng, sink))
     }
+
+    fn seed_bytes(p: &RsaParams) -> Vec<u8> {
+        p.seed_bytes()
+    }
 }
 
 #[cfg(test)]
@@ -432,6 +597,7 @@ mod tests {
             protocol: protocol.parse().unwrap(),
             algorithm: algorithm.parse().unwrap(),
             theta_start: 0.86,
+            convention: Convention::Thesis,
         }
     }
 
@@ -445,22 +611,25 @@ mod tests {
 
     #[test]
     fn indexes_stay_consistent_on_tiny_lattices() {
-        for l in [3usize, 4, 5, 7] {
-            let mut rng = proto::seed::realization_rng(5, l as u64, 0);
-            let schedule = Schedule::new(Protocol::Constant { p: 0.3 }, l as u64, 0.0);
-            let mut f = Fast::new(l, schedule);
-            let mut rec = Recorder::none();
-            for step in 1..2000u64 {
-                f.advance(&mut rng, step * 3, &mut rec);
-                f.lattice()
-                    .check()
-                    .unwrap_or_else(|e| panic!("L = {l}: {e}"));
+        for convention in Convention::ALL {
+            for l in [3usize, 4, 5, 7, 12] {
+                let mut rng = proto::seed::realization_rng(5, l as u64, 0);
+                let schedule = Schedule::new(Protocol::Constant { p: 0.3 }, l as u64, 0.0);
+                let mut f = Fast::new(l, convention, schedule);
+                let mut rec = Recorder::none();
+                for step in 1..2000u64 {
+                    f.advance(&mut rng, step * 3, &mut rec);
+                    f.lattice()
+                        .check()
+                        .unwrap_or_else(|e| panic!("{convention}, L = {l}: {e}"));
+                }
             }
         }
     }
 
     #[test]
     fn literal_and_fast_share_states() {
+        // sites 2, 3 empty, 6 empty between two dimers
         let sites = [
             Site::Left,
             Site::Right,
@@ -468,20 +637,40 @@ mod tests {
             Site::Empty,
             Site::Left,
             Site::Right,
+            Site::Empty,
         ];
-        let f = Fast::from_sites(
-            &sites,
-            0,
-            Schedule::new(Protocol::Constant { p: 0.1 }, 6, 0.0),
-        );
-        assert_eq!(f.dimer_count(), 2);
-        assert_eq!(f.lattice().empty_pair_count(), 1);
-        let l = Literal::from_sites(
-            sites.to_vec(),
-            0,
-            Schedule::new(Protocol::Constant { p: 0.1 }, 6, 0.0),
-        );
-        assert_eq!(l.dimer_count(), 2);
+        let schedule = || Schedule::new(Protocol::Constant { p: 0.1 }, 7, 0.0);
+        // text: one empty pair {2, 3}; thesis: open sites 2 and 3 (6 has no empty neighbour)
+        for (convention, places) in [(Convention::Text, 1), (Convention::Thesis, 2)] {
+            let f = Fast::from_sites(&sites, convention, 0, schedule());
+            assert_eq!(f.dimer_count(), 2);
+            assert_eq!(f.lattice().adsorbing_count(), places, "{convention}");
+            let l = Literal::from_sites(sites.to_vec(), convention, 0, schedule());
+            assert_eq!(l.dimer_count(), 2);
+        }
+    }
+
+    #[test]
+    fn jamming_coverages_are_the_recursions_limits() {
+        // the gap recursion's ring value 1 − E_{L−2}/L against the closed forms
+        for convention in Convention::ALL {
+            let e = jamming_empty_sites(convention, 998);
+            let ring = 1.0 - e[998] / 1000.0;
+            let exact = jamming_coverage(convention);
+            assert!(
+                (ring - exact).abs() < 1e-13,
+                "{convention}: ring of 1000 sites {ring}, closed form {exact}"
+            );
+        }
+        assert!((jamming_coverage(Convention::Text) - 0.864_665).abs() < 1e-6);
+        assert!((jamming_coverage(Convention::Thesis) - 0.876_681_3).abs() < 1e-7);
+        // small gaps by hand: a gap of 2 fills, one of 3 keeps one empty site
+        let t = jamming_empty_sites(Convention::Thesis, 4);
+        assert_eq!(t[2], 0.0);
+        assert_eq!(t[3], 1.0);
+        // thesis E_4: an end pair (3/8 each) leaves a gap of 2, which fills; the middle pair
+        // (1/4) leaves two single sites: E_4 = (1/4)·2 = 0.5
+        assert!((t[4] - 0.5).abs() < 1e-15, "{}", t[4]);
     }
 
     #[test]
