@@ -58,11 +58,15 @@ fn rsa_results_are_bit_identical_for_any_worker_count_and_replay_matches() {
         .unwrap();
         assert_eq!(v["matches"], true, "replay of point {p} lattice {r}: {v}");
     }
-    // irreversible limit: the late coverage of point 0 is Flory's 1 − e^(−2) within 4 standard errors
+    // irreversible limit: the late coverage of point 0 (the default, `thesis` convention) is
+    // the exact jamming coverage of its ring of 3000 sites, 1 − E_2998/3000 from the gap
+    // recursion, within 4 standard errors (t = 300 is far past jamming)
     let c = curves(&reference);
     let (_, mean, sem, _) = &c[0];
     let (m, s) = (*mean.last().unwrap(), *sem.last().unwrap());
-    let jam = 1.0 - (-2.0f64).exp();
+    let empty =
+        worker::models::rsa::jamming_empty_sites(worker::models::rsa::Convention::Thesis, 2998);
+    let jam = 1.0 - empty[2998] / 3000.0;
     assert!(
         (m - jam).abs() < 4.0 * s,
         "jamming coverage {m} ± {s}, exact {jam}"
