@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # Benchmark of the reversible-RSA algorithms (SPEC §2), printed side by side in one run.
 #
-# 1. Attempts per second of `literal` and `fast` from the same dense state (L = 1e5):
-#    P_des = 0.001 at t = 2e4 (θ ≈ 0.971 > 0.95) and P_des = 0.01 at t = 2e4 (θ ≈ 0.93, which is
-#    θ_eq(0.01) = 0.9295 in this convention: θ > 0.95 is not reachable at P_des = 0.01).
-#    Rates use the thread's on-CPU time, so a shared machine does not skew the ratio.
+# 1. Attempts per second of `literal` and `fast` from the same dense state (L = 1e5), in the
+#    default `thesis` convention and in `text`: P_des = 0.001 at t = 2e4, above jamming
+#    (thesis: θ ≈ 0.977; text: θ ≈ 0.971), and P_des = 0.01 at t = 2e4 (thesis θ ≈ 0.968;
+#    text θ ≈ 0.93 = θ_eq(0.01) there). Both run the same span of attempts from the same
+#    state; rates use the thread's on-CPU time, so a shared machine does not skew the ratio.
 # 2. The thesis's ensemble (100 lattices, L = 1e5, t = 1e5) for const:0.01 and the
-#    density-controlled protocol: LATTICES lattices with `fast` on THREADS threads, extrapolated
-#    to 100 lattices on 2 cores; `literal` extrapolated from LITERAL_T (default 1e3).
+#    density-controlled protocol, thesis convention: LATTICES lattices with `fast` on THREADS
+#    threads, extrapolated to 100 lattices on 2 cores; `literal` extrapolated from LITERAL_T
+#    (default 1e3).
 #
 # Usage: scripts/bench_rsa.sh [LATTICES [THREADS [LITERAL_T]]]   (defaults 2 2 1000)
 set -euo pipefail
@@ -19,14 +21,16 @@ cargo build --release -p granular-worker --example bench_rsa
 bench=target/release/examples/bench_rsa
 
 echo "## literal vs fast, same state, same span of attempts"
-"$bench" ratio 0.001 100000 20000 100000000 100
-"$bench" ratio 0.01 100000 20000 100000000 20
+for convention in thesis text; do
+    "$bench" ratio "$convention" 0.001 100000 20000 100000000 100
+    "$bench" ratio "$convention" 0.01 100000 20000 100000000 20
+done
 
 echo "## thesis ensemble: fast"
 for protocol in const:0.01 density; do
-    "$bench" ensemble "$protocol" 100000 100000 "$lattices" "$threads" 0.87 fast
+    "$bench" ensemble "$protocol" 100000 100000 "$lattices" "$threads" 0.88 fast thesis
 done
 echo "## literal, t = $literal_t (cost is linear in t: multiply the estimate by 1e5/$literal_t)"
 for protocol in const:0.01 density; do
-    "$bench" ensemble "$protocol" 100000 "$literal_t" "$threads" "$threads" 0.87 literal
+    "$bench" ensemble "$protocol" 100000 "$literal_t" "$threads" "$threads" 0.88 literal thesis
 done

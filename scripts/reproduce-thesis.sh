@@ -10,9 +10,11 @@
 #   estimator   the same ensemble with the thesis's event-weighted estimator (its bias) ~20 s
 #   memory      figs. 8.3.1, 8.3.2: γ 3/2→3/7 at 1e4, 2/3→3/2 at 2e5, 3/2↔11/9 at
 #               1.654e4, 10^4 realizations each, t ≤ 1e9                               ~4 min
-#   rsa         ch. 9, one thesis-size run (100 lattices, L = 1e5, t = 1e5, const:0.01) ~15 min
-#   rsa-sweep   ch. 9 sweeps pooled (constant P_des grid, step/linear/density protocols,
-#               reduced size L = 2e4, 16 lattices; scripts/rsa_figures.sh)              ~5 min
+#   rsa         ch. 9 at the thesis's size: every sweep of the chapter (27 constant P_des of
+#               table 9.2.1 and more, step/linear/density protocols; 100 lattices, L = 1e5,
+#               thesis convention, the text convention beside), pooled into one report
+#               (scripts/rsa_figures.sh)                                   ~5 CPU-h, ~2.5 h
+#   rsa-sweep   the same at reduced size (L = 2e4, 16 lattices)                      ~15 min
 #   tapping     ch. 4-5: type A and B, ξ = 0.1 … 5 % (table 4.2), N = 1000, 500 taps,
 #               8 replicas, a snapshot every 50 taps                                    ~10 h
 #   tapping-memory  ch. 6: ξ 3 % → 0.5 % and 0.5 % → 3 % after tap 30, with both
@@ -22,7 +24,9 @@
 # QUICK=1 runs every stage at a size that finishes in about a minute (a check of the script,
 # not of the physics). Each stage prints its own wall time; all go to OUT_DIR/times.txt.
 #
-# Output: OUT_DIR/<stage>.mcap (the run) and OUT_DIR/<stage>/ (its report: open index.html).
+# Output: OUT_DIR/<stage>.mcap (the run) and OUT_DIR/<stage>/ (its report: open index.html);
+# the rsa stages keep their runs in OUT_DIR/<stage>-runs/ and their tables in
+# OUT_DIR/<stage>/summary.txt.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 out=${1:-thesis-results}
@@ -35,9 +39,11 @@ taps=${TAPS:-500}
 replicas=${REPLICAS:-8}
 real=()
 rsa_size=()
+rsa_reduced=(--lattice 20000 --lattices 16 --text-lattices 16 --long-lattices 4)
 if [ -n "${QUICK:-}" ]; then
   real=(--realizations 200)
-  rsa_size=(--lattice 5000 --lattices 4 --t-max 1000)
+  rsa_size=(--lattice 2000 --lattices 2 --text-lattices 2 --long-lattice 2000 --long-lattices 2 --scale 0.01)
+  rsa_reduced=("${rsa_size[@]}")
   disks=200 taps=20 replicas=2  # N = 100 sometimes fails its initial placement
 fi
 cargo build --release --workspace --bins -q --manifest-path "$root/Cargo.toml"
@@ -64,16 +70,12 @@ for st in "${stages[@]}"; do
       stage memory fractional --t-max 1e9 "${real[@]}" \
         --switch 3/2:3/7@1e4 --switch 2/3:3/2@2e5 \
         --switch 3/2:11/9@1.654e4 --switch 11/9:3/2@1.654e4 ;;
-    rsa) stage rsa rsa "${rsa_size[@]}" ;;
-    rsa-sweep)
+    rsa|rsa-sweep)
       s=$(date +%s)
-      if [ -n "${QUICK:-}" ]; then
-        extra=(--lattice 2000 --lattices 2 --t-long 1000 --t-short 300)
-      else
-        extra=()
-      fi
-      "$root/scripts/rsa_figures.sh" "$out/rsa-sweep" --workers "$workers" "${extra[@]}" > /dev/null
-      echo "rsa-sweep: $(($(date +%s) - s)) s wall ($workers workers)" | tee -a "$out/times.txt" ;;
+      if [ "$st" = rsa ]; then size=("${rsa_size[@]}"); else size=("${rsa_reduced[@]}"); fi
+      WORK="$out/$st-runs" "$root/scripts/rsa_figures.sh" "$out/$st" --workers "$workers" \
+        "${size[@]}" > /dev/null
+      echo "$st: $(($(date +%s) - s)) s wall ($workers workers)" | tee -a "$out/times.txt" ;;
     tapping)
       stage tapping-A tapping --type a --xi 0.1,0.2,0.3,0.5,0.7,1,2,3,5 --disks "$disks" \
         --taps "$taps" --replicas "$replicas" --snapshot-every "$(( taps / 10 > 0 ? taps / 10 : 1 ))"

@@ -1,22 +1,26 @@
 #!/usr/bin/env bash
-# Reversible dimer RSA (SPEC §2): thesis ch. 9 figure analogues as tables and charts, at reduced
-# size (defaults: L = 2e4, 16 lattices per protocol, t ≤ 1e5 (1e4 for P_des ≥ 0.01); about
-# 5 minutes on 2 cores).
+# Reversible dimer RSA (SPEC §2): chapter 9 of the thesis reproduced, at the thesis's size by
+# default (L = 1e5, 100 lattices per protocol, the `thesis` convention; the `text` convention
+# beside it at 25 lattices): the sweeps of coordinator/examples/rsa_figures.rs, pooled into one
+# report (what `granular report A.mcap B.mcap …` writes). About 5 CPU-hours: 2.5 h on 2 free
+# cores (figures/rsa/summary.txt gives the wall time of the run behind the committed figures).
 #
 # Usage: scripts/rsa_figures.sh [OUT_DIR [EXTRA OPTIONS...]]   (OUT_DIR default figures/rsa)
-# Extra options go to the example (coordinator/examples/rsa_figures.rs), e.g.
-#   scripts/rsa_figures.sh figures/rsa --lattice 20000 --lattices 24 --workers 4
-#   scripts/rsa_figures.sh figures/rsa --reuse     # re-plot from the run files of a previous run
-# Run files (MCAP) go to target/rsa_figures; figures (.svg, .png), index.html and summary.txt
-# (the tables) to OUT_DIR.
+# Extra options go to the example, e.g.
+#   scripts/rsa_figures.sh figures/rsa --lattice 20000 --lattices 16 --text-lattices 16
+#   scripts/rsa_figures.sh figures/rsa --shards 4      # each sweep in 4 instalments (merged)
+#   scripts/rsa_figures.sh figures/rsa --reuse         # re-plot from the run files there
+# Run files (MCAP) go to target/rsa_figures (WORK overrides); figures (.svg, .png), index.html
+# and summary.txt (the tables) to OUT_DIR.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-figures/rsa}
 shift || true
+work=${WORK:-target/rsa_figures}
 cargo build --release --workspace --bins
 cargo build --release -p granular --example rsa_figures
 mkdir -p "$out"
 start=$(date +%s)
 target/release/examples/rsa_figures --granular target/release/granular --out "$out" \
-    --work target/rsa_figures "$@" | tee "$out/summary.txt"
+    --work "$work" "$@" | tee "$out/summary.txt"
 echo "rsa_figures: $(( $(date +%s) - start )) s wall" | tee -a "$out/summary.txt"

@@ -1,40 +1,57 @@
-//! Analyses of reversible dimer RSA (SPEC §2) in the manner of the thesis's figures of ch. 9, at
-//! reduced size (small L, few lattices, short t; printed in the summary), pooled over several
-//! runs: the sweeps a single `granular report` of one run cannot hold.
+//! Chapter 9 of the thesis (reversible dimer RSA, SPEC §2) reproduced: the sweeps behind its
+//! figures and tables, run through `granular run rsa` and pooled into one `granular report`.
 //!
 //! `cargo run --release -p granular --example rsa_figures -- [OPTIONS]` (see
-//! `scripts/rsa_figures.sh`) runs `granular run rsa` for four sweeps (constant P_des below and
-//! above 0.01; thesis-form and adapted time-dependent protocols, the latter with a
-//! density-controlled protocol whose P_1, P_2, λ are refitted to the constant sweeps), reads
-//! them back with the run-file reader, and writes the report of all their points (the analyses
-//! of `coordinator::figures::rsa`: θ(t), crossings, t_θ(P_des) with γ, P_min(θ) with its
-//! exponential fit, protocols against the best constant P_des) into the output directory, as
-//! SVG, PNG and `index.html`, and the tables as `summary.txt`.
+//! `scripts/rsa_figures.sh` and the `rsa` stage of `scripts/reproduce-thesis.sh`) runs, in the
+//! `thesis` convention (the default) at L sites and K lattices per protocol:
+//! - `const_zero`: P_des = 0 to t = 100 (the jamming coverage);
+//! - `const_small`: P_des = 0.0010, 0.0015, …, 0.0095 to t = 10^5 (table 9.2.1's first column,
+//!   the small P_des of t_θ ∝ P_des^(−γ) and of P_min(θ));
+//! - `const_mid`: P_des = 0.010, 0.015, 0.020 to t = 5·10^4; `const_large`: 0.025, …, 0.050 to
+//!   t = 10^4 (the rest of table 9.2.1; these settle sooner);
+//! - `const_pb`: P_des = 0.06, …, 0.14 to t = 10^3 (where θ_eq crosses θ_jam: P_des^B);
+//! - `protocols_step`: 0.050 → 0.010 in steps of 0.005 every Δt_c = 10, 25, 50, 75, 100 from
+//!   θ_start = 0.88 (9.2.1), to t = 10^4; `protocols_linear`: 0.050 → 0.010 linearly from
+//!   t_1 = 12 over Δt = 0, 100, 10^3, 10^4 (9.2.2), to t = 3·10^4;
+//! - `protocols_density`: the density-controlled protocol with the thesis's P_1, P_2, λ
+//!   (9.2.3), and `protocols_refit`: the same with the constants refitted to this run's
+//!   P_min(θ) (written to `refit.txt` in the work directory once the constant sweeps are
+//!   whole, and reused), both to t = 10^5;
+//! - `const_long`: P_des = 0.0010, …, 0.0035 to t = 10^7 at `--long-lattice` sites (default
+//!   2·10^4) and `--long-lattices` lattices (default 10): where the small P_des settle, which
+//!   t = 10^5 does not show;
+//! - and in the `text` convention, at `--text-lattices` lattices: `text_small` (P_des = 0,
+//!   0.001, 0.003, 0.01 to t = 10^5) and `text_large` (0.03, 0.05 to 10^4), for the curves
+//!   shown beside the thesis convention's.
+//!
+//! The report (`coordinator::figures::build_pooled`, what `granular report A.mcap B.mcap …`
+//! writes) goes into the output directory as SVG, PNG and `index.html`; its tables also go to
+//! stdout (`scripts/rsa_figures.sh` keeps them as `summary.txt`). Time bins: 10 per decade from
+//! t = 0.1. Runs of different length are compared on interpolated times (crossings) or on the
+//! coverage levels (t_θ).
 //!
 //! Options: `--granular PATH` (default `target/release/granular`), `--out DIR` (default
-//! `figures/rsa`), `--work DIR` for the run files (default `target/rsa_figures`), `--lattice L`,
-//! `--lattices K`, `--t-long T`, `--t-short T`, `--workers W`, `--seed S`, and `--reuse` to read
-//! existing run files instead of running again (same options assumed).
+//! `figures/rsa`), `--work DIR` for the run files (default `target/rsa_figures`), `--lattice L`
+//! (default 10^5), `--lattices K` (default 100), `--text-lattices K` (default 25),
+//! `--long-lattice L` and `--long-lattices K` (defaults 2·10^4 and 10), `--scale F`
+//! (every run's t_max times F, for quick checks; default 1), `--workers W`, `--seed S`,
+//! `--shards N` (run each sweep as N shards, `granular run --shard i/N`, merged with `granular
+//! merge`: a sweep's lattices arrive in N instalments), and `--reuse` to run nothing and read
+//! the run files there (merging whatever shard files are complete, `--allow-partial`).
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use coordinator::figures::rsa::{self, RsaPoint};
-use coordinator::figures::{Report, open_run};
+use coordinator::figures::{RunData, build_pooled, open_run};
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
 /// Left edge of the first time bin.
 const T_MIN: f64 = 0.1;
-/// Time bins per decade (the same edges in every run, so curves share their t).
+/// Time bins per decade (the same edges in every run that ends on a decade).
 const BINS_PER_DECADE: f64 = 10.0;
-/// Constant P_des below 0.01 (long runs).
-const SMALL_P: [f64; 10] = [
-    0.0005, 0.0007, 0.001, 0.0015, 0.002, 0.003, 0.004, 0.005, 0.006, 0.008,
-];
-/// Constant P_des from 0.01 up (these equilibrate early: short runs).
-const LARGE_P: [f64; 9] = [0.01, 0.0125, 0.015, 0.02, 0.025, 0.03, 0.04, 0.05, 0.06];
 
 struct Options {
     granular: PathBuf,
@@ -42,10 +59,13 @@ struct Options {
     work: PathBuf,
     lattice: u64,
     lattices: u64,
-    t_long: f64,
-    t_short: f64,
+    text_lattices: u64,
+    long_lattice: u64,
+    long_lattices: u64,
+    scale: f64,
     workers: u32,
     seed: u64,
+    shards: u32,
     reuse: bool,
 }
 
@@ -55,12 +75,15 @@ impl Options {
             granular: PathBuf::from("target/release/granular"),
             out: PathBuf::from("figures/rsa"),
             work: PathBuf::from("target/rsa_figures"),
-            lattice: 20_000,
-            lattices: 16,
-            t_long: 1e5,
-            t_short: 1e4,
+            lattice: 100_000,
+            lattices: 100,
+            text_lattices: 25,
+            long_lattice: 20_000,
+            long_lattices: 10,
+            scale: 1.0,
             workers: 2,
             seed: 1,
+            shards: 1,
             reuse: false,
         };
         let mut args = std::env::args().skip(1);
@@ -76,156 +99,280 @@ impl Options {
                 "--work" => o.work = v.into(),
                 "--lattice" => o.lattice = v.parse()?,
                 "--lattices" => o.lattices = v.parse()?,
-                "--t-long" => o.t_long = v.parse()?,
-                "--t-short" => o.t_short = v.parse()?,
+                "--text-lattices" => o.text_lattices = v.parse()?,
+                "--long-lattice" => o.long_lattice = v.parse()?,
+                "--long-lattices" => o.long_lattices = v.parse()?,
+                "--scale" => o.scale = v.parse()?,
                 "--workers" => o.workers = v.parse()?,
                 "--seed" => o.seed = v.parse()?,
+                "--shards" => o.shards = v.parse()?,
                 other => return Err(format!("unknown option {other}").into()),
             }
         }
+        if o.shards == 0 {
+            return Err("--shards must be ≥ 1".into());
+        }
         Ok(o)
-    }
-
-    fn sizes(&self) -> String {
-        format!(
-            "reduced size: L = {}, {} lattices per protocol, t ≤ {:e} (P_des < 0.01 and slow \
-             protocols) or ≤ {:e} (P_des ≥ 0.01, thesis-form step/linear); thesis: L = 1e5, \
-             100 lattices, t = 1e5; seed {}, algorithm fast",
-            self.lattice, self.lattices, self.t_long, self.t_short, self.seed
-        )
     }
 }
 
-/// Runs (or, with `--reuse`, reads) one sweep; its points in protocol order.
-fn sweep(
-    o: &Options,
-    name: &str,
-    protocols: &[String],
+/// One `granular run rsa` of the chapter: protocols sharing a convention, an end and θ_start.
+struct Sweep {
+    name: &'static str,
+    convention: &'static str,
+    protocols: Vec<String>,
     t_max: f64,
     theta_start: f64,
-) -> Res<Vec<RsaPoint>> {
+    /// Lattice sites, when not `--lattice`.
+    sites: Option<u64>,
+}
+
+impl Sweep {
+    fn new(name: &'static str, t_max: f64, theta_start: f64, protocols: Vec<String>) -> Sweep {
+        Sweep {
+            name,
+            convention: "thesis",
+            protocols,
+            t_max,
+            theta_start,
+            sites: None,
+        }
+    }
+
+    fn sites(mut self, sites: u64) -> Sweep {
+        self.sites = Some(sites);
+        self
+    }
+
+    fn text(mut self) -> Sweep {
+        self.convention = "text";
+        self
+    }
+}
+
+fn consts(ps: &[f64]) -> Vec<String> {
+    ps.iter().map(|p| format!("const:{p}")).collect()
+}
+
+/// `granular run rsa` for one sweep (one shard of it, if `shard` is given) into `file`.
+fn run(o: &Options, s: &Sweep, lattices: u64, shard: Option<(u32, u32)>, file: &Path) -> Res<()> {
+    let t_max = s.t_max * o.scale;
+    let bins = ((t_max / T_MIN).log10() * BINS_PER_DECADE).round().max(1.0) as u64;
+    let started = std::time::Instant::now();
+    let mut cmd = Command::new(&o.granular);
+    cmd.args(["run", "rsa", "--convention", s.convention])
+        .args(["--algorithm", "fast", "--quiet", "--force"])
+        .args(["--lattice", &s.sites.unwrap_or(o.lattice).to_string()])
+        .args(["--lattices", &lattices.to_string()])
+        .args(["--t-max", &t_max.to_string(), "--t-min", &T_MIN.to_string()])
+        .args(["--bins", &bins.to_string()])
+        .args(["--theta-start", &s.theta_start.to_string()])
+        .args(["--seed", &o.seed.to_string()])
+        .args(["--workers", &o.workers.to_string()])
+        .arg("--out")
+        .arg(file);
+    if let Some((i, n)) = shard {
+        cmd.args(["--shard", &format!("{i}/{n}")]);
+    }
+    for p in &s.protocols {
+        cmd.args(["--protocol", p]);
+    }
+    let status = cmd.stdout(std::process::Stdio::null()).status()?;
+    if !status.success() {
+        return Err(format!("granular run for `{}` failed: {status}", s.name).into());
+    }
+    eprintln!(
+        "run {}{}: {} protocols ({}), t_max {t_max:e}: {:.1} s",
+        s.name,
+        shard.map_or(String::new(), |(i, n)| format!(" shard {i}/{n}")),
+        s.protocols.len(),
+        s.convention,
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// Whether `file` is a finished run holding all `lattices` of every point (a run stopped by a
+/// signal also ends its file properly, with the units it had committed).
+fn complete(file: &Path, lattices: u64) -> bool {
+    open_run(file)
+        .is_ok_and(|r| r.file.complete && rsa::points_of(&r).iter().all(|p| p.lattices == lattices))
+}
+
+/// The lattices of shard `i` of `n` of a sweep of `lattices` (`granular run --shard`'s block).
+fn shard_lattices(lattices: u64, i: u32, n: u32) -> u64 {
+    lattices * u64::from(i + 1) / u64::from(n) - lattices * u64::from(i) / u64::from(n)
+}
+
+/// Runs (or, with `--reuse`, reads) one sweep and returns its run file; with `--reuse`, a
+/// sweep that has no file yet is left out (None) with a note on stderr.
+fn sweep(o: &Options, s: &Sweep, lattices: u64) -> Res<Option<RunData>> {
     std::fs::create_dir_all(&o.work)?;
-    let file = o.work.join(format!("{name}.mcap"));
-    let bins = ((t_max / T_MIN).log10() * BINS_PER_DECADE).round() as u64;
-    if !(o.reuse && file.exists()) {
-        let started = std::time::Instant::now();
-        let mut cmd = Command::new(&o.granular);
-        cmd.args(["run", "rsa", "--algorithm", "fast", "--quiet", "--force"])
-            .args(["--lattice", &o.lattice.to_string()])
-            .args(["--lattices", &o.lattices.to_string()])
-            .args(["--t-max", &t_max.to_string(), "--t-min", &T_MIN.to_string()])
-            .args(["--bins", &bins.to_string()])
-            .args(["--theta-start", &theta_start.to_string()])
-            .args(["--seed", &o.seed.to_string()])
-            .args(["--workers", &o.workers.to_string()])
-            .arg("--out")
-            .arg(&file);
-        for p in protocols {
-            cmd.args(["--protocol", p]);
+    let file = o.work.join(format!("{}.mcap", s.name));
+    let shard_file = |i: u32| o.work.join(format!("{}.shard{i}.mcap", s.name));
+    if o.shards > 1 {
+        let whole = |i: u32| complete(&shard_file(i), shard_lattices(lattices, i, o.shards));
+        if !o.reuse {
+            for i in 0..o.shards {
+                if !whole(i) {
+                    run(o, s, lattices, Some((i, o.shards)), &shard_file(i))?;
+                }
+            }
         }
-        let status = cmd.stdout(std::process::Stdio::null()).status()?;
-        if !status.success() {
-            return Err(format!("granular run for `{name}` failed: {status}").into());
+        let done: Vec<PathBuf> = (0..o.shards)
+            .filter(|&i| whole(i))
+            .map(shard_file)
+            .collect();
+        if !done.is_empty() {
+            let status = Command::new(&o.granular)
+                .arg("merge")
+                .args(&done)
+                .args(["--allow-partial", "--force", "--out"])
+                .arg(&file)
+                .stdout(std::process::Stdio::null())
+                .status()?;
+            if !status.success() {
+                return Err(format!("granular merge for `{}` failed: {status}", s.name).into());
+            }
         }
-        eprintln!(
-            "run {name}: {} protocols, t_max {t_max:e}, θ_start {theta_start}: {:.1} s",
-            protocols.len(),
-            started.elapsed().as_secs_f64()
-        );
+    } else if !(o.reuse && file.exists()) {
+        run(o, s, lattices, None, &file)?;
     }
-    let run = open_run(&file).map_err(|e| format!("{}: {e}", file.display()))?;
-    let points = rsa::points_of(&run);
-    if points.len() != protocols.len() {
-        return Err(format!(
-            "{name}: {} points for {} protocols",
-            points.len(),
-            protocols.len()
-        )
-        .into());
+    match open_run(&file) {
+        Ok(data) => Ok(Some(data)),
+        Err(e) if o.reuse => {
+            eprintln!("{}: left out ({e})", s.name);
+            Ok(None)
+        }
+        Err(e) => Err(format!("{}: {e}", file.display()).into()),
     }
-    Ok(points)
 }
 
 fn main() -> Res<()> {
     let o = Options::parse()?;
     std::fs::create_dir_all(&o.out)?;
     let started = std::time::Instant::now();
-    let sizes = o.sizes();
-    let consts = |ps: &[f64]| -> Vec<String> { ps.iter().map(|p| format!("const:{p}")).collect() };
-    let mut points = sweep(&o, "const_small", &consts(&SMALL_P), o.t_long, 0.87)?;
-    points.extend(sweep(
-        &o,
-        "const_large",
-        &consts(&LARGE_P),
-        o.t_short,
-        0.87,
-    )?);
-
-    // The density-controlled protocol with P_1, P_2, λ refitted to this model's P_min(θ).
-    let constant: Vec<(f64, &RsaPoint)> = points
-        .iter()
-        .filter_map(|p| p.constant.map(|c| (c, p)))
-        .collect();
-    let refined: Vec<(f64, f64)> = rsa::p_min_levels(&constant, &rsa::levels())
-        .iter()
-        .filter_map(|l| l.p_refined.map(|p| (l.theta, p)))
-        .collect();
-    // The exponential may be undetermined (best λ on the edge of its range: the levels are
-    // as well described by a straight line); then the density protocol is left out.
-    let density = rsa::fit_p_min(&refined).map(|fit| {
-        let [p1, p2, lambda] = fit.params;
-        format!(
-            "density:{p1:.6e},{p2:.6e},{lambda:.6e},{:.6e}",
-            fit.at(0.88).clamp(0.0, 1.0)
-        )
-    });
-    let density_note = match &density {
-        Some(d) => format!("density (refit to the constant sweeps) = {d}"),
-        None => format!(
-            "density protocol left out: P_min(θ) = P1 + P2·exp(−λθ) is not determined by the {} refined levels (best λ on the edge of [1e-2, 1e4])",
-            refined.len()
+    let small: Vec<f64> = (0..18).map(|n| f64::from(10 + 5 * n) / 10_000.0).collect();
+    let constant_sweeps = [
+        Sweep::new("const_zero", 100.0, 0.87, consts(&[0.0])),
+        Sweep::new("const_small", 1e5, 0.87, consts(&small)),
+        Sweep::new("const_mid", 5e4, 0.87, consts(&[0.01, 0.015, 0.02])),
+        Sweep::new(
+            "const_large",
+            1e4,
+            0.87,
+            consts(&[0.025, 0.03, 0.035, 0.04, 0.045, 0.05]),
         ),
-    };
-    eprintln!("{density_note}");
-    // Thesis form (0.05 → 0.01): θ_eq(0.05) = 0.844 is below jamming here, so the stepwise
-    // start θ^(I) is set below it (0.80) or it would never fire.
-    let thesis_form: Vec<String> = [
-        "step:0.05..0.01/0.005@25",
-        "step:0.05..0.01/0.005@100",
-        "linear:0.05..0.01@12+0",
-        "linear:0.05..0.01@12+1000",
-    ]
-    .map(String::from)
-    .to_vec();
-    // Adapted to this convention (towards P_des = 0.001, θ_eq = 0.978), start θ^(I) = 0.87.
-    let mut adapted: Vec<String> = vec![
-        "step:0.02..0.002/0.002@200".into(),
-        "step:0.02..0.002/0.002@1000".into(),
-        "linear:0.02..0.001@12+2000".into(),
-        "linear:0.02..0.001@12+20000".into(),
+        Sweep::new(
+            "const_pb",
+            1e3,
+            0.87,
+            consts(&[0.06, 0.07, 0.08, 0.09, 0.1, 0.11, 0.12, 0.13, 0.14]),
+        ),
     ];
-    adapted.extend(density);
-    points.extend(sweep(
-        &o,
-        "protocols_thesis_form",
-        &thesis_form,
-        o.t_short,
-        0.80,
-    )?);
-    points.extend(sweep(&o, "protocols_adapted", &adapted, o.t_long, 0.87)?);
+    let mut runs: Vec<(String, RunData)> = Vec::new();
+    for s in &constant_sweeps {
+        if let Some(r) = sweep(&o, s, o.lattices)? {
+            runs.push((format!("{}.mcap", s.name), r));
+        }
+    }
 
-    let report = Report {
-        title: "Reversible dimer RSA: thesis ch. 9 analogues, pooled sweeps".into(),
-        provenance: vec![
-            sizes.clone(),
-            "thesis-form protocols: θ_start = 0.80 (θ_eq(0.05) = 0.844 < 0.87 here); others 0.87"
-                .into(),
-            density_note,
-        ],
-        sections: rsa::sections_of(&points),
+    // The density-controlled protocol with P_1, P_2, λ refitted to this run's P_min(θ), fixed
+    // in refit.txt once computed (it names the protocol, hence its seeds).
+    let refit_file = o.work.join("refit.txt");
+    let refit = match std::fs::read_to_string(&refit_file) {
+        Ok(text) => Some(text.trim().to_string()),
+        Err(_) => {
+            let points: Vec<RsaPoint> = runs.iter().flat_map(|r| rsa::points_of(&r.1)).collect();
+            let constant: Vec<(f64, &RsaPoint)> = points
+                .iter()
+                .filter_map(|p| p.constant.map(|c| (c, p)))
+                .collect();
+            let refined: Vec<(f64, f64)> = rsa::p_min_levels(&constant, &rsa::levels())
+                .iter()
+                .filter_map(|l| l.p_refined.map(|p| (l.theta, p)))
+                .collect();
+            let density = rsa::fit_p_min(&refined).map(|fit| {
+                let [p1, p2, lambda] = fit.params;
+                format!("density:{p1:.6e},{p2:.6e},{lambda:.6e},0.06")
+            });
+            // fixed only from the whole constant sweeps (not from a partial merge of shards)
+            let whole = runs.len() == constant_sweeps.len()
+                && points.iter().all(|p| p.lattices == o.lattices);
+            if let Some(d) = density.as_ref().filter(|_| whole) {
+                std::fs::write(&refit_file, format!("{d}\n"))?;
+            }
+            density
+        }
     };
+    let refit_note = match &refit {
+        Some(d) => format!("density protocol refitted to this run's P_min(θ): {d}"),
+        None => "density protocol with refitted constants left out: P_min(θ) = P1 + \
+                 P2·exp(−λθ) is not determined by the refined levels"
+            .to_string(),
+    };
+    eprintln!("{refit_note}");
+    let mut protocol_sweeps = vec![
+        Sweep::new(
+            "protocols_step",
+            1e4,
+            0.88,
+            [10, 25, 50, 75, 100]
+                .iter()
+                .map(|dt| format!("step:0.05..0.01/0.005@{dt}"))
+                .collect(),
+        ),
+        Sweep::new(
+            "protocols_linear",
+            3e4,
+            0.88,
+            [0, 100, 1000, 10000]
+                .iter()
+                .map(|dt| format!("linear:0.05..0.01@12+{dt}"))
+                .collect(),
+        ),
+        Sweep::new("protocols_density", 1e5, 0.88, vec!["density".into()]),
+    ];
+    if let Some(d) = refit {
+        protocol_sweeps.push(Sweep::new("protocols_refit", 1e5, 0.88, vec![d]));
+    }
+    for s in &protocol_sweeps {
+        if let Some(r) = sweep(&o, s, o.lattices)? {
+            runs.push((format!("{}.mcap", s.name), r));
+        }
+    }
+    // Where do the small P_des settle? Runs a hundred times longer, on smaller lattices.
+    let long = Sweep::new("const_long", 1e7, 0.87, consts(&small[..6])).sites(o.long_lattice);
+    if let Some(r) = sweep(&o, &long, o.long_lattices)? {
+        runs.push(("const_long.mcap".into(), r));
+    }
+    let text_sweeps = [
+        Sweep::new("text_small", 1e5, 0.87, consts(&[0.0, 0.001, 0.003, 0.01])).text(),
+        Sweep::new("text_large", 1e4, 0.87, consts(&[0.03, 0.05])).text(),
+    ];
+    for s in &text_sweeps {
+        if let Some(r) = sweep(&o, s, o.text_lattices)? {
+            runs.push((format!("{}.mcap", s.name), r));
+        }
+    }
+
+    let named: Vec<(String, &RunData)> = runs.iter().map(|(n, r)| (n.clone(), r)).collect();
+    let mut report = build_pooled(&named)?;
+    report.title = "Reversible dimer RSA: thesis ch. 9 reproduced".into();
+    report.provenance.insert(
+        0,
+        format!(
+            "L = {}, {} lattices per protocol (thesis: L = 1e5, 100 lattices), {} per protocol \
+             in the text convention; t_max × {}; seed {}; algorithm fast",
+            o.lattice, o.lattices, o.text_lattices, o.scale, o.seed
+        ),
+    );
+    report.provenance.push(refit_note);
     report.write(&o.out)?;
-    let mut summary = format!("# reversible dimer RSA, thesis ch. 9 analogues\n# {sizes}\n");
+    let mut summary = format!("# {}\n", report.title);
+    for p in &report.provenance {
+        let _ = writeln!(summary, "# {p}");
+    }
     for s in &report.sections {
         let _ = writeln!(summary, "\n## {}", s.title);
         for n in &s.notes {
@@ -241,7 +388,7 @@ fn main() -> Res<()> {
     }
     let _ = writeln!(
         summary,
-        "\n# total {:.1} s; figures and index.html in {}",
+        "\n# report built in {:.1} s (runs included when not --reuse); figures and index.html in {}",
         started.elapsed().as_secs_f64(),
         o.out.display()
     );

@@ -312,9 +312,98 @@ fn rsa_report_builds_and_loads() {
             "rsa_time_ratio",
         ],
     );
-    // The oracle and the thesis's value are both shown, each labelled.
-    assert!(index.contains("exact θ_eq = 0.9005; thesis table 9.2.1 (other convention): 0.9561"));
-    assert!(index.contains("thesis: 0.8766"));
+    // The default convention's numbers beside the thesis's, each labelled.
+    assert!(index.contains("table 9.2.1: 0.9561 (z = "), "{index}");
+    assert!(index.contains("exact 0.876681; thesis 0.8766"), "{index}");
+}
+
+#[test]
+fn rsa_runs_of_both_conventions_pool_into_one_report() {
+    let dir = test_dir("report-rsa-pooled");
+    let sweep = |convention: &str, t_max: &str, protocols: &[&str], out: &str| {
+        let mut args = vec![
+            "run",
+            "rsa",
+            "--convention",
+            convention,
+            "--lattice",
+            "2000",
+            "--lattices",
+            "4",
+            "--t-max",
+            t_max,
+            "--t-min",
+            "0.1",
+            "--workers",
+            "2",
+            "--quiet",
+            "--out",
+            out,
+        ];
+        for p in protocols {
+            args.extend(["--protocol", p]);
+        }
+        ok(&dir, &args);
+    };
+    sweep(
+        "thesis",
+        "1000",
+        &["const:0", "const:0.01", "const:0.03"],
+        "a.mcap",
+    );
+    sweep(
+        "thesis",
+        "100",
+        &["const:0.05", "const:0.1", "const:0.2"],
+        "b.mcap",
+    );
+    sweep(
+        "text",
+        "1000",
+        &["const:0", "const:0.01", "const:0.03"],
+        "c.mcap",
+    );
+    std::fs::create_dir(dir.join("report")).unwrap();
+    let out = ok(
+        &dir,
+        &["report", "a.mcap", "b.mcap", "c.mcap", "--out", "report"],
+    );
+    assert!(out.contains("index.html"), "{out}");
+    let index = std::fs::read_to_string(dir.join("report/index.html")).unwrap();
+    for stem in [
+        "rsa_theta_t.png",
+        "rsa_theta_t_text.png",
+        "rsa_conventions.png",
+    ] {
+        assert!(index.contains(stem), "the pooled report lacks {stem}");
+    }
+    // both conventions' jamming coverages, the thesis's table row at P_des = 0.01 against the
+    // thesis convention and the text convention's exact θ_eq beside it
+    assert!(index.contains("thesis convention: exact 0.876681; text convention: exact 0.864665"));
+    assert!(index.contains("table 9.2.1: 0.9694"), "{index}");
+    assert!(index.contains("exact θ_eq 0.9295"), "{index}");
+    // every run file is named in the provenance
+    for f in ["a.mcap", "b.mcap", "c.mcap"] {
+        assert!(index.contains(f), "{f} is not named");
+    }
+    // a run of another model is not pooled: exit 2, nothing written
+    ok(
+        &dir,
+        &[
+            "run",
+            "fractional",
+            "--realizations",
+            "20",
+            "--quiet",
+            "--out",
+            "f.mcap",
+        ],
+    );
+    std::fs::create_dir(dir.join("mixed")).unwrap();
+    let o = run(&dir, &["report", "a.mcap", "f.mcap", "--out", "mixed"]);
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("only rsa runs are pooled"));
+    assert_eq!(std::fs::read_dir(dir.join("mixed")).unwrap().count(), 0);
 }
 
 #[test]

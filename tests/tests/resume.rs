@@ -183,6 +183,35 @@ fn rsa_resumes_bit_identical_after_coordinator_kills() {
 }
 
 #[test]
+fn rsa_text_convention_resumes_bit_identical_after_coordinator_kills() {
+    resume_is_bit_identical(
+        "rsa-text",
+        &[
+            "run",
+            "rsa",
+            "--convention",
+            "text",
+            "--lattice",
+            "20000",
+            "--lattices",
+            "12",
+            "--t-max",
+            "2000",
+            "--bins",
+            "30",
+            "--protocol",
+            "const:0.02",
+            "--seed",
+            "4",
+            "--workers",
+            "2",
+            "--quiet",
+        ],
+        [0, 2, 7],
+    );
+}
+
+#[test]
 fn tapping_resumes_bit_identical_after_coordinator_kills() {
     resume_is_bit_identical(
         "tapping",

@@ -174,6 +174,36 @@ fn rsa_shards_merge_to_the_unsharded_run() {
 }
 
 #[test]
+fn rsa_text_convention_shards_merge_to_the_unsharded_run() {
+    merged_equals_unsharded(
+        "rsa-text",
+        &[
+            "run",
+            "rsa",
+            "--convention",
+            "text",
+            "--lattice",
+            "2000",
+            "--lattices",
+            "7",
+            "--t-max",
+            "100",
+            "--bins",
+            "30",
+            "--protocol",
+            "const:0.02",
+            "--protocol",
+            "const:0",
+            "--seed",
+            "5",
+            "--workers",
+            "1",
+            "--quiet",
+        ],
+    );
+}
+
+#[test]
 fn tapping_shards_merge_to_the_unsharded_run() {
     merged_equals_unsharded(
         "tapping",

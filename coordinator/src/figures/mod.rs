@@ -1,6 +1,6 @@
-//! `granular report RUN.mcap --out DIR`: a run shown as the thesis's figures. Every figure that
-//! fits the run's model is built in memory first ([`Report`]), then the output directory is
-//! checked (every file the report would write must be absent, unless `--force`), and only then
+//! `granular report RUN.mcap… --out DIR`: a run (or several rsa runs pooled) shown as the
+//! thesis's figures. Every figure that fits the run's model is built in memory first
+//! ([`Report`]), then the output directory is checked (every file the report would write must be absent, unless `--force`), and only then
 //! are the files written: each figure as `stem.svg` and `stem.png`, and `index.html`, which
 //! shows the PNGs with captions, links the SVGs, and puts the fitted parameters beside the
 //! thesis's values (those come from [`thesis_reference`], never from a computation).
@@ -26,8 +26,10 @@ use worker::models::ModelSpec;
 /// `granular report`.
 #[derive(Debug, Args)]
 pub struct ReportArgs {
-    /// The run file (from `granular run`).
-    pub run: PathBuf,
+    /// The run file (from `granular run`). Several rsa run files are pooled into one report
+    /// (chapter 9 compares sweeps that need runs of different lengths).
+    #[arg(required = true, num_args = 1..)]
+    pub runs: Vec<PathBuf>,
     /// Directory to write the figures (SVG and PNG) and `index.html` into; it must exist.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -310,6 +312,48 @@ pub fn build(run: &RunData, name: &str) -> Result<Report, InputError> {
     })
 }
 
+/// Builds the report of several rsa runs pooled (nothing is written): the RSA sections of all
+/// their points, and each run's provenance. Runs of another model are refused: their figures
+/// are per run.
+pub fn build_pooled(runs: &[(String, &RunData)]) -> Result<Report, InputError> {
+    let mut points = Vec::new();
+    let mut provenance = Vec::new();
+    for (name, run) in runs {
+        if let Some(p) = run
+            .plan
+            .points
+            .iter()
+            .find(|p| !matches!(p.model, ModelSpec::Rsa(_)))
+        {
+            return Err(input_err(format!(
+                "{name}: a {} run; only rsa runs are pooled into one report (give one run file)",
+                p.model.name()
+            )));
+        }
+        let m = &run.file.meta;
+        let pts = rsa::points_of(run);
+        provenance.push(format!(
+            "{name}: {} points, {} lattices each, master seed {}, run {} started {}{}",
+            pts.len(),
+            pts.iter().map(|p| p.lattices).min().unwrap_or_default(),
+            m.master_seed,
+            m.run_id,
+            m.started,
+            if run.file.complete {
+                ""
+            } else {
+                " (cut short)"
+            }
+        ));
+        points.extend(pts);
+    }
+    Ok(Report {
+        title: format!("granular report: {} rsa runs pooled", runs.len()),
+        provenance,
+        sections: rsa::sections_of(&points),
+    })
+}
+
 fn html_escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
@@ -412,9 +456,14 @@ pub struct Written {
     pub index: PathBuf,
 }
 
-/// `granular report`: builds the report of `args.run` and writes it into `args.out`.
+/// `granular report`: builds the report of `args.runs` (one run, or several rsa runs pooled)
+/// and writes it into `args.out`.
 pub fn report(args: &ReportArgs) -> Result<Written, AppError> {
-    let run = open_run(&args.run)?;
+    let runs = args
+        .runs
+        .iter()
+        .map(|r| open_run(r))
+        .collect::<Result<Vec<_>, _>>()?;
     if !args.out.is_dir() {
         return Err(input_err(format!(
             "--out {}: no such directory (create it first)",
@@ -422,12 +471,19 @@ pub fn report(args: &ReportArgs) -> Result<Written, AppError> {
         ))
         .into());
     }
-    let name = args
-        .run
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let report = build(&run, &name)?;
+    let name = |p: &PathBuf| {
+        p.file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    let report = match &runs[..] {
+        [run] => build(run, &name(&args.runs[0]))?,
+        _ => {
+            let named: Vec<(String, &RunData)> =
+                args.runs.iter().map(name).zip(runs.iter()).collect();
+            build_pooled(&named)?
+        }
+    };
     if !args.force
         && let Some(f) = report
             .files()

@@ -1,12 +1,19 @@
 //! Reversible dimer RSA (SPEC §2, thesis ch. 9): the chapter's analyses as a library, and the
-//! report's RSA section built from them.
+//! report's RSA sections built from them.
 //!
 //! The analyses work on [`RsaPoint`]s (one protocol's θ(t) and t_θ curves, read from a run file
-//! by [`points_of`]), from one run or pooled from several:
-//! - [`crossings`]: where two mean θ(t) curves cross (bins where the difference is below
-//!   2σ are ignored; t interpolated linearly in ln t);
+//! by [`points_of`]), from one run or pooled from several (`granular report A.mcap B.mcap …`).
+//! Points of the two conventions are analysed apart, each against the thesis's numbers, and
+//! shown side by side when both are present.
+//! - [`RsaPoint::equilibrium`]: θ_eq of a constant P_des: exact for `text`
+//!   ([`equilibrium_coverage`]); for `thesis`, which has no closed form, the coverage of the
+//!   last time bin, flagged as not settled when it still differs from the bin a decade earlier
+//!   by more than 3σ;
+//! - [`crossings`]: where two mean θ(t) curves cross (the second interpolated linearly in ln t
+//!   at the first's bins; bins where the difference is below 2σ are ignored);
 //! - [`power_law`]: t_θ ∝ P_des^(−γ) by weighted least squares of ln t_θ on ln P_des
-//!   (σ = sem/mean, first order in sem/mean; exact for noiseless data);
+//!   (σ = sem/mean, first order in sem/mean; exact for noiseless data), at each level over the
+//!   small P_des: from the smallest up to half the level's grid P_min (≥ 3 of them);
 //! - [`p_min_levels`]: P_min(θ), the constant P_des that reaches θ soonest on the grid of
 //!   constant protocols, refined by the vertex of a weighted parabola in (ln P, ln t_θ) when the
 //!   grid minimum is interior (exact when ln t_θ is quadratic in ln P; otherwise accurate to the
@@ -14,22 +21,19 @@
 //! - [`fit_p_min`]: P_min = P_1 + P_2·exp(−λθ) by unweighted least squares, variable projection
 //!   (P_1, P_2 solved exactly for each λ; λ by a log grid then golden section), standard errors
 //!   from s²·(JᵀJ)⁻¹; it needs ≥ 4 levels and fails (None) when the curvature is unresolved;
-//! - [`p_eq`]: the P_des whose equilibrium coverage (the oracle
-//!   [`equilibrium_coverage`]) is θ.
+//! - [`p_at_equilibrium`]: the P_des whose θ_eq is a given coverage (exact inverse for `text`,
+//!   linear interpolation between settled constant points for `thesis`).
 //!
-//! Only candidates with θ_eq(P_des) > θ enter P_min(θ): the others reach θ only by finite-size
-//! fluctuations, with a t_θ that grows without bound with L.
+//! Only candidates with θ_eq(P_des) > θ ([`RsaPoint::equilibrates_above`]) enter P_min(θ):
+//! the others reach θ only by finite-size fluctuations, with a t_θ that grows without bound
+//! with L.
 
 use super::thesis_reference as thesis;
 use super::{RunData, Section, curve, pm};
 use plot::{Chart, Color, Dash, LegendPos, PALETTE, Scale, Series};
 use worker::models::ModelSpec;
 use worker::models::rsa::protocol::Protocol;
-use worker::models::rsa::{Convention, jamming_coverage};
-
-fn equilibrium_coverage(p: f64) -> f64 {
-    worker::models::rsa::equilibrium_coverage(Convention::Text, p).unwrap_or(f64::NAN)
-}
+use worker::models::rsa::{Convention, equilibrium_coverage, jamming_coverage};
 
 /// One protocol's curves.
 #[derive(Debug, Clone, PartialEq)]
@@ -40,12 +44,49 @@ pub struct RsaPoint {
     pub protocol: String,
     /// P_des when the protocol is constant.
     pub constant: Option<f64>,
-    /// Lattices (realizations) of the point.
+    /// The convention of the elementary step.
+    pub convention: Convention,
+    /// Lattice sites L.
+    pub sites: u64,
+    /// Lattices in the ensemble (the largest count of any bin: a partial merge of shards
+    /// holds fewer than the plan's realizations).
     pub lattices: u64,
     /// θ(t): (t, mean, sem).
     pub coverage: Vec<(f64, f64, f64)>,
     /// t_θ: (θ, mean, sem, lattices that reached θ).
     pub t_theta: Vec<(f64, f64, f64, u64)>,
+}
+
+/// θ_eq of a constant P_des as the report uses it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Equilibrium {
+    /// The coverage.
+    pub theta: f64,
+    /// Its standard error (0 when exact).
+    pub sem: f64,
+    /// Exact (the `text` oracle) rather than measured.
+    pub exact: bool,
+}
+
+/// The late coverage of a point: its last bin, and the change since the bin a decade earlier.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Late {
+    /// Time of the last bin.
+    pub t: f64,
+    /// Mean coverage there and its sem.
+    pub theta: f64,
+    /// Standard error of `theta`.
+    pub sem: f64,
+    /// θ(last) − θ(the bin nearest t/10), and the standard error of that difference (the two
+    /// bins taken as independent: an overestimate, the lattices being the same).
+    pub drift: (f64, f64),
+}
+
+impl Late {
+    /// Whether the coverage has stopped moving: |drift| within 3σ.
+    pub fn settled(&self) -> bool {
+        self.drift.0.abs() <= 3.0 * self.drift.1
+    }
 }
 
 impl RsaPoint {
@@ -57,6 +98,75 @@ impl RsaPoint {
             .filter(|r| r.3 == self.lattices && r.1.is_finite())
             .map(|r| (r.1, r.2))
     }
+
+    /// The mean coverage at `t` (linear in ln t between bins; None outside the bins).
+    pub fn theta_at(&self, t: f64) -> Option<(f64, f64)> {
+        interpolate(&self.coverage, t)
+    }
+
+    /// The last bin and its drift over the last decade (None without bins).
+    pub fn late(&self) -> Option<Late> {
+        let &(t, theta, sem) = self.coverage.last()?;
+        let earlier = self.coverage.iter().min_by(|a, b| {
+            (a.0 / (t / 10.0))
+                .ln()
+                .abs()
+                .total_cmp(&(b.0 / (t / 10.0)).ln().abs())
+        })?;
+        Some(Late {
+            t,
+            theta,
+            sem,
+            drift: (
+                theta - earlier.1,
+                (sem * sem + earlier.2 * earlier.2).sqrt(),
+            ),
+        })
+    }
+
+    /// θ_eq of a constant P_des > 0: exact for `text`; for `thesis` the late coverage when it
+    /// has settled ([`Late::settled`]), else None.
+    pub fn equilibrium(&self) -> Option<Equilibrium> {
+        let p = self.constant.filter(|&p| p > 0.0)?;
+        if let Some(theta) = equilibrium_coverage(self.convention, p) {
+            return Some(Equilibrium {
+                theta,
+                sem: 0.0,
+                exact: true,
+            });
+        }
+        self.late().filter(Late::settled).map(|l| Equilibrium {
+            theta: l.theta,
+            sem: l.sem,
+            exact: false,
+        })
+    }
+}
+
+impl RsaPoint {
+    /// Whether θ_eq of this constant P_des is known to exceed `theta`: from the exact θ_eq
+    /// (`text`), else from the late coverage, a lower bound of θ_eq while the coverage still
+    /// rises towards it (`thesis`).
+    pub fn equilibrates_above(&self, theta: f64) -> bool {
+        match self.equilibrium() {
+            Some(e) if e.exact => e.theta > theta,
+            _ => self.constant.is_some() && self.late().is_some_and(|l| l.theta > theta),
+        }
+    }
+}
+
+/// The mean of `c` at `t`, linear in ln t between the two bins around it.
+fn interpolate(c: &[(f64, f64, f64)], t: f64) -> Option<(f64, f64)> {
+    let k = c.iter().position(|r| r.0 >= t)?;
+    if (c[k].0 / t - 1.0).abs() < 1e-12 {
+        return Some((c[k].1, c[k].2));
+    }
+    if k == 0 {
+        return None;
+    }
+    let (a, b) = (c[k - 1], c[k]);
+    let f = (t.ln() - a.0.ln()) / (b.0.ln() - a.0.ln());
+    Some((a.1 + f * (b.1 - a.1), a.2.max(b.2)))
 }
 
 /// The RSA points of a run (empty for another model).
@@ -79,22 +189,51 @@ pub fn points_of(run: &RunData) -> Vec<RsaPoint> {
                     .collect()
             })
             .unwrap_or_default();
+        let coverage = run.series(i, "coverage");
+        let lattices = coverage
+            .and_then(|s| s.rows.iter().map(|r| r.n).max())
+            .unwrap_or(p.realizations);
         out.push(RsaPoint {
             label: p.label.clone(),
             protocol: r.protocol.text().to_string(),
             constant,
-            lattices: p.realizations,
-            coverage: run.series(i, "coverage").map(curve).unwrap_or_default(),
+            convention: r.convention,
+            sites: r.lattice,
+            lattices,
+            coverage: coverage.map(curve).unwrap_or_default(),
             t_theta,
         });
     }
     out
 }
 
-/// The P_des > 0 whose equilibrium coverage is θ ∈ (0, 1): the inverse of
-/// [`equilibrium_coverage`].
-pub fn p_eq(theta: f64) -> f64 {
-    2.0 / ((1.0 - theta).powi(-2) - 1.0)
+/// The P_des > 0 whose equilibrium coverage is θ ∈ (0, 1), from the constant points of one
+/// convention: the exact inverse of [`equilibrium_coverage`] for `text`; for `thesis`, linear
+/// interpolation between the two settled constant points whose θ_eq bracket θ, with the error
+/// of that interpolation from theirs (None when no two bracket it).
+pub fn p_at_equilibrium(
+    convention: Convention,
+    constants: &[(f64, &RsaPoint)],
+    theta: f64,
+) -> Option<(f64, f64)> {
+    if convention == Convention::Text {
+        return Some((2.0 / ((1.0 - theta).powi(-2) - 1.0), 0.0));
+    }
+    let mut eq: Vec<(f64, Equilibrium)> = constants
+        .iter()
+        .filter_map(|(p, pt)| pt.equilibrium().map(|e| (*p, e)))
+        .collect();
+    eq.sort_by(|a, b| a.0.total_cmp(&b.0));
+    eq.windows(2).find_map(|w| {
+        let ((p0, e0), (p1, e1)) = (w[0], w[1]);
+        if !((e0.theta - theta) * (e1.theta - theta) <= 0.0 && e0.theta != e1.theta) {
+            return None;
+        }
+        let f = (theta - e0.theta) / (e1.theta - e0.theta);
+        let slope = (p1 - p0) / (e1.theta - e0.theta);
+        let se = slope.abs() * ((1.0 - f).powi(2) * e0.sem.powi(2) + f * f * e1.sem.powi(2)).sqrt();
+        Some((p0 + f * (p1 - p0), se))
+    })
 }
 
 /// A crossing of two mean θ(t) curves.
@@ -108,13 +247,13 @@ pub struct Crossing {
     pub a_ahead_after: bool,
 }
 
-/// Crossings of curves `a` and `b` (same time bins matched by value): sign changes of
-/// θ_a − θ_b over the bins where |θ_a − θ_b| ≥ 2σ(θ_a − θ_b).
+/// Crossings of curves `a` and `b`: sign changes of θ_a − θ_b over the bins of `a` (`b`
+/// interpolated there, linearly in ln t) where |θ_a − θ_b| ≥ 2σ(θ_a − θ_b).
 pub fn crossings(a: &[(f64, f64, f64)], b: &[(f64, f64, f64)]) -> Vec<Crossing> {
     let mut out = Vec::new();
     let mut last: Option<(f64, f64)> = None;
     for &(t, ma, sa) in a {
-        let Some(&(_, mb, sb)) = b.iter().find(|r| (r.0 / t - 1.0).abs() < 1e-9) else {
+        let Some((mb, sb)) = interpolate(b, t) else {
             continue;
         };
         let d = ma - mb;
@@ -213,7 +352,7 @@ pub fn p_min_levels(constants: &[(f64, &RsaPoint)], levels: &[f64]) -> Vec<PMinL
         let reached: Vec<(usize, f64, f64, f64)> = sorted
             .iter()
             .enumerate()
-            .filter(|(_, (p, _))| *p > 0.0 && equilibrium_coverage(*p) > th)
+            .filter(|(_, (p, pt))| *p > 0.0 && pt.equilibrates_above(th))
             .filter_map(|(i, (p, pt))| pt.t_at(th).map(|(m, s)| (i, *p, m, s)))
             .collect();
         let Some(&(ib, pb, tb, sb)) = reached.iter().min_by(|a, b| a.2.total_cmp(&b.2)) else {
@@ -415,6 +554,15 @@ fn p_label(p: f64) -> String {
     format!("P_{{des}} = {p}")
 }
 
+/// `value − reference` in standard errors, signed, one decimal ("–" without an error).
+fn z(value: f64, stderr: f64, reference: f64) -> String {
+    if stderr > 0.0 && value.is_finite() {
+        format!("z = {:+.1}", (value - reference) / stderr)
+    } else {
+        "z –".into()
+    }
+}
+
 /// The report's RSA sections of one run.
 pub fn sections(run: &RunData) -> Vec<Section> {
     sections_of(&points_of(run))
@@ -431,45 +579,137 @@ fn spread<T: Copy>(v: &[T], n: usize) -> Vec<T> {
     (0..n).map(|k| v[k * (v.len() - 1) / (n - 1)]).collect()
 }
 
-/// The RSA sections of any set of points (one run's, or pooled from several runs with the same
-/// lattices and time bins, as `examples/rsa_figures.rs` does).
+/// How a convention's sections and chart files are named: (file suffix, words).
+fn tag(c: Convention) -> (&'static str, &'static str) {
+    match c {
+        Convention::Thesis => ("", "thesis convention"),
+        Convention::Text => ("_text", "text convention"),
+    }
+}
+
+/// The RSA sections of any set of points (one run's, or pooled from several runs): each
+/// convention's analyses, then, when both are present, the two side by side.
 pub fn sections_of(points: &[RsaPoint]) -> Vec<Section> {
     let mut out = Vec::new();
-    let t_max = points
+    let by =
+        |c: Convention| -> Vec<&RsaPoint> { points.iter().filter(|p| p.convention == c).collect() };
+    for c in Convention::ALL {
+        let pts = by(c);
+        if !pts.is_empty() {
+            out.extend(convention_sections(c, &pts));
+        }
+    }
+    let (thesis_pts, text_pts) = (by(Convention::Thesis), by(Convention::Text));
+    if !thesis_pts.is_empty() && !text_pts.is_empty() {
+        out.push(side_by_side(&thesis_pts, &text_pts));
+    }
+    out
+}
+
+/// The constant points with P_des > 0, by P_des, one per P_des: where runs repeat a P_des,
+/// the largest ensemble (sites × lattices; then the longer run) stands for it.
+fn constants<'a>(points: &[&'a RsaPoint]) -> Vec<(f64, &'a RsaPoint)> {
+    let mut c: Vec<(f64, &RsaPoint)> = Vec::new();
+    for p in points {
+        let Some(v) = p.constant.filter(|&v| v > 0.0) else {
+            continue;
+        };
+        let size = |q: &RsaPoint| (q.sites * q.lattices, q.late().map_or(0.0, |l| l.t));
+        match c.iter_mut().find(|(q, _)| (q - v).abs() < 1e-12) {
+            Some(slot) => {
+                let (a, b) = (size(p), size(slot.1));
+                if a.0 > b.0 || (a.0 == b.0 && a.1 > b.1) {
+                    slot.1 = p;
+                }
+            }
+            None => c.push((v, p)),
+        }
+    }
+    c.sort_by(|a, b| a.0.total_cmp(&b.0));
+    c
+}
+
+/// Among `points`, the constant point at `p` that runs longest, if it runs longer than
+/// `chosen` (a run made to see where the coverage settles).
+fn longest_at<'a>(points: &[&'a RsaPoint], p: f64, chosen: &RsaPoint) -> Option<&'a RsaPoint> {
+    let end = |q: &RsaPoint| q.late().map_or(0.0, |l| l.t);
+    points
+        .iter()
+        .copied()
+        .filter(|q| q.constant.is_some_and(|v| (v - p).abs() < 1e-12))
+        .filter(|q| end(q) > end(chosen))
+        .max_by(|a, b| end(a).total_cmp(&end(b)))
+}
+
+/// The late coverage of a constant point as a table entry: θ at the last bin, and whether it
+/// has settled.
+fn late_entry(pt: &RsaPoint) -> String {
+    match pt.late() {
+        None => "–".into(),
+        Some(l) => {
+            let mut s = format!("{} at t = {:.2e}", pm(l.theta, l.sem), l.t);
+            if !l.settled() {
+                s.push_str(&format!(
+                    " (not settled: {} over the last decade)",
+                    pm(l.drift.0, l.drift.1)
+                ));
+            }
+            s
+        }
+    }
+}
+
+fn convention_sections(c: Convention, pts: &[&RsaPoint]) -> Vec<Section> {
+    let (suffix, words) = tag(c);
+    let stem = |s: &str| format!("{s}{suffix}");
+    let mut out = Vec::new();
+    let consts = constants(pts);
+    let others: Vec<&RsaPoint> = pts
+        .iter()
+        .copied()
+        .filter(|p| p.constant.is_none())
+        .collect();
+    let t_max = pts
         .iter()
         .flat_map(|p| p.coverage.iter().map(|r| r.0))
         .fold(1.0, f64::max);
-    let t_min = points
+    let t_min = pts
         .iter()
         .flat_map(|p| p.coverage.iter().map(|r| r.0))
         .fold(t_max, f64::min);
-    let jam = jamming_coverage(Convention::Text);
+    let jam = jamming_coverage(c);
 
-    // θ(t), figs. 9.2.1 / 9.2.6 analogue.
-    let mut s = Section::new("Coverage θ(t) (thesis figs. 9.2.1, 9.2.6)");
+    // θ(t) and the equilibrium table, fig. 9.2.1 and table 9.2.1.
+    let mut s = Section::new(format!(
+        "Coverage θ(t) and θ_∞ (thesis fig. 9.2.1, table 9.2.1), {words}"
+    ));
     let mut chart = Chart::new(
-        "Coverage of reversible dimer RSA",
+        format!("Coverage of reversible dimer RSA ({words})"),
         "t (attempts per site)",
         "θ(t)",
     )
     .with_scales(Scale::Log10, Scale::Linear)
     .with_legend(LegendPos::BottomRight)
     .with_grid(true);
-    let mut by_p: Vec<&RsaPoint> = points.iter().filter(|p| p.constant.is_some()).collect();
+    let mut by_p: Vec<&RsaPoint> = pts
+        .iter()
+        .copied()
+        .filter(|p| p.constant.is_some())
+        .collect();
     by_p.sort_by(|a, b| {
         a.constant
             .unwrap_or(0.0)
             .total_cmp(&b.constant.unwrap_or(0.0))
     });
-    let n_other = points.iter().filter(|p| p.constant.is_none()).count();
-    let mut drawn: Vec<&RsaPoint> = if n_other > 0 && n_other + by_p.len() > PALETTE.len() {
-        // Time-dependent protocols get their own chart below.
-        spread(&by_p, PALETTE.len() - 1)
-    } else {
-        spread(&by_p, PALETTE.len())
-    };
-    if n_other + drawn.len() <= PALETTE.len() {
-        drawn.extend(points.iter().filter(|p| p.constant.is_none()));
+    let mut drawn: Vec<&RsaPoint> =
+        if !others.is_empty() && others.len() + by_p.len() > PALETTE.len() {
+            // time-dependent protocols get their own chart below
+            spread(&by_p, PALETTE.len() - 1)
+        } else {
+            spread(&by_p, PALETTE.len())
+        };
+    if others.len() + drawn.len() <= PALETTE.len() {
+        drawn.extend(others.iter().copied());
     }
     for (k, p) in drawn.iter().enumerate() {
         let colour = PALETTE[k % PALETTE.len()];
@@ -480,62 +720,181 @@ pub fn sections_of(points: &[RsaPoint]) -> Vec<Section> {
             )
             .with_color(colour),
         );
-        if let Some(pd) = p.constant.filter(|&x| x > 0.0) {
-            let eq = equilibrium_coverage(pd);
+        if let Some(e) = p.equilibrium().filter(|e| e.exact) {
             chart.push(
-                Series::line("", vec![(t_min, eq), (t_max, eq)])
+                Series::line("", vec![(t_min, e.theta), (t_max, e.theta)])
                     .with_color(colour)
                     .with_dash(Dash::Dashed),
             );
         }
     }
-    for p in &by_p {
-        if let Some(pd) = p.constant.filter(|&x| x > 0.0) {
-            let eq = equilibrium_coverage(pd);
-            let last = p.coverage.last().copied();
-            let table = thesis::RSA_EQUILIBRIUM_TABLE
-                .iter()
-                .find(|r| (r.0 - pd).abs() < 1e-12)
-                .map_or(String::new(), |r| {
-                    format!("; thesis table 9.2.1 (other convention): {}", r.1)
-                });
-            s.compare(
-                format!(
-                    "θ at t = {:.3e}, P_des = {pd}",
-                    last.map_or(f64::NAN, |l| l.0)
-                ),
-                last.map_or("–".into(), |l| pm(l.1, l.2)),
-                format!("exact θ_eq = {eq:.4}{table}"),
-            );
-        }
-    }
     chart.push(
-        Series::line("θ_{jam} = 1 − e^{−2}", vec![(t_min, jam), (t_max, jam)])
+        Series::line("θ_{jam}", vec![(t_min, jam), (t_max, jam)])
             .with_color(Color::BLACK)
             .with_dash(Dash::Dotted),
     );
-    s.compare(
-        "jamming coverage, P_des = 0",
-        format!("exact 1 − e^(−2) = {jam:.6}"),
-        format!("thesis: {}", thesis::RSA_JAMMING),
+    let jam_reference = format!(
+        "exact {jam:.6}; thesis {} (exact − thesis = {:+.4})",
+        thesis::RSA_JAMMING,
+        jam - thesis::RSA_JAMMING
     );
+    match pts
+        .iter()
+        .find(|p| p.constant == Some(0.0))
+        .and_then(|p| p.late())
+    {
+        Some(l) => s.compare(
+            "jamming coverage θ_jam, P_des = 0",
+            format!(
+                "{} at t = {:.2e} ({})",
+                pm(l.theta, l.sem),
+                l.t,
+                z(l.theta, l.sem, jam)
+            ),
+            jam_reference,
+        ),
+        None => s.compare(
+            "jamming coverage θ_jam, P_des = 0",
+            "no P_des = 0 point",
+            jam_reference,
+        ),
+    }
+    for (p, pt) in &consts {
+        let exact = equilibrium_coverage(c, *p);
+        let late = pt.late();
+        let mut reference = match thesis::rsa_equilibrium(*p) {
+            Some(v) => format!(
+                "table 9.2.1: {v} ({})",
+                late.map_or("–".into(), |l| z(l.theta, l.sem, v))
+            ),
+            None => "not in table 9.2.1".into(),
+        };
+        if let Some(e) = exact {
+            reference.push_str(&format!(
+                "; exact θ_eq {e:.4} ({})",
+                late.map_or("–".into(), |l| z(l.theta, l.sem, e))
+            ));
+        }
+        let mut entry = late_entry(pt);
+        if let Some(long) = longest_at(pts, *p, pt) {
+            entry.push_str(&format!(
+                "; longest run (L = {}, {} lattices): {}",
+                long.sites,
+                long.lattices,
+                late_entry(long)
+            ));
+            if let (Some(v), Some(l)) = (thesis::rsa_equilibrium(*p), long.late()) {
+                reference.push_str(&format!("; longest run {}", z(l.theta, l.sem, v)));
+            }
+        }
+        s.compare(format!("θ_∞, P_des = {p}"), entry, reference);
+    }
+    // where the curves cross (the thesis: all near t_1 = 12, θ ≈ 0.8783)
+    let in_range: Vec<&(f64, &RsaPoint)> = consts.iter().filter(|(p, _)| *p <= 0.05).collect();
+    let mut first: Vec<(f64, f64)> = Vec::new();
+    let mut pairs = 0;
+    for (i, (_, a)) in in_range.iter().enumerate() {
+        for (_, b) in in_range.iter().skip(i + 1) {
+            pairs += 1;
+            if let Some(x) = crossings(&a.coverage, &b.coverage).first() {
+                first.push((x.t, x.theta));
+            }
+        }
+    }
+    if pairs > 0 {
+        let quartiles = |mut v: Vec<f64>| -> (f64, f64, f64) {
+            v.sort_by(f64::total_cmp);
+            let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+            (at(0.25), at(0.5), at(0.75))
+        };
+        let this = if first.is_empty() {
+            "no pair crosses".to_string()
+        } else {
+            let (t1, t2, t3) = quartiles(first.iter().map(|x| x.0).collect());
+            let (h1, h2, h3) = quartiles(first.iter().map(|x| x.1).collect());
+            format!(
+                "median t = {t2:.1} (quartiles {t1:.1}–{t3:.1}), θ = {h2:.4} ({h1:.4}–{h3:.4}); \
+                 {} of {pairs} pairs cross",
+                first.len()
+            )
+        };
+        s.compare(
+            "first crossing of the θ(t) curves, pairs of constant P_des ≤ 0.05",
+            this,
+            format!(
+                "thesis: all cross near t = {}, θ ≈ {}",
+                thesis::RSA_CROSSING.0,
+                thesis::RSA_CROSSING.1
+            ),
+        );
+    }
+    let (p_hi, p_lo, w0, w1) = thesis::RSA_HIGHER_P_AHEAD;
+    let find = |p: f64| {
+        consts
+            .iter()
+            .find(|(q, _)| (q - p).abs() < 1e-12)
+            .map(|x| x.1)
+    };
+    if let (Some(hi), Some(lo)) = (find(p_hi), find(p_lo)) {
+        let x = crossings(&hi.coverage, &lo.coverage);
+        let start = x.iter().position(|c| c.a_ahead_after);
+        let this = match start {
+            None => format!("P_des = {p_hi} is never ahead by 2σ"),
+            Some(k) => match x.get(k + 1) {
+                Some(end) => format!(
+                    "P_des = {p_hi} ahead for {:.1} < t < {:.0} (θ {:.4} → {:.4})",
+                    x[k].t, end.t, x[k].theta, end.theta
+                ),
+                None => format!("P_des = {p_hi} ahead from t = {:.1} to the end", x[k].t),
+            },
+        };
+        s.compare(
+            format!("window where θ(t) at P_des = {p_hi} exceeds that at {p_lo}"),
+            this,
+            format!("thesis: {w0} ≲ t ≲ {w1}"),
+        );
+    }
+    match p_at_equilibrium(c, &consts, jam) {
+        Some((p, se)) => s.compare(
+            "P_des^B: θ_eq(P_des) = θ_jam",
+            if se > 0.0 {
+                format!(
+                    "{} (interpolated between settled constant points)",
+                    pm(p, se)
+                )
+            } else {
+                format!("exact {p:.4}")
+            },
+            format!("thesis: ≈ {}", thesis::RSA_P_B),
+        ),
+        None => s.compare(
+            "P_des^B: θ_eq(P_des) = θ_jam",
+            "no two settled constant points bracket θ_jam",
+            format!("thesis: ≈ {}", thesis::RSA_P_B),
+        ),
+    }
     s.chart(
-        "rsa_theta_t",
-        "Mean coverage θ(t) per protocol (at most seven, evenly spread in P_des); dashed: the \
-         exact equilibrium coverage θ_eq = 1 − (1 + 2/P_des)^(−1/2) of each constant P_des; \
-         dotted: Flory's jamming coverage 1 − e^(−2).",
+        &stem("rsa_theta_t"),
+        format!(
+            "Mean coverage θ(t) per protocol ({words}; at most seven, evenly spread in P_des){}; \
+             dotted: the exact jamming coverage {jam:.6}.",
+            if c == Convention::Text {
+                "; dashed: the exact θ_eq = 1 − (1 + 2/P_des)^(−1/2) of each constant P_des"
+            } else {
+                ""
+            }
+        ),
         chart,
     );
-    if n_other > 0 && !drawn.iter().any(|p| p.constant.is_none()) {
+    if !others.is_empty() && !drawn.iter().any(|p| p.constant.is_none()) {
         let mut chart = Chart::new(
-            "Coverage under time-dependent protocols",
+            format!("Coverage under time-dependent protocols ({words})"),
             "t (attempts per site)",
             "θ(t)",
         )
         .with_scales(Scale::Log10, Scale::Linear)
         .with_legend(LegendPos::BottomRight)
         .with_grid(true);
-        let others: Vec<&RsaPoint> = points.iter().filter(|p| p.constant.is_none()).collect();
         for (k, p) in spread(&others, PALETTE.len()).iter().enumerate() {
             chart.push(
                 Series::line(
@@ -546,130 +905,178 @@ pub fn sections_of(points: &[RsaPoint]) -> Vec<Section> {
             );
         }
         s.chart(
-            "rsa_theta_t_protocols",
-            "Mean coverage θ(t) under the time-dependent protocols (at most seven shown).",
+            &stem("rsa_theta_t_protocols"),
+            format!(
+                "Mean coverage θ(t) under the time-dependent protocols ({words}; at most seven \
+                 shown)."
+            ),
             chart,
         );
     }
-    let mut consts: Vec<(f64, &RsaPoint)> = points
-        .iter()
-        .filter_map(|p| p.constant.filter(|&c| c > 0.0).map(|c| (c, p)))
-        .collect();
-    consts.sort_by(|a, b| a.0.total_cmp(&b.0));
-    for (i, (pa, a)) in consts.iter().enumerate() {
-        for (pb, b) in consts.iter().skip(i + 1) {
-            for c in crossings(&a.coverage, &b.coverage) {
-                s.notes.push(format!(
-                    "θ(t) at P_des = {pa} and {pb} cross at t = {:.3e} (θ = {:.4}); then {} is ahead.",
-                    c.t,
-                    c.theta,
-                    if c.a_ahead_after { pa } else { pb }
-                ));
-            }
-        }
-    }
     out.push(s);
 
-    // t_θ(P_des) and γ, fig. 9.2.3 analogue.
-    if consts.len() >= 2 {
-        let mut s = Section::new("Time to reach θ at constant P_des (thesis fig. 9.2.3)");
-        let p_max = consts.last().map_or(0.0, |c| c.0);
-        let fit_levels: Vec<f64> = levels()
-            .into_iter()
-            .filter(|&th| th <= equilibrium_coverage(p_max) - 0.01)
-            .filter(|&th| consts.iter().all(|(_, pt)| pt.t_at(th).is_some()))
-            .collect();
-        let mut chart = Chart::new("t_{θ} against P_{des}", "P_{des}", "t_{θ}")
-            .with_scales(Scale::Log10, Scale::Log10)
-            .with_legend(LegendPos::TopRight);
-        let shown: Vec<f64> = if fit_levels.len() <= 4 {
-            fit_levels.clone()
-        } else {
-            (0..4)
-                .map(|k| fit_levels[k * (fit_levels.len() - 1) / 3])
-                .collect()
-        };
-        for &th in &fit_levels {
+    let pmin = p_min_levels(&consts, &levels());
+
+    // t_θ(P_des) and γ, fig. 9.2.2.
+    if consts.len() >= 3 {
+        let mut s = Section::new(format!(
+            "Time to reach θ at constant P_des, t_θ ∝ P_des^(−γ) (thesis fig. 9.2.2, eq. 9.2.1), \
+             {words}"
+        ));
+        let mut chart = Chart::new(
+            format!("t_{{θ}} against P_{{des}} ({words})"),
+            "P_{des}",
+            "t_{θ}",
+        )
+        .with_scales(Scale::Log10, Scale::Log10)
+        .with_legend(LegendPos::TopRight);
+        let mut fits = Vec::new();
+        for l in &pmin {
             let pts: Vec<(f64, f64, f64)> = consts
                 .iter()
-                .filter_map(|(p, pt)| pt.t_at(th).map(|(m, e)| (*p, m, e)))
+                .filter(|(p, _)| *p <= 0.5 * l.p_grid)
+                .filter_map(|(p, pt)| pt.t_at(l.theta).map(|(m, e)| (*p, m, e)))
                 .collect();
-            let Some(fit) = power_law(&pts) else { continue };
-            s.compare(
-                format!("γ of t_θ ∝ P_des^(−γ), θ = {th:.3}"),
-                format!(
-                    "{} (χ²/dof {:.2}, {} P_des)",
-                    pm(fit.exponent, fit.exponent_se),
-                    fit.chi2_per_dof,
-                    pts.len()
-                ),
-                format!(
-                    "thesis: {} ± {} (its convention, small P_des)",
-                    thesis::RSA_T_THETA_EXPONENT.0,
-                    thesis::RSA_T_THETA_EXPONENT.1
-                ),
-            );
-            if let Some(k) = shown.iter().position(|&x| x == th) {
-                let colour = PALETTE[k % PALETTE.len()];
-                chart.push(
-                    Series::points(
-                        format!("θ = {th:.3}"),
-                        pts.iter().map(|q| (q.0, q.1)).collect(),
-                    )
-                    .with_y_err(pts.iter().map(|q| q.2).collect())
-                    .with_color(colour),
-                );
-                chart.push(
-                    Series::line(
-                        format!("fit, γ = {:.3}", fit.exponent),
-                        [consts[0].0, p_max]
-                            .iter()
-                            .map(|&p| (p, fit.amplitude * p.powf(-fit.exponent)))
-                            .collect(),
-                    )
-                    .with_color(colour)
-                    .with_dash(Dash::Dashed),
-                );
+            if pts.len() < 3 {
+                continue;
+            }
+            if let Some(fit) = power_law(&pts) {
+                fits.push((l.theta, pts, fit));
             }
         }
-        if fit_levels.is_empty() {
+        let (g, ge) = thesis::RSA_T_THETA_EXPONENT;
+        for (th, pts, fit) in &fits {
+            let (lo, hi) = (pts[0].0, pts[pts.len() - 1].0);
+            s.compare(
+                format!("γ, θ = {th:.3} (P_des {lo}–{hi}, {} values)", pts.len()),
+                format!(
+                    "{} (χ²/dof {:.2})",
+                    pm(fit.exponent, fit.exponent_se),
+                    fit.chi2_per_dof
+                ),
+                format!(
+                    "thesis: {g} ± {ge} ({})",
+                    z(fit.exponent, fit.exponent_se.hypot(ge), g)
+                ),
+            );
+        }
+        if fits.is_empty() {
             s.notes.push(
-                "No level θ below θ_eq(largest P_des) − 0.01 was reached by every lattice at \
-                 every constant P_des: no power-law fit."
+                "No level has three constant P_des below half its grid P_min reached by every \
+                 lattice: no power-law fit."
                     .into(),
+            );
+        } else {
+            let w: f64 = fits.iter().map(|f| f.2.exponent_se.powi(-2)).sum();
+            let mean = fits
+                .iter()
+                .map(|f| f.2.exponent * f.2.exponent_se.powi(-2))
+                .sum::<f64>()
+                / w;
+            let (lo, hi) = fits
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |a, f| {
+                    (a.0.min(f.2.exponent), a.1.max(f.2.exponent))
+                });
+            let p_lo = fits.iter().map(|f| f.1[0].0).fold(f64::INFINITY, f64::min);
+            let p_hi = fits
+                .iter()
+                .map(|f| f.1[f.1.len() - 1].0)
+                .fold(0.0, f64::max);
+            s.compare(
+                format!(
+                    "γ, weighted mean over {} levels θ = {:.3}–{:.3} (P_des {p_lo}–{p_hi})",
+                    fits.len(),
+                    fits[0].0,
+                    fits[fits.len() - 1].0
+                ),
+                format!("{} (levels range {lo:.3}–{hi:.3})", pm(mean, w.powf(-0.5))),
+                format!(
+                    "thesis: {g} ± {ge} ({})",
+                    z(mean, w.powf(-0.5).hypot(ge), g)
+                ),
+            );
+        }
+        for (k, (th, pts, fit)) in spread(&fits.iter().collect::<Vec<_>>(), 4)
+            .into_iter()
+            .enumerate()
+        {
+            let colour = PALETTE[k % PALETTE.len()];
+            let all: Vec<(f64, f64, f64)> = consts
+                .iter()
+                .filter_map(|(p, pt)| pt.t_at(*th).map(|(m, e)| (*p, m, e)))
+                .collect();
+            chart.push(
+                Series::points(
+                    format!("θ = {th:.3}"),
+                    all.iter().map(|q| (q.0, q.1)).collect(),
+                )
+                .with_y_err(all.iter().map(|q| q.2).collect())
+                .with_color(colour),
+            );
+            chart.push(
+                Series::line(
+                    format!("fit, γ = {:.3}", fit.exponent),
+                    [pts[0].0, pts[pts.len() - 1].0]
+                        .iter()
+                        .map(|&p| (p, fit.amplitude * p.powf(-fit.exponent)))
+                        .collect(),
+                )
+                .with_color(colour)
+                .with_dash(Dash::Dashed),
             );
         }
         s.chart(
-            "rsa_t_theta_vs_p",
-            "Mean first-passage time t_θ against constant P_des at a few levels θ, with \
-             weighted power-law fits t_θ ∝ P_des^(−γ) (levels below θ_eq of the largest P_des \
-             minus 0.01, reached by every lattice).",
+            &stem("rsa_t_theta_vs_p"),
+            format!(
+                "Mean first-passage time t_θ against constant P_des at a few levels θ ({words}), \
+                 with weighted power-law fits t_θ ∝ P_des^(−γ) over the small P_des (up to half \
+                 the level's fastest constant P_des)."
+            ),
             chart,
         );
         out.push(s);
     }
 
-    // P_min(θ), fig. 9.2.4 analogue.
-    let pmin = p_min_levels(&consts, &levels());
+    // P_min(θ), fig. 9.2.3.
     let refined: Vec<(f64, f64)> = pmin
         .iter()
         .filter_map(|l| l.p_refined.map(|p| (l.theta, p)))
         .collect();
     if consts.len() >= 3 && !pmin.is_empty() {
-        let mut s = Section::new("Fastest constant P_des, P_min(θ) (thesis fig. 9.2.4)");
+        let mut s = Section::new(format!(
+            "Fastest constant P_des, P_min(θ) (thesis fig. 9.2.3), {words}"
+        ));
         let grid: Vec<f64> = (0..=100)
-            .map(|i| 0.87 + 0.11 * f64::from(i) / 100.0)
+            .map(|i| 0.87 + 0.12 * f64::from(i) / 100.0)
             .collect();
-        let mut chart = Chart::new("Fastest constant P_{des} for reaching θ", "θ", "P_{min}(θ)")
-            .with_scales(Scale::Linear, Scale::Log10)
-            .with_legend(LegendPos::TopRight)
-            .with_grid(true)
-            .with_series(Series::points(
-                "grid minimum",
-                pmin.iter().map(|l| (l.theta, l.p_grid)).collect(),
-            ))
-            .with_series(Series::points("refined (parabola)", refined.clone()));
         let (t1, t2, t3) = thesis::RSA_P_MIN_FIT;
+        let thesis_fit = ExponentialFit {
+            params: [t1, t2, t3],
+            stderr: [f64::NAN; 3],
+            rms: f64::NAN,
+        };
+        let mut chart = Chart::new(
+            format!("Fastest constant P_{{des}} for reaching θ ({words})"),
+            "θ",
+            "P_{min}(θ)",
+        )
+        .with_scales(Scale::Linear, Scale::Log10)
+        .with_legend(LegendPos::TopRight)
+        .with_grid(true)
+        .with_series(Series::points(
+            "grid minimum",
+            pmin.iter().map(|l| (l.theta, l.p_grid)).collect(),
+        ))
+        .with_series(Series::points("refined (parabola)", refined.clone()))
+        .with_series(
+            Series::line(
+                "thesis's fit",
+                grid.iter().map(|&t| (t, thesis_fit.at(t))).collect(),
+            )
+            .with_color(Color::BLACK)
+            .with_dash(Dash::DashDot),
+        );
         match fit_p_min(&refined) {
             Some(f) => {
                 chart.push(Series::line(
@@ -678,11 +1085,25 @@ pub fn sections_of(points: &[RsaPoint]) -> Vec<Section> {
                 ));
                 for (k, (name, r)) in [("P_1", t1), ("P_2", t2), ("λ", t3)].iter().enumerate() {
                     s.compare(
-                        format!("{name} of P_min = P_1 + P_2·exp(−λθ)"),
+                        format!(
+                            "{name} of P_min = P_1 + P_2·exp(−λθ), {} levels",
+                            refined.len()
+                        ),
                         pm(f.params[k], f.stderr[k]),
-                        format!("thesis (other convention): {r}"),
+                        format!("thesis: {r} ({})", z(f.params[k], f.stderr[k], *r)),
                     );
                 }
+                s.notes.push(format!(
+                    "The fit's rms residual is {:.2e}; the thesis's fit misses the refined \
+                     P_min(θ) by an rms {:.2e}.",
+                    f.rms,
+                    (refined
+                        .iter()
+                        .map(|&(t, p)| (p - thesis_fit.at(t)).powi(2))
+                        .sum::<f64>()
+                        / refined.len() as f64)
+                        .sqrt()
+                ));
             }
             None => s.notes.push(format!(
                 "{} refined levels: too few, or too little curvature, for the exponential fit \
@@ -690,34 +1111,53 @@ pub fn sections_of(points: &[RsaPoint]) -> Vec<Section> {
                 refined.len()
             )),
         }
-        chart.push(
-            Series::line(
-                "P_{eq}(θ): θ_{eq}(P) = θ",
-                grid.iter()
-                    .filter(|&&t| t > 0.0 && t < 1.0)
-                    .map(|&t| (t, p_eq(t)))
-                    .collect(),
-            )
-            .with_dash(Dash::Dashed),
-        );
+        for l in &pmin {
+            if let Some(p) = l.p_refined {
+                s.compare(
+                    format!("P_min(θ = {:.3})", l.theta),
+                    format!("{p:.5} (grid {})", l.p_grid),
+                    format!("thesis's fit: {:.5}", thesis_fit.at(l.theta)),
+                );
+            }
+        }
+        let eq: Vec<(f64, f64)> = match c {
+            Convention::Text => grid
+                .iter()
+                .filter(|&&t| t > 0.0 && t < 1.0)
+                .filter_map(|&t| p_at_equilibrium(c, &consts, t).map(|p| (t, p.0)))
+                .collect(),
+            Convention::Thesis => consts
+                .iter()
+                .filter_map(|(p, pt)| pt.equilibrium().map(|e| (e.theta, *p)))
+                .collect(),
+        };
+        chart.push(Series::line("P_{eq}(θ): θ_{eq}(P) = θ", eq).with_dash(Dash::Dashed));
         s.chart(
-            "rsa_p_min",
-            "P_min(θ): the constant P_des of the run with the smallest mean t_θ (candidates with \
-             θ_eq(P_des) > θ), refined by a parabola in (ln P, ln t_θ) where the minimum is \
-             interior; the exponential fit; dashed: the P_des whose equilibrium coverage is θ.",
+            &stem("rsa_p_min"),
+            format!(
+                "P_min(θ) ({words}): the constant P_des of the run with the smallest mean t_θ \
+                 (candidates with θ_eq(P_des) > θ), refined by a parabola in (ln P, ln t_θ) where \
+                 the minimum is interior; the exponential fit and the thesis's (dash-dot); \
+                 dashed: the P_des whose equilibrium coverage is θ ({})",
+                if c == Convention::Text {
+                    "exact"
+                } else {
+                    "the settled constant points"
+                }
+            ),
             chart,
         );
         out.push(s);
     }
 
-    // Time-dependent protocols against the best constant, figs. 9.2.7–9.2.10 analogue.
-    let others: Vec<&RsaPoint> = points.iter().filter(|p| p.constant.is_none()).collect();
+    // Time-dependent protocols against the best constant, 9.2.1–9.2.3.
     if !others.is_empty() && !pmin.is_empty() {
-        let mut s = Section::new(
-            "Time-dependent protocols against the best constant P_des (thesis 9.2.2–9.2.3)",
-        );
+        let mut s = Section::new(format!(
+            "Time-dependent protocols against the best constant P_des (thesis 9.2.1–9.2.3, fig. \
+             9.2.3.2), {words}"
+        ));
         let mut chart = Chart::new(
-            "Protocols against the best constant P_{des}",
+            format!("Protocols against the best constant P_{{des}} ({words})"),
             "θ",
             "t_{θ}(protocol) / t_{θ}(best constant)",
         )
@@ -725,6 +1165,20 @@ pub fn sections_of(points: &[RsaPoint]) -> Vec<Section> {
         .with_legend(LegendPos::TopLeft)
         .with_grid(true);
         let drawn_others = spread(&others, PALETTE.len());
+        let windows = [
+            (
+                thesis::RSA_DENSITY_SAVING_WINDOW_MID,
+                format!("{:.0} %", 100.0 * thesis::RSA_DENSITY_PROTOCOL_SAVING_MID),
+            ),
+            (
+                thesis::RSA_DENSITY_SAVING_WINDOW,
+                format!(
+                    "{:.0}–{:.0} %",
+                    100.0 * thesis::RSA_DENSITY_PROTOCOL_SAVING.0,
+                    100.0 * thesis::RSA_DENSITY_PROTOCOL_SAVING.1
+                ),
+            ),
+        ];
         for pt in &others {
             let mut ratios = Vec::new();
             for l in &pmin {
@@ -734,20 +1188,32 @@ pub fn sections_of(points: &[RsaPoint]) -> Vec<Section> {
                     ratios.push((l.theta, r, r * ((e / t).powi(2) + (sb / tb).powi(2)).sqrt()));
                 }
             }
-            let best_saving = ratios
-                .iter()
-                .filter(|q| q.0 > 0.965 && q.0 < 0.985)
-                .map(|q| (1.0 - q.1, q.2))
-                .max_by(|a, b| a.0.total_cmp(&b.0));
-            s.compare(
-                format!("largest time saved, θ ∈ (0.965, 0.985), {}", pt.protocol),
-                best_saving.map_or("levels not reached".into(), |(v, e)| pm(v, e)),
-                format!(
-                    "thesis, density-controlled: {:.0}–{:.0} %",
-                    100.0 * thesis::RSA_DENSITY_PROTOCOL_SAVING.0,
-                    100.0 * thesis::RSA_DENSITY_PROTOCOL_SAVING.1
-                ),
-            );
+            for ((lo, hi), reference) in &windows {
+                let inside: Vec<(f64, f64, f64)> = ratios
+                    .iter()
+                    .filter(|q| q.0 > *lo && q.0 < *hi)
+                    .map(|q| (q.0, 1.0 - q.1, q.2))
+                    .collect();
+                let this = match (
+                    inside.iter().min_by(|a, b| a.1.total_cmp(&b.1)),
+                    inside.iter().max_by(|a, b| a.1.total_cmp(&b.1)),
+                ) {
+                    (Some(a), Some(b)) => format!(
+                        "{} % (θ = {:.3}) to {} % (θ = {:.3}), {} levels",
+                        pm(100.0 * a.1, 100.0 * a.2),
+                        a.0,
+                        pm(100.0 * b.1, 100.0 * b.2),
+                        b.0,
+                        inside.len()
+                    ),
+                    _ => "no level of the window reached by every lattice".into(),
+                };
+                s.compare(
+                    format!("time saved, θ ∈ ({lo}, {hi}), {}", pt.protocol),
+                    this,
+                    format!("thesis, density-controlled: {reference}"),
+                );
+            }
             let Some(k) = drawn_others.iter().position(|q| std::ptr::eq(*q, *pt)) else {
                 continue;
             };
@@ -769,14 +1235,125 @@ pub fn sections_of(points: &[RsaPoint]) -> Vec<Section> {
                 .with_dash(Dash::Dotted),
         );
         s.chart(
-            "rsa_time_ratio",
-            "Mean t_θ of each time-dependent protocol over that of the fastest constant P_des \
-             at the same level (below 1: the protocol is faster; at most seven protocols shown).",
+            &stem("rsa_time_ratio"),
+            format!(
+                "Mean t_θ of each time-dependent protocol over that of the fastest constant \
+                 P_des of the grid at the same level ({words}; below 1: the protocol is faster; \
+                 at most seven protocols shown)."
+            ),
             chart,
         );
         out.push(s);
     }
     out
+}
+
+/// The two conventions side by side: θ(t) at the constant P_des both have, and the numbers
+/// whose difference is the point (jamming, θ_∞ against table 9.2.1, P_des^B).
+fn side_by_side(thesis_pts: &[&RsaPoint], text_pts: &[&RsaPoint]) -> Section {
+    let mut s = Section::new("The two conventions side by side (thesis numbers against both)");
+    let (ct, cx) = (constants(thesis_pts), constants(text_pts));
+    let common: Vec<(f64, &RsaPoint, &RsaPoint)> = ct
+        .iter()
+        .filter_map(|(p, a)| {
+            cx.iter()
+                .find(|(q, _)| (q - p).abs() < 1e-12)
+                .map(|(_, b)| (*p, *a, *b))
+        })
+        .collect();
+    let (jt, jx) = (
+        jamming_coverage(Convention::Thesis),
+        jamming_coverage(Convention::Text),
+    );
+    s.compare(
+        "jamming coverage, P_des = 0",
+        format!("thesis convention: exact {jt:.6}; text convention: exact {jx:.6}"),
+        format!("thesis: {}", thesis::RSA_JAMMING),
+    );
+    for (p, a, b) in &common {
+        let entry = |pt: &RsaPoint| pt.late().map_or("–".into(), |l| pm(l.theta, l.sem));
+        let reference = thesis::rsa_equilibrium(*p)
+            .map_or("not in table 9.2.1".into(), |v| format!("table 9.2.1: {v}"));
+        s.compare(
+            format!("θ at the last bin, P_des = {p}"),
+            format!(
+                "thesis convention: {}; text convention: {} (exact θ_eq {:.4})",
+                entry(a),
+                entry(b),
+                equilibrium_coverage(Convention::Text, *p).unwrap_or(f64::NAN)
+            ),
+            reference,
+        );
+    }
+    let pb = |c: Convention, consts: &[(f64, &RsaPoint)]| {
+        p_at_equilibrium(c, consts, jamming_coverage(c)).map_or("–".into(), |(p, e)| {
+            if e > 0.0 { pm(p, e) } else { format!("{p:.4}") }
+        })
+    };
+    s.compare(
+        "P_des^B: θ_eq(P_des) = θ_jam",
+        format!(
+            "thesis convention: {}; text convention: {}",
+            pb(Convention::Thesis, &ct),
+            pb(Convention::Text, &cx)
+        ),
+        format!("thesis: ≈ {}", thesis::RSA_P_B),
+    );
+    let (t_min, t_max) = common
+        .iter()
+        .flat_map(|(_, a, b)| a.coverage.iter().chain(&b.coverage).map(|r| r.0))
+        .fold((f64::INFINITY, 0.0f64), |acc, t| {
+            (acc.0.min(t), acc.1.max(t))
+        });
+    let mut chart = Chart::new(
+        "The two conventions: θ(t) at equal P_{des}",
+        "t (attempts per site)",
+        "θ(t)",
+    )
+    .with_scales(Scale::Log10, Scale::Linear)
+    .with_legend(LegendPos::BottomRight)
+    .with_grid(true);
+    for (k, (p, a, b)) in spread(&common, PALETTE.len()).into_iter().enumerate() {
+        let colour = PALETTE[k % PALETTE.len()];
+        chart.push(
+            Series::line(
+                format!("{}, thesis", p_label(p)),
+                a.coverage.iter().map(|r| (r.0, r.1)).collect(),
+            )
+            .with_color(colour),
+        );
+        chart.push(
+            Series::line(
+                format!("{}, text", p_label(p)),
+                b.coverage.iter().map(|r| (r.0, r.1)).collect(),
+            )
+            .with_color(colour)
+            .with_dash(Dash::Dashed),
+        );
+    }
+    if t_max > 0.0 {
+        for (name, j, dash) in [
+            ("θ_{jam}, thesis convention", jt, Dash::Dotted),
+            ("θ_{jam}, text convention", jx, Dash::DashDot),
+        ] {
+            chart.push(
+                Series::line(name, vec![(t_min, j), (t_max, j)])
+                    .with_color(Color::BLACK)
+                    .with_dash(dash),
+            );
+        }
+    }
+    if !common.is_empty() {
+        s.chart(
+            "rsa_conventions",
+            "Mean coverage θ(t) at the same constant P_des in the two conventions: solid, \
+             `thesis` (adsorption tries both directions, a dimer leaves at rate P_des); dashed, \
+             `text` (one direction, a dimer leaves at rate 2·P_des); the two exact jamming \
+             coverages.",
+            chart,
+        );
+    }
+    s
 }
 
 #[cfg(test)]
@@ -791,14 +1368,46 @@ mod tests {
         assert_eq!(spread(&v, 1), vec![0]);
     }
 
-    #[test]
-    fn p_eq_inverts_the_equilibrium_oracle() {
-        for p in [1e-4, 1e-3, 0.01, 0.05, 0.5] {
-            let th = equilibrium_coverage(p);
-            assert!((p_eq(th) / p - 1.0).abs() < 1e-9, "P_des = {p}");
+    fn constant(p: f64, convention: Convention, coverage: Vec<(f64, f64, f64)>) -> RsaPoint {
+        RsaPoint {
+            label: String::new(),
+            protocol: format!("const:{p}"),
+            constant: Some(p),
+            convention,
+            sites: 1000,
+            lattices: 4,
+            coverage,
+            t_theta: vec![],
         }
-        // Thesis-table check of the convention: P_des = 0.05 gives 0.8438 here.
-        assert!((equilibrium_coverage(0.05) - 0.8438).abs() < 5e-5);
+    }
+
+    #[test]
+    fn p_at_equilibrium_inverts_the_text_oracle_and_interpolates_thesis_points() {
+        for p in [1e-4, 1e-3, 0.01, 0.05, 0.5] {
+            let th = equilibrium_coverage(Convention::Text, p).unwrap();
+            let (q, e) = p_at_equilibrium(Convention::Text, &[], th).unwrap();
+            assert!((q / p - 1.0).abs() < 1e-9 && e == 0.0, "P_des = {p}");
+        }
+        // Thesis-table check of the text convention: P_des = 0.05 gives 0.8438 there.
+        assert!((equilibrium_coverage(Convention::Text, 0.05).unwrap() - 0.8438).abs() < 5e-5);
+        // thesis: settled plateaus 0.90 at P = 0.06 and 0.86 at P = 0.10; the crossing of 0.88
+        // is half way; a still-rising point is not an equilibrium
+        let flat = |th: f64| {
+            (1..=30)
+                .map(|k| (10f64.powf(k as f64 / 10.0), th, 1e-4))
+                .collect()
+        };
+        let a = constant(0.06, Convention::Thesis, flat(0.90));
+        let b = constant(0.10, Convention::Thesis, flat(0.86));
+        let (q, e) = p_at_equilibrium(Convention::Thesis, &[(0.06, &a), (0.10, &b)], 0.88).unwrap();
+        assert!((q - 0.08).abs() < 1e-12 && e > 0.0, "{q} ± {e}");
+        let rising: Vec<(f64, f64, f64)> = (1..=30)
+            .map(|k| (10f64.powf(k as f64 / 10.0), 0.8 + 0.003 * k as f64, 1e-4))
+            .collect();
+        let r = constant(0.02, Convention::Thesis, rising);
+        assert!(r.late().is_some_and(|l| !l.settled()));
+        assert!(r.equilibrium().is_none());
+        assert!(a.equilibrium().is_some_and(|e| !e.exact && e.theta == 0.90));
     }
 
     #[test]
@@ -861,6 +1470,49 @@ mod tests {
     }
 
     #[test]
+    fn a_repeated_p_des_is_analysed_once_and_its_longest_run_quoted() {
+        let curve = |t_max: f64| -> Vec<(f64, f64, f64)> {
+            (1..=10)
+                .map(|k| (t_max * k as f64 / 10.0, 0.9, 1e-4))
+                .collect()
+        };
+        let big = RsaPoint {
+            sites: 100_000,
+            ..constant(0.001, Convention::Thesis, curve(1e5))
+        };
+        let long = RsaPoint {
+            sites: 20_000,
+            ..constant(0.001, Convention::Thesis, curve(1e7))
+        };
+        let other = constant(0.002, Convention::Thesis, curve(1e5));
+        let pts = [&long, &big, &other];
+        let c = constants(&pts);
+        assert_eq!(c.len(), 2);
+        assert!(
+            std::ptr::eq(c[0].1, &big),
+            "the larger ensemble stands for P_des = 0.001"
+        );
+        assert!(longest_at(&pts, 0.001, &big).is_some_and(|q| std::ptr::eq(q, &long)));
+        assert!(longest_at(&pts, 0.002, &other).is_none());
+    }
+
+    #[test]
+    fn crossings_are_found_between_curves_on_different_bins() {
+        // b on a coarser grid than a: interpolated at a's bins
+        let ta: Vec<f64> = (0..41).map(|k| 10f64.powf(k as f64 / 10.0)).collect();
+        let a: Vec<(f64, f64, f64)> = ta
+            .iter()
+            .map(|&t| (t, 0.9 + 0.01 * (t / 100.0).ln(), 1e-4))
+            .collect();
+        let b: Vec<(f64, f64, f64)> = (0..9)
+            .map(|k| (10f64.powf(k as f64 / 2.0), 0.9, 1e-4))
+            .collect();
+        let c = crossings(&a, &b);
+        assert_eq!(c.len(), 1);
+        assert!((c[0].t / 100.0 - 1.0).abs() < 1e-9, "{}", c[0].t);
+    }
+
+    #[test]
     fn crossings_are_found_where_the_difference_changes_sign() {
         // θ_a − θ_b = 0.01·ln(t/100): crosses at t = 100, a ahead afterwards.
         let ts: Vec<f64> = (0..41).map(|k| 10f64.powf(k as f64 / 10.0)).collect();
@@ -881,12 +1533,8 @@ mod tests {
     #[test]
     fn p_min_takes_the_fastest_candidate_above_its_equilibrium() {
         let mk = |p: f64, t: f64| RsaPoint {
-            label: String::new(),
-            protocol: format!("const:{p}"),
-            constant: Some(p),
-            lattices: 4,
-            coverage: vec![],
             t_theta: vec![(0.9, t, 0.01 * t, 4)],
+            ..constant(p, Convention::Text, vec![])
         };
         // θ_eq(0.02) = 0.9005 > 0.9, θ_eq(0.03) < 0.9: 0.03 is not a candidate although fastest.
         let pts = [

@@ -59,27 +59,78 @@ pub const FRACTIONAL_MEMORY_RHO_W: f64 = 0.5624;
 /// Fig. 8.3.2: the time t_w at which they reach it.
 pub const FRACTIONAL_MEMORY_T_W: f64 = 1.654e4;
 
-/// RSA (ch. 9): exponent γ of t_θ ∝ P_des^(−γ) at small P_des, and its error (the thesis's own
-/// desorption convention).
+/// RSA (9.2, eq. 9.2.1): exponent γ of t_θ ∝ P_des^(−γ) at small P_des, and its error.
 pub const RSA_T_THETA_EXPONENT: (f64, f64) = (0.892, 0.005);
 
-/// RSA (9.2.3): the thesis's fit P_min(θ) = P_1 + P_2·exp(−λθ): (P_1, P_2, λ).
+/// RSA (9.2.3, fig. 9.2.3): the thesis's fit P_min(θ) = P_1 + P_2·exp(−λθ): (P_1, P_2, λ).
 pub const RSA_P_MIN_FIT: (f64, f64, f64) = (-5.915e-2, 32.30, 6.393);
 
 /// RSA (9.2.3): time saved by the density-controlled protocol against the best constant P_des
 /// for θ ∈ (0.965, 0.985): from 29 % to 40 %.
 pub const RSA_DENSITY_PROTOCOL_SAVING: (f64, f64) = (0.29, 0.40);
 
-/// RSA: the thesis's jamming coverage at P_des = 0 (this model's exact value is 1 − e^(−2)).
+/// RSA (9.2.3): the coverage window of [`RSA_DENSITY_PROTOCOL_SAVING`].
+pub const RSA_DENSITY_SAVING_WINDOW: (f64, f64) = (0.965, 0.985);
+
+/// RSA (9.2.3): time saved by the density-controlled protocol for θ ∈ (0.93, 0.96): 25 %.
+pub const RSA_DENSITY_PROTOCOL_SAVING_MID: f64 = 0.25;
+
+/// RSA (9.2.3): the coverage window of [`RSA_DENSITY_PROTOCOL_SAVING_MID`].
+pub const RSA_DENSITY_SAVING_WINDOW_MID: (f64, f64) = (0.93, 0.96);
+
+/// RSA (ch. 9, fig. 9.2.1): the jamming coverage of dimers at P_des = 0.
 pub const RSA_JAMMING: f64 = 0.8766;
 
-/// RSA, table 9.2.1: equilibrium coverage per P_des (another desorption convention).
-pub const RSA_EQUILIBRIUM_TABLE: [(f64, f64); 4] = [
-    (0.05, 0.9279),
-    (0.02, 0.9561),
-    (0.01, 0.9694),
-    (0.001, 0.9882),
+/// RSA (9.2.2): the time t_1 ≈ 12 around which all θ(t) curves of fig. 9.2.1 cross, and the
+/// coverage θ^(1) ≈ 0.8783 there.
+pub const RSA_CROSSING: (f64, f64) = (12.0, 0.8783);
+
+/// RSA (9.2, fig. 9.2.1): the window 15 ≲ t ≲ 500 in which P_des = 0.030 gives a higher
+/// coverage than P_des = 0.010: (P_des ahead, P_des behind, t from, t to).
+pub const RSA_HIGHER_P_AHEAD: (f64, f64, f64, f64) = (0.030, 0.010, 15.0, 500.0);
+
+/// RSA (ch. 10, conclusions): P_des^B ≈ 0.10, the P_des above which the equilibrium coverage
+/// is below the jamming coverage.
+pub const RSA_P_B: f64 = 0.10;
+
+/// RSA, table 9.2.1: equilibrium coverage θ_∞ per P_des, every row.
+pub const RSA_EQUILIBRIUM_TABLE: [(f64, f64); 27] = [
+    (0.0010, 0.9882),
+    (0.0015, 0.9876),
+    (0.0020, 0.9864),
+    (0.0025, 0.9851),
+    (0.0030, 0.9836),
+    (0.0035, 0.9823),
+    (0.0040, 0.9809),
+    (0.0045, 0.9798),
+    (0.0050, 0.9786),
+    (0.0055, 0.9777),
+    (0.0060, 0.9765),
+    (0.0065, 0.9756),
+    (0.0070, 0.9744),
+    (0.0075, 0.9738),
+    (0.0080, 0.9728),
+    (0.0085, 0.9719),
+    (0.0090, 0.9710),
+    (0.0095, 0.9701),
+    (0.0100, 0.9694),
+    (0.0150, 0.9622),
+    (0.0200, 0.9561),
+    (0.0250, 0.9510),
+    (0.0300, 0.9453),
+    (0.0350, 0.9409),
+    (0.0400, 0.9355),
+    (0.0450, 0.9319),
+    (0.0500, 0.9279),
 ];
+
+/// The row of table 9.2.1 at `p_des`, if it has one.
+pub fn rsa_equilibrium(p_des: f64) -> Option<f64> {
+    RSA_EQUILIBRIUM_TABLE
+        .iter()
+        .find(|r| (r.0 - p_des).abs() < 1e-12)
+        .map(|r| r.1)
+}
 
 #[cfg(test)]
 mod tests {
@@ -91,11 +142,25 @@ mod tests {
         assert_eq!(tapping_ml_fit(1.0, false), Some((14.0, 0.850)));
         assert_eq!(tapping_ml_fit(4.0, true), None);
         assert_eq!(tapping_steady_density(3.0), Some(0.863));
+        assert_eq!(rsa_equilibrium(0.0095), Some(0.9701));
+        assert_eq!(rsa_equilibrium(0.0012), None);
+        // table 9.2.1 falls with P_des, row by row
+        assert!(
+            RSA_EQUILIBRIUM_TABLE
+                .windows(2)
+                .all(|w| w[0].0 < w[1].0 && w[0].1 > w[1].1)
+        );
         // α = γ/(1+γ) holds for every listed γ (eq. 8.1.30).
         for (g, a) in FRACTIONAL_ORDERS {
             let (n, d) = g.split_once('/').unwrap_or((g, "1"));
             let gamma: f64 = n.parse::<f64>().unwrap() / d.parse::<f64>().unwrap();
             assert!((gamma / (1.0 + gamma) - a).abs() < 1e-12, "{g}");
         }
+    }
+
+    #[test]
+    fn the_density_protocols_defaults_are_the_thesiss_fit() {
+        use worker::models::rsa::protocol::{DENSITY_LAMBDA, DENSITY_P1, DENSITY_P2};
+        assert_eq!(RSA_P_MIN_FIT, (DENSITY_P1, DENSITY_P2, DENSITY_LAMBDA));
     }
 }

@@ -19,17 +19,16 @@
 //!   P2 = 32.30, LAMBDA = 6.393).
 //!
 //! The floor: a fit P_min(θ) with P1 < 0 reaches 0 below θ = 1 (the thesis's constants at
-//! θ ≈ 0.986, the constants refitted to this model at θ ≈ 0.978), and P_des = 0 freezes the
-//! lattice for good (no dimer can leave, so no gap can be closed). The protocol therefore never
-//! goes below [`DENSITY_FLOOR`] = 5·10^−4, the smallest P_des over which P_min(θ) was refitted
-//! (its equilibrium coverage is 0.9842): P_des > 0 on the whole of [θ_start, 1].
+//! θ ≈ 0.986), and P_des = 0 freezes the lattice for good (no dimer can leave, so no gap can be
+//! closed). The protocol therefore never goes below [`DENSITY_FLOOR`] = 5·10^−4, half the
+//! smallest P_des of the thesis's grid (0.001): P_des > 0 on the whole of [θ_start, 1].
 //!
-//! The thesis's P_min fit belongs to its own convention. In this one, P_min(θ) = 0.060 at
-//! θ ≈ 0.876, while constant P_des = 0.060 holds the coverage near θ_eq = 0.829 (no overshoot):
-//! with θ_start above ≈ 0.84 the latch never fires and `density` behaves as `const:0.06`; with
-//! θ_start lower, P_min(θ) exceeds the P_des whose equilibrium coverage is θ, so the coverage
-//! runs down to where P_min clamps at 1 (θ ≈ 0.42). Refitted constants go in
-//! `density:P1,P2,LAMBDA`.
+//! The thesis's P_min fit belongs to its own convention (`thesis`, the default). In the `text`
+//! convention, P_min(θ) = 0.060 at θ ≈ 0.876, while constant P_des = 0.060 holds the coverage
+//! near θ_eq = 0.829 (no overshoot): with θ_start above ≈ 0.84 the latch never fires and
+//! `density` behaves as `const:0.06`; with θ_start lower, P_min(θ) exceeds the P_des whose
+//! equilibrium coverage is θ, so the coverage runs down to where P_min clamps at 1
+//! (θ ≈ 0.42). Constants refitted to a convention go in `density:P1,P2,LAMBDA`.
 
 use std::fmt;
 
@@ -41,10 +40,9 @@ pub const DENSITY_P2: f64 = 32.30;
 pub const DENSITY_LAMBDA: f64 = 6.393;
 /// Initial P_des of the density-controlled protocol (§9.2.3).
 pub const DENSITY_INITIAL: f64 = 0.060;
-/// Smallest P_des of the density-controlled protocol once it has started: 5·10^−4, the lowest
-/// P_des of the grid over which P_min(θ) was refitted (`figures/rsa/p_min.txt`); the
-/// equilibrium coverage at it is 1 − (1 + 2/P)^(−1/2) = 0.9842. Keeps P_des > 0 where a fit
-/// with P_1 < 0 crosses zero.
+/// Smallest P_des of the density-controlled protocol once it has started: 5·10^−4, half the
+/// lowest P_des of the thesis's grid (0.001). Keeps P_des > 0 where a fit with P_1 < 0 crosses
+/// zero (the thesis's constants at θ ≈ 0.986).
 pub const DENSITY_FLOOR: f64 = 5e-4;
 
 /// A parsed desorption protocol.
