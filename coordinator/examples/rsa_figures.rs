@@ -292,7 +292,7 @@ fn main() -> Res<()> {
                 .iter()
                 .filter_map(|l| l.p_refined.map(|p| (l.theta, p)))
                 .collect();
-            let density = rsa::fit_p_min(&refined).map(|fit| {
+            let density = rsa::fit_p_min(rsa::falling_branch(&refined)).map(|fit| {
                 let [p1, p2, lambda] = fit.params;
                 format!("density:{p1:.6e},{p2:.6e},{lambda:.6e},0.06")
             });

@@ -18,7 +18,8 @@
 //!   constant protocols, refined by the vertex of a weighted parabola in (ln P, ln t_θ) when the
 //!   grid minimum is interior (exact when ln t_θ is quadratic in ln P; otherwise accurate to the
 //!   grid spacing squared near a smooth minimum);
-//! - [`fit_p_min`]: P_min = P_1 + P_2·exp(−λθ) by unweighted least squares, variable projection
+//! - [`fit_p_min`]: P_min = P_1 + P_2·exp(−λθ) over the [`falling_branch`] of the refined
+//!   P_min(θ), by unweighted least squares, variable projection
 //!   (P_1, P_2 solved exactly for each λ; λ by a log grid then golden section), standard errors
 //!   from s²·(JᵀJ)⁻¹; it needs ≥ 4 levels and fails (None) when the curvature is unresolved;
 //! - [`p_at_equilibrium`]: the P_des whose θ_eq is a given coverage (exact inverse for `text`,
@@ -545,6 +546,19 @@ pub fn fit_p_min(points: &[(f64, f64)]) -> Option<ExponentialFit> {
     })
 }
 
+/// The falling branch of P_min(θ) (levels by increasing θ): from its largest value up, the part
+/// an exponential P_1 + P_2·exp(−λθ) with P_2, λ > 0 can describe. Just above jamming all
+/// θ(t) curves pass near one point (thesis: t ≈ 12, θ ≈ 0.878), t_θ hardly depends on P_des
+/// there, and P_min(θ) is poorly determined and rises with θ.
+pub fn falling_branch(levels: &[(f64, f64)]) -> &[(f64, f64)] {
+    let top = levels
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.1.total_cmp(&b.1.1))
+        .map_or(0, |(k, _)| k);
+    &levels[top..]
+}
+
 /// The t_θ levels of the model, θ = 0.880 + 0.005n, n = 0..23.
 pub fn levels() -> Vec<f64> {
     (0..24).map(|k| f64::from(880 + 5 * k) / 1000.0).collect()
@@ -990,7 +1004,15 @@ fn convention_sections(c: Convention, pts: &[&RsaPoint]) -> Vec<Section> {
                     fits[0].0,
                     fits[fits.len() - 1].0
                 ),
-                format!("{} (levels range {lo:.3}–{hi:.3})", pm(mean, w.powf(-0.5))),
+                format!(
+                    "{} (levels range {lo:.3}–{hi:.3}, median {:.3})",
+                    pm(mean, w.powf(-0.5)),
+                    {
+                        let mut g: Vec<f64> = fits.iter().map(|f| f.2.exponent).collect();
+                        g.sort_by(f64::total_cmp);
+                        0.5 * (g[(g.len() - 1) / 2] + g[g.len() / 2])
+                    }
+                ),
                 format!(
                     "thesis: {g} ± {ge} ({})",
                     z(mean, w.powf(-0.5).hypot(ge), g)
@@ -1077,31 +1099,39 @@ fn convention_sections(c: Convention, pts: &[&RsaPoint]) -> Vec<Section> {
             .with_color(Color::BLACK)
             .with_dash(Dash::DashDot),
         );
-        match fit_p_min(&refined) {
+        let branch = falling_branch(&refined);
+        match fit_p_min(branch) {
             Some(f) => {
                 chart.push(Series::line(
                     format!("fit P_1 + P_2 e^{{−λθ}}, λ = {:.2}", f.params[2]),
-                    grid.iter().map(|&t| (t, f.at(t))).collect(),
+                    grid.iter()
+                        .filter(|&&t| t >= branch[0].0 - 0.01)
+                        .map(|&t| (t, f.at(t)))
+                        .collect(),
                 ));
+                let over = format!(
+                    "{} levels θ = {:.3}–{:.3}",
+                    branch.len(),
+                    branch[0].0,
+                    branch[branch.len() - 1].0
+                );
                 for (k, (name, r)) in [("P_1", t1), ("P_2", t2), ("λ", t3)].iter().enumerate() {
                     s.compare(
-                        format!(
-                            "{name} of P_min = P_1 + P_2·exp(−λθ), {} levels",
-                            refined.len()
-                        ),
+                        format!("{name} of P_min = P_1 + P_2·exp(−λθ), {over}"),
                         pm(f.params[k], f.stderr[k]),
                         format!("thesis: {r} ({})", z(f.params[k], f.stderr[k], *r)),
                     );
                 }
                 s.notes.push(format!(
-                    "The fit's rms residual is {:.2e}; the thesis's fit misses the refined \
-                     P_min(θ) by an rms {:.2e}.",
+                    "The fit runs over the falling branch of the refined P_min(θ) ({over}, from \
+                     its largest value up); its rms residual is {:.2e}; the thesis's fit misses \
+                     the same levels by an rms {:.2e}.",
                     f.rms,
-                    (refined
+                    (branch
                         .iter()
                         .map(|&(t, p)| (p - thesis_fit.at(t)).powi(2))
                         .sum::<f64>()
-                        / refined.len() as f64)
+                        / branch.len() as f64)
                         .sqrt()
                 ));
             }
@@ -1467,6 +1497,14 @@ mod tests {
         let flipped: Vec<(f64, f64, f64)> =
             pts.iter().map(|q| (q.0, 1.0 / q.1, 0.01 / q.1)).collect();
         assert!(parabola_vertex(&flipped).is_none());
+    }
+
+    #[test]
+    fn the_falling_branch_starts_at_the_largest_p_min() {
+        let l = [(0.88, 0.02), (0.89, 0.04), (0.90, 0.03), (0.91, 0.01)];
+        assert_eq!(falling_branch(&l), &l[1..]);
+        assert_eq!(falling_branch(&l[2..]), &l[2..]);
+        assert!(falling_branch(&[]).is_empty());
     }
 
     #[test]
