@@ -3,9 +3,11 @@
 #
 # 1. Attempts per second of `literal` and `fast` from the same dense state (L = 1e5), in the
 #    default `thesis` convention and in `text`: P_des = 0.001 at t = 2e4, above jamming
-#    (thesis: θ ≈ 0.977; text: θ ≈ 0.971), and P_des = 0.01 at t = 2e4 (thesis θ ≈ 0.968;
+#    (thesis: θ ≈ 0.970; text: θ ≈ 0.971), and P_des = 0.01 at t = 2e4 (thesis θ ≈ 0.970;
 #    text θ ≈ 0.93 = θ_eq(0.01) there). Both run the same span of attempts from the same
-#    state; rates use the thread's on-CPU time, so a shared machine does not skew the ratio.
+#    state; rates use the thread's on-CPU time, so other jobs on the machine skew the ratio
+#    less (not at all only on idle cores: they share the caches). Output of a run:
+#    figures/rsa/bench.txt.
 # 2. The thesis's ensemble (100 lattices, L = 1e5, t = 1e5) for const:0.01 and the
 #    density-controlled protocol, thesis convention: LATTICES lattices with `fast` on THREADS
 #    threads, extrapolated to 100 lattices on 2 cores; `literal` extrapolated from LITERAL_T

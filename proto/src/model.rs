@@ -53,9 +53,12 @@ impl<M: Serialize + DeserializeOwned> Plan<M> {
     }
 }
 
-/// Stable 64-bit key of a parameter point's model parameters (FNV-1a of their postcard bytes),
-/// used in seed derivation: it does not depend on the point's position in the sweep.
-/// The bytes are those of the model enum: its variant index, then the parameters.
+/// Stable 64-bit key of a parameter point's model parameters (FNV-1a of their postcard bytes):
+/// it does not depend on the point's position in the sweep. The bytes are those of the model
+/// enum: its variant index, then the parameters. The seed derivation uses the registry's
+/// `ModelSpec::seed_key` (worker), which is this key for every model that hashes all its
+/// parameters, and lets a model leave out a parameter added later at its old value (RSA's
+/// `text` convention), so that old points keep their seeds.
 pub fn model_key<M: Serialize>(model: &M) -> u64 {
     let bytes = postcard::to_allocvec(model).expect("a model always serialises");
     let mut d = crate::digest::Digest::default();
