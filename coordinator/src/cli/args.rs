@@ -118,8 +118,10 @@ impl AnalyzeArgs {
 /// `granular report`.
 #[derive(Debug, Args)]
 pub struct ReportArgs {
-    /// The run file (from `granular run`).
-    pub run: PathBuf,
+    /// The run file (from `granular run`). Several rsa run files are pooled into one report
+    /// (chapter 9 compares sweeps that need runs of different lengths).
+    #[arg(required = true, num_args = 1..)]
+    pub runs: Vec<PathBuf>,
     /// Directory to write the figures (SVG and PNG) and `index.html` into; it must exist.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -132,7 +134,7 @@ impl ReportArgs {
     /// The operation's options.
     pub fn options(&self) -> ReportOptions {
         ReportOptions {
-            run: self.run.clone(),
+            runs: self.runs.clone(),
             out: self.out.clone(),
             force: self.force,
         }
