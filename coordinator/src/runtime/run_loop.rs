@@ -29,11 +29,15 @@ pub const EXIT_POLL: Duration = Duration::from_millis(10);
 /// The loop's first wait when a turn found nothing to do; each further idle turn doubles it, up
 /// to [`IDLE_MAX`], and any message brings it back here. Waking every 100 µs through a long
 /// quiet stretch (a tapping worker sends one batch per tap, every 0.1 s or so) cost the
-/// coordinator 13-20 % of one worker's CPU; backing off to [`IDLE_MAX`] takes 5 turns.
+/// coordinator 13-20 % of one worker's CPU; backing off to [`IDLE_MAX`] takes 7 turns.
 pub const IDLE_MIN: Duration = Duration::from_micros(100);
 /// The longest idle wait: the most a message that arrives after a quiet stretch waits for
-/// the coordinator.
-pub const IDLE_MAX: Duration = Duration::from_millis(2);
+/// the coordinator. At 2 ms the coordinator still used 2-3 % of a tapping worker's CPU (500
+/// wake-ups a second); at 10 ms it wakes 100 times a second
+/// (`figures/tapping/coordinator_overhead.md`). A worker's send buffer holds 64 batches, more
+/// than it sends in 10 ms, and each worker holds its next unit's lease before it needs it, so
+/// the wait delays no work.
+pub const IDLE_MAX: Duration = Duration::from_millis(10);
 
 /// Workers allowed per available core, and at least [`MIN_WORKER_LIMIT`] whatever the cores.
 pub const WORKERS_PER_CORE_LIMIT: u32 = 4;
