@@ -519,6 +519,10 @@ pub fn fit_p_min(points: &[(f64, f64)]) -> Option<ExponentialFit> {
     let (a, b, cur) = linear(lambda)?;
     let p2 = b * (lambda * c).exp();
     let params = [a, p2, lambda];
+    if params.iter().any(|v| !v.is_finite()) {
+        // a λ so large that P_2 = b·e^(λθ̄) overflows: a step, not an exponential
+        return None;
+    }
     // s²·(JᵀJ)⁻¹ on the natural parameters.
     let mut jtj = [[0.0; 3]; 3];
     for &(th, _) in points {
@@ -1479,6 +1483,15 @@ mod tests {
             .collect();
         assert!(fit_p_min(&line).is_none());
         assert!(fit_p_min(&pts[..3]).is_none());
+        // A decay so steep (λ = 4000 at θ ≈ 0.9) that P_2 = b·e^(λθ̄) overflows: refused, not
+        // returned as `inf` (a protocol `density:P1,inf,λ` would then be run and refused).
+        let steep: Vec<(f64, f64)> = (0..10)
+            .map(|k| {
+                let th = 0.9 + 3e-4 * k as f64;
+                (th, 0.03 + (-4000.0 * (th - 0.9)).exp())
+            })
+            .collect();
+        assert!(fit_p_min(&steep).is_none());
     }
 
     #[test]
