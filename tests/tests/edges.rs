@@ -40,32 +40,6 @@ fn with_out<'a>(args: &[&'a str], out: &'a str) -> Vec<&'a str> {
     v
 }
 
-fn digests(path: &Path) -> BTreeMap<(u32, u64), u64> {
-    let f = coordinator::runfile::reader::read_run(path).unwrap();
-    let mut m = BTreeMap::new();
-    for u in &f.units {
-        for (k, d) in u.digests.iter().enumerate() {
-            m.insert((u.point, u.first_realization + k as u64), *d);
-        }
-    }
-    m
-}
-
-/// Units committed in a (possibly growing) file, 0 if it cannot be read yet.
-fn committed(path: &Path) -> usize {
-    coordinator::runfile::reader::read_run(path).map_or(0, |f| f.units.len())
-}
-
-fn start(dir: &Path, args: &[&str]) -> Child {
-    Command::new(granular())
-        .args(args)
-        .current_dir(dir)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap()
-}
-
 /// Waits until `path` holds `units` committed units (panics if `child` ends first).
 fn wait_units(child: &mut Child, path: &Path, units: usize) {
     let t0 = Instant::now();
@@ -78,11 +52,6 @@ fn wait_units(child: &mut Child, path: &Path, units: usize) {
         assert!(t0.elapsed() < Duration::from_secs(120), "no progress");
         std::thread::sleep(Duration::from_millis(5));
     }
-}
-
-fn sigkill(mut child: Child) {
-    child.kill().unwrap();
-    child.wait().unwrap();
 }
 
 fn stderr(o: &std::process::Output) -> String {

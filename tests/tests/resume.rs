@@ -10,26 +10,10 @@
 
 mod util;
 
-use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 use util::*;
-
-fn digests(dir: &Path, file: &str) -> BTreeMap<(u32, u64), u64> {
-    let f = coordinator::runfile::reader::read_run(&dir.join(file)).unwrap();
-    let mut m = BTreeMap::new();
-    for u in &f.units {
-        for (k, d) in u.digests.iter().enumerate() {
-            assert!(
-                m.insert((u.point, u.first_realization + k as u64), *d)
-                    .is_none(),
-                "{file}: a realization committed twice"
-            );
-        }
-    }
-    m
-}
 
 fn records(dir: &Path, file: &str) -> Vec<String> {
     let f = coordinator::runfile::reader::read_run(&dir.join(file)).unwrap();
@@ -42,23 +26,11 @@ fn records(dir: &Path, file: &str) -> Vec<String> {
     v
 }
 
-/// Units committed in a (possibly growing) file, 0 if it cannot be read yet.
-fn committed(path: &Path) -> usize {
-    coordinator::runfile::reader::read_run(path).map_or(0, |f| f.units.len())
-}
-
 /// Starts `args --out file`, kills the coordinator with SIGKILL once `after_units` units are
 /// committed (0: 150 ms after the start), and returns the units committed at the kill, or None
 /// if the run finished first.
 fn kill_at(dir: &Path, args: &[&str], file: &str, after_units: usize) -> Option<usize> {
-    let mut child = Command::new(granular())
-        .args(args)
-        .args(["--out", file])
-        .current_dir(dir)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = start(dir, &[args, &["--out", file]].concat());
     let path = dir.join(file);
     let start = Instant::now();
     loop {
@@ -71,17 +43,11 @@ fn kill_at(dir: &Path, args: &[&str], file: &str, after_units: usize) -> Option<
             committed(&path) >= after_units
         };
         if ready {
-            child.kill().unwrap(); // SIGKILL
-            child.wait().unwrap();
+            sigkill(child);
             return Some(committed(&path));
         }
         std::thread::sleep(Duration::from_millis(5));
     }
-}
-
-/// Checkpoints in a (possibly growing) file, 0 if it cannot be read yet.
-fn checkpoints(path: &Path) -> usize {
-    coordinator::runfile::reader::read_run(path).map_or(0, |f| f.checkpoints.len())
 }
 
 fn resume_is_bit_identical(name: &str, args: &[&str], moments: [usize; 3]) {
@@ -115,8 +81,8 @@ fn resume_is_bit_identical(name: &str, args: &[&str], moments: [usize; 3]) {
             "{name}: kill {k}"
         );
         assert_eq!(
-            digests(&dir, &file),
-            digests(&dir, "whole.mcap"),
+            digests(&dir.join(&file)),
+            digests(&dir.join("whole.mcap")),
             "{name}: kill {k} digests"
         );
         assert_eq!(records(&dir, &file), records(&dir, "whole.mcap"));
@@ -308,7 +274,10 @@ fn a_killed_workers_long_unit_resumes_after_its_last_completed_realization() {
         .unwrap();
     assert!(kept > 0 && kept < 8000, "kept {kept}");
     assert_eq!(v["points"], points(&dir, "whole.mcap"));
-    assert_eq!(digests(&dir, "killed.mcap"), digests(&dir, "whole.mcap"));
+    assert_eq!(
+        digests(&dir.join("killed.mcap")),
+        digests(&dir.join("whole.mcap"))
+    );
 }
 
 #[test]
@@ -373,7 +342,10 @@ fn a_killed_workers_rsa_unit_resumes_after_its_last_completed_lattice() {
         .unwrap();
     assert!((1..4).contains(&kept), "kept {kept}");
     assert_eq!(v["points"], points(&dir, "whole.mcap"));
-    assert_eq!(digests(&dir, "killed.mcap"), digests(&dir, "whole.mcap"));
+    assert_eq!(
+        digests(&dir.join("killed.mcap")),
+        digests(&dir.join("whole.mcap"))
+    );
 }
 
 /// Starts `args --out file` and kills the coordinator with SIGKILL once the file satisfies
@@ -384,22 +356,14 @@ fn kill_when(
     file: &str,
     ready: impl Fn(&coordinator::runfile::reader::RunFile) -> bool,
 ) -> bool {
-    let mut child = Command::new(granular())
-        .args(args)
-        .args(["--out", file])
-        .current_dir(dir)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = start(dir, &[args, &["--out", file]].concat());
     let path = dir.join(file);
     loop {
         if child.try_wait().unwrap().is_some() {
             return false;
         }
         if coordinator::runfile::reader::read_run(&path).is_ok_and(|f| ready(&f)) {
-            child.kill().unwrap(); // SIGKILL
-            child.wait().unwrap();
+            sigkill(child);
             return true;
         }
         std::thread::sleep(Duration::from_millis(5));
@@ -463,7 +427,7 @@ fn fractional_units_continue_from_their_progress_after_coordinator_kills() {
             r["metadata"]["resume"]
         );
         assert_eq!(r["points"], reference["points"], "kill {k} ensembles");
-        assert_eq!(digests(&dir, &file), digests(&dir, "whole.mcap"));
+        assert_eq!(digests(&dir.join(&file)), digests(&dir.join("whole.mcap")));
         assert_eq!(traces(&dir, &file), traces(&dir, "whole.mcap"));
     }
 }
@@ -546,7 +510,10 @@ fn a_killed_workers_tapping_replica_continues_from_its_checkpoint() {
         "steps kept {kept}"
     );
     assert_eq!(v["points"], points(&dir, "whole.mcap"));
-    assert_eq!(digests(&dir, "killed.mcap"), digests(&dir, "whole.mcap"));
+    assert_eq!(
+        digests(&dir.join("killed.mcap")),
+        digests(&dir.join("whole.mcap"))
+    );
     assert_eq!(records(&dir, "killed.mcap"), records(&dir, "whole.mcap"));
 }
 
@@ -563,22 +530,12 @@ fn a_killed_coordinators_tapping_replicas_continue_from_their_checkpoints() {
     let mut continued = Vec::new();
     for (k, wanted) in [2usize, 4, 8].into_iter().enumerate() {
         let mut child = if k == 0 {
-            Command::new(granular())
-                .args(TAPPING_CHECKPOINTED)
-                .args(["--out", file])
-                .current_dir(&dir)
-                .stdout(Stdio::null())
-                .stderr(Stdio::null())
-                .spawn()
-                .unwrap()
+            start(
+                &dir,
+                &[&TAPPING_CHECKPOINTED[..], &["--out", file]].concat(),
+            )
         } else {
-            Command::new(granular())
-                .args(["resume", file, "--quiet"])
-                .current_dir(&dir)
-                .stdout(Stdio::null())
-                .stderr(Stdio::null())
-                .spawn()
-                .unwrap()
+            start(&dir, &["resume", file, "--quiet"])
         };
         // a resume writes beside the file until it ends
         let watched = if k == 0 {
@@ -601,8 +558,7 @@ fn a_killed_coordinators_tapping_replicas_continue_from_their_checkpoints() {
             );
             std::thread::sleep(Duration::from_millis(5));
         }
-        child.kill().unwrap(); // SIGKILL
-        child.wait().unwrap();
+        sigkill(child);
         if k > 0 {
             // the killed resume left the file as it was; its progress is in `.resuming`
             std::fs::rename(&watched, &path).unwrap();
@@ -627,6 +583,6 @@ fn a_killed_coordinators_tapping_replicas_continue_from_their_checkpoints() {
     );
     assert_eq!(r["points"], reference["points"]);
     assert_eq!(r["complete"], true);
-    assert_eq!(digests(&dir, file), digests(&dir, "whole.mcap"));
+    assert_eq!(digests(&dir.join(file)), digests(&dir.join("whole.mcap")));
     assert_eq!(records(&dir, file), records(&dir, "whole.mcap"));
 }

@@ -177,3 +177,48 @@ pub fn assert_refused(dir: &Path, base: &[&str], cases: &[(&[&str], &str)], out:
         assert!(!dir.join(out).exists(), "{extra:?} wrote a file");
     }
 }
+
+/// Per (point, realization): the digest committed in a run file (panics on a realization
+/// committed twice).
+pub fn digests(path: &Path) -> std::collections::BTreeMap<(u32, u64), u64> {
+    let f = coordinator::runfile::reader::read_run(path).unwrap();
+    let mut m = std::collections::BTreeMap::new();
+    for u in &f.units {
+        for (k, d) in u.digests.iter().enumerate() {
+            assert!(
+                m.insert((u.point, u.first_realization + k as u64), *d)
+                    .is_none(),
+                "{}: a realization committed twice",
+                path.display()
+            );
+        }
+    }
+    m
+}
+
+/// Units committed in a (possibly growing) file, 0 if it cannot be read yet.
+pub fn committed(path: &Path) -> usize {
+    coordinator::runfile::reader::read_run(path).map_or(0, |f| f.units.len())
+}
+
+/// Checkpoints in a (possibly growing) file, 0 if it cannot be read yet.
+pub fn checkpoints(path: &Path) -> usize {
+    coordinator::runfile::reader::read_run(path).map_or(0, |f| f.checkpoints.len())
+}
+
+/// Starts `granular ARGS` in `dir` in the background, output discarded.
+pub fn start(dir: &Path, args: &[&str]) -> std::process::Child {
+    Command::new(granular())
+        .args(args)
+        .current_dir(dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("granular starts")
+}
+
+/// SIGKILLs a child and reaps it.
+pub fn sigkill(mut child: std::process::Child) {
+    child.kill().unwrap();
+    child.wait().unwrap();
+}
