@@ -352,3 +352,101 @@ fn fit_refuses_a_killed_run() {
         assert!(o.stdout.is_empty());
     }
 }
+
+/// The `run --out x.mcap` cases of absurd sizes: each needs more memory than any machine has.
+const ABSURD: [(&[&str], &str); 5] = [
+    (
+        &["tapping", "--disks", "99999999999999"],
+        "99999999999999 disks",
+    ),
+    (&["rsa", "--lattice", "4294967294"], "4294967294 sites"),
+    (
+        &["fractional", "--bins", "4294967295"],
+        "4294967295 time bins",
+    ),
+    (
+        &[
+            "fractional",
+            "--realizations",
+            "999999999999999",
+            "--unit-size",
+            "1",
+        ],
+        "the run's bins and units",
+    ),
+    (
+        &["tapping", "--taps", "4000000000"],
+        "the run's bins and units",
+    ),
+];
+
+#[test]
+fn absurd_sizes_are_refused_by_a_bound_from_memory_before_any_work() {
+    let dir = test_dir("edge-absurd-sizes");
+    for (args, size) in ABSURD {
+        let o = run(
+            &dir,
+            &[&["run"][..], args, &["--out", "x.mcap", "--quiet"]].concat(),
+        );
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains("more than this machine's") && e.contains("(MemTotal)") && e.contains(size),
+            "{args:?}: the estimate, the bound and the size are named: {e}"
+        );
+        assert!(
+            !e.contains("panicked") && !e.contains("memory allocation"),
+            "{e}"
+        );
+        assert!(!dir.join("x.mcap").exists(), "{args:?} wrote a file");
+        assert!(!dir.join("x.mcap.lock").exists(), "{args:?} left a lock");
+    }
+    // nothing clobbered: an existing file given with --force is left as it was
+    std::fs::write(dir.join("kept.mcap"), "kept").unwrap();
+    let o = run(
+        &dir,
+        &[
+            "run",
+            "tapping",
+            "--disks",
+            "99999999999999",
+            "--out",
+            "kept.mcap",
+            "--force",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(std::fs::read(dir.join("kept.mcap")).unwrap(), b"kept");
+    // the bound is in the help
+    let help = ok(&dir, &["run", "tapping", "--help"]);
+    let help = help.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(
+        help.contains("≥ 21") && help.contains("1 KiB per disk"),
+        "{help}"
+    );
+    // a huge size that fits (10⁶ disks: about 1 GB in one worker) starts: its file appears
+    let mut child = start(
+        &dir,
+        &[
+            "run",
+            "tapping",
+            "--disks",
+            "1000000",
+            "--workers",
+            "1",
+            "--out",
+            "big.mcap",
+            "--quiet",
+        ],
+    );
+    let t0 = Instant::now();
+    while !dir.join("big.mcap").exists() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "a run of 10⁶ disks was refused"
+        );
+        assert!(t0.elapsed() < Duration::from_secs(30), "no file appeared");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    sigkill(child);
+}

@@ -210,6 +210,13 @@ pub fn execute(
     worker_exe: PathBuf,
     progress: &mut dyn Progress,
 ) -> Result<Executed, OpError> {
+    // sizes the machine cannot hold are refused before anything is written
+    crate::runtime::memory::check_plan(
+        &settings.plan,
+        settings.workers,
+        settings.unit_size,
+        settings.shard.map_or(1, |s| s.count),
+    )?;
     // held until the run ends: a resume of this file, or another run onto it, is refused
     let _lock = RunLock::acquire(&settings.out)?;
     if settings.force && settings.out.exists() {

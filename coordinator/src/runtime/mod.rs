@@ -3,11 +3,13 @@
 //!
 //! - [`accumulate`]: exact integer sums of quantised samples ([`accumulate::BinSums`]);
 //! - [`ledger`]: work units, leases, checkpoints and the exact commit of samples;
+//! - [`memory`]: what a run needs in memory, against the machine's (absurd sizes are refused);
 //! - [`transport`]: worker processes over iceoryx2 ([`transport::IpcHub`]), or in-process
 //!   workers for tests;
 //! - [`run_loop`]: the coordinator's loop: hands out units, ingests batches, reports progress.
 
 pub mod accumulate;
 pub mod ledger;
+pub mod memory;
 pub mod run_loop;
 pub mod transport;

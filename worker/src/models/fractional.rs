@@ -20,7 +20,7 @@
 //! its start (the wait that straddles t_w is drawn with γ_1's α and ν); the flip at an epoch
 //! uses the γ of the epoch's time (γ_2 once the epoch is past t_w).
 
-use super::{Model, ModelError, Observable, Progress, SampleSink, WholeRealization};
+use super::{Footprint, Model, ModelError, Observable, Progress, SampleSink, WholeRealization};
 use crate::numerics::waiting_time::MittagLefflerWaitingTime;
 use crate::uniform::{half_open01, open01};
 use proto::LogBins;
@@ -124,6 +124,17 @@ impl Model for Fractional {
             return Err("the fractional model needs time bins".into());
         }
         Ok(())
+    }
+
+    /// A realization keeps a few values per bin (measured: 16 bytes per bin at 2–4·10⁶
+    /// bins; estimated at 64) and nothing per object (N_d is a count).
+    fn footprint(_p: &FractionalParams, bins: Option<&LogBins>) -> Footprint {
+        let bins = bins.map_or(0, |b| u64::from(b.count));
+        Footprint {
+            realization_bytes: bins.saturating_mul(64),
+            bins,
+            size: format!("{bins} time bins (64 bytes each)"),
+        }
     }
 
     fn observables(p: &FractionalParams, bins: Option<&LogBins>) -> Vec<Observable> {

@@ -134,6 +134,21 @@ impl SampleSink for SeriesVec {
     }
 }
 
+/// What one realization of a point needs in memory, estimated from its sizes without
+/// allocating anything, so that the coordinator can refuse a run the machine cannot hold
+/// before any work starts (see `coordinator::runtime::memory`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Footprint {
+    /// Peak bytes of one realization in a worker: its state, scratch and series (measured peak
+    /// resident sizes, rounded up; see each model's [`Model::footprint`]).
+    pub realization_bytes: u64,
+    /// Bins of all the point's observables together: the coordinator keeps exact sums (and
+    /// writes tables) per bin.
+    pub bins: u64,
+    /// The size that sets `realization_bytes`, for messages: "1000 disks (1 KiB each)".
+    pub size: String,
+}
+
 /// Errors of a model run.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
@@ -200,6 +215,10 @@ pub trait Model {
     /// Checks a point's parameters with its time bins (`None` for models without time bins);
     /// the message names the parameter and its allowed range.
     fn validate(params: &Self::Params, bins: Option<&LogBins>) -> Result<(), String>;
+
+    /// An estimate of the memory of one realization and of the point's bins, from the sizes
+    /// alone (nothing is allocated: the sizes may be absurd).
+    fn footprint(params: &Self::Params, bins: Option<&LogBins>) -> Footprint;
 
     /// The point's observables, in the order their indices are used.
     fn observables(params: &Self::Params, bins: Option<&LogBins>) -> Vec<Observable>;
@@ -287,6 +306,13 @@ macro_rules! registry {
             pub fn validate(&self, bins: Option<&LogBins>) -> Result<(), String> {
                 match self {
                     $(ModelSpec::$variant(p) => <$model as Model>::validate(p, bins),)+
+                }
+            }
+
+            /// [`Model::footprint`] of this point's model.
+            pub fn footprint(&self, bins: Option<&LogBins>) -> Footprint {
+                match self {
+                    $(ModelSpec::$variant(p) => <$model as Model>::footprint(p, bins),)+
                 }
             }
 

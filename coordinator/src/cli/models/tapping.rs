@@ -65,7 +65,10 @@ pub fn xi_switch(s: &str) -> Result<XiSwitchArg, String> {
 /// `granular run tapping`: defaults reproduce the thesis's type A runs at ξ = 3 %.
 #[derive(Debug, Args, Clone, Default)]
 pub struct TappingArgs {
-    /// Number of disks N (≥ 1; the diameter follows from N·πd²/4 = 0.25) [default: 1000].
+    /// Number of disks N, ≥ 21: the diameter follows from N·πd²/4 = 0.25, and fewer, larger
+    /// disks do not fit the box. Above, the machine's memory bounds it: a replica needs about
+    /// 1 KiB per disk in each worker, and a run needing more than the memory is refused
+    /// [default: 1000].
     #[arg(long, value_parser = positive_u64)]
     pub disks: Option<u64>,
     /// Disk type of the thesis: A (ε_0 = 0.6, μ = 0.4) or B (ε_0 = 0.9, μ = 0.2) [default: A].

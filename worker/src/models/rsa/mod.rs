@@ -40,7 +40,7 @@ pub use fast::Fast;
 pub use literal::Literal;
 pub use protocol::{Protocol, Schedule, parse_protocol};
 
-use super::{Model, ModelError, Observable, Progress, SampleSink, WholeRealization};
+use super::{Footprint, Model, ModelError, Observable, Progress, SampleSink, WholeRealization};
 use proto::LogBins;
 use proto::wire::ABSENT;
 use rand_chacha::ChaCha20Rng;
@@ -556,6 +556,21 @@ impl Model for Rsa {
     fn validate(p: &RsaParams, bins: Option<&LogBins>) -> Result<(), String> {
         let bins = bins.ok_or("the rsa model needs time bins")?;
         validate_with_bins(p, bins)
+    }
+
+    /// A lattice holds its sites and, for the fast algorithm, per-site rate tables and the
+    /// open-site sets (measured: 30 bytes per site at L = 10⁷ and 2·10⁷; estimated at 40),
+    /// and the recorder 16 bytes per time bin (estimated at 64).
+    fn footprint(p: &RsaParams, bins: Option<&LogBins>) -> Footprint {
+        let time_bins = bins.map_or(0, |b| u64::from(b.count));
+        Footprint {
+            realization_bytes: p
+                .lattice
+                .saturating_mul(40)
+                .saturating_add(time_bins.saturating_mul(64)),
+            bins: time_bins.saturating_add(LEVELS as u64),
+            size: format!("a lattice of {} sites (40 bytes each)", p.lattice),
+        }
     }
 
     fn observables(p: &RsaParams, bins: Option<&LogBins>) -> Vec<Observable> {

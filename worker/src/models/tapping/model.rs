@@ -11,7 +11,7 @@
 //! round(value / 2^−40), i.e. to 9·10^−13, far below any statistical error of a tap ensemble.
 
 use super::{Replica, TapParameters, TapRecord, validate_xi};
-use crate::models::{Model, ModelError, Observable, Progress, SampleSink};
+use crate::models::{Footprint, Model, ModelError, Observable, Progress, SampleSink};
 use crate::structure::{Disk, contacts};
 use proto::LogBins;
 use rand_chacha::ChaCha20Rng;
@@ -340,6 +340,24 @@ impl Model for Tapping {
             ));
         }
         Ok(())
+    }
+
+    /// A replica holds its disks with their event queue, cell grid and contact lists
+    /// (measured: 820 bytes per disk between 2·10⁴ and 6·10⁴ disks; estimated at 1 KiB), and
+    /// one value per tap of each observable (estimated at 64 bytes).
+    fn footprint(p: &TappingParams, _bins: Option<&LogBins>) -> Footprint {
+        let observables = (TapObservable::ALL.len()
+            + CONNECTIVITY.len()
+            + if p.diagnostics { DIAGNOSTICS.len() } else { 0 }) as u64;
+        let bins = p.taps.saturating_add(1).saturating_mul(observables);
+        let disks = p.disks.disks as u64;
+        Footprint {
+            realization_bytes: disks
+                .saturating_mul(1024)
+                .saturating_add(bins.saturating_mul(64)),
+            bins,
+            size: format!("{disks} disks (1 KiB each)"),
+        }
     }
 
     fn observables(p: &TappingParams, _bins: Option<&LogBins>) -> Vec<Observable> {
