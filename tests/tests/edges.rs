@@ -450,3 +450,110 @@ fn absurd_sizes_are_refused_by_a_bound_from_memory_before_any_work() {
     }
     sigkill(child);
 }
+
+#[test]
+fn fit_refuses_a_window_beyond_the_data_and_a_single_realization() {
+    let dir = test_dir("edge-fit-window");
+    ok(&dir, &with_out(&FRACTIONAL, "f.mcap"));
+    for (window, needle) in [
+        (["--from", "1e7"], "--from 10000000 lies beyond the data"),
+        (["--to", "1e-9"], "lies before the data"),
+    ] {
+        for json in [false, true] {
+            let mut args = vec!["fit", "f.mcap", window[0], window[1]];
+            if json {
+                args.push("--json");
+            }
+            let o = run(&dir, &args);
+            assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+            assert!(
+                stderr(&o).contains(needle) && stderr(&o).contains("run from t = "),
+                "the data's range is said: {}",
+                stderr(&o)
+            );
+            assert!(o.stdout.is_empty());
+        }
+    }
+    ok(
+        &dir,
+        &[
+            "run",
+            "tapping",
+            "--disks",
+            "150",
+            "--taps",
+            "4",
+            "--replicas",
+            "1",
+            "--workers",
+            "1",
+            "--out",
+            "one.mcap",
+            "--quiet",
+        ],
+    );
+    let o = run(&dir, &["fit", "one.mcap"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("1 realization per point") && stderr(&o).contains("≥ 2"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn a_batch_error_whose_batch_fits_all_sit_on_a_bound_is_undetermined() {
+    // seed 2: of the 8 replicas' batch fits of global_density, the 5 that converge all hold
+    // alpha at its bound 1 (their spread, 0, is no error bar)
+    let dir = test_dir("edge-fit-bound");
+    ok(
+        &dir,
+        &[
+            "run",
+            "tapping",
+            "--disks",
+            "150",
+            "--taps",
+            "40",
+            "--replicas",
+            "8",
+            "--seed",
+            "2",
+            "--workers",
+            "2",
+            "--out",
+            "t.mcap",
+            "--quiet",
+        ],
+    );
+    let text = ok(&dir, &["fit", "t.mcap", "--law", "ml", "--from", "10"]);
+    assert!(!text.contains("± 0.000e0"), "{text}");
+    let global = &text[text.find("global_density").expect("the global_density fit")..];
+    let alpha = global
+        .lines()
+        .find(|l| l.trim_start().starts_with("alpha"))
+        .unwrap();
+    assert!(
+        alpha.contains("at bound 1") && alpha.contains("batch: undetermined"),
+        "{alpha}"
+    );
+    let docs: serde_json::Value = serde_json::from_str(&ok(
+        &dir,
+        &["fit", "t.mcap", "--law", "ml", "--from", "10", "--json"],
+    ))
+    .unwrap();
+    let doc = docs
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["observable"] == "global_density")
+        .unwrap();
+    let fit = &doc["fits"][0];
+    assert_eq!(
+        fit["batch_undetermined"],
+        serde_json::json!(["alpha"]),
+        "{fit}"
+    );
+    assert!(fit["batch_stderr"].get("alpha").is_none(), "{fit}");
+    assert!(fit["batch_stderr"]["tau"].as_f64().unwrap() > 0.0, "{fit}");
+}

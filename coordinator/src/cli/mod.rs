@@ -280,7 +280,7 @@ fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
     let laws = args.law.laws();
     let options = crate::ops::fit::law_options(&laws, (from, to), &args.fix)?;
     let view = crate::runfile::view::RunView::open(&args.run)?;
-    crate::ops::fit::check_fittable(&view, &args.run)?;
+    crate::ops::fit::check_fittable(&view, &args.run, (from, to))?;
     let laws: Vec<_> = laws.into_iter().zip(options).collect();
     let results = crate::ops::fit::fit_run(&view, &laws);
     if args.json {

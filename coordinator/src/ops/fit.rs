@@ -53,6 +53,10 @@ pub struct BatchErrors {
     /// fewer than 4 were fitted. With it a set of reference values can be tested jointly,
     /// correlations included.
     pub covariance: Option<[[f64; 4]; 4]>,
+    /// Per parameter: whether the converged batch fits all hold it on a bound (or agree on
+    /// it exactly), so that their spread says nothing: its batch standard error is then
+    /// undetermined (NaN in `stderr`), not 0.
+    pub at_bound: [bool; 4],
     /// Batches whose fit converged.
     pub fitted: usize,
     /// Batches whose fit failed or did not converge (not in the standard error).
@@ -137,15 +141,58 @@ pub fn law_options(
         .collect()
 }
 
-/// Refuses a run with nothing to fit: one whose coordinator was killed before it wrote its
-/// ensembles (bad input: `granular resume` finishes it).
-pub fn check_fittable(view: &RunView, path: &std::path::Path) -> Result<(), InputError> {
+/// Refuses (bad input) a run with nothing to fit in the window `from` ≤ t ≤ `to`: one whose
+/// coordinator was killed before it wrote its ensembles (`granular resume` finishes it); one
+/// of a single realization per point (a bin's standard error, which weights the fit, and the
+/// batch errors need ≥ 2 realizations); and a window beyond the data (the message gives the
+/// data's range of t).
+pub fn check_fittable(
+    view: &RunView,
+    path: &std::path::Path,
+    (from, to): (f64, f64),
+) -> Result<(), InputError> {
     if view.file.ensembles.is_empty() {
         return Err(InputError(format!(
             "{} is an unfinished run (its coordinator was killed; it holds {} committed units \
              and no ensembles): finish it with `granular resume {}`, then fit",
             path.display(),
             view.file.units.len(),
+            path.display()
+        )));
+    }
+    let curves: Vec<_> = view
+        .file
+        .ensembles
+        .iter()
+        .filter(|e| relaxes(view, e.point, &e.observable))
+        .collect();
+    let rows = || {
+        curves
+            .iter()
+            .flat_map(|e| &e.rows)
+            .filter(|r| r.mean.is_finite() && r.axis > 0.0)
+    };
+    let most = rows().map(|r| r.n).max().unwrap_or(0);
+    if !curves.is_empty() && most < 2 {
+        return Err(InputError(format!(
+            "{} has {most} realization{} per point: a fit needs ≥ 2 (a bin's standard error, \
+             which weights the fit, and the batch errors come from the spread between \
+             realizations); run more realizations (--realizations, --lattices or --replicas)",
+            path.display(),
+            if most == 1 { "" } else { "s" },
+        )));
+    }
+    let (lo, hi) = rows().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+        (lo.min(r.axis), hi.max(r.axis))
+    });
+    if lo <= hi && (from > hi || to < lo) {
+        let what = if from > hi {
+            format!("--from {from} lies beyond the data")
+        } else {
+            format!("--to {to} lies before the data")
+        };
+        return Err(InputError(format!(
+            "{what}: the curves of {} run from t = {lo} to t = {hi}; choose a window inside",
             path.display()
         )));
     }
@@ -204,6 +251,7 @@ pub fn fit_series(
                 .collect();
             let k = batches.len() as f64;
             let mut values: Vec<[f64; 4]> = Vec::new();
+            let mut on_bound = [0usize; 4];
             let mut failed = 0;
             for b in &batches {
                 let (mut bt, mut by, mut bs) = (Vec::new(), Vec::new(), Vec::new());
@@ -224,7 +272,12 @@ pub fn fit_series(
                     ..options.clone()
                 };
                 match fit(*law, &c, &o) {
-                    Ok(f) if f.converged => values.push(f.values()),
+                    Ok(f) if f.converged => {
+                        for (j, p) in f.params.iter().enumerate() {
+                            on_bound[j] += usize::from(p.at_bound.is_some());
+                        }
+                        values.push(f.values());
+                    }
                     _ => failed += 1,
                 }
             }
@@ -245,10 +298,15 @@ pub fn fit_series(
                     })
                 })
             });
+            let at_bound: [bool; 4] = std::array::from_fn(|j| {
+                !full.params[j].fixed
+                    && !values.is_empty()
+                    && (on_bound[j] == values.len() || values.iter().all(|v| v[j] == values[0][j]))
+            });
             let stderr = covariance.map(|c: [[f64; 4]; 4]| {
                 (0..4)
                     .map(|j| {
-                        if full.params[j].fixed {
+                        if full.params[j].fixed || at_bound[j] {
                             f64::NAN
                         } else {
                             c[j][j].sqrt()
@@ -259,6 +317,7 @@ pub fn fit_series(
             Some(BatchErrors {
                 stderr,
                 covariance,
+                at_bound,
                 fitted: values.len(),
                 failed,
             })
@@ -310,10 +369,14 @@ pub struct CurveDocument<'a> {
 pub enum FitDocument<'a> {
     /// The fit ran.
     Fitted {
-        /// Batch standard error sd/√n per parameter name (fixed ones left out) over the fitted
-        /// batch curves; `null` without batch means in the file or with fewer than 4 batch
-        /// fits.
+        /// Batch standard error sd/√n per parameter name (fixed ones and those of
+        /// `batch_undetermined` left out) over the fitted batch curves; `null` without batch
+        /// means in the file or with fewer than 4 batch fits.
         batch_stderr: Option<BTreeMap<&'static str, f64>>,
+        /// Parameters whose converged batch fits all sit on a bound (or agree exactly): their
+        /// spread is no error bar, so they have no batch standard error (`[]` when none, or
+        /// without batch fits).
+        batch_undetermined: Vec<&'static str>,
         /// Batch covariance of the parameters (sample covariance over the fitted batches / n,
         /// rows in the order of `result.params`, fixed ones zero); `null` where `batch_stderr`
         /// is.
@@ -356,10 +419,22 @@ pub fn documents(results: &[CurveFits]) -> Vec<CurveDocument<'_>> {
                             f.params
                                 .iter()
                                 .zip(se)
-                                .filter(|(p, _)| !p.fixed)
+                                .filter(|(p, s)| !p.fixed && s.is_finite())
                                 .map(|(p, s)| (p.name, *s))
                                 .collect()
                         }),
+                        batch_undetermined: be
+                            .as_ref()
+                            .filter(|b| b.stderr.is_some())
+                            .map(|b| {
+                                f.params
+                                    .iter()
+                                    .zip(b.at_bound)
+                                    .filter(|(_, u)| *u)
+                                    .map(|(p, _)| p.name)
+                                    .collect()
+                            })
+                            .unwrap_or_default(),
                         batch_covariance: be.as_ref().and_then(|b| b.covariance.as_ref()),
                         batches_failed: be.as_ref().map(|b| b.failed),
                         batches_fitted: be.as_ref().map(|b| b.fitted),
@@ -423,6 +498,14 @@ pub fn describe(results: &[CurveFits], (from, to): (f64, f64)) -> String {
                     for (j, p) in f.params.iter().enumerate() {
                         let batch = match be {
                             _ if p.fixed => String::new(),
+                            Some(BatchErrors {
+                                stderr: Some(_),
+                                at_bound,
+                                fitted,
+                                ..
+                            }) if at_bound[j] => format!(
+                                " (batch: undetermined, the {fitted} batch fits all at a bound)"
+                            ),
                             Some(BatchErrors {
                                 stderr: Some(se),
                                 fitted,
