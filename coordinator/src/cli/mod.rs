@@ -39,12 +39,22 @@ fn init_tracing(verbose: u8) {
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
+        .with_ansi(colours(
+            std::io::stderr().is_terminal(),
+            std::env::var_os("NO_COLOR"),
+        ))
         .try_init();
     iceoryx2::prelude::set_log_level(if verbose >= 3 {
         iceoryx2::prelude::LogLevel::Info
     } else {
         iceoryx2::prelude::LogLevel::Error
     });
+}
+
+/// Whether log lines carry ANSI colours: only on a terminal, and not when `NO_COLOR` is set to
+/// anything but the empty string (<https://no-color.org>).
+fn colours(terminal: bool, no_color: Option<std::ffi::OsString>) -> bool {
+    terminal && no_color.is_none_or(|v| v.is_empty())
 }
 
 /// Parses `args` and runs the subcommand.
@@ -57,6 +67,9 @@ where
         Ok(c) => c,
         Err(e) => {
             let _ = e.print();
+            if let Some(hint) = model_flag_hint(&e) {
+                eprintln!("\n{hint}");
+            }
             return ExitCode::from(if e.use_stderr() { EXIT_INPUT } else { 0 });
         }
     };
@@ -81,6 +94,35 @@ where
             ExitCode::from(e.exit_code())
         }
     }
+}
+
+/// For a flag of a model given where `granular run` does not take it (`granular run --config
+/// FILE --disks 50`: model flags belong to the model's subcommand), which model has it and
+/// where it goes.
+fn model_flag_hint(e: &clap::Error) -> Option<String> {
+    use clap::CommandFactory;
+    use clap::error::{ContextKind, ContextValue, ErrorKind};
+    if e.kind() != ErrorKind::UnknownArgument {
+        return None;
+    }
+    let Some(ContextValue::String(arg)) = e.get(ContextKind::InvalidArg) else {
+        return None;
+    };
+    let long = arg.strip_prefix("--")?.split('=').next()?;
+    let cli = Cli::command();
+    let run = cli.find_subcommand("run")?;
+    let models: Vec<&str> = run
+        .get_subcommands()
+        .filter(|m| m.get_arguments().any(|a| a.get_long() == Some(long)))
+        .map(|m| m.get_name())
+        .collect();
+    let first = models.first()?;
+    Some(format!(
+        "hint: --{long} is a flag of `granular run {}`: a model's flags go after its name, also \
+         with --config (e.g. `granular run {first} --config FILE.toml --{long} …`; the name must \
+         agree with the file's `model`)",
+        models.join("` / `granular run ")
+    ))
 }
 
 /// Writes `text` to standard output: every result the CLI prints goes through here, so a
@@ -337,4 +379,16 @@ fn cmd_report(args: crate::cli::args::ReportArgs) -> Result<ExitCode, AppError> 
     ))?;
     emit(format_args!("{}\n", written.index.display()))?;
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn colours_only_on_a_terminal_without_no_color() {
+        use super::colours;
+        assert!(colours(true, None));
+        assert!(colours(true, Some("".into())));
+        assert!(!colours(true, Some("1".into())));
+        assert!(!colours(false, None));
+    }
 }

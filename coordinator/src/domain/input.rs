@@ -56,6 +56,26 @@ pub fn check_output(out: &Path, force: bool) -> Result<(), InputError> {
     }
 }
 
+/// Checks that `dir`, the `--out` of an operation that writes several files, is an existing
+/// directory: a file there, or nothing, is refused with what to do.
+pub fn check_output_dir(dir: &Path) -> Result<(), InputError> {
+    if dir.is_dir() {
+        return Ok(());
+    }
+    if dir.exists() {
+        return err(format!(
+            "--out {} is a file, not a directory: --out names the directory the files are \
+             written into (give a directory, or create one with `mkdir`)",
+            dir.display()
+        ));
+    }
+    err(format!(
+        "--out {}: no such directory (create it first, e.g. `mkdir -p {}`)",
+        dir.display(),
+        dir.display()
+    ))
+}
+
 /// UTC time as `YYYYmmddTHHMMSSZ` (for default file names), from the system clock.
 pub fn utc_stamp(unix_secs: u64) -> String {
     let days = (unix_secs / 86_400) as i64;

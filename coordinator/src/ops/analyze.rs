@@ -279,12 +279,7 @@ const OUTPUT_FILES: [&str; 7] = [
 
 fn check_out(args: &AnalyzeOptions) -> Result<(), AnalyzeError> {
     let Some(dir) = &args.out else { return Ok(()) };
-    if !dir.is_dir() {
-        return Err(input_err(format!(
-            "--out {}: no such directory (create it first)",
-            dir.display()
-        )));
-    }
+    crate::domain::input::check_output_dir(dir)?;
     if !args.force
         && let Some(f) = OUTPUT_FILES
             .iter()

@@ -30,14 +30,29 @@ pub enum OpError {
     Transport(#[from] TransportError),
     /// The run failed after it started; its file holds the committed units.
     #[error(
-        "run failed; committed units are kept in {} (`granular resume` continues it): {source}",
-        path.display()
+        "run failed: {source}\nThe committed units are kept in {file}: once the cause is \
+         fixed (a full disk: free space), `granular resume {file}` continues the run",
+        file = path.display()
     )]
     RunFailed {
         /// The run file.
         path: PathBuf,
         /// The cause.
         source: RunError,
+    },
+    /// Writing the results of a finished run failed (a full disk); the file holds every
+    /// committed unit.
+    #[error(
+        "writing the results to {file} failed: {source}\nEvery committed unit is kept in it: \
+         once the cause is fixed (a full disk: free space), `granular resume {file}` writes the \
+         results",
+        file = path.display()
+    )]
+    Finishing {
+        /// The run file.
+        path: PathBuf,
+        /// The cause.
+        source: McapLogError,
     },
     /// A file operation failed (`what` names it and the file).
     #[error("{what}: {source}")]

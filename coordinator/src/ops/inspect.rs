@@ -184,6 +184,7 @@ mod tests {
             logged: 0xabc,
             digest: Some(0xabc),
             steps: None,
+            steps_requested: None,
             mismatches: Vec::new(),
             series: vec![("density".into(), "t".into(), vec![1.0], vec![f64::NAN])],
         };

@@ -28,8 +28,12 @@ pub struct ReplayDocument {
     pub realization: u64,
     /// The re-run series, one per observable.
     pub series: Vec<ReplaySeries>,
-    /// Steps re-run (`--steps`), or `null` for the whole realization.
+    /// Steps re-run (`--steps`, at most the realization's own), or `null` for the whole
+    /// realization.
     pub steps: Option<u64>,
+    /// The `--steps` asked for, when more than the realization has (then `steps` is all it
+    /// has); `null` otherwise.
+    pub steps_requested: Option<u64>,
 }
 
 /// One observable's series of a [`ReplayDocument`] (non-finite values as `null`).
@@ -59,6 +63,9 @@ pub struct Replay {
     pub digest: Option<u64>,
     /// Steps re-run, when not the whole realization.
     pub steps: Option<u64>,
+    /// The `--steps` asked for, when more than the realization has (`steps` is then all it
+    /// has).
+    pub steps_requested: Option<u64>,
     /// Values of the re-run steps that differ from the file's step records.
     pub mismatches: Vec<String>,
     /// Per observable: name, axis name, axis, values.
@@ -95,6 +102,7 @@ impl Replay {
                 })
                 .collect(),
             steps: self.steps,
+            steps_requested: self.steps_requested,
         }
     }
 
@@ -107,11 +115,18 @@ impl Replay {
                 self.point, self.label, self.realization, self.logged
             ),
             (None, k) => format!(
-                "point {} ({}), realization {}\nfirst {} steps against the file's records: {verdict}\n",
+                "point {} ({}), realization {}\nfirst {} steps{} against the file's records: {verdict}\n",
                 self.point,
                 self.label,
                 self.realization,
-                k.unwrap_or(0)
+                k.unwrap_or(0),
+                match self.steps_requested {
+                    Some(r) => format!(
+                        " (all the realization has: --steps {r} asked for more, and only these \
+                         exist)"
+                    ),
+                    None => String::new(),
+                }
             ),
         };
         for (name, axis_name, axis, values) in &self.series {
@@ -159,6 +174,8 @@ pub fn replay(
         .ok_or(OpError::NotCommitted { point, realization })?;
     let mut out = SeriesVec::default();
     let obs = models::observables(spec);
+    let mut steps = steps;
+    let mut steps_requested = None;
     let (digest, mismatches) = match steps {
         None => (
             Some(worker::service::run_with_digest(
@@ -169,7 +186,7 @@ pub fn replay(
             )?),
             Vec::new(),
         ),
-        Some(k) => {
+        Some(mut k) => {
             if !spec.model.step_records() {
                 return Err(InputError(format!(
                     "--steps: the {} model has no step records; replay the whole realization",
@@ -177,9 +194,18 @@ pub fn replay(
                 ))
                 .into());
             }
+            // a step-record model's axis is its steps 0..=K (step 0: the initial state)
+            let own = obs
+                .first()
+                .map_or(0, |o| o.axis.len().saturating_sub(1) as u64);
+            if k > own {
+                steps_requested = Some(k);
+                k = own;
+            }
             let rng = models::realization_rng(&view.plan, spec, realization);
             spec.model
                 .run_steps(spec.bins.as_ref(), rng, k + 1, &mut out)?;
+            steps = Some(k);
             (None, step_mismatches(view, point, realization, &obs, &out))
         }
     };
@@ -204,6 +230,7 @@ pub fn replay(
         logged,
         digest,
         steps,
+        steps_requested,
         mismatches,
         series,
     })

@@ -284,18 +284,27 @@ pub(crate) fn drive(
     let outcome = match result {
         Ok(o) => o,
         Err(e) => {
-            // keep what was committed readable
-            let path = sink.writer.path().to_owned();
+            // keep what was committed readable (a resume's `.resuming` file is picked up by
+            // the next resume of the run's file, which the message names)
             let _ = sink.writer.finish();
-            return Err(OpError::RunFailed { path, source: e });
+            return Err(OpError::RunFailed {
+                path: settings.out.clone(),
+                source: e,
+            });
         }
+    };
+    let path = settings.out.clone();
+    let finishing = |source| OpError::Finishing {
+        path: path.clone(),
+        source,
     };
     let mut summary = write_results(
         &mut sink.writer,
         &settings.plan,
         &outcome.ensembles,
         &outcome.batches,
-    )?;
+    )
+    .map_err(finishing)?;
     if let Some(s) = settings.shard {
         summary.push_str(&format!(
             "\nshard {} of {} (numbered from 0): merge the {} shard files with `granular merge`\n",
@@ -304,8 +313,9 @@ pub(crate) fn drive(
     }
     let timing = outcome.timing.fields();
     sink.writer
-        .write_metadata("timing", timing.iter().cloned().collect::<BTreeMap<_, _>>())?;
-    sink.writer.finish()?;
+        .write_metadata("timing", timing.iter().cloned().collect::<BTreeMap<_, _>>())
+        .map_err(finishing)?;
+    sink.writer.finish().map_err(finishing)?;
     summary.push_str("\ntiming:\n");
     for (k, v) in &timing {
         summary.push_str(&format!("  {k:<22} {v}\n"));

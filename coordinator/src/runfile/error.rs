@@ -12,20 +12,35 @@ pub enum McapLogError {
     #[error("run file {0} already exists")]
     Exists(PathBuf),
     /// Opening, reading or writing the file failed.
-    #[error("i/o error on {path}: {source}")]
+    #[error("i/o error on {}: {source}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
         /// The cause.
         source: io::Error,
     },
-    /// The MCAP library refused to write or could not read a record.
-    #[error("mcap error on {path}: {source}")]
+    /// The MCAP library refused to write or could not read a record (an I/O error shows its
+    /// own cause, e.g. "No space left on device").
+    #[error("mcap error on {}: {}", path.display(), cause(source))]
     Mcap {
         /// The file.
         path: PathBuf,
         /// The cause.
         source: mcap::McapError,
+    },
+    /// A record inside the file does not read although the file ends as a complete MCAP file
+    /// does: bytes inside it changed (a file cut short is read up to the cut instead).
+    #[error(
+        "{} is damaged: {what} (the file ends as a complete run file does, so it was not cut \
+         short: bytes inside it changed). It cannot be read or resumed; run it again, or \
+         restore it from a copy",
+        path.display()
+    )]
+    Damaged {
+        /// The file.
+        path: PathBuf,
+        /// What does not read (the MCAP library's message).
+        what: String,
     },
     /// A value could not be encoded as JSON.
     #[error("json encoding: {0}")]
@@ -44,4 +59,13 @@ pub enum McapLogError {
         /// What is wrong.
         what: String,
     },
+}
+
+/// The message of an MCAP error, with the cause of an I/O error in place of the library's
+/// "I/O error from writing, or reading a compression stream".
+fn cause(e: &mcap::McapError) -> String {
+    match e {
+        mcap::McapError::Io(io) => io.to_string(),
+        e => e.to_string(),
+    }
 }

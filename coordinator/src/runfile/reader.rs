@@ -377,9 +377,12 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
     if let Some(source) = &cut_short {
         // A file cut short does not end with the magic; one that does is damaged inside.
         if ends_with_magic(path).map_err(io_err)? {
-            return Err(McapLogError::Mcap {
+            return Err(McapLogError::Damaged {
                 path: path.to_owned(),
-                source: clone_err(source),
+                what: match source {
+                    mcap::McapError::Io(e) => e.to_string(),
+                    e => e.to_string(),
+                },
             });
         }
     }
@@ -404,9 +407,4 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
         unit_progress: scan.unit_progress,
         complete: cut_short.is_none() && scan.data_end,
     })
-}
-
-/// `McapError` is not `Clone`; keep its message.
-fn clone_err(e: &mcap::McapError) -> mcap::McapError {
-    mcap::McapError::Io(io::Error::other(e.to_string()))
 }

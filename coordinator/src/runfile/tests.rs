@@ -229,7 +229,9 @@ fn damage_inside_a_finished_file_is_an_error() {
     // The last byte of the chunk's compressed records.
     bytes[(c.chunk_start_offset + c.chunk_length - 1) as usize] ^= 0x55;
     std::fs::write(&path, &bytes).unwrap();
-    assert!(matches!(read_run(&path), Err(McapLogError::Mcap { .. })));
+    let e = read_run(&path).unwrap_err();
+    assert!(matches!(e, McapLogError::Damaged { .. }), "{e:?}");
+    assert!(e.to_string().contains("is damaged"), "{e}");
     std::fs::remove_file(&path).unwrap();
 }
 

@@ -14,7 +14,8 @@ pub enum ViewError {
     /// There is no such file (bad input: exit 2).
     #[error("{} does not exist", .0.display())]
     Missing(PathBuf),
-    /// Reading the file failed.
+    /// Reading the file failed (bad input, exit 2, as in `resume` and `merge`: the file named
+    /// is not a readable run file).
     #[error("reading {}: {source}", path.display())]
     Read {
         /// The file.
@@ -37,7 +38,7 @@ pub enum ViewError {
 impl ViewError {
     /// Whether this is bad input (exit 2).
     pub fn is_input(&self) -> bool {
-        matches!(self, ViewError::Missing(_))
+        matches!(self, ViewError::Missing(_) | ViewError::Read { .. })
     }
 }
 

@@ -110,6 +110,25 @@ pub enum StructureError {
         /// The value.
         value: f64,
     },
+    /// A length is beyond the range the triangulation computes with (its predicates square
+    /// and multiply coordinates): the packing must be rescaled.
+    #[error(
+        "disk {index}: {field} = {value:e} is outside the range of lengths the triangulation \
+         handles (|x|, |y|, d ≤ {max:e}, d ≥ {min:e}); rescale the packing (multiply every x, y \
+         and d by one factor)"
+    )]
+    OutOfScale {
+        /// Index of the disk.
+        index: usize,
+        /// `x`, `y` or `d`.
+        field: &'static str,
+        /// The value.
+        value: f64,
+        /// The largest length allowed ([`MAX_LENGTH`]).
+        max: f64,
+        /// The smallest diameter allowed ([`MIN_DIAMETER`]).
+        min: f64,
+    },
     /// Two disks overlap beyond the tolerance.
     #[error(
         "disks {i} and {j} overlap: centre distance {ratio:.9} of the touching distance \
@@ -352,6 +371,13 @@ fn check_parameters(p: &StructureParameters) -> Result<(), StructureError> {
     Ok(())
 }
 
+/// The largest |coordinate| or diameter the triangulation handles (spade's bound on
+/// coordinates, 2^201 ≈ 3.2e60, rounded down).
+pub const MAX_LENGTH: f64 = 1e60;
+/// The smallest diameter the triangulation handles: spade flushes coordinates below 2^−142
+/// ≈ 1.8e-43 to zero, so disks must be a few orders of magnitude larger.
+pub const MIN_DIAMETER: f64 = 1e-40;
+
 /// Checks the disks: count, finite values, container, overlaps. Returns the near pairs up to
 /// the largest cutoff (reused for the contacts).
 fn check_disks(
@@ -366,6 +392,15 @@ fn check_disks(
                     index,
                     field,
                     value,
+                });
+            }
+            if value.abs() > MAX_LENGTH || (field == "d" && value < MIN_DIAMETER) {
+                return Err(StructureError::OutOfScale {
+                    index,
+                    field,
+                    value,
+                    max: MAX_LENGTH,
+                    min: MIN_DIAMETER,
                 });
             }
         }

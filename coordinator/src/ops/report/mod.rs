@@ -429,13 +429,7 @@ pub struct Written {
 /// `granular report`: builds the report of `args.run` and writes it into `args.out`.
 pub fn report(args: &ReportOptions) -> Result<Written, ReportError> {
     let run = open_run(&args.run)?;
-    if !args.out.is_dir() {
-        return Err(input_err(format!(
-            "--out {}: no such directory (create it first)",
-            args.out.display()
-        ))
-        .into());
-    }
+    crate::domain::input::check_output_dir(&args.out)?;
     let name = args
         .run
         .file_name()

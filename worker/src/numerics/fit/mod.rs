@@ -253,7 +253,7 @@ pub enum FitError {
     NoStart,
     /// An option is out of range.
     #[error("invalid option: {0}")]
-    InvalidOptions(&'static str),
+    InvalidOptions(String),
 }
 
 /// The law with natural parameters `params` (order of [`Law::param_names`]) at time t ≥ 0.
@@ -347,10 +347,10 @@ fn window(curve: &Curve, options: &FitOptions) -> Result<Points, FitError> {
         });
     }
     if !options.from.is_finite() {
-        return Err(FitError::InvalidOptions("from must be finite"));
+        return Err(FitError::InvalidOptions("from must be finite".into()));
     }
     if !(options.to >= options.from) {
-        return Err(FitError::InvalidOptions("to must not be below from"));
+        return Err(FitError::InvalidOptions("to must not be below from".into()));
     }
     let mut points = Points {
         t: Vec::new(),
@@ -400,31 +400,38 @@ fn alpha_max(law: Law, options: &FitOptions) -> f64 {
 /// domain — finite, τ and B positive, α within [0.02, the law's upper bound].
 pub fn check_options(law: Law, options: &FitOptions) -> Result<(), FitError> {
     if !(options.kww_alpha_max > ALPHA_MIN && options.kww_alpha_max.is_finite()) {
-        return Err(FitError::InvalidOptions("kww_alpha_max must exceed 0.02"));
+        return Err(FitError::InvalidOptions(
+            "kww_alpha_max must exceed 0.02".into(),
+        ));
     }
     if !(options.tolerance > 0.0) {
-        return Err(FitError::InvalidOptions("tolerance must be positive"));
+        return Err(FitError::InvalidOptions(
+            "tolerance must be positive".into(),
+        ));
     }
     let alpha_max = alpha_max(law, options);
     for (j, v) in options.fixed.iter().enumerate() {
         let Some(v) = *v else { continue };
         if !v.is_finite() {
-            return Err(FitError::InvalidOptions("a fixed parameter must be finite"));
+            return Err(FitError::InvalidOptions(
+                "a fixed parameter must be finite".into(),
+            ));
         }
         let positive = match law {
             Law::MittagLeffler | Law::Kww => j == 2,
             Law::InverseLog => j >= 2,
         };
         if positive && v <= 0.0 {
-            return Err(FitError::InvalidOptions(
-                "a fixed tau or B must be positive",
-            ));
+            return Err(FitError::InvalidOptions(format!(
+                "a fixed {} = {v} is not positive (it must be > 0)",
+                law.param_names()[j]
+            )));
         }
         let is_alpha = matches!(law, Law::MittagLeffler | Law::Kww) && j == 3;
         if is_alpha && !(ALPHA_MIN..=alpha_max).contains(&v) {
-            return Err(FitError::InvalidOptions(
-                "a fixed alpha must lie in [0.02, 1] (Mittag-Leffler) or [0.02, kww_alpha_max] (KWW)",
-            ));
+            return Err(FitError::InvalidOptions(format!(
+                "a fixed alpha = {v} lies outside this law's range of alpha, [{ALPHA_MIN}, {alpha_max}]"
+            )));
         }
     }
     Ok(())
