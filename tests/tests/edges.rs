@@ -3,7 +3,11 @@
 //! a killed resume's progress is kept; files of another version are refused by resume and
 //! merge; merge never writes onto one of its inputs; a config table or model for another model,
 //! and a repeated `--fix`, are refused; a closed stdout ends quietly and a full one exits 1
-//! with one line.
+//! with one line; sizes beyond the machine's memory are refused before any work; `fit` refuses
+//! a killed run, a window beyond the data and a single realization, and prints a batch error
+//! from fits all on a bound as undetermined; the messages of issue 19 item 9 (a full disk on a
+//! small tmpfs, a damaged file, non-run files, `--out FILE`, …) say what to do; and a tapping
+//! run killed (SIGKILL) at 10 seeded moments, resumes included, ends as the uninterrupted run.
 
 mod util;
 
@@ -837,4 +841,131 @@ fn a_full_disk_says_so_and_resume_finishes_the_run_once_there_is_space() {
         digests(&dir.join("disk/run.mcap")),
         digests(&dir.join("whole.mcap"))
     );
+}
+
+/// The steps a run file holds, in checkpointed taps: every tap of its committed replicas, and
+/// the last checkpoint of each replica in progress (0 if the file cannot be read yet).
+fn steps_held(path: &Path, taps: u64) -> u64 {
+    let Ok(f) = coordinator::runfile::reader::read_run(path) else {
+        return 0;
+    };
+    let done = |point: u32, r: u64| {
+        f.units.iter().any(|u| {
+            u.point == point
+                && (u.first_realization..u.first_realization + u.realizations).contains(&r)
+        })
+    };
+    let mut last: BTreeMap<(u32, u64), u64> = BTreeMap::new();
+    for c in f
+        .checkpoints
+        .iter()
+        .filter(|c| !done(c.point, c.realization))
+    {
+        let e = last.entry((c.point, c.realization)).or_default();
+        *e = (*e).max(c.step);
+    }
+    f.units.iter().map(|u| u.realizations * taps).sum::<u64>() + last.values().sum::<u64>()
+}
+
+/// What the run `file` holds: the more of the file and a killed resume's `.resuming` beside
+/// it (the one the next resume continues from).
+fn progress(dir: &Path, file: &str, taps: u64) -> u64 {
+    steps_held(&dir.join(file), taps).max(steps_held(&dir.join(format!("{file}.resuming")), taps))
+}
+
+/// A small deterministic generator (xorshift64*) for the kill moments.
+struct Moments(u64);
+
+impl Moments {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+#[test]
+fn ten_random_kills_of_a_tapping_run_and_its_resumes_end_as_the_uninterrupted_run() {
+    // 2 replicas × 40 taps of 150 disks, a checkpoint every 2 taps; the coordinator (the run,
+    // then each resume) is SIGKILLed at 10 moments drawn from a fixed seed: once the file holds
+    // a drawn share of the work, after a drawn extra delay (so kills fall between checkpoints,
+    // and some before a resume has read its file)
+    const TAPS: u64 = 40;
+    let args = [
+        "run",
+        "tapping",
+        "--disks",
+        "150",
+        "--taps",
+        "40",
+        "--replicas",
+        "2",
+        "--checkpoint-every",
+        "2",
+        "--seed",
+        "23",
+        "--workers",
+        "2",
+        "--quiet",
+    ];
+    let dir = test_dir("edge-ten-kills");
+    let t0 = Instant::now();
+    ok(&dir, &with_out(&args, "whole.mcap"));
+    let total = 2 * TAPS;
+    let file = "killed.mcap";
+    let mut moments = Moments(0x9e37_79b9_7f4a_7c15);
+    let mut targets: Vec<u64> = (0..10)
+        .map(|_| (moments.next() * 0.8 * total as f64) as u64)
+        .collect();
+    targets.sort();
+    let mut held = 0;
+    let mut log = Vec::new();
+    for (k, &target) in targets.iter().enumerate() {
+        let delay = Duration::from_millis((moments.next() * 40.0) as u64);
+        let mut child = if k == 0 {
+            start(&dir, &with_out(&args, file))
+        } else {
+            start(&dir, &["resume", file, "--quiet"])
+        };
+        let waited = Instant::now();
+        while progress(&dir, file, TAPS) < target {
+            assert!(
+                child.try_wait().unwrap().is_none(),
+                "kill {k}: the run ended before {target} of {total} steps"
+            );
+            assert!(
+                waited.elapsed() < Duration::from_secs(60),
+                "kill {k}: no progress"
+            );
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        std::thread::sleep(delay);
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "kill {k}: the run ended before its kill"
+        );
+        let seen = progress(&dir, file, TAPS);
+        sigkill(child);
+        let now = progress(&dir, file, TAPS);
+        log.push(format!(
+            "kill {k} at ≥ {target} steps + {delay:?}: {now} held"
+        ));
+        assert!(
+            now >= held && now >= seen,
+            "kill {k}: progress went back from {held} (seen {seen} at the kill) to {now}: {log:?}"
+        );
+        held = now;
+    }
+    ok(&dir, &["resume", file, "--quiet"]);
+    let v = inspect(&dir, file);
+    assert_eq!(v["complete"], true, "{log:?}");
+    assert_eq!(v["points"], points(&dir, "whole.mcap"), "{log:?}");
+    assert_eq!(
+        digests(&dir.join(file)),
+        digests(&dir.join("whole.mcap")),
+        "{log:?}"
+    );
+    assert!(!dir.join(format!("{file}.resuming")).exists());
+    eprintln!("{}\nwall time {:.1?}", log.join("\n"), t0.elapsed());
 }
