@@ -3,7 +3,11 @@
 //! a killed resume's progress is kept; files of another version are refused by resume and
 //! merge; merge never writes onto one of its inputs; a config table or model for another model,
 //! and a repeated `--fix`, are refused; a closed stdout ends quietly and a full one exits 1
-//! with one line.
+//! with one line; sizes beyond the machine's memory are refused before any work; `fit` refuses
+//! a killed run, a window beyond the data and a single realization, and prints a batch error
+//! from fits all on a bound as undetermined; the messages of issue 19 item 9 (a full disk on a
+//! small tmpfs, a damaged file, non-run files, `--out FILE`, …) say what to do; and a tapping
+//! run killed (SIGKILL) at 10 seeded moments, resumes included, ends as the uninterrupted run.
 
 mod util;
 
@@ -40,32 +44,6 @@ fn with_out<'a>(args: &[&'a str], out: &'a str) -> Vec<&'a str> {
     v
 }
 
-fn digests(path: &Path) -> BTreeMap<(u32, u64), u64> {
-    let f = coordinator::runfile::reader::read_run(path).unwrap();
-    let mut m = BTreeMap::new();
-    for u in &f.units {
-        for (k, d) in u.digests.iter().enumerate() {
-            m.insert((u.point, u.first_realization + k as u64), *d);
-        }
-    }
-    m
-}
-
-/// Units committed in a (possibly growing) file, 0 if it cannot be read yet.
-fn committed(path: &Path) -> usize {
-    coordinator::runfile::reader::read_run(path).map_or(0, |f| f.units.len())
-}
-
-fn start(dir: &Path, args: &[&str]) -> Child {
-    Command::new(granular())
-        .args(args)
-        .current_dir(dir)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap()
-}
-
 /// Waits until `path` holds `units` committed units (panics if `child` ends first).
 fn wait_units(child: &mut Child, path: &Path, units: usize) {
     let t0 = Instant::now();
@@ -78,11 +56,6 @@ fn wait_units(child: &mut Child, path: &Path, units: usize) {
         assert!(t0.elapsed() < Duration::from_secs(120), "no progress");
         std::thread::sleep(Duration::from_millis(5));
     }
-}
-
-fn sigkill(mut child: Child) {
-    child.kill().unwrap();
-    child.wait().unwrap();
 }
 
 fn stderr(o: &std::process::Output) -> String {
@@ -382,4 +355,617 @@ fn fit_refuses_a_killed_run() {
         );
         assert!(o.stdout.is_empty());
     }
+}
+
+/// The `run --out x.mcap` cases of absurd sizes: each needs more memory than any machine has.
+const ABSURD: [(&[&str], &str); 5] = [
+    (
+        &["tapping", "--disks", "99999999999999"],
+        "99999999999999 disks",
+    ),
+    (&["rsa", "--lattice", "4294967294"], "4294967294 sites"),
+    (
+        &["fractional", "--bins", "4294967295"],
+        "4294967295 time bins",
+    ),
+    (
+        &[
+            "fractional",
+            "--realizations",
+            "999999999999999",
+            "--unit-size",
+            "1",
+        ],
+        "the run's bins and units",
+    ),
+    (
+        &["tapping", "--taps", "4000000000"],
+        "the run's bins and units",
+    ),
+];
+
+#[test]
+fn absurd_sizes_are_refused_by_a_bound_from_memory_before_any_work() {
+    let dir = test_dir("edge-absurd-sizes");
+    for (args, size) in ABSURD {
+        let o = run(
+            &dir,
+            &[&["run"][..], args, &["--out", "x.mcap", "--quiet"]].concat(),
+        );
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains("more than this machine's") && e.contains("(MemTotal)") && e.contains(size),
+            "{args:?}: the estimate, the bound and the size are named: {e}"
+        );
+        assert!(
+            !e.contains("panicked") && !e.contains("memory allocation"),
+            "{e}"
+        );
+        assert!(!dir.join("x.mcap").exists(), "{args:?} wrote a file");
+        assert!(!dir.join("x.mcap.lock").exists(), "{args:?} left a lock");
+    }
+    // nothing clobbered: an existing file given with --force is left as it was
+    std::fs::write(dir.join("kept.mcap"), "kept").unwrap();
+    let o = run(
+        &dir,
+        &[
+            "run",
+            "tapping",
+            "--disks",
+            "99999999999999",
+            "--out",
+            "kept.mcap",
+            "--force",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(std::fs::read(dir.join("kept.mcap")).unwrap(), b"kept");
+    // the bound is in the help
+    let help = ok(&dir, &["run", "tapping", "--help"]);
+    let help = help.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(
+        help.contains("≥ 21") && help.contains("1 KiB per disk"),
+        "{help}"
+    );
+    // a huge size that fits (10⁶ disks: about 1 GB in one worker) starts: its file appears
+    let mut child = start(
+        &dir,
+        &[
+            "run",
+            "tapping",
+            "--disks",
+            "1000000",
+            "--workers",
+            "1",
+            "--out",
+            "big.mcap",
+            "--quiet",
+        ],
+    );
+    let t0 = Instant::now();
+    while !dir.join("big.mcap").exists() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "a run of 10⁶ disks was refused"
+        );
+        assert!(t0.elapsed() < Duration::from_secs(30), "no file appeared");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    sigkill(child);
+}
+
+#[test]
+fn fit_refuses_a_window_beyond_the_data_and_a_single_realization() {
+    let dir = test_dir("edge-fit-window");
+    ok(&dir, &with_out(&FRACTIONAL, "f.mcap"));
+    for (window, needle) in [
+        (["--from", "1e7"], "--from 10000000 lies beyond the data"),
+        (["--to", "1e-9"], "lies before the data"),
+    ] {
+        for json in [false, true] {
+            let mut args = vec!["fit", "f.mcap", window[0], window[1]];
+            if json {
+                args.push("--json");
+            }
+            let o = run(&dir, &args);
+            assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+            assert!(
+                stderr(&o).contains(needle) && stderr(&o).contains("run from t = "),
+                "the data's range is said: {}",
+                stderr(&o)
+            );
+            assert!(o.stdout.is_empty());
+        }
+    }
+    ok(
+        &dir,
+        &[
+            "run",
+            "tapping",
+            "--disks",
+            "150",
+            "--taps",
+            "4",
+            "--replicas",
+            "1",
+            "--workers",
+            "1",
+            "--out",
+            "one.mcap",
+            "--quiet",
+        ],
+    );
+    let o = run(&dir, &["fit", "one.mcap"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("1 realization per point") && stderr(&o).contains("≥ 2"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn a_batch_error_whose_batch_fits_all_sit_on_a_bound_is_undetermined() {
+    // seed 2: of the 8 replicas' batch fits of global_density, the 5 that converge all hold
+    // alpha at its bound 1 (their spread, 0, is no error bar)
+    let dir = test_dir("edge-fit-bound");
+    ok(
+        &dir,
+        &[
+            "run",
+            "tapping",
+            "--disks",
+            "150",
+            "--taps",
+            "40",
+            "--replicas",
+            "8",
+            "--seed",
+            "2",
+            "--workers",
+            "2",
+            "--out",
+            "t.mcap",
+            "--quiet",
+        ],
+    );
+    let text = ok(&dir, &["fit", "t.mcap", "--law", "ml", "--from", "10"]);
+    assert!(!text.contains("± 0.000e0"), "{text}");
+    let global = &text[text.find("global_density").expect("the global_density fit")..];
+    let alpha = global
+        .lines()
+        .find(|l| l.trim_start().starts_with("alpha"))
+        .unwrap();
+    assert!(
+        alpha.contains("at bound 1") && alpha.contains("batch: undetermined"),
+        "{alpha}"
+    );
+    let docs: serde_json::Value = serde_json::from_str(&ok(
+        &dir,
+        &["fit", "t.mcap", "--law", "ml", "--from", "10", "--json"],
+    ))
+    .unwrap();
+    let doc = docs
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["observable"] == "global_density")
+        .unwrap();
+    let fit = &doc["fits"][0];
+    assert_eq!(
+        fit["batch_undetermined"],
+        serde_json::json!(["alpha"]),
+        "{fit}"
+    );
+    assert!(fit["batch_stderr"].get("alpha").is_none(), "{fit}");
+    assert!(fit["batch_stderr"]["tau"].as_f64().unwrap() > 0.0, "{fit}");
+}
+
+#[test]
+fn messages_say_what_happened_and_what_to_do() {
+    let dir = test_dir("edge-messages");
+    ok(&dir, &with_out(&FRACTIONAL, "f.mcap"));
+    let code_and_err = |args: &[&str]| {
+        let o = run(&dir, args);
+        (o.status.code(), stderr(&o))
+    };
+    // a byte changed inside a finished file
+    let mut bytes = std::fs::read(dir.join("f.mcap")).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 0x55;
+    std::fs::write(dir.join("damaged.mcap"), bytes).unwrap();
+    let (code, e) = code_and_err(&["inspect", "damaged.mcap"]);
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains("is damaged") && !e.contains("I/O error from writing"),
+        "{e}"
+    );
+    // files that are not runs exit 2 everywhere
+    std::fs::write(dir.join("notes.txt"), "not a run\n").unwrap();
+    for args in [
+        &["inspect", "notes.txt"][..],
+        &["fit", "notes.txt"],
+        &["replay", "notes.txt", "--point", "0", "--realization", "0"],
+        &["resume", "notes.txt"],
+        &["report", "notes.txt", "--out", "."],
+    ] {
+        let (code, e) = code_and_err(args);
+        assert_eq!(code, Some(2), "{args:?}: {e}");
+        assert!(e.contains("not a granular run file"), "{args:?}: {e}");
+    }
+    // --out FILE where a directory is wanted
+    std::fs::write(
+        dir.join("p.csv"),
+        "x,y,d\n0,0,1\n2,0,1\n0,2,1\n2,2,1\n1,1,0.5\n",
+    )
+    .unwrap();
+    for args in [
+        &["analyze", "p.csv", "--out", "notes.txt"][..],
+        &["report", "f.mcap", "--out", "notes.txt"],
+    ] {
+        let (code, e) = code_and_err(args);
+        assert_eq!(code, Some(2), "{args:?}: {e}");
+        assert!(e.contains("is a file, not a directory"), "{args:?}: {e}");
+    }
+    // coordinates beyond what the triangulation handles
+    for (scale, name) in [(1e300, "big.csv"), (1e-300, "small.csv")] {
+        let rows: String = [
+            (0.0, 0.0, 1.0),
+            (2.0, 0.0, 1.0),
+            (0.0, 2.0, 1.0),
+            (2.0, 2.0, 1.0),
+        ]
+        .iter()
+        .map(|(x, y, d)| format!("{:e},{:e},{:e}\n", x * scale, y * scale, d * scale))
+        .collect();
+        std::fs::write(dir.join(name), format!("x,y,d\n{rows}")).unwrap();
+        let (code, e) = code_and_err(&["analyze", name]);
+        assert_eq!(code, Some(2), "{name}: {e}");
+        assert!(
+            e.contains("rescale the packing")
+                && !e.contains("TooLarge")
+                && !e.contains("same centre"),
+            "{name}: {e}"
+        );
+    }
+    // --disks: the help's lower bound is the one enforced
+    let (code, e) = code_and_err(&["run", "tapping", "--disks", "20", "--out", "x.mcap"]);
+    assert_eq!(code, Some(2), "{e}");
+    ok(
+        &dir,
+        &[
+            "run",
+            "tapping",
+            "--disks",
+            "21",
+            "--taps",
+            "1",
+            "--replicas",
+            "1",
+            "--workers",
+            "1",
+            "--out",
+            "d21.mcap",
+            "--quiet",
+        ],
+    );
+    // a fixed alpha outside the law's range: the range, not an internal name
+    let (code, e) = code_and_err(&["fit", "f.mcap", "--fix", "alpha=0"]);
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains("[0.02, 1]") && !e.contains("kww_alpha_max"),
+        "{e}"
+    );
+    let (code, e) = code_and_err(&["fit", "f.mcap", "--law", "kww", "--fix", "alpha=2"]);
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains("[0.02, 1.5]") && !e.contains("kww_alpha_max"),
+        "{e}"
+    );
+    // replay --steps beyond the realization's taps
+    ok(
+        &dir,
+        &[
+            "run",
+            "tapping",
+            "--disks",
+            "150",
+            "--taps",
+            "20",
+            "--replicas",
+            "1",
+            "--workers",
+            "1",
+            "--out",
+            "t20.mcap",
+            "--quiet",
+        ],
+    );
+    let text = ok(
+        &dir,
+        &[
+            "replay",
+            "t20.mcap",
+            "--point",
+            "0",
+            "--realization",
+            "0",
+            "--steps",
+            "999",
+        ],
+    );
+    assert!(
+        text.contains("first 20 steps (all the realization has: --steps 999"),
+        "{text}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&ok(
+        &dir,
+        &[
+            "replay",
+            "t20.mcap",
+            "--point",
+            "0",
+            "--realization",
+            "0",
+            "--steps",
+            "999",
+            "--json",
+        ],
+    ))
+    .unwrap();
+    assert_eq!(
+        (v["steps"].as_u64(), v["steps_requested"].as_u64()),
+        (Some(20), Some(999))
+    );
+    // logs to a pipe carry no colours
+    let o = run(
+        &dir,
+        &[
+            "-v",
+            "run",
+            "tapping",
+            "--disks",
+            "30",
+            "--taps",
+            "1",
+            "--replicas",
+            "1",
+            "--out",
+            "log.mcap",
+            "--quiet",
+        ],
+    );
+    assert!(
+        o.status.success() && stderr(&o).contains("INFO"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        !stderr(&o).contains('\u{1b}'),
+        "ANSI escapes in a log to a pipe: {}",
+        stderr(&o)
+    );
+    // model flags after --config: where they go
+    std::fs::write(
+        dir.join("t.toml"),
+        "model = \"tapping\"\n[tapping]\ntaps = 2\nreplicas = 1\n",
+    )
+    .unwrap();
+    let (code, e) = code_and_err(&["run", "--config", "t.toml", "--disks", "30"]);
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains("--disks is a flag of `granular run tapping`")
+            && e.contains("granular run tapping --config FILE.toml --disks"),
+        "{e}"
+    );
+    ok(
+        &dir,
+        &[
+            "run", "tapping", "--config", "t.toml", "--disks", "30", "--out", "c.mcap", "--quiet",
+        ],
+    );
+    let v = inspect(&dir, "c.mcap");
+    let model = &v["config"]["plan"]["points"][0]["model"]["tapping"];
+    assert_eq!(
+        (model["disks"]["disks"].as_u64(), model["taps"].as_u64()),
+        (Some(30), Some(2))
+    );
+}
+
+/// A tmpfs mounted for one test, unmounted when dropped.
+struct Tmpfs(std::path::PathBuf);
+
+impl Tmpfs {
+    /// Mounts a tmpfs of `size` (e.g. `400k`) at `at`, or says why it cannot.
+    fn mount(at: &Path, size: &str) -> Result<Self, String> {
+        std::fs::create_dir_all(at).unwrap();
+        let o = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+            .arg(at)
+            .output()
+            .map_err(|e| format!("cannot run mount: {e}"))?;
+        if o.status.success() {
+            Ok(Self(at.to_owned()))
+        } else {
+            Err(String::from_utf8_lossy(&o.stderr).trim().to_string())
+        }
+    }
+
+    fn resize(&self, size: &str) {
+        let o = Command::new("mount")
+            .args(["-o", &format!("remount,size={size}")])
+            .arg(&self.0)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn a_full_disk_says_so_and_resume_finishes_the_run_once_there_is_space() {
+    let dir = test_dir("edge-full-disk");
+    let disk = match Tmpfs::mount(&dir.join("disk"), "400k") {
+        Ok(d) => d,
+        Err(why) => {
+            eprintln!("skipped: cannot mount a small tmpfs here ({why}); the test needs root");
+            return;
+        }
+    };
+    let mut args = FRACTIONAL.to_vec();
+    args.push("--traces"); // about 1 MB: more than the disk holds
+    ok(&dir, &with_out(&args, "whole.mcap"));
+    let o = run(&dir, &with_out(&args, "disk/run.mcap"));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("No space left on device")
+            && e.contains("free space")
+            && e.contains("`granular resume disk/run.mcap` continues the run")
+            && !e.contains("I/O error from writing"),
+        "{e}"
+    );
+    assert!(!e.contains("panicked"), "{e}");
+    disk.resize("8m");
+    ok(&dir, &["resume", "disk/run.mcap", "--quiet"]);
+    let v = inspect(&dir, "disk/run.mcap");
+    assert_eq!(v["complete"], true);
+    assert_eq!(v["points"], points(&dir, "whole.mcap"));
+    assert_eq!(
+        digests(&dir.join("disk/run.mcap")),
+        digests(&dir.join("whole.mcap"))
+    );
+}
+
+/// The steps a run file holds, in checkpointed taps: every tap of its committed replicas, and
+/// the last checkpoint of each replica in progress (0 if the file cannot be read yet).
+fn steps_held(path: &Path, taps: u64) -> u64 {
+    let Ok(f) = coordinator::runfile::reader::read_run(path) else {
+        return 0;
+    };
+    let done = |point: u32, r: u64| {
+        f.units.iter().any(|u| {
+            u.point == point
+                && (u.first_realization..u.first_realization + u.realizations).contains(&r)
+        })
+    };
+    let mut last: BTreeMap<(u32, u64), u64> = BTreeMap::new();
+    for c in f
+        .checkpoints
+        .iter()
+        .filter(|c| !done(c.point, c.realization))
+    {
+        let e = last.entry((c.point, c.realization)).or_default();
+        *e = (*e).max(c.step);
+    }
+    f.units.iter().map(|u| u.realizations * taps).sum::<u64>() + last.values().sum::<u64>()
+}
+
+/// What the run `file` holds: the more of the file and a killed resume's `.resuming` beside
+/// it (the one the next resume continues from).
+fn progress(dir: &Path, file: &str, taps: u64) -> u64 {
+    steps_held(&dir.join(file), taps).max(steps_held(&dir.join(format!("{file}.resuming")), taps))
+}
+
+/// A small deterministic generator (xorshift64*) for the kill moments.
+struct Moments(u64);
+
+impl Moments {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+#[test]
+fn ten_random_kills_of_a_tapping_run_and_its_resumes_end_as_the_uninterrupted_run() {
+    // 2 replicas × 40 taps of 150 disks, a checkpoint every 2 taps; the coordinator (the run,
+    // then each resume) is SIGKILLed at 10 moments drawn from a fixed seed: once the file holds
+    // a drawn share of the work, after a drawn extra delay (so kills fall between checkpoints,
+    // and some before a resume has read its file)
+    const TAPS: u64 = 40;
+    let args = [
+        "run",
+        "tapping",
+        "--disks",
+        "150",
+        "--taps",
+        "40",
+        "--replicas",
+        "2",
+        "--checkpoint-every",
+        "2",
+        "--seed",
+        "23",
+        "--workers",
+        "2",
+        "--quiet",
+    ];
+    let dir = test_dir("edge-ten-kills");
+    let t0 = Instant::now();
+    ok(&dir, &with_out(&args, "whole.mcap"));
+    let total = 2 * TAPS;
+    let file = "killed.mcap";
+    let mut moments = Moments(0x9e37_79b9_7f4a_7c15);
+    let mut targets: Vec<u64> = (0..10)
+        .map(|_| (moments.next() * 0.8 * total as f64) as u64)
+        .collect();
+    targets.sort();
+    let mut held = 0;
+    let mut log = Vec::new();
+    for (k, &target) in targets.iter().enumerate() {
+        let delay = Duration::from_millis((moments.next() * 40.0) as u64);
+        let mut child = if k == 0 {
+            start(&dir, &with_out(&args, file))
+        } else {
+            start(&dir, &["resume", file, "--quiet"])
+        };
+        let waited = Instant::now();
+        while progress(&dir, file, TAPS) < target {
+            assert!(
+                child.try_wait().unwrap().is_none(),
+                "kill {k}: the run ended before {target} of {total} steps"
+            );
+            assert!(
+                waited.elapsed() < Duration::from_secs(60),
+                "kill {k}: no progress"
+            );
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        std::thread::sleep(delay);
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "kill {k}: the run ended before its kill"
+        );
+        let seen = progress(&dir, file, TAPS);
+        sigkill(child);
+        let now = progress(&dir, file, TAPS);
+        log.push(format!(
+            "kill {k} at ≥ {target} steps + {delay:?}: {now} held"
+        ));
+        assert!(
+            now >= held && now >= seen,
+            "kill {k}: progress went back from {held} (seen {seen} at the kill) to {now}: {log:?}"
+        );
+        held = now;
+    }
+    ok(&dir, &["resume", file, "--quiet"]);
+    let v = inspect(&dir, file);
+    assert_eq!(v["complete"], true, "{log:?}");
+    assert_eq!(v["points"], points(&dir, "whole.mcap"), "{log:?}");
+    assert_eq!(
+        digests(&dir.join(file)),
+        digests(&dir.join("whole.mcap")),
+        "{log:?}"
+    );
+    assert!(!dir.join(format!("{file}.resuming")).exists());
+    eprintln!("{}\nwall time {:.1?}", log.join("\n"), t0.elapsed());
 }

@@ -477,13 +477,7 @@ pub fn report(args: &ReportOptions) -> Result<Written, ReportError> {
         .iter()
         .map(|r| open_run(r))
         .collect::<Result<Vec<_>, _>>()?;
-    if !args.out.is_dir() {
-        return Err(input_err(format!(
-            "--out {}: no such directory (create it first)",
-            args.out.display()
-        ))
-        .into());
-    }
+    crate::domain::input::check_output_dir(&args.out)?;
     let name = |p: &PathBuf| {
         p.file_name()
             .map(|n| n.to_string_lossy().into_owned())
