@@ -207,6 +207,17 @@ pub struct CommonArgs {
     /// N shard files into the whole run, bit for bit.
     #[arg(long, global = true, value_name = "I/N", value_parser = shard_arg)]
     pub shard: Option<Shard>,
+    /// Stop at a target precision: per point, add units in realization order until the
+    /// largest standard error over the bins of the target observable is ≤ S; the point's
+    /// realizations (`--realizations`, `--lattices`, `--replicas`) are then a cap. The result
+    /// depends only on the seed, S, the cap and the unit size [default unit size: cap/100,
+    /// whatever the workers]. Not with --shard.
+    #[arg(long, global = true, value_name = "S", value_parser = positive_number, allow_hyphen_values = true)]
+    pub target_sem: Option<Number>,
+    /// The observable of --target-sem [default: the model's first relaxing one: `density`
+    /// (fractional, tapping), `coverage` (rsa)].
+    #[arg(long, global = true, value_name = "NAME")]
+    pub target_observable: Option<String>,
 }
 
 /// `granular merge`.

@@ -50,6 +50,8 @@ struct FileConfig {
     force: Option<bool>,
     traces: Option<bool>,
     checkpoint_every: Option<u64>,
+    target_sem: Option<FileNumber>,
+    target_observable: Option<String>,
     #[serde(flatten)]
     tables: BTreeMap<String, toml::Value>,
 }
@@ -77,7 +79,7 @@ fn read_file(path: &Path) -> Result<FileConfig, InputError> {
         .find(|k| !COMMAND_NAMES.contains(&k.as_str()))
     {
         return err(format!(
-            "--config {}: unknown field `{k}` (allowed: model, seed, workers, unit_size, out, force, traces, checkpoint_every, and a table per model: {})",
+            "--config {}: unknown field `{k}` (allowed: model, seed, workers, unit_size, out, force, traces, checkpoint_every, target_sem, target_observable, and a table per model: {})",
             path.display(),
             COMMAND_NAMES.join(", ")
         ));
@@ -107,7 +109,26 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
         quiet,
         shard,
         checkpoint_every,
+        target_sem,
+        target_observable,
     } = args.common;
+    let target_sem = match (target_sem, &file.target_sem) {
+        (Some(s), _) => Some(s.value),
+        (None, Some(f)) => Some(f.parse("target_sem")?.value),
+        (None, None) => None,
+    }
+    .map(|s| crate::domain::target::check_sem("target_sem", s))
+    .transpose()?;
+    let target_observable = target_observable.or(file.target_observable.clone());
+    if target_sem.is_some() && shard.is_some() {
+        return err(
+            "--target-sem with --shard is refused: where a point stops depends on all its \
+             units in order, which no shard holds; run the target run whole",
+        );
+    }
+    if target_sem.is_none() && target_observable.is_some() {
+        return err("--target-observable needs --target-sem S");
+    }
     let checkpoint_every = checkpoint_every.or(file.checkpoint_every);
     let seed = seed.or(file.seed).unwrap_or(1);
     let workers = workers.or(file.workers).unwrap_or_else(|| {
@@ -177,6 +198,10 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
         points,
         traces,
     };
+    let target = match target_sem {
+        None => None,
+        Some(sem) => Some(target_of(&plan, sem, target_observable)?),
+    };
     let plan_bytes = plan.to_bytes().len();
     if plan_bytes > proto::wire::PLAN_CAPACITY {
         return err(format!(
@@ -205,9 +230,15 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
         .map(|p| p.realizations)
         .max()
         .unwrap_or(1);
-    let unit_size = unit_size
-        .or(file.unit_size)
-        .unwrap_or_else(|| (largest / (u64::from(workers) * 16)).clamp(1, 500));
+    // a target run decides at unit boundaries: its default unit size must not depend on the
+    // workers (its result depends on the unit size)
+    let unit_size = unit_size.or(file.unit_size).unwrap_or_else(|| {
+        if target.is_some() {
+            (largest / 100).clamp(1, 500)
+        } else {
+            (largest / (u64::from(workers) * 16)).clamp(1, 500)
+        }
+    });
     Ok(RunSettings {
         plan,
         workers,
@@ -217,5 +248,36 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
         traces,
         quiet,
         shard,
+        target,
+    })
+}
+
+/// The target of `--target-sem sem [--target-observable name]`: the observable must be one
+/// every point has (default: the first point's first relaxing observable).
+fn target_of(
+    plan: &Plan,
+    sem: f64,
+    observable: Option<String>,
+) -> Result<crate::domain::target::TargetSem, InputError> {
+    let first = worker::models::observables(&plan.points[0]);
+    let name = match observable {
+        Some(n) => n,
+        None => crate::runtime::target::default_observable(&first)
+            .ok_or_else(|| InputError("the model has no observable for --target-sem".into()))?
+            .to_string(),
+    };
+    for p in &plan.points {
+        let obs = worker::models::observables(p);
+        if !obs.iter().any(|o| o.name == name) {
+            return err(format!(
+                "--target-observable {name}: point {} has no such observable (allowed: {})",
+                p.label,
+                obs.iter().map(|o| o.name).collect::<Vec<_>>().join(", ")
+            ));
+        }
+    }
+    Ok(crate::domain::target::TargetSem {
+        sem,
+        observable: name,
     })
 }

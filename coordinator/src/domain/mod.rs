@@ -5,3 +5,4 @@ pub mod fixed;
 pub mod input;
 pub mod number;
 pub mod shard;
+pub mod target;

@@ -23,6 +23,9 @@ pub struct InspectDocument {
     pub metadata: BTreeMap<String, BTreeMap<String, String>>,
     /// The ensemble series, sorted by (point, observable).
     pub points: Vec<SeriesDocument>,
+    /// Where each point of a `--target-sem` run stopped (`/target`); absent for other runs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target: Option<Vec<crate::runfile::records::TargetRecord>>,
     /// Units committed.
     pub units: usize,
 }
@@ -42,6 +45,7 @@ pub fn document(view: &RunView) -> InspectDocument {
             .map(|(k, v)| (k.clone(), v.clone()))
             .collect(),
         points: run.points,
+        target: (!view.file.target.is_empty()).then(|| view.file.target.clone()),
         units: view.file.units.len(),
     }
 }
@@ -99,6 +103,16 @@ pub fn describe(view: &RunView) -> String {
         ));
         s.push_str(&report::table(&e.axis_name, &rows, None, None));
     }
+    if !view.file.target.is_empty() {
+        s.push_str(&crate::ops::run::target_summary(&view.file.target));
+    } else if let Ok(c) = crate::runfile::config::StoredConfig::read(&view.file.meta.config)
+        && let Some(t) = c.target
+    {
+        s.push_str(&format!(
+            "\ntarget: largest sem of {} ≤ {:e} (the run has not ended: no stop recorded)\n",
+            t.observable, t.sem
+        ));
+    }
     if let Some(t) = view.file.metadata.get("timing") {
         s.push_str("\ntiming:\n");
         for (k, v) in t {
@@ -142,6 +156,7 @@ mod tests {
             config: serde_json::json!({"plan": {}}),
             metadata: BTreeMap::from([("timing".to_string(), BTreeMap::new())]),
             points: vec![series],
+            target: None,
             units: 2,
         };
         let text = serde_json::to_string(&inspect).unwrap();

@@ -303,6 +303,7 @@ fn write_merged(
     }
     let whole = StoredConfig {
         shard: None,
+        target: None,
         ..StoredConfig::read(&rmeta.config).expect("checked when it was read")
     };
     let meta = RunMeta {

@@ -87,6 +87,7 @@ pub fn resume(
         force: false,
         quiet,
         shard: stored.shard,
+        target: stored.target,
     };
     let id = run_id();
     let mut writer = RunWriter::create(&tmp, &file.meta)?;

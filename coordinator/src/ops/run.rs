@@ -50,6 +50,9 @@ pub struct RunSettings {
     pub quiet: bool,
     /// Run only this shard of the run's realizations.
     pub shard: Option<crate::domain::shard::Shard>,
+    /// Stop each point at this standard error (`--target-sem`); the points' realizations
+    /// are then caps.
+    pub target: Option<crate::domain::target::TargetSem>,
 }
 
 impl RunSettings {
@@ -58,6 +61,7 @@ impl RunSettings {
         StoredConfig {
             plan: self.plan.clone(),
             shard: self.shard,
+            target: self.target.clone(),
             traces: self.traces,
             unit_size: self.unit_size,
             workers: self.workers,
@@ -270,6 +274,7 @@ pub(crate) fn drive(
         restored: restart.units,
         restored_checkpoints: restart.checkpoints,
         restored_progress: restart.progress,
+        target: settings.target.clone(),
     };
     let result =
         crate::runtime::run_loop::run(&settings.plan, &options, &mut hub, &mut sink, progress);
@@ -289,6 +294,12 @@ pub(crate) fn drive(
         &outcome.ensembles,
         &outcome.batches,
     )?;
+    for t in &outcome.target {
+        sink.writer.write_target(t)?;
+    }
+    if !outcome.target.is_empty() {
+        summary.push_str(&target_summary(&outcome.target));
+    }
     if let Some(s) = settings.shard {
         summary.push_str(&format!(
             "\nshard {} of {} (numbered from 0): merge the {} shard files with `granular merge`\n",
@@ -362,6 +373,35 @@ pub fn write_results(
     }
     writer.write_metadata(BATCH_MEANS, batch_means)?;
     Ok(summary)
+}
+
+/// Where the points of a `--target-sem` run stopped, for the terminal (`run`, `inspect`).
+pub fn target_summary(records: &[crate::runfile::records::TargetRecord]) -> String {
+    let mut s = String::new();
+    if let Some(t) = records.first() {
+        s.push_str(&format!(
+            "\ntarget: largest sem of {} over its bins ≤ {:e}\n",
+            t.observable, t.target_sem
+        ));
+    }
+    for t in records {
+        s.push_str(&format!(
+            "  point {}: {} — {} of {} realizations ({} units), sem {} {}\n",
+            t.point,
+            t.label,
+            t.realizations,
+            t.cap,
+            t.units,
+            t.sem
+                .map_or_else(|| "unknown".to_string(), |v| format!("{v:.4e}")),
+            if t.reached {
+                "— target reached"
+            } else {
+                "— target NOT reached: the cap came first"
+            }
+        ));
+    }
+    s
 }
 
 /// Ten sampled bins, with the z-score against the exact mean where the model knows one.

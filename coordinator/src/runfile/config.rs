@@ -13,6 +13,10 @@ pub struct StoredConfig {
     /// The shard this file holds (`run … --shard I/N`); absent for a whole run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shard: Option<crate::domain::shard::Shard>,
+    /// The stopping rule of a `--target-sem` run; absent for a run of fixed size (and in
+    /// files written before it existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<crate::domain::target::TargetSem>,
     /// Whether traces were stored.
     pub traces: bool,
     /// Realizations per unit.

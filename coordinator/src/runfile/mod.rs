@@ -28,6 +28,8 @@
 //!
 //! | `/unit_progress` | every K completed realizations of a unit not yet committed (`--checkpoint-every K`; flushed) | [`crate::runfile::records::UnitProgress`]: the unit's exact sums, digests, traces and blobs so far | ns since run start |
 //!
+//! | `/target` | point of a `--target-sem` run, at the end | [`TargetRecord`]: where and why the point stopped (realizations and units of its prefix, the cap, the target and the standard error reached) | message index |
+//!
 //! `/checkpoint` is what `granular resume` continues a killed run's realizations in progress
 //! from (a realization's records from step 0 on, chained by their steps, hold all it sent
 //! before its last checkpoint). It is in the run file itself, not beside it: one file is the

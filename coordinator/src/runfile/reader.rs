@@ -42,6 +42,9 @@ pub struct RunFile {
     pub checkpoints: Vec<crate::runfile::records::CheckpointRecord>,
     /// Progress of units not yet committed, in file order.
     pub unit_progress: Vec<crate::runfile::records::UnitProgress>,
+    /// Where each point of a `--target-sem` run stopped (empty for other runs, and for a
+    /// target run cut short before its end).
+    pub target: Vec<TargetRecord>,
     /// Whether the file was finished (data end, summary and end magic all present); false for
     /// a file cut short, of which everything up to the last whole chunk was read.
     pub complete: bool,
@@ -113,6 +116,7 @@ enum ChannelKind {
     UnitSums,
     Checkpoint,
     UnitProgress,
+    Target,
     Record { point: u32, kind: String },
     Trace { point: u32 },
     Ensemble { series: usize, axis_name: String },
@@ -132,6 +136,7 @@ struct Scan {
     unit_sums: Vec<UnitSumsRecord>,
     checkpoints: Vec<crate::runfile::records::CheckpointRecord>,
     unit_progress: Vec<crate::runfile::records::UnitProgress>,
+    target: Vec<TargetRecord>,
     data_end: bool,
 }
 
@@ -182,6 +187,8 @@ impl Scan {
                     ChannelKind::Checkpoint
                 } else if c.topic == UNIT_PROGRESS_TOPIC {
                     ChannelKind::UnitProgress
+                } else if c.topic == TARGET_TOPIC {
+                    ChannelKind::Target
                 } else if let Some(kind) = md.get("record_kind") {
                     ChannelKind::Record {
                         point: self.md_point(md, &c.topic)?,
@@ -258,6 +265,11 @@ impl Scan {
                         let v = serde_json::from_slice(&data)
                             .map_err(|e| self.malformed(format!("unit progress message: {e}")))?;
                         self.unit_progress.push(v);
+                    }
+                    Some(ChannelKind::Target) => {
+                        let v = serde_json::from_slice(&data)
+                            .map_err(|e| self.malformed(format!("target message: {e}")))?;
+                        self.target.push(v);
                     }
                     Some(ChannelKind::Units) => {
                         let u: UnitRecord = serde_json::from_slice(&data)
@@ -350,6 +362,7 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
         unit_sums: Vec::new(),
         checkpoints: Vec::new(),
         unit_progress: Vec::new(),
+        target: Vec::new(),
         data_end: false,
     };
     let mut cut_short: Option<mcap::McapError> = None;
@@ -402,6 +415,7 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
         unit_sums: scan.unit_sums,
         checkpoints: scan.checkpoints,
         unit_progress: scan.unit_progress,
+        target: scan.target,
         complete: cut_short.is_none() && scan.data_end,
     })
 }

@@ -53,6 +53,38 @@ pub struct UnitSumsRecord {
     pub sums: Vec<Vec<Option<crate::runtime::accumulate::BinSums>>>,
 }
 
+/// Topic of the stopping record of a `--target-sem` run ([`TargetRecord`]).
+pub const TARGET_TOPIC: &str = "/target";
+
+/// Where and why one point of a `--target-sem` run stopped, as logged on [`TARGET_TOPIC`] at
+/// the end of the run (one message per point). Its units are the point's first `units`
+/// units, `realizations` realizations from realization 0 (of its shard block): the smallest
+/// such prefix whose largest standard error over the bins of `observable` is ≤ `target_sem`,
+/// or the whole cap when none is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "granular target stop")]
+pub struct TargetRecord {
+    /// The parameter point.
+    pub point: u32,
+    /// The point's label.
+    pub label: String,
+    /// The observable the target applies to.
+    pub observable: String,
+    /// The target: the largest standard error allowed over the observable's bins.
+    pub target_sem: f64,
+    /// Realizations the point could have used (`--realizations`, `--lattices`, `--replicas`).
+    pub cap: u64,
+    /// Realizations in its ensemble (the committed prefix it stopped at).
+    pub realizations: u64,
+    /// Units in that prefix.
+    pub units: u64,
+    /// The largest standard error over the observable's bins that the ensemble reached
+    /// (`null` when some bin has fewer than two values).
+    pub sem: Option<f64>,
+    /// Whether `sem` ≤ `target_sem` (false: the cap was reached first).
+    pub reached: bool,
+}
+
 /// Topic of the per-unit records.
 pub const UNITS_TOPIC: &str = "/units";
 

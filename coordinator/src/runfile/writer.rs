@@ -408,6 +408,14 @@ impl RunWriter {
         self.write_json(id, index, &data)
     }
 
+    /// Logs where a point of a `--target-sem` run stopped on [`TARGET_TOPIC`] (at the end).
+    pub fn write_target(&mut self, t: &TargetRecord) -> Result<(), McapLogError> {
+        let id = self.fixed_channel::<TargetRecord>(TARGET_TOPIC, "granular.Target")?;
+        let data = serde_json::to_vec(t)?;
+        let index = u64::from(*self.sequences.get(&id).unwrap_or(&0));
+        self.write_json(id, index, &data)
+    }
+
     /// Logs a committed unit's exact sums on [`UNIT_SUMS_TOPIC`] (call it just before
     /// [`Self::write_unit`]: a unit record is only trusted with its sums before it).
     pub fn write_unit_sums(

@@ -90,6 +90,9 @@ enum UnitState {
     Pending,
     Leased(u64),
     Committed,
+    /// Past the stopping point of a `--target-sem` run: never merged (if leased, its samples
+    /// are received and thrown away).
+    Dropped,
 }
 
 /// Leases one worker may hold at once. A worker asks for its next unit right after sending the
@@ -239,6 +242,10 @@ pub struct Ledger {
     /// Batch sums per point, observable and batch.
     batches: Vec<Vec<Vec<BinSums>>>,
     committed: usize,
+    /// Units dropped ([`Ledger::drop_from`]).
+    dropped: usize,
+    /// Whether a commit leaves the merge to the caller ([`Ledger::defer_merge`]).
+    defer_merge: bool,
     keep_traces: bool,
     realizations_received: u64,
     /// Units of dead workers with completed realizations, by unit index.
@@ -275,6 +282,8 @@ impl Ledger {
             ensemble,
             batches,
             committed: 0,
+            dropped: 0,
+            defer_merge: false,
             keep_traces,
             realizations_received: 0,
             partial: HashMap::new(),
@@ -293,6 +302,42 @@ impl Ledger {
     /// realizations.
     pub fn set_checkpoint_intervals(&mut self, every: Vec<u64>) {
         self.every = every;
+    }
+
+    /// From now on a committed unit is not merged into the ensembles: the caller merges it
+    /// with [`Ledger::merge_unit`] when it accepts it (a `--target-sem` run accepts units in
+    /// realization order only, see [`crate::runtime::target`]). Restored units are merged.
+    pub fn defer_merge(&mut self) {
+        self.defer_merge = true;
+    }
+
+    /// Merges a committed unit's exact sums ([`Committed::sums`]) into point `point`'s
+    /// ensembles and batches (with [`Ledger::defer_merge`]).
+    pub fn merge_unit(&mut self, point: u32, sums: &[Vec<Option<BinSums>>]) {
+        self.add_sums(point as usize, sums);
+    }
+
+    /// Drops every unit of `point` whose first realization is ≥ `first` and that is not
+    /// committed: pending ones leave the queue, leased ones are thrown away when their samples
+    /// are in (a dead worker's one is not run again). Returns how many were dropped.
+    pub fn drop_from(&mut self, point: u32, first: u64) -> usize {
+        let mut n = 0;
+        for i in 0..self.units.len() {
+            let u = self.units[i];
+            if u.point != point || u.first_realization < first {
+                continue;
+            }
+            if matches!(self.state[i], UnitState::Pending | UnitState::Leased(_)) {
+                self.state[i] = UnitState::Dropped;
+                self.partial.remove(&(i as u64));
+                self.dropped += 1;
+                n += 1;
+            }
+        }
+        let state = &self.state;
+        self.pending
+            .retain(|&u| state[u as usize] != UnitState::Dropped);
+        n
     }
 
     /// Leases the next pending unit to `worker`: (lease id, the realizations to compute), or
@@ -379,6 +424,9 @@ impl Ledger {
         self.held.remove(&worker);
         for lease in &lost {
             let mut l = self.leases.remove(lease).expect("listed above");
+            if self.state[l.unit as usize] == UnitState::Dropped {
+                continue;
+            }
             self.state[l.unit as usize] = UnitState::Pending;
             self.pending.push_front(l.unit);
             if !l.digests.is_empty() || l.checkpoint.is_some() {
@@ -589,7 +637,8 @@ impl Ledger {
                 l.since_progress += 1;
                 let every = self.every.get(unit.point as usize).copied().unwrap_or(0);
                 let end = unit.first_realization + unit.realizations;
-                if every > 0 && l.since_progress >= every && l.next_realization < end {
+                let dropped = self.state[l.unit as usize] == UnitState::Dropped;
+                if every > 0 && l.since_progress >= every && l.next_realization < end && !dropped {
                     l.since_progress = 0;
                     return Ok(Some(Event::Progress(UnitProgress {
                         point: unit.point,
@@ -617,7 +666,12 @@ impl Ledger {
                 if let Some(h) = self.held.get_mut(&l.worker) {
                     *h = h.saturating_sub(1);
                 }
-                self.add_sums(unit.point as usize, &l.staging);
+                if self.state[l.unit as usize] == UnitState::Dropped {
+                    return Ok(None);
+                }
+                if !self.defer_merge {
+                    self.add_sums(unit.point as usize, &l.staging);
+                }
                 self.state[l.unit as usize] = UnitState::Committed;
                 self.committed += 1;
                 Ok(Some(Event::Committed(Committed {
@@ -792,7 +846,7 @@ impl Ledger {
 
     /// Whether every unit is committed.
     pub fn is_complete(&self) -> bool {
-        self.committed == self.units.len()
+        self.committed + self.dropped == self.units.len()
     }
 
     /// Whether some unit is pending (not leased, not committed).

@@ -5,9 +5,11 @@
 //! - [`ledger`]: work units, leases, checkpoints and the exact commit of samples;
 //! - [`transport`]: worker processes over iceoryx2 ([`transport::IpcHub`]), or in-process
 //!   workers for tests;
-//! - [`run_loop`]: the coordinator's loop: hands out units, ingests batches, reports progress.
+//! - [`run_loop`]: the coordinator's loop: hands out units, ingests batches, reports progress;
+//! - [`target`]: the stopping rule of a `--target-sem` run (units accepted in order).
 
 pub mod accumulate;
 pub mod ledger;
 pub mod run_loop;
+pub mod target;
 pub mod transport;

@@ -15,6 +15,7 @@ use crate::runtime::ledger::Event;
 use crate::runtime::ledger::Ledger;
 use crate::runtime::ledger::LedgerError;
 use crate::runtime::ledger::plan_shard_units;
+use crate::runtime::target::Stopper;
 use crate::runtime::transport::Handler;
 use crate::runtime::transport::Hub;
 use crate::runtime::transport::TransportError;
@@ -143,6 +144,9 @@ pub struct RunOptions {
     pub restored_checkpoints: Vec<CheckpointRecord>,
     /// The latest progress of that run's units in progress: they continue after it.
     pub restored_progress: Vec<UnitProgress>,
+    /// Stop each point at a target standard error ([`crate::runtime::target`]); `None`
+    /// runs every realization.
+    pub target: Option<crate::domain::target::TargetSem>,
 }
 
 /// A unit committed by an earlier run, with its exact sums.
@@ -308,6 +312,9 @@ pub enum RunError {
     /// The result sink failed.
     #[error("writing results: {0}")]
     Sink(#[source] SinkError),
+    /// The target standard error names an observable a point lacks.
+    #[error(transparent)]
+    Target(#[from] crate::runtime::target::UnknownObservable),
 }
 
 /// The finished run: ensemble sums and timing.
@@ -318,6 +325,8 @@ pub struct RunOutcome {
     pub batches: Vec<Vec<Vec<BinSums>>>,
     /// Timing report.
     pub timing: Timing,
+    /// Where each point stopped, for a run with a target standard error (else empty).
+    pub target: Vec<crate::runfile::records::TargetRecord>,
 }
 
 struct Core<'a> {
@@ -325,6 +334,8 @@ struct Core<'a> {
     plan_bytes: Vec<u8>,
     ledger: Ledger,
     sink: &'a mut dyn ResultSink,
+    /// The stopping rule of a run with a target standard error.
+    stopper: Option<Stopper>,
     error: Option<RunError>,
     unit_us: Histogram<u64>,
     latency_us: Histogram<u64>,
@@ -407,8 +418,14 @@ impl Handler for Core<'_> {
                 self.generation += 1;
                 let _ = self.unit_us.record((c.wall_ns / 1000).max(1));
                 self.kernel_ns += c.kernel_ns;
-                if let Err(e) = self.sink.unit(self.plan, &c) {
-                    self.error.get_or_insert(RunError::Sink(e));
+                let accepted = match &mut self.stopper {
+                    Some(s) => s.offer(&mut self.ledger, c),
+                    None => vec![c],
+                };
+                for c in &accepted {
+                    if let Err(e) = self.sink.unit(self.plan, c) {
+                        self.error.get_or_insert(RunError::Sink(e));
+                    }
                 }
             }
             Ok(Some(Event::Checkpoint(c))) => {
@@ -468,9 +485,30 @@ pub fn run(
             "more workers than units: starting one per unit"
         );
     }
+    let mut stopper = match &options.target {
+        Some(t) => Some(Stopper::new(plan, t, &units)?),
+        None => None,
+    };
     let mut ledger = Ledger::new(units, shapes, options.traces);
-    for r in &options.restored {
-        ledger.restore(r.point, r.first_realization, r.realizations, &r.sums)?;
+    let mut restored: Vec<&Restored> = options.restored.iter().collect();
+    if let Some(s) = &mut stopper {
+        // accepted units only, fed back in order: the rule sees the prefixes it saw before
+        ledger.defer_merge();
+        restored.sort_by_key(|r| (r.point, r.first_realization));
+        for r in restored {
+            ledger.restore(r.point, r.first_realization, r.realizations, &r.sums)?;
+            let unit = crate::runtime::ledger::Unit {
+                id: 0,
+                point: r.point,
+                first_realization: r.first_realization,
+                realizations: r.realizations,
+            };
+            s.restored(&mut ledger, &unit)?;
+        }
+    } else {
+        for r in restored {
+            ledger.restore(r.point, r.first_realization, r.realizations, &r.sums)?;
+        }
     }
     ledger.set_checkpoint_intervals(plan.points.iter().map(|p| p.checkpoint_every).collect());
     for u in &options.restored_progress {
@@ -496,6 +534,7 @@ pub fn run(
         plan_bytes: plan.to_bytes(),
         ledger,
         sink,
+        stopper,
         error: None,
         unit_us: Histogram::new(3).expect("3 significant digits is valid"),
         latency_us: Histogram::new(3).expect("3 significant digits is valid"),
@@ -630,6 +669,7 @@ pub fn run(
         ensembles: core.ledger.ensembles().to_vec(),
         batches: core.ledger.batches().to_vec(),
         timing,
+        target: core.stopper.map(|s| s.records()).unwrap_or_default(),
     })
 }
 
@@ -671,6 +711,7 @@ mod tests {
             restored: Vec::new(),
             restored_checkpoints: Vec::new(),
             restored_progress: Vec::new(),
+            target: None,
         };
         run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap()
     }
@@ -729,6 +770,7 @@ mod tests {
             restored: Vec::new(),
             restored_checkpoints: Vec::new(),
             restored_progress: Vec::new(),
+            target: None,
         };
         run(&plan, &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap()
     }
@@ -787,6 +829,7 @@ mod tests {
             restored: Vec::new(),
             restored_checkpoints: Vec::new(),
             restored_progress: Vec::new(),
+            target: None,
         };
         match run(&plan, &opts, &mut hub, &mut NullSink, &mut NoProgress) {
             Err(RunError::ModelFailed { status, .. }) => {
@@ -826,6 +869,7 @@ mod tests {
                 restored: Vec::new(),
                 restored_checkpoints: Vec::new(),
                 restored_progress: Vec::new(),
+                target: None,
             };
             let part = run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap();
             match &mut ensembles {
@@ -850,6 +894,7 @@ mod tests {
             plan_bytes: p.to_bytes(),
             ledger,
             sink: &mut sink,
+            stopper: None,
             error: None,
             unit_us: Histogram::new(3).unwrap(),
             latency_us: Histogram::new(3).unwrap(),
