@@ -16,21 +16,6 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 use util::*;
 
-fn digests(dir: &Path, file: &str) -> BTreeMap<(u32, u64), u64> {
-    let f = coordinator::runfile::reader::read_run(&dir.join(file)).unwrap();
-    let mut m = BTreeMap::new();
-    for u in &f.units {
-        for (k, d) in u.digests.iter().enumerate() {
-            assert!(
-                m.insert((u.point, u.first_realization + k as u64), *d)
-                    .is_none(),
-                "{file}: a realization committed twice"
-            );
-        }
-    }
-    m
-}
-
 fn records(dir: &Path, file: &str) -> Vec<String> {
     let f = coordinator::runfile::reader::read_run(&dir.join(file)).unwrap();
     let mut v: Vec<String> = f
@@ -40,43 +25,6 @@ fn records(dir: &Path, file: &str) -> Vec<String> {
         .collect();
     v.sort();
     v
-}
-
-/// Units committed in a (possibly growing) file, 0 if it cannot be read yet.
-fn committed(path: &Path) -> usize {
-    coordinator::runfile::reader::read_run(path).map_or(0, |f| f.units.len())
-}
-
-/// Starts `args --out file`, kills the coordinator with SIGKILL once `after_units` units are
-/// committed (0: 150 ms after the start), and returns the units committed at the kill, or None
-/// if the run finished first.
-fn kill_at(dir: &Path, args: &[&str], file: &str, after_units: usize) -> Option<usize> {
-    let mut child = Command::new(granular())
-        .args(args)
-        .args(["--out", file])
-        .current_dir(dir)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let path = dir.join(file);
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return None;
-        }
-        let ready = if after_units == 0 {
-            start.elapsed() > Duration::from_millis(150)
-        } else {
-            committed(&path) >= after_units
-        };
-        if ready {
-            child.kill().unwrap(); // SIGKILL
-            child.wait().unwrap();
-            return Some(committed(&path));
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
 }
 
 /// Checkpoints in a (possibly growing) file, 0 if it cannot be read yet.

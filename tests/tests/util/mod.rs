@@ -1,8 +1,10 @@
 //! Helpers for end-to-end tests: locate the real binaries, run them in a per-test directory.
 #![allow(dead_code)]
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
 
 /// The directory holding the built binaries (the profile directory of this test executable).
 pub fn bin_dir() -> PathBuf {
@@ -175,5 +177,59 @@ pub fn assert_refused(dir: &Path, base: &[&str], cases: &[(&[&str], &str)], out:
             "{extra:?}: message lacks {needle:?}: {stderr}"
         );
         assert!(!dir.join(out).exists(), "{extra:?} wrote a file");
+    }
+}
+
+/// Per (point, realization): the digest the run file's `/units` records log (each realization
+/// committed once).
+pub fn digests(dir: &Path, file: &str) -> std::collections::BTreeMap<(u32, u64), u64> {
+    let f = coordinator::runfile::reader::read_run(&dir.join(file)).unwrap();
+    let mut m = BTreeMap::new();
+    for u in &f.units {
+        for (k, d) in u.digests.iter().enumerate() {
+            assert!(
+                m.insert((u.point, u.first_realization + k as u64), *d)
+                    .is_none(),
+                "{file}: a realization committed twice"
+            );
+        }
+    }
+    m
+}
+
+/// Units committed in a (possibly growing) file, 0 if it cannot be read yet.
+pub fn committed(path: &Path) -> usize {
+    coordinator::runfile::reader::read_run(path).map_or(0, |f| f.units.len())
+}
+
+/// Starts `args --out file`, kills the coordinator with SIGKILL once `after_units` units are
+/// committed (0: 150 ms after the start), and returns the units committed at the kill, or None
+/// if the run finished first.
+pub fn kill_at(dir: &Path, args: &[&str], file: &str, after_units: usize) -> Option<usize> {
+    let mut child = Command::new(granular())
+        .args(args)
+        .args(["--out", file])
+        .current_dir(dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let path = dir.join(file);
+    let start = Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return None;
+        }
+        let ready = if after_units == 0 {
+            start.elapsed() > Duration::from_millis(150)
+        } else {
+            committed(&path) >= after_units
+        };
+        if ready {
+            child.kill().unwrap(); // SIGKILL
+            child.wait().unwrap();
+            return Some(committed(&path));
+        }
+        std::thread::sleep(Duration::from_millis(5));
     }
 }
