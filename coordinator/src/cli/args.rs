@@ -61,6 +61,41 @@ pub enum Command {
     /// Every figure and table that fits a run's model (the thesis's figures), as SVG and PNG
     /// with an index.html.
     Report(ReportArgs),
+    /// Follow a run file while it is written: per point the realizations done of planned, the
+    /// ETA and the current ensemble curve of the main observable with its errors (from the
+    /// exact per-unit sums in the file); exits when the run is finished or found killed.
+    Watch(WatchArgs),
+}
+
+/// `granular watch`.
+#[derive(Debug, Args)]
+pub struct WatchArgs {
+    /// The run file (being written by `granular run` or `resume`, killed, or finished).
+    pub run: PathBuf,
+    /// Seconds between looks at the file.
+    #[arg(long, value_name = "SECONDS", default_value = "2", value_parser = positive_number, allow_hyphen_values = true)]
+    pub every: Number,
+    /// Also write the report's figures of the partial run and an index.html that reloads
+    /// itself into this existing directory (its files are replaced at every look).
+    #[arg(long, value_name = "DIR")]
+    pub html: Option<PathBuf>,
+    /// One JSON document per look, one per line, instead of the tables.
+    #[arg(long)]
+    pub json: bool,
+    /// Look once and exit.
+    #[arg(long)]
+    pub once: bool,
+}
+
+impl WatchArgs {
+    /// The operation's options.
+    pub fn options(&self) -> crate::ops::watch::WatchOptions {
+        crate::ops::watch::WatchOptions {
+            run: self.run.clone(),
+            html: self.html.clone(),
+            every: self.every.value,
+        }
+    }
 }
 
 /// `granular analyze`.

@@ -41,6 +41,9 @@ pub enum AppError {
     /// `granular report` failed (bad input when [`ReportError::is_input`]).
     #[error(transparent)]
     Report(#[from] ReportError),
+    /// `granular watch` failed (bad input when [`crate::ops::watch::WatchError::is_input`]).
+    #[error(transparent)]
+    Watch(#[from] crate::ops::watch::WatchError),
     /// Writing a chart or a report page failed.
     #[error(transparent)]
     Plot(#[from] plot::PlotError),
@@ -81,6 +84,7 @@ impl AppError {
             AppError::View(e) => e.is_input(),
             AppError::Analyze(e) => e.is_input(),
             AppError::Report(e) => e.is_input(),
+            AppError::Watch(e) => e.is_input(),
             AppError::Log(_)
             | AppError::Plot(_)
             | AppError::Json(_)

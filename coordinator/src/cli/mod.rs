@@ -71,6 +71,7 @@ where
         Command::Merge(a) => cmd_merge(a),
         Command::Resume(a) => cmd_resume(a),
         Command::Report(a) => cmd_report(a),
+        Command::Watch(a) => cmd_watch(a),
     };
     match result {
         Ok(code) => code,
@@ -337,4 +338,30 @@ fn cmd_report(args: crate::cli::args::ReportArgs) -> Result<ExitCode, AppError> 
     ))?;
     emit(format_args!("{}\n", written.index.display()))?;
     Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_watch(args: crate::cli::args::WatchArgs) -> Result<ExitCode, AppError> {
+    use crate::ops::watch::RunState;
+    let mut watcher = crate::ops::watch::Watcher::new(args.options())?;
+    let terminal = std::io::stdout().is_terminal() && !args.json;
+    loop {
+        let look = watcher.look()?;
+        let d = &look.document;
+        if args.json {
+            emit(format_args!("{}\n", serde_json::to_string(d)?))?;
+        } else {
+            if terminal {
+                // clear the screen: one look at a time
+                emit("\x1b[2J\x1b[H")?;
+            }
+            emit(crate::ops::watch::describe(d))?;
+            if !terminal {
+                emit("\n")?;
+            }
+        }
+        if d.state != RunState::Live || args.once {
+            return Ok(ExitCode::SUCCESS);
+        }
+        std::thread::sleep(std::time::Duration::from_secs_f64(args.every.value));
+    }
 }

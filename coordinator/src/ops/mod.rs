@@ -9,6 +9,7 @@
 //! - [`fit`]: `granular fit` — relaxation laws fitted to a run's ensembles;
 //! - [`analyze`]: `granular analyze` — structure of disk packings;
 //! - [`report`]: `granular report` — the thesis's figures and tables of a run;
+//! - [`watch`]: `granular watch` — a run followed while it is written;
 //! - [`ensemble_table`]: the ensemble table that `run` and `inspect` print;
 //! - [`error`]: [`error::OpError`], the error of run, resume, inspect and replay.
 
@@ -22,3 +23,4 @@ pub mod replay;
 pub mod report;
 pub mod resume;
 pub mod run;
+pub mod watch;

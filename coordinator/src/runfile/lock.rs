@@ -94,3 +94,17 @@ impl Drop for RunLock {
         let _ = self.file.unlock();
     }
 }
+
+/// The process that holds the lock of `run`, without taking it: the pid its lock file names,
+/// if that process is alive (`/proc/<pid>` exists and is not a zombie). `None`: no lock file,
+/// no pid in it, or its holder is gone (killed: the kernel released the lock, the file stayed).
+/// For readers such as `granular watch`, which must never take the lock (a `resume` taking it
+/// at that moment would be refused).
+pub fn live_holder(run: &Path) -> Option<u32> {
+    let text = std::fs::read_to_string(lock_path(run)).ok()?;
+    let pid: u32 = text.trim().parse().ok()?;
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // the state follows the command name in parentheses
+    let state = stat.get(stat.rfind(')')? + 2..)?.chars().next()?;
+    (state != 'Z' && state != 'X').then_some(pid)
+}

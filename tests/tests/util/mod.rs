@@ -233,3 +233,83 @@ pub fn kill_at(dir: &Path, args: &[&str], file: &str, after_units: usize) -> Opt
         std::thread::sleep(Duration::from_millis(5));
     }
 }
+
+/// The headless Chromium on PATH (`chromium-headless-shell`, `chromium`, `chromium-browser`).
+pub fn browser() -> Option<PathBuf> {
+    for b in ["chromium-headless-shell", "chromium", "chromium-browser"] {
+        for d in std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default()) {
+            if d.join(b).is_file() {
+                return Some(d.join(b));
+            }
+        }
+    }
+    None
+}
+
+/// Opens a copy of `index.html` with a probe script in headless Chromium; the probe waits for
+/// the page's images and for every linked SVG loaded as an image, and writes the counts into
+/// the DOM, which Chromium dumps.
+pub fn check_in_browser(dir: &Path, n_png: usize, n_svg: usize) {
+    let index = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    check_page_in_browser(dir, &index, n_png, n_svg);
+}
+
+/// [`check_in_browser`] of the page `index` (HTML text) placed in `dir`.
+pub fn check_page_in_browser(dir: &Path, index: &str, n_png: usize, n_svg: usize) {
+    let Some(chrome) = browser() else {
+        if std::env::var_os("GRANULAR_SKIP_BROWSER").is_some() {
+            eprintln!("no headless Chromium: browser check skipped (GRANULAR_SKIP_BROWSER)");
+            return;
+        }
+        panic!(
+            "no headless Chromium (apt-get install chromium-headless-shell); set \
+             GRANULAR_SKIP_BROWSER=1 to skip this check"
+        );
+    };
+    let probe = r#"<script>
+window.addEventListener('load', async () => {
+  const ok = i => i.complete && i.naturalWidth > 0;
+  const imgs = [...document.images];
+  const svgs = [...document.querySelectorAll('a[href$=".svg"]')].map(a => a.getAttribute('href'));
+  const loaded = await Promise.all(svgs.map(s => new Promise(r => {
+    const i = new Image(); i.onload = () => r(i.naturalWidth > 0 ? '' : s); i.onerror = () => r(s); i.src = s; })));
+  const d = document.createElement('pre'); d.id = 'probe';
+  d.textContent = 'png ' + imgs.filter(ok).length + '/' + imgs.length + ' svg ' +
+    loaded.filter(x => x === '').length + '/' + svgs.length + ' bad [' +
+    imgs.filter(i => !ok(i)).map(i => i.getAttribute('src')).concat(loaded.filter(x => x)).join(',') + ']';
+  document.body.appendChild(d);
+});
+</script>
+</body>"#;
+    std::fs::write(dir.join("probe.html"), index.replace("</body>", probe)).unwrap();
+    let out = Command::new(chrome)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--allow-file-access-from-files",
+            "--virtual-time-budget=10000",
+            "--dump-dom",
+        ])
+        .arg(format!("file://{}", dir.join("probe.html").display()))
+        .output()
+        .expect("chromium runs");
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let line = dom
+        .split("<pre id=\"probe\">")
+        .nth(1)
+        .and_then(|s| s.split("</pre>").next())
+        .unwrap_or_else(|| {
+            panic!(
+                "the probe did not run ({}): {}",
+                out.status,
+                String::from_utf8_lossy(&out.stderr)
+            )
+        });
+    assert_eq!(
+        line,
+        format!("png {n_png}/{n_png} svg {n_svg}/{n_svg} bad []"),
+        "images that did not load in the browser"
+    );
+    std::fs::remove_file(dir.join("probe.html")).unwrap();
+}

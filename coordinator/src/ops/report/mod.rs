@@ -402,13 +402,19 @@ impl Report {
         h
     }
 
-    /// Writes every figure and the index page into `dir`.
-    pub fn write(&self, dir: &Path) -> Result<(), PlotError> {
+    /// Writes every figure (SVG and PNG) into `dir`, not the index page.
+    pub fn write_figures(&self, dir: &Path) -> Result<(), PlotError> {
         for s in &self.sections {
             for g in &s.figures {
                 g.drawing.write_both(&dir.join(&g.stem))?;
             }
         }
+        Ok(())
+    }
+
+    /// Writes every figure and the index page into `dir`.
+    pub fn write(&self, dir: &Path) -> Result<(), PlotError> {
+        self.write_figures(dir)?;
         let index = dir.join("index.html");
         std::fs::write(&index, self.html()).map_err(|source| PlotError::Io {
             path: index,
