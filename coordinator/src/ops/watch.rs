@@ -434,7 +434,7 @@ fn units_per_point(file: &RunFile, points: usize) -> Vec<u64> {
 /// committed units' exact sums, through the ensemble table's rows (as `run` writes them).
 pub fn partial_view(mut file: RunFile, stored: &StoredConfig) -> RunView {
     let plan: Plan = stored.plan.clone();
-    if !(file.complete && !file.ensembles.is_empty()) {
+    if !file.complete || file.ensembles.is_empty() {
         let mut sums: Vec<Vec<BinSums>> = plan
             .points
             .iter()

@@ -733,6 +733,49 @@ mod tests {
         assert_eq!(faulty.ensembles, reference);
     }
 
+    fn target_run(
+        workers: u32,
+        faults: Vec<(u32, u64)>,
+    ) -> (RunOutcome, Vec<crate::runfile::records::TargetRecord>) {
+        let mut hub = InProcHub::with_faults(faults);
+        let opts = RunOptions {
+            workers,
+            unit_size: 5,
+            traces: false,
+            max_respawns: 8,
+            shard: None,
+            restored: Vec::new(),
+            restored_checkpoints: Vec::new(),
+            restored_progress: Vec::new(),
+            target: Some(crate::domain::target::TargetSem {
+                sem: 0.025,
+                observable: "density".into(),
+            }),
+        };
+        let o = run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap();
+        let t = o.target.clone();
+        (o, t)
+    }
+
+    #[test]
+    fn a_target_run_stops_at_the_same_prefix_for_any_worker_count_and_faults() {
+        let (reference, stops) = target_run(1, vec![]);
+        assert_eq!(stops.len(), 2);
+        for t in &stops {
+            assert!(t.reached, "{t:?}");
+            assert!(t.realizations < 60 && t.realizations % 5 == 0, "{t:?}");
+            assert!(t.sem.unwrap() <= 0.025, "{t:?}");
+            let n = reference.ensembles[t.point as usize][0].n[0];
+            assert_eq!(n, t.realizations, "the ensemble holds the prefix only");
+        }
+        for (w, faults) in [(3, vec![]), (4, vec![(0, 5), (1, 30)])] {
+            let (o, t) = target_run(w, faults);
+            assert_eq!(t, stops, "workers {w}");
+            assert_eq!(o.ensembles, reference.ensembles, "workers {w}");
+            assert_eq!(o.batches, reference.batches, "workers {w}");
+        }
+    }
+
     fn tapping_run(
         disks: usize,
         taps: u64,
