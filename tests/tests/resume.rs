@@ -26,30 +26,6 @@ fn records(dir: &Path, file: &str) -> Vec<String> {
     v
 }
 
-/// Starts `args --out file`, kills the coordinator with SIGKILL once `after_units` units are
-/// committed (0: 150 ms after the start), and returns the units committed at the kill, or None
-/// if the run finished first.
-fn kill_at(dir: &Path, args: &[&str], file: &str, after_units: usize) -> Option<usize> {
-    let mut child = start(dir, &[args, &["--out", file]].concat());
-    let path = dir.join(file);
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return None;
-        }
-        let ready = if after_units == 0 {
-            start.elapsed() > Duration::from_millis(150)
-        } else {
-            committed(&path) >= after_units
-        };
-        if ready {
-            sigkill(child);
-            return Some(committed(&path));
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
-
 fn resume_is_bit_identical(name: &str, args: &[&str], moments: [usize; 3]) {
     let dir = test_dir(&format!("resume-{name}"));
     let mut whole = args.to_vec();

@@ -7,28 +7,9 @@
 
 mod util;
 
-use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, Stdio};
 use util::*;
-
-/// (point, realization) → digest, over every committed unit of a file.
-fn digests(dir: &Path, file: &str) -> BTreeMap<(u32, u64), u64> {
-    let f = coordinator::runfile::reader::read_run(&dir.join(file)).unwrap();
-    let mut m = BTreeMap::new();
-    for u in &f.units {
-        for (k, d) in u.digests.iter().enumerate() {
-            assert!(
-                m.insert((u.point, u.first_realization + k as u64), *d)
-                    .is_none(),
-                "{file}: realization {} of point {} committed twice",
-                u.first_realization + k as u64,
-                u.point
-            );
-        }
-    }
-    m
-}
 
 /// Step records and snapshots of a file, in a canonical order.
 fn records(dir: &Path, file: &str) -> Vec<String> {
@@ -92,9 +73,13 @@ fn merged_equals_unsharded(name: &str, args: &[&str]) {
     assert_eq!(b["config"], a["config"], "{name}: configs differ");
     assert_eq!(b["complete"], true);
     assert_eq!(b["metadata"]["merge"]["partial"], "false");
-    let d = digests(&dir, "whole.mcap");
+    let d = digests(&dir.join("whole.mcap"));
     assert!(!d.is_empty());
-    assert_eq!(digests(&dir, "merged.mcap"), d, "{name}: digests differ");
+    assert_eq!(
+        digests(&dir.join("merged.mcap")),
+        d,
+        "{name}: digests differ"
+    );
     assert_eq!(
         records(&dir, "merged.mcap"),
         records(&dir, "whole.mcap"),
@@ -102,7 +87,7 @@ fn merged_equals_unsharded(name: &str, args: &[&str]) {
     );
     // each shard holds only its part, so the parts really were split
     let parts: Vec<usize> = (0..3)
-        .map(|i| digests(&dir, &format!("s{i}.mcap")).len())
+        .map(|i| digests(&dir.join(format!("s{i}.mcap"))).len())
         .collect();
     assert_eq!(parts.iter().sum::<usize>(), d.len(), "{name}: {parts:?}");
     assert!(parts.iter().all(|&n| n > 0 && n < d.len()), "{parts:?}");
@@ -342,7 +327,7 @@ fn merging_the_wrong_shards_exits_2_naming_the_problem_and_partial_merges_say_so
     assert_eq!(v["metadata"]["merge"]["missing"], "1/3");
     // 60 realizations in blocks of 20: two of the three are in
     assert_eq!(v["points"][0]["n"][0], 40, "{}", v["points"][0]);
-    assert_eq!(digests(&dir, "partial.mcap").len(), 40);
+    assert_eq!(digests(&dir.join("partial.mcap")).len(), 40);
     // and the full set equals the unsharded run
     ok(
         &dir,

@@ -6,10 +6,12 @@
 //! - [`memory`]: what a run needs in memory, against the machine's (absurd sizes are refused);
 //! - [`transport`]: worker processes over iceoryx2 ([`transport::IpcHub`]), or in-process
 //!   workers for tests;
-//! - [`run_loop`]: the coordinator's loop: hands out units, ingests batches, reports progress.
+//! - [`run_loop`]: the coordinator's loop: hands out units, ingests batches, reports progress;
+//! - [`target`]: the stopping rule of a `--target-sem` run (units accepted in order).
 
 pub mod accumulate;
 pub mod ledger;
 pub mod memory;
 pub mod run_loop;
+pub mod target;
 pub mod transport;

@@ -15,6 +15,7 @@ use crate::runtime::ledger::Event;
 use crate::runtime::ledger::Ledger;
 use crate::runtime::ledger::LedgerError;
 use crate::runtime::ledger::plan_shard_units;
+use crate::runtime::target::Stopper;
 use crate::runtime::transport::Handler;
 use crate::runtime::transport::Hub;
 use crate::runtime::transport::TransportError;
@@ -147,6 +148,9 @@ pub struct RunOptions {
     pub restored_checkpoints: Vec<CheckpointRecord>,
     /// The latest progress of that run's units in progress: they continue after it.
     pub restored_progress: Vec<UnitProgress>,
+    /// Stop each point at a target standard error ([`crate::runtime::target`]); `None`
+    /// runs every realization.
+    pub target: Option<crate::domain::target::TargetSem>,
 }
 
 /// A unit committed by an earlier run, with its exact sums.
@@ -312,6 +316,9 @@ pub enum RunError {
     /// The result sink failed.
     #[error("writing results: {0}")]
     Sink(#[source] SinkError),
+    /// The target standard error names an observable a point lacks.
+    #[error(transparent)]
+    Target(#[from] crate::runtime::target::UnknownObservable),
 }
 
 /// The finished run: ensemble sums and timing.
@@ -322,6 +329,8 @@ pub struct RunOutcome {
     pub batches: Vec<Vec<Vec<BinSums>>>,
     /// Timing report.
     pub timing: Timing,
+    /// Where each point stopped, for a run with a target standard error (else empty).
+    pub target: Vec<crate::runfile::records::TargetRecord>,
 }
 
 struct Core<'a> {
@@ -329,6 +338,8 @@ struct Core<'a> {
     plan_bytes: Vec<u8>,
     ledger: Ledger,
     sink: &'a mut dyn ResultSink,
+    /// The stopping rule of a run with a target standard error.
+    stopper: Option<Stopper>,
     error: Option<RunError>,
     unit_us: Histogram<u64>,
     latency_us: Histogram<u64>,
@@ -411,8 +422,14 @@ impl Handler for Core<'_> {
                 self.generation += 1;
                 let _ = self.unit_us.record((c.wall_ns / 1000).max(1));
                 self.kernel_ns += c.kernel_ns;
-                if let Err(e) = self.sink.unit(self.plan, &c) {
-                    self.error.get_or_insert(RunError::Sink(e));
+                let accepted = match &mut self.stopper {
+                    Some(s) => s.offer(&mut self.ledger, c),
+                    None => vec![c],
+                };
+                for c in &accepted {
+                    if let Err(e) = self.sink.unit(self.plan, c) {
+                        self.error.get_or_insert(RunError::Sink(e));
+                    }
                 }
             }
             Ok(Some(Event::Checkpoint(c))) => {
@@ -472,9 +489,30 @@ pub fn run(
             "more workers than units: starting one per unit"
         );
     }
+    let mut stopper = match &options.target {
+        Some(t) => Some(Stopper::new(plan, t, &units)?),
+        None => None,
+    };
     let mut ledger = Ledger::new(units, shapes, options.traces);
-    for r in &options.restored {
-        ledger.restore(r.point, r.first_realization, r.realizations, &r.sums)?;
+    let mut restored: Vec<&Restored> = options.restored.iter().collect();
+    if let Some(s) = &mut stopper {
+        // accepted units only, fed back in order: the rule sees the prefixes it saw before
+        ledger.defer_merge();
+        restored.sort_by_key(|r| (r.point, r.first_realization));
+        for r in restored {
+            ledger.restore(r.point, r.first_realization, r.realizations, &r.sums)?;
+            let unit = crate::runtime::ledger::Unit {
+                id: 0,
+                point: r.point,
+                first_realization: r.first_realization,
+                realizations: r.realizations,
+            };
+            s.restored(&mut ledger, &unit)?;
+        }
+    } else {
+        for r in restored {
+            ledger.restore(r.point, r.first_realization, r.realizations, &r.sums)?;
+        }
     }
     ledger.set_checkpoint_intervals(plan.points.iter().map(|p| p.checkpoint_every).collect());
     for u in &options.restored_progress {
@@ -500,6 +538,7 @@ pub fn run(
         plan_bytes: plan.to_bytes(),
         ledger,
         sink,
+        stopper,
         error: None,
         unit_us: Histogram::new(3).expect("3 significant digits is valid"),
         latency_us: Histogram::new(3).expect("3 significant digits is valid"),
@@ -634,6 +673,7 @@ pub fn run(
         ensembles: core.ledger.ensembles().to_vec(),
         batches: core.ledger.batches().to_vec(),
         timing,
+        target: core.stopper.map(|s| s.records()).unwrap_or_default(),
     })
 }
 
@@ -675,6 +715,7 @@ mod tests {
             restored: Vec::new(),
             restored_checkpoints: Vec::new(),
             restored_progress: Vec::new(),
+            target: None,
         };
         run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap()
     }
@@ -694,6 +735,49 @@ mod tests {
         let faulty = run_with(3, 4, vec![(0, 5), (1, 30)]);
         assert!(faulty.timing.worker_failures >= 2);
         assert_eq!(faulty.ensembles, reference);
+    }
+
+    fn target_run(
+        workers: u32,
+        faults: Vec<(u32, u64)>,
+    ) -> (RunOutcome, Vec<crate::runfile::records::TargetRecord>) {
+        let mut hub = InProcHub::with_faults(faults);
+        let opts = RunOptions {
+            workers,
+            unit_size: 5,
+            traces: false,
+            max_respawns: 8,
+            shard: None,
+            restored: Vec::new(),
+            restored_checkpoints: Vec::new(),
+            restored_progress: Vec::new(),
+            target: Some(crate::domain::target::TargetSem {
+                sem: 0.025,
+                observable: "density".into(),
+            }),
+        };
+        let o = run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap();
+        let t = o.target.clone();
+        (o, t)
+    }
+
+    #[test]
+    fn a_target_run_stops_at_the_same_prefix_for_any_worker_count_and_faults() {
+        let (reference, stops) = target_run(1, vec![]);
+        assert_eq!(stops.len(), 2);
+        for t in &stops {
+            assert!(t.reached, "{t:?}");
+            assert!(t.realizations < 60 && t.realizations % 5 == 0, "{t:?}");
+            assert!(t.sem.unwrap() <= 0.025, "{t:?}");
+            let n = reference.ensembles[t.point as usize][0].n[0];
+            assert_eq!(n, t.realizations, "the ensemble holds the prefix only");
+        }
+        for (w, faults) in [(3, vec![]), (4, vec![(0, 5), (1, 30)])] {
+            let (o, t) = target_run(w, faults);
+            assert_eq!(t, stops, "workers {w}");
+            assert_eq!(o.ensembles, reference.ensembles, "workers {w}");
+            assert_eq!(o.batches, reference.batches, "workers {w}");
+        }
     }
 
     fn tapping_run(
@@ -733,6 +817,7 @@ mod tests {
             restored: Vec::new(),
             restored_checkpoints: Vec::new(),
             restored_progress: Vec::new(),
+            target: None,
         };
         run(&plan, &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap()
     }
@@ -791,6 +876,7 @@ mod tests {
             restored: Vec::new(),
             restored_checkpoints: Vec::new(),
             restored_progress: Vec::new(),
+            target: None,
         };
         match run(&plan, &opts, &mut hub, &mut NullSink, &mut NoProgress) {
             Err(RunError::ModelFailed { status, .. }) => {
@@ -830,6 +916,7 @@ mod tests {
                 restored: Vec::new(),
                 restored_checkpoints: Vec::new(),
                 restored_progress: Vec::new(),
+                target: None,
             };
             let part = run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap();
             match &mut ensembles {
@@ -854,6 +941,7 @@ mod tests {
             plan_bytes: p.to_bytes(),
             ledger,
             sink: &mut sink,
+            stopper: None,
             error: None,
             unit_us: Histogram::new(3).unwrap(),
             latency_us: Histogram::new(3).unwrap(),
