@@ -1,9 +1,8 @@
 //! Helpers for end-to-end tests: locate the real binaries, run them in a per-test directory.
 #![allow(dead_code)]
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
 /// The directory holding the built binaries (the profile directory of this test executable).
