@@ -149,7 +149,10 @@ fn fits_of_exact_runs_recover_tau_and_alpha_within_batch_t_bounds() {
         &["fit", "fit.mcap"],
         &[
             (&["--fix", "beta=1"], "no such parameter"),
-            (&["--fix", "alpha=1.5"], "a fixed alpha must lie in"),
+            (
+                &["--fix", "alpha=1.5"],
+                "a fixed alpha = 1.5 lies outside this law's range of alpha",
+            ),
             (&["--fix", "tau=-3"], "must be positive"),
             (&["--fix", "alpha"], "NAME=VALUE"),
             (&["--law", "log", "--fix", "alpha=0.5"], "no such parameter"),
