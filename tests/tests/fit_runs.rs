@@ -153,7 +153,7 @@ fn fits_of_exact_runs_recover_tau_and_alpha_within_batch_t_bounds() {
                 &["--fix", "alpha=1.5"],
                 "a fixed alpha = 1.5 lies outside this law's range of alpha",
             ),
-            (&["--fix", "tau=-3"], "must be positive"),
+            (&["--fix", "tau=-3"], "is not positive"),
             (&["--fix", "alpha"], "NAME=VALUE"),
             (&["--law", "log", "--fix", "alpha=0.5"], "no such parameter"),
             (&["--from", "10", "--to", "5"], "the fit window is empty"),

@@ -425,7 +425,7 @@ fn bad_input_is_refused_with_exit_2_and_nothing_written() {
     );
     refused(
         &["report", "f.mcap", "--out", "f.mcap"],
-        "no such directory",
+        "is a file, not a directory",
     );
     refused(&["report", "f.mcap"], "--out");
     assert_eq!(
