@@ -26,6 +26,21 @@ fn records(dir: &Path, file: &str) -> Vec<String> {
     v
 }
 
+/// Distinct realizations with a checkpoint in a (possibly growing) file, 0 if it cannot be read
+/// yet.
+fn checkpointed_realizations(path: &Path) -> usize {
+    coordinator::runfile::reader::read_run(path).map_or(0, |f| {
+        let mut r: Vec<(u32, u64)> = f
+            .checkpoints
+            .iter()
+            .map(|c| (c.point, c.realization))
+            .collect();
+        r.sort_unstable();
+        r.dedup();
+        r.len()
+    })
+}
+
 fn resume_is_bit_identical(name: &str, args: &[&str], moments: [usize; 3]) {
     let dir = test_dir(&format!("resume-{name}"));
     let mut whole = args.to_vec();
@@ -477,7 +492,8 @@ fn a_killed_workers_tapping_replica_continues_from_its_checkpoint() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // once both replicas have checkpointed (and none is done), SIGKILL a worker
+    // once both replicas have checkpointed (and none is done), SIGKILL a worker: whichever it
+    // is, its replica has a checkpoint to continue from
     let start = Instant::now();
     let path = dir.join("killed.mcap");
     let victim = loop {
@@ -486,7 +502,7 @@ fn a_killed_workers_tapping_replica_continues_from_its_checkpoint() {
             "the run ended before a worker was killed"
         );
         let workers = children(child.id());
-        if workers.len() >= 2 && checkpoints(&path) >= 2 {
+        if workers.len() >= 2 && checkpointed_realizations(&path) >= 2 {
             break workers[0];
         }
         assert!(
