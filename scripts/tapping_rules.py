@@ -72,7 +72,7 @@ def main():
     plateau_from = float(sys.argv[3])
     header = (
         "| type | ξ | case | lift-stopped % | rate-stopped % | stopped moving % | "
-        "unsupported % | collisions/tap (k) | lifted/tap | CPU s/tap | ρ bulk plateau | "
+        "unsupported % | stops refused/tap | collisions/tap (k) | lifted/tap | CPU s/tap | ρ bulk plateau | "
         "ρ global plateau | ⟨N_c⟩ plateau | τ_r bulk | α bulk | τ_r global | α global |"
     )
     print(header)
@@ -91,6 +91,10 @@ def main():
             m, e = window(series[obs], 1)
             return fmt(100 * m / disks, 100 * e / disks, 2)
 
+        # files written before the rule existed have no stops_refused: none were refused
+        refused = (
+            fmt(*window(series["stops_refused"], 1), 0) if "stops_refused" in series else "0"
+        )
         coll, coll_e = window(series["collisions"], 1)
         lifted, lifted_e = window(series["lifted"], 1)
         bulk = window(series["density"], plateau_from)
@@ -100,7 +104,7 @@ def main():
         fg = ml(fits, "global_density")
         print(
             f"| {typ} | {xi} % | {name} | {frac('stopped_by_lift')} | {frac('stopped_by_rate')} | "
-            f"{frac('stopped_moving')} | {frac('unsupported')} | "
+            f"{frac('stopped_moving')} | {frac('unsupported')} | {refused} | "
             f"{fmt(coll / 1e3, coll_e / 1e3, 1)} | {fmt(lifted, lifted_e, 0)} | {cpu:.3f} | "
             f"{fmt(*bulk, 4)} | {fmt(*glob, 4)} | {fmt(*nc, 3)} | "
             f"{fit_cell(fb, 'tau', 1)} | {fit_cell(fb, 'alpha', 3)} | "

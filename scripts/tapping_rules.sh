@@ -44,6 +44,8 @@ CASES=(
   "spin-threshold=text|3|--rule spin-threshold=text"
   "rules=program (= lift-move=program)|3|--rules program"
   "rules=text|3|--rules text"
+  "stop-support=contacts|3|--rule stop-support=contacts"
+  "rules=program+stop-support=contacts|3|--rules program --rule stop-support=contacts"
   "engine|1|--rules engine"
   "rules=program|1|--rules program"
   "rules=text|1|--rules text"

@@ -20,6 +20,8 @@
 //! - `const_long`: P_des = 0.0010, …, 0.0035 to t = 10^7 at `--long-lattice` sites (default
 //!   2·10^4) and `--long-lattices` lattices (default 10): where the small P_des settle, which
 //!   t = 10^5 does not show;
+//! - `const_b`: P_des = 0.13, 0.135, 0.14 to t = 10^4, where θ_eq crosses θ_jam (P_des^B), which
+//!   `const_pb` reaches only unsettled;
 //! - and in the `text` convention, at `--text-lattices` lattices: `text_small` (P_des = 0,
 //!   0.001, 0.003, 0.01 to t = 10^5) and `text_large` (0.03, 0.05 to 10^4), for the curves
 //!   shown beside the thesis convention's.
@@ -347,6 +349,11 @@ fn main() -> Res<()> {
     let long = Sweep::new("const_long", 1e7, 0.87, consts(&small[..6])).sites(o.long_lattice);
     if let Some(r) = sweep(&o, &long, o.long_lattices)? {
         runs.push(("const_long.mcap".into(), r));
+    }
+    // Where θ_eq crosses θ_jam: the P_des around it ten times longer than in const_pb.
+    let b = Sweep::new("const_b", 1e4, 0.87, consts(&[0.13, 0.135, 0.14]));
+    if let Some(r) = sweep(&o, &b, o.lattices)? {
+        runs.push(("const_b.mcap".into(), r));
     }
     let text_sweeps = [
         Sweep::new("text_small", 1e5, 0.87, consts(&[0.0, 0.001, 0.003, 0.01])).text(),

@@ -4,7 +4,7 @@
 
 use rand_chacha::ChaCha20Rng;
 use worker::models::tapping::rules::{self, Preset, SpinThreshold};
-use worker::models::tapping::{Replica, TapParameters, TapRecord, kicks, packing};
+use worker::models::tapping::{Replica, TapParameters, TapRecord, WIDTH, kicks, packing};
 
 const XI: f64 = 0.03;
 
@@ -186,6 +186,39 @@ fn the_programs_lifting_move_changes_the_settle_and_keeps_packings_sound() {
 }
 
 #[test]
+fn a_support_aware_stop_refuses_stops_without_two_stopped_contacts() {
+    let any = params(&[]);
+    let contacts = params(&[("stop_support", "contacts")]);
+    let (a, _, _) = run(&any, 4, 3);
+    let (b, rb, _) = run(&contacts, 4, 3);
+    sound(&contacts, &rb, &b, "support required");
+    let d = contacts.diameter();
+    let cutoff = rules::SUPPORT_CUTOFF;
+    // a disk stopped by speed or rate touched the floor or two disks stopped before it, so only
+    // lift- (or cap-) stopped disks can end with fewer than two contacts
+    let disks = rb.disks();
+    let alone = (0..disks.len())
+        .filter(|&k| {
+            let others = disks
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != k)
+                .map(|(_, q)| *q);
+            !packing::supported(disks[k], others, d, WIDTH, cutoff, false)
+        })
+        .count() as u64;
+    let last = b.last().unwrap();
+    assert!(
+        alone <= last.stopped_by_lift + last.stopped_by_cap,
+        "{alone} alone, {last:?}"
+    );
+    // the rule refuses stops and so changes the settle; the codes' rule never refuses
+    assert!(b.iter().map(|r| r.stops_refused).sum::<u64>() > 0, "{b:?}");
+    assert_eq!(a.iter().map(|r| r.stops_refused).sum::<u64>(), 0);
+    assert_ne!(a, b, "the support rule made no difference");
+}
+
+#[test]
 fn presets_set_every_rule_and_the_engine_preset_is_the_default() {
     let mut p = params(&[]);
     rules::apply_preset(&mut p, Preset::Text);
@@ -198,6 +231,7 @@ fn presets_set_every_rule_and_the_engine_preset_is_the_default() {
             ("floor_kick", "none"),
             ("momentum", "zeroed"),
             ("spin_threshold", "text"),
+            ("stop_support", "any"),
         ]
     );
     rules::apply_preset(&mut p, Preset::Program);

@@ -35,7 +35,7 @@
 use super::collision::{self, Body, Material};
 use super::contact;
 use super::queue::EventQueue;
-use super::rules::{LiftMove, LiftOff};
+use super::rules::{LiftMove, LiftOff, SUPPORT_CUTOFF, StopSupport};
 
 const NONE: u32 = u32::MAX;
 
@@ -92,6 +92,8 @@ pub struct StoppingRules {
     pub lift_move: LiftMove,
     /// Off which partners a disk may be lifted (default any).
     pub lift_off: LiftOff,
+    /// Where the speed and rate criteria may stop a disk (default anywhere).
+    pub stop_support: StopSupport,
 }
 
 impl Default for StoppingRules {
@@ -109,6 +111,7 @@ impl Default for StoppingRules {
             max_collisions: 100_000_000,
             lift_move: LiftMove::Engine,
             lift_off: LiftOff::Any,
+            stop_support: StopSupport::Any,
         }
     }
 }
@@ -248,6 +251,8 @@ pub struct Counters {
     pub collisions_lifted: u64,
     /// Disks stopped (by any criterion) while faster than the speed threshold.
     pub stopped_moving: u64,
+    /// Stops refused for want of support (`stop_support = contacts`).
+    pub stops_refused: u64,
     /// Lifting procedures begun, by the partner the disk kept hitting: a moving disk, a
     /// stopped disk, the floor, a side wall (or the ceiling).
     pub lifts_off: [u64; 4],
@@ -962,11 +967,13 @@ impl Engine {
         let collisions = self.counters.collisions;
         let rate = collisions > rules.rate_min_collisions
             && (t_last - t_first) * rules.rate_factor < self.now / collisions as f64;
-        if !too_fast {
+        let same_partner = recs.iter().all(|r| r.partner == recs[0].partner);
+        let may_stop = (!too_fast || rate) && self.may_stop(ku);
+        if !too_fast && may_stop {
             self.stop(k, StopCause::Speed, true);
-        } else if rate {
+        } else if rate && may_stop {
             self.stop(k, StopCause::Rate, true);
-        } else if recs.iter().all(|r| r.partner == recs[0].partner) && self.may_lift_off(partner) {
+        } else if same_partner && self.may_lift_off(partner) {
             let kind = match partner {
                 Partner::Disk(j) if !self.disks[j as usize].stopped => 0,
                 Partner::Disk(_) => 1,
@@ -1093,6 +1100,38 @@ impl Engine {
             _ => k,
         };
         self.slow_down(k, partner_id);
+    }
+
+    /// Whether the rules let the speed or rate criterion stop moving disk `k` where it is:
+    /// always, or (`stop_support = contacts`) only when it touches the floor, or two stopped
+    /// disks or side walls within [`SUPPORT_CUTOFF`]·d ([`super::packing::supported`]). A
+    /// refused disk keeps moving, and may still be lifted.
+    fn may_stop(&mut self, k: usize) -> bool {
+        if self.rules.stop_support == StopSupport::Any {
+            return true;
+        }
+        self.advance(k);
+        let (x, y) = (self.disks[k].x, self.disks[k].y);
+        let dia = self.cfg.diameter;
+        let mut below = Vec::new();
+        self.for_neighbours(self.disks[k].cell, 2, |j| {
+            let dj = &self.disks[j as usize];
+            if dj.stopped && j as usize != k {
+                below.push([dj.x, dj.y]);
+            }
+        });
+        let supported = super::packing::supported(
+            [x, y],
+            below.into_iter(),
+            dia,
+            self.cfg.width,
+            SUPPORT_CUTOFF,
+            false,
+        );
+        if !supported {
+            self.counters.stops_refused += 1;
+        }
+        supported
     }
 
     /// Whether the rules allow lifting a disk off `partner`.

@@ -298,6 +298,7 @@ impl TapParameters {
             max_collisions: self.max_collisions,
             lift_move: self.rules.lift_move,
             lift_off: self.rules.lift_off,
+            stop_support: self.rules.stop_support,
         }
     }
 }
@@ -353,6 +354,8 @@ pub struct TapRecord {
     pub collisions_lifted: u64,
     /// Disks stopped while faster than the speed threshold.
     pub stopped_moving: u64,
+    /// Stops refused for want of support (`stop_support = contacts`).
+    pub stops_refused: u64,
     /// Lifting procedures begun off a moving disk, a stopped disk, the floor, a side wall.
     pub lifts_off: [u64; 4],
 }
@@ -546,6 +549,7 @@ impl Replica {
             collisions_wall: c.collisions_wall,
             collisions_lifted: c.collisions_lifted,
             stopped_moving: c.stopped_moving,
+            stops_refused: c.stops_refused,
             lifts_off: c.lifts_off,
         };
         (positions, record)

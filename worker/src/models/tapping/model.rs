@@ -60,7 +60,7 @@ pub struct TappingParams {
 
 /// The diagnostic observables, emitted after the connectivity fractions when
 /// [`TappingParams::diagnostics`] is set.
-pub const DIAGNOSTICS: [&str; 7] = [
+pub const DIAGNOSTICS: [&str; 8] = [
     // disks stopped (by any criterion) while faster than the speed threshold
     "stopped_moving",
     // disks with fewer than two supporting contacts (see `packing::unsupported`)
@@ -75,6 +75,8 @@ pub const DIAGNOSTICS: [&str; 7] = [
     "collisions_wall",
     // collisions of disks lifted earlier in the settle
     "collisions_lifted",
+    // stops refused for want of support (rule stop_support = contacts)
+    "stops_refused",
 ];
 
 impl Default for TappingParams {
@@ -277,6 +279,7 @@ fn emit(
             record.collisions_floor,
             record.collisions_wall,
             record.collisions_lifted,
+            record.stops_refused,
         ];
         let first = first + CONNECTIVITY.len() as u32;
         for (c, &v) in values.iter().enumerate() {
@@ -418,7 +421,7 @@ impl Model for Tapping {
         let mut key = disks[..disks.len() - rules.len()].to_vec();
         key.extend_from_slice(&all[disks.len()..all.len() - diagnostics.len()]);
         if p.disks.rules != super::rules::TapRules::default() {
-            key.extend_from_slice(&rules);
+            key.extend_from_slice(&p.disks.rules.key_bytes());
         }
         key
     }

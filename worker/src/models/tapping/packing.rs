@@ -196,31 +196,51 @@ pub fn max_overlap(centres: &[[f64; 2]], d: f64, width: f64) -> f64 {
 /// it needs two. Disks are sorted by height and scanned in a window of `cutoff·d`.
 pub fn unsupported(positions: &[[f64; 2]], d: f64, width: f64, cutoff: f64) -> usize {
     let reach = cutoff * d;
-    let gap = (cutoff - 1.0) * d;
-    let r = 0.5 * d;
     let mut order: Vec<usize> = (0..positions.len()).collect();
     order.sort_by(|&a, &b| positions[a][1].total_cmp(&positions[b][1]));
     let mut count = 0;
     for (rank, &k) in order.iter().enumerate() {
-        let [x, y] = positions[k];
-        if y - r < gap {
-            continue;
-        }
-        let mut supports = usize::from(x - r < gap) + usize::from(width - r - x < gap);
-        for &j in order[..rank].iter().rev() {
-            let [xj, yj] = positions[j];
-            if y - yj > reach {
-                break;
-            }
-            if yj < y && (x - xj).powi(2) + (y - yj).powi(2) < reach * reach {
-                supports += 1;
-            }
-        }
-        if supports < 2 {
+        let y = positions[k][1];
+        let below = order[..rank]
+            .iter()
+            .rev()
+            .map(|&j| positions[j])
+            .take_while(|q| y - q[1] <= reach);
+        if !supported(positions[k], below, d, width, cutoff, true) {
             count += 1;
         }
     }
     count
+}
+
+/// Whether a disk at `at` is supported (see [`unsupported`]) by the floor, the side walls and
+/// the disks `others` (any order; those out of reach, and with `below` those not below its
+/// centre, are ignored).
+pub fn supported(
+    at: [f64; 2],
+    others: impl Iterator<Item = [f64; 2]>,
+    d: f64,
+    width: f64,
+    cutoff: f64,
+    below: bool,
+) -> bool {
+    let reach = cutoff * d;
+    let gap = (cutoff - 1.0) * d;
+    let r = 0.5 * d;
+    let [x, y] = at;
+    if y - r < gap {
+        return true;
+    }
+    let mut supports = usize::from(x - r < gap) + usize::from(width - r - x < gap);
+    for [xj, yj] in others {
+        if (yj < y || !below) && (x - xj).powi(2) + (y - yj).powi(2) < reach * reach {
+            supports += 1;
+            if supports >= 2 {
+                return true;
+            }
+        }
+    }
+    supports >= 2
 }
 
 #[cfg(test)]

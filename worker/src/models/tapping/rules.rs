@@ -9,6 +9,13 @@
 //! | `floor_kick` | disks touching the floor get v_y = 0.1·ξ[%] + v_T | as `engine` | none |
 //! | `momentum` | total momentum kept after the tap's kicks | kept | set to zero |
 //! | `spin_threshold` | spin below 4·v/d (both codes) | as `engine` | ½Iω² below 1/50 of ½v² (the text's 10⁻⁶ against 5·10⁻⁵) |
+//! | `stop_support` | a disk may stop anywhere (all three) | `any` | `any` |
+//!
+//! `stop_support = contacts` is in none of the three: a disk the speed or rate criterion would
+//! stop keeps moving unless it touches the floor, or has two stopped disks (or one and a side
+//! wall) within [`SUPPORT_CUTOFF`]·d. (Requiring the two disks to lie below its centre, as
+//! the `unsupported` diagnostic counts, does not hold: settles deadlock in inelastic collapse
+//! against the stopped disks, N = 300 reaching a 3·10⁶-collision cap with 255 disks moving.)
 //!
 //! A rule is one field (of [`TapRules`], or for the floor kick its existing magnitude
 //! [`TapParameters::floor_kick`]) and one entry of [`RULES`]; the command line, the config
@@ -23,6 +30,10 @@ pub const PROGRAM_FLOOR_KICK: f64 = 0.1;
 /// The text's ratio of the rotational to the translational energy threshold of a stopped
 /// disk (10⁻⁶ against 5·10⁻⁵).
 pub const TEXT_SPIN_ENERGY_RATIO: f64 = 1e-6 / 5e-5;
+
+/// The reach of a support of `stop_support = contacts`, in diameters (the contact cutoff of
+/// the packing observables' default).
+pub const SUPPORT_CUTOFF: f64 = 1.04;
 
 macro_rules! rule_enum {
     ($(#[$doc:meta])* $name:ident { $($(#[$vdoc:meta])* $variant:ident = $text:literal),+ $(,)? }) => {
@@ -101,6 +112,18 @@ rule_enum! {
 }
 
 rule_enum! {
+    /// Where the speed and rate criteria may stop a disk.
+    StopSupport {
+        /// Anywhere (every code).
+        #[default]
+        Any = "any",
+        /// Only touching the floor, or two stopped disks (or one and a side wall) within
+        /// [`SUPPORT_CUTOFF`]·d; otherwise it keeps moving.
+        Contacts = "contacts",
+    }
+}
+
+rule_enum! {
     /// A whole set of rules.
     Preset {
         /// The engine's present rules.
@@ -130,6 +153,28 @@ pub struct TapRules {
     /// See [`SpinThreshold`].
     #[serde(default)]
     pub spin_threshold: SpinThreshold,
+    /// See [`StopSupport`].
+    #[serde(default)]
+    pub stop_support: StopSupport,
+}
+
+impl TapRules {
+    /// The bytes of these rules in a point's seed key: the first four rules as they were
+    /// encoded before `stop_support` existed, and `stop_support` only when it is not the
+    /// default — so every point of before keeps its seed.
+    pub fn key_bytes(&self) -> Vec<u8> {
+        let first = (
+            self.lift_move,
+            self.lift_off,
+            self.momentum,
+            self.spin_threshold,
+        );
+        let mut key = postcard::to_allocvec(&first).expect("rules always serialise");
+        if self.stop_support != StopSupport::default() {
+            key.extend(postcard::to_allocvec(&self.stop_support).expect("rules always serialise"));
+        }
+        key
+    }
 }
 
 /// One rule: its name, values, the value each preset gives it, and how it reads and sets the
@@ -212,6 +257,14 @@ pub const RULES: &[Rule] = &[
         presets: ["codes", "codes", "text"],
         get: |p| p.rules.spin_threshold.name(),
         set: |p, v| set_enum(SpinThreshold::parse, &mut p.rules.spin_threshold, v),
+    },
+    Rule {
+        name: "stop_support",
+        help: "whether the speed and rate criteria may stop a disk only on the floor or with two stopped contacts",
+        values: StopSupport::NAMES,
+        presets: ["any", "any", "any"],
+        get: |p| p.rules.stop_support.name(),
+        set: |p, v| set_enum(StopSupport::parse, &mut p.rules.stop_support, v),
     },
 ];
 
