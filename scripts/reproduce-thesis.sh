@@ -13,7 +13,8 @@
 #   rsa         ch. 9 at the thesis's size: every sweep of the chapter (27 constant P_des of
 #               table 9.2.1 and more, step/linear/density protocols; 100 lattices, L = 1e5,
 #               thesis convention, the text convention beside), pooled into one report
-#               (scripts/rsa_figures.sh)                                   ~5 CPU-h, ~2.5 h
+#               (scripts/rsa_figures.sh; measured: 5.5 CPU-h, 3.8 h on a shared 2-core
+#               machine, figures/rsa/runs.txt)
 #   rsa-sweep   the same at reduced size (L = 2e4, 16 lattices)                      ~15 min
 #   tapping     ch. 4-5: type A and B, ξ = 0.1 … 5 % (table 4.2), N = 1000, 500 taps,
 #               8 replicas, a snapshot every 50 taps                                    ~10 h

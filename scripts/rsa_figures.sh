@@ -2,8 +2,8 @@
 # Reversible dimer RSA (SPEC §2): chapter 9 of the thesis reproduced, at the thesis's size by
 # default (L = 1e5, 100 lattices per protocol, the `thesis` convention; the `text` convention
 # beside it at 25 lattices): the sweeps of coordinator/examples/rsa_figures.rs, pooled into one
-# report (what `granular report A.mcap B.mcap …` writes). About 5 CPU-hours: 2.5 h on 2 free
-# cores (figures/rsa/summary.txt gives the wall time of the run behind the committed figures).
+# report (what `granular report A.mcap B.mcap …` writes). About 5.5 CPU-hours: 3.8 h on 2
+# cores shared with other work (figures/rsa/runs.txt: each sweep's wall and CPU time).
 #
 # Usage: scripts/rsa_figures.sh [OUT_DIR [EXTRA OPTIONS...]]   (OUT_DIR default figures/rsa)
 # Extra options go to the example, e.g.
