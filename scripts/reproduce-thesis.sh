@@ -21,8 +21,9 @@
 #   tapping-memory  ch. 6: ξ 3 % → 0.5 % and 0.5 % → 3 % after tap 30, with both
 #               constant intensities, type A, 100 taps, 8 replicas                      ~1 h
 #   table-4.2   table 4.2 run, not projected: types A and B at the 9 ξ, one run per (type, ξ),
-#               8 replicas, taps ≥ max(200, 6 τ_r of table 4.2) (1000 for ξ ≤ 0.2 %, 500 for
-#               ξ ≤ 0.5 %, 200 above), rules preset RULES; then the ML fit of taps 10 … the
+#               8 replicas, taps max(200, 6 τ_r of table 4.2) rounded up to 100 (A: 1000,
+#               500, 500, 300, then 200; B: 600, 300, then 200), rules preset RULES (REUSE=1
+#               keeps the cases already complete in OUT_DIR); then the ML fit of taps 10 … the
 #               run's last tap (FIT_FROM=10, FIT_TO=0: the window's end is the end of each run,
 #               fixed here before any result was seen) and the joint test of the thesis's
 #               (τ_r, α) (scripts/tapping_fit_window.py), into OUT_DIR/table-4.2.md     ~8 h
@@ -106,14 +107,25 @@ for st in "${stages[@]}"; do
       files=()
       for type in a b; do
         for xi in 0.1 0.2 0.3 0.5 0.7 1 2 3 5; do
-          case $xi in
-            0.1|0.2) n=1000 ;;
-            0.3|0.5) n=500 ;;
+          # taps: max(200, 6 τ_r of table 4.2) rounded up to a hundred (a run length, chosen
+          # before any result; A: τ_r = 163, 78, 67, 42, …; B: 95, 45, 32, 22, …)
+          case $type-$xi in
+            a-0.1) n=1000 ;;
+            a-0.2|a-0.3) n=500 ;;
+            a-0.5) n=300 ;;
+            b-0.1) n=600 ;;
+            b-0.2) n=300 ;;
             *) n=200 ;;
           esac
           [ -n "${QUICK:-}" ] && n=$taps
-          stage "table-4.2-$type-$xi" tapping --type "$type" --xi "$xi" --disks "$disks" \
-            --taps "$n" --replicas "$replicas" --rules "$rules" --diagnostics
+          # REUSE=1: a case whose run file is already complete is reported, not run again
+          if [ -n "${REUSE:-}" ] && "$g" inspect "$out/table-4.2-$type-$xi.mcap" 2>/dev/null |
+              sed -n 2p | grep -qx complete; then
+            echo "table-4.2-$type-$xi: complete, reused" | tee -a "$out/times.txt"
+          else
+            stage "table-4.2-$type-$xi" tapping --type "$type" --xi "$xi" --disks "$disks" \
+              --taps "$n" --replicas "$replicas" --rules "$rules" --diagnostics
+          fi
           files+=("$out/table-4.2-$type-$xi.mcap")
         done
       done

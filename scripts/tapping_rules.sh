@@ -12,6 +12,7 @@
 #   REPLICAS=.. TAPS=.. DISKS=.. OUT=.. scripts/tapping_rules.sh
 #   ONLY_DONE=1 scripts/tapping_rules.sh     # tabulate the cases already run, run no more
 #   TYPES=B scripts/tapping_rules.sh         # one disk type only (default: A B)
+#   ONLY='REGEX' scripts/tapping_rules.sh    # only the cases whose "NAME|XI" matches (grep -E)
 #
 # Output: $OUT/rules.md (committed as figures/tapping/rules.md); the run files stay in $RUNS.
 set -euo pipefail
@@ -56,6 +57,9 @@ skipped=()
 for type in ${TYPES:-A B}; do
   for c in "${CASES[@]}"; do
     IFS='|' read -r name xi flags <<<"$c"
+    if [[ -n "${ONLY:-}" ]] && ! grep -qE -- "$ONLY" <<<"$name|$xi"; then
+      continue
+    fi
     tag="${type}_xi${xi}_${name%% *}"
     tag="${tag//=/-}"
     run="$RUNS/$tag.mcap"
