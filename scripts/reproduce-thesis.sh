@@ -131,13 +131,20 @@ for st in "${stages[@]}"; do
       done
       GRANULAR_BIN="$(dirname "$g")" python3 "$root/scripts/tapping_fit_window.py" "${files[@]}" \
         --from "$fit_from" --to "$fit_to" > "$out/table-4.2.md"
+      # the steady state of each run beside the thesis's steady densities
+      { echo; echo "## Steady state (second half of each run)"; echo
+        GRANULAR_BIN="$(dirname "$g")" python3 "$root/scripts/tapping_plateaus.py" "${files[@]}"
+      } >> "$out/table-4.2.md"
       echo "table-4.2: $(($(date +%s) - s)) s wall ($workers workers)" | tee -a "$out/times.txt" ;;
     chapter-6)
       mt=$(( taps < 100 ? taps : 100 ))
       sw=$(( mt * 3 / 10 > 0 ? mt * 3 / 10 : 1 ))
       stage chapter-6 tapping --type a --xi 3,0.5 --switch "3:0.5@$sw" --switch "0.5:3@$sw" \
         --disks "$disks" --taps "$mt" --replicas "$replicas" --rules "$rules" \
-        --snapshot-every "$(( mt / 5 > 0 ? mt / 5 : 1 ))" ;;
+        --snapshot-every "$(( mt / 5 > 0 ? mt / 5 : 1 ))"
+      # the densities at the thesis's taps beside its value
+      GRANULAR_BIN="$(dirname "$g")" python3 "$root/scripts/tapping_memory.py" \
+        "$out/chapter-6.mcap" > "$out/chapter-6.md" ;;
     *) echo "unknown stage $st (fractional estimator memory rsa rsa-sweep tapping tapping-memory table-4.2 chapter-6)" >&2; exit 2 ;;
   esac
 done

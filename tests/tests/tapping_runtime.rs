@@ -265,7 +265,7 @@ fn bad_tapping_input_is_refused_with_exit_code_2_and_no_file() {
 
 /// Non-default rules through the binaries: bit-identical for 1 and 3 workers, replay matches,
 /// the rules are in the label and the stored config, they change the result, and
-/// `--diagnostics` adds its 7 observables without changing the others (nor the seeds).
+/// `--diagnostics` adds its 8 observables without changing the others (nor the seeds).
 #[test]
 fn non_default_rules_are_bit_identical_for_any_worker_count_and_diagnostics_change_nothing() {
     let dir = test_dir("tapping-rules");
@@ -274,6 +274,8 @@ fn non_default_rules_are_bit_identical_for_any_worker_count_and_diagnostics_chan
         "text",
         "--rule",
         "lift-move=program",
+        "--rule",
+        "stop-support=contacts",
         "--diagnostics",
     ];
     let with = |extra: &[&'static str]| {
@@ -286,8 +288,8 @@ fn non_default_rules_are_bit_identical_for_any_worker_count_and_diagnostics_chan
         &tapping(&with(&["--workers", "1", "--out", "r1.mcap"])),
     );
     let reference = points(&dir, "r1.mcap");
-    // 10 scalar observables, 7 connectivity fractions, 7 diagnostics
-    assert_eq!(reference.as_array().unwrap().len(), 24);
+    // 10 scalar observables, 7 connectivity fractions, 8 diagnostics
+    assert_eq!(reference.as_array().unwrap().len(), 25);
     ok(
         &dir,
         &tapping(&with(&["--workers", "3", "--out", "r3.mcap"])),
@@ -306,6 +308,7 @@ fn non_default_rules_are_bit_identical_for_any_worker_count_and_diagnostics_chan
     let stored = v["config"]["plan"]["points"][0]["model"]["tapping"]["disks"].clone();
     assert_eq!(stored["rules"]["lift_move"], "program", "{stored}");
     assert_eq!(stored["rules"]["momentum"], "zeroed", "{stored}");
+    assert_eq!(stored["rules"]["stop_support"], "contacts", "{stored}");
     assert_eq!(stored["floor_kick"], 0.0, "{stored}");
     let replay: serde_json::Value = serde_json::from_str(&ok(
         &dir,
