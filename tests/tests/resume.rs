@@ -210,8 +210,6 @@ fn tapping_with_the_text_rules_resumes_bit_identical_after_coordinator_kills() {
             "text",
             "--rule",
             "lift-move=program",
-            "--rule",
-            "stop-support=contacts",
             "--diagnostics",
             "--seed",
             "9",

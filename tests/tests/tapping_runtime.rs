@@ -274,8 +274,6 @@ fn non_default_rules_are_bit_identical_for_any_worker_count_and_diagnostics_chan
         "text",
         "--rule",
         "lift-move=program",
-        "--rule",
-        "stop-support=contacts",
         "--diagnostics",
     ];
     let with = |extra: &[&'static str]| {
@@ -308,7 +306,7 @@ fn non_default_rules_are_bit_identical_for_any_worker_count_and_diagnostics_chan
     let stored = v["config"]["plan"]["points"][0]["model"]["tapping"]["disks"].clone();
     assert_eq!(stored["rules"]["lift_move"], "program", "{stored}");
     assert_eq!(stored["rules"]["momentum"], "zeroed", "{stored}");
-    assert_eq!(stored["rules"]["stop_support"], "contacts", "{stored}");
+    assert_eq!(stored["rules"]["stop_support"], "any", "{stored}");
     assert_eq!(stored["floor_kick"], 0.0, "{stored}");
     let replay: serde_json::Value = serde_json::from_str(&ok(
         &dir,

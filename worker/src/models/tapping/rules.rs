@@ -16,6 +16,9 @@
 //! wall) within [`SUPPORT_CUTOFF`]·d. (Requiring the two disks to lie below its centre, as
 //! the `unsupported` diagnostic counts, does not hold: settles deadlock in inelastic collapse
 //! against the stopped disks, N = 300 reaching a 3·10⁶-collision cap with 255 disks moving.)
+//! `contacts` does not hold either: its settles grow to millions of collisions and can reach
+//! the collision cap, ≈ 170× the CPU at N = 300 (`figures/tapping/rules_support.md`). It stays
+//! an option so that the finding can be reproduced.
 //!
 //! A rule is one field (of [`TapRules`], or for the floor kick its existing magnitude
 //! [`TapParameters::floor_kick`]) and one entry of [`RULES`]; the command line, the config
@@ -260,7 +263,8 @@ pub const RULES: &[Rule] = &[
     },
     Rule {
         name: "stop_support",
-        help: "whether the speed and rate criteria may stop a disk only on the floor or with two stopped contacts",
+        help: "whether the speed and rate criteria may stop a disk only on the floor or with two \
+               stopped contacts (contacts does not hold: settles can reach the collision cap)",
         values: StopSupport::NAMES,
         presets: ["any", "any", "any"],
         get: |p| p.rules.stop_support.name(),
