@@ -12,19 +12,17 @@ bulk (Voronoi) density, each ± its standard error over the replicas at that tap
 global density's difference from the thesis's value in standard errors. GRANULAR_BIN: the
 directory of `granular` (default target/release). Standard library only.
 """
-import json
 import os
 import re
-import subprocess
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from tapping_plateaus import inspect, spec_text  # noqa: E402
 
 
 def thesis_memory():
     """(ρ, [taps]) from SPEC.md's "Memory runs: ρ = R at taps T1 and T2" sentence, or None."""
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    shared = os.environ.get("GRANULAR_SHARED", os.path.join(root, "..", "shared"))
-    text = open(os.path.join(shared, "SPEC.md"), encoding="utf-8").read()
-    m = re.search(r"Memory runs: ρ = ([\d.]+) at taps (\d+) and (\d+)", text)
+    m = re.search(r"Memory runs: ρ = ([\d.]+) at taps (\d+) and (\d+)", spec_text())
     if not m:
         return None
     return float(m.group(1)), [int(m.group(2)), int(m.group(3))]
@@ -38,19 +36,10 @@ def at(series, tap):
 
 
 def main():
-    path = sys.argv[1]
-    bin_dir = os.environ.get("GRANULAR_BIN", "target/release")
-    inspect = json.loads(
-        subprocess.run(
-            [os.path.join(bin_dir, "granular"), "inspect", "--json", path],
-            check=True,
-            capture_output=True,
-            text=True,
-        ).stdout
-    )
+    run = inspect(sys.argv[1])
     thesis = thesis_memory()
-    points = sorted({p["point"] for p in inspect["points"]})
-    series = {(p["point"], p["observable"]): p for p in inspect["points"]}
+    points = sorted({p["point"] for p in run["points"]})
+    series = {(p["point"], p["observable"]): p for p in run["points"]}
     last = int(series[(points[0], "global_density")]["axis"][-1])
     taps = [int(t) for t in sys.argv[2:]] or ((thesis[1] if thesis else []) + [last])
     ref = f"thesis ρ = {thesis[0]} at taps {thesis[1][0]} and {thesis[1][1]}" if thesis else ""

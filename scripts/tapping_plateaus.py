@@ -23,11 +23,28 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from tapping_rules import fmt, window  # noqa: E402
 
 
-def thesis_steady():
-    """{(type, xi percent): density} from SPEC.md's "Steady-state densities" sentence."""
+def spec_text():
+    """SPEC.md of the shared directory (GRANULAR_SHARED, default ../shared beside the checkout)."""
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     shared = os.environ.get("GRANULAR_SHARED", os.path.join(root, "..", "shared"))
-    text = open(os.path.join(shared, "SPEC.md"), encoding="utf-8").read()
+    return open(os.path.join(shared, "SPEC.md"), encoding="utf-8").read()
+
+
+def inspect(path):
+    """`granular inspect --json PATH` (GRANULAR_BIN: the directory of `granular`)."""
+    bin_dir = os.environ.get("GRANULAR_BIN", "target/release")
+    out = subprocess.run(
+        [os.path.join(bin_dir, "granular"), "inspect", "--json", path],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    return json.loads(out)
+
+
+def thesis_steady():
+    """{(type, xi percent): density} from SPEC.md's "Steady-state densities" sentence."""
+    text = spec_text()
     m = re.search(
         r"Steady-state densities, type (\w): ξ = ([\d., ]+) % → ([\d., ]+?)\.\s", text
     )
@@ -39,7 +56,6 @@ def thesis_steady():
 
 
 def main():
-    bin_dir = os.environ.get("GRANULAR_BIN", "target/release")
     steady = thesis_steady()
     print(
         "| type, ξ | replicas × taps | plateau from tap | ρ global | ρ bulk | ⟨N_c⟩ | "
@@ -47,20 +63,14 @@ def main():
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for path in sys.argv[1:]:
-        out = subprocess.run(
-            [os.path.join(bin_dir, "granular"), "inspect", "--json", path],
-            check=True,
-            capture_output=True,
-            text=True,
-        ).stdout
-        inspect = json.loads(out)
-        model = inspect["config"]["plan"]["points"][0]["model"]["tapping"]
+        run = inspect(path)
+        model = run["config"]["plan"]["points"][0]["model"]["tapping"]
         disks = model["disks"]["disks"]
-        series = {p["observable"]: p for p in inspect["points"] if p["point"] == 0}
+        series = {p["observable"]: p for p in run["points"] if p["point"] == 0}
         taps = int(series["global_density"]["axis"][-1])
         start = taps // 2
         replicas = series["global_density"]["n"][-1]
-        kind = "A" if "type=A" in inspect["points"][0]["label"] else "B"
+        kind = "A" if "type=A" in run["points"][0]["label"] else "B"
         xi = 100 * model["xi"]
         glob = window(series["global_density"], start)
         bulk = window(series["density"], start)
