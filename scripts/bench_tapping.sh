@@ -17,7 +17,9 @@
 #
 # The program is run as a copy instrumented by scripts/tapsphb_count.py (seed from TAPSPHB_SEED,
 # collisions counted by kind per settle: a few increments per collision). PEER_PLAIN=1 times the
-# program exactly as build.sh makes it instead (seeded from the clock; no collision kinds).
+# program exactly as build.sh makes it instead (seeded from the clock; no collision kinds). The
+# engine's collisions by kind come from an untimed run of the same seed with --diagnostics (the
+# same trajectory), for each of ENGINE_RULES.
 #
 # Environment:
 #   GRANULAR_SHARED  the shared project directory (default: <repo>/../shared)
@@ -29,6 +31,8 @@
 #                    their bench_runs.txt)
 #   STEADY           steady taps per run (default 4: taps 2-5)
 #   ENGINE_REPEATS   engine measurements per run (default 3; the median is used)
+#   ENGINE_RULES     the engine's rule presets to time and count (default "engine program":
+#                    its default rules and the program's, `--rules`)
 #   GRANULAR_BIN     the granular binary to time (default: a fresh release build)
 #   SCALING=1        also: taps/hour for xi = 0.1, 1, 3 % (type A, N = 1000), the projected
 #                    wall time of the whole of the thesis's table 4.2 on 2 cores, and the cost
@@ -48,6 +52,7 @@ types=${TYPES:-a b}
 disks=${DISKS:-1000}
 steady=${STEADY:-4}
 engine_repeats=${ENGINE_REPEATS:-3}
+engine_rules=${ENGINE_RULES:-engine program}
 mkdir -p "$out"
 work=$(mktemp -d)
 peer_pid=
@@ -73,7 +78,7 @@ granular=${GRANULAR_BIN:-$root/target/release/granular}
 tck=$(getconf CLK_TCK)
 raw="$out/bench_runs.txt"
 {
-    echo "# scripts/bench_tapping.sh: N = $disks, xi = 3 %, runs $runs, steady taps 2-$((steady + 1))"
+    echo "# scripts/bench_tapping.sh: N = $disks, xi = 3 %, seeds $(echo ${SEEDS:-$(seq 1 "$runs")}), steady taps 2-$((steady + 1)), engine rules: $engine_rules"
     echo "# machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(date -u +%Y-%m-%d)"
     echo "# program $( [ "${PEER_PLAIN:-0}" = 1 ] && echo plain || echo counting) copy"
 } > "$raw"
@@ -97,13 +102,28 @@ watch_blocks() {
     done > "$dir/cpu.log"
 }
 
-# engine_cpu TYPE SEED TAPS -> "cpu_s" of one `granular run tapping` (coordinator + worker)
+# engine_cpu TYPE SEED TAPS RULES -> "cpu_s" of one `granular run tapping` (coordinator + worker)
 engine_cpu() {
-    local f="$work/engine_$1_$2_$3"
+    local f="$work/engine_$1_$2_$3_$4"
     /usr/bin/time -f '%U %S' -o "$f.time" nice -n 10 "$granular" run tapping --type "$1" \
-        --disks "$disks" --xi 3 --taps "$3" --replicas 1 --workers 1 --seed "$2" \
+        --disks "$disks" --xi 3 --taps "$3" --replicas 1 --workers 1 --seed "$2" --rules "$4" \
         --out "$f.mcap" --force > /dev/null 2>&1
     awk '{ printf "%.3f", $1 + $2 }' "$f.time"
+}
+
+# engine_kinds TYPE SEED TAPS RULES: one line per tap of the engine's collisions by kind, from an
+# untimed run with --diagnostics (the same trajectory as the timed runs)
+engine_kinds() {
+    local f="$work/kinds_$1_$2_$3_$4"
+    "$granular" run tapping --type "$1" --disks "$disks" --xi 3 --taps "$3" --replicas 1 \
+        --workers 1 --seed "$2" --rules "$4" --diagnostics --out "$f.mcap" --force > /dev/null 2>&1
+    "$granular" inspect --json "$f.mcap" | python3 -c '
+import json, sys
+series = {p["observable"]: p for p in json.load(sys.stdin)["points"]}
+names = [n for n in series if n == "collisions" or n.startswith("collisions_")]
+for k, tap in enumerate(series["collisions"]["axis"]):
+    print("tap=%d " % tap + " ".join("%s=%d" % (n, series[n]["mean"][k]) for n in names))' \
+        | sed "s/^/engine_kinds type=$1 seed=$2 rules=$4 /"
 }
 
 for seed in ${SEEDS:-$(seq 1 "$runs")}; do
@@ -121,17 +141,13 @@ for seed in ${SEEDS:-$(seq 1 "$runs")}; do
         until grep -q '^block=1 ' "$run/cpu.log" 2>/dev/null || ! kill -0 "$peer_pid" 2>/dev/null; do
             sleep 1
         done
-        for rep in $(seq 1 "$engine_repeats"); do
-            one=$(engine_cpu "$type" "$seed" 1)
-            many=$(engine_cpu "$type" "$seed" "$((steady + 1))")
-            echo "engine type=$type seed=$seed rep=$rep cpu_1_tap=$one cpu_$((steady + 1))_taps=$many steady_cpu_s=$(echo "($many - $one) / $steady" | bc -l | xargs printf '%.4f')" >> "$raw"
+        for rules in $engine_rules; do
+            for rep in $(seq 1 "$engine_repeats"); do
+                one=$(engine_cpu "$type" "$seed" 1 "$rules")
+                many=$(engine_cpu "$type" "$seed" "$((steady + 1))" "$rules")
+                echo "engine type=$type seed=$seed rules=$rules rep=$rep cpu_1_tap=$one cpu_$((steady + 1))_taps=$many steady_cpu_s=$(echo "($many - $one) / $steady" | bc -l | xargs printf '%.4f')" >> "$raw"
+            done
         done
-        "$granular" inspect --json "$work/engine_${type}_${seed}_$((steady + 1)).mcap" \
-            | python3 -c '
-import json, sys
-p = next(x for x in json.load(sys.stdin)["points"] if x["observable"] == "collisions")
-print(" ".join("tap=%d:%d" % (t, c) for t, c in zip(p["axis"], p["mean"])))' \
-            | sed "s/^/engine_collisions type=$type seed=$seed /" >> "$raw"
         wait "$watcher" || true
         wait "$peer_pid" 2>/dev/null || true
         peer_pid=
@@ -139,6 +155,9 @@ print(" ".join("tap=%d:%d" % (t, c) for t, c in zip(p["axis"], p["mean"])))' \
         if [ -f "$run/colkinds.txt" ]; then
             sed "s/^/program_kinds type=$type seed=$seed /" "$run/colkinds.txt" >> "$raw"
         fi
+        for rules in $engine_rules; do
+            engine_kinds "$type" "$seed" "$((steady + 1))" "$rules" >> "$raw"
+        done
     done
 done
 

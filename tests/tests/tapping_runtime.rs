@@ -286,8 +286,8 @@ fn non_default_rules_are_bit_identical_for_any_worker_count_and_diagnostics_chan
         &tapping(&with(&["--workers", "1", "--out", "r1.mcap"])),
     );
     let reference = points(&dir, "r1.mcap");
-    // 10 scalar observables, 7 connectivity fractions, 8 diagnostics
-    assert_eq!(reference.as_array().unwrap().len(), 25);
+    // 10 scalar observables, 7 connectivity fractions, 10 diagnostics
+    assert_eq!(reference.as_array().unwrap().len(), 27);
     ok(
         &dir,
         &tapping(&with(&["--workers", "3", "--out", "r3.mcap"])),
@@ -360,6 +360,9 @@ fn non_default_rules_are_bit_identical_for_any_worker_count_and_diagnostics_chan
             "tap {k}: {kinds}"
         );
         assert!(tap("unsupported", k) <= 150.0 && tap("stopped_moving", k) <= 150.0);
+        for o in ["collisions_zero_time", "collisions_late"] {
+            assert!(tap(o, k) <= tap("collisions", k), "tap {k}: {o}");
+        }
     }
     // a bad rule is refused with exit code 2 and no file
     let out = run(

@@ -42,20 +42,20 @@ fn main() {
         let s = Instant::now();
         let r = replica.tap(&p, xi, &mut rng).expect("tap");
         let dt = s.elapsed().as_secs_f64();
-        coll += r.collisions;
+        coll += r.counters.collisions;
         secs += dt;
         println!(
             "tap={k} time={dt:.4}s collisions={} rate={:.3e}/s density={:.4} global={:.4} height={:.4} speed={} rate_stop={} lift_stop={} cap={} lifts={} overlap={:.2e}",
-            r.collisions,
-            r.collisions as f64 / dt,
+            r.counters.collisions,
+            r.counters.collisions as f64 / dt,
             r.density,
             r.global_density,
             r.height,
-            r.stopped_by_speed,
-            r.stopped_by_rate,
-            r.stopped_by_lift,
-            r.stopped_by_cap,
-            r.lifted,
+            r.counters.stopped_by_speed,
+            r.counters.stopped_by_rate,
+            r.counters.stopped_by_lift,
+            r.counters.stopped_by_cap,
+            r.counters.lifts,
             r.max_overlap
         );
     }

@@ -38,19 +38,19 @@ fn main() {
     let (mut replica, first) = Replica::new(&p, xi, &mut rng).expect("initial packing");
     println!(
         "settle=0 collisions={} events={} digest={:016x}",
-        first.collisions,
-        first.events,
+        first.counters.collisions,
+        first.counters.events,
         digest(&replica, &first)
     );
     let mut coll = 0u64;
     let cpu0 = cpu_seconds();
     for k in 1..=taps {
         let r = replica.tap(&p, xi, &mut rng).expect("tap");
-        coll += r.collisions;
+        coll += r.counters.collisions;
         println!(
             "settle={k} collisions={} events={} digest={:016x}",
-            r.collisions,
-            r.events,
+            r.counters.collisions,
+            r.counters.events,
             digest(&replica, &r)
         );
     }

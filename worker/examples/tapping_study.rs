@@ -59,12 +59,12 @@ fn row(rep: u64, tap: u64, disks: &[[f64; 2]], d: f64, r: &TapRecord, cpu: f64) 
     let [bulk, count, global, vor, h] = estimators(disks, d);
     format!(
         "{rep},{tap},{bulk:.6},{count:.6},{global:.6},{vor:.6},{h:.6},{},{},{},{},{},{},{cpu:.3}",
-        r.collisions,
-        r.stopped_by_speed,
-        r.stopped_by_rate,
-        r.stopped_by_lift,
-        r.stopped_by_cap,
-        r.lifted
+        r.counters.collisions,
+        r.counters.stopped_by_speed,
+        r.counters.stopped_by_rate,
+        r.counters.stopped_by_lift,
+        r.counters.stopped_by_cap,
+        r.counters.lifts
     )
 }
 

@@ -9,12 +9,15 @@ use worker::models::tapping::{Replica, TapError, TapParameters, TapRecord, packi
 fn check_tap(p: &TapParameters, replica: &Replica, r: &TapRecord, what: &str) {
     let n = p.disks as u64;
     assert_eq!(
-        r.stopped_by_speed + r.stopped_by_rate + r.stopped_by_lift + r.stopped_by_cap,
+        r.counters.stopped_by_speed
+            + r.counters.stopped_by_rate
+            + r.counters.stopped_by_lift
+            + r.counters.stopped_by_cap,
         n,
         "{what}: not every disk stopped exactly once: {r:?}"
     );
     assert_eq!(
-        r.stopped_by_cap, 0,
+        r.counters.stopped_by_cap, 0,
         "{what}: the collision cap was hit: {r:?}"
     );
     let overlap = packing::max_overlap(replica.disks(), replica.diameter(), 1.0);
@@ -98,7 +101,7 @@ fn replicas_are_deterministic_and_serialisable() {
         a.tap(&p, 0.01, &mut rng_a).expect("tap"),
         c.tap(&p, 0.01, &mut rng_c).expect("tap")
     );
-    assert_ne!(a2.collisions, 0);
+    assert_ne!(a2.counters.collisions, 0);
 }
 
 #[test]
@@ -241,7 +244,10 @@ fn a_jammed_initial_placement_of_few_disks_starts_again() {
         let (replica, r) = Replica::new(&p, 0.03, &mut rng).expect("a packing");
         // (too few disks for the bulk window: only the global density is defined)
         assert_eq!(
-            r.stopped_by_speed + r.stopped_by_rate + r.stopped_by_lift + r.stopped_by_cap,
+            r.counters.stopped_by_speed
+                + r.counters.stopped_by_rate
+                + r.counters.stopped_by_lift
+                + r.counters.stopped_by_cap,
             40
         );
         assert!(packing::max_overlap(replica.disks(), replica.diameter(), 1.0) <= 1e-9);

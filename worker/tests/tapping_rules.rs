@@ -34,11 +34,14 @@ fn run(p: &TapParameters, stream: u64, taps: usize) -> (Vec<TapRecord>, Replica,
 fn sound(p: &TapParameters, replica: &Replica, records: &[TapRecord], what: &str) {
     for r in records {
         assert_eq!(
-            r.stopped_by_speed + r.stopped_by_rate + r.stopped_by_lift + r.stopped_by_cap,
+            r.counters.stopped_by_speed
+                + r.counters.stopped_by_rate
+                + r.counters.stopped_by_lift
+                + r.counters.stopped_by_cap,
             p.disks as u64,
             "{what}: {r:?}"
         );
-        assert_eq!(r.stopped_by_cap, 0, "{what}: cap hit");
+        assert_eq!(r.counters.stopped_by_cap, 0, "{what}: cap hit");
         assert!(r.max_overlap <= 1e-9, "{what}: overlap {:e}", r.max_overlap);
     }
     let overlap = packing::max_overlap(replica.disks(), replica.diameter(), 1.0);
@@ -165,7 +168,7 @@ fn lifting_only_off_stopped_disks_never_lifts_off_moving_disks_the_floor_or_wall
     let (a, _, _) = run(&any, 1, 3);
     let (b, replica, _) = run(&stopped, 1, 3);
     sound(&stopped, &replica, &b, "lift off stopped");
-    let sum = |rs: &[TapRecord], k: usize| rs.iter().map(|r| r.lifts_off[k]).sum::<u64>();
+    let sum = |rs: &[TapRecord], k: usize| rs.iter().map(|r| r.counters.lifts_off[k]).sum::<u64>();
     // with any partner, disks are lifted off moving disks and the floor (the codes' rule)
     assert!(sum(&a, 0) > 0, "no lift off a moving disk: {a:?}");
     assert!(sum(&a, 0) + sum(&a, 2) + sum(&a, 3) > sum(&a, 1) / 10);
@@ -181,7 +184,7 @@ fn the_programs_lifting_move_changes_the_settle_and_keeps_packings_sound() {
     let (a, _, _) = run(&engine, 2, 3);
     let (b, replica, _) = run(&program, 2, 3);
     sound(&program, &replica, &b, "program lift");
-    assert!(b.iter().map(|r| r.lifted).sum::<u64>() > 0);
+    assert!(b.iter().map(|r| r.counters.lifts).sum::<u64>() > 0);
     assert_ne!(a, b, "the lifting move made no difference");
 }
 
@@ -209,12 +212,15 @@ fn a_support_aware_stop_refuses_stops_without_two_stopped_contacts() {
         .count() as u64;
     let last = b.last().unwrap();
     assert!(
-        alone <= last.stopped_by_lift + last.stopped_by_cap,
+        alone <= last.counters.stopped_by_lift + last.counters.stopped_by_cap,
         "{alone} alone, {last:?}"
     );
     // the rule refuses stops and so changes the settle; the codes' rule never refuses
-    assert!(b.iter().map(|r| r.stops_refused).sum::<u64>() > 0, "{b:?}");
-    assert_eq!(a.iter().map(|r| r.stops_refused).sum::<u64>(), 0);
+    assert!(
+        b.iter().map(|r| r.counters.stops_refused).sum::<u64>() > 0,
+        "{b:?}"
+    );
+    assert_eq!(a.iter().map(|r| r.counters.stops_refused).sum::<u64>(), 0);
     assert_ne!(a, b, "the support rule made no difference");
 }
 

@@ -36,6 +36,7 @@ use super::collision::{self, Body, Material};
 use super::contact;
 use super::queue::EventQueue;
 use super::rules::{LiftMove, LiftOff, SUPPORT_CUTOFF, StopSupport};
+use serde::{Deserialize, Serialize};
 
 const NONE: u32 = u32::MAX;
 
@@ -219,7 +220,7 @@ struct Record {
 }
 
 /// Counters of a settle.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Counters {
     /// Collisions (disk–disk, disk–wall, disk–floor, disk–stopped-disk).
     pub collisions: u64,
@@ -253,9 +254,61 @@ pub struct Counters {
     pub stopped_moving: u64,
     /// Stops refused for want of support (`stop_support = contacts`).
     pub stops_refused: u64,
+    /// Collisions less than [`ZERO_TIME`] of simulated time after the previous collision (of
+    /// any disks): mostly pairs resting in contact.
+    pub collisions_zero_time: u64,
+    /// Collisions in the last 10 % of the settle's simulated time so far, to within one bucket
+    /// of [`CollisionTimes`] (at most 0.2 % of that time).
+    pub collisions_late: u64,
     /// Lifting procedures begun, by the partner the disk kept hitting: a moving disk, a
     /// stopped disk, the floor, a side wall (or the ceiling).
     pub lifts_off: [u64; 4],
+}
+
+/// A collision "at zero time" follows the previous one by less than this (simulated time).
+pub const ZERO_TIME: f64 = 1e-12;
+
+/// Buckets of [`CollisionTimes`].
+const TIME_BUCKETS: usize = 1024;
+
+/// The collision times of a settle, counted in [`TIME_BUCKETS`] buckets of equal width from
+/// time 0; when a collision falls beyond the last bucket the width doubles (pairs of buckets
+/// merge), so the buckets always span between the settle's duration and twice it and a
+/// bucket is at most 2/[`TIME_BUCKETS`] of that duration.
+#[derive(Debug, Clone)]
+struct CollisionTimes {
+    /// Buckets per unit of simulated time.
+    per_time: f64,
+    counts: Vec<u64>,
+}
+
+impl CollisionTimes {
+    fn new() -> Self {
+        Self {
+            per_time: TIME_BUCKETS as f64,
+            counts: vec![0; TIME_BUCKETS],
+        }
+    }
+
+    #[inline]
+    fn add(&mut self, t: f64) {
+        let mut k = (t * self.per_time) as usize;
+        while k >= TIME_BUCKETS {
+            for m in 0..TIME_BUCKETS / 2 {
+                self.counts[m] = self.counts[2 * m] + self.counts[2 * m + 1];
+            }
+            self.counts[TIME_BUCKETS / 2..].fill(0);
+            self.per_time *= 0.5;
+            k = (t * self.per_time) as usize;
+        }
+        self.counts[k] += 1;
+    }
+
+    /// Collisions at times from `t` on, the whole bucket holding `t` included.
+    fn from(&self, t: f64) -> u64 {
+        let k = ((t * self.per_time) as usize).min(TIME_BUCKETS);
+        self.counts[k..].iter().sum()
+    }
 }
 
 /// The event-driven engine (see the module doc). Its scratch lives here; the caller keeps only
@@ -286,6 +339,10 @@ pub struct Engine {
     max_overlap: f64,
     /// Whether each disk has been lifted in this settle (for [`Counters::collisions_lifted`]).
     lifted: Vec<bool>,
+    /// Time of the latest collision (for [`Counters::collisions_zero_time`]).
+    last_collision: f64,
+    /// For [`Counters::collisions_late`].
+    times: CollisionTimes,
 }
 
 impl Engine {
@@ -332,6 +389,8 @@ impl Engine {
             counters: Counters::default(),
             max_overlap: 0.0,
             lifted: vec![false; n],
+            last_collision: f64::NEG_INFINITY,
+            times: CollisionTimes::new(),
             rules: StoppingRules { history, ..rules },
             cfg,
         };
@@ -364,7 +423,10 @@ impl Engine {
 
     /// Counters so far.
     pub fn counters(&self) -> Counters {
-        self.counters
+        Counters {
+            collisions_late: self.times.from(0.9 * self.now),
+            ..self.counters
+        }
     }
 
     /// Number of disks still moving.
@@ -446,7 +508,7 @@ impl Engine {
     pub fn settle(&mut self) -> Counters {
         debug_assert!(self.cfg.stopping.is_some());
         while self.step().is_some() {}
-        self.counters
+        self.counters()
     }
 
     /// Processes the next event; `None` when no disk has an event left.
@@ -852,7 +914,7 @@ impl Engine {
         collision::collide(&self.cfg.material, n, &mut b1, &mut b2);
         self.set_body(iu, &b1);
         self.set_body(ju, &b2);
-        self.counters.collisions += 1;
+        self.count_collision();
         if self.disks[ju].stopped {
             self.counters.collisions_stopped += 1;
         } else {
@@ -898,7 +960,7 @@ impl Engine {
         };
         collision::collide(&self.cfg.material, n, &mut b1, &mut b2);
         self.set_body(iu, &b1);
-        self.counters.collisions += 1;
+        self.count_collision();
         if wall == Partner::Floor {
             self.counters.collisions_floor += 1;
         } else {
@@ -911,6 +973,17 @@ impl Engine {
         self.record(iu, code);
         self.after_collision(i, wall);
         self.predict(i);
+    }
+
+    /// Counts a collision at the current time (all, zero-time, and its time).
+    #[inline]
+    fn count_collision(&mut self) {
+        self.counters.collisions += 1;
+        if self.now - self.last_collision < ZERO_TIME {
+            self.counters.collisions_zero_time += 1;
+        }
+        self.last_collision = self.now;
+        self.times.add(self.now);
     }
 
     fn set_body(&mut self, k: usize, b: &Body) {
@@ -1385,6 +1458,36 @@ mod tests {
                 }
                 assert_eq!(got, want, "step {step}, scan around {centre}");
             }
+        }
+    }
+
+    /// The late count of the collision-time buckets against an exact count, for settles of
+    /// several lengths (the buckets double several times for the longest).
+    #[test]
+    fn collision_times_count_the_late_ones_to_within_a_bucket() {
+        for (n, span) in [(10_000u32, 0.3), (50_000, 1.7), (20_000, 40.0)] {
+            let mut times = CollisionTimes::new();
+            let mut exact = Vec::new();
+            let mut rng = proto::seed::realization_rng(3, 4, u64::from(n));
+            let mut t = 0.0;
+            for _ in 0..n {
+                // increasing times, denser towards the end
+                t += span / f64::from(n) * 2.0 * crate::uniform::half_open01(&mut rng);
+                times.add(t);
+                exact.push(t);
+            }
+            let late = exact.iter().filter(|&&x| x >= 0.9 * t).count() as u64;
+            let got = times.from(0.9 * t);
+            // at most the collisions of one bucket (≤ 2/1024 of the span) more
+            let bucket = exact
+                .iter()
+                .filter(|&&x| x >= 0.9 * t - 2.0 * t / 1024.0)
+                .count() as u64;
+            assert!(
+                got >= late && got <= bucket,
+                "n {n}: {got} against {late}..{bucket}"
+            );
+            assert_eq!(times.from(0.0), u64::from(n));
         }
     }
 }

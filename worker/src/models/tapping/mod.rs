@@ -34,7 +34,7 @@ pub mod rules;
 
 use crate::uniform::half_open01;
 use collision::Material;
-use engine::{Engine, EngineConfig, StoppingRules};
+use engine::{Counters, Engine, EngineConfig, StoppingRules};
 use rand_chacha::ChaCha20Rng;
 use rules::{Momentum, SpinThreshold, TapRules};
 use serde::{Deserialize, Serialize};
@@ -324,40 +324,13 @@ pub struct TapRecord {
     pub global_density: f64,
     /// Mean height of the free surface (see [`packing`]).
     pub height: f64,
-    /// Collisions in the settle.
-    pub collisions: u64,
-    /// All events of the settle (collisions, cell crossings, stale predictions).
-    pub events: u64,
-    /// Disks stopped by the speed criterion.
-    pub stopped_by_speed: u64,
-    /// Disks stopped by the collision-rate criterion.
-    pub stopped_by_rate: u64,
-    /// Disks stopped because lifting failed.
-    pub stopped_by_lift: u64,
-    /// Disks stopped by the collision cap (0 in a healthy run).
-    pub stopped_by_cap: u64,
-    /// Lifts performed.
-    pub lifted: u64,
     /// Simulated duration of the settle (units √(L/g)).
     pub settle_time: f64,
     /// Largest overlap seen at any collision, in diameters.
     pub max_overlap: f64,
-    /// Disk–disk collisions of two moving disks.
-    pub collisions_moving: u64,
-    /// Collisions of a moving disk with a stopped one.
-    pub collisions_stopped: u64,
-    /// Collisions with the floor.
-    pub collisions_floor: u64,
-    /// Collisions with a side wall.
-    pub collisions_wall: u64,
-    /// Collisions of disks lifted earlier in the settle.
-    pub collisions_lifted: u64,
-    /// Disks stopped while faster than the speed threshold.
-    pub stopped_moving: u64,
-    /// Stops refused for want of support (`stop_support = contacts`).
-    pub stops_refused: u64,
-    /// Lifting procedures begun off a moving disk, a stopped disk, the floor, a side wall.
-    pub lifts_off: [u64; 4],
+    /// The engine's counters of the settle: collisions (all and by kind), events, stops by
+    /// cause, lifts.
+    pub counters: Counters,
 }
 
 /// Everything of a replica between taps, when all disks are stopped.
@@ -469,7 +442,7 @@ impl Replica {
         let n = p.disks;
         let first = replica.settle(p, vec![[0.0; 2]; n], vec![0.0; n]);
         replica.positions = first.0;
-        replica.total_collisions += first.1.collisions;
+        replica.total_collisions += first.1.counters.collisions;
         let record = replica.tap_inner(p, xi, rng);
         replica.taps = 0;
         Ok((replica, record))
@@ -504,7 +477,7 @@ impl Replica {
         let (positions, record) = self.settle(p, velocities, spins);
         self.positions = positions;
         self.taps += 1;
-        self.total_collisions += record.collisions;
+        self.total_collisions += record.counters.collisions;
         record
     }
 
@@ -534,23 +507,9 @@ impl Replica {
             density: packing::bulk_density(&positions, d, WIDTH, h),
             global_density: packing::global_density(positions.len(), d, WIDTH, h),
             height: h,
-            collisions: c.collisions,
-            events: c.events,
-            stopped_by_speed: c.stopped_by_speed,
-            stopped_by_rate: c.stopped_by_rate,
-            stopped_by_lift: c.stopped_by_lift,
-            stopped_by_cap: c.stopped_by_cap,
-            lifted: c.lifts,
             settle_time: engine.now(),
             max_overlap: engine.max_overlap(),
-            collisions_moving: c.collisions_moving,
-            collisions_stopped: c.collisions_stopped,
-            collisions_floor: c.collisions_floor,
-            collisions_wall: c.collisions_wall,
-            collisions_lifted: c.collisions_lifted,
-            stopped_moving: c.stopped_moving,
-            stops_refused: c.stops_refused,
-            lifts_off: c.lifts_off,
+            counters: c,
         };
         (positions, record)
     }

@@ -60,7 +60,7 @@ pub struct TappingParams {
 
 /// The diagnostic observables, emitted after the connectivity fractions when
 /// [`TappingParams::diagnostics`] is set.
-pub const DIAGNOSTICS: [&str; 8] = [
+pub const DIAGNOSTICS: [&str; 10] = [
     // disks stopped (by any criterion) while faster than the speed threshold
     "stopped_moving",
     // disks with fewer than two supporting contacts (see `packing::unsupported`)
@@ -77,6 +77,10 @@ pub const DIAGNOSTICS: [&str; 8] = [
     "collisions_lifted",
     // stops refused for want of support (rule stop_support = contacts)
     "stops_refused",
+    // collisions less than engine::ZERO_TIME after the previous one (pairs resting in contact)
+    "collisions_zero_time",
+    // collisions in the last 10 % of the settle's simulated time
+    "collisions_late",
 ];
 
 impl Default for TappingParams {
@@ -256,12 +260,12 @@ fn emit(
             TapObservable::GlobalDensity => quantise(record.global_density),
             TapObservable::Height => quantise(record.height),
             TapObservable::Coordination => total as i64,
-            TapObservable::Collisions => record.collisions as i64,
-            TapObservable::StoppedBySpeed => record.stopped_by_speed as i64,
-            TapObservable::StoppedByRate => record.stopped_by_rate as i64,
-            TapObservable::StoppedByLift => record.stopped_by_lift as i64,
-            TapObservable::StoppedByCap => record.stopped_by_cap as i64,
-            TapObservable::Lifted => record.lifted as i64,
+            TapObservable::Collisions => record.counters.collisions as i64,
+            TapObservable::StoppedBySpeed => record.counters.stopped_by_speed as i64,
+            TapObservable::StoppedByRate => record.counters.stopped_by_rate as i64,
+            TapObservable::StoppedByLift => record.counters.stopped_by_lift as i64,
+            TapObservable::StoppedByCap => record.counters.stopped_by_cap as i64,
+            TapObservable::Lifted => record.counters.lifts as i64,
         };
         sink.samples(i as u32, bin, &[v]);
     }
@@ -272,14 +276,16 @@ fn emit(
     if p.diagnostics {
         let unsupported = super::packing::unsupported(centres, d, super::WIDTH, p.contact_cutoff);
         let values = [
-            record.stopped_moving,
+            record.counters.stopped_moving,
             unsupported as u64,
-            record.collisions_moving,
-            record.collisions_stopped,
-            record.collisions_floor,
-            record.collisions_wall,
-            record.collisions_lifted,
-            record.stops_refused,
+            record.counters.collisions_moving,
+            record.counters.collisions_stopped,
+            record.counters.collisions_floor,
+            record.counters.collisions_wall,
+            record.counters.collisions_lifted,
+            record.counters.stops_refused,
+            record.counters.collisions_zero_time,
+            record.counters.collisions_late,
         ];
         let first = first + CONNECTIVITY.len() as u32;
         for (c, &v) in values.iter().enumerate() {
