@@ -26,6 +26,8 @@ use crate::uniform::{half_open01, open01};
 use proto::LogBins;
 use rand_chacha::ChaCha20Rng;
 use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+use std::rc::Rc;
 
 /// Estimator of a realization's value in a time bin (SPEC §1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -375,6 +377,34 @@ pub fn steps_until(
     steps
 }
 
+/// The centres and edges of a set of bins.
+struct Grid {
+    centres: Vec<f64>,
+    edges: Vec<f64>,
+}
+
+thread_local! {
+    /// The bins of the latest realization and their grid: a unit runs its realizations one
+    /// after another over the same bins, whose centres and edges (two `powf` each) are then
+    /// computed once instead of once per realization.
+    static GRID: RefCell<Option<(LogBins, Rc<Grid>)>> = const { RefCell::new(None) };
+}
+
+/// The grid of `bins`, from [`GRID`] when it holds the same bins.
+fn grid(bins: &LogBins) -> Rc<Grid> {
+    GRID.with_borrow_mut(|cached| match cached {
+        Some((b, g)) if b == bins => Rc::clone(g),
+        _ => {
+            let g = Rc::new(Grid {
+                centres: bins.centres(),
+                edges: bins.edges(),
+            });
+            *cached = Some((*bins, Rc::clone(&g)));
+            g
+        }
+    })
+}
+
 /// Runs one realization over `bins`, writing the `density` series (quanta of N_d for `point`,
 /// of N_d/2^24 for `thesis`).
 pub fn run(
@@ -395,9 +425,10 @@ pub fn run(
     };
     let m = bins.count as usize;
     let mut values = Vec::with_capacity(m);
+    let grid = grid(bins);
     match p.estimator {
         Estimator::Point => {
-            let centres = bins.centres();
+            let centres = &grid.centres;
             let mut next = 0;
             while next < m {
                 // The state just before the step about to happen holds on [t, t + τ).
@@ -410,7 +441,7 @@ pub fn run(
             }
         }
         Estimator::Thesis => {
-            let edges = bins.edges();
+            let edges = &grid.edges;
             let mut last = 0i64; // ρ_0 ↔ N_d = 0
             let (mut sum, mut count) = (0u64, 0u64);
             let mut bin = 0usize;
