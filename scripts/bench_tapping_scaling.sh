@@ -9,6 +9,8 @@
 #   MAX_N   largest N (default 64000; each doubling costs about 2.7 times the one before:
 #           about 10 CPU s per tap at N = 16000)
 #   TAPS    taps per N after the initial packing (default 5; 2 from N = 8000 on)
+#   RULES   the rules preset (`--rules`: engine, program or text; default engine); another
+#           preset than engine writes OUTDIR/scaling_n_RULES.txt
 #
 # Writes OUTDIR/scaling_n.txt: the example's summary line per N, then the fits. The example
 # (worker/examples/bench_tapping.rs) times the taps in-process (CPU of the process, from
@@ -20,16 +22,18 @@ max_n=${MAX_N:-64000}
 mkdir -p "$out"
 (cd "$root" && cargo build --release -q -p granular-worker --example bench_tapping)
 ours="${CARGO_TARGET_DIR:-$root/target}/release/examples/bench_tapping"
+rules=${RULES:-engine}
 f="$out/scaling_n.txt"
+if [ "$rules" != engine ]; then f="$out/scaling_n_$rules.txt"; fi
 {
-    echo "# scripts/bench_tapping_scaling.sh: cost per tap against N, type A, xi = 3 %"
+    echo "# scripts/bench_tapping_scaling.sh: cost per tap against N, type A, xi = 3 %, rules $rules"
     echo "# machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(date -u +%Y-%m-%d), load average at start $(cut -d' ' -f1 /proc/loadavg)"
 } > "$f"
 n=250
 while [ "$n" -le "$max_n" ]; do
     taps=${TAPS:-5}
     if [ -z "${TAPS:-}" ] && [ "$n" -ge 8000 ]; then taps=2; fi
-    "$ours" a "$n" 3 "$taps" 3 | grep '^summary' >> "$f"
+    "$ours" a "$n" 3 "$taps" 3 "$rules" | grep '^summary' >> "$f"
     n=$((n * 2))
 done
 python3 - "$f" >> "$f" <<'EOF'

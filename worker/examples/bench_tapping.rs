@@ -2,7 +2,8 @@
 //! the per-tap record, for N disks of type A or B at intensity ξ. Prints one line per tap and a
 //! summary (machine-readable `key=value`).
 //!
-//! Usage: `bench_tapping [a|b] [N] [xi_percent] [taps] [seed]` (defaults: a 1000 3 10 1).
+//! Usage: `bench_tapping [a|b] [N] [xi_percent] [taps] [seed] [rules]` (defaults: a 1000 3 10 1
+//! engine).
 //!
 //! Times are wall-clock per tap and, for the summary, also the process's CPU time (user +
 //! system, from /proc/self/stat, 10 ms resolution), which other load on the machine disturbs
@@ -23,6 +24,7 @@ fn main() {
         xi_percent,
         taps,
         mut rng,
+        rules,
     } = tap_bench::from_args();
     let n = p.disks;
     let start = Instant::now();
@@ -61,7 +63,7 @@ fn main() {
     }
     let cpu = cpu_seconds() - cpu0;
     println!(
-        "summary cpu_seconds_per_tap={:.4} cpu_collisions_per_second={:.4e} type={kind} N={n} xi={xi_percent}% taps={taps} seconds_per_tap={:.4} collisions_per_tap={:.0} collisions_per_second={:.4e} taps_per_hour={:.0}",
+        "summary cpu_seconds_per_tap={:.4} cpu_collisions_per_second={:.4e} type={kind} rules={rules} N={n} xi={xi_percent}% taps={taps} seconds_per_tap={:.4} collisions_per_tap={:.0} collisions_per_second={:.4e} taps_per_hour={:.0}",
         cpu / taps as f64,
         coll as f64 / cpu,
         secs / taps as f64,

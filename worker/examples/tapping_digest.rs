@@ -4,7 +4,8 @@
 //! tap. Two builds of the engine that print the same digests produced the same trajectories
 //! (to the last bit of every final position).
 //!
-//! Usage: `tapping_digest [a|b] [N] [xi_percent] [taps] [seed]` (defaults: a 1000 3 10 1).
+//! Usage: `tapping_digest [a|b] [N] [xi_percent] [taps] [seed] [rules]` (defaults: a 1000 3 10 1
+//! engine).
 
 use worker::models::tapping::{Replica, TapRecord};
 
@@ -33,6 +34,7 @@ fn main() {
         xi_percent,
         taps,
         mut rng,
+        rules,
     } = tap_bench::from_args();
     let n = p.disks;
     let (mut replica, first) = Replica::new(&p, xi, &mut rng).expect("initial packing");
@@ -56,7 +58,7 @@ fn main() {
     }
     let cpu = cpu_seconds() - cpu0;
     println!(
-        "summary cpu_seconds_per_tap={:.4} cpu_collisions_per_second={:.4e} type={kind} N={n} xi={xi_percent}% taps={taps}",
+        "summary cpu_seconds_per_tap={:.4} cpu_collisions_per_second={:.4e} type={kind} rules={rules} N={n} xi={xi_percent}% taps={taps}",
         cpu / taps as f64,
         coll as f64 / cpu
     );

@@ -1,8 +1,9 @@
 //! What the tapping examples (`bench_tapping`, `tapping_digest`) share: their command line
-//! `[a|b] [N] [xi_percent] [taps] [seed]` (defaults a 1000 3 10 1) and the process's CPU time.
+//! `[a|b] [N] [xi_percent] [taps] [seed] [rules]` (defaults a 1000 3 10 1 engine; `rules` is a
+//! preset of `--rules`: engine, program or text) and the process's CPU time.
 
 use rand_chacha::ChaCha20Rng;
-use worker::models::tapping::TapParameters;
+use worker::models::tapping::{TapParameters, rules};
 
 /// One replica's set-up from the command line.
 pub struct TapBench {
@@ -18,9 +19,11 @@ pub struct TapBench {
     pub taps: u64,
     /// The replica's random stream (from the seed).
     pub rng: ChaCha20Rng,
+    /// The rules preset.
+    pub rules: String,
 }
 
-/// Parses `[a|b] [N] [xi_percent] [taps] [seed]`.
+/// Parses `[a|b] [N] [xi_percent] [taps] [seed] [rules]`.
 pub fn from_args() -> TapBench {
     let args: Vec<String> = std::env::args().collect();
     let kind = args.get(1).map_or("a", String::as_str).to_string();
@@ -34,6 +37,9 @@ pub fn from_args() -> TapBench {
         other => panic!("type {other}: a or b"),
     };
     params.disks = n;
+    let preset = args.get(6).map_or("engine", String::as_str);
+    let parsed = rules::Preset::parse(preset).expect("rules: engine, program or text");
+    rules::apply_preset(&mut params, parsed);
     TapBench {
         kind,
         params,
@@ -41,6 +47,7 @@ pub fn from_args() -> TapBench {
         xi_percent,
         taps,
         rng: proto::seed::realization_rng(seed, 0x7a9, 0),
+        rules: preset.to_string(),
     }
 }
 
