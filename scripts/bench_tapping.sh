@@ -34,15 +34,18 @@
 #   ENGINE_RULES     the engine's rule presets to time and count (default "engine program":
 #                    its default rules and the program's, `--rules`)
 #   GRANULAR_BIN     the granular binary to time (default: a fresh release build)
-#   SCALING=1        also: taps/hour for xi = 0.1, 1, 3 % (type A, N = 1000), the projected
-#                    wall time of the whole of the thesis's table 4.2 on 2 cores, and the cost
-#                    per tap for N = 250 ... 16000 (engine only; see scripts/bench_tapping_scaling.sh
-#                    for N up to 64000)
+#   SCALING=1        also: taps/hour for xi = 0.1, 1, 3 % (type A, N = 1000) and the projected
+#                    wall time of the whole of the thesis's table 4.2 on 2 cores (scaling.txt),
+#                    and the cost per tap for N = 250 ... MAX_N (default 16000) for each of
+#                    ENGINE_RULES (scripts/bench_tapping_scaling.sh: scaling_n*.txt)
+#   OVERHEAD=1       also: the coordinator's CPU against the worker's in one-replica runs
+#                    (scripts/bench_coordinator_overhead.sh: overhead_runs.txt)
 #   PROFILE=1        also: a perf sampling profile of 10 taps (type A, xi = 3 %), the top
 #                    symbols in OUTDIR/profile.txt (needs perf)
 #
-# Writes OUTDIR/bench.md (tables) and OUTDIR/bench_runs.txt (one line per settle and per engine
-# measurement: the raw data the tables are made from).
+# Writes OUTDIR/bench.md (tables; with the cost against N and the coordinator overhead from
+# OUTDIR/scaling_n*.txt and OUTDIR/overhead_runs.txt when present) and OUTDIR/bench_runs.txt (one
+# line per settle and per engine measurement: the raw data the tables are made from).
 set -euo pipefail
 root=$(git rev-parse --show-toplevel)
 shared=${GRANULAR_SHARED:-$root/../shared}
@@ -161,11 +164,9 @@ for seed in ${SEEDS:-$(seq 1 "$runs")}; do
     done
 done
 
-python3 "$root/scripts/bench_tapping_table.py" "$raw" "$steady" > "$out/bench.md"
-
 if [ "${SCALING:-0}" = 1 ] || [ "${PROFILE:-0}" = 1 ]; then
     (cd "$root" && cargo build --release -q -p granular-worker --example bench_tapping)
-    ours="$root/target/release/examples/bench_tapping"
+    ours="${CARGO_TARGET_DIR:-$root/target}/release/examples/bench_tapping"
 fi
 if [ "${SCALING:-0}" = 1 ]; then
     {
@@ -188,15 +189,20 @@ if [ "${SCALING:-0}" = 1 ]; then
                  total += 8 * (na + nb) * c
                }
                printf "table_4_2 taps_rule=max(200,6*tau_r) cpu_hours=%.2f wall_hours_on_2_cores=%.2f\n", total / 3600, total / 7200
-             }' "$out/scaling.txt.part" 
-        echo "# cost per tap against N, type A, xi = 3 %"
-        for n in 250 500 1000 2000 4000 8000 16000; do
-            taps=5; [ "$n" -ge 8000 ] && taps=2
-            "$ours" a "$n" 3 "$taps" 3 | grep '^summary'
-        done
+             }' "$out/scaling.txt.part"
     } > "$out/scaling.txt"
     rm -f "$out/scaling.txt.part"
+    # Cost against N (item 4): the scaling script, for each of the engine's rule presets.
+    for rules in $engine_rules; do
+        MAX_N=${MAX_N:-16000} RULES=$rules bash "$root/scripts/bench_tapping_scaling.sh" "$out" > /dev/null
+    done
 fi
+if [ "${OVERHEAD:-0}" = 1 ]; then
+    # Coordinator CPU against worker CPU in a one-replica run (item 5).
+    bash "$root/scripts/bench_coordinator_overhead.sh" "$granular" > "$out/overhead_runs.txt"
+fi
+
+python3 "$root/scripts/bench_tapping_table.py" "$raw" "$steady" "$out" > "$out/bench.md"
 
 if [ "${PROFILE:-0}" = 1 ]; then
     perf record -q -F 999 -g -o "$work/perf.data" "$ours" a 1000 3 10 4 > /dev/null 2>&1

@@ -9,6 +9,9 @@
 #   MAX_N   largest N (default 64000; each doubling costs about 2.7 times the one before:
 #           about 10 CPU s per tap at N = 16000)
 #   TAPS    taps per N after the initial packing (default 5; 2 from N = 8000 on)
+#   CAP     collisions per settle after which the disks still moving are stopped (default 1e9,
+#           far above the need: the engine's default cap of 1e8 stops the settles of N = 64000;
+#           rows that reach CAP are marked and left out of the fits)
 #   RULES   the rules preset (`--rules`: engine, program or text; default engine); another
 #           preset than engine writes OUTDIR/scaling_n_RULES.txt
 #
@@ -33,16 +36,20 @@ n=250
 while [ "$n" -le "$max_n" ]; do
     taps=${TAPS:-5}
     if [ -z "${TAPS:-}" ] && [ "$n" -ge 8000 ]; then taps=2; fi
-    "$ours" a "$n" 3 "$taps" 3 "$rules" | grep '^summary' >> "$f"
+    "$ours" a "$n" 3 "$taps" 3 "$rules" "${CAP:-1e9}" | grep '^summary' >> "$f"
     n=$((n * 2))
 done
-python3 - "$f" >> "$f" <<'EOF'
+python3 - "$f" "${CAP:-1e9}" >> "$f" <<'EOF'
 import math, sys
 rows = []
 for line in open(sys.argv[1]):
     if line.startswith("summary"):
         d = dict(w.split("=", 1) for w in line.split()[1:])
-        rows.append((int(d["N"]), float(d["cpu_seconds_per_tap"]), float(d["collisions_per_tap"])))
+        row = (int(d["N"]), float(d["cpu_seconds_per_tap"]), float(d["collisions_per_tap"]))
+        if row[2] >= float(sys.argv[2]):
+            print(f"capped N={row[0]}: {row[2]:.0f} collisions per tap reach the cap; not fitted")
+        else:
+            rows.append(row)
 
 def fit(xs, ys):
     lx, ly = [math.log(x) for x in xs], [math.log(y) for y in ys]

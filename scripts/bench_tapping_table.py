@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Tables of scripts/bench_tapping.sh from its raw lines (bench_runs.txt).
 
-    bench_tapping_table.py bench_runs.txt STEADY > bench.md
+    bench_tapping_table.py bench_runs.txt STEADY [OUTDIR] > bench.md
 
 Program: per settle k the CPU at the appearance of block k; settle 0 is the pouring, settle 1 tap 1
 (with the one-off overlap elimination), settles 2..STEADY+1 the steady taps. Engine, for each of
@@ -9,13 +9,18 @@ its rule presets (`rules=`; lines without it are the default `engine`): per run 
 its repeats of (CPU of 1 + STEADY taps - CPU of 1 tap) / STEADY. Ratios are per run (the
 program's mean steady tap over the engine's, same seed, measured side by side) and overall
 (median over runs). Collisions by kind: the program's counting copy per settle, the engine's
---diagnostics per tap, both over the steady taps.
+--diagnostics per tap, both over the steady taps. With OUTDIR, also the cost against N from
+OUTDIR/scaling_n*.txt (scripts/bench_tapping_scaling.sh) and the coordinator overhead from
+OUTDIR/overhead_runs.txt (scripts/bench_coordinator_overhead.sh), when present.
 """
+import glob
+import os
 import statistics as st
 import sys
 from collections import defaultdict
 
 raw, steady = sys.argv[1], int(sys.argv[2])
+outdir = sys.argv[3] if len(sys.argv) > 3 else None
 
 
 def kv(words):
@@ -217,4 +222,46 @@ if kinds:
                 + " | ".join("%.0f" % kinds[k][i].get(c, float("nan")) for c in cols)
                 + f" | {'%.0f' % e if e is not None else '—'} |"
             )
+    print()
+
+# Cost against N (item 4).
+scaling = sorted(glob.glob(os.path.join(outdir, "scaling_n*.txt"))) if outdir else []
+if scaling:
+    print("## Cost of a tap against N (type A, ξ = 3 %, engine alone)")
+    print()
+    for path in scaling:
+        rows, fits, head, capped = [], [], [], set()
+        for line in open(path):
+            if line.startswith("summary"):
+                rows.append(kv(line.split()[1:]))
+            elif line.startswith("capped"):
+                capped.add(int(line.split()[1].split("=")[1].rstrip(":")))
+                fits.append(line.strip())
+            elif line.startswith("fit"):
+                fits.append(line.strip())
+            elif line.startswith("#"):
+                head.append(line[1:].strip())
+        if not rows:
+            continue
+        print(f"`{os.path.basename(path)}` — " + "; ".join(head))
+        print()
+        print("| N | CPU s per tap | collisions per tap | collisions per disk per tap | taps timed |")
+        print("|---|---|---|---|---|")
+        for r in rows:
+            n, c = int(r["N"]), float(r["collisions_per_tap"])
+            cap = " (cap hit)" if n in capped else ""
+            print(f"| {n} | {float(r['cpu_seconds_per_tap']):.3f} | {c:.0f}{cap} | {c / n:.0f} | {r['taps']} |")
+        print()
+        for f in fits:
+            print(f"- {f}")
+        print()
+
+# Coordinator overhead (item 5).
+overhead = os.path.join(outdir, "overhead_runs.txt") if outdir else None
+if overhead and os.path.exists(overhead):
+    print("## Coordinator overhead (one replica, `scripts/bench_coordinator_overhead.sh`)")
+    print()
+    for line in open(overhead):
+        if line.startswith("median"):
+            print(f"- {line.strip()}")
     print()

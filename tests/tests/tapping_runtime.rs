@@ -265,7 +265,8 @@ fn bad_tapping_input_is_refused_with_exit_code_2_and_no_file() {
 
 /// Non-default rules through the binaries: bit-identical for 1 and 3 workers, replay matches,
 /// the rules are in the label and the stored config, they change the result, and
-/// `--diagnostics` adds its 8 observables without changing the others (nor the seeds).
+/// `--diagnostics` adds its 10 observables without changing the others (nor the seeds), and
+/// `--max-collisions` stops a settle at its cap.
 #[test]
 fn non_default_rules_are_bit_identical_for_any_worker_count_and_diagnostics_change_nothing() {
     let dir = test_dir("tapping-rules");
@@ -371,5 +372,26 @@ fn non_default_rules_are_bit_identical_for_any_worker_count_and_diagnostics_chan
     );
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("any, stopped"));
+    assert!(!dir.join("bad.mcap").exists());
+    // a cap of 3000 collisions ends every settle at the cap (150 disks need ≈ 2·10⁴), with
+    // the disks still moving counted in stopped_by_cap; the default cap is not reached
+    ok(
+        &dir,
+        &tapping(&["--max-collisions", "3000", "--out", "cap.mcap"]),
+    );
+    let capped = points(&dir, "cap.mcap");
+    for k in 0..5 {
+        let at = |p: &serde_json::Value, o: &str| series(p, o)["mean"][k].as_f64().unwrap();
+        assert_eq!(at(&capped, "collisions"), 3000.0, "tap {k}");
+        assert!(at(&capped, "stopped_by_cap") > 0.0, "tap {k}");
+        assert_eq!(at(&reference, "stopped_by_cap"), 0.0, "tap {k}");
+    }
+    // so is a zero collision cap
+    let out = run(
+        &dir,
+        &tapping(&["--max-collisions", "0", "--out", "bad.mcap"]),
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--max-collisions"));
     assert!(!dir.join("bad.mcap").exists());
 }

@@ -1,6 +1,7 @@
 //! What the tapping examples (`bench_tapping`, `tapping_digest`) share: their command line
-//! `[a|b] [N] [xi_percent] [taps] [seed] [rules]` (defaults a 1000 3 10 1 engine; `rules` is a
-//! preset of `--rules`: engine, program or text) and the process's CPU time.
+//! `[a|b] [N] [xi_percent] [taps] [seed] [rules] [max_collisions]` (defaults a 1000 3 10 1
+//! engine 1e8; `rules` is a preset of `--rules`: engine, program or text; `max_collisions` the
+//! cap per settle, `--max-collisions`) and the process's CPU time.
 
 use rand_chacha::ChaCha20Rng;
 use worker::models::tapping::{TapParameters, rules};
@@ -23,7 +24,7 @@ pub struct TapBench {
     pub rules: String,
 }
 
-/// Parses `[a|b] [N] [xi_percent] [taps] [seed] [rules]`.
+/// Parses `[a|b] [N] [xi_percent] [taps] [seed] [rules] [max_collisions]`.
 pub fn from_args() -> TapBench {
     let args: Vec<String> = std::env::args().collect();
     let kind = args.get(1).map_or("a", String::as_str).to_string();
@@ -40,6 +41,9 @@ pub fn from_args() -> TapBench {
     let preset = args.get(6).map_or("engine", String::as_str);
     let parsed = rules::Preset::parse(preset).expect("rules: engine, program or text");
     rules::apply_preset(&mut params, parsed);
+    if let Some(cap) = args.get(7) {
+        params.max_collisions = cap.parse::<f64>().expect("max_collisions") as u64;
+    }
     TapBench {
         kind,
         params,

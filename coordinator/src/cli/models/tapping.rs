@@ -114,6 +114,11 @@ pub struct TappingArgs {
     /// [default: 1000].
     #[arg(long, value_parser = positive_number, allow_hyphen_values = true)]
     pub stop_rate_factor: Option<Number>,
+    /// Collisions per settle after which the disks still moving are stopped (≥ 1; the
+    /// `stopped_by_cap` observable counts them) [default: 10⁸, enough for N ≤ 32000 of type A
+    /// at ξ = 3 %; `scripts/bench_tapping_scaling.sh` measures the need].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_collisions: Option<u64>,
     /// The rules where the engine, the thesis's program and its text differ, all at once:
     /// engine, program or text [default: engine].
     #[arg(long, value_parser = preset)]
@@ -161,6 +166,7 @@ pub struct FileTapping {
     cutoff: Option<FileNumber>,
     stop_speed2: Option<FileNumber>,
     stop_rate_factor: Option<FileNumber>,
+    max_collisions: Option<u64>,
     rules: Option<String>,
     rule: Option<Vec<String>>,
     diagnostics: Option<bool>,
@@ -194,6 +200,7 @@ impl ModelSettings for TappingArgs {
             cutoff: num(f.cutoff, "tapping.cutoff")?,
             stop_speed2: num(f.stop_speed2, "tapping.stop_speed2")?,
             stop_rate_factor: num(f.stop_rate_factor, "tapping.stop_rate_factor")?,
+            max_collisions: f.max_collisions,
             rules: f
                 .rules
                 .map(|s| preset(&s).map_err(|e| InputError(format!("tapping.rules: {e}"))))
@@ -229,6 +236,7 @@ impl ModelSettings for TappingArgs {
             cutoff: cli.cutoff.or(file.cutoff),
             stop_speed2: cli.stop_speed2.or(file.stop_speed2),
             stop_rate_factor: cli.stop_rate_factor.or(file.stop_rate_factor),
+            max_collisions: cli.max_collisions.or(file.max_collisions),
             rules: cli.rules.or(file.rules),
             rule: [file.rule, cli.rule].concat(),
             diagnostics: cli.diagnostics || file.diagnostics,
@@ -269,6 +277,9 @@ impl ModelSettings for TappingArgs {
         if let Some(x) = &a.stop_rate_factor {
             disks.stop_rate_factor = x.value;
         }
+        if let Some(k) = a.max_collisions {
+            disks.max_collisions = k;
+        }
         if let Some(p) = a.rules {
             rules::apply_preset(&mut disks, p);
         }
@@ -284,6 +295,7 @@ impl ModelSettings for TappingArgs {
             "v0" => "--v0",
             "stop_speed2" => "--stop-speed2",
             "stop_rate_factor" => "--stop-rate-factor",
+            "max_collisions" => "--max-collisions",
             _ => "a disk parameter",
         };
         if let Err(e) = disks.validate() {
