@@ -11,6 +11,10 @@
 //! * `speed_accuracy`: thread CPU seconds per tap against the density reached (mean over taps
 //!   11–20 and replicas, ± the standard error of the replicas' means), one point per setting of
 //!   `stop_speed2` (`sweep_speed2_*.csv`) and of the rate factor (`sweep_rate_*.csv`);
+//! * `speed_accuracy_rules_density`, `speed_accuracy_rules_nc`: CPU seconds per settle against
+//!   the density and ⟨N_c⟩ at the last tap (± standard error over the replicas), one point per
+//!   type and settle option that changes trajectories (`speed_accuracy_rules.csv` of
+//!   `scripts/tapping_speed_accuracy.sh`);
 //! * `collapse`: per tap, the fraction of disks stopped by the lifting fallback and by the rate
 //!   criterion, types A and B at ξ = 1, 3, 5 % (`collapse_*.csv`).
 
@@ -207,6 +211,67 @@ fn speed_accuracy(dir: &Path) -> Result<(), Box<dyn Error>> {
     Ok(())
 }
 
+fn speed_accuracy_rules(dir: &Path) -> Result<(), Box<dyn Error>> {
+    let Ok(text) = std::fs::read_to_string(dir.join("speed_accuracy_rules.csv")) else {
+        return Ok(());
+    };
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| format!("speed_accuracy_rules.csv: no column {name}"))
+    };
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let (typ, case, cpu) = (col("type")?, col("case")?, col("cpu_s_per_settle")?);
+    let mut cases: Vec<&str> = Vec::new();
+    for r in &rows {
+        if !cases.contains(&r[case]) {
+            cases.push(r[case]);
+        }
+    }
+    for (stem, value, err, what) in [
+        (
+            "speed_accuracy_rules_density",
+            "density_at_last",
+            "density_at_last_sem",
+            "bulk density",
+        ),
+        (
+            "speed_accuracy_rules_nc",
+            "nc_at_last",
+            "nc_at_last_sem",
+            "⟨N_c⟩",
+        ),
+    ] {
+        let (v, e) = (col(value)?, col(err)?);
+        let mut chart = Chart::new(
+            format!("ξ = 3 %: cost of a settle against the {what} at the last tap"),
+            "CPU seconds per settle",
+            what,
+        )
+        .with_scales(Scale::Log10, Scale::Linear)
+        .with_legend(LegendPos::TopRight);
+        for r in &rows {
+            let num = |k: usize| r[k].parse::<f64>().unwrap_or(f64::NAN);
+            let k = cases.iter().position(|c| *c == r[case]).unwrap_or(0);
+            chart.push(
+                Series::points(format!("{} {}", r[typ], r[case]), vec![(num(cpu), num(v))])
+                    .with_y_err(vec![num(e)])
+                    .with_color(PALETTE[k % PALETTE.len()])
+                    .with_marker(if r[typ] == "A" {
+                        Marker::Circle
+                    } else {
+                        Marker::Square
+                    }),
+            );
+        }
+        chart.write_both(dir.join(stem))?;
+    }
+    Ok(())
+}
+
 fn collapse(dir: &Path) -> Result<(), Box<dyn Error>> {
     let mut chart = Chart::new(
         "Stopped by the lifting fallback (solid), by the rate criterion (dashed)",
@@ -256,6 +321,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let dir = Path::new(&dir);
     estimators(dir)?;
     speed_accuracy(dir)?;
+    speed_accuracy_rules(dir)?;
     collapse(dir)?;
     Ok(())
 }
