@@ -89,17 +89,7 @@ fn resume_is_bit_identical(name: &str, args: &[&str], moments: [usize; 3]) {
 fn fractional_resumes_bit_identical_after_coordinator_kills() {
     resume_is_bit_identical(
         "fractional",
-        &[
-            "run",
-            "fractional",
-            "--gamma",
-            "2/3,3/2",
-            "--bins",
-            "40",
-            "--t-max",
-            "1e6",
-            "--realizations",
-            "3000",
+        &small_fractional(&[
             "--unit-size",
             "25",
             "--seed",
@@ -107,7 +97,7 @@ fn fractional_resumes_bit_identical_after_coordinator_kills() {
             "--workers",
             "2",
             "--quiet",
-        ],
+        ]),
         [0, 7, 60],
     );
 }
@@ -406,17 +396,7 @@ fn fractional_units_continue_from_their_progress_after_coordinator_kills() {
     // units of 500 realizations checkpoint every 50: a killed coordinator's units in progress
     // continue after their last 50, traces included
     let dir = test_dir("resume-fractional-progress");
-    let args = [
-        "run",
-        "fractional",
-        "--gamma",
-        "2/3,3/2",
-        "--bins",
-        "40",
-        "--t-max",
-        "1e6",
-        "--realizations",
-        "3000",
+    let args = small_fractional(&[
         "--unit-size",
         "500",
         "--checkpoint-every",
@@ -427,7 +407,7 @@ fn fractional_units_continue_from_their_progress_after_coordinator_kills() {
         "--workers",
         "2",
         "--quiet",
-    ];
+    ]);
     let mut whole = args.to_vec();
     whole[13] = "0"; // the reference checkpoints never
     whole.extend(["--out", "whole.mcap"]);

@@ -14,17 +14,7 @@ use util::*;
 
 /// γ = 2/3 needs about 3600 realizations for S = 2e-3 (more than its cap of 3000), γ = 3/2
 /// about 1400: one point stops at the target, the other at its cap.
-const ARGS: &[&str] = &[
-    "run",
-    "fractional",
-    "--gamma",
-    "2/3,3/2",
-    "--bins",
-    "40",
-    "--t-max",
-    "1e6",
-    "--realizations",
-    "3000",
+const ARGS: [&str; 7] = [
     "--unit-size",
     "25",
     "--seed",
@@ -36,7 +26,11 @@ const ARGS: &[&str] = &[
 const S: f64 = 2e-3;
 
 fn with(extra: &[&str]) -> Vec<String> {
-    ARGS.iter().chain(extra).map(|s| s.to_string()).collect()
+    small_fractional(&ARGS)
+        .into_iter()
+        .chain(extra.iter().copied())
+        .map(str::to_string)
+        .collect()
 }
 
 fn run_ok(dir: &Path, args: &[String]) {

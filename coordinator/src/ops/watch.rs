@@ -315,12 +315,6 @@ impl Watcher {
         let mut before = 0u64;
         let mut points = Vec::new();
         for (p, point) in plan.points.iter().enumerate() {
-            let remaining = if stopped[p] {
-                0
-            } else {
-                planned[p].saturating_sub(done[p])
-            };
-            before += remaining;
             let name = main_observable(point, stored.target.as_ref());
             let series = view.series(p, &name);
             let rows = series.map(|s| s.rows.as_slice()).unwrap_or(&[]);
@@ -329,6 +323,13 @@ impl Watcher {
                 .iter()
                 .position(|o| o.name == name)
                 .and_then(|_| largest_sem(rows));
+            // a target run's point needs what its error says, within its cap
+            let remaining = match &stored.target {
+                _ if stopped[p] => 0,
+                Some(t) => t.remaining(done[p], planned[p], max_sem),
+                None => planned[p].saturating_sub(done[p]),
+            };
+            before += remaining;
             points.push(WatchPoint {
                 axis: rows.iter().map(|r| finite(r.axis)).collect(),
                 axis_name: series.map(|s| s.axis_name.clone()).unwrap_or_default(),

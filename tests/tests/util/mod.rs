@@ -5,6 +5,31 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
+/// The small fractional run of the runtime tests: two points (γ = 2/3, 3/2), 40 bins up to
+/// t = 10⁶, 3000 realizations each. A test adds its unit size, seed, workers, output and so on
+/// ([`small_fractional`]; a flag given twice is refused).
+pub const SMALL_FRACTIONAL: [&str; 10] = [
+    "run",
+    "fractional",
+    "--gamma",
+    "2/3,3/2",
+    "--bins",
+    "40",
+    "--t-max",
+    "1e6",
+    "--realizations",
+    "3000",
+];
+
+/// [`SMALL_FRACTIONAL`] followed by `extra`.
+pub fn small_fractional<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    SMALL_FRACTIONAL
+        .iter()
+        .copied()
+        .chain(extra.iter().copied())
+        .collect()
+}
+
 /// The directory holding the built binaries (the profile directory of this test executable).
 pub fn bin_dir() -> PathBuf {
     let exe = std::env::current_exe().expect("test executable path");
