@@ -318,32 +318,46 @@ fn a_killed_workers_rsa_unit_resumes_after_its_last_completed_lattice() {
     whole.extend(["--out", "whole.mcap"]);
     let t0 = Instant::now();
     ok(&dir, &whole);
-    // a lattice takes about a quarter of the run: kill one worker half way into its second
+    // a lattice takes about a quarter of the run: kill one worker half way into its second;
+    // on a loaded machine the lattices of the killed run may be slower than those of the
+    // first, so a kill that came before the victim's first lattice was done (nothing kept)
+    // is tried again later into the run
     let lattice = t0.elapsed() / 4;
-    let mut child = Command::new(granular())
-        .args(args)
-        .args(["--out", "killed.mcap"])
-        .current_dir(&dir)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let victim = wait_for_children(child.id(), 2, Duration::from_secs(20))[0];
-    std::thread::sleep(lattice * 3 / 2);
-    assert!(
-        child.try_wait().unwrap().is_none(),
-        "the run ended before a worker was killed"
-    );
-    kill9(victim);
-    let out = child.wait_with_output().unwrap();
-    let log = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{log}");
-    let v = inspect(&dir, "killed.mcap");
+    let mut tries = Vec::new();
+    let v = loop {
+        let delay = lattice * (3 + 2 * tries.len() as u32) / 2;
+        let mut child = Command::new(granular())
+            .args(args)
+            .args(["--out", "killed.mcap", "--force"])
+            .current_dir(&dir)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let victim = wait_for_children(child.id(), 2, Duration::from_secs(20))[0];
+        std::thread::sleep(delay);
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before a worker was killed ({delay:?} in)"
+        );
+        kill9(victim);
+        let out = child.wait_with_output().unwrap();
+        let log = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{log}");
+        let v = inspect(&dir, "killed.mcap");
+        let timing = &v["metadata"]["timing"];
+        assert_eq!(timing["worker_failures"], "1", "{timing}");
+        // every try ends with the whole run's numbers
+        assert_eq!(v["points"], points(&dir, "whole.mcap"));
+        tries.push(format!("{delay:?}: {timing}"));
+        if timing["units_resumed"] == "1" || tries.len() == 3 {
+            break v;
+        }
+    };
     let timing = &v["metadata"]["timing"];
-    assert_eq!(timing["worker_failures"], "1", "{timing}");
     assert_eq!(
         timing["units_resumed"], "1",
-        "{timing} (lattice {lattice:?})"
+        "(lattice {lattice:?}) tries: {tries:?}"
     );
     let kept: u64 = timing["realizations_kept"]
         .as_str()
