@@ -34,7 +34,7 @@ for ((r = 0; r < runs; r++)); do
     done
     wait "$tpid"
     read -r u sy wall < "$tmp/time"
-    python3 - "$b" "$last" "$tick" "$u" "$sy" "$wall" >> "$tmp/rows" <<'PY'
+    python3 - "$(basename "$(dirname "$b")")/$(basename "$b")" "$last" "$tick" "$u" "$sy" "$wall" >> "$tmp/rows" <<'PY'
 import sys
 b, last, tick, u, s, wall = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5]), float(sys.argv[6])
 coord = last / tick

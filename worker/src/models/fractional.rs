@@ -276,16 +276,48 @@ impl Regime {
     }
 }
 
+/// Largest N for which a chain tabulates its flip probabilities per N_d.
+const FLIP_TABLE_MAX: u32 = 1 << 12;
+
 /// The model's state and clock, advanced epoch by epoch.
 struct Chain<'a> {
     p: &'a FractionalParams,
     before: Regime,
     after: Option<(Regime, f64)>,
+    /// Per N_d, for N ≤ [`FLIP_TABLE_MAX`]: the flip probabilities of the regime that
+    /// [`Chain::flip`] draws with (the one after the switch, if any) and the inverse of their
+    /// sum — the same expressions as on the fly, so the same bits, without two divisions per
+    /// flip. Empty for larger N.
+    flips: Vec<[f64; 3]>,
     down: u32,
     t: f64,
 }
 
-impl Chain<'_> {
+impl<'a> Chain<'a> {
+    /// All objects up (N_d = 0) at time 0.
+    fn new(p: &'a FractionalParams) -> Self {
+        let mut chain = Chain {
+            p,
+            before: Regime::new(p, p.gamma),
+            after: p.switch.map(|s| (Regime::new(p, s.gamma_to), s.t_w)),
+            flips: Vec::new(),
+            down: 0,
+            t: 0.0,
+        };
+        if p.objects <= FLIP_TABLE_MAX {
+            let r = chain.after.map_or(chain.before, |(r, _)| r);
+            chain.flips = (0..=p.objects)
+                .map(|d| {
+                    chain.down = d;
+                    let (du, ud) = chain.flip_probabilities(&r);
+                    [du, ud, 1.0 / (du + ud)]
+                })
+                .collect();
+            chain.down = 0;
+        }
+        chain
+    }
+
     fn regime_at(&self, t: f64) -> &Regime {
         match &self.after {
             Some((r, t_w)) if t > *t_w => r,
@@ -336,10 +368,16 @@ impl Chain<'_> {
             return self.step(rng);
         }
         let r = *self.regime_at(self.t);
-        let (p_du_flip, p_ud_flip) = self.flip_probabilities(&r);
+        let [p_du_flip, p_ud_flip, inv_q] = match self.flips.get(self.down as usize) {
+            Some(&f) => f,
+            None => {
+                let (du, ud) = self.flip_probabilities(&r);
+                [du, ud, 1.0 / (du + ud)]
+            }
+        };
         let q = p_du_flip + p_ud_flip;
         let (u, v) = (open01(rng), open01(rng));
-        self.t += r.waiting.from_uniforms_geometric(u, v, 1.0 / q);
+        self.t += r.waiting.from_uniforms_geometric(u, v, inv_q);
         let x = half_open01(rng) * q;
         self.apply(if x < p_du_flip {
             Flip::DownToUp
@@ -358,13 +396,7 @@ pub fn steps_until(
     rejection_free: bool,
     rng: &mut ChaCha20Rng,
 ) -> u64 {
-    let mut chain = Chain {
-        p,
-        before: Regime::new(p, p.gamma),
-        after: p.switch.map(|s| (Regime::new(p, s.gamma_to), s.t_w)),
-        down: 0,
-        t: 0.0,
-    };
+    let mut chain = Chain::new(p);
     let mut steps = 0;
     while chain.t < t_end {
         if rejection_free {
@@ -416,13 +448,7 @@ pub fn run(
     if p.objects == 0 || !(p.gamma > 0.0) || !(p.omega > 0.0) {
         return Err(ModelError::InvalidParameters(format!("{p:?}")));
     }
-    let mut chain = Chain {
-        p,
-        before: Regime::new(p, p.gamma),
-        after: p.switch.map(|s| (Regime::new(p, s.gamma_to), s.t_w)),
-        down: 0,
-        t: 0.0,
-    };
+    let mut chain = Chain::new(p);
     let m = bins.count as usize;
     let mut values = Vec::with_capacity(m);
     let grid = grid(bins);
