@@ -84,6 +84,7 @@ raw="$out/bench_runs.txt"
     echo "# scripts/bench_tapping.sh: N = $disks, xi = 3 %, seeds $(echo ${SEEDS:-$(seq 1 "$runs")}), steady taps 2-$((steady + 1)), engine rules: $engine_rules"
     echo "# machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(date -u +%Y-%m-%d)"
     echo "# program $( [ "${PEER_PLAIN:-0}" = 1 ] && echo plain || echo counting) copy"
+    echo "# granular of commit $(git -C "$root" rev-parse --short HEAD)$(git -C "$root" diff --quiet HEAD -- . ':!figures' || echo ' with uncommitted changes')${GRANULAR_BIN:+ (or the given GRANULAR_BIN)}"
 } > "$raw"
 
 # peer_cpu PID -> CPU seconds (user + system) of the process so far

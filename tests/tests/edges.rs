@@ -17,19 +17,6 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 use util::*;
 
-/// A small fractional run (2 points, 120 units of 25 realizations).
-fn fractional() -> Vec<&'static str> {
-    small_fractional(&[
-        "--unit-size",
-        "25",
-        "--seed",
-        "17",
-        "--workers",
-        "2",
-        "--quiet",
-    ])
-}
-
 fn with_out<'a>(args: &[&'a str], out: &'a str) -> Vec<&'a str> {
     let mut v = args.to_vec();
     v.extend(["--out", out]);
@@ -57,7 +44,7 @@ fn stderr(o: &std::process::Output) -> String {
 #[test]
 fn a_file_cut_after_its_sums_is_finished_by_resume() {
     let dir = test_dir("edge-cut-after-sums");
-    ok(&dir, &with_out(&fractional(), "whole.mcap"));
+    ok(&dir, &with_out(&small_fractional_run(), "whole.mcap"));
     assert!(
         !dir.join("whole.mcap.lock").exists(),
         "a clean exit removes the lock file"
@@ -88,7 +75,7 @@ fn a_file_cut_after_its_sums_is_finished_by_resume() {
 #[test]
 fn a_run_is_locked_while_its_coordinator_or_a_resume_is_alive() {
     let dir = test_dir("edge-lock");
-    let mut long = fractional();
+    let mut long = small_fractional_run();
     long[9] = "400000";
     let file = "live.mcap";
     let path = dir.join(file);
@@ -121,11 +108,11 @@ fn a_run_is_locked_while_its_coordinator_or_a_resume_is_alive() {
 #[test]
 fn a_killed_resumes_progress_is_kept() {
     let dir = test_dir("edge-killed-resume");
-    ok(&dir, &with_out(&fractional(), "whole.mcap"));
+    ok(&dir, &with_out(&small_fractional_run(), "whole.mcap"));
     let file = "killed.mcap";
     let path = dir.join(file);
     let resuming = dir.join(format!("{file}.resuming"));
-    let mut child = start(&dir, &with_out(&fractional(), file));
+    let mut child = start(&dir, &with_out(&small_fractional_run(), file));
     wait_units(&mut child, &path, 3);
     sigkill(child);
     let at_kill = committed(&path);
@@ -176,7 +163,7 @@ fn other_version(path: &Path) -> String {
 fn files_of_another_version_are_refused_by_resume_and_merge() {
     let dir = test_dir("edge-version");
     let file = "killed.mcap";
-    let mut child = start(&dir, &with_out(&fractional(), file));
+    let mut child = start(&dir, &with_out(&small_fractional_run(), file));
     wait_units(&mut child, &dir.join(file), 2);
     sigkill(child);
     let v = other_version(&dir.join(file));
@@ -189,7 +176,7 @@ fn files_of_another_version_are_refused_by_resume_and_merge() {
         stderr(&o)
     );
     assert_eq!(std::fs::read(dir.join(file)).unwrap(), before, "clobbered");
-    let mut shard = fractional();
+    let mut shard = small_fractional_run();
     shard.extend(["--shard", "0/2"]);
     ok(&dir, &with_out(&shard, "s0.mcap"));
     *shard.last_mut().unwrap() = "1/2";
@@ -208,7 +195,7 @@ fn files_of_another_version_are_refused_by_resume_and_merge() {
 #[test]
 fn merge_never_writes_onto_one_of_its_inputs() {
     let dir = test_dir("edge-merge-out");
-    let mut shard = fractional();
+    let mut shard = small_fractional_run();
     shard.extend(["--shard", "0/2"]);
     ok(&dir, &with_out(&shard, "s0.mcap"));
     *shard.last_mut().unwrap() = "1/2";
@@ -251,7 +238,7 @@ fn a_config_for_another_model_and_a_repeated_fix_are_refused() {
         ],
         "x.mcap",
     );
-    ok(&dir, &with_out(&fractional(), "f.mcap"));
+    ok(&dir, &with_out(&small_fractional_run(), "f.mcap"));
     let o = run(
         &dir,
         &[
@@ -295,7 +282,7 @@ fn full_stdout(dir: &Path, args: &[&str]) -> std::process::Output {
 #[test]
 fn a_closed_stdout_ends_quietly_and_a_full_one_with_one_line() {
     let dir = test_dir("edge-stdout");
-    ok(&dir, &with_out(&fractional(), "f.mcap"));
+    ok(&dir, &with_out(&small_fractional_run(), "f.mcap"));
     let cases: [&[&str]; 5] = [
         &["inspect", "f.mcap"],
         &["inspect", "f.mcap", "--json"],
@@ -315,7 +302,7 @@ fn a_closed_stdout_ends_quietly_and_a_full_one_with_one_line() {
             "{args:?}"
         );
     }
-    let o = full_stdout(&dir, &with_out(&fractional(), "g.mcap"));
+    let o = full_stdout(&dir, &with_out(&small_fractional_run(), "g.mcap"));
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("error: writing to standard output")
@@ -330,7 +317,7 @@ fn a_closed_stdout_ends_quietly_and_a_full_one_with_one_line() {
 fn fit_refuses_a_killed_run() {
     let dir = test_dir("edge-fit-killed");
     let file = "killed.mcap";
-    let mut child = start(&dir, &with_out(&fractional(), file));
+    let mut child = start(&dir, &with_out(&small_fractional_run(), file));
     wait_units(&mut child, &dir.join(file), 2);
     sigkill(child);
     for json in [false, true] {
@@ -450,7 +437,7 @@ fn absurd_sizes_are_refused_by_a_bound_from_memory_before_any_work() {
 #[test]
 fn fit_refuses_a_window_beyond_the_data_and_a_single_realization() {
     let dir = test_dir("edge-fit-window");
-    ok(&dir, &with_out(&fractional(), "f.mcap"));
+    ok(&dir, &with_out(&small_fractional_run(), "f.mcap"));
     for (window, needle) in [
         (["--from", "1e7"], "--from 10000000 lies beyond the data"),
         (["--to", "1e-9"], "lies before the data"),
@@ -557,7 +544,7 @@ fn a_batch_error_whose_batch_fits_all_sit_on_a_bound_is_undetermined() {
 #[test]
 fn messages_say_what_happened_and_what_to_do() {
     let dir = test_dir("edge-messages");
-    ok(&dir, &with_out(&fractional(), "f.mcap"));
+    ok(&dir, &with_out(&small_fractional_run(), "f.mcap"));
     let code_and_err = |args: &[&str]| {
         let o = run(&dir, args);
         (o.status.code(), stderr(&o))
@@ -810,7 +797,7 @@ fn a_full_disk_says_so_and_resume_finishes_the_run_once_there_is_space() {
             return;
         }
     };
-    let mut args = fractional();
+    let mut args = small_fractional_run();
     args.push("--traces"); // about 1 MB: more than the disk holds
     ok(&dir, &with_out(&args, "whole.mcap"));
     let o = run(&dir, &with_out(&args, "disk/run.mcap"));

@@ -87,19 +87,7 @@ fn resume_is_bit_identical(name: &str, args: &[&str], moments: [usize; 3]) {
 
 #[test]
 fn fractional_resumes_bit_identical_after_coordinator_kills() {
-    resume_is_bit_identical(
-        "fractional",
-        &small_fractional(&[
-            "--unit-size",
-            "25",
-            "--seed",
-            "17",
-            "--workers",
-            "2",
-            "--quiet",
-        ]),
-        [0, 7, 60],
-    );
+    resume_is_bit_identical("fractional", &small_fractional_run(), [0, 7, 60]);
 }
 
 #[test]

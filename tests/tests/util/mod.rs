@@ -30,6 +30,19 @@ pub fn small_fractional<'a>(extra: &[&'a str]) -> Vec<&'a str> {
         .collect()
 }
 
+/// [`SMALL_FRACTIONAL`] in 120 units of 25 on 2 workers, seed 17, quiet.
+pub fn small_fractional_run() -> Vec<&'static str> {
+    small_fractional(&[
+        "--unit-size",
+        "25",
+        "--seed",
+        "17",
+        "--workers",
+        "2",
+        "--quiet",
+    ])
+}
+
 /// The directory holding the built binaries (the profile directory of this test executable).
 pub fn bin_dir() -> PathBuf {
     let exe = std::env::current_exe().expect("test executable path");
