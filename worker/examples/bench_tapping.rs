@@ -2,8 +2,8 @@
 //! the per-tap record, for N disks of type A or B at intensity ξ. Prints one line per tap and a
 //! summary (machine-readable `key=value`).
 //!
-//! Usage: `bench_tapping [a|b] [N] [xi_percent] [taps] [seed] [rules]` (defaults: a 1000 3 10 1
-//! engine).
+//! Usage: `bench_tapping [a|b] [N] [xi_percent] [taps] [seed] [rules] [max_collisions]`
+//! (defaults: a 1000 3 10 1 engine 1e8).
 //!
 //! Times are wall-clock per tap and, for the summary, also the process's CPU time (user +
 //! system, from /proc/self/stat, 10 ms resolution), which other load on the machine disturbs

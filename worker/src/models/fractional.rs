@@ -309,8 +309,7 @@ impl<'a> Chain<'a> {
             chain.flips = (0..=p.objects)
                 .map(|d| {
                     chain.down = d;
-                    let (du, ud) = chain.flip_probabilities(&r);
-                    [du, ud, 1.0 / (du + ud)]
+                    chain.flip_entry(&r)
                 })
                 .collect();
             chain.down = 0;
@@ -330,6 +329,14 @@ impl<'a> Chain<'a> {
     fn flip_probabilities(&self, r: &Regime) -> (f64, f64) {
         let frac_down = f64::from(self.down) / f64::from(self.p.objects);
         (r.p_up * frac_down, (1.0 - r.p_up) * (1.0 - frac_down))
+    }
+
+    /// The flip probabilities at regime `r` and the inverse of their sum (an entry of
+    /// [`Chain::flips`]).
+    #[inline]
+    fn flip_entry(&self, r: &Regime) -> [f64; 3] {
+        let (du, ud) = self.flip_probabilities(r);
+        [du, ud, 1.0 / (du + ud)]
     }
 
     #[inline]
@@ -370,10 +377,7 @@ impl<'a> Chain<'a> {
         let r = *self.regime_at(self.t);
         let [p_du_flip, p_ud_flip, inv_q] = match self.flips.get(self.down as usize) {
             Some(&f) => f,
-            None => {
-                let (du, ud) = self.flip_probabilities(&r);
-                [du, ud, 1.0 / (du + ud)]
-            }
+            None => self.flip_entry(&r),
         };
         let q = p_du_flip + p_ud_flip;
         let (u, v) = (open01(rng), open01(rng));

@@ -1040,13 +1040,12 @@ impl Engine {
         let collisions = self.counters.collisions;
         let rate = collisions > rules.rate_min_collisions
             && (t_last - t_first) * rules.rate_factor < self.now / collisions as f64;
-        let same_partner = recs.iter().all(|r| r.partner == recs[0].partner);
         let may_stop = (!too_fast || rate) && self.may_stop(ku);
         if !too_fast && may_stop {
             self.stop(k, StopCause::Speed, true);
         } else if rate && may_stop {
             self.stop(k, StopCause::Rate, true);
-        } else if same_partner && self.may_lift_off(partner) {
+        } else if self.same_partner(ku) && self.may_lift_off(partner) {
             let kind = match partner {
                 Partner::Disk(j) if !self.disks[j as usize].stopped => 0,
                 Partner::Disk(_) => 1,
@@ -1059,6 +1058,13 @@ impl Engine {
                 LiftMove::Program => self.lift_program(k, partner),
             }
         }
+    }
+
+    /// Whether the last `history` collisions of disk `k` (a full ring) were all with one partner.
+    fn same_partner(&self, k: usize) -> bool {
+        let h = self.rules.history;
+        let recs = &self.hist[k * h..(k + 1) * h];
+        recs.iter().all(|r| r.partner == recs[0].partner)
     }
 
     /// Freezes disk `k`; with `refresh`, re-predicts its moving neighbours.
