@@ -5,7 +5,9 @@
 #
 # Usage: scripts/bench_fractional_default.sh [GRANULAR_A [GRANULAR_B]]
 #   (default A = target/release/granular; each binary needs its granular-worker beside it)
-#   RUNS (default 5).
+#   RUNS (default 5); ARGS_A, ARGS_B: more flags for `granular run fractional` of A and of B
+#   (e.g. ARGS_B="--stream 1": the version-1 stream, whose ensembles must be identical to those
+#   of a binary from before stream versions).
 # Per run: user + system CPU of the run (coordinator and the workers it reaps) and wall time,
 # from /usr/bin/time. Prints one row per run, the medians, and with two binaries the median of
 # the per-pair ratios B/A. A binary is named by its directory and file.
@@ -23,8 +25,10 @@ echo "|---|---|---|---|"
 for ((r = 1; r <= runs; r++)); do
   for k in "${!bins[@]}"; do
     b=${bins[$k]}
+    if [ "$k" = 0 ]; then extra=${ARGS_A:-}; else extra=${ARGS_B:-}; fi
+    # shellcheck disable=SC2086 # the extra flags are words
     /usr/bin/time -f '%U %S %e' -o "$tmp/time" "$b" run fractional --quiet --force \
-      --out "$tmp/run$k.mcap" > /dev/null
+      --out "$tmp/run$k.mcap" $extra > /dev/null
     read -r u s w < "$tmp/time"
     cpu=$(echo "$u + $s" | bc -l)
     printf '%s\t%s\t%s\t%s\n' "$r" "$k" "$cpu" "$w" >> "$tmp/rows"
@@ -53,6 +57,15 @@ if [ "${#bins[@]}" = 2 ]; then
   if cmp -s "$tmp/points0.json" "$tmp/points1.json"; then
     echo "ensembles: identical"
   else
-    echo "ensembles: DIFFERENT"
+    # two different streams: their ensembles must agree within their errors, bin by bin
+    python3 - "$tmp/points0.json" "$tmp/points1.json" <<'PY'
+import json, math, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:3])
+z = [(ma - mb) / math.hypot(sa, sb)
+     for pa, pb in zip(a, b)
+     for ma, mb, sa, sb in zip(pa["mean"], pb["mean"], pa["sem"], pb["sem"]) if sa > 0 or sb > 0]
+print(f"ensembles: different; their difference over {len(z)} bins: largest |z| {max(map(abs, z)):.2f}, "
+      f"mean z {sum(z) / len(z):+.3f}, |z| > 3 in {sum(abs(x) > 3 for x in z)}")
+PY
   fi
 fi

@@ -72,6 +72,8 @@ fn every_bad_input_is_refused_with_exit_code_2_and_no_file() {
             "--realizations",
         ),
         ("estimator", &["--estimator", "mean"], "--estimator"),
+        ("stream-three", &["--stream", "3"], "--stream"),
+        ("stream-text", &["--stream", "chacha"], "--stream"),
         ("switch-malformed", &["--switch", "3/2-3/7@1e4"], "--switch"),
         ("switch-no-time", &["--switch", "3/2:3/7"], "--switch"),
         ("switch-bad-gamma", &["--switch", "0:3/7@10"], "--switch"),

@@ -210,7 +210,7 @@ fn a_killed_workers_long_unit_resumes_after_its_last_completed_realization() {
         "--bins",
         "40",
         "--t-max",
-        "1e9",
+        "1e11",
         "--realizations",
         "16000",
         "--unit-size",
@@ -240,7 +240,8 @@ fn a_killed_workers_long_unit_resumes_after_its_last_completed_realization() {
             child.try_wait().unwrap().is_none(),
             "the run ended before a worker was killed"
         );
-        if workers.len() >= 2 && start.elapsed() > Duration::from_millis(1000) {
+        // (each unit takes about 1.5 s on a 2-core machine)
+        if workers.len() >= 2 && start.elapsed() > Duration::from_millis(400) {
             break workers[0];
         }
         assert!(

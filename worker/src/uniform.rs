@@ -6,13 +6,25 @@ use rand_chacha::rand_core::Rng;
 /// the extremes are 2^−53 and 1 − 2^−53 and `ln(u)`, `ln(1 − u)`, `1/u` are always finite.
 #[inline]
 pub fn open01<R: Rng + ?Sized>(rng: &mut R) -> f64 {
-    ((rng.next_u64() >> 12) as f64 + 0.5) * (1.0 / 4_503_599_627_370_496.0)
+    open01_from(rng.next_u64())
+}
+
+/// [`open01`] of the word `w`.
+#[inline(always)]
+pub fn open01_from(w: u64) -> f64 {
+    ((w >> 12) as f64 + 0.5) * (1.0 / 4_503_599_627_370_496.0)
 }
 
 /// A uniform variate in [0, 1) with 53 random bits.
 #[inline]
 pub fn half_open01<R: Rng + ?Sized>(rng: &mut R) -> f64 {
-    (rng.next_u64() >> 11) as f64 * (1.0 / 9_007_199_254_740_992.0)
+    half_open01_from(rng.next_u64())
+}
+
+/// [`half_open01`] of the word `w`.
+#[inline(always)]
+pub fn half_open01_from(w: u64) -> f64 {
+    (w >> 11) as f64 * (1.0 / 9_007_199_254_740_992.0)
 }
 
 /// A uniform integer in `0..n` (n ≥ 1), unbiased (Lemire's multiply-and-reject).

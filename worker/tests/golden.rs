@@ -1,6 +1,7 @@
 //! Golden digests: the seed derivation (model keys) and the per-realization sample digests of
-//! a few points of every model, pinned: fractional and RSA (`text` convention) to the values
-//! the program produced before the model seam was introduced, tapping to those of its first
+//! a few points of every model, pinned: fractional (stream version 1) and RSA (`text`
+//! convention) to the values the program produced before the model seam was introduced,
+//! fractional's stream version 2 to those of its first version, tapping to those of its first
 //! version on the seam, RSA's `thesis` convention to those of its first version. A refactor
 //! that changes any seed or any sample fails here.
 //!
@@ -8,7 +9,7 @@
 //! said in the commit): `GRANULAR_PRINT_GOLDEN=1 cargo test --release -p granular-worker --test golden -- --nocapture`.
 
 use proto::LogBins;
-use worker::models::fractional::{Estimator, FractionalParams, Switch};
+use worker::models::fractional::{Estimator, FractionalParams, StreamVersion, Switch};
 use worker::models::rsa::{Convention, RsaParams};
 use worker::models::tapping::TapParameters;
 use worker::models::tapping::model::TappingParams;
@@ -23,14 +24,17 @@ fn bins(t_min: f64, t_max: f64, count: u32) -> Option<LogBins> {
 }
 
 fn points() -> Vec<PointSpec> {
-    let frac = |gamma: f64, estimator: Estimator, switch: Option<Switch>| {
+    let frac_in = |gamma: f64, estimator: Estimator, switch: Option<Switch>, stream| {
         ModelSpec::Fractional(FractionalParams {
             gamma,
             estimator,
             switch,
+            stream,
             ..FractionalParams::thesis(gamma)
         })
     };
+    let frac = |gamma, estimator, switch| frac_in(gamma, estimator, switch, StreamVersion::V1);
+    let frac2 = |gamma, estimator, switch| frac_in(gamma, estimator, switch, StreamVersion::V2);
     let rsa_in = |protocol: &str, algorithm: &str, convention: Convention| {
         ModelSpec::Rsa(RsaParams {
             lattice: 2000,
@@ -101,6 +105,21 @@ fn points() -> Vec<PointSpec> {
             rsa_in("linear:0.05..0.01@12+100", "literal", Convention::Thesis),
             bins(0.01, 50.0, 20),
         ),
+        (
+            "f2-point",
+            frac2(2.0 / 3.0, Estimator::Point, None),
+            bins(1.0, 1e6, 60),
+        ),
+        (
+            "f2-thesis",
+            frac2(1.5, Estimator::Thesis, None),
+            bins(1.0, 1e5, 40),
+        ),
+        (
+            "f2-switch",
+            frac2(1.5, Estimator::Point, Some(sw)),
+            bins(1.0, 1e6, 50),
+        ),
     ];
     specs
         .into_iter()
@@ -165,6 +184,21 @@ const GOLDEN: &[(&str, u64, [u64; 3])] = &[
         "r-thesis-literal",
         0xadf18e939de0028f,
         [0x449d4501e3182d44, 0x15962194b79132df, 0x3c88ae0e2f0ff7ad],
+    ),
+    (
+        "f2-point",
+        0x91c6249e1b8349a7,
+        [0x9d9df080c8114bce, 0xab853a9a24e97e72, 0xbb3beea534d8529c],
+    ),
+    (
+        "f2-thesis",
+        0x1c138fc91625eaeb,
+        [0x6bdfeb590af03a9f, 0x23df5d53a5269ae4, 0xca8a21417cb7461a],
+    ),
+    (
+        "f2-switch",
+        0x9f5867cfac11b685,
+        [0x706931fe51efdba3, 0x0285ffaafbbe61a2, 0xaf671d3bf3a9893b],
     ),
 ];
 

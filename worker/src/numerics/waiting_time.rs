@@ -5,41 +5,14 @@
 //! sin(απ(1−v))/sin(απ·v) > 0, the form used here: it has no pole at απv = π/2 (α > 1/2) and
 //! stays positive and finite for every v in (0, 1).
 
+use super::elementary;
 use crate::uniform::open01;
 use rand_chacha::rand_core::Rng;
 use std::f64::consts::PI;
 
-/// sin(x) for 0 ≤ x ≤ π, written out so that the kernel does not depend on the platform's libm:
-/// reflected onto [0, π/2] with a two-part π (so values near π keep their relative accuracy),
-/// then the Taylor series through x^21, whose truncation error on [0, π/2] is below 2e-18.
-/// Accurate to a few ulp (tested against `f64::sin`).
-#[inline]
-pub fn sin_0_pi(x: f64) -> f64 {
-    const PI_LO: f64 = 1.224_646_799_147_353_2e-16; // π − f64(π)
-    const C: [f64; 10] = [
-        -0.166_666_666_666_666_66,
-        0.008_333_333_333_333_333,
-        -0.000_198_412_698_412_698_4,
-        2.755_731_922_398_589_3e-6,
-        -2.505_210_838_544_172e-8,
-        1.605_904_383_682_161_3e-10,
-        -7.647_163_731_819_816e-13,
-        2.811_457_254_345_520_6e-15,
-        -8.220_635_246_624_33e-18,
-        1.957_294_106_339_126_3e-20,
-    ];
-    let y = if x > std::f64::consts::FRAC_PI_2 {
-        (PI - x) + PI_LO
-    } else {
-        x
-    };
-    let y2 = y * y;
-    let mut p = C[9];
-    for &c in C[..9].iter().rev() {
-        p = p * y2 + c;
-    }
-    y + y * y2 * p
-}
+/// The number of waiting times [`MittagLefflerWaitingTime::from_uniforms_batch`] computes at
+/// once.
+pub const BATCH: usize = 32;
 
 /// A Mittag-Leffler waiting-time distribution ML(α, ν) with its constants precomputed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -77,24 +50,79 @@ impl MittagLefflerWaitingTime {
         self.nu
     }
 
-    /// τ from two uniforms in (0, 1).
-    #[inline]
+    /// τ from two uniforms in (0, 1), with the portable [`elementary`] functions (so the same
+    /// bits on every platform).
+    #[inline(always)]
     pub fn from_uniforms(&self, u: f64, v: f64) -> f64 {
-        self.from_uniforms_geometric(u, v, 1.0)
-    }
-
-    /// The sum of a Geometric(q) number (≥ 1) of independent ML(α, ν) waiting times, from two
-    /// uniforms: by the geometric stability of the Mittag-Leffler law it is ML(α, ν·q^(−1/α)),
-    /// drawn here as τ = ν·E·(W/q)^(1/α). `inv_q` = 1/q ≥ 1; `inv_q` = 1 is one waiting time.
-    #[inline]
-    pub fn from_uniforms_geometric(&self, u: f64, v: f64, inv_q: f64) -> f64 {
-        let e = -u.ln();
+        let e = -elementary::ln(u);
         if self.alpha == 1.0 {
-            return self.nu * e * inv_q;
+            return self.nu * e;
         }
         let ap = self.alpha * PI;
-        let w = sin_0_pi(ap * (1.0 - v)) / sin_0_pi(ap * v);
-        self.nu * e * ((w * inv_q).ln() * self.inv_alpha).exp()
+        let w = elementary::sin_0_pi(ap * (1.0 - v)) / elementary::sin_0_pi(ap * v);
+        self.nu * e * elementary::exp(elementary::ln(w) * self.inv_alpha)
+    }
+
+    /// `out[i] = from_uniforms(u[i], v[i])` for a batch of [`BATCH`], bit for bit: the loop
+    /// has no branch, so it is vectorised (with AVX2 where the processor has it; Rust never
+    /// fuses a multiply and an add, so every lane rounds as the scalar form does).
+    pub fn from_uniforms_batch(&self, u: &[f64; BATCH], v: &[f64; BATCH], out: &mut [f64; BATCH]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            #[allow(unsafe_code)]
+            // SAFETY: the processor has AVX-512F (checked on the line above).
+            unsafe {
+                self.batch_avx512(u, v, out)
+            };
+            return;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            #[allow(unsafe_code)]
+            // SAFETY: the processor has AVX2 (checked on the line above).
+            unsafe {
+                self.batch_avx2(u, v, out)
+            };
+            return;
+        }
+        self.batch(u, v, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn batch_avx512(&self, u: &[f64; BATCH], v: &[f64; BATCH], out: &mut [f64; BATCH]) {
+        self.batch(u, v, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn batch_avx2(&self, u: &[f64; BATCH], v: &[f64; BATCH], out: &mut [f64; BATCH]) {
+        self.batch(u, v, out)
+    }
+
+    #[inline(always)]
+    fn batch(&self, u: &[f64; BATCH], v: &[f64; BATCH], out: &mut [f64; BATCH]) {
+        if self.alpha == 1.0 {
+            for i in 0..BATCH {
+                out[i] = self.nu * -elementary::ln(u[i]);
+            }
+            return;
+        }
+        for i in 0..BATCH {
+            out[i] = self.from_uniforms(u[i], v[i]);
+        }
+    }
+
+    /// q^(−1/α) for `inv_q` = 1/q ≥ 1: the factor that turns one waiting time into the sum of
+    /// a Geometric(q) number (≥ 1) of independent ones, which by the geometric stability of the
+    /// Mittag-Leffler law is ML(α, ν·q^(−1/α)).
+    #[inline]
+    pub fn geometric_scale(&self, inv_q: f64) -> f64 {
+        if self.alpha == 1.0 {
+            inv_q
+        } else {
+            elementary::exp(elementary::ln(inv_q) * self.inv_alpha)
+        }
     }
 
     /// Draws one waiting time.
@@ -107,21 +135,66 @@ impl MittagLefflerWaitingTime {
 }
 
 #[cfg(test)]
-mod sin_tests {
-    use super::sin_0_pi;
+mod tests {
+    use super::*;
+    use crate::uniform::open01;
 
+    /// Every code path of the batch — the portable loop, AVX2 and AVX-512 where this processor
+    /// has them, and the dispatching entry — gives the bits of the scalar form, including at
+    /// the ends of the uniforms' range and for α = 1.
     #[test]
-    fn sin_matches_libm_to_a_few_ulp_over_zero_to_pi() {
-        let mut worst = 0.0f64;
-        for i in 1..200_000 {
-            let x = std::f64::consts::PI * f64::from(i) / 200_000.0;
-            let rel = (sin_0_pi(x) - x.sin()).abs() / x.sin();
-            worst = worst.max(rel);
+    fn batches_are_bit_identical_to_the_scalar_form() {
+        let mut rng = proto::seed::realization_rng(3, 0xba7c, 0);
+        let ends = [2f64.powi(-53), 1.0 - 2f64.powi(-53), 0.5, 1e-9];
+        for alpha in [0.05, 0.3, 0.5, 0.6, 0.9, 0.999, 1.0] {
+            let d = MittagLefflerWaitingTime::new(alpha, 0.7);
+            for round in 0..50 {
+                let (mut u, mut v) = ([0.0; BATCH], [0.0; BATCH]);
+                for i in 0..BATCH {
+                    u[i] = open01(&mut rng);
+                    v[i] = open01(&mut rng);
+                }
+                if round == 0 {
+                    for (i, &a) in ends.iter().enumerate() {
+                        for (j, &b) in ends.iter().enumerate() {
+                            u[4 * i + j] = a;
+                            v[4 * i + j] = b;
+                        }
+                    }
+                }
+                let want: Vec<u64> = (0..BATCH)
+                    .map(|i| d.from_uniforms(u[i], v[i]).to_bits())
+                    .collect();
+                let mut got = [0.0; BATCH];
+                let check = |name: &str, got: &[f64; BATCH]| {
+                    let bits: Vec<u64> = got.iter().map(|x| x.to_bits()).collect();
+                    assert_eq!(bits, want, "{name}, alpha = {alpha}");
+                };
+                d.batch(&u, &v, &mut got);
+                check("portable", &got);
+                d.from_uniforms_batch(&u, &v, &mut got);
+                check("dispatched", &got);
+                #[cfg(target_arch = "x86_64")]
+                #[allow(unsafe_code)]
+                {
+                    if std::arch::is_x86_feature_detected!("avx2") {
+                        // SAFETY: the processor has AVX2.
+                        unsafe { d.batch_avx2(&u, &v, &mut got) };
+                        check("avx2", &got);
+                    }
+                    if std::arch::is_x86_feature_detected!("avx512f") {
+                        // SAFETY: the processor has AVX-512F.
+                        unsafe { d.batch_avx512(&u, &v, &mut got) };
+                        check("avx512", &got);
+                    }
+                }
+                // (at α = 0.05 the bracket's 20th power of v = 2^−53 overflows to +∞)
+                assert!(
+                    got.iter()
+                        .all(|t| *t >= 0.0 && (t.is_finite() || alpha < 0.1)),
+                    "{got:?}"
+                );
+            }
         }
-        for x in [1e-300, 1e-20, 1e-8, std::f64::consts::PI - 1e-9] {
-            let rel = (sin_0_pi(x) - x.sin()).abs() / x.sin();
-            worst = worst.max(rel);
-        }
-        assert!(worst < 1e-15, "worst relative difference {worst:e}");
     }
 }

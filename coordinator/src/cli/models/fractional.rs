@@ -17,7 +17,8 @@ use clap::{Args, ValueEnum};
 use proto::LogBins;
 use serde::Deserialize;
 use worker::models::fractional::{
-    Estimator, FractionalParams, Switch, THESIS_GAMMAS, alpha_of_gamma, relaxation_time,
+    Estimator, FractionalParams, StreamVersion, Switch, THESIS_GAMMAS, alpha_of_gamma,
+    relaxation_time,
 };
 use worker::models::{ModelSpec, PointSpec};
 use worker::numerics::mittag_leffler::ml_neg;
@@ -73,6 +74,20 @@ pub struct FractionalArgs {
     /// with switches, --gamma points are run only if --gamma is given).
     #[arg(long = "switch", value_parser = switch, allow_hyphen_values = true)]
     pub switches: Vec<SwitchArg>,
+    /// Version of the realizations' random streams: 2 (ChaCha8, two words per step, a third of
+    /// version 1's cost) or 1 (ChaCha20, three words per step: every run before version 2, to
+    /// repeat one) [default: 2].
+    #[arg(long, value_parser = stream_version)]
+    pub stream: Option<StreamVersion>,
+}
+
+/// A stream version from its number.
+fn stream_version(s: &str) -> Result<StreamVersion, String> {
+    let n: u8 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a stream version (allowed: 1, 2)"))?;
+    StreamVersion::try_from(n)
 }
 
 /// The `[fractional]` table of a config file (the flags' names with `_` for `-`).
@@ -89,6 +104,7 @@ pub struct FileFractional {
     t_max: Option<FileNumber>,
     estimator: Option<EstimatorArg>,
     switch: Option<Vec<String>>,
+    stream: Option<StreamVersion>,
 }
 
 /// Fraction of the relaxation still to go at the default `t_max`.
@@ -140,6 +156,7 @@ impl ModelSettings for FractionalArgs {
                 .iter()
                 .map(|s| switch(s).map_err(|e| InputError(format!("fractional.switch: {e}"))))
                 .collect::<Result<_, _>>()?,
+            stream: f.stream,
         })
     }
 
@@ -160,6 +177,7 @@ impl ModelSettings for FractionalArgs {
             } else {
                 cli.switches
             },
+            stream: cli.stream.or(file.stream),
         }
     }
 
@@ -270,6 +288,7 @@ impl ModelSettings for FractionalArgs {
                     gamma,
                     switch,
                     estimator,
+                    stream: a.stream.unwrap_or(d.stream),
                 }),
                 bins: Some(LogBins {
                     t_min: t_min.value,

@@ -21,13 +21,18 @@
 //! uses the γ of the epoch's time (γ_2 once the epoch is past t_w).
 
 use super::{Footprint, Model, ModelError, Observable, Progress, SampleSink, WholeRealization};
-use crate::numerics::waiting_time::MittagLefflerWaitingTime;
-use crate::uniform::{half_open01, open01};
+use crate::numerics::waiting_time::BATCH;
+use chain::Chain;
 use proto::LogBins;
 use rand_chacha::ChaCha20Rng;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use std::rc::Rc;
+use stream::StepStream;
+pub use stream::StreamVersion;
+
+mod chain;
+pub mod stream;
 
 /// Estimator of a realization's value in a time bin (SPEC §1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -71,6 +76,10 @@ pub struct FractionalParams {
     pub switch: Option<Switch>,
     /// How a realization's value in a bin is estimated. Default `point`.
     pub estimator: Estimator,
+    /// The version of the realizations' random streams ([`stream`]). Default 2; a plan
+    /// written before versions existed reads as 1, the only stream there was then.
+    #[serde(default = "StreamVersion::before_versions")]
+    pub stream: StreamVersion,
 }
 
 impl FractionalParams {
@@ -84,6 +93,7 @@ impl FractionalParams {
             gamma,
             switch: None,
             estimator: Estimator::Point,
+            stream: StreamVersion::default(),
         }
     }
 }
@@ -159,6 +169,17 @@ impl Model for Fractional {
         sink: &mut dyn SampleSink,
     ) -> Result<Progress, ModelError> {
         state.run_once(bins, |bins, rng| run(p, bins, rng, sink))
+    }
+
+    /// The parameters as before stream versions existed, then the version unless it is 1: a
+    /// point of version 1 keeps the seed key it always had.
+    fn key_bytes(p: &FractionalParams) -> Vec<u8> {
+        let legacy = (p.objects, p.ratio, p.omega, p.gamma, p.switch, p.estimator);
+        let mut bytes = postcard::to_allocvec(&legacy).expect("parameters always serialise");
+        if p.stream != StreamVersion::V1 {
+            bytes.push(p.stream.number());
+        }
+        bytes
     }
 
     fn exact_mean(p: &FractionalParams, observable: usize, t: f64) -> Option<f64> {
@@ -250,145 +271,18 @@ pub fn observables(p: &FractionalParams, bins: &LogBins) -> Vec<Observable> {
     }]
 }
 
-/// The intensity in force at clock time `t`.
-#[derive(Debug, Clone, Copy)]
-struct Regime {
-    waiting: MittagLefflerWaitingTime,
-    /// p_ud = γ/(1+γ): probability that a step attempts down → up.
-    p_up: f64,
-}
-
-/// What a step did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Flip {
-    None,
-    DownToUp,
-    UpToDown,
-}
-
-impl Regime {
-    fn new(p: &FractionalParams, gamma: f64) -> Self {
-        let alpha = alpha_of_gamma(gamma);
-        Self {
-            waiting: MittagLefflerWaitingTime::new(alpha, nu(p.objects, p.omega, alpha)),
-            p_up: gamma / (1.0 + gamma),
-        }
+/// Runs `body` on a chain of `p` drawing from the stream version of `p`, which starts from the
+/// realization's ChaCha20 stream `rng`.
+fn with_chain<T>(p: &FractionalParams, rng: &mut ChaCha20Rng, body: impl ChainBody<T>) -> T {
+    match p.stream {
+        StreamVersion::V1 => body.run(Chain::new(p, rng)),
+        StreamVersion::V2 => body.run(Chain::new(p, &mut stream::Stream2::new(rng))),
     }
 }
 
-/// Largest N for which a chain tabulates its flip probabilities per N_d.
-const FLIP_TABLE_MAX: u32 = 1 << 12;
-
-/// The model's state and clock, advanced epoch by epoch.
-struct Chain<'a> {
-    p: &'a FractionalParams,
-    before: Regime,
-    after: Option<(Regime, f64)>,
-    /// Per N_d, for N ≤ [`FLIP_TABLE_MAX`]: the flip probabilities of the regime that
-    /// [`Chain::flip`] draws with (the one after the switch, if any) and the inverse of their
-    /// sum — the same expressions as on the fly, so the same bits, without two divisions per
-    /// flip. Empty for larger N.
-    flips: Vec<[f64; 3]>,
-    down: u32,
-    t: f64,
-}
-
-impl<'a> Chain<'a> {
-    /// All objects up (N_d = 0) at time 0.
-    fn new(p: &'a FractionalParams) -> Self {
-        let mut chain = Chain {
-            p,
-            before: Regime::new(p, p.gamma),
-            after: p.switch.map(|s| (Regime::new(p, s.gamma_to), s.t_w)),
-            flips: Vec::new(),
-            down: 0,
-            t: 0.0,
-        };
-        if p.objects <= FLIP_TABLE_MAX {
-            let r = chain.after.map_or(chain.before, |(r, _)| r);
-            chain.flips = (0..=p.objects)
-                .map(|d| {
-                    chain.down = d;
-                    chain.flip_entry(&r)
-                })
-                .collect();
-            chain.down = 0;
-        }
-        chain
-    }
-
-    fn regime_at(&self, t: f64) -> &Regime {
-        match &self.after {
-            Some((r, t_w)) if t > *t_w => r,
-            _ => &self.before,
-        }
-    }
-
-    /// Probabilities of a down → up and of an up → down flip in one step at regime `r`.
-    #[inline]
-    fn flip_probabilities(&self, r: &Regime) -> (f64, f64) {
-        let frac_down = f64::from(self.down) / f64::from(self.p.objects);
-        (r.p_up * frac_down, (1.0 - r.p_up) * (1.0 - frac_down))
-    }
-
-    /// The flip probabilities at regime `r` and the inverse of their sum (an entry of
-    /// [`Chain::flips`]).
-    #[inline]
-    fn flip_entry(&self, r: &Regime) -> [f64; 3] {
-        let (du, ud) = self.flip_probabilities(r);
-        [du, ud, 1.0 / (du + ud)]
-    }
-
-    #[inline]
-    fn apply(&mut self, flip: Flip) -> Flip {
-        match flip {
-            Flip::DownToUp => self.down -= 1,
-            Flip::UpToDown => self.down += 1,
-            Flip::None => {}
-        }
-        flip
-    }
-
-    /// Advances to the next epoch and performs its step (one Monte-Carlo step: the picked
-    /// object is down with probability N_d/N; a down → up attempt has probability p_ud).
-    #[inline]
-    fn step(&mut self, rng: &mut ChaCha20Rng) -> Flip {
-        let (u, v) = (open01(rng), open01(rng));
-        self.t += self.regime_at(self.t).waiting.from_uniforms(u, v);
-        let (p_du_flip, p_ud_flip) = self.flip_probabilities(self.regime_at(self.t));
-        let x = half_open01(rng);
-        self.apply(if x < p_du_flip {
-            Flip::DownToUp
-        } else if x < p_du_flip + p_ud_flip {
-            Flip::UpToDown
-        } else {
-            Flip::None
-        })
-    }
-
-    /// Advances to the next epoch at which the state changes and performs that flip; exact in
-    /// distribution for the path N_d(t) (see the module docs). Falls back to [`Chain::step`]
-    /// before a switch.
-    #[inline]
-    fn flip(&mut self, rng: &mut ChaCha20Rng) -> Flip {
-        if matches!(self.after, Some((_, t_w)) if self.t <= t_w) {
-            return self.step(rng);
-        }
-        let r = *self.regime_at(self.t);
-        let [p_du_flip, p_ud_flip, inv_q] = match self.flips.get(self.down as usize) {
-            Some(&f) => f,
-            None => self.flip_entry(&r),
-        };
-        let q = p_du_flip + p_ud_flip;
-        let (u, v) = (open01(rng), open01(rng));
-        self.t += r.waiting.from_uniforms_geometric(u, v, inv_q);
-        let x = half_open01(rng) * q;
-        self.apply(if x < p_du_flip {
-            Flip::DownToUp
-        } else {
-            Flip::UpToDown
-        })
-    }
+/// What runs on a chain, whichever its stream version.
+trait ChainBody<T> {
+    fn run<S: StepStream>(self, chain: Chain<'_, S>) -> T;
 }
 
 /// Runs the chain alone (no binning) until the clock passes `t_end`; returns the number of
@@ -400,17 +294,32 @@ pub fn steps_until(
     rejection_free: bool,
     rng: &mut ChaCha20Rng,
 ) -> u64 {
-    let mut chain = Chain::new(p);
-    let mut steps = 0;
-    while chain.t < t_end {
-        if rejection_free {
-            chain.flip(rng);
-        } else {
-            chain.step(rng);
-        }
-        steps += 1;
+    struct Until {
+        t_end: f64,
+        rejection_free: bool,
     }
-    steps
+    impl ChainBody<u64> for Until {
+        fn run<S: StepStream>(self, mut chain: Chain<'_, S>) -> u64 {
+            let mut steps = 0;
+            while chain.t < self.t_end {
+                if self.rejection_free {
+                    chain.flip();
+                } else {
+                    chain.step();
+                }
+                steps += 1;
+            }
+            steps
+        }
+    }
+    with_chain(
+        p,
+        rng,
+        Until {
+            t_end,
+            rejection_free,
+        },
+    )
 }
 
 /// The centres and edges of a set of bins.
@@ -419,25 +328,37 @@ struct Grid {
     edges: Vec<f64>,
 }
 
+/// A thread's memo of one value made from a key: the latest key and its value.
+type Memo<K, V> = RefCell<Option<(K, Rc<V>)>>;
+
+/// The value of `key` from `cell` when it holds the same key; else made and kept.
+fn memo<K: PartialEq + Clone, V>(
+    cell: &'static std::thread::LocalKey<Memo<K, V>>,
+    key: &K,
+    make: impl FnOnce() -> V,
+) -> Rc<V> {
+    cell.with_borrow_mut(|cached| match cached {
+        Some((k, v)) if k == key => Rc::clone(v),
+        _ => {
+            let v = Rc::new(make());
+            *cached = Some((key.clone(), Rc::clone(&v)));
+            v
+        }
+    })
+}
+
 thread_local! {
     /// The bins of the latest realization and their grid: a unit runs its realizations one
     /// after another over the same bins, whose centres and edges (two `powf` each) are then
     /// computed once instead of once per realization.
-    static GRID: RefCell<Option<(LogBins, Rc<Grid>)>> = const { RefCell::new(None) };
+    static GRID: Memo<LogBins, Grid> = const { RefCell::new(None) };
 }
 
 /// The grid of `bins`, from [`GRID`] when it holds the same bins.
 fn grid(bins: &LogBins) -> Rc<Grid> {
-    GRID.with_borrow_mut(|cached| match cached {
-        Some((b, g)) if b == bins => Rc::clone(g),
-        _ => {
-            let g = Rc::new(Grid {
-                centres: bins.centres(),
-                edges: bins.edges(),
-            });
-            *cached = Some((*bins, Rc::clone(&g)));
-            g
-        }
+    memo(&GRID, bins, || Grid {
+        centres: bins.centres(),
+        edges: bins.edges(),
     })
 }
 
@@ -452,51 +373,61 @@ pub fn run(
     if p.objects == 0 || !(p.gamma > 0.0) || !(p.omega > 0.0) {
         return Err(ModelError::InvalidParameters(format!("{p:?}")));
     }
-    let mut chain = Chain::new(p);
-    let m = bins.count as usize;
-    let mut values = Vec::with_capacity(m);
-    let grid = grid(bins);
-    match p.estimator {
-        Estimator::Point => {
-            let centres = &grid.centres;
-            let mut next = 0;
-            while next < m {
-                // The state just before the step about to happen holds on [t, t + τ).
-                let state = chain.down;
-                chain.flip(rng);
-                while next < m && centres[next] < chain.t {
-                    values.push(i64::from(state));
-                    next += 1;
-                }
-            }
-        }
-        Estimator::Thesis => {
-            let edges = &grid.edges;
-            let mut last = 0i64; // ρ_0 ↔ N_d = 0
-            let (mut sum, mut count) = (0u64, 0u64);
-            let mut bin = 0usize;
-            // events before the first edge do not enter any bin
-            loop {
-                chain.step(rng);
-                while bin < m && chain.t >= edges[bin + 1] {
-                    if count > 0 {
-                        last = ((sum as f64 / count as f64) * THESIS_SCALE).round() as i64;
+    struct Series<'b> {
+        p: &'b FractionalParams,
+        bins: &'b LogBins,
+    }
+    impl ChainBody<Vec<i64>> for Series<'_> {
+        fn run<S: StepStream>(self, mut chain: Chain<'_, S>) -> Vec<i64> {
+            let (p, bins) = (self.p, self.bins);
+            let m = bins.count as usize;
+            let mut values = Vec::with_capacity(m);
+            let grid = grid(bins);
+            match p.estimator {
+                Estimator::Point => {
+                    let centres = &grid.centres;
+                    let mut next = 0;
+                    while next < m {
+                        // The state just before the step about to happen holds on [t, t + τ).
+                        let state = chain.down;
+                        chain.flip();
+                        while next < m && centres[next] < chain.t {
+                            values.push(i64::from(state));
+                            next += 1;
+                        }
                     }
-                    values.push(last);
-                    sum = 0;
-                    count = 0;
-                    bin += 1;
                 }
-                if bin >= m {
-                    break;
-                }
-                if chain.t >= edges[bin] {
-                    sum += u64::from(chain.down);
-                    count += 1;
+                Estimator::Thesis => {
+                    let edges = &grid.edges;
+                    let mut last = 0i64; // ρ_0 ↔ N_d = 0
+                    let (mut sum, mut count) = (0u64, 0u64);
+                    let mut bin = 0usize;
+                    // events before the first edge do not enter any bin
+                    loop {
+                        chain.step();
+                        while bin < m && chain.t >= edges[bin + 1] {
+                            if count > 0 {
+                                last = ((sum as f64 / count as f64) * THESIS_SCALE).round() as i64;
+                            }
+                            values.push(last);
+                            sum = 0;
+                            count = 0;
+                            bin += 1;
+                        }
+                        if bin >= m {
+                            break;
+                        }
+                        if chain.t >= edges[bin] {
+                            sum += u64::from(chain.down);
+                            count += 1;
+                        }
+                    }
                 }
             }
+            values
         }
     }
+    let values = with_chain(p, rng, Series { p, bins });
     sink.series(0, &values);
     Ok(())
 }
@@ -520,21 +451,58 @@ mod tests {
             t_max: 1e6,
             count: 50,
         };
-        for est in [Estimator::Point, Estimator::Thesis] {
-            let p = params(1.5, est);
-            let mut rng = proto::seed::realization_rng(1, 2, 3);
-            let mut s = SeriesVec::default();
-            run(&p, &bins, &mut rng, &mut s).unwrap();
-            let v = &s.0[0].1;
-            assert_eq!(v.len(), 50);
+        for (est, stream) in [Estimator::Point, Estimator::Thesis]
+            .into_iter()
+            .flat_map(|e| [(e, StreamVersion::V1), (e, StreamVersion::V2)])
+        {
+            let p = FractionalParams {
+                stream,
+                ..params(1.5, est)
+            };
             let top = if est == Estimator::Point {
                 100
             } else {
                 100 * THESIS_SCALE as i64
             };
-            assert!(v.iter().all(|&q| (0..=top).contains(&q)), "{v:?}");
-            assert!(v[49] > top / 4, "density did not rise: {v:?}");
+            // one realization may stall (a heavy-tailed wait); the mean of 20 at t = 1e6 is
+            // near ρ_∞ (N_d ≈ 60 of 100)
+            let mut last = 0;
+            for r in 0..20 {
+                let mut rng = proto::seed::realization_rng(1, 2, r);
+                let mut s = SeriesVec::default();
+                run(&p, &bins, &mut rng, &mut s).unwrap();
+                let v = &s.0[0].1;
+                assert_eq!(v.len(), 50);
+                assert!(v.iter().all(|&q| (0..=top).contains(&q)), "{v:?}");
+                last += v[49];
+            }
+            assert!(
+                last / 20 > top / 4,
+                "{est:?}, {stream:?}: density did not rise"
+            );
         }
+    }
+
+    #[test]
+    fn a_plan_from_before_stream_versions_reads_as_version_1_with_its_old_key() {
+        let mut old = serde_json::to_value(FractionalParams::thesis(1.0)).unwrap();
+        old.as_object_mut().unwrap().remove("stream");
+        let read: FractionalParams = serde_json::from_value(old).unwrap();
+        assert_eq!(read.stream, StreamVersion::V1);
+        // the key hashes the fields a plan had then, and version 2's also its number
+        let v1 = Fractional::key_bytes(&read);
+        let legacy = (
+            read.objects,
+            read.ratio,
+            read.omega,
+            read.gamma,
+            read.switch,
+            read.estimator,
+        );
+        assert_eq!(v1, postcard::to_allocvec(&legacy).unwrap());
+        let v2 = Fractional::key_bytes(&FractionalParams::thesis(1.0));
+        assert_eq!(v2[..v1.len()], v1[..]);
+        assert_eq!(v2[v1.len()..], [2]);
     }
 
     #[test]

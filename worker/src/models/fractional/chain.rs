@@ -1,0 +1,207 @@
+//! The chain of one realization: the state N_d and the clock, advanced step by step
+//! ([`Chain::step`]) or flip by flip ([`Chain::flip`], rejection-free; see the module
+//! documentation of [`super`]), drawing from a stream version ([`super::stream`]).
+
+use super::stream::{StepStream, below};
+use super::{BATCH, FractionalParams, Memo, alpha_of_gamma, memo, nu};
+use crate::numerics::waiting_time::MittagLefflerWaitingTime;
+use std::cell::RefCell;
+use std::rc::Rc;
+
+/// The intensity in force at clock time `t`.
+#[derive(Debug, Clone, Copy)]
+struct Regime {
+    waiting: MittagLefflerWaitingTime,
+    /// p_ud = γ/(1+γ): probability that a step attempts down → up.
+    p_up: f64,
+}
+
+impl Regime {
+    fn new(p: &FractionalParams, gamma: f64) -> Self {
+        let alpha = alpha_of_gamma(gamma);
+        Self {
+            waiting: MittagLefflerWaitingTime::new(alpha, nu(p.objects, p.omega, alpha)),
+            p_up: gamma / (1.0 + gamma),
+        }
+    }
+}
+
+/// Largest N for which a chain tabulates its flip probabilities per N_d.
+const FLIP_TABLE_MAX: u32 = 1 << 12;
+
+/// The draws of the next steps, made ahead a batch at a time in the stream's order, with the
+/// waiting times of a fixed regime (no switch) computed for the whole batch
+/// ([`MittagLefflerWaitingTime::from_uniforms_batch`], vectorised). A realization owns its
+/// stream, so the draws left unused at its end change nothing else.
+struct Ahead {
+    u: [f64; BATCH],
+    v: [f64; BATCH],
+    x: [f64; BATCH],
+    wait: [f64; BATCH],
+    next: usize,
+}
+
+impl Ahead {
+    fn new() -> Self {
+        Self {
+            u: [0.0; BATCH],
+            v: [0.0; BATCH],
+            x: [0.0; BATCH],
+            wait: [0.0; BATCH],
+            next: BATCH,
+        }
+    }
+
+    /// The index of the next step's draws, refilling the batch (and its waiting times of
+    /// `fixed`, if given) when it is used up.
+    #[inline]
+    fn take<S: StepStream>(
+        &mut self,
+        fixed: Option<&MittagLefflerWaitingTime>,
+        s: &mut S,
+    ) -> usize {
+        if self.next == BATCH {
+            s.fill(&mut self.u, &mut self.v, &mut self.x);
+            if let Some(w) = fixed {
+                w.from_uniforms_batch(&self.u, &self.v, &mut self.wait);
+            }
+            self.next = 0;
+        }
+        self.next += 1;
+        self.next - 1
+    }
+}
+
+/// Probabilities of a down → up and of an up → down flip in one step at regime `r` with `down`
+/// of the `objects` down.
+#[inline]
+fn flip_probabilities(objects: u32, r: &Regime, down: u32) -> (f64, f64) {
+    let frac_down = f64::from(down) / f64::from(objects);
+    (r.p_up * frac_down, (1.0 - r.p_up) * (1.0 - frac_down))
+}
+
+/// At regime `r` with `down` of the `objects` down: the probability p_du of a down → up flip
+/// in one step, the probability q of any flip, q^(−1/α) (which scales one waiting time to the
+/// wait for the next flip), and p_du/q (a flip's chance to be down → up).
+#[inline]
+fn flip_entry(objects: u32, r: &Regime, down: u32) -> [f64; 4] {
+    let (du, ud) = flip_probabilities(objects, r, down);
+    let q = du + ud;
+    let inv_q = 1.0 / q;
+    // p_du/q is 1 exactly when no up → down flip is possible (du·(1/du) may round below it)
+    let to_up = if ud == 0.0 { 1.0 } else { du * inv_q };
+    [du, q, r.waiting.geometric_scale(inv_q), to_up]
+}
+
+thread_local! {
+    /// The flip table of the latest parameters: a unit runs its realizations one after
+    /// another at one point.
+    static FLIPS: Memo<FractionalParams, Vec<[f64; 4]>> = const { RefCell::new(None) };
+}
+
+/// The model's state and clock, advanced epoch by epoch.
+pub(super) struct Chain<'a, S: StepStream> {
+    p: &'a FractionalParams,
+    before: Regime,
+    after: Option<(Regime, f64)>,
+    /// Per N_d, for N ≤ [`FLIP_TABLE_MAX`]: [`flip_entry`] of the regime that [`Chain::flip`]
+    /// draws with (the one after the switch, if any) — the same expressions as on the fly, so
+    /// the same bits, without two divisions and a power per flip; shared by the realizations of
+    /// a thread ([`FLIPS`]). Empty for larger N.
+    flips: Rc<Vec<[f64; 4]>>,
+    ahead: Ahead,
+    stream: &'a mut S,
+    /// N_d, the number of objects down.
+    pub(super) down: u32,
+    /// The clock: the time of the latest epoch.
+    pub(super) t: f64,
+}
+
+impl<'a, S: StepStream> Chain<'a, S> {
+    /// All objects up (N_d = 0) at time 0, drawing from `stream`.
+    pub(super) fn new(p: &'a FractionalParams, stream: &'a mut S) -> Self {
+        let before = Regime::new(p, p.gamma);
+        let after = p.switch.map(|s| (Regime::new(p, s.gamma_to), s.t_w));
+        let flips = memo(&FLIPS, p, || {
+            let r = after.map_or(before, |(r, _)| r);
+            if p.objects > FLIP_TABLE_MAX {
+                return Vec::new();
+            }
+            (0..=p.objects)
+                .map(|d| flip_entry(p.objects, &r, d))
+                .collect()
+        });
+        Chain {
+            p,
+            before,
+            after,
+            flips,
+            ahead: Ahead::new(),
+            stream,
+            down: 0,
+            t: 0.0,
+        }
+    }
+
+    fn regime_at(&self, t: f64) -> &Regime {
+        match &self.after {
+            Some((r, t_w)) if t > *t_w => r,
+            _ => &self.before,
+        }
+    }
+
+    /// One waiting time of regime `r` and the uniform x that picks the step's flip.
+    #[inline]
+    fn draw(&mut self, r: &Regime) -> (f64, f64) {
+        if self.after.is_none() {
+            let i = self.ahead.take(Some(&r.waiting), self.stream);
+            return (self.ahead.wait[i], self.ahead.x[i]);
+        }
+        let i = self.ahead.take(None, self.stream);
+        let a = &self.ahead;
+        (r.waiting.from_uniforms(a.u[i], a.v[i]), a.x[i])
+    }
+
+    /// Advances to the next epoch and performs its step (one Monte-Carlo step: the picked
+    /// object is down with probability N_d/N; a down → up attempt has probability p_ud).
+    #[inline]
+    pub(super) fn step(&mut self) {
+        let r = *self.regime_at(self.t);
+        let (tau, x) = self.draw(&r);
+        self.t += tau;
+        let (p_du_flip, p_ud_flip) =
+            flip_probabilities(self.p.objects, self.regime_at(self.t), self.down);
+        let mut fine = None;
+        if below(x, p_du_flip, &mut fine, self.stream) {
+            self.down -= 1
+        } else if below(x, p_du_flip + p_ud_flip, &mut fine, self.stream) {
+            self.down += 1
+        }
+    }
+
+    /// Advances to the next epoch at which the state changes and performs that flip; exact in
+    /// distribution for the path N_d(t) (see the module docs). Falls back to [`Chain::step`]
+    /// before a switch.
+    #[inline]
+    pub(super) fn flip(&mut self) {
+        if matches!(self.after, Some((_, t_w)) if self.t <= t_w) {
+            return self.step();
+        }
+        let r = *self.regime_at(self.t);
+        let [p_du_flip, q, scale, to_up_chance] = match self.flips.get(self.down as usize) {
+            Some(&f) => f,
+            None => flip_entry(self.p.objects, &r, self.down),
+        };
+        let (tau, x) = self.draw(&r);
+        self.t += tau * scale;
+        // down → up (never at N_d = 0, where p_du = 0), else up → down; stream 1 compares
+        // x·q with p_du, as it always did
+        let to_up = if S::COARSE {
+            below(x, to_up_chance, &mut None, self.stream)
+        } else {
+            x * q < p_du_flip
+        };
+        // without a branch, which would be mispredicted half the time
+        self.down = self.down + 1 - 2 * u32::from(to_up);
+    }
+}
