@@ -2,7 +2,7 @@
 //! ([`Chain::step`]) or flip by flip ([`Chain::flip`], rejection-free; see the module
 //! documentation of [`super`]), drawing from a stream version ([`super::stream`]).
 
-use super::stream::{StepStream, below};
+use super::stream::{COARSE_SCALE, StepStream, below};
 use super::{BATCH, FractionalParams, Memo, alpha_of_gamma, memo, nu};
 use crate::numerics::waiting_time::MittagLefflerWaitingTime;
 use std::cell::RefCell;
@@ -54,21 +54,26 @@ impl Ahead {
 
     /// The index of the next step's draws, refilling the batch (and its waiting times of
     /// `fixed`, if given) when it is used up.
-    #[inline]
+    #[inline(always)]
     fn take<S: StepStream>(
         &mut self,
         fixed: Option<&MittagLefflerWaitingTime>,
         s: &mut S,
     ) -> usize {
         if self.next == BATCH {
-            s.fill(&mut self.u, &mut self.v, &mut self.x);
-            if let Some(w) = fixed {
-                w.from_uniforms_batch(&self.u, &self.v, &mut self.wait);
-            }
-            self.next = 0;
+            self.refill(fixed, s);
         }
         self.next += 1;
         self.next - 1
+    }
+
+    #[inline(never)]
+    fn refill<S: StepStream>(&mut self, fixed: Option<&MittagLefflerWaitingTime>, s: &mut S) {
+        s.fill(&mut self.u, &mut self.v, &mut self.x);
+        if let Some(w) = fixed {
+            w.from_uniforms_batch(&self.u, &self.v, &mut self.wait);
+        }
+        self.next = 0;
     }
 }
 
@@ -80,23 +85,48 @@ fn flip_probabilities(objects: u32, r: &Regime, down: u32) -> (f64, f64) {
     (r.p_up * frac_down, (1.0 - r.p_up) * (1.0 - frac_down))
 }
 
-/// At regime `r` with `down` of the `objects` down: the probability p_du of a down → up flip
-/// in one step, the probability q of any flip, q^(−1/α) (which scales one waiting time to the
-/// wait for the next flip), and p_du/q (a flip's chance to be down → up).
+/// What a flip at one N_d needs (an entry of [`Chain::flips`]).
+#[derive(Debug, Clone, Copy)]
+struct FlipEntry {
+    /// p_du: the probability of a down → up flip in one step.
+    p_du: f64,
+    /// q: the probability of any flip in one step.
+    q: f64,
+    /// q^(−1/α): scales one waiting time to the wait for the next flip.
+    scale: f64,
+    /// p_du/q, a flip's chance to be down → up (1 exactly when no up → down flip is possible:
+    /// p_du·(1/p_du) may round below it).
+    to_up: f64,
+    /// ⌊(p_du/q)·2^24⌋: a coarse x of first bits k is surely below `to_up` when k is less than
+    /// this, surely not when k is more, and needs its further bits when k equals it (unless
+    /// (p_du/q)·2^24 is an integer: then surely not).
+    to_up_coarse: u32,
+    /// Whether (p_du/q)·2^24 is an integer.
+    to_up_whole: bool,
+}
+
+/// The [`FlipEntry`] at regime `r` with `down` of the `objects` down.
 #[inline]
-fn flip_entry(objects: u32, r: &Regime, down: u32) -> [f64; 4] {
+fn flip_entry(objects: u32, r: &Regime, down: u32) -> FlipEntry {
     let (du, ud) = flip_probabilities(objects, r, down);
     let q = du + ud;
     let inv_q = 1.0 / q;
-    // p_du/q is 1 exactly when no up → down flip is possible (du·(1/du) may round below it)
     let to_up = if ud == 0.0 { 1.0 } else { du * inv_q };
-    [du, q, r.waiting.geometric_scale(inv_q), to_up]
+    let scaled = to_up * COARSE_SCALE; // exact: a power of two
+    FlipEntry {
+        p_du: du,
+        q,
+        scale: r.waiting.geometric_scale(inv_q),
+        to_up,
+        to_up_coarse: scaled.floor() as u32,
+        to_up_whole: scaled.floor() == scaled,
+    }
 }
 
 thread_local! {
     /// The flip table of the latest parameters: a unit runs its realizations one after
     /// another at one point.
-    static FLIPS: Memo<FractionalParams, Vec<[f64; 4]>> = const { RefCell::new(None) };
+    static FLIPS: Memo<FractionalParams, Vec<FlipEntry>> = const { RefCell::new(None) };
 }
 
 /// The model's state and clock, advanced epoch by epoch.
@@ -108,7 +138,7 @@ pub(super) struct Chain<'a, S: StepStream> {
     /// draws with (the one after the switch, if any) — the same expressions as on the fly, so
     /// the same bits, without two divisions and a power per flip; shared by the realizations of
     /// a thread ([`FLIPS`]). Empty for larger N.
-    flips: Rc<Vec<[f64; 4]>>,
+    flips: Rc<Vec<FlipEntry>>,
     ahead: Ahead,
     stream: &'a mut S,
     /// N_d, the number of objects down.
@@ -151,7 +181,7 @@ impl<'a, S: StepStream> Chain<'a, S> {
     }
 
     /// One waiting time of regime `r` and the uniform x that picks the step's flip.
-    #[inline]
+    #[inline(always)]
     fn draw(&mut self, r: &Regime) -> (f64, f64) {
         if self.after.is_none() {
             let i = self.ahead.take(Some(&r.waiting), self.stream);
@@ -182,24 +212,31 @@ impl<'a, S: StepStream> Chain<'a, S> {
     /// Advances to the next epoch at which the state changes and performs that flip; exact in
     /// distribution for the path N_d(t) (see the module docs). Falls back to [`Chain::step`]
     /// before a switch.
-    #[inline]
+    #[inline(always)]
     pub(super) fn flip(&mut self) {
         if matches!(self.after, Some((_, t_w)) if self.t <= t_w) {
             return self.step();
         }
         let r = *self.regime_at(self.t);
-        let [p_du_flip, q, scale, to_up_chance] = match self.flips.get(self.down as usize) {
-            Some(&f) => f,
+        let e = match self.flips.get(self.down as usize) {
+            Some(&e) => e,
             None => flip_entry(self.p.objects, &r, self.down),
         };
         let (tau, x) = self.draw(&r);
-        self.t += tau * scale;
+        self.t += tau * e.scale;
         // down → up (never at N_d = 0, where p_du = 0), else up → down; stream 1 compares
-        // x·q with p_du, as it always did
+        // x·q with p_du, as it always did; stream 2 compares x's first 24 bits as an integer
+        // (the same answer as `below(x, to_up)`, without a floating-point add on the chain
+        // from one flip's state to the next)
         let to_up = if S::COARSE {
-            below(x, to_up_chance, &mut None, self.stream)
+            let k = (x * COARSE_SCALE) as u32; // exact: x is k·2^−24
+            if k == e.to_up_coarse && !e.to_up_whole {
+                below(x, e.to_up, &mut None, self.stream)
+            } else {
+                k < e.to_up_coarse
+            }
         } else {
-            x * q < p_du_flip
+            x * e.q < e.p_du
         };
         // without a branch, which would be mispredicted half the time
         self.down = self.down + 1 - 2 * u32::from(to_up);

@@ -115,7 +115,10 @@ pub(super) struct Stream2 {
 }
 
 /// One step of a coarse x: 2^−24.
-pub(super) const COARSE_STEP: f64 = 1.0 / 16_777_216.0;
+pub(super) const COARSE_STEP: f64 = 1.0 / COARSE_SCALE;
+
+/// 2^24: a coarse x times this is its first 24 bits as an integer.
+pub(super) const COARSE_SCALE: f64 = 16_777_216.0;
 
 impl Stream2 {
     /// Version 2 of the realization whose version-1 stream `rng` is (at its start).
@@ -167,7 +170,7 @@ pub(super) fn below<S: StepStream>(x: f64, a: f64, fine: &mut Option<f64>, s: &m
     if !sure && x < a {
         // a − x is exact (x ≤ a < 2x, or x = 0) and so is its scaling by 2^24
         let f = *fine.get_or_insert_with(|| s.refine());
-        return f < (a - x) * 16_777_216.0;
+        return f < (a - x) * COARSE_SCALE;
     }
     sure
 }
