@@ -123,6 +123,18 @@ fn flip_entry(objects: u32, r: &Regime, down: u32) -> FlipEntry {
     }
 }
 
+/// Whether a coarse x is below `e.to_up`: the answer of [`below`], from an integer comparison
+/// of x's first 24 bits except when they equal ⌊to_up·2^24⌋.
+#[inline(always)]
+fn coarse_below<S: StepStream>(e: &FlipEntry, x: f64, s: &mut S) -> bool {
+    let k = (x * COARSE_SCALE) as u32; // exact: x is k·2^−24
+    if k == e.to_up_coarse && !e.to_up_whole {
+        below(x, e.to_up, &mut None, s)
+    } else {
+        k < e.to_up_coarse
+    }
+}
+
 thread_local! {
     /// The flip table of the latest parameters: a unit runs its realizations one after
     /// another at one point.
@@ -229,16 +241,50 @@ impl<'a, S: StepStream> Chain<'a, S> {
         // (the same answer as `below(x, to_up)`, without a floating-point add on the chain
         // from one flip's state to the next)
         let to_up = if S::COARSE {
-            let k = (x * COARSE_SCALE) as u32; // exact: x is k·2^−24
-            if k == e.to_up_coarse && !e.to_up_whole {
-                below(x, e.to_up, &mut None, self.stream)
-            } else {
-                k < e.to_up_coarse
-            }
+            coarse_below(&e, x, self.stream)
         } else {
             x * e.q < e.p_du
         };
         // without a branch, which would be mispredicted half the time
         self.down = self.down + 1 - 2 * u32::from(to_up);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::stream::{COARSE_STEP, Stream2};
+    use super::*;
+
+    /// The integer comparison gives the answers of `below` at every N_d of a few points, for
+    /// x's first bits just below, at and above the threshold's and at random, with the same
+    /// refining words.
+    #[test]
+    fn coarse_below_answers_as_below() {
+        let mut rng = proto::seed::realization_rng(5, 0xc0a5, 0);
+        let (mut a, mut b) = (Stream2::new(&rng), Stream2::new(&rng));
+        for (objects, gamma) in [(100, 1.0), (100, 3.0 / 7.0), (7, 1.5), (1, 2.0 / 3.0)] {
+            let p = FractionalParams {
+                objects,
+                ..FractionalParams::thesis(gamma)
+            };
+            let r = Regime::new(&p, gamma);
+            for d in 0..=objects {
+                let e = flip_entry(objects, &r, d);
+                let k0 = f64::from(e.to_up_coarse);
+                let random = (crate::uniform::half_open01(&mut rng) * COARSE_SCALE).floor();
+                for k in [k0 - 1.0, k0, k0 + 1.0, random] {
+                    if !(0.0..COARSE_SCALE).contains(&k) {
+                        continue;
+                    }
+                    let x = k * COARSE_STEP;
+                    let want = below(x, e.to_up, &mut None, &mut a);
+                    assert_eq!(
+                        coarse_below(&e, x, &mut b),
+                        want,
+                        "N {objects}, d {d}, k {k}"
+                    );
+                }
+            }
+        }
     }
 }
