@@ -74,9 +74,9 @@ pub struct FractionalArgs {
     /// with switches, --gamma points are run only if --gamma is given).
     #[arg(long = "switch", value_parser = switch, allow_hyphen_values = true)]
     pub switches: Vec<SwitchArg>,
-    /// Version of the realizations' random streams: 2 (ChaCha8, two words per step, a third of
-    /// version 1's cost) or 1 (ChaCha20, three words per step: every run before version 2, to
-    /// repeat one) [default: 2].
+    /// Version of the realizations' random streams: 2 (ChaCha8, two words per step: the
+    /// default run in 0.57× the time of version 1) or 1 (ChaCha20, three words per step: every
+    /// run before version 2, to repeat one) [default: 2].
     #[arg(long, value_parser = stream_version)]
     pub stream: Option<StreamVersion>,
 }

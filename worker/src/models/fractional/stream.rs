@@ -11,9 +11,10 @@
 //!   first word's, then the second's). A comparison that 24 bits cannot settle (probability
 //!   2^−24 per comparison) refines x with one more word, drawn from the same ChaCha8 stream at
 //!   word 2^64 on, so the steps' words do not depend on when that happens. Eight ChaCha rounds
-//!   instead of twenty and two words instead of three make the stream a third of the cost of
-//!   version 1's, which was the largest part of a realization (issue 17, item 6); x is still
-//!   exact: it is compared, never rounded.
+//!   instead of twenty and two words instead of three make the generator about a quarter of
+//!   version 1's cost (measured: 0.5 s against 2.1 s of the default run), which was the
+//!   largest part of a realization (issue 17, item 6); x is still exact: it is compared, never
+//!   rounded.
 
 use super::BATCH;
 use crate::uniform::{half_open01, half_open01_from, open01_from};
