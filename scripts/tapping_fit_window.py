@@ -32,12 +32,13 @@ import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from tapping_plateaus import spec_text  # noqa: E402
 
 
 def thesis_table():
     """{(type, xi_percent): (tau_r, alpha)} from table 4.2 in SPEC.md section 6."""
-    shared = os.environ.get("GRANULAR_SHARED", os.path.join(ROOT, "..", "shared"))
-    text = open(os.path.join(shared, "SPEC.md"), encoding="utf-8").read()
+    text = spec_text()
     section = text[text.index("Table 4.2") :]
     table = {}
     for line in section.splitlines()[1:]:
