@@ -431,8 +431,75 @@ fn fractional_units_continue_from_their_progress_after_coordinator_kills() {
         );
         assert_eq!(r["points"], reference["points"], "kill {k} ensembles");
         assert_eq!(digests(&dir.join(&file)), digests(&dir.join("whole.mcap")));
-        assert_eq!(traces(&dir, &file), traces(&dir, "whole.mcap"));
+        let (got, want) = (traces(&dir, &file), traces(&dir, "whole.mcap"));
+        assert!(
+            got == want,
+            "kill {k} traces: {} records, {} in the uninterrupted run",
+            got.len(),
+            want.len()
+        );
     }
+}
+
+#[test]
+fn a_unit_cut_between_its_traces_and_its_sums_runs_again_without_duplicate_traces() {
+    // a coordinator killed after writing a unit's traces but before its sums and unit record:
+    // the resume runs that unit again and must not keep the first copy of its traces
+    let dir = test_dir("resume-traces-without-sums");
+    let mut args = small_fractional(&[
+        "--unit-size",
+        "1000",
+        "--traces",
+        "--seed",
+        "5",
+        "--workers",
+        "2",
+        "--quiet",
+    ]);
+    args.extend(["--out", "whole.mcap"]);
+    ok(&dir, &args);
+    let whole = dir.join("whole.mcap");
+    let f = coordinator::runfile::reader::read_run(&whole).unwrap();
+    let plan = coordinator::runfile::config::StoredConfig::read(&f.meta.config)
+        .unwrap()
+        .plan;
+    let cut = dir.join("cut.mcap");
+    let mut w = coordinator::runfile::writer::RunWriter::create(&cut, &f.meta).unwrap();
+    w.copy_records(&f, &plan, &whole, &|_, _| true).unwrap();
+    let (last, kept) = f.units.split_last().unwrap();
+    for u in kept {
+        let s = f
+            .unit_sums
+            .iter()
+            .find(|s| s.point == u.point && s.first_realization == u.first_realization)
+            .unwrap();
+        w.write_unit_sums(s, 0).unwrap();
+        w.write_unit(u, 0).unwrap();
+    }
+    w.finish().unwrap();
+    let reference = traces(&dir, "whole.mcap");
+    assert!(
+        traces(&dir, "cut.mcap") == reference,
+        "the cut file holds every trace"
+    );
+    ok(&dir, &["resume", "cut.mcap", "--quiet"]);
+    let r = inspect(&dir, "cut.mcap");
+    assert_eq!(
+        r["metadata"]["resume"]["kept_units"],
+        (kept.len()).to_string()
+    );
+    let after = traces(&dir, "cut.mcap");
+    assert!(
+        after == reference,
+        "unit {} (point {}) ran again and must leave its traces once: {} trace records, {} in \
+         the uninterrupted run",
+        last.unit,
+        last.point,
+        after.len(),
+        reference.len()
+    );
+    assert_eq!(digests(&cut), digests(&whole));
+    assert_eq!(r["points"], inspect(&dir, "whole.mcap")["points"]);
 }
 
 /// Tapping with a checkpoint every 3 taps, 2 replicas (one per worker).

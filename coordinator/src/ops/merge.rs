@@ -319,7 +319,7 @@ fn write_merged(
     // step records, snapshots and traces: copied from each shard file (read again)
     for f in files.iter().filter(|f| f.has_records) {
         let file = read_run(&f.path)?;
-        writer.copy_records(&file, plan, &f.path)?;
+        writer.copy_records(&file, plan, &f.path, &|_, _| true)?;
     }
     let mut units: Vec<&UnitRecord> = files.iter().flat_map(|f| &f.units).collect();
     units.sort_by_key(|u| (u.point, u.first_realization));

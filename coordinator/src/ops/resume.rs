@@ -91,7 +91,6 @@ pub fn resume(
     };
     let id = run_id();
     let mut writer = RunWriter::create(&tmp, &file.meta)?;
-    writer.copy_records(&file, &settings.plan, path)?;
     let mut restored = Vec::new();
     for u in &file.units {
         let Some(s) = file.unit_sums.iter().find(|s| {
@@ -117,6 +116,9 @@ pub fn resume(
                     .contains(&realization)
         })
     };
+    // the records of committed units only: the others run again (or continue from their
+    // progress) and write theirs again
+    writer.copy_records(&file, &settings.plan, path, &committed)?;
     // the units in progress: the latest progress of each, written to the new file (a later
     // kill then resumes from there too)
     let mut latest: BTreeMap<(u32, u64), &UnitProgress> = BTreeMap::new();

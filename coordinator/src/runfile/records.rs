@@ -387,6 +387,14 @@ pub enum PointRecord {
 }
 
 impl PointRecord {
+    /// The realization (replica) the record belongs to.
+    pub fn realization(&self) -> u64 {
+        match self {
+            PointRecord::Step(s) => s.realization,
+            PointRecord::Snapshot(s) => s.realization,
+        }
+    }
+
     /// The record kind: the topic's last part.
     pub fn kind(&self) -> &'static str {
         match self {

@@ -330,13 +330,16 @@ impl RunWriter {
     }
 
     /// Copies the step records, snapshots and traces of `file` (read from `path`, run with
-    /// `plan`) into this file: what `merge` takes from each shard and `resume` from the killed
-    /// run.
+    /// `plan`) into this file, those of the realizations `(point, realization)` that `keep`
+    /// accepts: what `merge` takes from each shard (all of them) and `resume` from the killed
+    /// run (those of its committed units: a unit whose records were written but not its sums
+    /// when the run was killed runs again and writes them again).
     pub fn copy_records(
         &mut self,
         file: &RunFile,
         plan: &worker::models::Plan,
         path: &Path,
+        keep: &dyn Fn(u32, u64) -> bool,
     ) -> Result<(), McapLogError> {
         let malformed = |what: String| McapLogError::Malformed {
             path: path.to_owned(),
@@ -348,6 +351,9 @@ impl RunWriter {
             })?;
             let record =
                 PointRecord::from_message(r, point.model.blob_schema()).map_err(malformed)?;
+            if !keep(r.point, record.realization()) {
+                continue;
+            }
             self.write_record(
                 point.model.name(),
                 r.point,
@@ -356,7 +362,7 @@ impl RunWriter {
                 &record,
             )?;
         }
-        for t in &file.traces {
+        for t in file.traces.iter().filter(|t| keep(t.point, t.realization)) {
             let axis = file
                 .trace_axes
                 .iter()
