@@ -272,7 +272,7 @@ fn main() -> Res<()> {
         "(switched − constant)/σ",
     )
     .with_scales(Scale::Log10, Scale::Linear)
-    .with_legend(LegendPos::BottomLeft)
+    .with_legend(LegendPos::TopRight)
     .with_grid(true);
     for (base, other, name) in [
         ("3/2", "11/9", "pair_to_11-9"),
@@ -301,7 +301,10 @@ fn main() -> Res<()> {
             "{} vs {}: largest |z| after t_w {z_ext:.1} at t = {t_ext:.3e}",
             sw.label, cst.label
         )?;
-        chart.push(Series::line(format!("{} vs γ = {other}", sw.label), pts));
+        chart.push(Series::line(
+            format!("γ {base} → {other} at t_{{w}}, against γ = {other} throughout"),
+            pts,
+        ));
     }
     chart.write_both(o.out.join("pair_difference"))?;
     std::fs::write(o.out.join("memory.txt"), &table)?;
