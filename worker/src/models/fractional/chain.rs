@@ -29,51 +29,63 @@ impl Regime {
 /// Largest N for which a chain tabulates its flip probabilities per N_d.
 const FLIP_TABLE_MAX: u32 = 1 << 12;
 
-/// The draws of the next steps, made ahead a batch at a time in the stream's order, with the
-/// waiting times of a fixed regime (no switch) computed for the whole batch
-/// ([`MittagLefflerWaitingTime::from_uniforms_batch`], vectorised). A realization owns its
+/// The draws of the next steps, made ahead a batch at a time in the stream's order, with their
+/// waiting times computed for the whole batch ([`MittagLefflerWaitingTime::from_uniforms_batch`],
+/// vectorised, the bits of the scalar form) — for the regime of the step that starts the batch,
+/// and again for the rest of the batch when a switch changes the regime. A realization owns its
 /// stream, so the draws left unused at its end change nothing else.
 struct Ahead {
     u: [f64; BATCH],
     v: [f64; BATCH],
     x: [f64; BATCH],
     wait: [f64; BATCH],
+    /// The distribution `wait` was computed for.
+    waits_of: MittagLefflerWaitingTime,
     next: usize,
 }
 
 impl Ahead {
-    fn new() -> Self {
+    fn new(waiting: MittagLefflerWaitingTime) -> Self {
         Self {
             u: [0.0; BATCH],
             v: [0.0; BATCH],
             x: [0.0; BATCH],
             wait: [0.0; BATCH],
+            waits_of: waiting,
             next: BATCH,
         }
     }
 
-    /// The index of the next step's draws, refilling the batch (and its waiting times of
-    /// `fixed`, if given) when it is used up.
+    /// The index of the next step's draws, whose waiting time is one of `waiting`: the batch is
+    /// refilled when it is used up, and (only if `may_change`: a chain with a switch) its
+    /// waiting times recomputed when `waiting` is not the distribution they are of.
     #[inline(always)]
     fn take<S: StepStream>(
         &mut self,
-        fixed: Option<&MittagLefflerWaitingTime>,
+        waiting: &MittagLefflerWaitingTime,
+        may_change: bool,
         s: &mut S,
     ) -> usize {
         if self.next == BATCH {
-            self.refill(fixed, s);
+            self.refill(waiting, s);
+        } else if may_change && self.waits_of != *waiting {
+            self.waits(waiting);
         }
         self.next += 1;
         self.next - 1
     }
 
     #[inline(never)]
-    fn refill<S: StepStream>(&mut self, fixed: Option<&MittagLefflerWaitingTime>, s: &mut S) {
+    fn refill<S: StepStream>(&mut self, waiting: &MittagLefflerWaitingTime, s: &mut S) {
         s.fill(&mut self.u, &mut self.v, &mut self.x);
-        if let Some(w) = fixed {
-            w.from_uniforms_batch(&self.u, &self.v, &mut self.wait);
-        }
+        self.waits(waiting);
         self.next = 0;
+    }
+
+    #[inline(never)]
+    fn waits(&mut self, waiting: &MittagLefflerWaitingTime) {
+        waiting.from_uniforms_batch(&self.u, &self.v, &mut self.wait);
+        self.waits_of = *waiting;
     }
 }
 
@@ -178,7 +190,7 @@ impl<'a, S: StepStream> Chain<'a, S> {
             before,
             after,
             flips,
-            ahead: Ahead::new(),
+            ahead: Ahead::new(before.waiting),
             stream,
             down: 0,
             t: 0.0,
@@ -195,13 +207,10 @@ impl<'a, S: StepStream> Chain<'a, S> {
     /// One waiting time of regime `r` and the uniform x that picks the step's flip.
     #[inline(always)]
     fn draw(&mut self, r: &Regime) -> (f64, f64) {
-        if self.after.is_none() {
-            let i = self.ahead.take(Some(&r.waiting), self.stream);
-            return (self.ahead.wait[i], self.ahead.x[i]);
-        }
-        let i = self.ahead.take(None, self.stream);
-        let a = &self.ahead;
-        (r.waiting.from_uniforms(a.u[i], a.v[i]), a.x[i])
+        let i = self
+            .ahead
+            .take(&r.waiting, self.after.is_some(), self.stream);
+        (self.ahead.wait[i], self.ahead.x[i])
     }
 
     /// Advances to the next epoch and performs its step (one Monte-Carlo step: the picked
