@@ -486,8 +486,8 @@ fn fit_refuses_a_window_beyond_the_data_and_a_single_realization() {
 
 #[test]
 fn a_batch_error_whose_batch_fits_all_sit_on_a_bound_is_undetermined() {
-    // seed 2: of the 8 replicas' batch fits of global_density, the 5 that converge all hold
-    // alpha at its bound 1 (their spread, 0, is no error bar)
+    // seed 3 (portable powers, the default): of the 8 replicas' batch fits of global_density,
+    // the 6 that converge all hold alpha at its bound 1 (their spread, 0, is no error bar)
     let dir = test_dir("edge-fit-bound");
     ok(
         &dir,
@@ -501,7 +501,7 @@ fn a_batch_error_whose_batch_fits_all_sit_on_a_bound_is_undetermined() {
             "--replicas",
             "8",
             "--seed",
-            "2",
+            "3",
             "--workers",
             "2",
             "--out",

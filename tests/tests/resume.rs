@@ -87,7 +87,12 @@ fn resume_is_bit_identical(name: &str, args: &[&str], moments: [usize; 3]) {
 
 #[test]
 fn fractional_resumes_bit_identical_after_coordinator_kills() {
-    resume_is_bit_identical("fractional", &small_fractional_run(), [0, 7, 60]);
+    // the small run over 100 times the time span (about 1 s on 2 cores): the first kill comes
+    // 150 ms after the start, and the small run itself is done by then
+    let mut args = small_fractional_run();
+    let t_max = args.iter().position(|a| *a == "--t-max").expect("a t-max") + 1;
+    args[t_max] = "1e8";
+    resume_is_bit_identical("fractional", &args, [0, 7, 60]);
 }
 
 #[test]

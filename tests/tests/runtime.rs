@@ -88,10 +88,11 @@ fn ensembles_are_bit_identical_for_any_worker_count_and_unit_size_and_replay_mat
 #[test]
 fn a_worker_killed_mid_run_changes_nothing() {
     let dir = test_dir("kill-worker");
+    // 30000 realizations: about a second on 2 cores, so the kill at 250 ms lands mid-run
     let reference_args = fractional(
-        "3000",
+        "30000",
         "7",
-        &["--unit-size", "25", "--workers", "2", "--out", "ref.mcap"],
+        &["--unit-size", "250", "--workers", "2", "--out", "ref.mcap"],
     );
     ok(&dir, &reference_args);
     let reference = points(&dir, "ref.mcap");
@@ -206,7 +207,8 @@ fn replay_reports_a_digest_that_does_not_match() {
 #[test]
 fn a_stalled_coordinator_throttles_workers_without_losing_samples() {
     let dir = test_dir("stall");
-    let reference = fractional("20000", "8", &["--workers", "2", "--out", "ref.mcap"]);
+    // about 1.5 s on 2 cores: still running when it is stalled, 200 ms after the start
+    let reference = fractional("60000", "8", &["--workers", "2", "--out", "ref.mcap"]);
     ok(&dir, &reference);
     let mut stalled = reference.clone();
     let pos = stalled.iter().position(|a| *a == "ref.mcap").unwrap();

@@ -1,9 +1,10 @@
 //! Golden digests: the seed derivation (model keys) and the per-realization sample digests of
 //! a few points of every model, pinned: fractional (stream version 1) and RSA (`text`
 //! convention) to the values the program produced before the model seam was introduced,
-//! fractional's stream version 2 to those of its first version, tapping to those of its first
-//! version on the seam, RSA's `thesis` convention to those of its first version. A refactor
-//! that changes any seed or any sample fails here.
+//! fractional's stream version 2 to those of its first version, tapping (`libm` powers) to
+//! those of its first version on the seam, tapping's `portable` powers and RSA's `thesis`
+//! convention to those of their first versions. A refactor that changes any seed or any sample
+//! fails here.
 //!
 //! To print the current values (after a deliberate change of a model's output, which must be
 //! said in the commit): `GRANULAR_PRINT_GOLDEN=1 cargo test --release -p granular-worker --test golden -- --nocapture`.
@@ -11,8 +12,8 @@
 use proto::LogBins;
 use worker::models::fractional::{Estimator, FractionalParams, StreamVersion, Switch};
 use worker::models::rsa::{Convention, RsaParams};
-use worker::models::tapping::TapParameters;
 use worker::models::tapping::model::TappingParams;
+use worker::models::tapping::{Powers, TapParameters};
 use worker::models::{ModelSpec, Plan, PointSpec};
 
 fn bins(t_min: f64, t_max: f64, count: u32) -> Option<LogBins> {
@@ -50,14 +51,18 @@ fn points() -> Vec<PointSpec> {
         gamma_to: 3.0 / 7.0,
         t_w: 1e4,
     };
-    let tapping = ModelSpec::Tapping(TappingParams {
-        disks: TapParameters {
-            disks: 150,
-            ..TapParameters::type_a()
-        },
-        taps: 2,
-        ..TappingParams::default()
-    });
+    let tapping_with = |powers| {
+        ModelSpec::Tapping(TappingParams {
+            disks: TapParameters {
+                disks: 150,
+                powers,
+                ..TapParameters::type_a()
+            },
+            taps: 2,
+            ..TappingParams::default()
+        })
+    };
+    let tapping = tapping_with(Powers::Libm);
     let specs = [
         (
             "f-point",
@@ -120,6 +125,7 @@ fn points() -> Vec<PointSpec> {
             frac2(1.5, Estimator::Point, Some(sw)),
             bins(1.0, 1e6, 50),
         ),
+        ("t2-a150", tapping_with(Powers::Portable), None),
     ];
     specs
         .into_iter()
@@ -200,6 +206,11 @@ const GOLDEN: &[(&str, u64, [u64; 3])] = &[
         0x9f5867cfac11b685,
         [0x706931fe51efdba3, 0x0285ffaafbbe61a2, 0xaf671d3bf3a9893b],
     ),
+    (
+        "t2-a150",
+        0xda696e6f308b160a,
+        [0x9dcc5793e7ceb91c, 0x85ad6c2d89135a96, 0x8e65d829a423560b],
+    ),
 ];
 
 #[test]
@@ -230,9 +241,39 @@ fn model_keys_and_sample_digests_are_unchanged() {
         }
     }
     assert_eq!(got.len(), GOLDEN.len(), "golden table size");
+    // (the child of the test below skips the point whose bits depend on the platform's libm)
+    let skip_libm = std::env::var_os(SKIP_LIBM).is_some();
     for ((l, k, d), (gl, gk, gd)) in got.iter().zip(GOLDEN) {
         assert_eq!(l, gl);
+        if skip_libm && *l == "t-a150" {
+            continue;
+        }
         assert_eq!(k, gk, "{l}: model key (seed derivation) changed");
         assert_eq!(d, gd, "{l}: sample digests changed");
     }
+}
+
+/// Set in the child of [`portable_points_keep_their_bits_with_the_non_fma_libm`].
+const SKIP_LIBM: &str = "GRANULAR_GOLDEN_SKIP_LIBM";
+
+/// The golden test again in a child process whose glibc is told to pick its functions for a
+/// processor without FMA, AVX2 or AVX-512 (`GLIBC_TUNABLES`; elsewhere the variable does
+/// nothing): every point that does not ask for the platform's libm (all but `t-a150`, whose
+/// `libm` powers give other trajectories there) keeps its bits — what lets a realization replay
+/// identically on another processor.
+#[test]
+fn portable_points_keep_their_bits_with_the_non_fma_libm() {
+    let out = std::process::Command::new(std::env::current_exe().expect("test executable"))
+        .args(["--exact", "model_keys_and_sample_digests_are_unchanged"])
+        .env("GLIBC_TUNABLES", "glibc.cpu.hwcaps=-AVX2,-FMA,-AVX512F")
+        .env(SKIP_LIBM, "1")
+        .output()
+        .expect("runs the test executable");
+    let log = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{log}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(log.contains("1 passed"), "{log}");
 }

@@ -14,6 +14,7 @@ const TYPE_A: Material = Material {
     beta0: 0.5,
     v0: 0.02,
     q: 0.5,
+    powers: worker::models::tapping::Powers::Portable,
 };
 const TYPE_B: Material = Material {
     eps0: 0.9,
@@ -94,6 +95,7 @@ fn elastic_smooth_collisions_keep_the_energy() {
         beta0: 0.5,
         v0: 1e9,
         q: 0.5,
+        powers: worker::models::tapping::Powers::Portable,
     };
     let energy =
         |b: &Body| 0.5 * (b.v[0] * b.v[0] + b.v[1] * b.v[1]) + 0.25 * R * R * b.omega * b.omega;

@@ -17,6 +17,7 @@ const ELASTIC: Material = Material {
     beta0: 0.5,
     v0: 1e9, // every collision is in the low-speed branch: ε = 1
     q: 0.5,
+    powers: worker::models::tapping::Powers::Portable,
 };
 
 fn config(d: f64, g: f64, ceiling: Option<f64>) -> EngineConfig {

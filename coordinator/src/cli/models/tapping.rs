@@ -12,9 +12,9 @@ use crate::domain::number::positive_number;
 use crate::domain::number::positive_u64;
 use clap::{Args, ValueEnum};
 use serde::Deserialize;
-use worker::models::tapping::TapParameters;
 use worker::models::tapping::model::{TappingParams, XiSwitch};
 use worker::models::tapping::rules::{self, Preset};
+use worker::models::tapping::{Powers, TapParameters};
 use worker::models::{ModelSpec, PointSpec};
 
 /// Thesis defaults that are not model parameters: the ensemble.
@@ -27,6 +27,16 @@ pub enum DiskType {
     A,
     /// ε_0 = 0.9, μ = 0.2.
     B,
+}
+
+/// `--powers`: how the restitution law's power is computed ([`Powers`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PowersArg {
+    /// The same bits on every processor.
+    Portable,
+    /// The platform's powf (every run before `portable`).
+    Libm,
 }
 
 /// `--switch X1:X2@T`: ξ = X1 % for taps 1..=T, X2 % after.
@@ -119,6 +129,12 @@ pub struct TappingArgs {
     /// at ξ = 3 %; `scripts/bench_tapping_scaling.sh` measures the need].
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub max_collisions: Option<u64>,
+    /// How the restitution law's power (v/v₀)^(1/5) is computed: portable (the same bits on
+    /// every processor, so a realization replays identically anywhere) or libm (the
+    /// platform's powf, whose result depends on the processor having FMA: every run before
+    /// portable existed) [default: portable]. Not part of the seed.
+    #[arg(long, value_enum)]
+    pub powers: Option<PowersArg>,
     /// The rules where the engine, the thesis's program and its text differ, all at once:
     /// engine, program or text [default: engine].
     #[arg(long, value_parser = preset)]
@@ -167,6 +183,7 @@ pub struct FileTapping {
     stop_speed2: Option<FileNumber>,
     stop_rate_factor: Option<FileNumber>,
     max_collisions: Option<u64>,
+    powers: Option<PowersArg>,
     rules: Option<String>,
     rule: Option<Vec<String>>,
     diagnostics: Option<bool>,
@@ -201,6 +218,7 @@ impl ModelSettings for TappingArgs {
             stop_speed2: num(f.stop_speed2, "tapping.stop_speed2")?,
             stop_rate_factor: num(f.stop_rate_factor, "tapping.stop_rate_factor")?,
             max_collisions: f.max_collisions,
+            powers: f.powers,
             rules: f
                 .rules
                 .map(|s| preset(&s).map_err(|e| InputError(format!("tapping.rules: {e}"))))
@@ -237,6 +255,7 @@ impl ModelSettings for TappingArgs {
             stop_speed2: cli.stop_speed2.or(file.stop_speed2),
             stop_rate_factor: cli.stop_rate_factor.or(file.stop_rate_factor),
             max_collisions: cli.max_collisions.or(file.max_collisions),
+            powers: cli.powers.or(file.powers),
             rules: cli.rules.or(file.rules),
             rule: [file.rule, cli.rule].concat(),
             diagnostics: cli.diagnostics || file.diagnostics,
@@ -279,6 +298,12 @@ impl ModelSettings for TappingArgs {
         }
         if let Some(k) = a.max_collisions {
             disks.max_collisions = k;
+        }
+        if let Some(p) = a.powers {
+            disks.powers = match p {
+                PowersArg::Portable => Powers::Portable,
+                PowersArg::Libm => Powers::Libm,
+            };
         }
         if let Some(p) = a.rules {
             rules::apply_preset(&mut disks, p);

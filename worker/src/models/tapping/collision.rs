@@ -26,6 +26,46 @@ pub struct Material {
     pub v0: f64,
     /// q: moment-of-inertia factor, I = q m R² (1/2 for a uniform disk).
     pub q: f64,
+    /// How ε(v)'s power is computed ([`Powers`]).
+    pub powers: Powers,
+}
+
+/// How the restitution law's power (v/v₀)^(1/5) is computed. Serialised as its name; a plan
+/// written before the choice existed reads as `libm`, the only way there was then.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Powers {
+    /// `crate::numerics::elementary`: the same bits on every machine. A tapping trajectory is
+    /// chaotic, so one ulp of ε changes it: this is what makes a realization replay identically
+    /// on another processor.
+    #[default]
+    Portable,
+    /// The platform's `powf`. glibc picks an FMA or a non-FMA variant at run time, and the two
+    /// round differently now and then: trajectories differ between processors with and
+    /// without FMA. Every run before `portable` existed.
+    Libm,
+}
+
+impl Powers {
+    /// The choice of a plan written before it existed.
+    pub fn before_choices() -> Self {
+        Powers::Libm
+    }
+
+    /// x^(1/5) for 0 ≤ x ≤ 1.
+    #[inline]
+    pub fn fifth_root(self, x: f64) -> f64 {
+        match self {
+            Powers::Libm => x.powf(0.2),
+            // below the normal range x^(1/5) < 2^−204: ε is 1 to the last bit either way
+            Powers::Portable if x < f64::MIN_POSITIVE => 0.0,
+            Powers::Portable => {
+                crate::numerics::elementary::exp(crate::numerics::elementary::ln(x) * 0.2)
+            }
+        }
+    }
 }
 
 /// ε(v) of eq. 2.1.14: `1 − (1 − ε₀)(v/v₀)^(1/5)` for v ≤ v₀, `ε₀ (v/v₀)^(−1/4)` above;
@@ -34,7 +74,7 @@ pub struct Material {
 pub fn normal_restitution(m: &Material, normal_speed: f64) -> f64 {
     let v = normal_speed.abs();
     if v <= m.v0 {
-        1.0 - (1.0 - m.eps0) * (v / m.v0).powf(0.2)
+        1.0 - (1.0 - m.eps0) * m.powers.fifth_root(v / m.v0)
     } else {
         m.eps0 / (v / m.v0).sqrt().sqrt() // x^(−1/4), within 2 ulps of powf
     }

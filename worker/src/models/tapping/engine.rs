@@ -1423,6 +1423,7 @@ mod tests {
                 beta0: 0.5,
                 v0: 0.02,
                 q: 0.5,
+                powers: super::collision::Powers::Portable,
             },
             stopping: None,
         };

@@ -34,6 +34,7 @@ pub mod rules;
 
 use crate::uniform::half_open01;
 use collision::Material;
+pub use collision::Powers;
 use engine::{Counters, Engine, EngineConfig, StoppingRules};
 use rand_chacha::ChaCha20Rng;
 use rules::{Momentum, SpinThreshold, TapRules};
@@ -119,10 +120,14 @@ pub struct TapParameters {
     /// Collisions per settle after which the remaining disks are stopped (default 10⁸).
     pub max_collisions: u64,
     /// The rules where the engine, the thesis's program and its text differ (see [`rules`]);
-    /// default the engine's. Must stay the last field: the seed key leaves the default rules
-    /// out, so points without rules keep their seeds ([`model::Tapping`]'s `key_bytes`).
+    /// default the engine's. Must stay the last field but one: the seed key leaves the default
+    /// rules out, so points without rules keep their seeds ([`model::Tapping`]'s `key_bytes`).
     #[serde(default)]
     pub rules: TapRules,
+    /// How ε(v)'s power is computed ([`Powers`]); default `portable`, a plan written before
+    /// the choice reads as `libm`. Not part of the seed key. Must stay the last field.
+    #[serde(default = "Powers::before_choices")]
+    pub powers: Powers,
 }
 
 impl Default for TapParameters {
@@ -155,6 +160,7 @@ impl TapParameters {
             lift_slow_steps: rules.slow_steps_max,
             max_collisions: rules.max_collisions,
             rules: TapRules::default(),
+            powers: Powers::default(),
         }
     }
 
@@ -273,6 +279,7 @@ impl TapParameters {
             beta0: self.beta0,
             v0: self.v0,
             q: self.inertia_factor,
+            powers: self.powers,
         }
     }
 

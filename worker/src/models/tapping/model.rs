@@ -423,8 +423,10 @@ impl Model for Tapping {
         let all = enc(p);
         let disks = enc(&p.disks);
         let rules = enc(&p.disks.rules);
+        let powers = enc(&p.disks.powers);
         let diagnostics = enc(&p.diagnostics);
-        let mut key = disks[..disks.len() - rules.len()].to_vec();
+        // the disk parameters without their last two fields, the rules and the powers
+        let mut key = disks[..disks.len() - rules.len() - powers.len()].to_vec();
         key.extend_from_slice(&all[disks.len()..all.len() - diagnostics.len()]);
         if p.disks.rules != super::rules::TapRules::default() {
             key.extend_from_slice(&p.disks.rules.key_bytes());
