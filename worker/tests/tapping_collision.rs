@@ -238,3 +238,59 @@ fn restitution_laws_are_continuous_at_their_switches() {
         }
     }
 }
+
+/// The portable fifth root, exp(ln(x)/5), agrees with `powf` on (0, 1] to the rounding of
+/// ln(x)/5 (a relative (|ln x|/5 + 2)·ε: a few ulp where ε(v) is far from 1, about a hundred
+/// where x^(1/5) < 1e-50 and ε is 1), is 0 at and below the normal range (where ε is 1 to the
+/// last bit either way), and ε(v) of both agree to 1e-15.
+#[test]
+fn portable_fifth_root_agrees_with_libm() {
+    use worker::models::tapping::Powers;
+    let mut worst = 0.0f64;
+    for i in 0..=200_000 {
+        let x = (-700.0 * f64::from(i) / 200_000.0).exp();
+        let (a, b) = (Powers::Portable.fifth_root(x), Powers::Libm.fifth_root(x));
+        let bound = (x.ln().abs() / 5.0 + 2.0) * f64::EPSILON;
+        worst = worst.max((a / b - 1.0).abs() / bound);
+    }
+    assert!(worst <= 1.0, "worst {worst} of the bound");
+    assert_eq!(Powers::Portable.fifth_root(0.0), 0.0);
+    assert_eq!(Powers::Portable.fifth_root(1e-310), 0.0);
+    for v in [0.0, 1e-310, 1e-9, 1e-3, 0.019, 0.02, 0.5] {
+        let e = |powers| normal_restitution(&Material { powers, ..TYPE_A }, v);
+        assert!(
+            (e(Powers::Portable) - e(Powers::Libm)).abs() < 1e-15,
+            "v = {v}"
+        );
+    }
+    assert_eq!(
+        normal_restitution(
+            &Material {
+                powers: Powers::Portable,
+                ..TYPE_A
+            },
+            1e-310
+        ),
+        1.0
+    );
+}
+
+/// A plan written before the choice existed reads as `libm` (so its runs replay), and the
+/// choice is not part of the seed key.
+#[test]
+fn a_plan_without_powers_reads_as_libm_with_the_same_seed_key() {
+    use worker::models::ModelSpec;
+    use worker::models::tapping::Powers;
+    use worker::models::tapping::model::TappingParams;
+    let p = TappingParams::default();
+    assert_eq!(p.disks.powers, Powers::Portable);
+    let mut old = serde_json::to_value(&p).unwrap();
+    old["disks"].as_object_mut().unwrap().remove("powers");
+    let read: TappingParams = serde_json::from_value(old).unwrap();
+    assert_eq!(read.disks.powers, Powers::Libm);
+    assert_eq!(
+        ModelSpec::Tapping(read).key(),
+        ModelSpec::Tapping(p).key(),
+        "the powers are not part of the seed key"
+    );
+}
