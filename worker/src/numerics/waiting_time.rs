@@ -64,8 +64,8 @@ impl MittagLefflerWaitingTime {
     }
 
     /// `out[i] = from_uniforms(u[i], v[i])` for a batch of [`BATCH`], bit for bit: the loop
-    /// has no branch, so it is vectorised (with AVX2 where the processor has it; Rust never
-    /// fuses a multiply and an add, so every lane rounds as the scalar form does).
+    /// has no branch, so it is vectorised (with AVX-512 or AVX2 where the processor has them;
+    /// Rust never fuses a multiply and an add, so every lane rounds as the scalar form does).
     pub fn from_uniforms_batch(&self, u: &[f64; BATCH], v: &[f64; BATCH], out: &mut [f64; BATCH]) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx512f") {
@@ -102,12 +102,8 @@ impl MittagLefflerWaitingTime {
 
     #[inline(always)]
     fn batch(&self, u: &[f64; BATCH], v: &[f64; BATCH], out: &mut [f64; BATCH]) {
-        if self.alpha == 1.0 {
-            for i in 0..BATCH {
-                out[i] = self.nu * -elementary::ln(u[i]);
-            }
-            return;
-        }
+        // (the test of α = 1 inside `from_uniforms` is the same for every i: the compiler
+        // takes it out of the loop)
         for i in 0..BATCH {
             out[i] = self.from_uniforms(u[i], v[i]);
         }
