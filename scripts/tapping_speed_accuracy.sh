@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Speed against accuracy of the tapping choices that change trajectories (issue 17, item 3):
 # the cheaper settles that item 2 points to (the program's lift move, which needs about half the
-# engine's collisions of lifted disks; a looser rate criterion; a looser speed bound; and pairs of
-# them), each against the default, on the packing they produce.
+# engine's collisions of lifted disks; a looser rate criterion; a looser speed bound; pairs of
+# them; and no lift at all, the disk stopped where it is), each against the default, on the
+# packing they produce.
 #
 #   scripts/tapping_speed_accuracy.sh [OUTDIR]        (default: figures/tapping)
 #
@@ -46,6 +47,7 @@ cases=(
     "lift-move=program + rate factor 100|--rule lift-move=program --stop-rate-factor 100"
     "stop-speed2 4e-4|--stop-speed2 4e-4"
     "stop-speed2 4e-4 + rate factor 100|--stop-speed2 4e-4 --stop-rate-factor 100"
+    "lift-move=stop|--rule lift-move=stop"
 )
 raw="$work/raw.txt"
 : > "$raw"

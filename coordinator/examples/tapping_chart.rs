@@ -246,13 +246,21 @@ fn speed_accuracy_rules(dir: &Path) -> Result<(), Box<dyn Error>> {
         ),
     ] {
         let (v, e) = (col(value)?, col(err)?);
+        // The CPU axis spans the data (a factor of a few), not whole decades; the chart grows
+        // with the legend's entries, which sit below the plot.
+        let cpus = rows.iter().filter_map(|r| r[cpu].parse::<f64>().ok());
+        let (lo, hi) = cpus.fold((f64::INFINITY, 0.0f64), |(a, b), c| (a.min(c), b.max(c)));
         let mut chart = Chart::new(
             format!("ξ = 3 %: cost of a settle against the {what} at the last tap"),
             "CPU seconds per settle",
             what,
         )
         .with_scales(Scale::Log10, Scale::Linear)
-        .with_legend(LegendPos::TopRight);
+        .with_legend(LegendPos::TopRight)
+        .with_size(800, 420 + 24 * rows.len() as u32);
+        if lo.is_finite() && hi > 0.0 {
+            chart = chart.with_x_range(lo / 1.3, hi * 1.3);
+        }
         for r in &rows {
             let num = |k: usize| r[k].parse::<f64>().unwrap_or(f64::NAN);
             let k = cases.iter().position(|c| *c == r[case]).unwrap_or(0);

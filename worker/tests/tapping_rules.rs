@@ -189,6 +189,33 @@ fn the_programs_lifting_move_changes_the_settle_and_keeps_packings_sound() {
 }
 
 #[test]
+fn stopping_instead_of_lifting_moves_no_disk_and_stops_the_ones_it_would_lift() {
+    let engine = params(&[]);
+    let stop = params(&[("lift_move", "stop")]);
+    let (a, _, _) = run(&engine, 2, 3);
+    let (b, replica, _) = run(&stop, 2, 3);
+    sound(&stop, &replica, &b, "stop instead of lift");
+    // no disk is moved; every lifting procedure begun ends in a lift failure at once
+    for r in &b {
+        assert_eq!(r.counters.lifts, 0, "{r:?}");
+        assert_eq!(r.counters.collisions_lifted, 0, "{r:?}");
+        assert_eq!(
+            r.counters.lifts_off.iter().sum::<u64>(),
+            r.counters.stopped_by_lift,
+            "{r:?}"
+        );
+    }
+    let sum = |rs: &[TapRecord], f: fn(&TapRecord) -> u64| rs.iter().map(f).sum::<u64>();
+    assert!(sum(&a, |r| r.counters.lifts) > 0);
+    // far more lift failures, far fewer collisions than with the engine's move
+    assert!(
+        sum(&b, |r| r.counters.stopped_by_lift) > 2 * sum(&a, |r| r.counters.stopped_by_lift),
+        "{a:?} {b:?}"
+    );
+    assert!(sum(&b, |r| r.counters.collisions) < sum(&a, |r| r.counters.collisions));
+}
+
+#[test]
 fn a_support_aware_stop_refuses_stops_without_two_stopped_contacts() {
     let any = params(&[]);
     let contacts = params(&[("stop_support", "contacts")]);

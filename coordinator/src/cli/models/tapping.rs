@@ -139,15 +139,31 @@ pub struct TappingArgs {
     /// engine, program or text [default: engine].
     #[arg(long, value_parser = preset)]
     pub rules: Option<Preset>,
-    /// One rule NAME=VALUE, over --rules (repeatable): lift-move=engine|program,
-    /// lift-off=any|stopped, floor-kick=program|none, momentum=kept|zeroed,
-    /// spin-threshold=codes|text.
-    #[arg(long = "rule", value_parser = rule_setting)]
+    /// One rule NAME=VALUE, over --rules (repeatable); the rules and their values (the first
+    /// the default) are listed by `--help`.
+    #[arg(long = "rule", value_parser = rule_setting, long_help = rule_help())]
     pub rule: Vec<(String, String)>,
     /// Also record the diagnostic observables per tap (disks stopped while moving, unsupported
     /// disks, collisions by kind); the trajectories and seeds are the same without.
     #[arg(long)]
     pub diagnostics: bool,
+}
+
+/// The long help of `--rule`, from the rules' table.
+fn rule_help() -> String {
+    let mut help = String::from(
+        "One rule NAME=VALUE, over --rules (repeatable). The rules and their values, the first \
+         the default:",
+    );
+    for r in rules::RULES {
+        help.push_str(&format!(
+            "\n  {}={}: {}",
+            r.name.replace('_', "-"),
+            r.values.join("|"),
+            r.help
+        ));
+    }
+    help
 }
 
 fn preset(s: &str) -> Result<Preset, String> {

@@ -1056,6 +1056,7 @@ impl Engine {
             match rules.lift_move {
                 LiftMove::Engine => self.lift(k, partner),
                 LiftMove::Program => self.lift_program(k, partner),
+                LiftMove::Stop => self.stop(k, StopCause::Lift, true),
             }
         }
     }

@@ -11,6 +11,10 @@
 //! | `spin_threshold` | spin below 4·v/d (both codes) | as `engine` | ½Iω² below 1/50 of ½v² (the text's 10⁻⁶ against 5·10⁻⁵) |
 //! | `stop_support` | a disk may stop anywhere (all three) | `any` | `any` |
 //!
+//! `lift_move = stop` is in none of the three: a disk that would be lifted is stopped
+//! where it is instead (a lift failure at once), to measure what the lifting procedure costs
+//! and what it does to the packing (`figures/tapping/speed_accuracy_rules.md`).
+//!
 //! `stop_support = contacts` is in none of the three: a disk the speed or rate criterion would
 //! stop keeps moving unless it touches the floor, or has two stopped disks (or one and a side
 //! wall) within [`SUPPORT_CUTOFF`]·d. (Requiring the two disks to lie below its centre, as
@@ -77,6 +81,9 @@ rule_enum! {
         Engine = "engine",
         /// The program's move (see the module doc and the engine's `lift_program`).
         Program = "program",
+        /// No move: the disk is stopped where it is (counted as a lift failure). In no preset;
+        /// an option to measure what lifting costs and what it changes.
+        Stop = "stop",
     }
 }
 
@@ -205,7 +212,9 @@ fn set_enum<T: Copy>(parse: fn(&str) -> Option<T>, slot: &mut T, v: &str) -> boo
 pub const RULES: &[Rule] = &[
     Rule {
         name: "lift_move",
-        help: "how a disk is lifted off a partner it keeps hitting",
+        help: "how a disk is lifted off a partner it keeps hitting (stop: not moved but stopped \
+               where it is, in no preset; for type A 0.44x the collisions and a packing 0.03 \
+               looser)",
         values: LiftMove::NAMES,
         presets: ["engine", "program", "engine"],
         get: |p| p.rules.lift_move.name(),
