@@ -17,7 +17,9 @@
 # correlated). The difference to the default is given in units of the combined error.
 #
 # Environment: GRANULAR_BIN (default: a fresh release build), REPLICAS (16), TAPS (100),
-# DISKS (1000), SEED (3), TYPES ("a b"), WORKERS (2).
+# DISKS (1000), SEED (3), TYPES ("a b"), WORKERS (2), ONLY (an extended regular expression:
+# only the cases whose name matches it, e.g. 'default|lift-move=program'; the default case
+# must be among them for the z column).
 #
 # Writes OUTDIR/speed_accuracy_rules.csv (one row per type and case), OUTDIR/speed_accuracy_rules.md
 # (the table) and, through the tapping_chart example, the charts
@@ -55,6 +57,9 @@ for type in $types; do
     for c in "${cases[@]}"; do
         name=${c%%|*}
         opts=${c#*|}
+        if [ -n "${ONLY:-}" ] && ! [[ $name =~ ^($ONLY)$ ]]; then
+            continue
+        fi
         f="$work/run.mcap"
         # shellcheck disable=SC2086
         /usr/bin/time -f '%U %S %e' -o "$work/time" "$granular" run tapping --type "$type" \
