@@ -212,9 +212,9 @@ fn set_enum<T: Copy>(parse: fn(&str) -> Option<T>, slot: &mut T, v: &str) -> boo
 pub const RULES: &[Rule] = &[
     Rule {
         name: "lift_move",
-        help: "how a disk is lifted off a partner it keeps hitting (stop: not moved but stopped \
-               where it is, in no preset; for type A 0.44x the collisions and a packing 0.03 \
-               looser)",
+        help: "how a disk is lifted off a partner it keeps hitting (stop, in no preset: not moved \
+               but stopped where it is; its cost and effect are in \
+               figures/tapping/speed_accuracy_rules.md)",
         values: LiftMove::NAMES,
         presets: ["engine", "program", "engine"],
         get: |p| p.rules.lift_move.name(),
