@@ -62,10 +62,37 @@ pub enum McapLogError {
 }
 
 /// The message of an MCAP error, with the cause of an I/O error in place of the library's
-/// "I/O error from writing, or reading a compression stream".
+/// "I/O error from writing, or reading a compression stream" — and in place of its "Record
+/// parse failed", which is what it says when a record's encoder (binrw, writing as well as
+/// reading) meets the I/O error, e.g. a full disk in the middle of a record.
 fn cause(e: &mcap::McapError) -> String {
     match e {
         mcap::McapError::Io(io) => io.to_string(),
+        mcap::McapError::Parse(inner) => inner.to_string(),
         e => e.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_full_disk_met_inside_a_record_says_so() {
+        let full = || std::io::Error::from_raw_os_error(28); // ENOSPC
+        for source in [
+            mcap::McapError::Io(full()),
+            mcap::McapError::Parse(full().into()),
+        ] {
+            let e = McapLogError::Mcap {
+                path: PathBuf::from("run.mcap"),
+                source,
+            };
+            let text = e.to_string();
+            assert!(
+                text.contains("No space left on device") && !text.contains("parse failed"),
+                "{text}"
+            );
+        }
     }
 }
