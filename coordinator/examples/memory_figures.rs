@@ -3,7 +3,7 @@
 //! `granular inspect --json`.
 //!
 //! `cargo run --release -p granular --example memory_figures -- [OPTIONS]` (see
-//! `scripts/memory_figures.sh`) writes into the output directory:
+//! `scripts/science/memory_figures.sh`) writes into the output directory:
 //! 1. `dip_depth` — after a rise γ₁ → γ₂ at t_w the density may first fall: the depth of that
 //!    dip, ρ(t_w⁻) − min ρ over (t_w, 4 t_w], against t_w for several pairs (γ₁, γ₂), with its
 //!    standard error (the two bins' sems in quadrature; the minimum over ≈ 15 noisy bins biases

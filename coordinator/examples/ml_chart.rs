@@ -1,7 +1,7 @@
 //! Speed–accuracy chart of the Mittag-Leffler numerics, from the CSVs of the `ml_bench`
 //! example of `granular-worker`.
 //!
-//! Run: `cargo run --release -p granular --example ml_chart -- DIR` (or `scripts/ml_chart.sh`),
+//! Run: `cargo run --release -p granular --example ml_chart -- DIR` (or `scripts/bench/ml_chart.sh`),
 //! after `cargo run --release -p granular-worker --example ml_bench -- --out-dir DIR`.
 //!
 //! Reads `DIR/ml_methods.csv` and `DIR/ml_error_vs_x.csv` and writes, as SVG and PNG:

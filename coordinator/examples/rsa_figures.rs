@@ -1,8 +1,9 @@
-//! Chapter 9 of the thesis (reversible dimer RSA, SPEC §2) reproduced: the sweeps behind its
-//! figures and tables, run through `granular run rsa` and pooled into one `granular report`.
+//! Chapter 9 of the thesis (reversible dimer RSA, docs/rsa.md#analyses) reproduced: the sweeps
+//! behind its figures and tables, run through `granular run rsa` and pooled into one
+//! `granular report`.
 //!
 //! `cargo run --release -p granular --example rsa_figures -- [OPTIONS]` (see
-//! `scripts/rsa_figures.sh` and the `rsa` stage of `scripts/reproduce-thesis.sh`) runs, in the
+//! `scripts/science/rsa_figures.sh` and the `rsa` stage of `scripts/science/reproduce-thesis.sh`) runs, in the
 //! `thesis` convention (the default) at L sites and K lattices per protocol:
 //! - `const_zero`: P_des = 0 to t = 100 (the jamming coverage);
 //! - `const_small`: P_des = 0.0010, 0.0015, …, 0.0095 to t = 10^5 (table 9.2.1's first column,
@@ -28,7 +29,7 @@
 //!
 //! The report (`coordinator::ops::report::build_pooled`, what `granular report A.mcap B.mcap …`
 //! writes) goes into the output directory as SVG, PNG and `index.html`; its tables also go to
-//! stdout (`scripts/rsa_figures.sh` keeps them as `summary.txt`). Time bins: 10 per decade from
+//! stdout (`scripts/science/rsa_figures.sh` keeps them as `summary.txt`). Time bins: 10 per decade from
 //! t = 0.1. Runs of different length are compared on interpolated times (crossings) or on the
 //! coverage levels (t_θ).
 //!

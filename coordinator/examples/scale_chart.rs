@@ -1,4 +1,4 @@
-//! Charts of the runtime against the worker count, from the CSV of `scripts/bench_scale.sh`.
+//! Charts of the runtime against the worker count, from the CSV of `scripts/bench/bench_scale.sh`.
 //!
 //! Run: `cargo run --release -p granular --example scale_chart -- DIR` (the script does).
 //!

@@ -1,4 +1,4 @@
-//! Charts of the tapping model's science runs (`scripts/tapping_science.sh`), from the CSVs of
+//! Charts of the tapping model's science runs (`scripts/science/tapping_science.sh`), from the CSVs of
 //! the `tapping_study` example of `granular-worker`, drawn with `coordinator::plot`.
 //!
 //! Run: `cargo run --release -p granular --example tapping_chart -- DIR`. Reads from DIR and
@@ -14,7 +14,7 @@
 //! * `speed_accuracy_rules_density`, `speed_accuracy_rules_nc`: CPU seconds per settle against
 //!   the density and ⟨N_c⟩ at the last tap (± standard error over the replicas), one point per
 //!   type and settle option that changes trajectories (`speed_accuracy_rules.csv` of
-//!   `scripts/tapping_speed_accuracy.sh`);
+//!   `scripts/bench/tapping_speed_accuracy.sh`);
 //! * `collapse`: per tap, the fraction of disks stopped by the lifting fallback and by the rate
 //!   criterion, types A and B at ξ = 1, 3, 5 % (`collapse_*.csv`).
 

@@ -12,7 +12,7 @@ use util::*;
 /// 15/(15+x*x), regularized=True) - 1e-3/12, 4)` = 4.9737.
 const PULL_BOUND: f64 = 4.9737;
 
-/// The run's seed: `GRANULAR_FIT_SEED` (for `scripts/fit_runs_seeds.sh`), else 1.
+/// The run's seed: `GRANULAR_FIT_SEED` (for `scripts/science/fit_runs_seeds.sh`), else 1.
 fn seed() -> String {
     std::env::var("GRANULAR_FIT_SEED").unwrap_or_else(|_| "1".into())
 }

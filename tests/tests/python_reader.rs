@@ -1,6 +1,6 @@
 //! `scripts/read_run.py` (the official `mcap` Python package) reads a fresh run to the same
 //! numbers as `granular inspect --json`. The interpreter is `$GRANULAR_PYTHON`, else the
-//! workspace's `.venv/bin/python3` (both set up by `scripts/check.sh`), else `python3`.
+//! workspace's `.venv/bin/python3` (both set up by `scripts/ci/check.sh`), else `python3`.
 
 mod util;
 
@@ -53,7 +53,7 @@ fn python_reader_agrees_with_inspect_bit_for_bit() {
         .unwrap_or_else(|e| panic!("{} does not run: {e}", python.display()));
     assert!(
         out.status.success(),
-        "read_run.py under {} failed (run scripts/check.sh to set up .venv with mcap):\n{}",
+        "read_run.py under {} failed (run scripts/ci/check.sh to set up .venv with mcap):\n{}",
         python.display(),
         String::from_utf8_lossy(&out.stderr)
     );

@@ -1,4 +1,4 @@
-//! Benchmark of the two RSA algorithms (run through `scripts/bench_rsa.sh`).
+//! Benchmark of the two RSA algorithms (run through `scripts/bench/bench_rsa.sh`).
 //!
 //! `bench_rsa ratio CONVENTION P L T0 N REPS`: brings a lattice of L sites to time T0 under
 //! `const:P` in CONVENTION (`thesis`, `text`) with the fast algorithm, then from that same

@@ -3,7 +3,7 @@
 //! throughput of `analyze_many` over many N = 10³ snapshots.
 //!
 //! `cargo run --release -p granular-worker --example bench_structure` (see
-//! `scripts/bench_structure.sh`). Packings: a triangular lattice of spacing 1.03·d in a box of
+//! `scripts/bench/bench_structure.sh`). Packings: a triangular lattice of spacing 1.03·d in a box of
 //! width 1, each centre jittered by up to ±0.01·d, 5 % vacancies (seeded ChaCha20), with
 //! d = 0.01784·√(1000/N) (the tapping model's disks for N = 1000).
 

@@ -3,7 +3,7 @@
 //! speed–accuracy chart.
 //!
 //! Run: `cargo run --release -p granular-worker --example ml_bench -- [--out-dir DIR]
-//!       [--reference CSV] [--n N]`  (or `scripts/bench_ml.sh`).
+//!       [--reference CSV] [--n N]`  (or `scripts/bench/bench_ml.sh`).
 //!
 //! Writes, when `--out-dir` is given:
 //! * `ml_methods.csv`: method,evaluations,coverage,max_rel_error,median_ns,mean_ns
@@ -13,10 +13,6 @@
 
 use mittagleffler::MittagLeffler;
 
-/// The previous composite (before the edge fixes), timed next to the current one.
-#[allow(dead_code)]
-#[path = "support/ml_previous.rs"]
-mod previous;
 use std::hint::black_box;
 use std::io::Write;
 use std::time::Instant;
@@ -31,10 +27,6 @@ fn crate_ml(alpha: f64, x: f64) -> Option<f64> {
 
 fn ours(alpha: f64, x: f64) -> Option<f64> {
     Some(ml::ml_neg(alpha, x))
-}
-
-fn ours_previous(alpha: f64, x: f64) -> Option<f64> {
-    Some(previous::ml_neg(alpha, x))
 }
 
 const METHODS: [(&str, Method); 7] = [
@@ -126,25 +118,20 @@ fn main() {
 
     // timing, side by side
     println!("\ntiming over {n} random points (alpha ~ U[0.05,1], log10 x ~ U[-8,12]):");
-    // the previous and the current composite alternate in 4 rounds, so that load on the
-    // machine hits both alike; each reported figure is the smallest of its rounds
+    // ours and the crate alternate in 4 rounds, so that load on the machine hits both alike;
+    // each reported figure is the smallest of its rounds. (An older version of ours is
+    // measured by building this example at its commit, not from a copy of its code.)
     let (mut med_ours, mut mean_ours) = (f64::INFINITY, f64::INFINITY);
-    let (mut med_prev, mut mean_prev) = (f64::INFINITY, f64::INFINITY);
+    let (mut med_crate, mut mean_crate) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..4 {
-        let (m, a) = time_points(ours_previous, &pts, 16);
-        med_prev = med_prev.min(m);
-        mean_prev = mean_prev.min(a);
         let (m, a) = time_points(ours, &pts, 16);
         med_ours = med_ours.min(m);
         mean_ours = mean_ours.min(a);
+        let (m, a) = time_points(crate_ml, &pts, 4);
+        med_crate = med_crate.min(m);
+        mean_crate = mean_crate.min(a);
     }
-    let (med_crate, mean_crate) = time_points(crate_ml, &pts, 4);
     println!("  ours  : median {med_ours:8.1} ns/eval, mean {mean_ours:8.1} ns/eval");
-    println!(
-        "  ours, previous version (927d775): median {med_prev:8.1} ns/eval, mean {mean_prev:8.1} ns/eval (current/previous: median {:.2}, mean {:.2})",
-        med_ours / med_prev,
-        mean_ours / mean_prev
-    );
     println!("  crate : median {med_crate:8.1} ns/eval, mean {mean_crate:8.1} ns/eval");
     println!(
         "  speedup: median {:.1}x, mean {:.1}x",
@@ -180,13 +167,12 @@ fn main() {
     alphas.dedup();
     println!("\nmax relative error per alpha against the reference (value normal):");
     println!(
-        "  {:>18} {:>6} {:>11} {:>11} {:>11} {:>11} {:>11}",
-        "alpha", "points", "ours", "at x", "previous", "crate", "at x"
+        "  {:>18} {:>6} {:>11} {:>11} {:>11} {:>11}",
+        "alpha", "points", "ours", "at x", "crate", "at x"
     );
     let mut per_alpha_rows = Vec::new();
-    let (mut worst_ours, mut worst_crate, mut worst_prev) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut worst_ours, mut worst_crate) = (0.0f64, 0.0f64);
     for &a in &alphas {
-        let mut ep = 0.0f64;
         let mut eo = (0.0f64, 0.0);
         let mut ec = (0.0f64, 0.0);
         let mut cnt = 0;
@@ -196,7 +182,6 @@ fn main() {
             if e > eo.0 {
                 eo = (e, x);
             }
-            ep = ep.max(rel_err(previous::ml_neg(a, x), r));
             let c = crate_ml(a, x).map_or(f64::INFINITY, |v| rel_err(v, r));
             let c = if c.is_nan() { f64::INFINITY } else { c };
             if c > ec.0 {
@@ -205,19 +190,16 @@ fn main() {
         }
         worst_ours = worst_ours.max(eo.0);
         worst_crate = worst_crate.max(ec.0);
-        worst_prev = worst_prev.max(ep);
         println!(
-            "  {a:>18} {cnt:>6} {:>11.2e} {:>11.3e} {:>11.2e} {:>11.2e} {:>11.3e}",
-            eo.0, eo.1, ep, ec.0, ec.1
+            "  {a:>18} {cnt:>6} {:>11.2e} {:>11.3e} {:>11.2e} {:>11.3e}",
+            eo.0, eo.1, ec.0, ec.1
         );
         per_alpha_rows.push(format!(
             "{a},{cnt},{:e},{:e},{:e},{:e}",
             eo.0, ec.0, eo.1, ec.1
         ));
     }
-    println!(
-        "  overall: ours {worst_ours:.2e}, previous version {worst_prev:.2e}, crate {worst_crate:.2e}"
-    );
+    println!("  overall: ours {worst_ours:.2e}, crate {worst_crate:.2e}");
 
     // each method alone
     println!("\neach method alone (over the reference points where it answers):");

@@ -1,6 +1,6 @@
 //! Accuracy and shape of `ml_neg` = E_α(−x) and `ml_neg_aa` = E_{α,α}(−x) against 45-digit
 //! mpmath reference values (`tests/data/ml_reference.csv`, written by
-//! `scripts/ml_reference.py`; α from 0.001 to 1 with the ladder 1 − 10^−k next to 1), the
+//! `scripts/reference/ml_reference.py`; α from 0.001 to 1 with the ladder 1 − 10^−k next to 1), the
 //! exact cases α = 1 and α = 1/2, and the waiting-time functions built on them.
 // reference constants are quoted with all the digits of their source
 #![allow(clippy::excessive_precision)]

@@ -1,7 +1,8 @@
-//! Reversible RSA of dimers (SPEC §2): both algorithms of both conventions against the exact
-//! oracles (jamming 1 − e^(−2) for `text` and 2 − √(2πe)·[erf(√2) − erf(1/√2)] for `thesis`,
-//! `text`'s equilibrium 1 − (1 + 2/P_des)^(−1/2), the exact chain of a tiny ring), against each
-//! other in distribution, and the determinism and parsing contracts. Fixed seeds throughout.
+//! Reversible RSA of dimers (docs/rsa.md#exact-results-and-the-tests-that-hold-them): both
+//! algorithms of both conventions against the exact oracles (jamming 1 − e^(−2) for `text` and
+//! 2 − √(2πe)·[erf(√2) − erf(1/√2)] for `thesis`, `text`'s equilibrium 1 − (1 + 2/P_des)^(−1/2),
+//! the exact chain of a tiny ring), against each other in distribution, and the determinism and
+//! parsing contracts. Fixed seeds throughout.
 
 use proto::LogBins;
 use proto::wire::ABSENT;

@@ -6,6 +6,7 @@
 pub mod args;
 pub mod error;
 pub mod models;
+pub mod reference;
 pub mod settings;
 
 use crate::cli::args::Cli;

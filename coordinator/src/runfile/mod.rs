@@ -38,7 +38,7 @@
 //! to the last whole chunk read back. Every checkpoint is kept (no rewriting in place): for
 //! N = 1000 disks a checkpoint is ≈ 16 kB after compression (the centres do not compress), so
 //! at the tapping default of one per 20 taps it adds about half to the step records' size
-//! (`scripts/bench_checkpoint.sh`).
+//! (`scripts/bench/bench_checkpoint.sh`).
 //!
 //! `/unit_sums` is what `granular resume` keeps of a killed run's committed units; `/sums` is
 //! what `granular merge` adds up: means and errors are derived from it, so a merge

@@ -126,7 +126,7 @@ pub struct TappingArgs {
     pub stop_rate_factor: Option<Number>,
     /// Collisions per settle after which the disks still moving are stopped (≥ 1; the
     /// `stopped_by_cap` observable counts them) [default: 10⁸, enough for N ≤ 32000 of type A
-    /// at ξ = 3 %; `scripts/bench_tapping_scaling.sh` measures the need].
+    /// at ξ = 3 %; `scripts/bench/bench_tapping_scaling.sh` measures the need].
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub max_collisions: Option<u64>,
     /// How the restitution law's power (v/v₀)^(1/5) is computed: portable (the same bits on

@@ -1,5 +1,5 @@
-//! Reversible dimer RSA (SPEC §2, thesis ch. 9): the chapter's analyses as a library, and the
-//! report's RSA sections built from them.
+//! Reversible dimer RSA (thesis ch. 9; docs/rsa.md#analyses): the chapter's analyses as a
+//! library, and the report's RSA sections built from them.
 //!
 //! The analyses work on [`RsaPoint`]s (one protocol's θ(t) and t_θ curves, read from a run file
 //! by [`points_of`]), from one run or pooled from several (`granular report A.mcap B.mcap …`).

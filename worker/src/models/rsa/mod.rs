@@ -1,5 +1,5 @@
-//! Reversible random sequential adsorption of dimers on a periodic 1D lattice (SPEC §2, thesis
-//! ch. 9).
+//! Reversible random sequential adsorption of dimers on a periodic 1D lattice (thesis ch. 9;
+//! docs/rsa.md#definition).
 //!
 //! L sites on a ring; the clock is t = (adsorption attempts)/L. An elementary step is an
 //! adsorption attempt followed by a desorption attempt; P_des follows a [`Protocol`]. The state
@@ -48,8 +48,9 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
 
-/// Parameters of reversible random sequential adsorption of dimers (SPEC §2) at one point.
-/// `Default` is the thesis's chapter-9 ensemble at constant P_des = 0.01.
+/// Parameters of reversible random sequential adsorption of dimers at one point
+/// (docs/rsa.md#parameters). `Default` is the thesis's chapter-9 ensemble at constant
+/// P_des = 0.01.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RsaParams {
     /// Lattice size L (sites, periodic, 3 ≤ L < 2^32 − 1). Default 1e5 (thesis).

@@ -1,5 +1,6 @@
-//! Desorption-probability protocols P_des (SPEC §2): their textual forms, validation, and the
-//! run-time [`Schedule`] that both algorithms ask for the P_des of an elementary step.
+//! Desorption-probability protocols P_des (docs/rsa.md#protocols): their textual forms,
+//! validation, and the run-time [`Schedule`] that both algorithms ask for the P_des of an
+//! elementary step.
 //!
 //! Convention shared by both algorithms: the elementary step that starts after `m` attempts
 //! (clock t = m/L) uses P_des(t, state), where the state is the lattice as it was at the start
