@@ -1,5 +1,6 @@
-//! Log-spaced time bins (SPEC §1): `M` bins with edges `t_m = t_min·(t_max/t_min)^((m−1)/M)`,
-//! `m = 1..M+1`, shared by every model whose observable is a function of time.
+//! Log-spaced time bins (docs/fractional.md#time-bins): `M` bins with edges
+//! `t_m = t_min·(t_max/t_min)^((m−1)/M)`, `m = 1..M+1`, shared by every model whose observable
+//! is a function of time.
 
 use serde::{Deserialize, Serialize};
 

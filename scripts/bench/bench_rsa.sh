@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Benchmark of the reversible-RSA algorithms (SPEC §2), printed side by side in one run.
+# Benchmark of the reversible-RSA algorithms (docs/rsa.md), printed side by side in one run.
 #
 # 1. Attempts per second of `literal` and `fast` from the same dense state (L = 1e5), in the
 #    default `thesis` convention and in `text`: P_des = 0.001 at t = 2e4, above jamming

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Reversible dimer RSA (SPEC §2): chapter 9 of the thesis reproduced, at the thesis's size by
+# Reversible dimer RSA (docs/rsa.md): chapter 9 of the thesis reproduced, at the thesis's size by
 # default (L = 1e5, 100 lattices per protocol, the `thesis` convention; the `text` convention
 # beside it at 25 lattices): the sweeps of coordinator/examples/rsa_figures.rs, pooled into one
 # report (what `granular report A.mcap B.mcap …` writes). About 5.5 CPU-hours: 3.8 h on 2

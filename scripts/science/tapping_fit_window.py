@@ -13,8 +13,8 @@ point and window:
 
 - tau_r and alpha of the free fit, each +- its batch standard error (the spread of the
   per-replica fits);
-- the thesis's tau_r and alpha, read from table 4.2 in `SPEC.md` section 6 (GRANULAR_SHARED, by
-  default `<repo>/../shared`), not typed here;
+- the thesis's tau_r and alpha, read from table 4.2 in docs/tapping.md (section "Numbers the
+  thesis reports"), not typed here;
 - Hotelling's T^2 of the thesis's pair against the fit, T^2 = d^T C^-1 d with d = (tau, alpha)
   - thesis and C the 2x2 batch covariance, and its p-value: for n batch fits,
   F = (n - 2) / (2 (n - 1)) T^2 is F(2, n - 2) distributed, whose survival function is
@@ -37,7 +37,7 @@ from tapping_plateaus import spec_text  # noqa: E402
 
 
 def thesis_table():
-    """{(type, xi_percent): (tau_r, alpha)} from table 4.2 in SPEC.md section 6."""
+    """{(type, xi_percent): (tau_r, alpha)} from table 4.2 in docs/tapping.md."""
     text = spec_text()
     section = text[text.index("Table 4.2") :]
     table = {}

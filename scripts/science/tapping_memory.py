@@ -6,7 +6,7 @@ thesis's "ρ = … at taps … and …" of its memory runs.
 
 RUN.mcap: the `chapter-6` stage of `scripts/science/reproduce-thesis.sh` (type A, ξ 3 % → 0.5 % and
 0.5 % → 3 % at one tap, beside both constant intensities). TAPs default to the two taps of the
-thesis's sentence in SPEC.md (GRANULAR_SHARED, default ../shared beside the checkout) and the
+thesis's sentence in docs/tapping.md#numbers-the-thesis-reports and the
 run's last tap. For each point and tap: the global density (the thesis's definition) and the
 bulk (Voronoi) density, each ± its standard error over the replicas at that tap, and the
 global density's difference from the thesis's value in standard errors. GRANULAR_BIN: the
@@ -21,7 +21,7 @@ from tapping_plateaus import inspect, spec_text  # noqa: E402
 
 
 def thesis_memory():
-    """(ρ, [taps]) from SPEC.md's "Memory runs: ρ = R at taps T1 and T2" sentence, or None."""
+    """(ρ, [taps]) from docs/tapping.md's "Memory runs: ρ = R at taps T1 and T2" sentence, or None."""
     m = re.search(r"Memory runs: ρ = ([\d.]+) at taps (\d+) and (\d+)", spec_text())
     if not m:
         return None

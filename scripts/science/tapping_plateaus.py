@@ -7,8 +7,8 @@ For each run file (one point each, as the `table-4.2` stage of `scripts/science/
 writes them) it reads `granular inspect --json` (GRANULAR_BIN: the directory of `granular`,
 default target/release) and prints one Markdown row: the plateau over the second half of the
 taps of the global density (the thesis's definition, disk area over W·h) and of the bulk
-(Voronoi) density, ⟨N_c⟩, the lift-stopped fraction, collisions per tap, and, where SPEC.md
-(GRANULAR_SHARED, default ../shared beside the checkout) gives the thesis's steady density for
+(Voronoi) density, ⟨N_c⟩, the lift-stopped fraction, collisions per tap, and, where
+docs/tapping.md#numbers-the-thesis-reports gives the thesis's steady density for
 that type and ξ, that value and the difference. Errors: the mean of the per-tap standard errors
 over the plateau (an upper bound, the taps being correlated). Standard library only.
 """
@@ -24,10 +24,10 @@ from tapping_rules import fmt, window  # noqa: E402
 
 
 def spec_text():
-    """SPEC.md of the shared directory (GRANULAR_SHARED, default ../shared beside the checkout)."""
+    """The tapping model's page, docs/tapping.md, whose section "Numbers the thesis reports"
+    holds table 4.2, the steady-state densities and the memory runs in fixed forms."""
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    shared = os.environ.get("GRANULAR_SHARED", os.path.join(root, "..", "shared"))
-    return open(os.path.join(shared, "SPEC.md"), encoding="utf-8").read()
+    return open(os.path.join(root, "docs", "tapping.md"), encoding="utf-8").read()
 
 
 def inspect(path):
@@ -43,7 +43,7 @@ def inspect(path):
 
 
 def thesis_steady():
-    """{(type, xi percent): density} from SPEC.md's "Steady-state densities" sentence."""
+    """{(type, xi percent): density} from docs/tapping.md's "Steady-state densities" sentence."""
     text = spec_text()
     m = re.search(
         r"Steady-state densities, type (\w): ξ = ([\d., ]+) % → ([\d., ]+?)\.\s", text
@@ -85,7 +85,7 @@ def main():
             f"{fmt(coll[0] / 1e3, coll[1] / 1e3, 1)} | {'—' if ref is None else ref} | {diff} |"
         )
     if not any(math.isfinite(v) for v in steady.values()):
-        print("\n(no steady densities found in SPEC.md)")
+        print("\n(no steady densities found in docs/tapping.md)")
 
 
 if __name__ == "__main__":

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Tapping model (SPEC §3): the science runs behind figures/tapping/README.md.
+# Tapping model (docs/tapping.md): the science runs behind figures/tapping/README.md.
 #   scripts/science/tapping_science.sh estimators   # type A ξ = 3 %: every density estimator per tap
 #   scripts/science/tapping_science.sh sweep        # speed against accuracy: stop_speed2 and the rate factor
 #   scripts/science/tapping_science.sh collapse     # how disks end, types A and B, ξ = 1, 3, 5 % (from `thesis`)
@@ -14,6 +14,7 @@
 # The machine may be shared: the CPU times are per thread, less disturbed than wall clocks.
 set -euo pipefail
 root=$(git rev-parse --show-toplevel)
+# the shared directory beside the checkout: only for building the peer program (peers/tapsphb)
 shared=${GRANULAR_SHARED:-$root/../shared}
 out=${OUT:-$root/figures/tapping}
 threads=${THREADS:-2}
@@ -71,7 +72,7 @@ thesis)
   git rev-parse --short HEAD > "$out/thesis_commit.txt" ;;
 window)
   [ -n "${GRANULAR_BIN:-}" ] || cargo build --release -q -p granular
-  GRANULAR_SHARED=$shared python3 scripts/science/tapping_fit_window.py "$out/thesis_A.mcap" \
+  python3 scripts/science/tapping_fit_window.py "$out/thesis_A.mcap" \
     "$out/thesis_B.mcap" --from 1,5,10 --to 100,200,0 > "$out/fit_window.md" ;;
 charts)
   cargo run --release -q -p granular --example tapping_chart -- "$out" ;;

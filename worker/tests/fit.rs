@@ -1,5 +1,5 @@
-//! Weighted least-squares fits of the relaxation laws (SPEC §5), on synthetic ensemble curves
-//! with known parameters and Gaussian noise of known σ (fixed seeds).
+//! Weighted least-squares fits of the relaxation laws (docs/analyses.md#relaxation-law-fits), on
+//! synthetic ensemble curves with known parameters and Gaussian noise of known σ (fixed seeds).
 //!
 //! The synthetic Mittag-Leffler curves are generated with the reference `mittagleffler` crate
 //! (a dev-dependency); the fits go through `worker::numerics::fit::fit`, i.e. through
@@ -520,7 +520,8 @@ fn mittag_leffler_fit_cost() {
 }
 
 /// A tapping-like curve: one point per tap up to 1000 taps (linear grid), the first 10 taps
-/// left out by the window, τ of tens of taps and α near 0.85 (the range of SPEC §6).
+/// left out by the window, τ of tens of taps and α near 0.85 (the range of
+/// docs/tapping.md#numbers-the-thesis-reports).
 #[test]
 fn tap_like_curve_on_a_linear_grid() {
     let t: Vec<f64> = (1..=1000).map(f64::from).collect();

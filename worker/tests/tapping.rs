@@ -1,8 +1,8 @@
-//! The tap cycle of the tapping model (SPEC §3): N = 1000 type-A disks tapped at ξ = 3 %.
-//! Every tap ends with all disks stopped, none by the collision cap, no overlap beyond 1e-9 d;
-//! the density rises on average; the initial packing is about 0.35 high (thesis: "usually
-//! about 0.35 L"). Also: bad parameters are refused naming the parameter, and a replica is a
-//! deterministic function of (parameters, random stream) that survives serialisation.
+//! The tap cycle of the tapping model (docs/tapping.md#the-tap-and-the-settle): N = 1000 type-A
+//! disks tapped at ξ = 3 %. Every tap ends with all disks stopped, none by the collision cap, no
+//! overlap beyond 1e-9 d; the density rises on average; the initial packing is about 0.35 high
+//! (thesis: "usually about 0.35 L"). Also: bad parameters are refused naming the parameter, and a
+//! replica is a deterministic function of (parameters, random stream) that survives serialisation.
 
 use worker::models::tapping::{Replica, TapError, TapParameters, TapRecord, packing};
 

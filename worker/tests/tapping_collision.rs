@@ -1,7 +1,7 @@
-//! The Walton collision operator of the tapping model (SPEC §3, eqs. 2.1.1–2.1.14): momentum
-//! and contact-point angular momentum conservation, energy conservation in the elastic smooth
-//! limit, hand-computed oblique collisions in the sliding and the sticking branch, continuity of
-//! ε(v) at v₀ and of β(γ) at the sliding/sticking switch γ₀.
+//! The Walton collision operator of the tapping model (docs/tapping.md#collisions, thesis eqs.
+//! 2.1.1–2.1.14): momentum and contact-point angular momentum conservation, energy conservation in
+//! the elastic smooth limit, hand-computed oblique collisions in the sliding and the sticking
+//! branch, continuity of ε(v) at v₀ and of β(γ) at the sliding/sticking switch γ₀.
 
 use worker::models::tapping::collision::{
     Body, Material, collide, normal_restitution, tangential_restitution,

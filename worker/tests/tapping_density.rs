@@ -1,11 +1,11 @@
-//! The bulk density estimator of the tapping model (`packing::bulk_density`, SPEC §3 asks to
-//! state it) on packings whose density is known exactly: hexagonal and square lattices resting
-//! on the floor of the unit-width box, at every packing height from 14 to 23 rows and with the
-//! lattice shifted against the window. The estimator must give the lattice's density to 1e-9
-//! whatever the height; the first engine version's centre count in the same window
-//! (`packing::window_count_density`) fails this by several per cent because the floor layers
-//! the disks against the window's edges — the test shows that bias too, so it cannot pass on
-//! the old estimator.
+//! The bulk density estimator of the tapping model (`packing::bulk_density`,
+//! docs/tapping.md#observables) on packings whose density is known exactly: hexagonal and square
+//! lattices resting on the floor of the unit-width box, at every packing height from 14 to 23 rows
+//! and with the lattice shifted against the window. The estimator must give the lattice's density
+//! to 1e-9 whatever the height; the first engine version's centre count in the same window
+//! (`packing::window_count_density`) fails this by several per cent because the floor layers the
+//! disks against the window's edges — the test shows that bias too, so it cannot pass on the old
+//! estimator.
 
 use std::f64::consts::PI;
 use worker::models::tapping::{TapParameters, WIDTH, packing};

@@ -1,5 +1,5 @@
-//! Mittag-Leffler waiting times (SPEC §1, thesis eq. 8.2.2): P(τ > t) = E_α(−(t/ν)^α), drawn by
-//! the Kozubowski–Rachev inversion
+//! Mittag-Leffler waiting times (docs/fractional.md#waiting-times-and-the-order-of-a-step;
+//! thesis eqs. 8.2.1–8.2.2): P(τ > t) = E_α(−(t/ν)^α), drawn by the Kozubowski–Rachev inversion
 //!   τ = −ν · ln(u) · ( sin(απ)/tan(απ·v) − cos(απ) )^(1/α),   u, v ~ U(0,1) independent,
 //! which for α = 1 is the exponential τ = −ν ln u. The bracket equals
 //! sin(απ(1−v))/sin(απ·v) > 0, the form used here: it has no pole at απv = π/2 (α > 1/2) and

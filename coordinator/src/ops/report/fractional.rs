@@ -1,11 +1,11 @@
-//! The fractional model's figures (SPEC §1, thesis ch. 8): ρ(t) families with the exact law
-//! E[ρ(t)] = ρ_∞ − (ρ_∞ − ρ_0)·E_α(−(t/τ_r)^α) and the Mittag-Leffler fit of each curve
+//! The fractional model's figures (docs/fractional.md, thesis ch. 8): ρ(t) families with the
+//! exact law E[ρ(t)] = ρ_∞ − (ρ_∞ − ρ_0)·E_α(−(t/τ_r)^α) and the Mittag-Leffler fit of each curve
 //! (fig. 8.2.2), the thesis's event-weighted estimator against the point estimator when the run
 //! holds both at the same γ (its bias, in standard errors), and the memory-effect curves of
 //! intensity switches (figs. 8.3.1, 8.3.2) beside the exact laws of the two intensities.
 
+use super::page::{RunData, Section, curve, ml_fit, pm, thin};
 use super::thesis_reference as thesis;
-use super::{RunData, Section, curve, ml_fit, pm, thin};
 use plot::{Chart, Color, Dash, LegendPos, PALETTE, Scale, Series};
 use worker::models::ModelSpec;
 use worker::models::fractional::{Estimator, FractionalParams};

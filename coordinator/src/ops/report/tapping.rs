@@ -1,11 +1,11 @@
-//! The tapping model's figures (SPEC §3–§5, thesis ch. 4–6): density against taps with the
-//! fitted Mittag-Leffler law (fig. 4.1) beside table 4.2, the coloured Voronoi tessellation of
-//! the last stored packing (fig. 5.4.1), P(ζ) and P(v) families across the stored taps (pooled
-//! over replicas; ch. 5), ⟨N_c⟩ and N_c^(p) against taps, and the switch runs (ch. 6) beside
-//! the constant-intensity points they start and end at.
+//! The tapping model's figures (docs/tapping.md, docs/analyses.md; thesis ch. 4–6): density against
+//! taps with the fitted Mittag-Leffler law (fig. 4.1) beside table 4.2, the coloured Voronoi
+//! tessellation of the last stored packing (fig. 5.4.1), P(ζ) and P(v) families across the stored
+//! taps (pooled over replicas; ch. 5), ⟨N_c⟩ and N_c^(p) against taps, and the switch runs (ch. 6)
+//! beside the constant-intensity points they start and end at.
 
+use super::page::{Drawing, Figure, RunData, Section, curve, ml_fit, pm, thin_log};
 use super::thesis_reference as thesis;
-use super::{Drawing, Figure, RunData, Section, curve, ml_fit, pm, thin_log};
 
 /// The global density observable (the thesis's definition).
 const GLOBAL: &str = "global_density";

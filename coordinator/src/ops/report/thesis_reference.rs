@@ -1,4 +1,5 @@
-//! The numbers the thesis reports (SPEC §6 and the chapters it cites), as clearly labelled
+//! The numbers the thesis reports (docs/tapping.md#numbers-the-thesis-reports, docs/rsa.md and
+//! the chapters they cite), as clearly labelled
 //! reference data for the report's tables: they are shown beside a run's fitted values, never
 //! used to compute anything and never tuned to. Each constant says where it comes from.
 

@@ -1,4 +1,4 @@
-//! The fractional two-state compaction model (SPEC §1, thesis ch. 8).
+//! The fractional two-state compaction model (docs/fractional.md#definition, thesis ch. 8).
 //!
 //! N non-interacting objects, each up (length a) or down (length b); the state is the number
 //! N_d of down objects, so a Monte-Carlo step is O(1). Steps happen at the renewal epochs of a
@@ -20,92 +20,23 @@
 //! its start (the wait that straddles t_w is drawn with γ_1's α and ν); the flip at an epoch
 //! uses the γ of the epoch's time (γ_2 once the epoch is past t_w).
 
-use super::{Footprint, Model, ModelError, Observable, Progress, SampleSink, WholeRealization};
-use crate::numerics::waiting_time::BATCH;
+use super::contract::{
+    Footprint, Model, ModelError, Observable, Progress, SampleSink, WholeRealization,
+};
 use chain::Chain;
+use memo::{Memo, memo};
+pub use params::{Estimator, FractionalParams, Switch, THESIS_GAMMAS, alpha_of_gamma, nu};
 use proto::LogBins;
 use rand_chacha::ChaCha20Rng;
-use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use std::rc::Rc;
 use stream::StepStream;
 pub use stream::StreamVersion;
 
 mod chain;
+mod memo;
+mod params;
 pub mod stream;
-
-/// Estimator of a realization's value in a time bin (SPEC §1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum Estimator {
-    /// ρ at the bin's geometric centre: its ensemble mean is exactly the Mittag-Leffler law.
-    #[default]
-    Point,
-    /// Mean of the densities recorded at the event times inside the bin (event-weighted, biased;
-    /// an empty bin repeats the previous bin's value). What the thesis's program computed.
-    Thesis,
-}
-
-/// A change of the control parameter γ at time `t_w` (thesis §8.3): γ = `gamma_from` while the
-/// clock is ≤ `t_w`, `gamma_to` afterwards.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Switch {
-    /// γ before the switch (> 0).
-    pub gamma_from: f64,
-    /// γ after the switch (> 0).
-    pub gamma_to: f64,
-    /// Switch time t_w (> 0, model time units).
-    pub t_w: f64,
-}
-
-/// Parameters of the fractional two-state compaction model (SPEC §1) at one point.
-/// `Default` is the thesis's figure 8.2.2 at γ = 1 (α = 1/2).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct FractionalParams {
-    /// Number of objects N (≥ 1). Default 100 (thesis).
-    pub objects: u32,
-    /// Length ratio a/b = ρ_u/ρ_d, in (0, 1), dimensionless. Default 1/3 (thesis).
-    pub ratio: f64,
-    /// Total fractional rate ω (> 0, per time unit^α); the waiting-time scale is
-    /// ν = (N·ω)^(−1/α). Default 1e-2 (thesis).
-    pub omega: f64,
-    /// Control parameter γ = p_ud/p_du (> 0, dimensionless) from t = 0 (γ_1 when `switch` is
-    /// set); α = γ/(1 + γ). Default 1.
-    pub gamma: f64,
-    /// Optional intensity switch γ → `switch.gamma_to` at `switch.t_w`. Default none.
-    pub switch: Option<Switch>,
-    /// How a realization's value in a bin is estimated. Default `point`.
-    pub estimator: Estimator,
-    /// The version of the realizations' random streams ([`stream`]). Default 2; a plan
-    /// written before versions existed reads as 1, the only stream there was then.
-    #[serde(default = "StreamVersion::before_versions")]
-    pub stream: StreamVersion,
-}
-
-impl FractionalParams {
-    /// The thesis's parameters (N = 100, a/b = 1/3, ω = 1e-2, point estimator, no switch) at
-    /// intensity `gamma`.
-    pub fn thesis(gamma: f64) -> Self {
-        Self {
-            objects: 100,
-            ratio: 1.0 / 3.0,
-            omega: 1e-2,
-            gamma,
-            switch: None,
-            estimator: Estimator::Point,
-            stream: StreamVersion::default(),
-        }
-    }
-}
-
-impl Default for FractionalParams {
-    fn default() -> Self {
-        Self::thesis(1.0)
-    }
-}
-
-/// The thesis's intensities γ of figure 8.2.2 (α = 0.3, 0.4, 0.5, 0.6), as typed.
-pub const THESIS_GAMMAS: [&str; 4] = ["3/7", "2/3", "1", "3/2"];
 
 /// The fractional model on the seam. A realization is short (milliseconds), so one
 /// [`Model::advance`] runs it whole.
@@ -190,16 +121,6 @@ impl Model for Fractional {
 
 /// Fixed-point scale of the thesis estimator: a bin's mean N_d is sent as round(mean · 2^24).
 pub const THESIS_SCALE: f64 = 16_777_216.0;
-
-/// Order α = γ/(1 + γ) of the waiting times at intensity γ (eq. 8.1.30).
-pub fn alpha_of_gamma(gamma: f64) -> f64 {
-    gamma / (1.0 + gamma)
-}
-
-/// Waiting-time scale ν = (N·ω)^(−1/α) (eq. 8.2.4).
-pub fn nu(objects: u32, omega: f64, alpha: f64) -> f64 {
-    (f64::from(objects) * omega).powf(-1.0 / alpha)
-}
 
 /// Relaxation time τ_r = ω^(−1/α) of the ensemble mean.
 pub fn relaxation_time(omega: f64, alpha: f64) -> f64 {
@@ -326,25 +247,6 @@ pub fn steps_until(
 struct Grid {
     centres: Vec<f64>,
     edges: Vec<f64>,
-}
-
-/// A thread's memo of one value made from a key: the latest key and its value.
-type Memo<K, V> = RefCell<Option<(K, Rc<V>)>>;
-
-/// The value of `key` from `cell` when it holds the same key; else made and kept.
-fn memo<K: PartialEq + Clone, V>(
-    cell: &'static std::thread::LocalKey<Memo<K, V>>,
-    key: &K,
-    make: impl FnOnce() -> V,
-) -> Rc<V> {
-    cell.with_borrow_mut(|cached| match cached {
-        Some((k, v)) if k == key => Rc::clone(v),
-        _ => {
-            let v = Rc::new(make());
-            *cached = Some((key.clone(), Rc::clone(&v)));
-            v
-        }
-    })
 }
 
 thread_local! {

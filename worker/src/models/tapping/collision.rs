@@ -1,8 +1,8 @@
 //! The collision operator of the tapping model: Walton's rough inelastic hard-disk collision
-//! (SPEC §3, thesis eqs. 2.1.1–2.1.14) with a velocity-dependent normal restitution ε(v) and a
-//! Coulomb/sticking tangential restitution β(γ). One law serves disk–disk, disk–wall,
-//! disk–floor and disk–stopped-disk contacts; a wall, the floor and a stopped disk are bodies of
-//! infinite mass that do not spin.
+//! (docs/tapping.md#collisions, thesis eqs. 2.1.1–2.1.14) with a velocity-dependent normal
+//! restitution ε(v) and a Coulomb/sticking tangential restitution β(γ). One law serves disk–disk,
+//! disk–wall, disk–floor and disk–stopped-disk contacts; a wall, the floor and a stopped disk are
+//! bodies of infinite mass that do not spin.
 //!
 //! Conventions. The contact normal `n` points from body 2 to body 1 (unit vector); the tangent
 //! is `t = (−n_y, n_x)`. The contact-point relative velocity has the normal part

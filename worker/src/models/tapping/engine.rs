@@ -1,7 +1,7 @@
 //! The event-driven engine of the tapping model: equal rough inelastic disks in parabolic free
 //! flight in a box (walls x = 0 and x = W, floor y = 0, open top or, for tests, a ceiling),
 //! colliding by the Walton law of [`super::collision`], and — when stopping rules are given —
-//! settling until every disk is stopped (SPEC §3).
+//! settling until every disk is stopped (docs/tapping.md#the-tap-and-the-settle).
 //!
 //! Method (Marín–Risso–Cordero style). Disks carry delayed states (position, velocity, spin at
 //! their own last update time) and are advanced only when they take part in an event. The box
@@ -19,18 +19,18 @@
 //! later than the best so far (`earliest`, [`contact::linear_pair_before`],
 //! [`contact::provably_after`]) — so the trajectory is bit for bit the one of the plain search.
 //!
-//! Stopping (SPEC §3): after each collision a moving disk whose last `history` collisions all
-//! left it slower than `min(speed2_max, (speed_growth·g·t)²)` in speed² and `spin_factor ×`
-//! that speed / d in spin is stopped ("speed"); so is one whose last `history` collisions span
-//! less than `1/rate_factor` of the system's mean time between collisions ("rate"). A disk that
-//! is neither but hit the same partner `history` times in a row is lifted away from it
+//! Stopping (docs/tapping.md#stopping-and-lifting): after each collision a moving disk whose last
+//! `history` collisions all left it slower than `min(speed2_max, (speed_growth·g·t)²)` in speed²
+//! and `spin_factor ×` that speed / d in spin is stopped ("speed"); so is one whose last `history`
+//! collisions span less than `1/rate_factor` of the system's mean time between collisions ("rate").
+//! A disk that is neither but hit the same partner `history` times in a row is lifted away from it
 //! ([`Engine`]'s `lift`): moved along the contact normal by at most `lift_max·d`, never ending
-//! closer to any other disk, wall or floor than to that partner, its speed reduced to pay for
-//! any height gained (energy conserved), then slowed by factors of `slow_factor` until its next
-//! collision is at least `1/slow_factor` of the time scale `max(mean collision interval, next
-//! other event)` away; if it collides at once, or `slow_steps_max` slow-downs do not suffice,
-//! it is stopped ("lift failure"). A settle that exceeds `max_collisions` stops the remaining
-//! disks ("cap").
+//! closer to any other disk, wall or floor than to that partner, its speed reduced to pay for any
+//! height gained (energy conserved), then slowed by factors of `slow_factor` until its next
+//! collision is at least `1/slow_factor` of the time scale `max(mean collision interval, next other
+//! event)` away; if it collides at once, or `slow_steps_max` slow-downs do not suffice, it is
+//! stopped ("lift failure"). A settle that exceeds `max_collisions` stops the remaining disks
+//! ("cap").
 
 use super::collision::{self, Body, Material};
 use super::contact;
@@ -62,8 +62,8 @@ pub enum StopCause {
     Cap,
 }
 
-/// The stopping criteria and lifting procedure of a settle (SPEC §3). Defaults: the thesis's
-/// program.
+/// The stopping criteria and lifting procedure of a settle
+/// (docs/tapping.md#stopping-and-lifting). Defaults: the thesis's program.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StoppingRules {
     /// Upper bound of the speed² threshold (default 1e-4, units (L/√(L/g))²).
@@ -1104,8 +1104,8 @@ impl Engine {
         }
     }
 
-    /// The lifting procedure of SPEC §3 for disk `k`, which hit `partner` `history` times in a
-    /// row without slowing down (see the module doc).
+    /// The lifting procedure (docs/tapping.md#stopping-and-lifting) for disk `k`, which hit
+    /// `partner` `history` times in a row without slowing down (see the module doc).
     fn lift(&mut self, k: u32, partner: Partner) {
         let ku = k as usize;
         self.advance(ku);

@@ -1,12 +1,13 @@
-//! The tapping model (SPEC §3, thesis ch. 2–4): N equal rough inelastic disks in a box of
-//! width 1 under gravity, compacted by repeated taps. A tap dilates the packing vertically by
+//! The tapping model (docs/tapping.md, thesis ch. 2–4): N equal rough inelastic disks in a box
+//! of width 1 under gravity, compacted by repeated taps. A tap dilates the packing vertically by
 //! (1 + ξ), gives every disk a random velocity and spin, and lets it settle by event-driven
 //! dynamics until every disk is stopped. This module owns the parameters, the between-tap state
 //! of a replica ([`Replica`], serialisable) and the per-tap record ([`TapRecord`]); the engine,
 //! the collision law, the contact-time solvers and the packing observables live in the
 //! submodules.
 //!
-//! Choices where SPEC §3 leaves room (the printed program is the reference there):
+//! Choices where the thesis's text leaves room (the printed program is the reference there;
+//! docs/tapping.md#conventions-and-rules lists them all):
 //! - the initial RSA places whole disks inside [0, 1] × [0, 0.5] (the program drops random
 //!   centres and pushes overlapping pairs apart);
 //! - tap velocities follow the program: uniform in [−2v_T, 2v_T] per component with
@@ -128,6 +129,21 @@ pub struct TapParameters {
     /// the choice reads as `libm`. Not part of the seed key. Must stay the last field.
     #[serde(default = "Powers::before_choices")]
     pub powers: Powers,
+}
+
+impl rules::RuleSlots for TapParameters {
+    fn rules(&self) -> &TapRules {
+        &self.rules
+    }
+    fn rules_mut(&mut self) -> &mut TapRules {
+        &mut self.rules
+    }
+    fn floor_kick(&self) -> f64 {
+        self.floor_kick
+    }
+    fn floor_kick_mut(&mut self) -> &mut f64 {
+        &mut self.floor_kick
+    }
 }
 
 impl Default for TapParameters {

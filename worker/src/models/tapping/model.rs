@@ -11,7 +11,7 @@
 //! round(value / 2^−40), i.e. to 9·10^−13, far below any statistical error of a tap ensemble.
 
 use super::{Replica, TapParameters, TapRecord, validate_xi};
-use crate::models::{Footprint, Model, ModelError, Observable, Progress, SampleSink};
+use crate::models::contract::{Footprint, Model, ModelError, Observable, Progress, SampleSink};
 use crate::structure::{Disk, contacts};
 use proto::LogBins;
 use rand_chacha::ChaCha20Rng;

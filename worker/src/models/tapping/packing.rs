@@ -2,7 +2,7 @@
 //! disks in a rectangle, and the per-tap geometric observables — packing height, bulk and
 //! global packing density, and the largest overlap (a correctness check).
 //!
-//! Estimators (documented choices, SPEC §3 asks to state them):
+//! Estimators (documented choices, stated in docs/tapping.md#observables):
 //! - height `h`: the box width is cut into ⌊W/d⌋ equal columns; in each column that holds a
 //!   disk centre the top of its highest disk (y + d/2) is taken; `h` is their mean — the mean
 //!   height of the free surface;
@@ -16,8 +16,8 @@
 //!   against the window's edges: a flat floor layers the disks above it, and a layer whose
 //!   centres fall just inside an edge is counted whole while only part of its strip is in the
 //!   window. For a hexagonal packing of N ≈ 1000 on the floor that overestimates by 4–8 %;
-//!   for the tapped packings, which order as they compact, by 0.02–0.03 in ρ (SPEC §3 asks for
-//!   the estimator to be stated; `figures/tapping/README.md` has the comparison);
+//!   for the tapped packings, which order as they compact, by 0.02–0.03 in ρ
+//!   (docs/tapping.md#observables; `figures/tapping/README.md` has the comparison);
 //! - global density: N·πd²/4 over W·h.
 
 use crate::structure::Disk;

@@ -25,10 +25,9 @@
 //! an option so that the finding can be reproduced.
 //!
 //! A rule is one field (of [`TapRules`], or for the floor kick its existing magnitude
-//! [`TapParameters::floor_kick`]) and one entry of [`RULES`]; the command line, the config
+//! `TapParameters::floor_kick`) and one entry of [`RULES`]; the command line, the config
 //! file, the report and the presets all go through that table.
 
-use super::TapParameters;
 use serde::{Deserialize, Serialize};
 
 /// The floor kick of the program, in velocity per percent of ξ.
@@ -147,7 +146,7 @@ rule_enum! {
 }
 
 /// The rules of [`RULES`] that live in their own field (the floor kick keeps its magnitude in
-/// [`TapParameters::floor_kick`]). `Default` is the engine's present rules; every field has a
+/// `TapParameters::floor_kick`). `Default` is the engine's present rules; every field has a
 /// serde default, so files written before a rule existed read as the present rule.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct TapRules {
@@ -187,6 +186,20 @@ impl TapRules {
     }
 }
 
+/// What the rules read and set: the [`TapRules`] and the floor kick's magnitude of a disk
+/// parameter set (`TapParameters` implements it), so that the rules know nothing of the
+/// parameters above them.
+pub trait RuleSlots {
+    /// The rules that live in their own field.
+    fn rules(&self) -> &TapRules;
+    /// … to set them.
+    fn rules_mut(&mut self) -> &mut TapRules;
+    /// The floor kick's magnitude (`TapParameters::floor_kick`).
+    fn floor_kick(&self) -> f64;
+    /// … to set it.
+    fn floor_kick_mut(&mut self) -> &mut f64;
+}
+
 /// One rule: its name, values, the value each preset gives it, and how it reads and sets the
 /// disk parameters.
 pub struct Rule {
@@ -199,9 +212,9 @@ pub struct Rule {
     /// Its value under the presets `engine`, `program`, `text`.
     pub presets: [&'static str; 3],
     /// The value in `p` (`custom` for a floor kick that is neither rule's).
-    pub get: fn(&TapParameters) -> &'static str,
+    pub get: fn(&dyn RuleSlots) -> &'static str,
     /// Sets the value named by the string; false if no value has that name.
-    pub set: fn(&mut TapParameters, &str) -> bool,
+    pub set: fn(&mut dyn RuleSlots, &str) -> bool,
 }
 
 fn set_enum<T: Copy>(parse: fn(&str) -> Option<T>, slot: &mut T, v: &str) -> bool {
@@ -217,16 +230,16 @@ pub const RULES: &[Rule] = &[
                figures/tapping/speed_accuracy_rules.md)",
         values: LiftMove::NAMES,
         presets: ["engine", "program", "engine"],
-        get: |p| p.rules.lift_move.name(),
-        set: |p, v| set_enum(LiftMove::parse, &mut p.rules.lift_move, v),
+        get: |p| p.rules().lift_move.name(),
+        set: |p, v| set_enum(LiftMove::parse, &mut p.rules_mut().lift_move, v),
     },
     Rule {
         name: "lift_off",
         help: "off which partners a disk may be lifted",
         values: LiftOff::NAMES,
         presets: ["any", "any", "stopped"],
-        get: |p| p.rules.lift_off.name(),
-        set: |p, v| set_enum(LiftOff::parse, &mut p.rules.lift_off, v),
+        get: |p| p.rules().lift_off.name(),
+        set: |p, v| set_enum(LiftOff::parse, &mut p.rules_mut().lift_off, v),
     },
     Rule {
         name: "floor_kick",
@@ -234,9 +247,9 @@ pub const RULES: &[Rule] = &[
         values: &["program", "none"],
         presets: ["program", "program", "none"],
         get: |p| {
-            if p.floor_kick == PROGRAM_FLOOR_KICK {
+            if p.floor_kick() == PROGRAM_FLOOR_KICK {
                 "program"
-            } else if p.floor_kick == 0.0 {
+            } else if p.floor_kick() == 0.0 {
                 "none"
             } else {
                 "custom"
@@ -244,11 +257,11 @@ pub const RULES: &[Rule] = &[
         },
         set: |p, v| match v {
             "program" => {
-                p.floor_kick = PROGRAM_FLOOR_KICK;
+                *p.floor_kick_mut() = PROGRAM_FLOOR_KICK;
                 true
             }
             "none" => {
-                p.floor_kick = 0.0;
+                *p.floor_kick_mut() = 0.0;
                 true
             }
             _ => false,
@@ -259,16 +272,16 @@ pub const RULES: &[Rule] = &[
         help: "the total momentum after the tap's kicks",
         values: Momentum::NAMES,
         presets: ["kept", "kept", "zeroed"],
-        get: |p| p.rules.momentum.name(),
-        set: |p, v| set_enum(Momentum::parse, &mut p.rules.momentum, v),
+        get: |p| p.rules().momentum.name(),
+        set: |p, v| set_enum(Momentum::parse, &mut p.rules_mut().momentum, v),
     },
     Rule {
         name: "spin_threshold",
         help: "the spin threshold of the speed criterion",
         values: SpinThreshold::NAMES,
         presets: ["codes", "codes", "text"],
-        get: |p| p.rules.spin_threshold.name(),
-        set: |p, v| set_enum(SpinThreshold::parse, &mut p.rules.spin_threshold, v),
+        get: |p| p.rules().spin_threshold.name(),
+        set: |p, v| set_enum(SpinThreshold::parse, &mut p.rules_mut().spin_threshold, v),
     },
     Rule {
         name: "stop_support",
@@ -276,8 +289,8 @@ pub const RULES: &[Rule] = &[
                stopped contacts (contacts does not hold: settles can reach the collision cap)",
         values: StopSupport::NAMES,
         presets: ["any", "any", "any"],
-        get: |p| p.rules.stop_support.name(),
-        set: |p, v| set_enum(StopSupport::parse, &mut p.rules.stop_support, v),
+        get: |p| p.rules().stop_support.name(),
+        set: |p, v| set_enum(StopSupport::parse, &mut p.rules_mut().stop_support, v),
     },
 ];
 
@@ -288,7 +301,7 @@ pub fn rule(name: &str) -> Option<&'static Rule> {
 }
 
 /// Sets every rule to `preset`'s value.
-pub fn apply_preset(p: &mut TapParameters, preset: Preset) {
+pub fn apply_preset(p: &mut dyn RuleSlots, preset: Preset) {
     let i = preset as usize;
     for r in RULES {
         let ok = (r.set)(p, r.presets[i]);
@@ -297,7 +310,7 @@ pub fn apply_preset(p: &mut TapParameters, preset: Preset) {
 }
 
 /// Sets rule `name` to `value`; the error names the rule's values.
-pub fn set_rule(p: &mut TapParameters, name: &str, value: &str) -> Result<(), String> {
+pub fn set_rule(p: &mut dyn RuleSlots, name: &str, value: &str) -> Result<(), String> {
     let names: Vec<&str> = RULES.iter().map(|r| r.name).collect();
     let r = rule(name).ok_or_else(|| {
         format!(
@@ -317,12 +330,12 @@ pub fn set_rule(p: &mut TapParameters, name: &str, value: &str) -> Result<(), St
 }
 
 /// Every rule's value in `p`, in [`RULES`] order.
-pub fn describe(p: &TapParameters) -> Vec<(&'static str, &'static str)> {
+pub fn describe(p: &dyn RuleSlots) -> Vec<(&'static str, &'static str)> {
     RULES.iter().map(|r| (r.name, (r.get)(p))).collect()
 }
 
 /// The preset whose values `p` has, if any.
-pub fn preset_of(p: &TapParameters) -> Option<Preset> {
+pub fn preset_of(p: &dyn RuleSlots) -> Option<Preset> {
     Preset::NAMES.iter().enumerate().find_map(|(i, name)| {
         RULES
             .iter()
@@ -333,7 +346,7 @@ pub fn preset_of(p: &TapParameters) -> Option<Preset> {
 
 /// A short description for labels: empty for the engine's rules, `rules=program` for a
 /// preset, else the rules that differ from the engine's (`lift_off=stopped,momentum=zeroed`).
-pub fn label(p: &TapParameters) -> String {
+pub fn label(p: &dyn RuleSlots) -> String {
     match preset_of(p) {
         Some(Preset::Engine) => String::new(),
         Some(preset) => format!("rules={}", preset.name()),
@@ -349,6 +362,7 @@ pub fn label(p: &TapParameters) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::models::tapping::TapParameters;
 
     #[test]
     fn presets_round_trip_and_engine_is_the_default() {

@@ -1,4 +1,5 @@
-//! Weighted nonlinear least-squares fits of relaxation laws to ensemble curves (SPEC §5).
+//! Weighted nonlinear least-squares fits of relaxation laws to ensemble curves
+//! (docs/analyses.md#relaxation-law-fits, docs/analyses.md#fit-uncertainties-and-statuses).
 //!
 //! A curve is a set of points (tᵢ, yᵢ, σᵢ) with σᵢ the standard error of the ensemble mean in
 //! bin i. Three laws are fitted, each with four parameters:
@@ -55,30 +56,10 @@ mod law;
 mod linalg;
 
 use crate::numerics::mittag_leffler::ml_neg;
+pub use law::Law;
 use law::{ALPHA_MIN, ML_ALPHA_MAX, Model};
 use linalg::{K, Mat, spd_inverse, spd_solve};
 use serde::Serialize;
-
-/// A relaxation law ρ(t).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
-pub enum Law {
-    /// ρ∞ − Δρ·E_α(−(t/τ)^α), parameters (ρ∞, Δρ, τ, α), 0 < α ≤ 1.
-    MittagLeffler,
-    /// Kohlrausch–Williams–Watts ρ∞ − Δρ·exp(−(t/τ)^α), parameters (ρ∞, Δρ, τ, α).
-    Kww,
-    /// Inverse logarithmic law ρ∞ + (ρ₀ − ρ∞)/(1 + B ln(1 + t/τ)), parameters (ρ∞, ρ₀, B, τ).
-    InverseLog,
-}
-
-impl Law {
-    /// The parameter names in the order of [`FitResult::params`] and of [`evaluate`].
-    pub fn param_names(self) -> [&'static str; 4] {
-        match self {
-            Law::MittagLeffler | Law::Kww => ["rho_inf", "delta_rho", "tau", "alpha"],
-            Law::InverseLog => ["rho_inf", "rho_0", "B", "tau"],
-        }
-    }
-}
 
 /// An ensemble curve: times tᵢ ≥ 0, mean values yᵢ and their standard errors σᵢ > 0, all of
 /// the same length. Order does not matter.
