@@ -1,5 +1,5 @@
 //! Writes a small, fixed sample run file, for testing readers of the layout (e.g.
-//! `scripts/read_run.py`) against the Rust writer.
+//! the Python package in `python/`) against the Rust writer.
 //!
 //! `cargo run -p granular --example write_sample_run -- OUT.mcap [--expect OUT.json]`
 //!

@@ -3,12 +3,14 @@
 #   1. installs what the tests need: the DejaVu font (PNG charts), chromium-headless-shell
 #      (the report test opens its index.html in it) and, for a system Python
 #      without it, python3-venv, through apt (as root, or with passwordless sudo); a Python
-#      virtual environment `.venv/` with mcap, numpy and mpmath (the Python reader test and
-#      the reference scripts);
+#      virtual environment `.venv/` with mpmath (the reference scripts), the repository's
+#      Python package with its test extras (`pip install ./python[test]`: mcap, numpy, pandas,
+#      pytest, xarray) and matplotlib (its example);
 #   2. checks formatting and lints: `cargo fmt --all --check`, `cargo clippy --workspace
 #      --all-targets -- -D warnings`;
 #   3. builds the binaries and runs every test: `cargo build --release --workspace --bins`,
-#      `cargo test --release --workspace`.
+#      `cargo test --release --workspace`;
+#   4. runs the Python package's tests (pytest python/tests) against the binaries just built.
 # It needs no input, is safe to re-run (installed pieces are skipped), and stops at the first
 # failure. The tests find the venv's interpreter through GRANULAR_PYTHON.
 set -euo pipefail
@@ -51,9 +53,9 @@ if [ ! -x .venv/bin/python3 ]; then
   step "python3 -m venv .venv"
   python3 -m venv .venv
 fi
-if ! .venv/bin/python3 -c 'import mcap, numpy, mpmath' 2>/dev/null; then
-  step "pip install mcap numpy mpmath (into .venv)"
-  .venv/bin/python3 -m pip install --quiet --disable-pip-version-check mcap numpy mpmath </dev/null
+if ! .venv/bin/python3 -c 'import mcap, numpy, mpmath, pandas, pytest, xarray, matplotlib, granular' 2>/dev/null; then
+  step "pip install mpmath matplotlib ./python[test] (into .venv: the package with mcap, numpy, pandas, pytest, xarray)"
+  .venv/bin/python3 -m pip install --quiet --disable-pip-version-check mpmath matplotlib "./python[test]" </dev/null
 fi
 GRANULAR_PYTHON="$(pwd)/.venv/bin/python3"
 export GRANULAR_PYTHON
@@ -68,3 +70,8 @@ cargo clippy --release --workspace --all-targets -- -D warnings
 step "cargo build --release --workspace --bins && cargo test --release --workspace"
 cargo build --release --workspace --bins
 cargo test --release --workspace
+
+# --- 4. the Python package against the binaries just built ---------------------------------
+step "pytest python/tests (the Python package against files the binary writes)"
+# PYTHONPATH: the checkout's package, not the copy pip installed (which may be older)
+PYTHONPATH="$(pwd)/python" GRANULAR_BIN="$(pwd)/target/release" .venv/bin/python3 -m pytest -q python/tests

@@ -1,5 +1,6 @@
-//! `scripts/read_run.py` (the official `mcap` Python package) reads a fresh run to the same
-//! numbers as `granular inspect --json`. The interpreter is `$GRANULAR_PYTHON`, else the
+//! The Python package of the repository (`python/granular`, over the official `mcap` package),
+//! as `python -m granular RUN --json`, reads a fresh run to the same numbers as
+//! `granular inspect --json`. The package is taken from the checkout (`PYTHONPATH=python`). The interpreter is `$GRANULAR_PYTHON`, else the
 //! workspace's `.venv/bin/python3` (both set up by `scripts/ci/check.sh`), else `python3`.
 
 mod util;
@@ -8,7 +9,7 @@ use std::path::PathBuf;
 use std::process::Command;
 use util::*;
 
-/// The Python that has the `mcap` package.
+/// The Python that has the `mcap`, `numpy` and `pandas` packages.
 fn python() -> PathBuf {
     if let Some(p) = std::env::var_os("GRANULAR_PYTHON") {
         return p.into();
@@ -43,22 +44,23 @@ fn python_reader_agrees_with_inspect_bit_for_bit() {
             "--quiet",
         ],
     );
-    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/read_run.py");
+    let package = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../python");
     let python = python();
     let out = Command::new(&python)
-        .arg(&script)
+        .env("PYTHONPATH", &package)
+        .args(["-m", "granular"])
         .arg(dir.join("py.mcap"))
         .arg("--json")
         .output()
         .unwrap_or_else(|e| panic!("{} does not run: {e}", python.display()));
     assert!(
         out.status.success(),
-        "read_run.py under {} failed (run scripts/ci/check.sh to set up .venv with mcap):\n{}",
+        "python -m granular under {} failed (run scripts/ci/check.sh to set up .venv with mcap, numpy, pandas):\n{}",
         python.display(),
         String::from_utf8_lossy(&out.stderr)
     );
     let py: serde_json::Value =
-        serde_json::from_slice(&out.stdout).expect("read_run.py --json is JSON");
+        serde_json::from_slice(&out.stdout).expect("python -m granular --json is JSON");
     let rust = inspect(&dir, "py.mcap");
     assert_eq!(
         py["points"], rust["points"],

@@ -7,8 +7,8 @@ use crate::runfile::view::RunView;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// `granular inspect --json`: the [`crate::runfile::reader::RunDocument`] of `scripts/read_run.py
-/// --json` plus completeness, unit count and metadata. Fields in alphabetical order (the
+/// `granular inspect --json`: the [`crate::runfile::reader::RunDocument`] of the Python
+/// package's `python -m granular --json` plus completeness, unit count and metadata. Fields in alphabetical order (the
 /// document's order since it was first printed; the scripts read it by name).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct InspectDocument {
@@ -136,7 +136,7 @@ mod tests {
             .collect()
     }
 
-    /// The `--json` documents the scripts read (`read_run.py`, `tapping_table.py`, the bench
+    /// The `--json` documents the scripts read (`python -m granular`, `tapping_table.py`, the bench
     /// scripts): their field names, in their printed order.
     #[test]
     fn json_documents_keep_their_field_names_and_order() {

@@ -51,7 +51,7 @@ pub struct RunFile {
 }
 
 impl RunFile {
-    /// The document `scripts/read_run.py --json` prints and `granular inspect --json` extends
+    /// The document `python -m granular --json` prints and `granular inspect --json` extends
     /// (see [`RunDocument`]).
     pub fn inspect_json(&self) -> RunDocument {
         RunDocument {
@@ -74,7 +74,7 @@ impl RunFile {
     }
 }
 
-/// The JSON document `scripts/read_run.py --json` prints (and `granular inspect --json`
+/// The JSON document `python -m granular --json` prints (and `granular inspect --json`
 /// shares): `{"config": …, "points": [{"axis", "axis_name", "label", "mean", "n",
 /// "observable", "point", "sem"}]}`. Fields are declared in alphabetical order, the order
 /// the document has always had (it was a sorted JSON map), so the output stays

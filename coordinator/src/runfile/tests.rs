@@ -106,7 +106,7 @@ fn round_trip_everything() {
         .into_iter()
         .collect();
     w.write_metadata("timing", timing.clone()).unwrap();
-    let big = crate::runtime::accumulate::BinSums {
+    let big = crate::domain::accumulate::BinSums {
         n: vec![u64::MAX, 0],
         sum: vec![i128::MIN + 1, -(1 << 100)],
         sum_sq: vec![u128::MAX, (1 << 127) + 3],
@@ -115,7 +115,7 @@ fn round_trip_everything() {
         point: 1,
         observable: "density".into(),
         ensemble: big.clone(),
-        batches: vec![big.clone(), crate::runtime::accumulate::BinSums::new(2)],
+        batches: vec![big.clone(), crate::domain::accumulate::BinSums::new(2)],
     };
     w.write_sums(&sums).unwrap();
     assert!(w.write_metadata("run", BTreeMap::new()).is_err());
@@ -419,7 +419,7 @@ fn every_channel(path: &Path) {
         .unwrap();
     w.write_record("tapping", 1, "xi=1", 1, &snapshot(2))
         .unwrap();
-    let big = crate::runtime::accumulate::BinSums {
+    let big = crate::domain::accumulate::BinSums {
         n: vec![u64::MAX, 0],
         sum: vec![i128::MIN + 1, -(1 << 100)],
         sum_sq: vec![u128::MAX, 3],
@@ -462,10 +462,7 @@ fn every_channel(path: &Path) {
             next_realization: 2,
             digests: vec![1, u64::MAX],
             compute_ns: 12,
-            sums: vec![vec![
-                None,
-                Some(crate::runtime::accumulate::BinSums::new(2)),
-            ]],
+            sums: vec![vec![None, Some(crate::domain::accumulate::BinSums::new(2))]],
             traces: vec![(0, vec![(0, vec![1, 2])])],
             blobs: vec![blob],
         },
@@ -476,7 +473,7 @@ fn every_channel(path: &Path) {
         point: 0,
         observable: "density".into(),
         ensemble: big.clone(),
-        batches: vec![big, crate::runtime::accumulate::BinSums::new(2)],
+        batches: vec![big, crate::domain::accumulate::BinSums::new(2)],
     })
     .unwrap();
     w.finish().unwrap();
@@ -611,7 +608,7 @@ fn the_schema_check_rejects_messages_that_do_not_fit() {
 
 #[test]
 fn messages_keep_their_json_form() {
-    // the bytes old readers (scripts/read_run.py, older granular) parse
+    // the bytes old readers (the Python package, older granular) parse
     let axis_first = serde_json::to_string(&EnsembleBinMessage {
         axis: BTreeMap::from([("theta".to_string(), Some(0.25))]),
         mean: Some(-0.0),
