@@ -1,6 +1,8 @@
-//! The coordinator's layers, checked from its source: a module may use modules of its own
-//! layer or of the layers below, never of a layer above, and no modules use each other in a
-//! cycle. The layers, top to bottom (README, "Workspace"):
+//! The workspace's module structure, checked from its source. In every crate (proto, worker,
+//! plot, coordinator) no two modules use each other, directly or around a loop, and neither do
+//! its top-level folders. In the coordinator, a module may use modules of its own layer or of
+//! the layers below, never of a layer above. The layers, top to bottom
+//! (docs/architecture.md#the-coordinators-layers):
 //!
 //! | layer | folders |
 //! | --- | --- |
@@ -9,9 +11,13 @@
 //! | 1 | `runtime/`, `runfile/` |
 //! | 0 | `domain/` |
 //!
-//! A module's uses are read from its text: every `crate::…` and `super::…` path outside
-//! comments and outside its `#[cfg(test)] mod tests` (tests may use anything), resolved to the
-//! file that defines the longest prefix of the path.
+//! A module's uses are read from its text: every `crate::…`, `super::…` and `self::…` path,
+//! and every path through a child module it declares (`mod engine;` then `engine::Engine`), in
+//! `use`, `pub use`, grouped and nested imports and expressions alike, outside comments and
+//! outside its `#[cfg(test)] mod …` blocks (tests may use anything); each is resolved to the
+//! file that defines the longest prefix of the path. A child's use of its parent counts (the
+//! parent's shared items belong in a leaf module both use), a parent's declaration of its
+//! children does not.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -69,30 +75,74 @@ fn modules(src: &Path) -> Vec<Module> {
     out
 }
 
-/// The text without comments and without the inline test module.
+/// The text without comments and without its inline test modules (`#[cfg(test)] mod x { … }`,
+/// any name, removed through their closing brace).
 fn code_of(text: &str) -> String {
-    let body = match text.find("#[cfg(test)]\nmod tests") {
-        Some(i) => &text[..i],
-        None => text,
-    };
-    body.lines()
+    let code: String = text
+        .lines()
         .map(|l| match l.find("//") {
             Some(i) => &l[..i],
             None => l,
         })
         .collect::<Vec<_>>()
-        .join("\n")
+        .join("\n");
+    let mut out = String::new();
+    let mut rest = code.as_str();
+    while let Some(i) = rest.find("#[cfg(test)]") {
+        out.push_str(&rest[..i]);
+        let after = rest[i + "#[cfg(test)]".len()..].trim_start();
+        let Some(m) = after.strip_prefix("mod ") else {
+            out.push_str("#[cfg(test)]");
+            rest = &rest[i + "#[cfg(test)]".len()..];
+            continue;
+        };
+        let Some(open) = m.find(['{', ';']) else {
+            break;
+        };
+        if m.as_bytes()[open] == b';' {
+            rest = &m[open + 1..];
+            continue;
+        }
+        let mut depth = 0usize;
+        let mut end = m.len();
+        for (k, c) in m[open..].char_indices() {
+            match c {
+                '{' => depth += 1,
+                '}' => {
+                    depth -= 1;
+                    if depth == 0 {
+                        end = open + k + 1;
+                        break;
+                    }
+                }
+                _ => {}
+            }
+        }
+        rest = &m[end..];
+    }
+    out.push_str(rest);
+    out
 }
 
-/// Every path a module's text names through `crate::` or `super::`, as absolute segments
-/// (grouped imports `crate::{a, b::{c, d}}` expanded).
+/// Every path a module's text names, as absolute segments (grouped imports
+/// `crate::{a, b::{c, d}}` expanded): `crate::…`, `super::…` (any depth), `self::…`, and paths
+/// that start with the name of a child module the file declares (`mod engine;` then
+/// `engine::Engine` or `use engine::{…}`), in `use`, `pub use` and expressions alike.
 fn used_paths(m: &Module) -> Vec<Vec<String>> {
     let t = &m.text;
+    let children = child_modules(t);
     let mut out = Vec::new();
     let mut i = 0;
-    while let Some(off) = t[i..].find(['c', 's']) {
+    while i < t.len() {
+        let Some(off) = t[i..].find(|c: char| c.is_alphabetic() || c == '_') else {
+            break;
+        };
         let at = i + off;
-        i = at + 1;
+        let word: String = t[at..]
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect();
+        i = at + word.len();
         let before = t[..at].chars().next_back();
         if before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == ':') {
             continue;
@@ -108,10 +158,37 @@ fn used_paths(m: &Module) -> Vec<Vec<String>> {
                 r = x;
             }
             (base, r)
+        } else if let Some(r) = rest.strip_prefix("self::") {
+            (m.path.clone(), r)
+        } else if children.contains(&word) && rest[word.len()..].starts_with("::") {
+            (m.path.clone(), rest)
         } else {
             continue;
         };
         expand(&mut base, tail, &mut out);
+    }
+    out
+}
+
+/// The child modules a file declares (`mod x;`, `pub mod x;`, `pub(crate) mod x;`).
+fn child_modules(text: &str) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    for line in text.lines() {
+        let l = line.trim_start();
+        let l = l
+            .strip_prefix("pub(crate) ")
+            .or_else(|| l.strip_prefix("pub(super) "))
+            .or_else(|| l.strip_prefix("pub "))
+            .unwrap_or(l);
+        if let Some(r) = l.strip_prefix("mod ") {
+            let name: String = r
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect();
+            if !name.is_empty() && r[name.len()..].trim_start().starts_with(';') {
+                out.insert(name);
+            }
+        }
     }
     out
 }
@@ -183,9 +260,10 @@ fn graph(src: &Path) -> Graph {
     for (i, m) in mods.iter().enumerate() {
         for p in used_paths(m) {
             if let Some(&j) = resolve(&by_path, &p) {
-                // a module naming its own ancestors (`super::X` defined in mod.rs) is not a
-                // use of another concern; a parent declaring its children is not either
-                if j != i && !m.path.starts_with(&mods[j].path) {
+                // every use counts, a child's of its parent (`super::X` defined in mod.rs)
+                // and a parent's of its child (`engine::Engine`, `pub use engine::…`) too;
+                // a parent declaring its children (`mod engine;`) does not
+                if j != i {
                     edges[i].insert(j);
                 }
             }
@@ -299,10 +377,82 @@ fn no_module_uses_a_layer_above_its_own() {
     assert!(bad.is_empty(), "upward uses:\n  {}", bad.join("\n  "));
 }
 
+/// The uses between the modules of one cycle, "a -> b, …" (what to cut to break it).
+fn edges_within(g: &Graph, comp: &[String]) -> String {
+    let inside = |i: usize| comp.contains(&g.files[i]);
+    let mut out = Vec::new();
+    for (i, es) in g.edges.iter().enumerate().filter(|(i, _)| inside(*i)) {
+        for &j in es.iter().filter(|&&j| inside(j)) {
+            out.push(format!("{} -> {}", g.files[i], g.files[j]));
+        }
+    }
+    out.join(", ")
+}
+
+/// No two modules of any crate of the workspace use each other, directly or around a loop.
 #[test]
 fn no_modules_use_each_other_in_a_cycle() {
-    let c = cycles(&graph(&src()));
-    assert!(c.is_empty(), "import cycles: {c:?}");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut found = Vec::new();
+    for krate in ["proto", "worker", "plot", "coordinator"] {
+        let g = graph(&root.join(krate).join("src"));
+        for c in cycles(&g) {
+            found.push(format!(
+                "{krate}: {}\n    uses: {}",
+                c.join(" <-> "),
+                edges_within(&g, &c)
+            ));
+        }
+    }
+    assert!(found.is_empty(), "import cycles:\n  {}", found.join("\n  "));
+}
+
+/// The folders of one crate (`runtime/`, `runfile/`, …) do not use each other in a cycle
+/// either: the file graph folded onto its top-level folders has no cycle.
+#[test]
+fn no_folders_use_each_other_in_a_cycle() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut found = Vec::new();
+    for krate in ["proto", "worker", "plot", "coordinator"] {
+        let g = folders(&graph(&root.join(krate).join("src")));
+        for c in cycles(&g) {
+            found.push(format!(
+                "{krate}: {}\n    uses: {}",
+                c.join(" <-> "),
+                edges_within(&g, &c)
+            ));
+        }
+    }
+    assert!(found.is_empty(), "folder cycles:\n  {}", found.join("\n  "));
+}
+
+/// The graph of the top-level folders (a file at the top is its own node).
+fn folders(g: &Graph) -> Graph {
+    let top = |f: &str| {
+        f.split('/')
+            .next()
+            .unwrap_or(f)
+            .trim_end_matches(".rs")
+            .to_string()
+    };
+    let mut names: Vec<String> = g.files.iter().map(|f| top(f)).collect();
+    names.sort();
+    names.dedup();
+    let at = |f: &str| names.iter().position(|n| *n == top(f)).unwrap();
+    let mut edges = vec![BTreeSet::new(); names.len()];
+    for (i, es) in g.edges.iter().enumerate() {
+        for &j in es {
+            let (a, b) = (at(&g.files[i]), at(&g.files[j]));
+            if a != b {
+                edges[a].insert(b);
+            }
+        }
+    }
+    Graph {
+        layers: vec![None; names.len()],
+        files: names,
+        edges,
+    }
 }
 
 /// The checker itself: it sees grouped, nested and `super::` uses, skips comments and tests,
@@ -345,6 +495,113 @@ fn the_check_finds_planted_violations() {
     assert_eq!(
         c,
         [vec!["ops/fit.rs".to_string(), "ops/run.rs".to_string()]]
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The forms the checker must see: a parent's `pub use` of a child and a child's `super::`
+/// use of its parent make a cycle; so do `self::` and a path through a declared child in an
+/// expression; a test module of any name, a comment and a mere `mod x;` do not count.
+#[test]
+fn the_check_sees_every_use_form() {
+    let dir = std::env::temp_dir().join(format!("granular-layers-forms-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("m")).unwrap();
+    let write = |f: &str, s: &str| std::fs::write(dir.join(f), s).unwrap();
+    let cycle_of = |dir: &Path| cycles(&graph(dir));
+    write(
+        "lib.rs",
+        "pub mod m;
+",
+    );
+    write(
+        "m/a.rs",
+        "pub struct A;
+#[cfg(test)]
+mod checks { use super::super::P; }
+",
+    );
+    write(
+        "m/b.rs",
+        "// super::P
+pub struct B;
+",
+    );
+    // the parent only declares its children: no use, no cycle
+    write(
+        "m/mod.rs",
+        "pub mod a;
+pub mod b;
+pub struct P;
+",
+    );
+    assert!(cycle_of(&dir).is_empty(), "{:?}", cycle_of(&dir));
+    // a parent's `pub use` of a child and the child's `super::` use of the parent
+    write(
+        "m/mod.rs",
+        "pub mod a;
+pub mod b;
+pub struct P;
+pub use a::A;
+",
+    );
+    write(
+        "m/a.rs",
+        "use super::P;
+pub struct A;
+",
+    );
+    assert_eq!(
+        cycle_of(&dir),
+        [vec!["m/a.rs".to_string(), "m/mod.rs".to_string()]]
+    );
+    // `self::` in the parent, a grouped `crate::` in the child
+    write(
+        "m/mod.rs",
+        "pub mod a;
+pub mod b;
+pub struct P;
+use self::b::B;
+",
+    );
+    write(
+        "m/a.rs",
+        "pub struct A;
+",
+    );
+    write(
+        "m/b.rs",
+        "use crate::{m::{P, a::A}};
+pub struct B;
+",
+    );
+    assert_eq!(
+        cycle_of(&dir),
+        [vec!["m/b.rs".to_string(), "m/mod.rs".to_string()]]
+    );
+    // a path through a declared child in an expression
+    write(
+        "m/mod.rs",
+        "pub mod a;
+pub mod b;
+pub struct P;
+fn f() { let _ = a::A; }
+",
+    );
+    write(
+        "m/a.rs",
+        "pub struct A;
+fn g() { let _ = crate::m::P; }
+",
+    );
+    write(
+        "m/b.rs",
+        "pub struct B;
+",
+    );
+    assert_eq!(
+        cycle_of(&dir),
+        [vec!["m/a.rs".to_string(), "m/mod.rs".to_string()]]
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,6 +1,6 @@
 //! Axis ranges, tick positions and tick labels.
 
-use super::Scale;
+use super::chart::Scale;
 use super::text::{Shift, Span};
 
 /// A laid-out axis: its range in data units, and its ticks.

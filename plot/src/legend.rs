@@ -2,7 +2,7 @@
 //! whose legend box covers none of them, else a place outside the axes.
 
 use super::axis::{Axis, valid};
-use super::{Chart, LegendPos, Style};
+use super::chart::{Chart, LegendPos, Style};
 
 /// Greatest distance between two samples along a line or an error bar, as a fraction of the
 /// plot area's width or height (about 3 px on an 800 × 600 chart, less than a marker radius).

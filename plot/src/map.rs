@@ -8,7 +8,7 @@ use std::path::Path;
 
 use tiny_skia::{FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
 
-use crate::{Color, PlotError, with_suffix, write_file};
+use crate::chart::{Color, PlotError, with_suffix, write_file};
 
 /// A filled polygon.
 #[derive(Debug, Clone, PartialEq)]

@@ -5,7 +5,7 @@ use tiny_skia::{
     Transform,
 };
 
-use super::PlotError;
+use super::chart::PlotError;
 use super::scene::{Anchor, Cmd, Item, Paint, Scene, StrokeSpec};
 use super::text::{Font, Measurer, Span};
 

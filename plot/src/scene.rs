@@ -2,9 +2,9 @@
 //! Both the SVG writer and the PNG rasteriser draw the same scene.
 
 use super::axis::{Axis, valid};
+use super::chart::{Chart, Color, Dash, LegendPos, Marker, PALETTE, PlotError, Style};
 use super::legend::{Boxed, Placement, data_samples};
 use super::text::{Measurer, Span, fit, parse_markup, wrap};
-use super::{Chart, Color, Dash, LegendPos, Marker, PALETTE, PlotError, Style};
 
 /// A path command in scene coordinates (px, y down).
 #[derive(Debug, Clone, Copy)]

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::PlotError;
+use super::chart::PlotError;
 
 /// Environment variable naming a TrueType/OpenType font file to use for PNG text.
 pub const FONT_ENV: &str = "GRANULAR_PLOT_FONT";

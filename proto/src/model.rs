@@ -4,7 +4,7 @@
 //! fixes how a plan is framed, encoded (postcard in the hello reply, JSON in the MCAP `run`
 //! metadata) and keyed for seeds.
 
-use crate::LogBins;
+use crate::bins::LogBins;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 

@@ -7,7 +7,7 @@
 
 mod util;
 
-use coordinator::runtime::accumulate::BinSums;
+use coordinator::domain::accumulate::BinSums;
 use coordinator::runtime::target::max_sem;
 use std::path::Path;
 use util::*;

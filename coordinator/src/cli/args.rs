@@ -275,17 +275,6 @@ pub struct MergeArgs {
     pub allow_partial: bool,
 }
 
-/// `--switch G1:G2@TW`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SwitchArg {
-    /// γ before.
-    pub from: Number,
-    /// γ after.
-    pub to: Number,
-    /// Switch time.
-    pub t_w: Number,
-}
-
 /// `granular inspect`.
 #[derive(Debug, Args)]
 pub struct InspectArgs {
@@ -383,17 +372,6 @@ pub struct FitArgs {
     pub json: bool,
 }
 
-/// `G1:G2@TW` with G1, G2, TW > 0.
-pub fn switch(s: &str) -> Result<SwitchArg, String> {
-    let bad = || format!("'{s}' is not of the form G1:G2@TW (e.g. 3/2:3/7@1e4)");
-    let (gammas, t_w) = s.split_once('@').ok_or_else(bad)?;
-    let (from, to) = gammas.split_once(':').ok_or_else(bad)?;
-    let from = positive_number(from).map_err(|e| format!("{}: G1 {e}", bad()))?;
-    let to = positive_number(to).map_err(|e| format!("{}: G2 {e}", bad()))?;
-    let t_w = positive_number(t_w).map_err(|e| format!("{}: TW {e}", bad()))?;
-    Ok(SwitchArg { from, to, t_w })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -413,6 +391,7 @@ mod tests {
         assert!(positive_number("-1").is_err());
         assert!(positive_number("0").is_err());
         assert!(unit_interval_number("1").is_err());
+        use crate::cli::models::fractional::switch;
         let s = switch("3/2:3/7@1e4").unwrap();
         assert_eq!((s.from.value, s.t_w.value), (1.5, 1e4));
         for bad in ["3/2:3/7", "3/2@1e4", "a:b@c", "1:0@5", "1:2@-3"] {

@@ -6,38 +6,13 @@ use crate::cli::args::CommonArgs;
 use crate::cli::args::RunArgs;
 use crate::cli::models::COMMAND_NAMES;
 use crate::cli::models::ModelCommand;
+use crate::cli::models::contract::FileNumber;
 use crate::domain::input::{InputError, check_output, err, utc_stamp};
-use crate::domain::number::Number;
-use crate::domain::number::finite_number;
 use crate::ops::run::RunSettings;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use worker::models::Plan;
-
-/// A number in a TOML file: a float, an integer, or a string such as "3/7".
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
-pub enum FileNumber {
-    /// A float.
-    Float(f64),
-    /// An integer.
-    Int(i64),
-    /// A string, e.g. a fraction.
-    Text(String),
-}
-
-impl FileNumber {
-    /// The number, with `field` named in the error.
-    pub fn parse(&self, field: &str) -> Result<Number, InputError> {
-        let text = match self {
-            FileNumber::Float(v) => format!("{v}"),
-            FileNumber::Int(v) => format!("{v}"),
-            FileNumber::Text(s) => s.clone(),
-        };
-        finite_number(&text).map_err(|e| InputError(format!("{field}: {e}")))
-    }
-}
 
 /// A config file: the common settings, and one table per model (`[fractional]`, `[rsa]`, …).
 #[derive(Debug, Default, Deserialize)]
@@ -54,18 +29,6 @@ struct FileConfig {
     target_observable: Option<String>,
     #[serde(flatten)]
     tables: BTreeMap<String, toml::Value>,
-}
-
-/// `n` if it is > 0, else an error naming `field`.
-pub fn positive(field: &str, n: Number) -> Result<Number, InputError> {
-    if n.value > 0.0 {
-        Ok(n)
-    } else {
-        err(format!(
-            "{field} = {} is not > 0 (allowed: finite numbers > 0)",
-            n.text
-        ))
-    }
 }
 
 fn read_file(path: &Path) -> Result<FileConfig, InputError> {

@@ -1,7 +1,7 @@
 //! Terminal reports: ensemble tables and the timing summary. Physical values come from the
 //! exact sums through the observable's quantum and offset.
 
-use crate::runtime::accumulate::BinSums;
+use crate::domain::accumulate::BinSums;
 use worker::models::Observable;
 
 /// One bin of an ensemble curve in physical units.

@@ -13,6 +13,7 @@
 //! Memory: one shard file at a time plus the summed accumulators; files with step records or
 //! traces are read a second time to copy them.
 
+use crate::domain::accumulate::BinSums;
 use crate::domain::input::InputError;
 use crate::domain::input::check_output;
 use crate::domain::shard::Shard;
@@ -22,7 +23,6 @@ use crate::runfile::reader::read_run;
 use crate::runfile::records::RunMeta;
 use crate::runfile::records::UnitRecord;
 use crate::runfile::writer::RunWriter;
-use crate::runtime::accumulate::BinSums;
 use crate::runtime::ledger::BATCHES;
 use crate::runtime::ledger::shard_block;
 use std::collections::BTreeMap;

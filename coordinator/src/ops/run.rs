@@ -1,6 +1,7 @@
 //! `granular run`: a run end to end — the MCAP log as the run's result sink, the iceoryx2
 //! hub, the terminal summary.
 
+use crate::domain::accumulate::BinSums;
 use crate::ops::ensemble_table as report;
 use crate::ops::error::{OpError, io_err};
 use crate::runfile::config::StoredConfig;
@@ -18,7 +19,6 @@ use crate::runfile::records::UnitRecord;
 use crate::runfile::records::UnitSumsRecord;
 use crate::runfile::records::finite;
 use crate::runfile::writer::RunWriter;
-use crate::runtime::accumulate::BinSums;
 use crate::runtime::ledger::Committed;
 use crate::runtime::run_loop::Progress;
 use crate::runtime::run_loop::ResultSink;

@@ -10,6 +10,7 @@
 //! from the lock file, which tells a live run (its holder alive) from a killed one (the file
 //! unfinished, its holder gone). While a `resume` runs, its `RUN.mcap.resuming` is followed.
 
+use crate::domain::accumulate::BinSums;
 use crate::domain::input::InputError;
 use crate::domain::target::TargetSem;
 use crate::ops::ensemble_table as table;
@@ -20,7 +21,6 @@ use crate::runfile::lock::live_holder;
 use crate::runfile::reader::{RunFile, read_run};
 use crate::runfile::records::{EnsembleRow, EnsembleSeries, TargetRecord, finite};
 use crate::runfile::view::RunView;
-use crate::runtime::accumulate::BinSums;
 use crate::runtime::ledger::shard_block;
 use serde::Serialize;
 use std::path::{Path, PathBuf};

@@ -3,7 +3,7 @@
 
 use super::error::McapLogError;
 use super::schema::{flatten_into, message_schema, name_properties};
-use crate::runtime::accumulate::BinSums;
+use crate::domain::accumulate::BinSums;
 use std::collections::BTreeMap;
 
 use schemars::{JsonSchema, Schema};
@@ -24,9 +24,9 @@ pub struct SumsRecord {
     /// The observable's name.
     pub observable: String,
     /// Sums over every realization.
-    pub ensemble: crate::runtime::accumulate::BinSums,
+    pub ensemble: crate::domain::accumulate::BinSums,
     /// Sums per batch (realization r in batch r mod 16).
-    pub batches: Vec<crate::runtime::accumulate::BinSums>,
+    pub batches: Vec<crate::domain::accumulate::BinSums>,
 }
 
 /// Topic of the per-unit exact sums ([`UnitSumsRecord`]).
@@ -50,7 +50,7 @@ pub struct UnitSumsRecord {
     pub realizations: u64,
     /// Per observable, per batch: the sums of the unit's realizations in that batch (`null`
     /// where it has none).
-    pub sums: Vec<Vec<Option<crate::runtime::accumulate::BinSums>>>,
+    pub sums: Vec<Vec<Option<crate::domain::accumulate::BinSums>>>,
 }
 
 /// Topic of the stopping record of a `--target-sem` run ([`TargetRecord`]).

@@ -20,8 +20,8 @@
 //! the full ensemble plus all [`BATCHES`] batches whatever its size, and a worker could hold as
 //! many leases as its unread samples spanned: with 64 workers on 2 cores, ~10⁴ leases, 1–2 GB.)
 
+use crate::domain::accumulate::BinSums;
 use crate::runfile::records::{Blob, CheckpointRecord, UnitProgress};
-use crate::runtime::accumulate::BinSums;
 use proto::digest::Digest;
 use proto::wire::{SampleBatch, batch_kind};
 use std::collections::{HashMap, VecDeque};

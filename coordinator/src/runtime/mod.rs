@@ -1,7 +1,7 @@
-//! The runtime of a run: exact accumulators, the plan of work units and the ledger that
-//! commits them, the transports to the workers, and the run loop.
+//! The runtime of a run: the plan of work units and the ledger that commits them (into the
+//! exact accumulators of [`crate::domain::accumulate`]), the transports to the workers, and the
+//! run loop.
 //!
-//! - [`accumulate`]: exact integer sums of quantised samples ([`accumulate::BinSums`]);
 //! - [`ledger`]: work units, leases, checkpoints and the exact commit of samples;
 //! - [`memory`]: what a run needs in memory, against the machine's (absurd sizes are refused);
 //! - [`transport`]: worker processes over iceoryx2 ([`transport::IpcHub`]), or in-process
@@ -9,7 +9,6 @@
 //! - [`run_loop`]: the coordinator's loop: hands out units, ingests batches, reports progress;
 //! - [`target`]: the stopping rule of a `--target-sem` run (units accepted in order).
 
-pub mod accumulate;
 pub mod ledger;
 pub mod memory;
 pub mod run_loop;

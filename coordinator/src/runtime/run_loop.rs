@@ -6,10 +6,10 @@
 //! (see [`crate::runtime::ledger::MAX_LEASES_PER_WORKER`]). More workers than units would only idle, so
 //! at most one per unit is started; `--workers` itself is bounded by [`max_workers`].
 
+use crate::domain::accumulate::BinSums;
 use crate::runfile::error::McapLogError;
 use crate::runfile::records::CheckpointRecord;
 use crate::runfile::records::UnitProgress;
-use crate::runtime::accumulate::BinSums;
 use crate::runtime::ledger::Committed;
 use crate::runtime::ledger::Event;
 use crate::runtime::ledger::Ledger;
@@ -731,9 +731,15 @@ mod tests {
                 "workers {w}, unit {u}"
             );
         }
-        // worker 0 dies after 5 batches, worker 1 after 30: their units are redone elsewhere
+        // worker 0 dies after 5 batches, worker 1 after 30: their units are redone elsewhere.
+        // Under load a worker thread may start after the others have taken every unit, so
+        // only one death is certain; the ensembles must be the same either way.
         let faulty = run_with(3, 4, vec![(0, 5), (1, 30)]);
-        assert!(faulty.timing.worker_failures >= 2);
+        assert!(
+            faulty.timing.worker_failures >= 1,
+            "no worker died: {} failures",
+            faulty.timing.worker_failures
+        );
         assert_eq!(faulty.ensembles, reference);
     }
 

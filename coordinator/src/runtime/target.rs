@@ -14,9 +14,9 @@
 //! Memory: the held units are those committed ahead of the slowest unit in order, each with
 //! its exact sums (at most `min(unit size, 16)` accumulators per observable).
 
+use crate::domain::accumulate::BinSums;
 use crate::domain::target::TargetSem;
 use crate::runfile::records::TargetRecord;
-use crate::runtime::accumulate::BinSums;
 use crate::runtime::ledger::{Committed, Ledger, LedgerError, Unit};
 use std::collections::BTreeMap;
 use worker::models::{Observable, Plan};

@@ -6,7 +6,7 @@
 //! uniform cell grid ([`super::grid`]) of side ≥ c_max·d_max, so the cost is O(N) for any
 //! packing of non-overlapping disks (a cell holds a bounded number of them).
 
-use super::Disk;
+use super::disk::Disk;
 use super::grid::CellGrid;
 
 /// A pair of disks closer than the largest cutoff.

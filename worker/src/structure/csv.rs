@@ -3,7 +3,8 @@
 //! that is not numeric is taken as a header (e.g. `x,y,d`). Any other line that is not exactly
 //! three finite numbers is refused with its line number.
 
-use super::{Disk, StructureError};
+use super::disk::Disk;
+use super::error::StructureError;
 
 /// Parses a packing.
 pub fn parse_disks(text: &str) -> Result<Vec<Disk>, StructureError> {

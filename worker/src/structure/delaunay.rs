@@ -9,7 +9,8 @@
 //! Voronoi cell merely gets a repeated vertex (a zero-length edge, harmless in its area and
 //! perimeter), and the free volume of each half-square is the same (see [`super::pores`]).
 
-use super::{Disk, StructureError};
+use super::disk::Disk;
+use super::error::StructureError;
 use spade::{DelaunayTriangulation, Point2, Triangulation as _};
 
 /// The triangulation in index form.

@@ -3,7 +3,7 @@
 //! The grid has at most about 4N cells, whatever the extent of the packing (the cell side is
 //! enlarged for a sparse packing in a large box).
 
-use super::Disk;
+use super::disk::Disk;
 
 /// Disks binned by cell.
 #[derive(Debug, Clone)]

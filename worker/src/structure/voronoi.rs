@@ -23,8 +23,8 @@
 //!
 //! [`StructureParameters::surface_circumradius`]: super::StructureParameters::surface_circumradius
 
-use super::Disk;
 use super::delaunay::{Triangulation, inside_convex};
+use super::disk::Disk;
 use std::collections::VecDeque;
 
 /// The shape-factor classes of table 5.4.1 (lower bound inclusive, upper exclusive).

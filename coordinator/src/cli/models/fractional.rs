@@ -1,11 +1,7 @@
 //! `granular run fractional`: flags, the `[fractional]` table, and the sweep of γ (and
 //! switch) points. Defaults reproduce the thesis's figure 8.2.2.
 
-use super::{ModelSettings, validated};
-use crate::cli::args::SwitchArg;
-use crate::cli::args::switch;
-use crate::cli::settings::FileNumber;
-use crate::cli::settings::positive;
+use super::contract::{FileNumber, ModelSettings, positive, validated};
 use crate::domain::input::InputError;
 use crate::domain::input::err;
 use crate::domain::number::Number;
@@ -302,4 +298,26 @@ impl ModelSettings for FractionalArgs {
         }
         Ok(specs)
     }
+}
+
+/// `--switch G1:G2@TW`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SwitchArg {
+    /// γ before.
+    pub from: Number,
+    /// γ after.
+    pub to: Number,
+    /// Switch time.
+    pub t_w: Number,
+}
+
+/// `G1:G2@TW` with G1, G2, TW > 0.
+pub fn switch(s: &str) -> Result<SwitchArg, String> {
+    let bad = || format!("'{s}' is not of the form G1:G2@TW (e.g. 3/2:3/7@1e4)");
+    let (gammas, t_w) = s.split_once('@').ok_or_else(bad)?;
+    let (from, to) = gammas.split_once(':').ok_or_else(bad)?;
+    let from = positive_number(from).map_err(|e| format!("{}: G1 {e}", bad()))?;
+    let to = positive_number(to).map_err(|e| format!("{}: G2 {e}", bad()))?;
+    let t_w = positive_number(t_w).map_err(|e| format!("{}: TW {e}", bad()))?;
+    Ok(SwitchArg { from, to, t_w })
 }

@@ -2,29 +2,15 @@
 //! command-line flags and `[model]` table of a config file, resolved into the run's parameter
 //! points. A model's settings are one module here and one line in [`commands!`] below.
 
+pub mod contract;
 pub mod fractional;
 pub mod rsa;
 pub mod tapping;
 
 use crate::domain::input::InputError;
 use clap::Subcommand;
+use contract::ModelSettings;
 use worker::models::PointSpec;
-
-/// One model's settings: its flags (clap), its config-file table, and how they become points.
-pub trait ModelSettings: clap::Args + Clone + Default {
-    /// The `[<model>]` table of a config file.
-    type File: serde::de::DeserializeOwned + Default;
-
-    /// The file's table as flags (so both are checked by the same code).
-    fn from_file(file: Self::File) -> Result<Self, InputError>;
-
-    /// Flags given on the command line override the file, field by field.
-    fn overlay(self, file: Self) -> Self;
-
-    /// The validated parameter points (defaults from the model's `Params::default()`, which
-    /// are the thesis's values). The message of an error names the flag.
-    fn points(self) -> Result<Vec<PointSpec>, InputError>;
-}
 
 macro_rules! commands {
     ($($(#[$doc:meta])* $variant:ident => $name:literal : $args:ty),+ $(,)?) => {
@@ -84,15 +70,6 @@ fn resolve<S: ModelSettings>(
         None => S::File::default(),
     };
     cli.overlay(S::from_file(file)?).points()
-}
-
-/// Checks a point with its model's own validation, the message prefixed with its label.
-pub fn validated(point: PointSpec) -> Result<PointSpec, InputError> {
-    point
-        .model
-        .validate(point.bins.as_ref())
-        .map_err(|e| InputError(format!("point {}: {e}", point.label)))?;
-    Ok(point)
 }
 
 #[cfg(test)]

@@ -1,9 +1,7 @@
 //! `granular run rsa`: flags, the `[rsa]` table, and the sweep of protocol points. Defaults
 //! reproduce the thesis's chapter-9 ensembles.
 
-use super::ModelSettings;
-use crate::cli::settings::FileNumber;
-use crate::cli::settings::positive;
+use super::contract::{FileNumber, ModelSettings, positive};
 use crate::domain::input::InputError;
 use crate::domain::input::err;
 use crate::domain::number::Number;

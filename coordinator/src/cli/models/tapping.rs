@@ -2,8 +2,7 @@
 //! Defaults reproduce the thesis's type A runs at ξ = 3 %: N = 1000 disks, 8 replicas, 500
 //! taps. Intensities are given in percent of the height, as in the thesis.
 
-use super::ModelSettings;
-use crate::cli::settings::FileNumber;
+use super::contract::{FileNumber, ModelSettings};
 use crate::domain::input::InputError;
 use crate::domain::input::err;
 use crate::domain::number::Number;

@@ -29,8 +29,8 @@
 //! the others reach θ only by finite-size fluctuations, with a t_θ that grows without bound
 //! with L.
 
+use super::page::{RunData, Section, curve, pm};
 use super::thesis_reference as thesis;
-use super::{RunData, Section, curve, pm};
 use plot::{Chart, Color, Dash, LegendPos, PALETTE, Scale, Series};
 use worker::models::ModelSpec;
 use worker::models::rsa::protocol::Protocol;

@@ -2,8 +2,10 @@
 //! ([`Chain::step`]) or flip by flip ([`Chain::flip`], rejection-free; see the module
 //! documentation of [`super`]), drawing from a stream version ([`super::stream`]).
 
+use super::memo::{Memo, memo};
+use super::params::{FractionalParams, alpha_of_gamma, nu};
 use super::stream::{COARSE_SCALE, StepStream, below};
-use super::{BATCH, FractionalParams, Memo, alpha_of_gamma, memo, nu};
+use crate::numerics::waiting_time::BATCH;
 use crate::numerics::waiting_time::MittagLefflerWaitingTime;
 use std::cell::RefCell;
 use std::rc::Rc;

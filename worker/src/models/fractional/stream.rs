@@ -16,7 +16,7 @@
 //!   largest part of a realization (issue 17, item 6); x is still exact: it is compared, never
 //!   rounded.
 
-use super::BATCH;
+use crate::numerics::waiting_time::BATCH;
 use crate::uniform::{half_open01, half_open01_from, open01_from};
 use rand_chacha::rand_core::{Rng, SeedableRng};
 use rand_chacha::{ChaCha8Rng, ChaCha20Rng};

@@ -25,9 +25,10 @@
 //! later when P_des depends on the clock (geometric draws are memoryless, so restarting at a
 //! window's end is exact), and at the end of the run.
 
+use super::convention::Convention;
 use super::lattice::{IndexedLattice, Site};
 use super::protocol::Schedule;
-use super::{Convention, Recorder};
+use super::recorder::Recorder;
 use crate::uniform::{half_open01, open01};
 use rand_chacha::ChaCha20Rng;
 

@@ -7,7 +7,7 @@
 //! set holds pairs), `thesis` an empty site with at least one empty neighbour (the set holds
 //! such *open* sites).
 
-use super::Convention;
+use super::convention::Convention;
 use crate::uniform::below;
 use rand_chacha::ChaCha20Rng;
 

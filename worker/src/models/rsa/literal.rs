@@ -1,9 +1,10 @@
 //! The reference algorithm: the elementary steps of the module documentation one by one, with
 //! the draws they name, in either [`Convention`].
 
+use super::convention::Convention;
 use super::lattice::Site;
 use super::protocol::Schedule;
-use super::{Convention, Recorder};
+use super::recorder::Recorder;
 use crate::uniform::{below, half_open01};
 use rand_chacha::ChaCha20Rng;
 

@@ -31,18 +31,23 @@
 //! (detailed balance, dimer activity z = 1/(2·P_des)): θ_eq = 1 − (1 + 2/P_des)^(−1/2). The
 //! `thesis` convention breaks detailed balance and has no closed-form θ_eq.
 
+mod convention;
 pub mod fast;
 pub mod lattice;
 pub mod literal;
 pub mod protocol;
+mod recorder;
 
+pub use convention::Convention;
 pub use fast::Fast;
 pub use literal::Literal;
 pub use protocol::{Protocol, Schedule, parse_protocol};
+pub use recorder::{LEVELS, Recorder, Series, level, level_dimers};
 
-use super::{Footprint, Model, ModelError, Observable, Progress, SampleSink, WholeRealization};
+use super::contract::{
+    Footprint, Model, ModelError, Observable, Progress, SampleSink, WholeRealization,
+};
 use proto::LogBins;
-use proto::wire::ABSENT;
 use rand_chacha::ChaCha20Rng;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -101,80 +106,6 @@ impl RsaParams {
     }
 }
 
-/// The rules of an elementary step (module documentation). Serialised as its name (`thesis`,
-/// `text`), which is also what the seed derivation hashes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(into = "String", try_from = "String")]
-pub enum Convention {
-    /// The rules the thesis's numbers follow: adsorption tries the other direction when the
-    /// first neighbour is occupied; each dimer leaves at rate P_des (only its origin counts).
-    Thesis,
-    /// The thesis's algorithm paragraph to the letter: one direction per attempt; either
-    /// covered site may be picked, so each dimer leaves at rate 2·P_des.
-    Text,
-}
-
-impl Convention {
-    /// Both conventions, the default first.
-    pub const ALL: [Convention; 2] = [Convention::Thesis, Convention::Text];
-
-    /// The name on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Convention::Thesis => "thesis",
-            Convention::Text => "text",
-        }
-    }
-
-    /// The convention of a plan written before conventions existed.
-    pub fn before_conventions() -> Self {
-        Convention::Text
-    }
-
-    /// Expected number of sites a desorption attempt can pick per dimer: 1 (its origin) for
-    /// `thesis`, 2 (either covered site) for `text`.
-    #[inline]
-    pub fn sites_per_dimer(self) -> u64 {
-        match self {
-            Convention::Thesis => 1,
-            Convention::Text => 2,
-        }
-    }
-}
-
-impl fmt::Display for Convention {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for Convention {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.trim() {
-            "thesis" => Ok(Convention::Thesis),
-            "text" => Ok(Convention::Text),
-            other => Err(format!(
-                "convention `{other}`: expected `thesis` (the rules of the thesis's numbers) or \
-                 `text` (its algorithm paragraph to the letter)"
-            )),
-        }
-    }
-}
-
-impl TryFrom<String> for Convention {
-    type Error = String;
-    fn try_from(s: String) -> Result<Self, String> {
-        s.parse()
-    }
-}
-
-impl From<Convention> for String {
-    fn from(c: Convention) -> String {
-        c.name().to_string()
-    }
-}
-
 /// A protocol parsed once, at the edge, that keeps the text it was given: the text is what
 /// labels the point and what the seed derivation hashes (so `const:0.010` and `const:0.01`
 /// are different points, as they always were).
@@ -226,25 +157,11 @@ impl fmt::Display for ProtocolSpec {
     }
 }
 
-/// Number of coverage levels of `t_theta`: θ_k = 0.880 + 0.005·k for k = 0..LEVELS (< 1).
-pub const LEVELS: usize = 24;
-
 /// Largest lattice the indexes hold (sites are `u32`).
 pub const MAX_LATTICE: u64 = (u32::MAX - 1) as u64;
 
 /// Largest number of attempts of a run (t_max·L).
 pub const MAX_ATTEMPTS: f64 = 4.0e18;
-
-/// Coverage level θ_k = (880 + 5k)/1000 of `t_theta`.
-pub fn level(k: usize) -> f64 {
-    (880 + 5 * k) as f64 / 1000.0
-}
-
-/// Smallest dimer count D with coverage 2D/L ≥ θ_k, in exact integer arithmetic.
-pub fn level_dimers(k: usize, lattice: u64) -> u64 {
-    let num = (880 + 5 * k as u128) * u128::from(lattice);
-    num.div_ceil(2000) as u64
-}
 
 /// Jamming coverage of irreversible dimer RSA (P_des = 0) on an infinite lattice: `text`
 /// 1 − e^(−2) (Flory); `thesis` 2 − √(2πe)·[erf(√2) − erf(1/√2)] = 0.8766813 (the gap
@@ -409,100 +326,6 @@ pub fn observables(p: &RsaParams, bins: &LogBins) -> Vec<Observable> {
             relaxes: false,
         },
     ]
-}
-
-/// What a lattice reports while it runs: the dimer count at the bin centres and the first
-/// passages through the coverage levels.
-#[derive(Debug, Clone)]
-pub struct Recorder {
-    /// Attempts ⌊c_m·L⌋ at which bin centre c_m samples the state.
-    centre_attempts: Vec<u64>,
-    coverage: Vec<i64>,
-    next_centre_attempts: u64,
-    levels: Vec<u64>,
-    first_passage: Vec<i64>,
-    /// Levels passed so far (first passages are ordered: the levels increase).
-    passed: usize,
-    next_level_dimers: u64,
-}
-
-impl Recorder {
-    /// A recorder for `bins` and the `t_theta` levels on a lattice of `lattice` sites.
-    pub fn new(bins: &LogBins, lattice: u64) -> Self {
-        let centre_attempts: Vec<u64> = bins
-            .centres()
-            .iter()
-            .map(|&c| (c * lattice as f64).floor() as u64)
-            .collect();
-        let levels: Vec<u64> = (0..LEVELS).map(|k| level_dimers(k, lattice)).collect();
-        let mut r = Self {
-            coverage: Vec::with_capacity(centre_attempts.len()),
-            next_centre_attempts: u64::MAX,
-            centre_attempts,
-            first_passage: vec![ABSENT; levels.len()],
-            passed: 0,
-            next_level_dimers: u64::MAX,
-            levels,
-        };
-        r.next_centre_attempts = r.centre_attempts.first().copied().unwrap_or(u64::MAX);
-        r.next_level_dimers = r.levels.first().copied().unwrap_or(u64::MAX);
-        r
-    }
-
-    /// A recorder that records nothing (benchmarks).
-    pub fn none() -> Self {
-        Self {
-            centre_attempts: Vec::new(),
-            coverage: Vec::new(),
-            next_centre_attempts: u64::MAX,
-            levels: Vec::new(),
-            first_passage: Vec::new(),
-            passed: 0,
-            next_level_dimers: u64::MAX,
-        }
-    }
-
-    /// Step `n` is about to change the state, which has `dimers` dimers: every centre that
-    /// samples before step n sees it.
-    #[inline]
-    pub fn before_step(&mut self, n: u64, dimers: u64) {
-        while self.next_centre_attempts < n {
-            self.coverage.push(dimers as i64);
-            self.next_centre_attempts = self
-                .centre_attempts
-                .get(self.coverage.len())
-                .copied()
-                .unwrap_or(u64::MAX);
-        }
-    }
-
-    /// Step `n` left `dimers` dimers.
-    #[inline]
-    pub fn after_step(&mut self, n: u64, dimers: u64) {
-        while dimers >= self.next_level_dimers {
-            self.first_passage[self.passed] = n as i64;
-            self.passed += 1;
-            self.next_level_dimers = self.levels.get(self.passed).copied().unwrap_or(u64::MAX);
-        }
-    }
-
-    /// The run ended with `dimers` dimers: the remaining centres see it.
-    pub fn finish(mut self, dimers: u64) -> Series {
-        self.before_step(u64::MAX, dimers);
-        Series {
-            coverage: self.coverage,
-            t_theta: self.first_passage,
-        }
-    }
-}
-
-/// The two observables of one lattice, in quanta.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Series {
-    /// Dimer count D at each bin centre (θ = 2D/L).
-    pub coverage: Vec<i64>,
-    /// Attempts at first passage through each level θ_k, or [`ABSENT`].
-    pub t_theta: Vec<i64>,
 }
 
 /// Runs one lattice to `bins.t_max` and returns its series.

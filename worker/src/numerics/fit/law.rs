@@ -12,8 +12,29 @@
 //! make the Gauss–Newton model wrong near the bound, where the map's curvature dominates, and
 //! the iteration would creep instead of converging.
 
-use super::Law;
 use super::linalg::K;
+use serde::Serialize;
+
+/// A relaxation law ρ(t).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+pub enum Law {
+    /// ρ∞ − Δρ·E_α(−(t/τ)^α), parameters (ρ∞, Δρ, τ, α), 0 < α ≤ 1.
+    MittagLeffler,
+    /// Kohlrausch–Williams–Watts ρ∞ − Δρ·exp(−(t/τ)^α), parameters (ρ∞, Δρ, τ, α).
+    Kww,
+    /// Inverse logarithmic law ρ∞ + (ρ₀ − ρ∞)/(1 + B ln(1 + t/τ)), parameters (ρ∞, ρ₀, B, τ).
+    InverseLog,
+}
+
+impl Law {
+    /// The parameter names in the order of [`super::FitResult::params`] and of [`super::evaluate`].
+    pub fn param_names(self) -> [&'static str; 4] {
+        match self {
+            Law::MittagLeffler | Law::Kww => ["rho_inf", "delta_rho", "tau", "alpha"],
+            Law::InverseLog => ["rho_inf", "rho_0", "B", "tau"],
+        }
+    }
+}
 
 /// Lower end of the order α for the Mittag-Leffler and KWW laws.
 pub(crate) const ALPHA_MIN: f64 = 0.02;
