@@ -176,3 +176,78 @@ fn fits_of_exact_runs_recover_tau_and_alpha_within_batch_t_bounds() {
         assert!(text.contains(needle), "fit table lacks {needle}:\n{text}");
     }
 }
+
+/// Every fitted parameter of `granular fit --json` has a status and 68 %/95 % intervals inside
+/// its range (never NaN, never wider than the range), the exact values of an exact run are
+/// inside the 95 % intervals, and a curve that has barely started to relax says
+/// "undetermined" in words instead of printing a number with a ± larger than itself.
+#[test]
+fn fit_intervals_have_statuses_cover_the_exact_values_and_say_undetermined() {
+    let dir = test_dir("fit-intervals");
+    ok(
+        &dir,
+        &[
+            "run",
+            "fractional",
+            "--gamma",
+            "1",
+            "--realizations",
+            "2000",
+            "--seed",
+            "5",
+            "--out",
+            "f.mcap",
+            "--quiet",
+        ],
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&ok(&dir, &["fit", "f.mcap", "--json"])).unwrap();
+    let iv = &v[0]["fits"][0]["intervals"];
+    assert_eq!(iv["groups"], 16, "{iv}");
+    for p in iv["params"].as_array().unwrap() {
+        let status = p["status"].as_str().unwrap();
+        assert!(
+            ["determined", "at_bound", "undetermined"].contains(&status),
+            "{p}"
+        );
+        for key in ["interval_68", "interval_95"] {
+            let (lo, hi) = (p[key][0].as_f64().unwrap(), p[key][1].as_f64().unwrap());
+            assert!(lo <= hi && lo.is_finite() && hi.is_finite(), "{key}: {p}");
+            if let (Some(a), Some(b)) = (p["range"][0].as_f64(), p["range"][1].as_f64()) {
+                assert!(lo >= a && hi <= b, "{key} beyond the range: {p}");
+            }
+        }
+    }
+    // γ = 1: α = 1/2, τ_r = ω^(−1/α) = 10⁴ with the default ω = 0.01
+    let param = |name: &str| {
+        iv["params"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["name"] == name)
+            .unwrap()
+            .clone()
+    };
+    for (name, exact) in [("alpha", 0.5), ("tau", 1e4)] {
+        let p = param(name);
+        assert_eq!(p["status"], "determined", "{p}");
+        let (lo, hi) = (
+            p["interval_95"][0].as_f64().unwrap(),
+            p["interval_95"][1].as_f64().unwrap(),
+        );
+        assert!(lo <= exact && exact <= hi, "{name} = {exact} outside {p}");
+    }
+    // the bins up to t = 50 only: the curve has barely moved, τ_r = 10⁴ is far beyond them
+    let text = ok(&dir, &["fit", "f.mcap", "--to", "50"]);
+    assert!(text.contains("tau undetermined"), "{text}");
+    assert!(!text.contains("NaN") && !text.contains("± inf"), "{text}");
+    // an undetermined parameter prints no ± at all (the fit's would exceed its value)
+    let tau_line = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("tau "))
+        .unwrap();
+    assert!(
+        tau_line.contains("± –") && !tau_line.contains("batch ±"),
+        "{tau_line}"
+    );
+}

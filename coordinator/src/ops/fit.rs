@@ -26,6 +26,7 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use worker::numerics::fit::{FitOptions, FitResult, Law, fit};
+use worker::numerics::intervals::{Group, Intervals, jackknife};
 
 /// The fits of one curve.
 pub struct CurveFits {
@@ -41,6 +42,10 @@ pub struct CurveFits {
     pub fits: Vec<(Law, Result<FitResult, String>)>,
     /// Per law: the batch fits, when the file holds batch means and the full fit succeeded.
     pub batch_errors: Vec<Option<BatchErrors>>,
+    /// Per law: the parameters' intervals and statuses by the jackknife over the file's
+    /// batches (`worker::numerics::intervals`), when the file holds batch means and the full
+    /// fit succeeded. These are the uncertainties to quote.
+    pub intervals: Vec<Option<Intervals>>,
 }
 
 /// The fits of one law to the 16 stored batch curves.
@@ -323,6 +328,42 @@ pub fn fit_series(
             })
         })
         .collect();
+    let intervals = fits
+        .iter()
+        .zip(laws)
+        .map(|((law, full), (_, options))| {
+            let (full, batches) = (full.as_ref().ok()?, batches.as_ref()?);
+            // realization r is in batch r mod B: the batch's count in a bin of n realizations
+            let b = batches.len() as u64;
+            let counts: Vec<Vec<f64>> = (0..b)
+                .map(|g| {
+                    keep.iter()
+                        .map(|(_, r)| {
+                            if r.n > g {
+                                ((r.n - g).div_ceil(b)) as f64
+                            } else {
+                                0.0
+                            }
+                        })
+                        .collect()
+                })
+                .collect();
+            let means: Vec<Vec<f64>> = batches
+                .iter()
+                .map(|c| {
+                    keep.iter()
+                        .map(|&(i, _)| c.get(i).copied().unwrap_or(f64::NAN))
+                        .collect()
+                })
+                .collect();
+            let groups: Vec<Group> = means
+                .iter()
+                .zip(&counts)
+                .map(|(m, c)| Group { mean: m, count: c })
+                .collect();
+            Some(jackknife(*law, &curve, &groups, options, full))
+        })
+        .collect();
     CurveFits {
         point: e.point,
         label: e.label.clone(),
@@ -332,6 +373,7 @@ pub fn fit_series(
         }),
         fits,
         batch_errors,
+        intervals,
     }
 }
 
@@ -389,6 +431,10 @@ pub enum FitDocument<'a> {
         bound_params: Vec<&'static str>,
         /// What χ² and AIC are here ([`CHI2_NOTE`]).
         chi2_note: &'static str,
+        /// The uncertainties to quote: per parameter its status (`determined`, `at_bound`,
+        /// `undetermined` with the reason) and its 68 % and 95 % intervals, by the jackknife
+        /// over the file's batches (`worker::numerics::intervals`); `null` without batch means.
+        intervals: Option<&'a Intervals>,
         /// The law: `ml`, `kww` or `log`.
         law: &'static str,
         /// The fit ([`FitResult`]: parameters, covariance, χ², AIC, convergence, notes).
@@ -413,7 +459,8 @@ pub fn documents(results: &[CurveFits]) -> Vec<CurveDocument<'_>> {
                 .fits
                 .iter()
                 .zip(&c.batch_errors)
-                .map(|((law, r), be)| match r {
+                .zip(&c.intervals)
+                .map(|(((law, r), be), iv)| match r {
                     Ok(f) => FitDocument::Fitted {
                         batch_stderr: be.as_ref().and_then(|b| b.stderr.as_ref()).map(|se| {
                             f.params
@@ -445,6 +492,7 @@ pub fn documents(results: &[CurveFits]) -> Vec<CurveDocument<'_>> {
                             .map(|p| p.name)
                             .collect(),
                         chi2_note: CHI2_NOTE,
+                        intervals: iv.as_ref(),
                         law: law_name(*law),
                         result: f,
                     },
@@ -475,7 +523,7 @@ pub fn describe(results: &[CurveFits], (from, to): (f64, f64)) -> String {
             "\npoint {}: {} — {} ({} bins with {window})",
             c.point, c.label, c.observable, c.n_used
         );
-        for ((law, r), be) in c.fits.iter().zip(&c.batch_errors) {
+        for (((law, r), be), iv) in c.fits.iter().zip(&c.batch_errors).zip(&c.intervals) {
             match r {
                 Err(e) => {
                     let _ = writeln!(o, "  {:<4} failed: {e}", law_name(*law));
@@ -495,9 +543,20 @@ pub fn describe(results: &[CurveFits], (from, to): (f64, f64)) -> String {
                         },
                         if f.determined { "" } else { ", UNDETERMINED" }
                     );
+                    if let Some(iv) = iv {
+                        let _ = writeln!(o, "       intervals: {}", iv.method);
+                    }
                     for (j, p) in f.params.iter().enumerate() {
+                        let quoted = match iv.as_ref().map(|iv| &iv.params[j]) {
+                            Some(q) if !p.fixed => format!(
+                                "\n{:>18} {}",
+                                "→",
+                                worker::numerics::intervals::describe(q)
+                            ),
+                            _ => String::new(),
+                        };
                         let batch = match be {
-                            _ if p.fixed => String::new(),
+                            _ if p.fixed || !p.determined => String::new(),
                             Some(BatchErrors {
                                 stderr: Some(_),
                                 at_bound,
@@ -510,17 +569,27 @@ pub fn describe(results: &[CurveFits], (from, to): (f64, f64)) -> String {
                                 stderr: Some(se),
                                 fitted,
                                 ..
-                            }) => format!(" (batch ± {:.3e}, {fitted} batches)", se[j]),
+                            }) if se[j].is_finite() && se[j] < p.value.abs().max(1.0) * 1e3 => {
+                                format!(" (batch ± {:.3e}, {fitted} batches)", se[j])
+                            }
+                            Some(BatchErrors {
+                                stderr: Some(_),
+                                fitted,
+                                ..
+                            }) => format!(" (batch spread of {fitted} fits: meaningless)"),
                             _ => String::new(),
                         };
                         let own = match p.at_bound {
                             _ if p.fixed => format!("{:<13}", "fixed"),
                             Some(b) => format!("{:<13}", format!("at bound {b}")),
-                            None => format!("± {:<11.3e}", p.stderr),
+                            None if p.stderr.is_finite() && p.determined => {
+                                format!("± {:<11.3e}", p.stderr)
+                            }
+                            None => format!("{:<13}", "± –"),
                         };
                         let _ = writeln!(
                             o,
-                            "       {:<10} {:>14.6e} {own}{batch}{}",
+                            "       {:<10} {:>14.6e} naive {own}{batch}{}{quoted}",
                             p.name,
                             p.value,
                             match (&p.determined, &p.reason) {

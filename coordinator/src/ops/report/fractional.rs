@@ -113,8 +113,7 @@ pub fn sections(run: &RunData) -> Vec<Section> {
                         .with_color(colour)
                         .with_dash(Dash::Dashed),
                     );
-                    let (a, ae) = f.param("alpha");
-                    let (tau, te) = f.param("tau");
+                    let (quote_alpha, quote_tau) = (f.quote("alpha"), f.quote("tau"));
                     let f = &f.fit;
                     let thesis_alpha = thesis::FRACTIONAL_ORDERS
                         .iter()
@@ -124,15 +123,15 @@ pub fn sections(run: &RunData) -> Vec<Section> {
                         });
                     s.compare(
                         format!("α of the ML fit, γ = {}", gamma_text(p.gamma)),
-                        format!("{} (χ²/dof {:.2})", pm(a, ae), f.chi2_per_dof),
+                        format!("{} (χ²/dof {:.2})", quote_alpha, f.chi2_per_dof),
                         format!("exact γ/(1+γ) = {alpha:.4}{thesis_alpha}"),
                     );
                     s.compare(
                         format!("τ_r of the ML fit, γ = {}", gamma_text(p.gamma)),
                         if f.determined {
-                            pm(tau, te)
+                            quote_tau
                         } else {
-                            format!("{} (undetermined: {})", pm(tau, te), f.notes.join("; "))
+                            format!("{quote_tau} (the fit: {})", f.notes.join("; "))
                         },
                         format!("exact ω^(−1/α) = {tau_exact:.4e}"),
                     );

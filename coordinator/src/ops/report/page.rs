@@ -104,6 +104,9 @@ pub struct MlFit {
     pub stderr: [f64; 4],
     /// Whether `stderr` are batch standard errors.
     pub batch: bool,
+    /// The intervals and statuses to quote (jackknife over the batches), when the file holds
+    /// batch means.
+    pub intervals: Option<worker::numerics::intervals::Intervals>,
 }
 
 impl MlFit {
@@ -116,6 +119,21 @@ impl MlFit {
             .map_or((f64::NAN, f64::NAN), |j| {
                 (self.fit.params[j].value, self.stderr[j])
             })
+    }
+
+    /// Parameter `name` as the report quotes it: value, 68 % interval and status from the
+    /// intervals, or, without them, the value ± its naive error, marked so.
+    pub fn quote(&self, name: &str) -> String {
+        let Some(j) = self.fit.params.iter().position(|p| p.name == name) else {
+            return "–".into();
+        };
+        match &self.intervals {
+            Some(iv) => worker::numerics::intervals::describe(&iv.params[j]),
+            None => format!(
+                "{} (naive error: the file has no batch means)",
+                pm(self.fit.params[j].value, self.fit.params[j].stderr)
+            ),
+        }
     }
 }
 
@@ -137,17 +155,20 @@ pub fn ml_fit(
     let mut c = crate::ops::fit::fit_series(run, e, &[(Law::MittagLeffler, options)]);
     let (_, result) = c.fits.pop()?;
     let batch = c.batch_errors.pop().flatten().and_then(|b| b.stderr);
+    let intervals = c.intervals.pop().flatten();
     Some(result.map(|fit| {
         let own: [f64; 4] = std::array::from_fn(|j| fit.params[j].stderr);
         match batch {
             Some(se) => MlFit {
                 stderr: std::array::from_fn(|j| se[j]),
                 batch: true,
+                intervals,
                 fit,
             },
             None => MlFit {
                 stderr: own,
                 batch: false,
+                intervals,
                 fit,
             },
         }

@@ -130,22 +130,13 @@ pub fn sections(run: &RunData) -> Result<Vec<Section>, InputError> {
                             .with_dash(Dash::Dashed),
                         );
                     }
-                    let (tau, te) = f.param("tau");
-                    let (a, ae) = f.param("alpha");
-                    let (r_inf, re) = f.param("rho_inf");
                     s.compare(
                         what,
                         format!(
-                            "τ_r = {}, α = {}, ρ_∞ = {} ({} errors{})",
-                            pm(tau, te),
-                            pm(a, ae),
-                            pm(r_inf, re),
-                            if f.batch { "batch" } else { "naive" },
-                            if f.fit.determined {
-                                ""
-                            } else {
-                                "; not all determined"
-                            }
+                            "{}, {}, {}",
+                            f.quote("tau"),
+                            f.quote("alpha"),
+                            f.quote("rho_inf"),
                         ),
                         reference.clone(),
                     );
