@@ -48,8 +48,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use coordinator::ops::report::rsa::{self, RsaPoint};
+use coordinator::ops::report::rsa::points_of;
 use coordinator::ops::report::{RunData, build_pooled, open_run};
+use worker::analysis::rsa::{self, RsaPoint};
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
 
@@ -201,7 +202,7 @@ fn run(o: &Options, s: &Sweep, lattices: u64, shard: Option<(u32, u32)>, file: &
 /// signal also ends its file properly, with the units it had committed).
 fn complete(file: &Path, lattices: u64) -> bool {
     open_run(file)
-        .is_ok_and(|r| r.file.complete && rsa::points_of(&r).iter().all(|p| p.lattices == lattices))
+        .is_ok_and(|r| r.file.complete && points_of(&r).iter().all(|p| p.lattices == lattices))
 }
 
 /// The lattices of shard `i` of `n` of a sweep of `lattices` (`granular run --shard`'s block).
@@ -288,7 +289,7 @@ fn main() -> Res<()> {
     let refit = match std::fs::read_to_string(&refit_file) {
         Ok(text) => Some(text.trim().to_string()),
         Err(_) => {
-            let points: Vec<RsaPoint> = runs.iter().flat_map(|r| rsa::points_of(&r.1)).collect();
+            let points: Vec<RsaPoint> = runs.iter().flat_map(|r| points_of(&r.1)).collect();
             let constant: Vec<(f64, &RsaPoint)> = points
                 .iter()
                 .filter_map(|p| p.constant.map(|c| (c, p)))

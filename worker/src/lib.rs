@@ -3,6 +3,7 @@
 //! worker loop that runs units received over iceoryx2.
 #![deny(missing_docs)]
 
+pub mod analysis;
 pub mod models;
 pub mod numerics;
 pub mod service;

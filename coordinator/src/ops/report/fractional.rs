@@ -8,12 +8,7 @@ use super::page::{RunData, Section, curve, ml_fit, pm, thin};
 use super::thesis_reference as thesis;
 use plot::{Chart, Color, Dash, LegendPos, PALETTE, Scale, Series};
 use worker::models::ModelSpec;
-use worker::models::fractional::{Estimator, FractionalParams};
-
-/// α = γ/(1 + γ) (eq. 8.1.30).
-pub fn order(gamma: f64) -> f64 {
-    gamma / (1.0 + gamma)
-}
+use worker::models::fractional::{self, Estimator, FractionalParams, alpha_of_gamma};
 
 /// The exact mean density of the model without switch at time t.
 pub fn exact_density(p: &FractionalParams, t: f64) -> f64 {
@@ -25,9 +20,9 @@ pub fn exact_density(p: &FractionalParams, t: f64) -> f64 {
     spec.exact_mean(0, t).unwrap_or(f64::NAN)
 }
 
-/// τ_r = ω^(−1/α).
+/// τ_r = ω^(−1/α) of a point (the model's [`fractional::relaxation_time`]).
 pub fn relaxation_time(p: &FractionalParams) -> f64 {
-    p.omega.powf(-1.0 / order(p.gamma))
+    fractional::relaxation_time(p.omega, alpha_of_gamma(p.gamma))
 }
 
 fn gamma_text(g: f64) -> String {
@@ -87,7 +82,7 @@ pub fn sections(run: &RunData) -> Vec<Section> {
             .with_grid(true);
         for (k, (i, p, c)) in fam.iter().map(|x| (x.0, x.1, &x.2)).enumerate() {
             let colour = PALETTE[k % PALETTE.len()];
-            let alpha = order(p.gamma);
+            let alpha = alpha_of_gamma(p.gamma);
             let label = format!("γ = {}, α = {alpha:.3}", gamma_text(p.gamma));
             let shown = thin(c, 40);
             chart.push(
