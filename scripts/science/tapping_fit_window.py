@@ -63,6 +63,25 @@ def fit(binary, run, window, observable, fix=None):
     return [c for c in json.loads(out) if c["observable"] == observable]
 
 
+def quote(f, name, digits):
+    """A parameter as the tables print it: value and 68 % interval with its status, from the
+    fit's `intervals` (the jackknife over the run's batches); the word where it is not
+    determined; never a ± or a NaN."""
+    iv = f.get("intervals")
+    if not iv:
+        return "— (no intervals: the file has no batch means)"
+    q = next(x for x in iv["params"] if x["name"] == name)
+    lo, hi = q["interval_68"]
+    v = q["value"]
+    if q["status"] == "determined":
+        return f"{v:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+    if q["status"] == "at_bound":
+        if abs(hi - v) <= abs(v - lo):
+            return f"≥ {lo:.{digits}f} (at bound {v:.{digits}f})"
+        return f"≤ {hi:.{digits}f} (at bound {v:.{digits}f})"
+    return f"undetermined ({q.get('reason') or 'not settled'})"
+
+
 def label_key(label):
     """("A", 3.0) from a point label such as `type=A xi=3%` or `type=A rules=program xi=3%`."""
     m = re.search(r"type=(\w+) (?:\S+ )?xi=([0-9.]+)%", label)
@@ -107,8 +126,9 @@ def main():
     print("# Tapping: the ML fit's window, and the thesis's (τ_r, α) tested jointly\n")
     print(
         f"`scripts/science/tapping_fit_window.py` on {', '.join(os.path.basename(r) for r in runs)}; "
-        f"observable `{observable}`; ± the batch standard errors (the spread of the "
-        "per-replica fits). T² is Hotelling's statistic of the thesis's pair against the fit "
+        f"observable `{observable}`; each parameter with its 68 % interval and status (the "
+        "jackknife over the run's batches, docs/analyses.md#fit-uncertainties-and-statuses). "
+        "T² is Hotelling's statistic of the thesis's pair against the fit "
         "with the batch covariance of (τ_r, α), p its F(2, n − 2) tail for n batch fits; "
         "undetermined fits get no test. The last column refits with α held at the thesis's "
         "value (`granular fit --fix alpha=…`).\n"
@@ -129,21 +149,15 @@ def main():
                     continue
                 ref = table[key]
                 f = c["fits"][0]
-                par = {p["name"]: p for p in f["result"]["params"]}
-                se = f.get("batch_stderr") or {}
                 t2, p = hotelling(f, ref)
                 test = f"{t2:.1f} ({p:.2g})" if f["result"]["determined"] else "—"
                 fixed = fit(binary, run, window, observable, f"alpha={ref[1]}")
                 g = next(x for x in fixed if x["point"] == c["point"])["fits"][0]
-                gt = next(q for q in g["result"]["params"] if q["name"] == "tau")
-                gse = (g.get("batch_stderr") or {}).get("tau", float("nan"))
-                undetermined = "" if f["result"]["determined"] else " (undetermined)"
+                test = test if not math.isnan(t2) else "—"
                 print(
                     f"| {key[0]} {key[1]:g} % | {start} | "
-                    f"{par['tau']['value']:.1f} ± {se.get('tau', math.nan):.1f}{undetermined} | "
-                    f"{par['alpha']['value']:.3f} ± {se.get('alpha', math.nan):.3f} | "
-                    f"{ref[0]:g}, {ref[1]:g} | {test} | "
-                    f"{gt['value']:.1f} ± {gse:.1f} |"
+                    f"{quote(f, 'tau', 1)} | {quote(f, 'alpha', 3)} | "
+                    f"{ref[0]:g}, {ref[1]:g} | {test} | {quote(g, 'tau', 1)} |"
                 )
 
 
