@@ -47,6 +47,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         run_id: "sample".into(),
         started: "2026-01-01T00:00:00Z".into(),
         command_line: "write_sample_run".into(),
+        source_revision: None,
     };
     let mut w = RunWriter::create(&out, &meta)?;
     let labels = ["low", "high"];

@@ -419,9 +419,14 @@ fn bad_input_is_refused_with_exit_2_and_nothing_written() {
         &["report", "not-a-run.mcap", "--out", "out"],
         "not a granular run file",
     );
+    // a missing --out directory is created for a good run, and not for a bad one
     refused(
-        &["report", "f.mcap", "--out", "nowhere"],
-        "--out nowhere: no such directory",
+        &["report", "missing.mcap", "--out", "nowhere"],
+        "missing.mcap: no such file",
+    );
+    assert!(
+        !dir.join("nowhere").exists(),
+        "a refused report created its directory"
     );
     refused(
         &["report", "f.mcap", "--out", "f.mcap"],
@@ -450,4 +455,7 @@ fn bad_input_is_refused_with_exit_2_and_nothing_written() {
             .unwrap()
             .contains("<html")
     );
+    // --out into a directory that does not exist yet: created, parents too
+    ok(&dir, &["report", "f.mcap", "--out", "new/sub"]);
+    assert!(dir.join("new/sub/index.html").is_file());
 }

@@ -20,7 +20,7 @@ use worker::numerics::fit::Law;
 #[derive(Debug, Parser)]
 #[command(
     name = "granular",
-    version,
+    version = concat!(env!("CARGO_PKG_VERSION"), " (", env!("GRANULAR_REVISION"), ")"),
     propagate_version = true,
     max_term_width = 100
 )]
@@ -65,6 +65,20 @@ pub enum Command {
     /// ETA and the current ensemble curve of the main observable with its errors (from the
     /// exact per-unit sums in the file); exits when the run is finished or found killed.
     Watch(WatchArgs),
+    /// Print the completion script of a shell for granular (e.g. `granular completions bash >
+    /// ~/.local/share/bash-completion/completions/granular`).
+    Completions(CompletionsArgs),
+    /// Print granular's manual page in roff (e.g. `granular man | man -l -`, or save it as
+    /// `granular.1` in a `man1` directory).
+    Man,
+}
+
+/// `granular completions`.
+#[derive(Debug, Args)]
+pub struct CompletionsArgs {
+    /// The shell.
+    #[arg(value_enum)]
+    pub shell: clap_complete::Shell,
 }
 
 /// `granular watch`.
@@ -157,7 +171,8 @@ pub struct ReportArgs {
     /// (chapter 9 compares sweeps that need runs of different lengths).
     #[arg(required = true, num_args = 1..)]
     pub runs: Vec<PathBuf>,
-    /// Directory to write the figures (SVG and PNG) and `index.html` into; it must exist.
+    /// Directory to write the figures (SVG and PNG) and `index.html` into (created if missing,
+    /// once the runs have been read).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     /// Overwrite files already in --out.

@@ -86,6 +86,8 @@ where
         Command::Resume(a) => cmd_resume(a),
         Command::Report(a) => cmd_report(a),
         Command::Watch(a) => cmd_watch(a),
+        Command::Completions(a) => cmd_completions(&a).map(|()| ExitCode::SUCCESS),
+        Command::Man => cmd_man().map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,
@@ -125,6 +127,24 @@ fn model_flag_hint(e: &clap::Error) -> Option<String> {
          agree with the file's `model`)",
         models.join("` / `granular run ")
     ))
+}
+
+/// `granular completions SHELL`: the shell's completion script, from the clap definitions.
+fn cmd_completions(a: &args::CompletionsArgs) -> Result<(), AppError> {
+    use clap::CommandFactory;
+    let mut out = Vec::new();
+    clap_complete::generate(a.shell, &mut Cli::command(), "granular", &mut out);
+    emit(String::from_utf8_lossy(&out))
+}
+
+/// `granular man`: the manual page (roff), from the clap definitions.
+fn cmd_man() -> Result<(), AppError> {
+    use clap::CommandFactory;
+    let mut out = Vec::new();
+    clap_mangen::Man::new(Cli::command())
+        .render(&mut out)
+        .map_err(AppError::Stdout)?;
+    emit(String::from_utf8_lossy(&out))
 }
 
 /// Writes `text` to standard output: every result the CLI prints goes through here, so a

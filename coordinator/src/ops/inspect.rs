@@ -54,9 +54,12 @@ pub fn document(view: &RunView) -> InspectDocument {
 pub fn describe(view: &RunView) -> String {
     let m = &view.file.meta;
     let mut s = format!(
-        "run {} (granular {}, protocol {}), master seed {}\n{}\ncommand: {}\nunits committed: {}\n",
+        "run {} (granular {}{}, protocol {}), master seed {}\n{}\ncommand: {}\nunits committed: {}\n",
         m.run_id,
         m.program_version,
+        m.source_revision
+            .as_deref()
+            .map_or(String::new(), |r| format!(" at {r}")),
         m.protocol_version,
         m.master_seed,
         if view.file.complete {

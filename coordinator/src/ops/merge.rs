@@ -314,6 +314,7 @@ fn write_merged(
         run_id: format!("merge-{}-{:x}", std::process::id(), proto::wire::unix_ns()),
         started: rmeta.started.clone(),
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
+        source_revision: Some(crate::runfile::records::SOURCE_REVISION.to_string()),
     };
     let mut writer = RunWriter::create(out, &meta)?;
     // step records, snapshots and traces: copied from each shard file (read again)

@@ -236,6 +236,7 @@ pub fn execute(
         run_id: id.clone(),
         started: proto::wire::unix_ns().to_string(),
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
+        source_revision: Some(crate::runfile::records::SOURCE_REVISION.to_string()),
     };
     let writer = RunWriter::create(&settings.out, &meta)?;
     drive(

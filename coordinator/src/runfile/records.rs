@@ -108,7 +108,14 @@ pub struct RunMeta {
     pub started: String,
     /// The command line that started the run.
     pub command_line: String,
+    /// The source revision of the program that wrote the file (`git describe --always
+    /// --dirty` at build time: a `-dirty` suffix says the tree had uncommitted changes);
+    /// `None` in files written before it was recorded.
+    pub source_revision: Option<String>,
 }
+
+/// The source revision of this build (see [`RunMeta::source_revision`]).
+pub const SOURCE_REVISION: &str = env!("GRANULAR_REVISION");
 
 impl RunMeta {
     pub(crate) fn to_fields(&self) -> Result<BTreeMap<String, String>, McapLogError> {
@@ -120,6 +127,9 @@ impl RunMeta {
         m.insert("run_id".into(), self.run_id.clone());
         m.insert("started".into(), self.started.clone());
         m.insert("command_line".into(), self.command_line.clone());
+        if let Some(rev) = &self.source_revision {
+            m.insert("source_revision".into(), rev.clone());
+        }
         Ok(m)
     }
 
@@ -141,6 +151,7 @@ impl RunMeta {
             run_id: get("run_id")?.clone(),
             started: get("started")?.clone(),
             command_line: get("command_line")?.clone(),
+            source_revision: f.get("source_revision").cloned(),
         })
     }
 }

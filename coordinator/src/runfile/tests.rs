@@ -32,6 +32,7 @@ fn meta() -> RunMeta {
         run_id: "run-42".into(),
         started: "2026-12-13T20:00:00Z".into(),
         command_line: "granular run --config c.toml".into(),
+        source_revision: Some("v0-test".into()),
     }
 }
 

@@ -292,7 +292,11 @@ pub fn report(args: &ReportOptions) -> Result<Written, ReportError> {
         .iter()
         .map(|r| open_run(r))
         .collect::<Result<Vec<_>, _>>()?;
-    crate::domain::input::check_output_dir(&args.out)?;
+    // a missing --out directory is created, but only once the runs have been read and the
+    // report built (bad input writes nothing); a file there is refused
+    if args.out.exists() {
+        crate::domain::input::check_output_dir(&args.out)?;
+    }
     let name = |p: &PathBuf| {
         p.file_name()
             .map(|n| n.to_string_lossy().into_owned())
@@ -318,6 +322,14 @@ pub fn report(args: &ReportOptions) -> Result<Written, ReportError> {
             f.display()
         ))
         .into());
+    }
+    if !args.out.exists() {
+        std::fs::create_dir_all(&args.out).map_err(|e| {
+            input_err(format!(
+                "--out {}: cannot create it: {e}",
+                args.out.display()
+            ))
+        })?;
     }
     report.write(&args.out)?;
     Ok(Written {
