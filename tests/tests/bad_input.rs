@@ -90,6 +90,16 @@ fn every_bad_input_is_refused_with_exit_code_2_and_no_file() {
             "does not exist",
         ),
         ("out-exists", &["--out", "existing.mcap"], "--force"),
+        // a negative number is the flag's value, refused by the flag's own check
+        (
+            "realizations-negative",
+            &["--realizations", "-1"],
+            "--realizations",
+        ),
+        ("bins-negative", &["--bins", "-5"], "--bins"),
+        ("workers-negative", &["--workers", "-2"], "--workers"),
+        ("seed-negative", &["--seed", "-1"], "--seed"),
+        ("objects-negative", &["--objects", "-100"], "--objects"),
     ];
     for (case, extra, needle) in cases {
         assert_refused(case, extra, needle);

@@ -19,7 +19,6 @@ use crate::cli::args::ReplayArgs;
 use crate::cli::args::RunArgs;
 use crate::domain::input::InputError;
 use crate::ops::run::RunSettings;
-use clap::Parser;
 use serde::Serialize;
 use std::io::IsTerminal;
 use std::process::ExitCode;
@@ -64,7 +63,7 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
-    let cli = match Cli::try_parse_from(args) {
+    let cli = match parse(args) {
         Ok(c) => c,
         Err(e) => {
             let _ = e.print();
@@ -98,6 +97,36 @@ where
             ExitCode::from(e.exit_code())
         }
     }
+}
+
+/// The command line parsed by [`command`]'s definitions.
+fn parse<I, T>(args: I) -> Result<Cli, clap::Error>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    use clap::FromArgMatches;
+    let mut matches = command().try_get_matches_from(args)?;
+    Cli::from_arg_matches_mut(&mut matches)
+}
+
+/// The clap definitions, every subcommand taking negative numbers as values: `--realizations
+/// -1` is then refused by the flag's own check, which names the flag ("--realizations: -1 is
+/// not ≥ 1"), not as "unexpected argument '-1'".
+pub fn command() -> clap::Command {
+    use clap::CommandFactory;
+    fn negatives(c: clap::Command) -> clap::Command {
+        let names: Vec<String> = c
+            .get_subcommands()
+            .map(|s| s.get_name().to_string())
+            .collect();
+        let mut c = c.allow_negative_numbers(true);
+        for n in names {
+            c = c.mut_subcommand(n, negatives);
+        }
+        c
+    }
+    negatives(Cli::command())
 }
 
 /// For a flag of a model given where `granular run` does not take it (`granular run --config
