@@ -256,7 +256,8 @@ fn step_mismatches(
             });
             let y = stored.and_then(|r| r.value[ob.name].as_f64());
             if y.map(f64::to_bits) != Some(x.to_bits()) {
-                bad.push(format!("{} at step {k}: replay {x}, file {y:?}", ob.name));
+                let file = y.map_or_else(|| "no value".to_string(), |y| y.to_string());
+                bad.push(format!("{} at step {k}: replay {x}, file {file}", ob.name));
             }
         }
     }

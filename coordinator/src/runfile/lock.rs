@@ -22,7 +22,8 @@ pub enum LockError {
         run: PathBuf,
         /// The lock file.
         lock: PathBuf,
-        /// The holder's pid as the lock file states it (`unknown` if it holds none yet).
+        /// The holder's pid as the lock file states it (or, if it wrote none within 0.5 s, a
+        /// phrase saying so).
         holder: String,
     },
     /// The lock file could not be opened, locked or written.
@@ -65,12 +66,22 @@ impl RunLock {
         match file.try_lock() {
             Ok(()) => {}
             Err(TryLockError::WouldBlock) => {
-                let mut s = String::new();
-                let _ = file.read_to_string(&mut s);
-                let holder = match s.trim() {
-                    "" => "unknown".to_string(),
-                    pid => pid.to_string(),
-                };
+                // the holder writes its pid right after it takes the lock: a process that
+                // took it a moment ago may not have yet, so look again for up to 0.5 s
+                let mut holder = String::new();
+                for _ in 0..50 {
+                    let mut s = String::new();
+                    let _ = file.seek(SeekFrom::Start(0));
+                    let _ = file.read_to_string(&mut s);
+                    if !s.trim().is_empty() {
+                        holder = s.trim().to_string();
+                        break;
+                    }
+                    std::thread::sleep(std::time::Duration::from_millis(10));
+                }
+                if holder.is_empty() {
+                    holder = "(its pid not yet written)".to_string();
+                }
                 return Err(LockError::Held {
                     run: run.to_owned(),
                     lock: path,
