@@ -58,9 +58,10 @@ def fmt(p):
 def inside(p, ref):
     if p is None:
         return "—"
+    if p["status"] == "undetermined":
+        return "— (undetermined)"
     lo, hi = p["interval_95"]
-    ok = lo <= ref <= hi
-    return "yes" if ok else ("no" if p["status"] != "undetermined" else "— (undetermined)")
+    return "yes" if lo <= ref <= hi else "no"
 
 
 def main():
@@ -103,7 +104,10 @@ def main():
         par = {p["name"]: p for p in iv["params"]} if iv else {}
         reps, taps = sizes(csv)
         tau = par.get("tau")
-        long_enough = "—" if tau is None else ("yes" if 8 * tau["value"] <= taps else f"no ({8 * tau['value']:.0f})")
+        if tau is None or tau["status"] == "undetermined":
+            long_enough = "—"
+        else:
+            long_enough = "yes" if 8 * tau["value"] <= taps else f"no ({8 * tau['value']:.0f})"
         w = times.get(case)
         print(
             f"| {t.upper()} {x} % | {reps} × {taps} | {fmt(tau)} | {fmt(par.get('alpha'))} | "
