@@ -180,3 +180,69 @@ fn every_bad_input_is_refused_with_exit_code_2_and_no_file() {
     );
     assert!(!dir.join("tessellation.svg").exists());
 }
+
+/// A run of several points is never pooled: `analyze` without `--point` is refused naming the
+/// points, `--point P` analyses that point alone and says which, and the JSON carries it.
+#[test]
+fn the_points_of_a_run_are_analysed_apart() {
+    let dir = test_dir("analyze-points");
+    ok(
+        &dir,
+        &[
+            "run",
+            "tapping",
+            "--xi",
+            "1,3",
+            "--disks",
+            "120",
+            "--taps",
+            "2",
+            "--replicas",
+            "2",
+            "--snapshot-every",
+            "2",
+            "--workers",
+            "1",
+            "--out",
+            "two.mcap",
+            "--quiet",
+        ],
+    );
+    let o = run(&dir, &["analyze", "two.mcap", "--tap", "2"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--point") && err.contains("xi=1%") && err.contains("xi=3%"),
+        "{err}"
+    );
+    let text = ok(&dir, &["analyze", "two.mcap", "--tap", "2", "--point", "1"]);
+    assert!(
+        text.contains("point 1 (type=A xi=3%), tap 2 (2 replicas)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("disks                 240"),
+        "2 replicas of 120: {text}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&ok(
+        &dir,
+        &["analyze", "two.mcap", "--point", "0", "--json"],
+    ))
+    .unwrap();
+    assert!(
+        v["taps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|t| t["point"] == 0)
+    );
+    assert!(
+        v["snapshots"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|s| s["point"] == 0)
+    );
+    let o = run(&dir, &["analyze", "two.mcap", "--point", "7"]);
+    assert_eq!(o.status.code(), Some(2));
+}

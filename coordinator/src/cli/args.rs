@@ -118,6 +118,10 @@ pub struct AnalyzeArgs {
     /// The packing: a CSV of `x,y,d` rows (header and `#` comments allowed), or a tapping
     /// run's MCAP file (its packing snapshots, stored with `--snapshot-every K`).
     pub input: PathBuf,
+    /// MCAP input: analyse only this parameter point (required when the run has several:
+    /// points are never pooled).
+    #[arg(long, value_name = "P")]
+    pub point: Option<u32>,
     /// MCAP input: analyse only this tap.
     #[arg(long)]
     pub tap: Option<u64>,
@@ -153,6 +157,7 @@ impl AnalyzeArgs {
     pub fn options(&self) -> AnalyzeOptions {
         AnalyzeOptions {
             input: self.input.clone(),
+            point: self.point,
             tap: self.tap,
             replica: self.replica,
             cutoff: self.cutoff.clone(),

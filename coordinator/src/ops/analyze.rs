@@ -28,6 +28,8 @@ use worker::structure::{
 pub struct AnalyzeOptions {
     /// The packing: a CSV of `x,y,d` rows, or a tapping run's MCAP file (its snapshots).
     pub input: PathBuf,
+    /// MCAP input: analyse only this parameter point (required when the run has several).
+    pub point: Option<u32>,
     /// MCAP input: analyse only this tap.
     pub tap: Option<u64>,
     /// MCAP input: analyse only this replica.
@@ -65,6 +67,8 @@ impl AnalyzeError {
 /// One packing to analyse, from any input kind.
 #[derive(Debug, Clone)]
 pub struct Snapshot {
+    /// The run's parameter point (None for a single packing).
+    pub point: Option<u32>,
     /// Tap index (None for a single packing).
     pub tap: Option<u64>,
     /// Replica index (None for a single packing).
@@ -78,6 +82,10 @@ pub struct Snapshot {
 /// Per-tap summary, pooled over the replicas.
 #[derive(Debug, Serialize)]
 pub struct TapReport {
+    /// The parameter point (None for a single packing).
+    pub point: Option<u32>,
+    /// The point's label (None for a single packing).
+    pub label: Option<String>,
     /// Tap (None for a single packing).
     pub tap: Option<u64>,
     /// Replicas pooled.
@@ -98,6 +106,8 @@ pub struct DiskContacts {
 /// One analysed snapshot with its per-element data.
 #[derive(Debug, Serialize)]
 pub struct SnapshotReport {
+    /// The parameter point.
+    pub point: Option<u32>,
     /// Tap.
     pub tap: Option<u64>,
     /// Replica.
@@ -153,6 +163,7 @@ fn csv_snapshots(path: &Path, container: Option<Container>) -> Result<Vec<Snapsh
     let disks =
         csv::parse_disks(&text).map_err(|e| input_err(format!("{}: {e}", path.display())))?;
     Ok(vec![Snapshot {
+        point: None,
         tap: None,
         replica: None,
         disks,
@@ -174,6 +185,7 @@ pub fn run_snapshots(
         all.push((
             r.point,
             Snapshot {
+                point: Some(r.point),
                 tap: Some(s.tap),
                 replica: realization,
                 disks: s
@@ -196,9 +208,10 @@ pub fn run_snapshots(
 /// `tap` and `replica`.
 fn mcap_snapshots(
     path: &Path,
+    point: Option<u32>,
     tap: Option<u64>,
     replica: Option<u64>,
-) -> Result<Vec<Snapshot>, AnalyzeError> {
+) -> Result<(Vec<Snapshot>, Option<String>), AnalyzeError> {
     let file = crate::runfile::reader::read_run(path)
         .map_err(|e| input_err(format!("{}: {e}", path.display())))?;
     let mut all: Vec<Snapshot> = run_snapshots(&file)
@@ -206,6 +219,58 @@ fn mcap_snapshots(
         .into_iter()
         .map(|(_, s)| s)
         .collect();
+    // the points with snapshots, and their labels: a run of several is never pooled
+    let labels: Vec<(u32, String)> = crate::runfile::config::StoredConfig::read(&file.meta.config)
+        .map(|c| {
+            c.plan
+                .points
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (i as u32, p.label.clone()))
+                .collect()
+        })
+        .unwrap_or_default();
+    let mut with_snaps: Vec<u32> = all.iter().filter_map(|s| s.point).collect();
+    with_snaps.sort_unstable();
+    with_snaps.dedup();
+    let name = |p: u32| {
+        labels
+            .iter()
+            .find(|(i, _)| *i == p)
+            .map_or(format!("{p}"), |(_, l)| format!("{p} ({l})"))
+    };
+    let chosen = match point {
+        Some(p) if with_snaps.contains(&p) => p,
+        Some(p) => {
+            return Err(input_err(format!(
+                "--point {p}: the run holds snapshots of points {} only",
+                with_snaps
+                    .iter()
+                    .map(|&q| name(q))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        }
+        None if with_snaps.len() > 1 => {
+            return Err(input_err(format!(
+                "{}: the run holds snapshots of {} points ({}); choose one with --point P \
+                 (points are never pooled)",
+                path.display(),
+                with_snaps.len(),
+                with_snaps
+                    .iter()
+                    .map(|&q| name(q))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        }
+        None => with_snaps.first().copied().unwrap_or(0),
+    };
+    all.retain(|s| s.point == Some(chosen));
+    let label = labels
+        .iter()
+        .find(|(i, _)| *i == chosen)
+        .map(|(_, l)| l.clone());
     if all.is_empty() {
         return Err(input_err(format!(
             "{}: the run holds no packing snapshots (a tapping run stores them with --snapshot-every K)",
@@ -241,7 +306,7 @@ fn mcap_snapshots(
         tap.is_none_or(|t| s.tap == Some(t)) && replica.is_none_or(|r| s.replica == Some(r))
     });
     all.sort_by_key(|s| (s.tap, s.replica));
-    Ok(all)
+    Ok((all, label))
 }
 
 fn parameters(args: &AnalyzeOptions) -> Result<StructureParameters, AnalyzeError> {
@@ -303,16 +368,20 @@ pub fn analyze(args: &AnalyzeOptions) -> Result<AnalyzeReport, AnalyzeError> {
         .box_width
         .as_ref()
         .map(|w| Container::tapping_box(w.value));
-    let (format, snapshots) = match input_kind(&args.input) {
+    let (format, snapshots, label) = match input_kind(&args.input) {
         InputKind::Csv => {
-            if args.tap.is_some() || args.replica.is_some() {
+            if args.tap.is_some() || args.replica.is_some() || args.point.is_some() {
                 return Err(input_err(
-                    "--tap and --replica select snapshots of an MCAP run; a CSV holds one packing",
+                    "--point, --tap and --replica select snapshots of an MCAP run; a CSV holds \
+                     one packing",
                 ));
             }
-            ("csv", csv_snapshots(&args.input, container)?)
+            ("csv", csv_snapshots(&args.input, container)?, None)
         }
-        InputKind::Mcap => ("mcap", mcap_snapshots(&args.input, args.tap, args.replica)?),
+        InputKind::Mcap => {
+            let (s, label) = mcap_snapshots(&args.input, args.point, args.tap, args.replica)?;
+            ("mcap", s, label)
+        }
     };
     if snapshots.is_empty() {
         return Err(input_err(format!(
@@ -346,6 +415,8 @@ pub fn analyze(args: &AnalyzeOptions) -> Result<AnalyzeReport, AnalyzeError> {
                 .map(|(_, st)| st)
                 .collect();
             TapReport {
+                point: snapshots.first().and_then(|s| s.point),
+                label: label.clone(),
                 tap,
                 replicas: parts.len(),
                 summary: summarize(&parts, &params),
@@ -365,6 +436,7 @@ pub fn analyze(args: &AnalyzeOptions) -> Result<AnalyzeReport, AnalyzeError> {
             .iter()
             .zip(structures)
             .map(|(snap, st)| SnapshotReport {
+                point: snap.point,
                 tap: snap.tap,
                 replica: snap.replica,
                 disks: (0..snap.disks.len())
@@ -386,7 +458,12 @@ pub fn describe(t: &TapReport) -> String {
     let s = &t.summary;
     let mut o = String::new();
     if let Some(tap) = t.tap {
-        let _ = writeln!(o, "tap {tap} ({} replicas)", t.replicas);
+        let point = match (t.point, &t.label) {
+            (Some(p), Some(l)) => format!("point {p} ({l}), "),
+            (Some(p), None) => format!("point {p}, "),
+            _ => String::new(),
+        };
+        let _ = writeln!(o, "{point}tap {tap} ({} replicas)", t.replicas);
     }
     let _ = writeln!(o, "disks                 {}", s.disks);
     let _ = writeln!(
