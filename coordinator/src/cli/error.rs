@@ -94,8 +94,14 @@ impl AppError {
         }
     }
 
-    /// The process exit code: [`EXIT_INPUT`] for bad input, else [`EXIT_FAILURE`].
+    /// The process exit code: [`EXIT_INPUT`] for bad input, 128 + the signal for a run stopped
+    /// by SIGINT (130) or SIGTERM (143), else [`EXIT_FAILURE`].
     pub fn exit_code(&self) -> u8 {
+        if let AppError::Output(e) = self
+            && let Some(s) = e.signal()
+        {
+            return (128 + s).clamp(0, 255) as u8;
+        }
         if self.is_input() {
             EXIT_INPUT
         } else {

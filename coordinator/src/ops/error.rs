@@ -40,6 +40,20 @@ pub enum OpError {
         /// The cause.
         source: RunError,
     },
+    /// The run was stopped by a signal (SIGINT, SIGTERM): its file holds the committed units
+    /// and resumes.
+    #[error(
+        "stopped by {}; the committed units are kept in {file}: `granular resume {file}` \
+         continues the run",
+        crate::runtime::transport::signal_name(*signal),
+        file = path.display()
+    )]
+    Interrupted {
+        /// The run file.
+        path: PathBuf,
+        /// The signal's number.
+        signal: i32,
+    },
     /// Writing the results of a finished run failed (a full disk); the file holds every
     /// committed unit.
     #[error(
@@ -92,6 +106,14 @@ pub enum OpError {
 }
 
 impl OpError {
+    /// The signal that stopped the run, if one did.
+    pub fn signal(&self) -> Option<i32> {
+        match self {
+            OpError::Interrupted { signal, .. } => Some(*signal),
+            _ => None,
+        }
+    }
+
     /// Whether this is bad input (exit 2).
     pub fn is_input(&self) -> bool {
         match self {

@@ -293,6 +293,15 @@ pub(crate) fn drive(
             // keep what was committed readable (a resume's `.resuming` file is picked up by
             // the next resume of the run's file, which the message names)
             let _ = sink.writer.finish();
+            if let crate::runtime::run_loop::RunError::Transport(
+                crate::runtime::transport::TransportError::Interrupted { signal },
+            ) = e
+            {
+                return Err(OpError::Interrupted {
+                    path: settings.out.clone(),
+                    signal,
+                });
+            }
             return Err(OpError::RunFailed {
                 path: settings.out.clone(),
                 source: e,

@@ -3,7 +3,7 @@
 //! - [`InProcHub`]: worker threads over bounded channels (unit tests, `--workers 0`-style
 //!   debugging), with optional fault injection.
 
-use iceoryx2::node::{NodeCleanupFailure, NodeWaitFailure};
+use iceoryx2::node::NodeCleanupFailure;
 use iceoryx2::prelude::*;
 use proto::wire::{SampleBatch, WorkRequest, WorkResponse};
 use std::process::{Child, Command, Stdio};
@@ -124,9 +124,12 @@ pub enum TransportError {
         /// OS error.
         error: String,
     },
-    /// The user asked to stop (SIGINT/SIGTERM).
-    #[error("interrupted")]
-    Interrupted,
+    /// The user asked to stop: SIGINT (2) or SIGTERM (15), the signal's number.
+    #[error("stopped by {}", signal_name(*signal))]
+    Interrupted {
+        /// The signal's number.
+        signal: i32,
+    },
 }
 
 /// The coordinator's side of a transport.
@@ -143,6 +146,15 @@ pub trait Hub {
     fn idle(&self, wait: Duration) -> Result<(), TransportError>;
     /// Stops every worker still running.
     fn shutdown(&mut self);
+}
+
+/// `SIGINT`, `SIGTERM` or `signal N`.
+pub fn signal_name(signal: i32) -> String {
+    match signal {
+        2 => "SIGINT".into(),
+        15 => "SIGTERM".into(),
+        n => format!("signal {n}"),
+    }
 }
 
 fn ipc_err(e: impl std::fmt::Debug) -> TransportError {
@@ -282,6 +294,8 @@ pub fn clean_stale_nodes(config: &Config) -> StaleNodes {
 
 /// Worker processes over iceoryx2.
 pub struct IpcHub {
+    // kept for its lifetime: the node owns the services and the signal handler `idle` reads
+    #[allow(dead_code)]
     node: Node<ipc::Service>,
     server: iceoryx2::port::server::Server<ipc::Service, WorkRequest, (), WorkResponse, ()>,
     subscriber: iceoryx2::port::subscriber::Subscriber<ipc::Service, SampleBatch, ()>,
@@ -485,12 +499,19 @@ impl Hub for IpcHub {
     }
 
     fn idle(&self, wait: Duration) -> Result<(), TransportError> {
-        match self.node.wait(wait) {
-            // any signal (SIGCONT after a SIGSTOP, SIGWINCH, …) cuts the sleep short: go on; a
-            // SIGINT/SIGTERM is reported as a termination request by this or the next wait
-            Ok(()) | Err(NodeWaitFailure::Interrupt) => Ok(()),
-            Err(NodeWaitFailure::TerminationRequest) => Err(TransportError::Interrupted),
-        }
+        // what `Node::wait` does, keeping which signal asked to stop (its termination check
+        // consumes the signal without saying which): the node's signal handler records the
+        // last signal; any signal (SIGCONT after a SIGSTOP, SIGWINCH, …) cuts the sleep short
+        use iceoryx2_bb_posix::signal::{NonFatalFetchableSignal, SignalHandler};
+        let check = || match SignalHandler::last_signal() {
+            Some(s @ (NonFatalFetchableSignal::Interrupt | NonFatalFetchableSignal::Terminate)) => {
+                Err(TransportError::Interrupted { signal: s as i32 })
+            }
+            _ => Ok(()),
+        };
+        check()?;
+        let _ = iceoryx2_bb_posix::clock::nanosleep(wait);
+        check()
     }
 
     fn shutdown(&mut self) {
