@@ -4,6 +4,8 @@ statuses (jackknife over the run's 16 batches, `granular fit --json`), beside th
 
     python3 scripts/science/table_4_2_table.py [DIR]   > DIR/README.md
 
+DIR/findings.md (what the cases say, written by hand) is appended when it exists.
+
 DIR (default figures/tapping/table-4.2) holds, per case T-X (written by
 scripts/science/table_4_2_rerun.sh): T-X.fit.json (`granular fit RUN --from 10 --json`, the
 fit window fixed before the runs), T-X.csv.gz (the per-replica series) and times.txt. The
@@ -116,6 +118,11 @@ def main():
         )
     if not any(os.path.exists(os.path.join(d, f"{c}.fit.json")) for c in ORDER):
         print("\n(no finished case yet)")
+    # the findings, written by hand as the cases come in
+    findings = os.path.join(d, "findings.md")
+    if os.path.exists(findings):
+        print()
+        print(open(findings, encoding="utf-8").read().rstrip())
 
 
 if __name__ == "__main__":
