@@ -69,3 +69,32 @@ fn sigint_stops_with_130_and_the_run_resumes() {
 fn sigterm_stops_with_143_and_the_run_resumes() {
     stopped_by("-TERM", 143, "SIGTERM");
 }
+
+/// Log lines of the coordinator and of its workers carry no ANSI colour codes into a pipe
+/// (here the test's), even at `RUST_LOG=debug`.
+#[test]
+fn logs_into_a_pipe_have_no_colour_codes() {
+    let dir = test_dir("no-colour");
+    let out = Command::new(granular())
+        .args([
+            "run",
+            "fractional",
+            "--gamma",
+            "1",
+            "--realizations",
+            "200",
+            "--workers",
+            "2",
+            "--quiet",
+            "--out",
+            "c.mcap",
+        ])
+        .env("RUST_LOG", "debug")
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("DEBUG"), "no debug log: {err}");
+    assert!(!err.contains('\u{1b}'), "ANSI codes in a pipe:\n{err}");
+}

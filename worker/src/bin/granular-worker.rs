@@ -54,9 +54,14 @@ fn main() -> ExitCode {
     let (Ok(worker), Ok(pid)) = (worker.parse::<u32>(), pid.parse::<u32>()) else {
         return usage();
     };
+    // colours only on a terminal and not under NO_COLOR (https://no-color.org), as the
+    // coordinator's: a worker's stderr is the coordinator's, often a pipe or a log file
+    let colours = std::io::IsTerminal::is_terminal(&std::io::stderr())
+        && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
     tracing_subscriber::fmt()
         .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
         .with_writer(std::io::stderr)
+        .with_ansi(colours)
         .init();
     iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
     start_watchdog(pid);
