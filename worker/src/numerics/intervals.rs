@@ -167,7 +167,8 @@ fn incomplete_beta(x: f64, a: f64, b: f64) -> f64 {
     ln_front.exp() * f / a
 }
 
-/// ln Γ(x), x > 0 (Lanczos, g = 7; relative error ~1e-15).
+/// ln Γ(x), x > 0 (Lanczos, g = 7; relative error ~1e-15). Not `mittag_leffler::gamma`:
+/// the quantile needs Γ of ν/2 for any ν, and Γ itself overflows beyond x ≈ 171.
 fn ln_gamma(x: f64) -> f64 {
     const C: [f64; 9] = [
         0.999_999_999_999_809_9,
