@@ -22,6 +22,8 @@
 #   B 5 % (undetermined), 16 for the others.
 # The fit window (taps 10–end) is the one the committed table used, fixed before these runs.
 # If a case's new τ_r needs more than N/8 taps, the log says so (the run is not extended).
+# Five cases came out shorter than 8 of their own new τ_r; their taps were raised once from
+# that τ_r (the comments below give it), with a margin, and they were rerun.
 #
 # GRANULAR_BIN: directory of granular and granular-worker (default target/release; copy them
 # elsewhere so a rebuild does not change the binary mid-table). PYTHON: an interpreter with
@@ -46,16 +48,16 @@ cases=(
   "b-0.7 64 300"   # 28.9
   "b-3   32 500"   # 54.4 (α at its bound)
   "b-5   32 400"   # undetermined; 44.5 with α fixed
-  "a-0.1 16 1500"  # 183.0
-  "a-0.2 16 900"   # 108.5
+  "a-0.1 16 2000"  # 183.0; the 1500-tap run gave 189.8 (8 τ_r = 1519): rerun at the cap
+  "a-0.2 16 1300"  # 108.5; the 900-tap run gave 141.3 (8 τ_r = 1130)
   "a-0.3 16 700"   # 80.2
   "a-1   16 300"   # 29.5
   "a-2   16 200"   # 14.7
   "a-3   16 200"   # 12.5
   "a-5   16 200"   # 15.4
-  "b-0.1 16 700"   # 87.3
-  "b-0.2 16 400"   # 47.3
-  "b-0.3 16 300"   # 35.3
+  "b-0.1 16 1000"  # 87.3; the 700-tap run gave 104.0 (8 τ_r = 832)
+  "b-0.2 16 500"   # 47.3; the 400-tap run gave 52.8 (8 τ_r = 422)
+  "b-0.3 16 450"   # 35.3; the 300-tap run gave 47.7 (8 τ_r = 382)
   "b-1   16 200"   # 18.0
   "b-2   16 200"   # 15.7
 )
@@ -84,6 +86,8 @@ for c in "${cases[@]}"; do
   if "$py" -c "import sys; sys.exit(0 if 8*float(sys.argv[1]) > int(sys.argv[2]) else 1)" "$tau" "$taps"; then
     note=" (8 tau_r = $("$py" -c "print(round(8*float('$tau')))") > $taps taps: a longer run is needed)"
   fi
+  # a rerun of a case replaces its line
+  if [ -f "$dest/times.txt" ]; then sed -i "/^$name: /d" "$dest/times.txt"; fi
   echo "$name: $reps x $taps, ${wall} s wall, $(echo "$user + $sys" | bc) s CPU, tau_r $tau$note" \
     | tee -a "$dest/times.txt"
   if [ "${COMMIT:-1}" = 1 ]; then
