@@ -8,6 +8,7 @@ use crate::domain::number::{Number, finite_number, positive_number, positive_u32
 use crate::domain::shard::{Shard, shard_arg};
 use crate::ops::analyze::AnalyzeOptions;
 use crate::ops::report::ReportOptions;
+use crate::runtime::watchdog::StallLimit;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use worker::numerics::fit::Law;
@@ -204,6 +205,9 @@ pub struct ResumeArgs {
     /// No progress bar even on a terminal.
     #[arg(long)]
     pub quiet: bool,
+    /// The stall limit (its help is [`STALL_HELP`]).
+    #[arg(long, value_name = "SECONDS|auto|off", default_value = "auto", help = STALL_HELP)]
+    pub stall_timeout: StallLimit,
 }
 
 /// `granular run`.
@@ -275,7 +279,16 @@ pub struct CommonArgs {
     /// (fractional, tapping), `coverage` (rsa)].
     #[arg(long, global = true, value_name = "NAME")]
     pub target_observable: Option<String>,
+    /// The stall limit (its help is [`STALL_HELP`]).
+    #[arg(long, global = true, value_name = "SECONDS|auto|off", default_value = "auto", help = STALL_HELP)]
+    pub stall_timeout: StallLimit,
 }
+
+/// The help of `--stall-timeout` (`run` and `resume`).
+const STALL_HELP: &str = "Kill and replace a worker that holds work and sends nothing (no \
+sample, checkpoint or request) for this long; its unit continues from its last checkpoint on \
+another worker, and the results are those of an uninterrupted run. `auto`: max(120 s, 20 × the \
+longest silence seen so far in the run), doubled after each stall; `off`: wait forever.";
 
 /// `granular merge`.
 #[derive(Debug, Args)]

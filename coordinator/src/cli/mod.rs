@@ -239,8 +239,13 @@ fn cmd_run(args: RunArgs) -> Result<ExitCode, AppError> {
 
 fn cmd_resume(args: crate::cli::args::ResumeArgs) -> Result<ExitCode, AppError> {
     let exe = worker_exe()?;
-    let outcome =
-        crate::ops::resume::resume(&args.run, exe, args.quiet, &mut progress_bar(args.quiet))?;
+    let outcome = crate::ops::resume::resume(
+        &args.run,
+        exe,
+        args.quiet,
+        args.stall_timeout,
+        &mut progress_bar(args.quiet),
+    )?;
     emit(&outcome.summary)?;
     emit(format_args!("{}\n", args.run.display()))?;
     Ok(ExitCode::SUCCESS)

@@ -74,6 +74,7 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
         checkpoint_every,
         target_sem,
         target_observable,
+        stall_timeout,
     } = args.common;
     let target_sem = match (target_sem, &file.target_sem) {
         (Some(s), _) => Some(s.value),
@@ -212,6 +213,7 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
         quiet,
         shard,
         target,
+        stall: stall_timeout,
     })
 }
 

@@ -33,6 +33,7 @@ pub fn resume(
     path: &Path,
     worker_exe: PathBuf,
     quiet: bool,
+    stall: crate::runtime::watchdog::StallLimit,
     progress: &mut dyn Progress,
 ) -> Result<Executed, OpError> {
     if !path.exists() {
@@ -88,6 +89,7 @@ pub fn resume(
         quiet,
         shard: stored.shard,
         target: stored.target,
+        stall,
     };
     let id = run_id();
     let mut writer = RunWriter::create(&tmp, &file.meta)?;

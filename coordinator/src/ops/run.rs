@@ -53,6 +53,9 @@ pub struct RunSettings {
     /// Stop each point at this standard error (`--target-sem`); the points' realizations
     /// are then caps.
     pub target: Option<crate::domain::target::TargetSem>,
+    /// When a silent worker that holds work is killed and replaced (`--stall-timeout`; not
+    /// stored: it does not change the results).
+    pub stall: crate::runtime::watchdog::StallLimit,
 }
 
 impl RunSettings {
@@ -138,6 +141,12 @@ impl ResultSink for McapSink {
     fn unit_progress(&mut self, _plan: &Plan, u: &UnitProgress) -> Result<(), SinkError> {
         let t = self.started.elapsed().as_nanos() as u64;
         self.writer.write_unit_progress(u, t)?;
+        Ok(())
+    }
+
+    fn worker_event(&mut self, e: &crate::runfile::records::WorkerEvent) -> Result<(), SinkError> {
+        let t = self.started.elapsed().as_nanos() as u64;
+        self.writer.write_worker_event(e, t)?;
         Ok(())
     }
 }
@@ -283,6 +292,7 @@ pub(crate) fn drive(
         restored_checkpoints: restart.checkpoints,
         restored_progress: restart.progress,
         target: settings.target.clone(),
+        stall: settings.stall,
     };
     let result =
         crate::runtime::run_loop::run(&settings.plan, &options, &mut hub, &mut sink, progress);

@@ -19,7 +19,9 @@ use crate::runfile::config::StoredConfig;
 use crate::runfile::error::McapLogError;
 use crate::runfile::lock::live_holder;
 use crate::runfile::reader::{RunFile, read_run};
-use crate::runfile::records::{EnsembleRow, EnsembleSeries, TargetRecord, finite};
+use crate::runfile::records::{
+    EnsembleRow, EnsembleSeries, TargetRecord, WorkerEvent, WorkerEventKind, finite,
+};
 use crate::runfile::view::RunView;
 use crate::runtime::ledger::shard_block;
 use serde::Serialize;
@@ -118,6 +120,8 @@ pub struct WatchDocument {
     pub target: Option<TargetSem>,
     /// Where a finished `--target-sem` run's points stopped.
     pub target_stops: Vec<TargetRecord>,
+    /// Workers that stalled (killed and replaced) or died, in order.
+    pub worker_events: Vec<WorkerEvent>,
 }
 
 /// One point of a [`WatchDocument`]: progress, and the curve of the main observable in the
@@ -250,6 +254,7 @@ impl Watcher {
             state: RunState::Live,
             target: None,
             target_stops: Vec::new(),
+            worker_events: Vec::new(),
         }
     }
 
@@ -356,6 +361,7 @@ impl Watcher {
             state,
             target: stored.target.clone(),
             target_stops: file.target.clone(),
+            worker_events: file.worker_events.clone(),
         }
     }
 }
@@ -590,6 +596,20 @@ pub fn describe(d: &WatchDocument) -> String {
         s.push_str(&format!(
             "target: largest sem of {} ≤ {:e} at every point\n",
             t.observable, t.sem
+        ));
+    }
+    for e in &d.worker_events {
+        let what = match e.event {
+            WorkerEventKind::Stalled => format!(
+                "STALLED: no progress for {:.1} s (limit {:.1} s), killed and replaced",
+                e.silent_s.unwrap_or(f64::NAN),
+                e.limit_s.unwrap_or(f64::NAN)
+            ),
+            WorkerEventKind::Died => format!("died ({}), replaced", e.description),
+        };
+        s.push_str(&format!(
+            "worker {} {what}; {} unit(s) went back to the queue\n",
+            e.worker, e.units_returned
         ));
     }
     for p in &d.points {

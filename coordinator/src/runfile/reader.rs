@@ -42,6 +42,8 @@ pub struct RunFile {
     pub checkpoints: Vec<crate::runfile::records::CheckpointRecord>,
     /// Progress of units not yet committed, in file order.
     pub unit_progress: Vec<crate::runfile::records::UnitProgress>,
+    /// Workers that stalled or died, in file order.
+    pub worker_events: Vec<WorkerEvent>,
     /// Where each point of a `--target-sem` run stopped (empty for other runs, and for a
     /// target run cut short before its end).
     pub target: Vec<TargetRecord>,
@@ -116,6 +118,7 @@ enum ChannelKind {
     UnitSums,
     Checkpoint,
     UnitProgress,
+    Workers,
     Target,
     Record { point: u32, kind: String },
     Trace { point: u32 },
@@ -136,6 +139,7 @@ struct Scan {
     unit_sums: Vec<UnitSumsRecord>,
     checkpoints: Vec<crate::runfile::records::CheckpointRecord>,
     unit_progress: Vec<crate::runfile::records::UnitProgress>,
+    worker_events: Vec<WorkerEvent>,
     target: Vec<TargetRecord>,
     data_end: bool,
 }
@@ -187,6 +191,8 @@ impl Scan {
                     ChannelKind::Checkpoint
                 } else if c.topic == UNIT_PROGRESS_TOPIC {
                     ChannelKind::UnitProgress
+                } else if c.topic == WORKERS_TOPIC {
+                    ChannelKind::Workers
                 } else if c.topic == TARGET_TOPIC {
                     ChannelKind::Target
                 } else if let Some(kind) = md.get("record_kind") {
@@ -265,6 +271,11 @@ impl Scan {
                         let v = serde_json::from_slice(&data)
                             .map_err(|e| self.malformed(format!("unit progress message: {e}")))?;
                         self.unit_progress.push(v);
+                    }
+                    Some(ChannelKind::Workers) => {
+                        let v = serde_json::from_slice(&data)
+                            .map_err(|e| self.malformed(format!("worker event message: {e}")))?;
+                        self.worker_events.push(v);
                     }
                     Some(ChannelKind::Target) => {
                         let v = serde_json::from_slice(&data)
@@ -362,6 +373,7 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
         unit_sums: Vec::new(),
         checkpoints: Vec::new(),
         unit_progress: Vec::new(),
+        worker_events: Vec::new(),
         target: Vec::new(),
         data_end: false,
     };
@@ -418,6 +430,7 @@ pub fn read_run(path: &Path) -> Result<RunFile, McapLogError> {
         unit_sums: scan.unit_sums,
         checkpoints: scan.checkpoints,
         unit_progress: scan.unit_progress,
+        worker_events: scan.worker_events,
         target: scan.target,
         complete: cut_short.is_none() && scan.data_end,
     })

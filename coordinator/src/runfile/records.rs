@@ -85,6 +85,38 @@ pub struct TargetRecord {
     pub reached: bool,
 }
 
+/// Topic of the events of the run's workers ([`WorkerEvent`]).
+pub const WORKERS_TOPIC: &str = "/workers";
+
+/// What happened to a worker.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum WorkerEventKind {
+    /// It held work and said nothing past the stall limit: killed and replaced.
+    Stalled,
+    /// It exited with an error or was killed from outside: replaced.
+    Died,
+}
+
+/// A worker that stalled or died, as logged on [`WORKERS_TOPIC`] when the coordinator
+/// notices (its units go back to the queue and continue from their last checkpoints).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[schemars(title = "granular worker event")]
+pub struct WorkerEvent {
+    /// The worker's index in the run (replacements get new ones).
+    pub worker: u32,
+    /// What happened.
+    pub event: WorkerEventKind,
+    /// For a stall: how long it had been silent (s).
+    pub silent_s: Option<f64>,
+    /// For a stall: the limit in force (s).
+    pub limit_s: Option<f64>,
+    /// Units it held, returned to the queue.
+    pub units_returned: u64,
+    /// Its exit status, or what was done.
+    pub description: String,
+}
+
 /// Topic of the per-unit records.
 pub const UNITS_TOPIC: &str = "/units";
 

@@ -470,6 +470,18 @@ fn every_channel(path: &Path) {
         8,
     )
     .unwrap();
+    w.write_worker_event(
+        &crate::runfile::records::WorkerEvent {
+            worker: 1,
+            event: crate::runfile::records::WorkerEventKind::Stalled,
+            silent_s: Some(2.5),
+            limit_s: Some(2.0),
+            units_returned: 1,
+            description: "killed after 2.5 s without progress".into(),
+        },
+        9,
+    )
+    .unwrap();
     w.write_sums(&SumsRecord {
         point: 0,
         observable: "density".into(),
@@ -527,6 +539,7 @@ fn every_message_validates_against_its_channels_derived_schema() {
             ("/unit_progress", "granular.UnitProgress"),
             ("/unit_sums", "granular.UnitSums"),
             ("/units", "granular.Unit"),
+            ("/workers", "granular.WorkerEvent"),
         ],
         "every channel kind, under the schema names old readers know"
     );

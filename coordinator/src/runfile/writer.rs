@@ -465,6 +465,21 @@ impl RunWriter {
         self.flush()
     }
 
+    /// Logs a worker's stall or death on [`WORKERS_TOPIC`] and flushes (`watch` shows it).
+    pub fn write_worker_event(
+        &mut self,
+        e: &crate::runfile::records::WorkerEvent,
+        log_time_ns: u64,
+    ) -> Result<(), McapLogError> {
+        let id = self.fixed_channel::<crate::runfile::records::WorkerEvent>(
+            WORKERS_TOPIC,
+            "granular.WorkerEvent",
+        )?;
+        let data = serde_json::to_vec(e)?;
+        self.write_json(id, log_time_ns, &data)?;
+        self.flush()
+    }
+
     /// Writes a metadata record (e.g. `timing`, `fits`) and flushes. The name `run` is
     /// reserved for the record [`Self::create`] writes.
     pub fn write_metadata(

@@ -7,10 +7,12 @@
 //! - [`transport`]: worker processes over iceoryx2 ([`transport::IpcHub`]), or in-process
 //!   workers for tests;
 //! - [`run_loop`]: the coordinator's loop: hands out units, ingests batches, reports progress;
-//! - [`target`]: the stopping rule of a `--target-sem` run (units accepted in order).
+//! - [`target`]: the stopping rule of a `--target-sem` run (units accepted in order);
+//! - [`watchdog`]: stall detection (a silent worker that holds work is killed and replaced).
 
 pub mod ledger;
 pub mod memory;
 pub mod run_loop;
 pub mod target;
 pub mod transport;
+pub mod watchdog;

@@ -10,6 +10,7 @@ use crate::domain::accumulate::BinSums;
 use crate::runfile::error::McapLogError;
 use crate::runfile::records::CheckpointRecord;
 use crate::runfile::records::UnitProgress;
+use crate::runfile::records::{WorkerEvent, WorkerEventKind};
 use crate::runtime::ledger::Committed;
 use crate::runtime::ledger::Event;
 use crate::runtime::ledger::Ledger;
@@ -19,6 +20,7 @@ use crate::runtime::target::Stopper;
 use crate::runtime::transport::Handler;
 use crate::runtime::transport::Hub;
 use crate::runtime::transport::TransportError;
+use crate::runtime::watchdog::{Stall, StallLimit, Watchdog};
 use hdrhistogram::Histogram;
 use proto::wire::{SampleBatch, WorkRequest, WorkResponse, request_kind, response_kind, unix_ns};
 use std::time::{Duration, Instant};
@@ -79,6 +81,11 @@ pub trait ResultSink {
 
     /// A unit not yet committed completed another `checkpoint_every` realizations.
     fn unit_progress(&mut self, _plan: &Plan, _progress: &UnitProgress) -> Result<(), SinkError> {
+        Ok(())
+    }
+
+    /// A worker stalled or died (and was replaced).
+    fn worker_event(&mut self, _event: &WorkerEvent) -> Result<(), SinkError> {
         Ok(())
     }
 }
@@ -151,6 +158,8 @@ pub struct RunOptions {
     /// Stop each point at a target standard error ([`crate::runtime::target`]); `None`
     /// runs every realization.
     pub target: Option<crate::domain::target::TargetSem>,
+    /// When a silent worker that holds work is killed and replaced ([`crate::runtime::watchdog`]).
+    pub stall: StallLimit,
 }
 
 /// A unit committed by an earlier run, with its exact sums.
@@ -183,8 +192,10 @@ pub struct Timing {
     pub batches: u64,
     /// Time the coordinator spent ingesting (in `Handler::batch`).
     pub ingest: Duration,
-    /// Workers that died and were replaced.
+    /// Workers that died and were replaced (the stalled ones included).
     pub worker_failures: u32,
+    /// Workers found stalled, killed and replaced.
+    pub workers_stalled: u32,
     /// Units of dead workers resumed from their last completed realization.
     pub units_resumed: u64,
     /// Realizations those units kept (not computed again).
@@ -256,6 +267,7 @@ impl Timing {
                 format!("{:.3e}", self.ingest_rate()),
             ),
             ("worker_failures".into(), self.worker_failures.to_string()),
+            ("workers_stalled".into(), self.workers_stalled.to_string()),
             ("units_resumed".into(), self.units_resumed.to_string()),
             ("checkpoints".into(), self.checkpoints.to_string()),
             ("checkpoint_bytes".into(), self.checkpoint_bytes.to_string()),
@@ -351,6 +363,8 @@ struct Core<'a> {
     hellos: u32,
     /// Bumped whenever a held request might now get an answer.
     generation: u64,
+    /// Who owes the run a message.
+    watchdog: Watchdog,
 }
 
 impl Handler for Core<'_> {
@@ -366,12 +380,14 @@ impl Handler for Core<'_> {
                     ))));
                 }
                 self.hellos += 1;
+                self.watchdog.heard(r.worker, Instant::now());
                 let mut resp = Box::new(WorkResponse::of_kind(response_kind::PLAN));
                 resp.plan[..self.plan_bytes.len()].copy_from_slice(&self.plan_bytes);
                 resp.plan_len = self.plan_bytes.len() as u32;
                 Some(resp)
             }
             request_kind::CHECKPOINT => {
+                self.watchdog.heard(r.worker, Instant::now());
                 let mut resp = Box::new(WorkResponse::of_kind(response_kind::CHECKPOINT));
                 if let Some(bytes) = self.ledger.resume_checkpoint(r.lease) {
                     let from = (r.offset as usize).min(bytes.len());
@@ -384,10 +400,12 @@ impl Handler for Core<'_> {
             }
             _ => {
                 if self.error.is_some() || self.ledger.is_complete() {
+                    self.watchdog.released(r.worker);
                     return Some(Box::new(WorkResponse::of_kind(response_kind::DONE)));
                 }
                 match self.ledger.lease(r.worker) {
                     Some((lease, unit)) => {
+                        self.watchdog.leased(r.worker, Instant::now());
                         let mut resp = Box::new(WorkResponse::of_kind(response_kind::UNIT));
                         resp.lease = lease;
                         resp.unit = unit.id;
@@ -403,7 +421,13 @@ impl Handler for Core<'_> {
                     }
                     // every unit is leased, or this worker's samples are behind: answer
                     // once a unit is committed or returned
-                    None => None,
+                    None => {
+                        if !self.ledger.holds(r.worker) {
+                            // it waits for work and owes nothing
+                            self.watchdog.released(r.worker);
+                        }
+                        None
+                    }
                 }
             }
         }
@@ -413,6 +437,9 @@ impl Handler for Core<'_> {
         let start = Instant::now();
         self.batches += 1;
         self.values += u64::from(b.len);
+        if let Some(w) = self.ledger.worker_of(b.lease) {
+            self.watchdog.heard(w, start);
+        }
         let now = unix_ns();
         let _ = self
             .latency_us
@@ -548,12 +575,21 @@ pub fn run(
         ingest: Duration::ZERO,
         hellos: 0,
         generation: 0,
+        watchdog: Watchdog::new(options.stall),
     };
     let mut next_worker = 0u32;
-    for _ in 0..workers {
+    let mut spawn = |hub: &mut dyn Hub, core: &mut Core| -> Result<(), TransportError> {
         hub.spawn(next_worker)?;
+        core.watchdog.started(next_worker, Instant::now());
         next_worker += 1;
+        Ok(())
+    };
+    for _ in 0..workers {
+        spawn(hub, &mut core)?;
     }
+    // stalled workers killed, whose exits are still to come
+    let mut stalled: Vec<Stall> = Vec::new();
+    let mut stalls = 0u32;
     let mut failures = 0u32;
     let mut last_report = Instant::now();
     let mut last_exit_poll = Instant::now();
@@ -582,11 +618,28 @@ pub fn run(
         // while work remains, look for dead workers every EXIT_POLL; at the end, every turn
         let exits = if complete || last_exit_poll.elapsed() >= EXIT_POLL {
             last_exit_poll = Instant::now();
+            for s in core.watchdog.turn(last_exit_poll) {
+                tracing::warn!(
+                    worker = s.worker,
+                    silent_s = s.silent.as_secs_f64(),
+                    limit_s = s.limit.as_secs_f64(),
+                    "worker stalled: it holds work and sent nothing past the stall limit \
+                     (--stall-timeout); killing it, its unit continues from its last checkpoint"
+                );
+                hub.kill(s.worker);
+                stalls += 1;
+                stalled.push(s);
+            }
             hub.exited()
         } else {
             Vec::new()
         };
         for exit in exits {
+            core.watchdog.released(exit.worker);
+            let stall = stalled
+                .iter()
+                .position(|s| s.worker == exit.worker)
+                .map(|i| stalled.swap_remove(i));
             if exit.success {
                 continue;
             }
@@ -600,12 +653,39 @@ pub fn run(
             failures += 1;
             let lost = core.ledger.worker_lost(exit.worker);
             core.generation += 1;
-            tracing::warn!(
-                worker = exit.worker,
-                status = %exit.description,
-                units_returned = lost,
-                "worker died"
-            );
+            let event = match stall {
+                Some(s) => WorkerEvent {
+                    worker: exit.worker,
+                    event: WorkerEventKind::Stalled,
+                    silent_s: Some(s.silent.as_secs_f64()),
+                    limit_s: Some(s.limit.as_secs_f64()),
+                    units_returned: lost as u64,
+                    description: format!(
+                        "killed after {:.1} s without progress",
+                        s.silent.as_secs_f64()
+                    ),
+                },
+                None => {
+                    tracing::warn!(
+                        worker = exit.worker,
+                        status = %exit.description,
+                        units_returned = lost,
+                        "worker died"
+                    );
+                    WorkerEvent {
+                        worker: exit.worker,
+                        event: WorkerEventKind::Died,
+                        silent_s: None,
+                        limit_s: None,
+                        units_returned: lost as u64,
+                        description: exit.description.clone(),
+                    }
+                }
+            };
+            if let Err(e) = core.sink.worker_event(&event) {
+                hub.shutdown();
+                return Err(RunError::Sink(e));
+            }
             if failures > options.max_respawns {
                 hub.shutdown();
                 return Err(RunError::WorkersFailing {
@@ -614,11 +694,23 @@ pub fn run(
                 });
             }
             if !core.ledger.is_complete() {
-                hub.spawn(next_worker)?;
-                next_worker += 1;
+                spawn(hub, &mut core)?;
             }
         }
         if core.ledger.is_complete() && hub.running() == 0 {
+            break;
+        }
+        // a worker stopped while it waited for work never reads its "done": once every unit
+        // is in, those still there after the stall limit are killed (nothing is lost)
+        if let (Some(t), Some(limit)) = (completed_at, core.watchdog.limit())
+            && t.elapsed() > limit
+        {
+            tracing::warn!(
+                workers = hub.running(),
+                limit_s = limit.as_secs_f64(),
+                "workers did not exit after the run completed: killing them"
+            );
+            hub.shutdown();
             break;
         }
         if !core.ledger.is_complete() && hub.running() == 0 {
@@ -630,8 +722,7 @@ pub fn run(
                     last: "workers exited early".into(),
                 });
             }
-            hub.spawn(next_worker)?;
-            next_worker += 1;
+            spawn(hub, &mut core)?;
         }
         if last_report.elapsed() > Duration::from_millis(100) {
             progress.update(core.ledger.realizations_received(), total);
@@ -658,6 +749,7 @@ pub fn run(
         batches: core.batches,
         ingest: core.ingest,
         worker_failures: failures,
+        workers_stalled: stalls,
         units_resumed: core.ledger.resumed().0,
         realizations_kept: core.ledger.resumed().1,
         checkpoints: core.ledger.checkpoints().0,
@@ -716,6 +808,7 @@ mod tests {
             restored_checkpoints: Vec::new(),
             restored_progress: Vec::new(),
             target: None,
+            stall: StallLimit::Off,
         };
         run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap()
     }
@@ -761,6 +854,7 @@ mod tests {
                 sem: 0.025,
                 observable: "density".into(),
             }),
+            stall: StallLimit::Off,
         };
         let o = run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap();
         let t = o.target.clone();
@@ -824,6 +918,7 @@ mod tests {
             restored_checkpoints: Vec::new(),
             restored_progress: Vec::new(),
             target: None,
+            stall: StallLimit::Off,
         };
         run(&plan, &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap()
     }
@@ -846,6 +941,60 @@ mod tests {
         assert_eq!(faulty.timing.steps_kept, 4);
         assert_eq!(faulty.ensembles, reference.ensembles);
         assert_eq!(faulty.batches, reference.batches);
+    }
+
+    #[test]
+    fn a_stalled_worker_is_killed_and_replaced_and_its_replica_continues_from_its_checkpoint() {
+        use worker::models::tapping::TapParameters;
+        use worker::models::tapping::model::TappingParams;
+        let run_stalling = |stalls: Vec<(u32, u64)>, workers: u32| {
+            let point = PointSpec {
+                label: "a150".into(),
+                model: ModelSpec::Tapping(TappingParams {
+                    disks: TapParameters {
+                        disks: 150,
+                        ..TapParameters::type_a()
+                    },
+                    taps: 6,
+                    ..TappingParams::default()
+                }),
+                bins: None,
+                realizations: 2,
+                checkpoint_every: 2,
+            };
+            let plan = Plan {
+                master_seed: 4,
+                points: vec![point],
+                traces: false,
+            };
+            let mut hub = InProcHub::default();
+            hub.stalls = stalls;
+            let opts = RunOptions {
+                workers,
+                unit_size: 1,
+                traces: true,
+                max_respawns: 4,
+                shard: None,
+                restored: Vec::new(),
+                restored_checkpoints: Vec::new(),
+                restored_progress: Vec::new(),
+                target: None,
+                stall: StallLimit::After(Duration::from_millis(300)),
+            };
+            run(&plan, &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap()
+        };
+        let reference = tapping_run(150, 6, 0, vec![]);
+        // one worker of two stops sending after 90 batches (in record 5 of its replica, after
+        // the checkpoint at 4 records, see above); then both stop at once
+        for (stalls, workers) in [(vec![(0, 90)], 2), (vec![(0, 90), (1, 60)], 2)] {
+            let n = stalls.len() as u32;
+            let o = run_stalling(stalls.clone(), workers);
+            assert_eq!(o.timing.workers_stalled, n, "{stalls:?}");
+            assert_eq!(o.timing.worker_failures, n, "{stalls:?}");
+            assert!(o.timing.resumed_from_checkpoint >= 1, "{stalls:?}");
+            assert_eq!(o.ensembles, reference.ensembles, "{stalls:?}");
+            assert_eq!(o.batches, reference.batches, "{stalls:?}");
+        }
     }
 
     #[test]
@@ -883,6 +1032,7 @@ mod tests {
             restored_checkpoints: Vec::new(),
             restored_progress: Vec::new(),
             target: None,
+            stall: StallLimit::Off,
         };
         match run(&plan, &opts, &mut hub, &mut NullSink, &mut NoProgress) {
             Err(RunError::ModelFailed { status, .. }) => {
@@ -923,6 +1073,7 @@ mod tests {
                 restored_checkpoints: Vec::new(),
                 restored_progress: Vec::new(),
                 target: None,
+                stall: StallLimit::Off,
             };
             let part = run(&plan(), &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap();
             match &mut ensembles {
@@ -957,6 +1108,7 @@ mod tests {
             ingest: Duration::ZERO,
             hellos: 0,
             generation: 0,
+            watchdog: Watchdog::new(StallLimit::Off),
         };
         let r = core
             .request(&WorkRequest::hello(0, proto::PROTOCOL_VERSION + 1))

@@ -146,6 +146,9 @@ pub trait Hub {
     fn idle(&self, wait: Duration) -> Result<(), TransportError>;
     /// Stops every worker still running.
     fn shutdown(&mut self);
+    /// Kills worker `worker` (found stalled); its exit is reported by [`Hub::exited`] as a
+    /// failure.
+    fn kill(&mut self, worker: u32);
 }
 
 /// `SIGINT`, `SIGTERM` or `signal N`.
@@ -523,6 +526,13 @@ impl Hub for IpcHub {
         }
         self.children.clear();
     }
+
+    fn kill(&mut self, worker: u32) {
+        // SIGKILL: it also ends a stopped process
+        if let Some((_, c)) = self.children.iter_mut().find(|(w, _)| *w == worker) {
+            let _ = c.kill();
+        }
+    }
 }
 
 impl Drop for IpcHub {
@@ -541,6 +551,10 @@ pub struct InProcLink {
     batches: mpsc::SyncSender<SampleBatch>,
     /// Fail (as if the worker died) after this many batches.
     fail_after: Option<u64>,
+    /// Stop sending (as if the process were stopped) after this many batches, until killed.
+    stall_after: Option<u64>,
+    /// Set by [`Hub::kill`]: the link fails.
+    killed: std::sync::Arc<std::sync::atomic::AtomicBool>,
     sent: u64,
 }
 
@@ -554,8 +568,17 @@ impl WorkerLink for InProcLink {
     }
 
     fn send(&mut self, batch: &SampleBatch) -> Result<(), WorkerError> {
+        use std::sync::atomic::Ordering;
         if self.fail_after.is_some_and(|k| self.sent >= k) {
             return Err(WorkerError::Transport("injected fault: worker died".into()));
+        }
+        if self.stall_after.is_some_and(|k| self.sent >= k) {
+            while !self.killed.load(Ordering::Relaxed) {
+                std::thread::sleep(Duration::from_millis(1));
+            }
+        }
+        if self.killed.load(Ordering::Relaxed) {
+            return Err(WorkerError::Transport("killed".into()));
         }
         self.sent += 1;
         self.batches
@@ -574,6 +597,9 @@ pub struct InProcHub {
     threads: Vec<(u32, std::thread::JoinHandle<Result<(), (String, bool)>>)>,
     /// Workers that die after this many batches: (worker, batches).
     pub faults: Vec<(u32, u64)>,
+    /// Workers that stop sending after this many batches until killed: (worker, batches).
+    pub stalls: Vec<(u32, u64)>,
+    killed: Vec<(u32, std::sync::Arc<std::sync::atomic::AtomicBool>)>,
     deferred: Deferred<mpsc::SyncSender<Box<WorkResponse>>>,
 }
 
@@ -598,6 +624,8 @@ impl Default for InProcHub {
             batches,
             threads: Vec::new(),
             faults: Vec::new(),
+            stalls: Vec::new(),
+            killed: Vec::new(),
             deferred: Deferred::default(),
         }
     }
@@ -605,6 +633,8 @@ impl Default for InProcHub {
 
 impl Hub for InProcHub {
     fn spawn(&mut self, worker: u32) -> Result<(), TransportError> {
+        let killed = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        self.killed.push((worker, killed.clone()));
         let mut link = InProcLink {
             requests: self.requests_tx.clone(),
             batches: self.batches_tx.clone(),
@@ -613,6 +643,12 @@ impl Hub for InProcHub {
                 .iter()
                 .find(|(w, _)| *w == worker)
                 .map(|&(_, k)| k),
+            stall_after: self
+                .stalls
+                .iter()
+                .find(|(w, _)| *w == worker)
+                .map(|&(_, k)| k),
+            killed,
             sent: 0,
         };
         let handle = std::thread::spawn(move || {
@@ -678,5 +714,13 @@ impl Hub for InProcHub {
 
     fn shutdown(&mut self) {
         // Threads end when they get "done" or when their channels close (hub dropped).
+    }
+
+    fn kill(&mut self, worker: u32) {
+        for (w, k) in &self.killed {
+            if *w == worker {
+                k.store(true, std::sync::atomic::Ordering::Relaxed);
+            }
+        }
     }
 }
