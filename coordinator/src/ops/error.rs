@@ -103,6 +103,20 @@ pub enum OpError {
     /// The run file's lock is held by another process (exit 2) or could not be taken.
     #[error(transparent)]
     Lock(#[from] crate::runfile::lock::LockError),
+    /// The file a resume was to finish changed under it (replaced or written by another
+    /// program); the resumed run was left beside it.
+    #[error(
+        "{} changed while it was resumed (replaced or written by another program): it was left \
+         as it is, and the resumed run is in {}; check which one to keep, then move it yourself",
+        path.display(),
+        resumed.display()
+    )]
+    Replaced {
+        /// The run file.
+        path: PathBuf,
+        /// The finished resume's file.
+        resumed: PathBuf,
+    },
 }
 
 impl OpError {

@@ -107,6 +107,14 @@ pub fn merge(
         )));
     }
     check_output(out, force)?;
+    // the output's lock, as a run holds it: a live run or resume of `out` is refused, and
+    // neither can start on it while the merge writes
+    let _lock = crate::runfile::lock::RunLock::acquire(out).map_err(|e| match e {
+        e @ crate::runfile::lock::LockError::Held { .. } => {
+            MergeError::Invalid(format!("--out: {e}; a merge never replaces a file in use"))
+        }
+        e => MergeError::Invalid(e.to_string()),
+    })?;
     let mut reference: Option<(PathBuf, RunMeta, Plan)> = None;
     let mut files: Vec<ShardFile> = Vec::new();
     let mut sums: Vec<Vec<(BinSums, Vec<BinSums>)>> = Vec::new();

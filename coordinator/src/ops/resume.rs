@@ -179,7 +179,15 @@ pub fn resume(
         checkpoints: restored_checkpoints,
         progress: restored_progress,
     };
+    // what the file is now: the rename at the end replaces only this file
+    let before = identity(path);
     let mut done = drive(&settings, writer, restart, &id, worker_exe, progress)?;
+    if identity(path) != before {
+        return Err(OpError::Replaced {
+            path: path.to_owned(),
+            resumed: tmp,
+        });
+    }
     std::fs::rename(&tmp, path).map_err(io_err(format!(
         "renaming {} to {}",
         tmp.display(),
@@ -190,6 +198,14 @@ pub fn resume(
             "\nresumed: {kept} committed units kept, {continued} units or realizations continued from checkpoints\n"
         ));
     Ok(done)
+}
+
+/// A file's identity and state: device, inode, length and modification time (None if it
+/// cannot be read). A resume's rename checks that its target still is what it read.
+fn identity(path: &Path) -> Option<(u64, u64, u64, std::time::SystemTime)> {
+    use std::os::unix::fs::MetadataExt;
+    let m = std::fs::metadata(path).ok()?;
+    Some((m.dev(), m.ino(), m.len(), m.modified().ok()?))
 }
 
 /// What a run file holds of its run, for choosing between a killed run and a killed resume

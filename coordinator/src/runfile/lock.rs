@@ -1,7 +1,8 @@
 //! The exclusive advisory lock of a run file: `RUN.mcap.lock` beside it, held by the process
-//! running or resuming the run and holding that process's id. The kernel releases the lock on
-//! any death of its holder (a stale lock file is simply locked again); a clean exit removes the
-//! file.
+//! running, resuming or merging into the run and holding that process's id. The kernel
+//! releases the lock on any death of its holder (a stale lock file is simply locked again); a
+//! clean exit removes the file. Whether a run is live is decided by the lock itself, never by
+//! the pid in the file alone: a killed holder's pid may belong to another process by now.
 
 use std::fs::{File, OpenOptions, TryLockError};
 use std::io::{Read, Seek, SeekFrom, Write};
@@ -63,7 +64,19 @@ impl RunLock {
             .truncate(false)
             .open(&path)
             .map_err(io)?;
-        match file.try_lock() {
+        // a reader's probe ([`live_holder`]) holds a shared lock for a moment: look again
+        // for up to 0.2 s before calling the lock held
+        let mut attempt = 0;
+        let locked = loop {
+            match file.try_lock() {
+                Err(TryLockError::WouldBlock) if attempt < 20 => {
+                    attempt += 1;
+                    std::thread::sleep(std::time::Duration::from_millis(10));
+                }
+                r => break r,
+            }
+        };
+        match locked {
             Ok(()) => {}
             Err(TryLockError::WouldBlock) => {
                 // the holder writes its pid right after it takes the lock: a process that
@@ -106,16 +119,73 @@ impl Drop for RunLock {
     }
 }
 
-/// The process that holds the lock of `run`, without taking it: the pid its lock file names,
-/// if that process is alive (`/proc/<pid>` exists and is not a zombie). `None`: no lock file,
-/// no pid in it, or its holder is gone (killed: the kernel released the lock, the file stayed).
-/// For readers such as `granular watch`, which must never take the lock (a `resume` taking it
-/// at that moment would be refused).
+/// Who holds the lock of a run file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Holder {
+    /// Nobody: no lock file, or its holder is gone (the kernel released the lock).
+    Nobody,
+    /// A live process holds it; its pid as the lock file names it (None while not yet
+    /// written).
+    Live(Option<u32>),
+}
+
+/// Who holds the lock of `run`, decided by the lock: a shared lock tried for a moment (and
+/// dropped at once) succeeds only if no run, resume or merge holds it. The pid is then read
+/// from the file, for messages. For readers such as `granular watch` and `report`; the
+/// writers retry for 0.2 s, so a probe never makes them fail.
+pub fn holder(run: &Path) -> Holder {
+    let path = lock_path(run);
+    let Ok(mut file) = File::open(&path) else {
+        return Holder::Nobody;
+    };
+    match file.try_lock_shared() {
+        Ok(()) => {
+            let _ = file.unlock();
+            Holder::Nobody
+        }
+        Err(_) => {
+            let mut s = String::new();
+            let _ = file.read_to_string(&mut s);
+            Holder::Live(s.trim().parse().ok())
+        }
+    }
+}
+
+/// The pid of the live holder of `run`'s lock ([`holder`]), if any (0 if it has not written
+/// its pid yet).
 pub fn live_holder(run: &Path) -> Option<u32> {
-    let text = std::fs::read_to_string(lock_path(run)).ok()?;
-    let pid: u32 = text.trim().parse().ok()?;
-    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
-    // the state follows the command name in parentheses
-    let state = stat.get(stat.rfind(')')? + 2..)?.chars().next()?;
-    (state != 'Z' && state != 'X').then_some(pid)
+    match holder(run) {
+        Holder::Nobody => None,
+        Holder::Live(pid) => Some(pid.unwrap_or(0)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn liveness_is_the_locks_not_the_pid_in_the_file() {
+        let dir = std::env::temp_dir().join(format!("granular-lock-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let run = dir.join("r.mcap");
+        assert_eq!(holder(&run), Holder::Nobody);
+        // a leftover lock file naming a live process (this one: as a reused pid would)
+        std::fs::write(lock_path(&run), format!("{}\n", std::process::id())).unwrap();
+        assert_eq!(holder(&run), Holder::Nobody, "a pid alone is not a holder");
+        let lock = RunLock::acquire(&run).unwrap();
+        assert_eq!(holder(&run), Holder::Live(Some(std::process::id())));
+        // a probe does not make the writer's own second try fail for long: a second
+        // acquire is refused because the lock is held, naming the holder
+        match RunLock::acquire(&run) {
+            Err(LockError::Held { holder, .. }) => {
+                assert_eq!(holder, std::process::id().to_string())
+            }
+            other => panic!("{other:?}"),
+        }
+        drop(lock);
+        assert_eq!(holder(&run), Holder::Nobody);
+        assert!(!lock_path(&run).exists());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

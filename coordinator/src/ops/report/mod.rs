@@ -74,6 +74,14 @@ pub fn open_run(path: &Path) -> Result<RunData, InputError> {
     if !path.is_file() {
         return Err(input_err(format!("{}: no such file", path.display())));
     }
+    if let Some(pid) = crate::runfile::lock::live_holder(path) {
+        return Err(input_err(format!(
+            "{} is in use by process {pid} (a run, resume or merge writing it): report it once \
+             it ends, or follow it with `granular watch {} --html DIR`",
+            path.display(),
+            path.display()
+        )));
+    }
     let file = crate::runfile::reader::read_run(path)
         .map_err(|e| input_err(format!("{}: not a granular run file: {e}", path.display())))?;
     let plan: Plan<ModelSpec> = crate::runfile::config::StoredConfig::read(&file.meta.config)
