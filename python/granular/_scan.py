@@ -31,7 +31,7 @@ from .errors import CorruptRunError, NotARunError
 MAGIC = b"\x89MCAP0\r\n"
 
 # Channels whose messages are kept (raw), by topic; the rest are only counted.
-_KEPT_TOPICS = ("/units", "/target")
+_KEPT_TOPICS = ("/units", "/target", "/unit_sums")
 
 
 class _Truncated(Exception):

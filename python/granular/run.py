@@ -1,5 +1,6 @@
 """A run file opened: :class:`Run`."""
 
+import builtins
 import json
 import math
 import os
@@ -11,7 +12,7 @@ from ._scan import loads, scan
 from .errors import CorruptRunError, ModelError
 
 # Metadata records that `granular inspect --json` leaves out of its `metadata`.
-_HIDDEN_METADATA = ("run", "batch_means")
+_HIDDEN_METADATA = ("run", "batch_means", "observables")
 # How a model's per-step records name their realization and step.
 _STEP_NAMES = {"tapping": ("replica", "tap")}
 _ENSEMBLE_COLUMNS = ("time", "mean", "sem", "n")
@@ -20,6 +21,45 @@ _ENSEMBLE_COLUMNS = ("time", "mean", "sem", "n")
 def _num(x):
     """A JSON number or null as a float (null: NaN)."""
     return math.nan if x is None else float(x)
+
+
+def _lock_holder(path):
+    """The pid of the process holding the run file's lock (``RUN.mcap.lock``; 0 if it has not
+    written its pid yet), or None if nobody does: decided by the lock itself, as the binary
+    does (``coordinator/src/runfile/lock.rs``) — a shared lock tried and dropped at once."""
+    try:
+        import fcntl
+    except ImportError:  # no flock (Windows): a lock cannot be asked
+        return None
+    try:
+        f = builtins.open(os.fspath(path) + ".lock", "rb")
+    except OSError:
+        return None
+    with f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except OSError:
+            text = f.read().decode(errors="replace").strip()
+            return int(text) if text.isdigit() else 0
+        fcntl.flock(f, fcntl.LOCK_UN)
+        return None
+
+
+def _stats(n, s, ss):
+    """(mean, sem) in quanta of a bin's exact sums — n values, Σq = s, Σq² = ss — with the
+    binary's floating-point steps (``coordinator/src/domain/accumulate.rs``), so the floats
+    are the same bit for bit."""
+    if n == 0:
+        return math.nan, math.nan
+    q, r = divmod(abs(s), n)
+    mean = float(q) + float(r) / float(n)
+    if s < 0:
+        mean = -mean
+    if n < 2:
+        return mean, math.nan
+    num = n * ss - s * s
+    wide = float(num >> 128) * 2.0 ** 128 + float(num & ((1 << 128) - 1))
+    return mean, math.sqrt(wide / (float(n) * float(n) * float(n - 1)))
 
 
 def _plain(x):
@@ -77,13 +117,15 @@ class Run:
         self.meta = {k: v for k, v in run.items() if k != "config"}
         self.metadata = {k: v for k, v in s.metadata.items() if k not in _HIDDEN_METADATA}
         self.complete = s.complete
+        self.finished = s.complete and s.counts.get("/sums", 0) > 0
+        self.holder = None if self.finished else _lock_holder(self.path)
         try:
             self._plan_points = list(self.config["plan"]["points"])
         except (KeyError, TypeError) as e:
             raise CorruptRunError(f"{self.path}: the run config holds no plan points") from e
-        self._series = self._read_series()
         self._units = [loads(m.data, "unit message", self.path)
                        for m in self._topic_messages("/units")]
+        self._series = self._read_series() if self.finished else self._committed_series()
         self._target = [loads(m.data, "target message", self.path)
                         for m in self._topic_messages("/target")]
         self._points_df = None
@@ -103,10 +145,20 @@ class Run:
 
     @property
     def state(self):
-        """``"complete"`` (the file was finished) or ``"incomplete"`` (cut short: still
-        being written, or its run killed — ``granular resume`` continues it): what
-        ``granular inspect`` says, from the ``complete`` field of its ``--json``."""
-        return "complete" if self.complete else "incomplete"
+        """``"finished"`` (the file ends with its results), ``"running"`` (not finished, and
+        a run, resume or merge holds its lock: it is being written) or ``"interrupted"`` (not
+        finished and nothing writes it: stopped or killed; ``granular resume`` continues it):
+        what ``granular inspect --json`` says in ``state``, by the same rule
+        (``coordinator/src/runfile/state.rs``)."""
+        if self.finished:
+            return "finished"
+        return "running" if self.holder is not None else "interrupted"
+
+    @property
+    def partial(self):
+        """Whether the ensembles are those of the committed units of a run not finished
+        (``inspect --json``'s ``partial``)."""
+        return not self.finished
 
     @property
     def model(self):
@@ -214,10 +266,64 @@ class Run:
         series.sort(key=lambda x: (x["point"], x["observable"]))  # stable, as inspect
         return series
 
+    def _committed_series(self):
+        """The curves of the committed units of a run not finished: per point and observable
+        the sum of their exact sums (``/unit_sums`` of units also in ``/units``), turned into
+        physical values with the ``observables`` metadata record, as the binary does
+        (``coordinator/src/runfile/view.rs``). Empty for a file without that record (older
+        versions) or without committed units."""
+        described = self._scan.metadata.get("observables")
+        if not described:
+            return []
+        obs = {}  # (point, index) -> (name, description)
+        for key, text in described.items():
+            point, name = key.split("/", 1)
+            d = loads(text, f"`observables` metadata `{key}`", self.path)
+            obs[(int(point[1:]), int(d["index"]))] = (name, d)
+        units = {(u["point"], u["first_realization"], u["realizations"]) for u in self._units}
+        sums = {k: ([0] * len(d["axis"]), [0] * len(d["axis"]), [0] * len(d["axis"]))
+                for k, (_, d) in obs.items()}
+        for m in self._topic_messages("/unit_sums"):
+            u = loads(m.data, "unit sums message", self.path)
+            if (u["point"], u["first_realization"], u["realizations"]) not in units:
+                continue
+            parts = [(o, b) for o, batches in enumerate(u["sums"]) for b in batches if b]
+            if any((u["point"], o) not in sums or len(b["n"]) != len(sums[(u["point"], o)][0])
+                   for o, b in parts):
+                continue  # sums of another shape: skipped, as the binary does
+            for o, b in parts:
+                n, s, ss = sums[(u["point"], o)]
+                for i in range(len(n)):
+                    n[i] += int(b["n"][i])
+                    s[i] += int(b["sum"][i])
+                    ss[i] += int(b["sum_sq"][i])
+        labels = {i: p.get("label", "") for i, p in enumerate(self._plan_points)}
+        series = []
+        for (point, index), (name, d) in sorted(obs.items()):
+            n, s, ss = sums[(point, index)]
+            if not any(n):
+                continue
+            st = [_stats(*b) for b in zip(n, s, ss)]
+            quantum, offset = float(d["quantum"]), float(d["offset"])
+            series.append({
+                "point": point, "label": labels.get(point, ""), "observable": name,
+                "axis_name": d["axis_name"], "index": index,
+                "axis": np.array([_num(x) for x in d["axis"]], dtype=np.float64),
+                "mean": np.array([offset + quantum * m for m, _ in st], dtype=np.float64),
+                "sem": np.array([e * abs(quantum) for _, e in st], dtype=np.float64),
+                "n": np.array(n, dtype=np.int64),
+                "attrs": {},
+            })
+        series.sort(key=lambda x: (x["point"], x["observable"]))  # stable, as inspect
+        return series
+
     @property
     def observables(self):
-        """The observables with an ensemble in the file, in the model's order. Empty for a
-        file cut short: ensembles are written when the run ends."""
+        """The observables with an ensemble in the file, in the model's order (for a run not
+        finished, those its committed units have values of)."""
+        if self.partial:
+            seen = sorted({(x["index"], x["observable"]) for x in self._series})
+            return list(dict.fromkeys(name for _, name in seen))
         s = self._scan
         names = []
         for cid in s.messages:
@@ -238,8 +344,8 @@ class Run:
         ``t`` (time), ``theta`` (coverage, RSA's ``t_theta``) or ``tap``."""
         series = [x for x in self._series if x["observable"] == observable]
         if not series:
-            why = "" if self.complete else \
-                " (the file is incomplete: ensembles are written when the run ends)"
+            why = "" if self.finished else \
+                f" (the run is {self.state}: its committed units hold no value of it yet)"
             raise ModelError(f"{self.path}: no ensemble of {observable!r}{why}; "
                              f"it has {self.observables}")
         params, points = self._param_columns()
@@ -271,7 +377,7 @@ class Run:
 
         if not self._series:
             raise ModelError(f"{self.path}: no ensembles in the file"
-                             + ("" if self.complete else " (it is incomplete)"))
+                             + ("" if self.finished else f" (the run is {self.state})"))
         axis = axis or self._series_in_model_order()[0]["axis_name"]
         series = [x for x in self._series_in_model_order() if x["axis_name"] == axis]
         if not series:
@@ -437,6 +543,7 @@ class Run:
             "complete": self.complete,
             "config": self.config,
             "metadata": {k: dict(v) for k, v in sorted(self.metadata.items())},
+            "partial": self.partial,
             "points": [
                 {"axis": [_plain(v) for v in x["axis"]], "axis_name": x["axis_name"],
                  "label": x["label"], "mean": [_plain(v) for v in x["mean"]],
@@ -445,6 +552,7 @@ class Run:
                 for x in self._series
             ],
         }
+        doc["state"] = self.state
         if self._target:
             doc["target"] = self.target
         doc["units"] = self.units_committed

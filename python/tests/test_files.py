@@ -17,9 +17,10 @@ def cut(src, dst, at):
 
 @pytest.mark.parametrize("name", ["fractional", "tapping"])
 def test_cut_file_reads_like_inspect(runs, inspected, tmp_path, name):
-    """A copy cut anywhere reads its whole records, says it is incomplete, and holds what
-    `inspect --json` reads of the same cut file; cut before the `run` record, both refuse
-    it as not a run file."""
+    """A copy cut anywhere reads its whole records, says it is interrupted, shows the curves
+    of its committed units (partial) and holds what `inspect --json` reads of the same cut
+    file, every float bit for bit; cut before the `run` record, both refuse it as not a run
+    file."""
     full = granular.open(runs[name])
     size = os.path.getsize(runs[name])
     seen_run = False
@@ -34,7 +35,14 @@ def test_cut_file_reads_like_inspect(runs, inspected, tmp_path, name):
         seen_run = True
         r = granular.open(path)
         same(r.inspect(), doc)
-        assert r.state == "incomplete" and not r.complete
+        assert r.state == "interrupted" and r.partial and not r.complete
+        assert doc["state"] == "interrupted" and doc["partial"] is True
+        if r.units_committed:
+            assert doc["points"], "no committed curve"
+            df = r.ensemble(r.observables[0])
+            committed = sum(u["realizations"] for u in r.units().to_dict("records")
+                            if u["point"] == 0)
+            assert df[df.point == 0]["n"].max() == committed
         assert r.config == full.config
         # what survived is a prefix of the finished file's
         units = r.units()
@@ -97,10 +105,10 @@ def test_file_still_being_written(tmp_path):
             proc.kill()
         proc.wait()
     assert proc.returncode == 0, proc.stderr.read()
-    assert any(s[0] == "incomplete" for s in states), states
+    assert any(s[0] == "running" for s in states), states
     assert states == sorted(states, key=lambda s: (s[1], s[2])), "the file only grows"
     r = granular.open(out)
-    assert r.state == "complete" and len(r.steps()) == 2 * 81
+    assert r.state == "finished" and len(r.steps()) == 2 * 81
 
 
 def test_chunk_being_written(runs, tmp_path):
@@ -117,7 +125,7 @@ def test_chunk_being_written(runs, tmp_path):
     path = tmp_path / "writing.mcap"
     path.write_bytes(bytes(data))
     r = granular.open(path)
-    assert r.state == "incomplete"
+    assert r.state == "interrupted"
     same(r.inspect(), inspect_json(path))
 
 

@@ -17,7 +17,7 @@ def test_inspect_document_is_the_binarys(runs, inspected, name):
     """Every field of `inspect --json`, every float bit for bit."""
     r = granular.open(runs[name])
     same(r.inspect(), inspected[name])
-    assert r.complete and r.state == "complete"
+    assert r.complete and r.state == "finished" and not r.partial
     assert r.units_committed == inspected[name]["units"]
     assert r.checkpoints == inspected[name]["checkpoints"]
 
@@ -52,7 +52,7 @@ def test_config_meta_and_metadata(runs, inspected):
     assert "command_line" in r.meta and "config" not in r.meta
     assert "timing" in r.metadata and "batch_means" not in r.metadata
     assert r.model == "fractional" and r.target is None
-    assert "fractional" in repr(r) and "complete" in repr(r)
+    assert "fractional" in repr(r) and "finished" in repr(r)
 
 
 def test_points_and_parameters(runs):

@@ -313,27 +313,59 @@ fn a_closed_stdout_ends_quietly_and_a_full_one_with_one_line() {
     assert_eq!(inspect(&dir, "g.mcap")["complete"], true);
 }
 
+/// A killed run is interrupted: `inspect`, `fit` and `report` show the curves of its
+/// committed units, marked partial, and name `granular resume`.
 #[test]
-fn fit_refuses_a_killed_run() {
+fn an_interrupted_run_is_shown_partial_by_every_reader() {
     let dir = test_dir("edge-fit-killed");
     let file = "killed.mcap";
     let mut child = start(&dir, &with_out(&small_fractional_run(), file));
     wait_units(&mut child, &dir.join(file), 2);
     sigkill(child);
-    for json in [false, true] {
-        let mut args = vec!["fit", file, "--law", "ml"];
-        if json {
-            args.push("--json");
-        }
-        let o = run(&dir, &args);
-        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-        assert!(
-            stderr(&o).contains("unfinished run") && stderr(&o).contains("granular resume"),
-            "{}",
-            stderr(&o)
-        );
-        assert!(o.stdout.is_empty());
-    }
+    let v = inspect(&dir, file);
+    assert_eq!(v["state"], "interrupted", "{}", v["state"]);
+    assert_eq!(v["partial"], true);
+    let units = v["units"].as_u64().unwrap();
+    let committed: u64 = coordinator::runfile::reader::read_run(&dir.join(file))
+        .unwrap()
+        .units
+        .iter()
+        .filter(|u| u.point == 0)
+        .map(|u| u.realizations)
+        .sum();
+    assert!(units >= 2 && committed > 0);
+    let first = v["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["point"] == 0)
+        .expect("point 0's committed curve");
+    assert_eq!(first["n"][0].as_u64(), Some(committed), "{first}");
+    let text = ok(&dir, &["inspect", file]);
+    assert!(
+        text.contains("state: interrupted") && text.contains("granular resume"),
+        "{text}"
+    );
+    let fit = ok(&dir, &["fit", file, "--law", "ml"]);
+    assert!(
+        fit.starts_with("INTERRUPTED") && fit.contains("partial"),
+        "{fit}"
+    );
+    let docs: serde_json::Value =
+        serde_json::from_str(&ok(&dir, &["fit", file, "--law", "ml", "--json"])).unwrap();
+    assert!(!docs.as_array().unwrap().is_empty());
+    assert!(
+        docs.as_array()
+            .unwrap()
+            .iter()
+            .all(|d| d["partial"] == true)
+    );
+    ok(&dir, &["report", file, "--out", "rep"]);
+    let html = std::fs::read_to_string(dir.join("rep/index.html")).unwrap();
+    assert!(
+        html.contains("PARTIAL"),
+        "the report does not say it is partial"
+    );
 }
 
 /// The `run --out x.mcap` cases of absurd sizes: each needs more memory than any machine has.

@@ -57,7 +57,10 @@ fn resume_is_bit_identical(name: &str, args: &[&str], moments: [usize; 3]) {
         let v = inspect(&dir, &file);
         assert_eq!(v["complete"], false, "{name}: {v}");
         assert_eq!(v["units"].as_u64().unwrap() as usize, at);
-        assert!(v["points"].as_array().unwrap().is_empty());
+        // interrupted: its committed units' curves, marked partial
+        assert_eq!(v["state"], "interrupted", "{name}");
+        assert_eq!(v["partial"], true, "{name}");
+        assert_eq!(v["points"].as_array().unwrap().is_empty(), at == 0, "{name}");
         ok(&dir, &["resume", &file, "--quiet"]);
         let r = inspect(&dir, &file);
         assert_eq!(

@@ -141,7 +141,11 @@ fn watch_follows_a_live_run_to_the_numbers_inspect_prints() {
     assert!(docs.len() >= 3, "{} looks", docs.len());
     let last = docs.last().unwrap();
     assert_eq!(last["state"], "finished");
-    assert!(docs[..docs.len() - 1].iter().all(|d| d["state"] == "live"));
+    assert!(
+        docs[..docs.len() - 1]
+            .iter()
+            .all(|d| d["state"] == "running")
+    );
     // the numbers grow, and a point's n is its realizations done (every bin of the point
     // estimator holds a value per realization)
     let mut seen = Vec::new();
@@ -154,7 +158,7 @@ fn watch_follows_a_live_run_to_the_numbers_inspect_prints() {
         seen.push(done);
         if d["points"].as_array().unwrap().is_empty() {
             // the file not readable yet: the run is starting
-            assert_eq!(d["state"], "live");
+            assert_eq!(d["state"], "running");
             continue;
         }
         assert_eq!(d["planned"], 80000);
@@ -172,7 +176,7 @@ fn watch_follows_a_live_run_to_the_numbers_inspect_prints() {
     assert!(seen.len() >= 3, "the looks saw the run grow: {seen:?}");
     assert!(
         docs.iter()
-            .any(|d| d["state"] == "live" && d["eta_s"].as_f64().is_some_and(|e| e > 0.0)),
+            .any(|d| d["state"] == "running" && d["eta_s"].as_f64().is_some_and(|e| e > 0.0)),
         "a live look gives an ETA"
     );
     assert_eq!(last["done"], 80000);
@@ -208,13 +212,13 @@ fn watch_on_a_killed_run_says_so_and_shows_the_run_as_if_it_stopped_there() {
     let docs = lines(out.as_bytes());
     assert_eq!(docs.len(), 1, "a killed run is shown once");
     let d = &docs[0];
-    assert_eq!(d["state"], "killed");
+    assert_eq!(d["state"], "interrupted");
     assert_eq!(d["holder"], Value::Null);
     let done = d["done"].as_u64().unwrap();
     assert_eq!(done, 25 * at as u64, "{at} units of 25");
     let text = ok(&dir, &["watch", "killed.mcap"]);
     assert!(
-        text.contains("KILLED") && text.contains("granular resume"),
+        text.contains("INTERRUPTED") && text.contains("granular resume"),
         "{text}"
     );
     assert!(text.contains(&format!("{done} of 20000")), "{text}");
@@ -235,6 +239,13 @@ fn watch_on_a_killed_run_says_so_and_shows_the_run_as_if_it_stopped_there() {
     ok(&dir, &args);
     let stopped = inspect(&dir, "stopped.mcap");
     assert_eq!(curve(d, 0), inspect_curve(&stopped, 0, "density"));
+    // inspect shows the interrupted run's committed curve, the same
+    let killed = inspect(&dir, "killed.mcap");
+    assert_eq!(killed["state"], "interrupted");
+    assert_eq!(
+        inspect_curve(&killed, 0, "density"),
+        inspect_curve(&stopped, 0, "density")
+    );
 }
 
 #[test]

@@ -259,7 +259,7 @@ fn cmd_inspect(args: InspectArgs) -> Result<ExitCode, AppError> {
             serde_json::to_string_pretty(&crate::ops::inspect::document(&view))?
         ))?;
     } else {
-        emit(crate::ops::inspect::describe(&view))?;
+        emit(crate::ops::inspect::describe(&view, &args.run))?;
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -382,9 +382,13 @@ fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
     let laws: Vec<_> = laws.into_iter().zip(options).collect();
     let results = crate::ops::fit::fit_run(&view, &laws);
     if args.json {
-        let docs = crate::ops::fit::documents(&results);
+        let docs = crate::ops::fit::documents(&results, view.partial());
         emit(format_args!("{}\n", serde_json::to_string_pretty(&docs)?))?;
     } else {
+        let state = view.state_line(&args.run);
+        if !state.is_empty() {
+            emit(format_args!("{state}\n"))?;
+        }
         emit(crate::ops::fit::describe(&results, (from, to)))?;
     }
     Ok(ExitCode::SUCCESS)
@@ -456,7 +460,7 @@ fn cmd_watch(args: crate::cli::args::WatchArgs) -> Result<ExitCode, AppError> {
                 emit("\n")?;
             }
         }
-        if d.state != RunState::Live || args.once {
+        if d.state != RunState::Running || args.once {
             return Ok(ExitCode::SUCCESS);
         }
         std::thread::sleep(std::time::Duration::from_secs_f64(args.every.value));

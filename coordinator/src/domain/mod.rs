@@ -4,6 +4,7 @@
 //! nothing of the command line.
 
 pub mod accumulate;
+pub mod curve;
 pub mod fixed;
 pub mod input;
 pub mod number;

@@ -158,11 +158,16 @@ pub fn check_fittable(
 ) -> Result<(), InputError> {
     if view.file.ensembles.is_empty() {
         return Err(InputError(format!(
-            "{} is an unfinished run (its coordinator was killed; it holds {} committed units \
-             and no ensembles): finish it with `granular resume {}`, then fit",
+            "{} is {} and holds no committed unit yet: nothing to fit{}",
             path.display(),
-            view.file.units.len(),
-            path.display()
+            match view.state {
+                crate::runfile::state::RunState::Running => "a running run",
+                _ => "an interrupted run",
+            },
+            match view.state {
+                crate::runfile::state::RunState::Running => String::new(),
+                _ => format!(" (`granular resume {}` continues it)", path.display()),
+            }
         )));
     }
     let curves: Vec<_> = view
@@ -401,6 +406,9 @@ pub struct CurveDocument<'a> {
     pub label: &'a str,
     /// The observable's name.
     pub observable: &'a str,
+    /// Whether the curve is that of the committed units of a run not finished (running or
+    /// interrupted, [`crate::runfile::state`]).
+    pub partial: bool,
     /// The point index.
     pub point: u32,
 }
@@ -450,7 +458,7 @@ pub enum FitDocument<'a> {
 }
 
 /// The `--json` documents of `results`.
-pub fn documents(results: &[CurveFits]) -> Vec<CurveDocument<'_>> {
+pub fn documents(results: &[CurveFits], partial: bool) -> Vec<CurveDocument<'_>> {
     results
         .iter()
         .map(|c| CurveDocument {
@@ -504,6 +512,7 @@ pub fn documents(results: &[CurveFits]) -> Vec<CurveDocument<'_>> {
                 .collect(),
             label: &c.label,
             observable: &c.observable,
+            partial,
             point: c.point,
         })
         .collect()

@@ -19,10 +19,15 @@ pub struct InspectDocument {
     /// The run's validated config.
     pub config: serde_json::Value,
     /// Every metadata record by name (`timing`, `resume`, `merge`, `fits`, …), except `run`
-    /// (its fields are `config` and the run's identity) and `batch_means`.
+    /// (its fields are `config` and the run's identity), `batch_means` and `observables`.
     pub metadata: BTreeMap<String, BTreeMap<String, String>>,
-    /// The ensemble series, sorted by (point, observable).
+    /// Whether `points` are the curves of the committed units of a run not finished.
+    pub partial: bool,
+    /// The ensemble series, sorted by (point, observable): a finished run's, else its
+    /// committed units' (`partial`).
     pub points: Vec<SeriesDocument>,
+    /// `running`, `interrupted` or `finished` ([`crate::runfile::state`]).
+    pub state: crate::runfile::state::RunState,
     /// Where each point of a `--target-sem` run stopped (`/target`); absent for other runs.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub target: Option<Vec<crate::runfile::records::TargetRecord>>,
@@ -41,20 +46,26 @@ pub fn document(view: &RunView) -> InspectDocument {
             .file
             .metadata
             .iter()
-            .filter(|(k, _)| *k != "run" && *k != BATCH_MEANS)
+            .filter(|(k, _)| {
+                *k != "run"
+                    && *k != BATCH_MEANS
+                    && *k != crate::runfile::records::OBSERVABLES_METADATA
+            })
             .map(|(k, v)| (k.clone(), v.clone()))
             .collect(),
+        partial: view.partial(),
         points: run.points,
+        state: view.state,
         target: (!view.file.target.is_empty()).then(|| view.file.target.clone()),
         units: view.file.units.len(),
     }
 }
 
 /// `inspect` text: config, points, full ensemble tables.
-pub fn describe(view: &RunView) -> String {
+pub fn describe(view: &RunView, path: &std::path::Path) -> String {
     let m = &view.file.meta;
     let mut s = format!(
-        "run {} (granular {}{}, protocol {}), master seed {}\n{}\ncommand: {}\nunits committed: {}\n",
+        "run {} (granular {}{}, protocol {}), master seed {}\nstate: {}{}\ncommand: {}\nunits committed: {}\n",
         m.run_id,
         m.program_version,
         m.source_revision
@@ -62,10 +73,10 @@ pub fn describe(view: &RunView) -> String {
             .map_or(String::new(), |r| format!(" at {r}")),
         m.protocol_version,
         m.master_seed,
-        if view.file.complete {
-            "complete"
-        } else {
-            "INCOMPLETE (file cut short)"
+        view.state,
+        match view.state_line(path) {
+            l if l.is_empty() => String::new(),
+            l => format!(" — {l}"),
         },
         m.command_line,
         view.file.units.len()
@@ -158,7 +169,9 @@ mod tests {
             complete: false,
             config: serde_json::json!({"plan": {}}),
             metadata: BTreeMap::from([("timing".to_string(), BTreeMap::new())]),
+            partial: true,
             points: vec![series],
+            state: crate::runfile::state::RunState::Interrupted,
             target: None,
             units: 2,
         };
@@ -171,7 +184,9 @@ mod tests {
                 "complete",
                 "config",
                 "metadata",
+                "partial",
                 "points",
+                "state",
                 "units"
             ]
         );

@@ -325,6 +325,7 @@ fn write_merged(
         source_revision: Some(crate::runfile::records::SOURCE_REVISION.to_string()),
     };
     let mut writer = RunWriter::create(out, &meta)?;
+    writer.write_observables(plan)?;
     // step records, snapshots and traces: copied from each shard file (read again)
     for f in files.iter().filter(|f| f.has_records) {
         let file = read_run(&f.path)?;

@@ -44,7 +44,7 @@ pub fn resume(
     let tmp = PathBuf::from(format!("{}.resuming", path.display()));
     let mut file = read_run(path).map_err(|e| InputError(format!("{}: {e}", path.display())))?;
     check_version(path, &file.meta)?;
-    if file.complete && !file.sums.is_empty() {
+    if crate::runfile::state::finished(&file) {
         return Err(InputError(format!(
             "{} is a finished run: nothing to resume",
             path.display()
@@ -93,6 +93,7 @@ pub fn resume(
     };
     let id = run_id();
     let mut writer = RunWriter::create(&tmp, &file.meta)?;
+    writer.write_observables(&settings.plan)?;
     let mut restored = Vec::new();
     for u in &file.units {
         let Some(s) = file.unit_sums.iter().find(|s| {

@@ -247,7 +247,8 @@ pub fn execute(
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
         source_revision: Some(crate::runfile::records::SOURCE_REVISION.to_string()),
     };
-    let writer = RunWriter::create(&settings.out, &meta)?;
+    let mut writer = RunWriter::create(&settings.out, &meta)?;
+    writer.write_observables(&settings.plan)?;
     drive(
         settings,
         writer,

@@ -10,7 +10,6 @@
 //! from the lock file, which tells a live run (its holder alive) from a killed one (the file
 //! unfinished, its holder gone). While a `resume` runs, its `RUN.mcap.resuming` is followed.
 
-use crate::domain::accumulate::BinSums;
 use crate::domain::input::InputError;
 use crate::domain::target::TargetSem;
 use crate::ops::ensemble_table as table;
@@ -19,15 +18,12 @@ use crate::runfile::config::StoredConfig;
 use crate::runfile::error::McapLogError;
 use crate::runfile::lock::live_holder;
 use crate::runfile::reader::{RunFile, read_run};
-use crate::runfile::records::{
-    EnsembleRow, EnsembleSeries, TargetRecord, WorkerEvent, WorkerEventKind, finite,
-};
+use crate::runfile::records::{EnsembleRow, TargetRecord, WorkerEvent, WorkerEventKind, finite};
 use crate::runfile::view::RunView;
 use crate::runtime::ledger::shard_block;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use worker::models::Plan;
 
 /// What `granular watch` follows.
 #[derive(Debug, Clone)]
@@ -82,17 +78,7 @@ impl WatchError {
     }
 }
 
-/// Where the run stands.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum RunState {
-    /// Its coordinator is alive (the lock's holder): the file grows.
-    Live,
-    /// Unfinished and no live holder: the coordinator was killed (`granular resume` goes on).
-    Killed,
-    /// Finished: the file holds its final ensembles.
-    Finished,
-}
+pub use crate::runfile::state::RunState;
 
 /// One look at a run: `granular watch --json` prints one per line. Fields in alphabetical
 /// order.
@@ -114,7 +100,7 @@ pub struct WatchDocument {
     pub rate: Option<f64>,
     /// The file read (the run file, or the `.resuming` file of a resume in progress).
     pub source: String,
-    /// Live, killed or finished.
+    /// Running, interrupted or finished ([`crate::runfile::state`]).
     pub state: RunState,
     /// The target of a `--target-sem` run.
     pub target: Option<TargetSem>,
@@ -224,14 +210,8 @@ impl Watcher {
             path: source.clone(),
             source: e,
         })?;
-        let state = if file.complete {
-            RunState::Finished
-        } else if holder.is_some() {
-            RunState::Live
-        } else {
-            RunState::Killed
-        };
-        let view = partial_view(file, &stored);
+        let view = RunView::new(file, stored.plan.clone(), holder);
+        let state = view.state;
         let document = self.document(&view, &stored, state, holder, &source);
         if let Some(dir) = &self.options.html {
             write_page(&view, dir, &source, state, self.options.every)?;
@@ -251,7 +231,7 @@ impl Watcher {
             points: Vec::new(),
             rate: None,
             source: source.display().to_string(),
-            state: RunState::Live,
+            state: RunState::Running,
             target: None,
             target_stops: Vec::new(),
             worker_events: Vec::new(),
@@ -399,26 +379,12 @@ fn main_observable(point: &worker::models::PointSpec, target: Option<&TargetSem>
     }
 }
 
-/// The committed units of a file: those whose `/unit_sums` and `/units` records are both in
-/// it (what `resume` keeps), with their sums.
-fn committed_units(
-    file: &RunFile,
-) -> impl Iterator<Item = &crate::runfile::records::UnitSumsRecord> {
-    file.unit_sums.iter().filter(|s| {
-        file.units.iter().any(|u| {
-            u.point == s.point
-                && u.first_realization == s.first_realization
-                && u.realizations == s.realizations
-        })
-    })
-}
-
 fn committed_per_point(file: &RunFile, points: usize) -> Vec<u64> {
     if file.complete {
         return units_per_point(file, points);
     }
     let mut done = vec![0u64; points];
-    for s in committed_units(file) {
+    for s in crate::runfile::state::committed_units(file) {
         if let Some(d) = done.get_mut(s.point as usize) {
             *d += s.realizations;
         }
@@ -436,68 +402,6 @@ fn units_per_point(file: &RunFile, points: usize) -> Vec<u64> {
     done
 }
 
-/// The run as `inspect` and `report` read it, with the ensembles a finished run would write
-/// if it ended now: a finished file's own; else, per point and observable, the sum of the
-/// committed units' exact sums, through the ensemble table's rows (as `run` writes them).
-pub fn partial_view(mut file: RunFile, stored: &StoredConfig) -> RunView {
-    let plan: Plan = stored.plan.clone();
-    if !file.complete || file.ensembles.is_empty() {
-        let mut sums: Vec<Vec<BinSums>> = plan
-            .points
-            .iter()
-            .map(|p| {
-                worker::models::observables(p)
-                    .iter()
-                    .map(|o| BinSums::new(o.axis.len()))
-                    .collect()
-            })
-            .collect();
-        let shape_fits = |u: &crate::runfile::records::UnitSumsRecord| {
-            sums.get(u.point as usize).is_some_and(|s| {
-                s.len() == u.sums.len()
-                    && s.iter()
-                        .zip(&u.sums)
-                        .all(|(e, parts)| parts.iter().flatten().all(|b| b.len() == e.len()))
-            })
-        };
-        let units: Vec<_> = committed_units(&file).filter(|u| shape_fits(u)).collect();
-        for u in units {
-            for (o, parts) in u.sums.iter().enumerate() {
-                for b in parts.iter().flatten() {
-                    sums[u.point as usize][o].merge(b);
-                }
-            }
-        }
-        let mut ensembles = Vec::new();
-        for (p, point) in plan.points.iter().enumerate() {
-            for (o, obs) in worker::models::observables(point).iter().enumerate() {
-                if sums[p][o].n.iter().all(|&n| n == 0) {
-                    continue;
-                }
-                let rows = table::rows(obs, &sums[p][o])
-                    .into_iter()
-                    .map(|r| EnsembleRow {
-                        axis: r.axis,
-                        mean: r.mean,
-                        sem: r.sem,
-                        n: r.n,
-                    })
-                    .collect();
-                ensembles.push(EnsembleSeries {
-                    point: p as u32,
-                    label: point.label.clone(),
-                    observable: obs.name.to_string(),
-                    axis_name: obs.axis_name.to_string(),
-                    rows,
-                });
-            }
-        }
-        ensembles.sort_by(|a, b| (a.point, &a.observable).cmp(&(b.point, &b.observable)));
-        file.ensembles = ensembles;
-    }
-    RunView { file, plan }
-}
-
 /// Writes the report's figures of the partial run and an `index.html` into `dir`; the page
 /// reloads itself every `every` seconds while the run is live.
 fn write_page(
@@ -512,12 +416,15 @@ fn write_page(
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let status = match state {
-        RunState::Live => "live: the page reloads itself",
-        RunState::Killed => "killed: its coordinator is gone; `granular resume` continues it",
+        RunState::Running => "running: the page reloads itself; partial",
+        RunState::Interrupted => {
+            "interrupted: nothing is writing it; `granular resume` continues it; partial"
+        }
         RunState::Finished => "finished",
+        RunState::Damaged => "damaged",
     };
     let refresh = match state {
-        RunState::Live => format!(
+        RunState::Running => format!(
             "<meta http-equiv=\"refresh\" content=\"{}\">\n",
             every.ceil().max(1.0)
         ),
@@ -566,13 +473,13 @@ fn write_page(
 /// of the main observable at ten sampled bins.
 pub fn describe(d: &WatchDocument) -> String {
     let state = match (d.state, d.holder) {
-        (RunState::Live, Some(pid)) => format!("live (coordinator pid {pid})"),
-        (RunState::Live, None) => "live".to_string(),
-        (RunState::Killed, _) => {
-            "KILLED: the coordinator is gone and the file unfinished; `granular resume` continues it"
-                .to_string()
-        }
+        (RunState::Running, Some(pid)) => format!("running (process {pid}); curves partial"),
+        (RunState::Running, None) => "running; curves partial".to_string(),
+        (RunState::Interrupted, _) => "INTERRUPTED: nothing is writing it and it is unfinished; \
+             `granular resume` continues it; curves partial (its committed units)"
+            .to_string(),
         (RunState::Finished, _) => "finished".to_string(),
+        (RunState::Damaged, _) => "DAMAGED".to_string(),
     };
     let mut s = format!("{} — {state}\n", d.source);
     let pct = |a: u64, b: u64| {

@@ -75,7 +75,8 @@
 //! - [`reader`]: [`reader::read_run`], which reads a file back (a damaged or cut file too);
 //! - [`view`]: [`view::RunView`], a run read back with its plan, for the operations;
 //! - [`error`]: the error of reading and writing, [`error::McapLogError`];
-//! - [`lock`]: [`lock::RunLock`], the exclusive lock of a run file held while it is run or resumed.
+//! - [`lock`]: [`lock::RunLock`], the exclusive lock of a run file held while it is run or resumed;
+//! - [`state`]: [`state::RunState`], running, interrupted, finished or damaged, for every reader.
 
 pub mod config;
 pub mod error;
@@ -83,6 +84,7 @@ pub mod lock;
 pub mod reader;
 pub mod records;
 pub mod schema;
+pub mod state;
 pub mod view;
 pub mod writer;
 

@@ -12,6 +12,9 @@ use serde_json::Value;
 
 /// Name of the metadata record that describes the run.
 pub const RUN_METADATA: &str = "run";
+/// Name of the metadata record that describes each point's observables
+/// ([`crate::runfile::writer::RunWriter::write_observables`]).
+pub const OBSERVABLES_METADATA: &str = "observables";
 /// Topic of the exact sums ([`SumsRecord`]).
 pub const SUMS_TOPIC: &str = "/sums";
 

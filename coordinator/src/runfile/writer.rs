@@ -480,6 +480,28 @@ impl RunWriter {
         self.flush()
     }
 
+    /// Writes the [`OBSERVABLES_METADATA`] record of `plan` and flushes: per
+    /// `p<point>/<observable>`, `{axis, axis_name, index, offset, quantum}` as JSON (`index`: the observable's place in
+    /// the model's list, which indexes the sums of `/unit_sums`), from which a
+    /// reader turns exact sums into physical curves (the committed units' curves of a run not
+    /// finished, `crate::runfile::view`), as the coordinator does.
+    pub fn write_observables(&mut self, plan: &worker::models::Plan) -> Result<(), McapLogError> {
+        let mut fields = BTreeMap::new();
+        for (p, point) in plan.points.iter().enumerate() {
+            for (index, o) in worker::models::observables(point).into_iter().enumerate() {
+                let v = serde_json::json!({
+                    "axis": o.axis.iter().map(|&x| crate::runfile::records::finite(x)).collect::<Vec<_>>(),
+                    "axis_name": o.axis_name,
+                    "index": index,
+                    "offset": o.offset,
+                    "quantum": o.quantum,
+                });
+                fields.insert(format!("p{p}/{}", o.name), v.to_string());
+            }
+        }
+        self.write_metadata(OBSERVABLES_METADATA, fields)
+    }
+
     /// Writes a metadata record (e.g. `timing`, `fits`) and flushes. The name `run` is
     /// reserved for the record [`Self::create`] writes.
     pub fn write_metadata(

@@ -98,13 +98,15 @@ pub fn open_run(path: &Path) -> Result<RunData, InputError> {
             path.display()
         )));
     }
-    if file.ensembles.is_empty() {
+    let run = RunData::new(file, plan, None);
+    if run.file.ensembles.is_empty() {
         return Err(input_err(format!(
-            "{}: the run holds no ensemble curves (was it cut short before the first one?)",
-            path.display()
+            "{}: the run ({}) holds no committed unit yet: nothing to show",
+            path.display(),
+            run.state
         )));
     }
-    Ok(RunData { file, plan })
+    Ok(run)
 }
 
 /// Builds the report of a run (nothing is written).
@@ -132,8 +134,14 @@ pub fn build(run: &RunData, name: &str) -> Result<Report, InputError> {
         ),
         format!("command line: {}", m.command_line),
     ];
-    if !run.file.complete {
-        provenance.push("the file was cut short: figures show what it holds".to_string());
+    if run.partial() {
+        let (done, planned) = run.realizations();
+        provenance.push(format!(
+            "{} run, PARTIAL: the figures show its {} committed units ({done} of {planned} \
+             realizations); `granular resume` finishes it",
+            run.state,
+            run.file.units.len()
+        ));
     }
     Ok(Report {
         title: format!("granular report: {model} run {name}"),
@@ -169,10 +177,10 @@ pub fn build_pooled(runs: &[(String, &RunData)]) -> Result<Report, InputError> {
             m.master_seed,
             m.run_id,
             m.started,
-            if run.file.complete {
-                ""
+            if run.partial() {
+                " (interrupted: its committed units only, partial)"
             } else {
-                " (cut short)"
+                ""
             }
         ));
         points.extend(pts);
