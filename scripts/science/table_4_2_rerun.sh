@@ -23,7 +23,8 @@
 # The fit window (taps 10–end) is the one the committed table used, fixed before these runs.
 # If a case's new τ_r needs more than N/8 taps, the log says so (the run is not extended).
 # Five cases came out shorter than 8 of their own new τ_r; their taps were raised once from
-# that τ_r (the comments below give it), with a margin, and they were rerun.
+# that τ_r (the comments below give it), with a margin, and they were rerun; b-0.2 needed a
+# second raise.
 #
 # GRANULAR_BIN: directory of granular and granular-worker (default target/release; copy them
 # elsewhere so a rebuild does not change the binary mid-table). PYTHON: an interpreter with
@@ -56,7 +57,7 @@ cases=(
   "a-3   16 200"   # 12.5
   "a-5   16 200"   # 15.4
   "b-0.1 16 1000"  # 87.3; the 700-tap run gave 104.0 (8 τ_r = 832)
-  "b-0.2 16 500"   # 47.3; the 400-tap run gave 52.8 (8 τ_r = 422)
+  "b-0.2 16 700"   # 47.3; the 400-tap run gave 52.8 (8 τ_r = 422), the 500-tap one 74.0 (592)
   "b-0.3 16 450"   # 35.3; the 300-tap run gave 47.7 (8 τ_r = 382)
   "b-1   16 200"   # 18.0
   "b-2   16 200"   # 15.7
