@@ -60,7 +60,11 @@ fn resume_is_bit_identical(name: &str, args: &[&str], moments: [usize; 3]) {
         // interrupted: its committed units' curves, marked partial
         assert_eq!(v["state"], "interrupted", "{name}");
         assert_eq!(v["partial"], true, "{name}");
-        assert_eq!(v["points"].as_array().unwrap().is_empty(), at == 0, "{name}");
+        assert_eq!(
+            v["points"].as_array().unwrap().is_empty(),
+            at == 0,
+            "{name}"
+        );
         ok(&dir, &["resume", &file, "--quiet"]);
         let r = inspect(&dir, &file);
         assert_eq!(

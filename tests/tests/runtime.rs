@@ -184,7 +184,7 @@ fn replay_reports_a_digest_that_does_not_match() {
     let dir = test_dir("replay-mismatch");
     ok(&dir, &args(&["--workers", "2", "--out", "r.mcap"]));
     let mut view = coordinator::runfile::view::RunView::open(&dir.join("r.mcap")).unwrap();
-    let good = coordinator::ops::replay::replay(&view, 1, 5, None).unwrap();
+    let good = coordinator::ops::replay::replay(&view, 1, 5, None, None).unwrap();
     assert!(good.matches());
     // a file whose logged digest differs (as if the model or its seed had changed)
     let u = view
@@ -197,7 +197,7 @@ fn replay_reports_a_digest_that_does_not_match() {
         .unwrap();
     let k = (5 - u.first_realization) as usize;
     u.digests[k] ^= 1;
-    let bad = coordinator::ops::replay::replay(&view, 1, 5, None).unwrap();
+    let bad = coordinator::ops::replay::replay(&view, 1, 5, None, None).unwrap();
     assert!(!bad.matches(), "a changed digest was not noticed");
     assert_eq!(bad.digest, good.digest, "the replay itself must not change");
 }

@@ -3,7 +3,8 @@
 //! convention) to the values the program produced before the model seam was introduced,
 //! fractional's stream version 2 to those of its first version, tapping (`libm` powers) to
 //! those of its first version on the seam, tapping's `portable` powers and RSA's `thesis`
-//! convention to those of their first versions. A refactor that changes any seed or any sample
+//! convention to those of their first versions, tapping's `v2` seed key (observation outside
+//! the seed) to its first version; the older tapping points keep `v1`. A refactor that changes any seed or any sample
 //! fails here.
 //!
 //! To print the current values (after a deliberate change of a model's output, which must be
@@ -12,7 +13,7 @@
 use proto::LogBins;
 use worker::models::fractional::{Estimator, FractionalParams, StreamVersion, Switch};
 use worker::models::rsa::{Convention, RsaParams};
-use worker::models::tapping::model::TappingParams;
+use worker::models::tapping::model::{TapStream, TappingParams};
 use worker::models::tapping::{Powers, TapParameters};
 use worker::models::{ModelSpec, Plan, PointSpec};
 
@@ -51,7 +52,7 @@ fn points() -> Vec<PointSpec> {
         gamma_to: 3.0 / 7.0,
         t_w: 1e4,
     };
-    let tapping_with = |powers| {
+    let tapping_in = |powers, stream| {
         ModelSpec::Tapping(TappingParams {
             disks: TapParameters {
                 disks: 150,
@@ -59,9 +60,11 @@ fn points() -> Vec<PointSpec> {
                 ..TapParameters::type_a()
             },
             taps: 2,
+            stream,
             ..TappingParams::default()
         })
     };
+    let tapping_with = |powers| tapping_in(powers, TapStream::V1);
     let tapping = tapping_with(Powers::Libm);
     let specs = [
         (
@@ -126,6 +129,7 @@ fn points() -> Vec<PointSpec> {
             bins(1.0, 1e6, 50),
         ),
         ("t2-a150", tapping_with(Powers::Portable), None),
+        ("t3-a150", tapping_in(Powers::Portable, TapStream::V2), None),
     ];
     specs
         .into_iter()
@@ -210,6 +214,11 @@ const GOLDEN: &[(&str, u64, [u64; 3])] = &[
         "t2-a150",
         0xda696e6f308b160a,
         [0x9dcc5793e7ceb91c, 0x85ad6c2d89135a96, 0x8e65d829a423560b],
+    ),
+    (
+        "t3-a150",
+        0x4bafb5a1eea1622d,
+        [0x5e89dd481c21cd42, 0x1ee122036b299fa5, 0xba52dedb7de30ad5],
     ),
 ];
 

@@ -335,6 +335,11 @@ pub struct ReplayArgs {
     /// realization against its digest.
     #[arg(long, value_name = "K")]
     pub steps: Option<u64>,
+    /// Also store a snapshot of the packing every K taps (and of the last) while replaying,
+    /// printed with `--json`: a look at a realization of a run made without snapshots (tapping
+    /// runs of stream v2, whose seed does not hold them).
+    #[arg(long, value_name = "K", value_parser = positive_u64)]
+    pub snapshot_every: Option<u64>,
     /// Machine-readable output.
     #[arg(long)]
     pub json: bool,

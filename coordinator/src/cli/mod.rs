@@ -266,7 +266,13 @@ fn cmd_inspect(args: InspectArgs) -> Result<ExitCode, AppError> {
 
 fn cmd_replay(args: ReplayArgs) -> Result<ExitCode, AppError> {
     let view = crate::runfile::view::RunView::open(&args.run)?;
-    let replay = crate::ops::replay::replay(&view, args.point, args.realization, args.steps)?;
+    let replay = crate::ops::replay::replay(
+        &view,
+        args.point,
+        args.realization,
+        args.steps,
+        args.snapshot_every,
+    )?;
     if args.json {
         emit(format_args!(
             "{}\n",

@@ -220,6 +220,7 @@ mod tests {
             steps_requested: None,
             mismatches: Vec::new(),
             series: vec![("density".into(), "t".into(), vec![1.0], vec![f64::NAN])],
+            snapshots: Vec::new(),
         };
         let text = serde_json::to_string(&replay.document()).unwrap();
         let v: serde_json::Value = serde_json::from_str(&text).unwrap();

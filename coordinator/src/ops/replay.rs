@@ -28,6 +28,9 @@ pub struct ReplayDocument {
     pub realization: u64,
     /// The re-run series, one per observable.
     pub series: Vec<ReplaySeries>,
+    /// With `--snapshot-every`: the snapshots the replay stored, as the run file stores them
+    /// (tapping: `{realization, tap, width, diameter, centres}`); `[]` otherwise.
+    pub snapshots: Vec<serde_json::Value>,
     /// Steps re-run (`--steps`, at most the realization's own), or `null` for the whole
     /// realization.
     pub steps: Option<u64>,
@@ -70,6 +73,25 @@ pub struct Replay {
     pub mismatches: Vec<String>,
     /// Per observable: name, axis name, axis, values.
     pub series: Vec<(String, String, Vec<f64>, Vec<f64>)>,
+    /// Snapshots added by `--snapshot-every`, as JSON.
+    pub snapshots: Vec<serde_json::Value>,
+}
+
+/// A replay's sink: the series, and the blobs (snapshots) that [`SeriesVec`] drops.
+#[derive(Default)]
+struct Collected {
+    series: SeriesVec,
+    blobs: Vec<Vec<u8>>,
+}
+
+impl models::SampleSink for Collected {
+    fn samples(&mut self, observable: u32, first_bin: u32, values: &[i64]) {
+        self.series.samples(observable, first_bin, values);
+    }
+
+    fn blob(&mut self, _step: u64, bytes: &[u8]) {
+        self.blobs.push(bytes.to_vec());
+    }
 }
 
 impl Replay {
@@ -101,6 +123,7 @@ impl Replay {
                     values: values.iter().map(|&x| finite(x)).collect(),
                 })
                 .collect(),
+            snapshots: self.snapshots.clone(),
             steps: self.steps,
             steps_requested: self.steps_requested,
         }
@@ -129,6 +152,18 @@ impl Replay {
                 }
             ),
         };
+        if !self.snapshots.is_empty() {
+            let taps: Vec<String> = self
+                .snapshots
+                .iter()
+                .map(|s| s["tap"].to_string())
+                .collect();
+            s.push_str(&format!(
+                "{} snapshots added (taps {}); `--json` gives their disk centres\n",
+                self.snapshots.len(),
+                taps.join(", ")
+            ));
+        }
         for (name, axis_name, axis, values) in &self.series {
             s.push_str(&format!("\n{name}\n{axis_name:>14} {:>20}\n", "value"));
             for (a, v) in axis.iter().zip(values) {
@@ -141,26 +176,42 @@ impl Replay {
 
 /// Re-runs one realization and compares its digest with the file's; with `steps`, re-runs
 /// only its first `steps` steps (records 0..=steps) and compares them with the file's step
-/// records, value by value.
+/// records, value by value. With `snapshot_every`, the replay also stores a snapshot every
+/// that many steps (a model whose seed does not hold them: tapping, stream v2), which the
+/// run itself may not have.
 pub fn replay(
     view: &RunView,
     point: u32,
     realization: u64,
     steps: Option<u64>,
+    snapshot_every: Option<u64>,
 ) -> Result<Replay, OpError> {
-    let spec = view.plan.points.get(point as usize).ok_or_else(|| {
-        InputError(format!(
-            "--point {point} does not exist (the run has points 0..{})",
-            view.plan.points.len()
-        ))
-    })?;
-    if realization >= spec.realizations {
+    let realizations = view
+        .plan
+        .points
+        .get(point as usize)
+        .ok_or_else(|| {
+            InputError(format!(
+                "--point {point} does not exist (the run has points 0..{})",
+                view.plan.points.len()
+            ))
+        })?
+        .realizations;
+    if realization >= realizations {
         return Err(InputError(format!(
-            "--realization {realization} does not exist (point {point} has 0..{})",
-            spec.realizations
+            "--realization {realization} does not exist (point {point} has 0..{realizations})"
         ))
         .into());
     }
+    let mut plan = view.plan.clone();
+    if let Some(k) = snapshot_every {
+        let spec = &mut plan.points[point as usize];
+        spec.model = spec
+            .model
+            .with_snapshots(k)
+            .map_err(|e| InputError(format!("--snapshot-every: {e}")))?;
+    }
+    let spec = &plan.points[point as usize];
     let logged = view
         .file
         .units
@@ -172,14 +223,14 @@ pub fn replay(
         })
         .map(|u| u.digests[(realization - u.first_realization) as usize])
         .ok_or(OpError::NotCommitted { point, realization })?;
-    let mut out = SeriesVec::default();
+    let mut out = Collected::default();
     let obs = models::observables(spec);
     let mut steps = steps;
     let mut steps_requested = None;
     let (digest, mismatches) = match steps {
         None => (
             Some(worker::service::run_with_digest(
-                &view.plan,
+                &plan,
                 point as usize,
                 realization,
                 &mut out,
@@ -202,14 +253,23 @@ pub fn replay(
                 steps_requested = Some(k);
                 k = own;
             }
-            let rng = models::realization_rng(&view.plan, spec, realization);
+            let rng = models::realization_rng(&plan, spec, realization);
             spec.model
                 .run_steps(spec.bins.as_ref(), rng, k + 1, &mut out)?;
             steps = Some(k);
-            (None, step_mismatches(view, point, realization, &obs, &out))
+            (
+                None,
+                step_mismatches(view, point, realization, &obs, &out.series),
+            )
         }
     };
+    let snapshots = out
+        .blobs
+        .iter()
+        .map(|b| spec.model.blob_json(b))
+        .collect::<Result<Vec<_>, _>>()?;
     let series = out
+        .series
         .0
         .iter()
         .map(|(o, values)| {
@@ -233,6 +293,7 @@ pub fn replay(
         steps_requested,
         mismatches,
         series,
+        snapshots,
     })
 }
 

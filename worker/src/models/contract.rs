@@ -255,6 +255,13 @@ pub trait Model {
         None
     }
 
+    /// The parameters with a snapshot every `every` steps added (`granular replay
+    /// --snapshot-every`), for a model that stores snapshots and whose seed does not depend on
+    /// them; `Err` says why not (the default: the model stores none).
+    fn with_snapshots(_params: &Self::Params, _every: u64) -> Result<Self::Params, String> {
+        Err(format!("the {} model stores no snapshots", Self::NAME))
+    }
+
     /// The bytes of the parameters that the seed key hashes after the variant index
     /// ([`ModelSpec::key`]): their postcard encoding. A model that gains a parameter may leave
     /// its old value out of them, so that the points it had keep their seeds.

@@ -104,6 +104,15 @@ macro_rules! registry {
                 }
             }
 
+            /// [`Model::with_snapshots`] of this point's model.
+            pub fn with_snapshots(&self, every: u64) -> Result<ModelSpec, String> {
+                match self {
+                    $(ModelSpec::$variant(p) => {
+                        <$model as Model>::with_snapshots(p, every).map(ModelSpec::$variant)
+                    })+
+                }
+            }
+
             /// [`Model::blob_schema`] of this point's model.
             pub fn blob_schema(&self) -> Option<schemars::Schema> {
                 match self {

@@ -11,7 +11,7 @@ use crate::domain::number::positive_number;
 use crate::domain::number::positive_u64;
 use clap::{Args, ValueEnum};
 use serde::Deserialize;
-use worker::models::tapping::model::{TappingParams, XiSwitch};
+use worker::models::tapping::model::{TapStream, TappingParams, XiSwitch};
 use worker::models::tapping::rules::{self, Preset};
 use worker::models::tapping::{Powers, TapParameters};
 use worker::models::{ModelSpec, PointSpec};
@@ -146,6 +146,23 @@ pub struct TappingArgs {
     /// disks, collisions by kind); the trajectories and seeds are the same without.
     #[arg(long)]
     pub diagnostics: bool,
+    /// Version of the replicas' seed key [default: v2]: `v2` leaves what observes a run out
+    /// of it (`--snapshot-every`, `--cutoff`), so the same seed gives the same replicas with
+    /// or without snapshots; `v1`, the key of every run before, held them (replays of old
+    /// files use their own version).
+    #[arg(long, value_parser = tap_stream)]
+    pub stream: Option<TapStream>,
+}
+
+/// A tapping stream version from its name.
+fn tap_stream(s: &str) -> Result<TapStream, String> {
+    match s.trim() {
+        "v1" | "1" => Ok(TapStream::V1),
+        "v2" | "2" => Ok(TapStream::V2),
+        _ => Err(format!(
+            "`{s}` is not a tapping stream version (allowed: v1, v2)"
+        )),
+    }
 }
 
 /// The long help of `--rule`, from the rules' table.
@@ -202,6 +219,7 @@ pub struct FileTapping {
     rules: Option<String>,
     rule: Option<Vec<String>>,
     diagnostics: Option<bool>,
+    stream: Option<String>,
 }
 
 impl ModelSettings for TappingArgs {
@@ -245,6 +263,10 @@ impl ModelSettings for TappingArgs {
                 .map(|s| rule_setting(s).map_err(|e| InputError(format!("tapping.rule: {e}"))))
                 .collect::<Result<_, _>>()?,
             diagnostics: f.diagnostics.unwrap_or(false),
+            stream: f
+                .stream
+                .map(|s| tap_stream(&s).map_err(|e| InputError(format!("tapping.stream: {e}"))))
+                .transpose()?,
         })
     }
 
@@ -274,6 +296,7 @@ impl ModelSettings for TappingArgs {
             rules: cli.rules.or(file.rules),
             rule: [file.rule, cli.rule].concat(),
             diagnostics: cli.diagnostics || file.diagnostics,
+            stream: cli.stream.or(file.stream),
         }
     }
 
@@ -406,6 +429,7 @@ impl ModelSettings for TappingArgs {
                 snapshot_every,
                 contact_cutoff,
                 diagnostics: a.diagnostics,
+                stream: a.stream.unwrap_or_default(),
             });
             model
                 .validate(None)

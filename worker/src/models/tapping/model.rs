@@ -52,10 +52,35 @@ pub struct TappingParams {
     pub contact_cutoff: f64,
     /// Also emit the diagnostic observables ([`DIAGNOSTICS`]: stopped while moving,
     /// unsupported, collisions by kind). They do not change the trajectory, so they are not
-    /// part of the seed key. Default false. Must stay the last field (see
+    /// part of the seed key. Default false. Must stay the last field but one (see
     /// [`Tapping`]'s `key_bytes`).
     #[serde(default)]
     pub diagnostics: bool,
+    /// Which parameters the seed key holds ([`TapStream`]). Default `v2`; a plan written
+    /// before versions existed reads as `v1`. Must stay the last field.
+    #[serde(default = "TapStream::before_versions")]
+    pub stream: TapStream,
+}
+
+/// The version of a tapping point's seed key, hence of its realizations' random streams.
+/// Serialised as `v1`, `v2`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TapStream {
+    /// The key holds what observes the run as well: `snapshot_every` and `contact_cutoff`,
+    /// so that adding snapshots gave another trajectory. Every plan before `v2`.
+    V1,
+    /// Observation is outside the key: the same seed gives the same replicas with or without
+    /// snapshots, diagnostics, checkpoints, and whatever the coordination cutoff.
+    #[default]
+    V2,
+}
+
+impl TapStream {
+    /// The version of a plan written before versions existed.
+    pub fn before_versions() -> Self {
+        TapStream::V1
+    }
 }
 
 /// The diagnostic observables, emitted after the connectivity fractions when
@@ -93,6 +118,7 @@ impl Default for TappingParams {
             snapshot_every: 0,
             contact_cutoff: 1.04,
             diagnostics: false,
+            stream: TapStream::default(),
         }
     }
 }
@@ -413,9 +439,27 @@ impl Model for Tapping {
 
     /// The seed key's bytes leave out what points written before a field existed did not
     /// have: the rules when they are the engine's ([`TapParameters::rules`], the last field of
-    /// the disk parameters, which come first) and the diagnostics flag (the last field, which
-    /// does not change the trajectory). Non-default rules are appended after those bytes, so
-    /// the key stays injective (a postcard encoding is never a prefix of another of its type).
+    /// the disk parameters but one, which come first), the powers, the diagnostics flag and the
+    /// stream version (which do not change the trajectory, or say how the key is made). A `v1`
+    /// key then holds every other field; a `v2` key leaves out `snapshot_every` and
+    /// `contact_cutoff` too (observation) and ends with its version's byte. Non-default rules
+    /// are appended after those bytes, so the key stays injective (a postcard encoding is never
+    /// a prefix of another of its type).
+    fn with_snapshots(p: &TappingParams, every: u64) -> Result<TappingParams, String> {
+        match p.stream {
+            TapStream::V2 => Ok(TappingParams {
+                snapshot_every: every,
+                ..p.clone()
+            }),
+            TapStream::V1 => Err(
+                "the run's tapping stream is v1, whose seed holds --snapshot-every: a replay \
+                 with other snapshots would be another replica (runs of stream v2, the default \
+                 since it existed, can add them)"
+                    .into(),
+            ),
+        }
+    }
+
     fn key_bytes(p: &TappingParams) -> Vec<u8> {
         fn enc<T: Serialize>(v: &T) -> Vec<u8> {
             postcard::to_allocvec(v).expect("parameters always serialise")
@@ -424,10 +468,18 @@ impl Model for Tapping {
         let disks = enc(&p.disks);
         let rules = enc(&p.disks.rules);
         let powers = enc(&p.disks.powers);
-        let diagnostics = enc(&p.diagnostics);
+        let tail = enc(&p.diagnostics).len() + enc(&p.stream).len();
         // the disk parameters without their last two fields, the rules and the powers
         let mut key = disks[..disks.len() - rules.len() - powers.len()].to_vec();
-        key.extend_from_slice(&all[disks.len()..all.len() - diagnostics.len()]);
+        match p.stream {
+            TapStream::V1 => key.extend_from_slice(&all[disks.len()..all.len() - tail]),
+            TapStream::V2 => {
+                key.extend(enc(&p.xi));
+                key.extend(enc(&p.switch));
+                key.extend(enc(&p.taps));
+                key.extend(enc(&p.stream));
+            }
+        }
         if p.disks.rules != super::rules::TapRules::default() {
             key.extend_from_slice(&p.disks.rules.key_bytes());
         }
