@@ -38,6 +38,12 @@ pub fn check_output(out: &Path, force: bool) -> Result<(), InputError> {
             out.display()
         ));
     }
+    check_writable(&dir, &format!("--out {}", out.display()))
+}
+
+/// Whether a file can be created in `dir` (a probe file, removed at once); the error names
+/// `what` (the flag or file that needs it) and the OS's reason.
+pub fn check_writable(dir: &Path, what: &str) -> Result<(), InputError> {
     let probe = dir.join(format!(".granular-write-probe-{}", std::process::id()));
     match std::fs::OpenOptions::new()
         .write(true)
@@ -49,8 +55,7 @@ pub fn check_output(out: &Path, force: bool) -> Result<(), InputError> {
             Ok(())
         }
         Err(e) => err(format!(
-            "--out {}: directory {} is not writable ({e})",
-            out.display(),
+            "{what}: directory {} is not writable ({e})",
             dir.display()
         )),
     }

@@ -39,6 +39,15 @@ pub fn resume(
     if !path.exists() {
         return Err(InputError(format!("{} does not exist", path.display())).into());
     }
+    // the resumed run is written beside the file, then renamed over it
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    crate::domain::input::check_writable(
+        &dir,
+        &format!("resume {} (it writes {}.resuming beside it)", path.display(), path.display()),
+    )?;
     // one resume at a time, and none of a run whose coordinator is alive
     let _lock = RunLock::acquire(path)?;
     let tmp = PathBuf::from(format!("{}.resuming", path.display()));
@@ -92,6 +101,7 @@ pub fn resume(
         stall,
     };
     let id = run_id();
+    let hub = crate::ops::run::services(&id, worker_exe, settings.workers)?;
     let mut writer = RunWriter::create(&tmp, &file.meta)?;
     writer.write_observables(&settings.plan)?;
     let mut restored = Vec::new();
@@ -182,7 +192,7 @@ pub fn resume(
     };
     // what the file is now: the rename at the end replaces only this file
     let before = identity(path);
-    let mut done = drive(&settings, writer, restart, &id, worker_exe, progress)?;
+    let mut done = drive(&settings, writer, restart, hub, progress)?;
     if identity(path) != before {
         return Err(OpError::Replaced {
             path: path.to_owned(),

@@ -6,6 +6,7 @@ use crate::ops::ensemble_table as report;
 use crate::ops::error::{OpError, io_err};
 use crate::runfile::config::StoredConfig;
 use crate::runfile::error::McapLogError;
+use crate::domain::input::InputError;
 use crate::runfile::lock::RunLock;
 use crate::runfile::records::CheckpointRecord;
 use crate::runfile::records::EnsembleRow;
@@ -247,16 +248,34 @@ pub fn execute(
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
         source_revision: Some(crate::runfile::records::SOURCE_REVISION.to_string()),
     };
+    // the services first: a run that cannot start leaves no file
+    let hub = services(&id, worker_exe, settings.workers)?;
     let mut writer = RunWriter::create(&settings.out, &meta)?;
     writer.write_observables(&settings.plan)?;
-    drive(
-        settings,
-        writer,
-        Restart::default(),
-        &id,
-        worker_exe,
-        progress,
-    )
+    drive(settings, writer, Restart::default(), hub, progress)
+}
+
+/// The run's iceoryx2 services (for `workers` workers and their replacements), in the IPC
+/// directory (`GRANULAR_IPC_ROOT`, else iceoryx2's): one that cannot be created or written is
+/// bad input, named with the OS's reason.
+pub(crate) fn services(id: &str, worker_exe: PathBuf, workers: u32) -> Result<IpcHub, OpError> {
+    let config = worker::service::ipc_config().map_err(|e| InputError(e.to_string()))?;
+    let root = PathBuf::from(config.global.root_path().to_string());
+    let what = format!(
+        "the shared-memory directory {} (set {} to move it)",
+        root.display(),
+        worker::service::IPC_ROOT_ENV
+    );
+    std::fs::create_dir_all(&root)
+        .map_err(|e| InputError(format!("{what}: cannot create it ({e})")))?;
+    crate::domain::input::check_writable(&root, &what)?;
+    IpcHub::create(id, worker_exe, workers as usize * 2 + 2).map_err(|e| match e {
+        crate::runtime::transport::TransportError::Ipc(cause) => {
+            InputError(format!("{what}: iceoryx2 cannot create the run's services ({cause})"))
+                .into()
+        }
+        e => e.into(),
+    })
 }
 
 /// What a resumed run keeps of the killed one.
@@ -273,8 +292,7 @@ pub(crate) fn drive(
     settings: &RunSettings,
     writer: RunWriter,
     restart: Restart,
-    id: &str,
-    worker_exe: PathBuf,
+    mut hub: IpcHub,
     progress: &mut dyn Progress,
 ) -> Result<Executed, OpError> {
     let mut sink = McapSink {
@@ -282,7 +300,6 @@ pub(crate) fn drive(
         started: Instant::now(),
         traces: settings.traces,
     };
-    let mut hub = IpcHub::create(id, worker_exe, settings.workers as usize * 2 + 2)?;
     let options = RunOptions {
         workers: settings.workers,
         unit_size: settings.unit_size,

@@ -68,10 +68,12 @@ pub enum WatchError {
 }
 
 impl WatchError {
-    /// Whether this is bad input (exit 2).
+    /// Whether this is bad input (exit 2): also a file that is not a readable run file (no
+    /// run writes it: random bytes, an empty file, a directory, a damaged file), as `inspect`
+    /// and `resume` say.
     pub fn is_input(&self) -> bool {
         match self {
-            WatchError::Input(_) => true,
+            WatchError::Input(_) | WatchError::Read { .. } | WatchError::Config { .. } => true,
             WatchError::Report(e) => e.is_input(),
             _ => false,
         }

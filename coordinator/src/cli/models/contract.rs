@@ -56,6 +56,17 @@ impl FileNumber {
     }
 }
 
+/// A count from a config file (`lattices`, `replicas`, `realizations`, `taps`, `disks`,
+/// `objects`): ≥ 1, as the command line's flags require; else an error naming `field`.
+pub fn count(field: &str, n: Option<u64>) -> Result<Option<u64>, InputError> {
+    match n {
+        Some(0) => err(format!(
+            "{field} = 0 is not allowed (allowed: integers ≥ 1)"
+        )),
+        n => Ok(n),
+    }
+}
+
 /// `n` if it is > 0, else an error naming `field`.
 pub fn positive(field: &str, n: Number) -> Result<Number, InputError> {
     if n.value > 0.0 {

@@ -141,7 +141,7 @@ impl ModelSettings for FractionalArgs {
             objects: f.objects,
             ratio: num(f.ratio, "fractional.ratio")?,
             omega: num(f.omega, "fractional.omega")?,
-            realizations: f.realizations,
+            realizations: super::contract::count("fractional.realizations", f.realizations)?,
             bins: f.bins,
             t_min: num(f.t_min, "fractional.t_min")?,
             t_max: num(f.t_max, "fractional.t_max")?,

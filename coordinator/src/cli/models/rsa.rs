@@ -99,7 +99,7 @@ impl ModelSettings for RsaArgs {
         let num = |v: Option<FileNumber>, name: &str| v.map(|v| v.parse(name)).transpose();
         Ok(RsaArgs {
             lattice: f.lattice,
-            lattices: f.lattices,
+            lattices: super::contract::count("rsa.lattices", f.lattices)?,
             protocol: f.protocol.unwrap_or_default(),
             theta_start: num(f.theta_start, "rsa.theta_start")?,
             bins: f.bins,

@@ -238,8 +238,8 @@ impl ModelSettings for TappingArgs {
                 .xi
                 .map(|x| x.iter().map(|v| v.parse("tapping.xi")).collect())
                 .transpose()?,
-            taps: f.taps,
-            replicas: f.replicas,
+            taps: super::contract::count("tapping.taps", f.taps)?,
+            replicas: super::contract::count("tapping.replicas", f.replicas)?,
             switches: f
                 .switch
                 .unwrap_or_default()

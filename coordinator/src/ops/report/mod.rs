@@ -347,6 +347,7 @@ pub fn report(args: &ReportOptions) -> Result<Written, ReportError> {
             ))
         })?;
     }
+    crate::domain::input::check_writable(&args.out, &format!("--out {}", args.out.display()))?;
     report.write(&args.out)?;
     Ok(Written {
         figures: report.sections.iter().map(|s| s.figures.len()).sum(),

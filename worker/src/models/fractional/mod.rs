@@ -66,6 +66,25 @@ impl Model for Fractional {
         if bins.is_none() {
             return Err("the fractional model needs time bins".into());
         }
+        // each regime's waiting-time scale ν = (N·ω)^(−1/α) must be a number: a small γ (α =
+        // γ/(1+γ) → 0) with N·ω < 1 overflows it
+        let gammas = std::iter::once(p.gamma)
+            .chain(p.switch.iter().flat_map(|s| [s.gamma_from, s.gamma_to]));
+        for gamma in gammas {
+            if !(gamma > 0.0 && gamma.is_finite()) {
+                return Err(format!("gamma = {gamma} is not a finite number > 0"));
+            }
+            let alpha = params::alpha_of_gamma(gamma);
+            let nu = params::nu(p.objects, p.omega, alpha);
+            if !(nu > 0.0 && nu.is_finite()) {
+                return Err(format!(
+                    "gamma = {gamma} (α = {alpha:.4}) with N·ω = {} gives a waiting-time scale \
+                     ν = (N·ω)^(−1/α) = {nu:e}, not a usable number: raise gamma, or N·ω \
+                     (--objects, --omega) towards 1",
+                    f64::from(p.objects) * p.omega
+                ));
+            }
+        }
         Ok(())
     }
 
