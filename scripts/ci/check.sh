@@ -75,3 +75,13 @@ cargo test --release --workspace
 step "pytest python/tests (the Python package against files the binary writes)"
 # PYTHONPATH: the checkout's package, not the copy pip installed (which may be older)
 PYTHONPATH="$(pwd)/python" GRANULAR_BIN="$(pwd)/target/release" .venv/bin/python3 -m pytest -q python/tests
+
+# --- 5. the fault and bad-input sweep, quick form (every bad-input case, one fault of each kind)
+step "scripts/ci/fault_sweep.py --quick"
+# the whole table goes to target/fault-sweep.txt; the failures and the summary are printed
+if .venv/bin/python3 scripts/ci/fault_sweep.py --quick >target/fault-sweep.txt 2>&1; then
+  tail -n 1 target/fault-sweep.txt
+else
+  grep -E "FAIL|cases \(" target/fault-sweep.txt || tail -n 40 target/fault-sweep.txt
+  exit 1
+fi

@@ -266,7 +266,7 @@ pub struct CommonArgs {
     /// Run only shard I of N (0 ≤ I < N): per point, the I-th of N contiguous blocks of its
     /// realizations, with the seeds they have in the whole run; `granular merge` combines the
     /// N shard files into the whole run, bit for bit.
-    #[arg(long, global = true, value_name = "I/N", value_parser = shard_arg)]
+    #[arg(long, global = true, value_name = "I/N", value_parser = shard_arg, allow_hyphen_values = true)]
     pub shard: Option<Shard>,
     /// Stop at a target precision: per point, add units in realization order until the
     /// largest standard error over the bins of the target observable is ≤ S; the point's

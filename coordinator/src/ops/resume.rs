@@ -46,7 +46,11 @@ pub fn resume(
     };
     crate::domain::input::check_writable(
         &dir,
-        &format!("resume {} (it writes {}.resuming beside it)", path.display(), path.display()),
+        &format!(
+            "resume {} (it writes {}.resuming beside it)",
+            path.display(),
+            path.display()
+        ),
     )?;
     // one resume at a time, and none of a run whose coordinator is alive
     let _lock = RunLock::acquire(path)?;

@@ -2,11 +2,11 @@
 //! hub, the terminal summary.
 
 use crate::domain::accumulate::BinSums;
+use crate::domain::input::InputError;
 use crate::ops::ensemble_table as report;
 use crate::ops::error::{OpError, io_err};
 use crate::runfile::config::StoredConfig;
 use crate::runfile::error::McapLogError;
-use crate::domain::input::InputError;
 use crate::runfile::lock::RunLock;
 use crate::runfile::records::CheckpointRecord;
 use crate::runfile::records::EnsembleRow;
@@ -270,10 +270,10 @@ pub(crate) fn services(id: &str, worker_exe: PathBuf, workers: u32) -> Result<Ip
         .map_err(|e| InputError(format!("{what}: cannot create it ({e})")))?;
     crate::domain::input::check_writable(&root, &what)?;
     IpcHub::create(id, worker_exe, workers as usize * 2 + 2).map_err(|e| match e {
-        crate::runtime::transport::TransportError::Ipc(cause) => {
-            InputError(format!("{what}: iceoryx2 cannot create the run's services ({cause})"))
-                .into()
-        }
+        crate::runtime::transport::TransportError::Ipc(cause) => InputError(format!(
+            "{what}: iceoryx2 cannot create the run's services ({cause})"
+        ))
+        .into(),
         e => e.into(),
     })
 }
