@@ -184,6 +184,9 @@ pub struct ReportArgs {
     /// Overwrite files already in --out.
     #[arg(long)]
     pub force: bool,
+    /// Print what was written as one JSON document (directory, index page, files, wall time).
+    #[arg(long)]
+    pub json: bool,
 }
 
 impl ReportArgs {
@@ -208,6 +211,12 @@ pub struct ResumeArgs {
     /// The stall limit (its help is [`STALL_HELP`]).
     #[arg(long, value_name = "SECONDS|auto|off", default_value = "auto", help = STALL_HELP)]
     pub stall_timeout: StallLimit,
+    /// Also print the timing report (always stored in the file's `timing` metadata).
+    #[arg(long)]
+    pub timing: bool,
+    /// Print what was written as one JSON document instead of the tables.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `granular run`.
@@ -257,6 +266,14 @@ pub struct CommonArgs {
     /// No progress bar even on a terminal.
     #[arg(long, global = true)]
     pub quiet: bool,
+    /// Also print the timing report (wall and kernel time, latencies, ingest rate, memory;
+    /// always stored in the file's `timing` metadata).
+    #[arg(long, global = true)]
+    pub timing: bool,
+    /// Print what was written as one JSON document (file, points, realizations, state, wall
+    /// time, timing) instead of the tables.
+    #[arg(long, global = true)]
+    pub json: bool,
     /// Checkpoint every K steps (0: never): a tapping replica every K taps (default 20); a
     /// unit of fractional or RSA realizations, which run whole, every K realizations
     /// (default 0: a unit is short). A dead worker's unit, or a killed coordinator's
@@ -306,6 +323,10 @@ pub struct MergeArgs {
     /// and the file is marked partial (metadata `merge`, `partial = true`).
     #[arg(long)]
     pub allow_partial: bool,
+    /// Print what was written as one JSON document (file, shards merged and missing, wall
+    /// time) instead of the tables.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `granular inspect`.

@@ -229,11 +229,33 @@ fn progress_bar(quiet: bool) -> Bar {
 }
 
 fn cmd_run(args: RunArgs) -> Result<ExitCode, AppError> {
+    let (timing, json) = (args.common.timing, args.common.json);
     let settings: RunSettings = crate::cli::settings::resolve(args)?;
     let exe = worker_exe()?;
     let outcome = crate::ops::run::execute(&settings, exe, &mut progress_bar(settings.quiet))?;
+    emit_run(&outcome, &settings.out, timing, json)
+}
+
+/// What `run` and `resume` print: the tables (and with `--timing` the timing report), then
+/// the file's path as the last line; or with `--json` one [`crate::ops::run::RunDone`].
+fn emit_run(
+    outcome: &crate::ops::run::Executed,
+    path: &std::path::Path,
+    timing: bool,
+    json: bool,
+) -> Result<ExitCode, AppError> {
+    if json {
+        emit(format_args!(
+            "{}\n",
+            serde_json::to_string_pretty(&outcome.document)?
+        ))?;
+        return Ok(ExitCode::SUCCESS);
+    }
     emit(&outcome.summary)?;
-    emit(format_args!("{}\n", settings.out.display()))?;
+    if timing {
+        emit(outcome.timing_text())?;
+    }
+    emit(format_args!("{}\n", path.display()))?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -246,9 +268,7 @@ fn cmd_resume(args: crate::cli::args::ResumeArgs) -> Result<ExitCode, AppError> 
         args.stall_timeout,
         &mut progress_bar(args.quiet),
     )?;
-    emit(&outcome.summary)?;
-    emit(format_args!("{}\n", args.run.display()))?;
-    Ok(ExitCode::SUCCESS)
+    emit_run(&outcome, &args.run, args.timing, args.json)
 }
 
 fn cmd_inspect(args: InspectArgs) -> Result<ExitCode, AppError> {
@@ -413,7 +433,13 @@ fn cmd_analyze(args: crate::cli::args::AnalyzeArgs) -> Result<ExitCode, AppError
 }
 
 fn cmd_merge(args: MergeArgs) -> Result<ExitCode, AppError> {
+    let started = std::time::Instant::now();
     let merged = crate::ops::merge::merge(&args.shards, &args.out, args.force, args.allow_partial)?;
+    if args.json {
+        let doc = merged.document(&args.out, started.elapsed().as_secs_f64());
+        emit(format_args!("{}\n", serde_json::to_string_pretty(&doc)?))?;
+        return Ok(ExitCode::SUCCESS);
+    }
     emit(&merged.summary)?;
     if !merged.missing.is_empty() {
         eprintln!(
@@ -438,6 +464,13 @@ fn cmd_merge(args: MergeArgs) -> Result<ExitCode, AppError> {
 
 fn cmd_report(args: crate::cli::args::ReportArgs) -> Result<ExitCode, AppError> {
     let written = crate::ops::report::report(&args.options())?;
+    if args.json {
+        emit(format_args!(
+            "{}\n",
+            serde_json::to_string_pretty(&written)?
+        ))?;
+        return Ok(ExitCode::SUCCESS);
+    }
     emit(format_args!(
         "{} figures (SVG and PNG) and index.html in {}\n",
         written.figures,

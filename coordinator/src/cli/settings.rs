@@ -75,6 +75,8 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
         target_sem,
         target_observable,
         stall_timeout,
+        timing: _,
+        json: _,
     } = args.common;
     let target_sem = match (target_sem, &file.target_sem) {
         (Some(s), _) => Some(s.value),

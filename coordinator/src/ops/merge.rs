@@ -75,6 +75,39 @@ pub struct Merged {
     pub summary: String,
 }
 
+/// `granular merge --json`: what was written. Fields in alphabetical order.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MergeDone {
+    /// The merged run file.
+    pub file: PathBuf,
+    /// Shards missing, as `I/N` (only with `--allow-partial`).
+    pub missing: Vec<String>,
+    /// Whether some shards are missing (the file is marked partial).
+    pub partial: bool,
+    /// Shards merged, as `I/N`.
+    pub shards: Vec<String>,
+    /// Wall time of the merge, seconds.
+    pub wall_s: f64,
+}
+
+impl Merged {
+    /// The `--json` document of this merge into `file`, which took `wall_s`.
+    pub fn document(&self, file: &Path, wall_s: f64) -> MergeDone {
+        let names = |v: &[Shard]| {
+            v.iter()
+                .map(|s| format!("{}/{}", s.index, s.count))
+                .collect()
+        };
+        MergeDone {
+            file: file.to_owned(),
+            missing: names(&self.missing),
+            partial: !self.missing.is_empty(),
+            shards: names(&self.shards),
+            wall_s,
+        }
+    }
+}
+
 fn input(msg: String) -> MergeError {
     MergeError::Invalid(msg)
 }

@@ -209,8 +209,41 @@ fn write_step_records(
 
 /// What `granular run` prints at the end.
 pub struct Executed {
-    /// Tables and timing, for the terminal.
+    /// Tables, for the terminal.
     pub summary: String,
+    /// The timing report (`granular run --timing` prints it; the file's `timing` metadata).
+    pub timing: Vec<(String, String)>,
+    /// What `--json` prints.
+    pub document: RunDone,
+}
+
+/// `granular run --json` and `granular resume --json`: what was written, where, how long.
+/// Fields in alphabetical order.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RunDone {
+    /// The run file written (finished).
+    pub file: PathBuf,
+    /// Parameter points.
+    pub points: usize,
+    /// Realizations in the file, all points (for a `--target-sem` run, those it kept).
+    pub realizations: u64,
+    /// The run file's state: `finished`.
+    pub state: crate::runfile::state::RunState,
+    /// The timing report (the file's `timing` metadata), by field.
+    pub timing: BTreeMap<String, String>,
+    /// Wall time of the run loop, seconds.
+    pub wall_s: f64,
+}
+
+impl Executed {
+    /// The timing report as the terminal shows it (`--timing`).
+    pub fn timing_text(&self) -> String {
+        let mut s = String::from("\ntiming:\n");
+        for (k, v) in &self.timing {
+            s.push_str(&format!("  {k:<22} {v}\n"));
+        }
+        s
+    }
 }
 
 pub(crate) fn run_id() -> String {
@@ -365,11 +398,30 @@ pub(crate) fn drive(
         .write_metadata("timing", timing.iter().cloned().collect::<BTreeMap<_, _>>())
         .map_err(finishing)?;
     sink.writer.finish().map_err(finishing)?;
-    summary.push_str("\ntiming:\n");
-    for (k, v) in &timing {
-        summary.push_str(&format!("  {k:<22} {v}\n"));
-    }
-    Ok(Executed { summary })
+    let realizations = match outcome.target.is_empty() {
+        true => outcome
+            .ensembles
+            .iter()
+            .map(|p| {
+                p.first()
+                    .map_or(0, |s| s.n.iter().copied().max().unwrap_or(0))
+            })
+            .sum(),
+        false => outcome.target.iter().map(|t| t.realizations).sum(),
+    };
+    let document = RunDone {
+        file: settings.out.clone(),
+        points: settings.plan.points.len(),
+        realizations,
+        state: crate::runfile::state::RunState::Finished,
+        timing: timing.iter().cloned().collect(),
+        wall_s: outcome.timing.wall.as_secs_f64(),
+    };
+    Ok(Executed {
+        summary,
+        timing,
+        document,
+    })
 }
 
 /// Writes a finished run's results from its exact sums: per point and observable the

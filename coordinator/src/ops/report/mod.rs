@@ -291,8 +291,9 @@ impl Report {
     }
 }
 
-/// What `granular report` wrote.
-#[derive(Debug, Clone, PartialEq)]
+/// What `granular report` wrote (`granular report --json` prints it). Fields in alphabetical
+/// order.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Written {
     /// Figures written (each as SVG and PNG).
     pub figures: usize,
