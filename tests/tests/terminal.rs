@@ -74,3 +74,76 @@ fn run_resume_merge_and_report_say_what_they_wrote_in_json() {
         inspect(&dir, "r.mcap")["points"]
     );
 }
+
+#[test]
+fn inspect_selects_a_point_and_an_observable_in_three_formats() {
+    let dir = test_dir("terminal-inspect");
+    ok(
+        &dir,
+        &[
+            "run",
+            "tapping",
+            "--disks",
+            "100",
+            "--taps",
+            "4",
+            "--replicas",
+            "3",
+            "--xi",
+            "1,3",
+            "--quiet",
+            "--out",
+            "t.mcap",
+        ],
+    );
+    let sel = ["--point", "1", "--observable", "global_density"];
+    let doc = json(&ok(
+        &dir,
+        &[&["inspect", "t.mcap", "--json"][..], &sel].concat(),
+    ));
+    let pts = doc["points"].as_array().unwrap();
+    assert_eq!(pts.len(), 1);
+    assert_eq!(
+        (pts[0]["point"].as_u64(), pts[0]["observable"].as_str()),
+        (Some(1), Some("global_density"))
+    );
+    // CSV: one row per tap, full precision, the same numbers as the JSON
+    let csv = ok(
+        &dir,
+        &[&["inspect", "t.mcap", "--format", "csv"][..], &sel].concat(),
+    );
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "point,label,observable,axis_name,axis,mean,sem,n");
+    assert_eq!(lines.len(), 1 + 5, "taps 0..=4");
+    for (k, line) in lines[1..].iter().enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f[4], k.to_string(), "taps print as integers: {line}");
+        let mean: f64 = f[5].parse().unwrap();
+        assert_eq!(
+            mean.to_bits(),
+            pts[0]["mean"][k].as_f64().unwrap().to_bits()
+        );
+        assert_eq!(f[7], "3");
+    }
+    // the table: taps as integers, means rounded to their errors' digits
+    let text = ok(&dir, &[&["inspect", "t.mcap"][..], &sel].concat());
+    let table = &text[text.find("point 1: ").unwrap()..];
+    assert_eq!(table.matches(" — ").count(), 1, "one curve: {table}");
+    let row = table.lines().nth(2).unwrap();
+    let cells: Vec<&str> = row.split_whitespace().collect();
+    assert_eq!(cells[0], "0", "{row}");
+    assert!(
+        cells[1].len() <= 8,
+        "the mean carries only the digits its error supports: {row}"
+    );
+    // a point or observable the run does not have is named, with what it has
+    for (args, needle) in [
+        (&["--point", "2"][..], "points 0 to 1"),
+        (&["--observable", "nope"][..], "global_density"),
+    ] {
+        let o = run(&dir, &[&["inspect", "t.mcap"][..], args].concat());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(needle), "{err}");
+    }
+}

@@ -335,9 +335,31 @@ pub struct InspectArgs {
     /// The run file.
     pub run: PathBuf,
     /// Machine-readable output: {"config": …, "points": [{point, label, observable, axis_name,
-    /// axis, mean, sem, n}]}.
+    /// axis, mean, sem, n}]} (the same as `--format json`).
     #[arg(long)]
     pub json: bool,
+    /// Only the curves of point P (as listed by `inspect`).
+    #[arg(long, value_name = "P")]
+    pub point: Option<u32>,
+    /// Only the curves of this observable (e.g. `density`, `coverage`, `global_density`).
+    #[arg(long, value_name = "NAME")]
+    pub observable: Option<String>,
+    /// `table` (the run, then its curves, means to the digits their errors support), `csv`
+    /// (one row per point, observable and bin: point,label,observable,axis_name,axis,mean,sem,n
+    /// at full precision, empty where not finite) or `json` [default: table].
+    #[arg(long, value_enum)]
+    pub format: Option<InspectFormat>,
+}
+
+/// What `inspect` prints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum InspectFormat {
+    /// The run and its curves, for reading.
+    Table,
+    /// One row per point, observable and bin.
+    Csv,
+    /// The `inspect --json` document.
+    Json,
 }
 
 /// `granular replay`.

@@ -272,14 +272,26 @@ fn cmd_resume(args: crate::cli::args::ResumeArgs) -> Result<ExitCode, AppError> 
 }
 
 fn cmd_inspect(args: InspectArgs) -> Result<ExitCode, AppError> {
-    let view = crate::runfile::view::RunView::open(&args.run)?;
-    if args.json {
-        emit(format_args!(
+    use crate::cli::args::InspectFormat;
+    let mut view = crate::runfile::view::RunView::open(&args.run)?;
+    crate::ops::inspect::select(&mut view, args.point, args.observable.as_deref())?;
+    let format = match (args.json, args.format) {
+        (true, Some(f)) if f != InspectFormat::Json => {
+            return Err(crate::domain::input::InputError(
+                "--json and --format table/csv ask for different outputs: give one".into(),
+            )
+            .into());
+        }
+        (true, _) => InspectFormat::Json,
+        (false, f) => f.unwrap_or(InspectFormat::Table),
+    };
+    match format {
+        InspectFormat::Json => emit(format_args!(
             "{}\n",
             serde_json::to_string_pretty(&crate::ops::inspect::document(&view))?
-        ))?;
-    } else {
-        emit(crate::ops::inspect::describe(&view, &args.run))?;
+        ))?,
+        InspectFormat::Csv => emit(crate::ops::inspect::csv(&view))?,
+        InspectFormat::Table => emit(crate::ops::inspect::describe(&view, &args.run))?,
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -61,6 +61,81 @@ pub fn document(view: &RunView) -> InspectDocument {
     }
 }
 
+/// Keeps only the curves of `point` and of `observable` (`inspect --point P --observable O`);
+/// a point or an observable the run does not have is bad input, the allowed ones named.
+pub fn select(
+    view: &mut RunView,
+    point: Option<u32>,
+    observable: Option<&str>,
+) -> Result<(), crate::domain::input::InputError> {
+    use crate::domain::input::InputError;
+    let points = view.plan.points.len();
+    if let Some(p) = point
+        && p as usize >= points
+    {
+        return Err(InputError(format!(
+            "--point {p} does not exist (the run has points 0 to {})",
+            points.saturating_sub(1)
+        )));
+    }
+    if let Some(o) = observable {
+        let mut names: Vec<&str> = Vec::new();
+        for p in &view.plan.points {
+            for ob in worker::models::observables(p) {
+                if !names.contains(&ob.name) {
+                    names.push(ob.name);
+                }
+            }
+        }
+        if !names.contains(&o) {
+            return Err(InputError(format!(
+                "--observable {o}: the run has no such observable (it has {})",
+                names.join(", ")
+            )));
+        }
+    }
+    view.file.ensembles.retain(|e| {
+        point.is_none_or(|p| e.point == p) && observable.is_none_or(|o| e.observable == o)
+    });
+    Ok(())
+}
+
+/// `inspect --format csv`: one row per point, observable and bin, at full precision (the
+/// shortest text that reads back as the same number; empty where not finite).
+pub fn csv(view: &RunView) -> String {
+    let num = |x: f64| {
+        if x.is_finite() {
+            format!("{x}")
+        } else {
+            String::new()
+        }
+    };
+    let quote = |s: &str| {
+        if s.contains([',', '"', '\n']) {
+            format!("\"{}\"", s.replace('"', "\"\""))
+        } else {
+            s.to_string()
+        }
+    };
+    let mut s = String::from("point,label,observable,axis_name,axis,mean,sem,n\n");
+    for e in &view.file.ensembles {
+        for r in &e.rows {
+            s.push_str(&format!(
+                "{},{},{},{},{},{},{},{}\n",
+                e.point,
+                quote(&e.label),
+                e.observable,
+                e.axis_name,
+                num(r.axis),
+                num(r.mean),
+                num(r.sem),
+                r.n
+            ));
+        }
+    }
+    s
+}
+
 /// `inspect` text: config, points, full ensemble tables.
 pub fn describe(view: &RunView, path: &std::path::Path) -> String {
     let m = &view.file.meta;
