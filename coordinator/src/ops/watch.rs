@@ -292,9 +292,13 @@ impl Watcher {
         let stopped: Vec<bool> = (0..plan.points.len())
             .map(|p| file.target.iter().any(|t| t.point as usize == p))
             .collect();
+        // nothing runs an interrupted run: no rate, no ETA
+        let rate = rate.filter(|_| state != RunState::Interrupted);
         let eta = |remaining: u64| -> Option<f64> {
             if finished || remaining == 0 {
                 Some(0.0)
+            } else if state == RunState::Interrupted {
+                None
             } else {
                 rate.filter(|r| *r > 0.0).map(|r| remaining as f64 / r)
             }
