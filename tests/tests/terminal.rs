@@ -147,3 +147,42 @@ fn inspect_selects_a_point_and_an_observable_in_three_formats() {
         assert!(err.contains(needle), "{err}");
     }
 }
+
+/// Progress that moves (issue 30, item 4): before any replica is committed, `watch` counts the
+/// replicas in progress by their checkpointed taps.
+#[test]
+fn watch_counts_replicas_in_progress_by_their_checkpoints() {
+    let dir = test_dir("terminal-progress");
+    let args = [
+        "run",
+        "tapping",
+        "--disks",
+        "200",
+        "--taps",
+        "300",
+        "--replicas",
+        "2",
+        "--workers",
+        "2",
+        "--checkpoint-every",
+        "5",
+        "--quiet",
+        "--out",
+        "p.mcap",
+    ];
+    let child = spawn(&dir, &args);
+    let start = std::time::Instant::now();
+    while checkpoints(&dir.join("p.mcap")) < 4 {
+        assert!(start.elapsed().as_secs() < 60, "no checkpoints");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    sigkill(child);
+    let v = json(&ok(&dir, &["watch", "p.mcap", "--once", "--json"]));
+    assert_eq!(v["state"], "interrupted", "{v}");
+    assert_eq!(v["done"], 0, "no replica is committed yet: {v}");
+    let partial = v["in_progress"].as_f64().unwrap();
+    // at least 4 checkpoints of 5 taps of two 300-tap replicas
+    assert!(partial >= 10.0 / 300.0 && partial < 2.0, "{v}");
+    let text = ok(&dir, &["watch", "p.mcap", "--once"]);
+    assert!(text.contains("worth in progress"), "{text}");
+}

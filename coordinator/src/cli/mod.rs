@@ -200,11 +200,15 @@ fn worker_exe() -> Result<std::path::PathBuf, AppError> {
 
 struct Bar(Option<indicatif::ProgressBar>);
 
+/// Bar positions per realization: a realization in progress moves the bar (and its ETA).
+const BAR_STEPS: u64 = 1000;
+
 impl crate::runtime::run_loop::Progress for Bar {
-    fn update(&mut self, done: u64, total: u64) {
+    fn update(&mut self, done: f64, total: u64) {
         if let Some(b) = &self.0 {
-            b.set_length(total);
-            b.set_position(done);
+            b.set_length(total.saturating_mul(BAR_STEPS));
+            b.set_position((done * BAR_STEPS as f64) as u64);
+            b.set_message(format!("{done:.1}/{total} realizations"));
         }
     }
     fn finish(&mut self) {
@@ -221,7 +225,7 @@ fn progress_bar(quiet: bool) -> Bar {
     let b = indicatif::ProgressBar::new(0);
     b.set_style(
         indicatif::ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} realizations  ETA {eta}",
+            "{spinner} [{elapsed_precise}] {wide_bar} {msg}  ETA {eta}",
         )
         .expect("valid template"),
     );

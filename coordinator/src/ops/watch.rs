@@ -94,6 +94,10 @@ pub struct WatchDocument {
     pub eta_s: Option<f64>,
     /// The pid of the live coordinator (or resume), if any.
     pub holder: Option<u32>,
+    /// Realizations' worth of work in progress not yet in `done`: each replica in progress by
+    /// the part of its steps checkpointed, each unit in progress by its completed realizations
+    /// (`--checkpoint-every`). The rate and the ETA count it.
+    pub in_progress: f64,
     /// Realizations planned, all points (caps for a `--target-sem` run).
     pub planned: u64,
     /// Per point.
@@ -124,6 +128,8 @@ pub struct WatchPoint {
     pub done: u64,
     /// Seconds until the point's planned realizations are done (the points are run in order).
     pub eta_s: Option<f64>,
+    /// The point's realizations' worth of work in progress (as [`WatchDocument::in_progress`]).
+    pub in_progress: f64,
     /// The point's label.
     pub label: String,
     /// The largest standard error over the bins (`null` while a bin has fewer than two
@@ -147,7 +153,7 @@ pub struct WatchPoint {
 /// measured between looks.
 pub struct Watcher {
     options: WatchOptions,
-    first: Option<(Instant, u64)>,
+    first: Option<(Instant, f64)>,
 }
 
 /// A look: the document and the run as a partial view (its ensembles from the unit sums).
@@ -229,6 +235,7 @@ impl Watcher {
             done: 0,
             eta_s: None,
             holder,
+            in_progress: 0.0,
             planned: 0,
             points: Vec::new(),
             rate: None,
@@ -264,6 +271,9 @@ impl Watcher {
             .collect();
         let total_done: u64 = done.iter().sum();
         let total_planned: u64 = planned.iter().sum();
+        // the work of realizations and units in progress, from their checkpoints
+        let partial = in_progress(file, plan);
+        let progress = total_done as f64 + partial.iter().sum::<f64>();
         let now = Instant::now();
         let finished = state == RunState::Finished;
         let wall = file
@@ -275,15 +285,15 @@ impl Watcher {
             // a finished run's own rate (its timing)
             _ if finished => wall.filter(|w| *w > 0.0).map(|w| total_done as f64 / w),
             None => {
-                self.first = Some((now, total_done));
-                rate_since_start(&file.meta.started, total_done)
+                self.first = Some((now, progress));
+                rate_since_start(&file.meta.started, progress)
             }
             Some((t0, d0)) => {
                 let dt = now.duration_since(t0).as_secs_f64();
-                if dt > 0.5 && total_done > d0 {
-                    Some((total_done - d0) as f64 / dt)
+                if dt > 0.5 && progress > d0 {
+                    Some((progress - d0) / dt)
                 } else {
-                    rate_since_start(&file.meta.started, total_done)
+                    rate_since_start(&file.meta.started, progress)
                 }
             }
         };
@@ -294,16 +304,16 @@ impl Watcher {
             .collect();
         // nothing runs an interrupted run: no rate, no ETA
         let rate = rate.filter(|_| state != RunState::Interrupted);
-        let eta = |remaining: u64| -> Option<f64> {
-            if finished || remaining == 0 {
+        let eta = |remaining: f64| -> Option<f64> {
+            if finished || remaining <= 0.0 {
                 Some(0.0)
             } else if state == RunState::Interrupted {
                 None
             } else {
-                rate.filter(|r| *r > 0.0).map(|r| remaining as f64 / r)
+                rate.filter(|r| *r > 0.0).map(|r| remaining / r)
             }
         };
-        let mut before = 0u64;
+        let mut before = 0.0f64;
         let mut points = Vec::new();
         for (p, point) in plan.points.iter().enumerate() {
             let name = main_observable(point, stored.target.as_ref());
@@ -320,12 +330,13 @@ impl Watcher {
                 Some(t) => t.remaining(done[p], planned[p], max_sem),
                 None => planned[p].saturating_sub(done[p]),
             };
-            before += remaining;
+            before += (remaining as f64 - partial[p]).max(0.0);
             points.push(WatchPoint {
                 axis: rows.iter().map(|r| finite(r.axis)).collect(),
                 axis_name: series.map(|s| s.axis_name.clone()).unwrap_or_default(),
                 done: done[p],
                 eta_s: eta(before),
+                in_progress: partial[p],
                 label: point.label.clone(),
                 max_sem,
                 mean: rows.iter().map(|r| finite(r.mean)).collect(),
@@ -340,6 +351,7 @@ impl Watcher {
             done: total_done,
             eta_s: eta(before),
             holder,
+            in_progress: partial.iter().sum(),
             planned: total_planned,
             points,
             rate,
@@ -366,10 +378,56 @@ fn largest_sem(rows: &[EnsembleRow]) -> Option<f64> {
 }
 
 /// Realizations per second since the run's start (its `run` metadata, unix ns).
-fn rate_since_start(started: &str, done: u64) -> Option<f64> {
+fn rate_since_start(started: &str, done: f64) -> Option<f64> {
     let started: u64 = started.parse().ok()?;
     let dt = proto::wire::unix_ns().checked_sub(started)? as f64 * 1e-9;
-    (dt > 0.0 && done > 0).then(|| done as f64 / dt)
+    (dt > 0.0 && done > 0.0).then(|| done / dt)
+}
+
+/// Per point, the realizations' worth of work in progress that the file records but no
+/// committed unit holds: each realization's latest checkpoint (its steps over the point's, a
+/// tapping replica at tap 40 of 400 counting 0.1) and each unit's latest progress record (its
+/// completed realizations).
+fn in_progress(file: &RunFile, plan: &worker::models::Plan) -> Vec<f64> {
+    let committed = |point: u32, r: u64| {
+        file.units.iter().any(|u| {
+            u.point == point
+                && (u.first_realization..u.first_realization + u.realizations).contains(&r)
+        })
+    };
+    let mut steps: std::collections::BTreeMap<(u32, u64), u64> = Default::default();
+    for c in &file.checkpoints {
+        if !committed(c.point, c.realization) {
+            let s = steps.entry((c.point, c.realization)).or_default();
+            *s = (*s).max(c.step);
+        }
+    }
+    let mut units: std::collections::BTreeMap<(u32, u64), u64> = Default::default();
+    for u in &file.unit_progress {
+        if !committed(u.point, u.first_realization) {
+            let n = units.entry((u.point, u.first_realization)).or_default();
+            *n = (*n).max(u.next_realization - u.first_realization);
+        }
+    }
+    let mut out = vec![0.0; plan.points.len()];
+    for ((p, _), step) in steps {
+        let Some(point) = plan.points.get(p as usize) else {
+            continue;
+        };
+        // the steps of a realization: its first observable's bins, step 0 included
+        let bins = worker::models::observables(point)
+            .first()
+            .map_or(0, |o| o.axis.len().saturating_sub(1));
+        if bins > 0 {
+            out[p as usize] += (step as f64 / bins as f64).min(1.0);
+        }
+    }
+    for ((p, _), n) in units {
+        if let Some(o) = out.get_mut(p as usize) {
+            *o += n as f64;
+        }
+    }
+    out
 }
 
 /// The observable `watch` shows of a point: the target's, else the first relaxing one.
@@ -497,10 +555,15 @@ pub fn describe(d: &WatchDocument) -> String {
     };
     let cap = if d.target.is_some() { " (caps)" } else { "" };
     s.push_str(&format!(
-        "realizations {} of {}{cap} ({:.1} %), {}, ETA {}\n",
+        "realizations {} of {}{cap} ({:.1} %){}, {}, ETA {}\n",
         d.done,
         d.planned,
         pct(d.done, d.planned),
+        if d.in_progress > 0.0 {
+            format!(", and {:.1} realizations' worth in progress", d.in_progress)
+        } else {
+            String::new()
+        },
         d.rate
             .map_or_else(|| "rate unknown".to_string(), |r| format!("{r:.1}/s")),
         eta_text(d.eta_s)

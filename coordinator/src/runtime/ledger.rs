@@ -128,6 +128,9 @@ struct Lease {
     incoming: Option<(u64, usize, Vec<u8>)>,
     /// Realizations completed since the unit's last [`UnitProgress`].
     since_progress: u64,
+    /// Bins of observable 0 the realization being received has sent (its steps so far, for a
+    /// model of step records): the part of it done, for progress.
+    bins_seen: u32,
 }
 
 /// A checkpoint of the realization being received, and how much of the lease's samples and
@@ -407,6 +410,7 @@ impl Ledger {
                 checkpoint,
                 incoming: None,
                 since_progress: 0,
+                bins_seen: 0,
             },
         );
         Some((lease, todo))
@@ -541,6 +545,9 @@ impl Ledger {
                         b.first_bin as usize + len
                     )));
                 }
+                if obs == 0 {
+                    l.bins_seen = l.bins_seen.max(b.first_bin + len as u32);
+                }
                 l.current.push((b.observable, b.first_bin, values.to_vec()));
                 worker::models::digest_samples(&mut l.digest, b.observable, b.first_bin, values);
                 if self.keep_traces {
@@ -638,6 +645,7 @@ impl Ledger {
                 l.compute_ns += b.values[1].max(0) as u64;
                 l.digest = Digest::default();
                 l.checkpoint = None;
+                l.bins_seen = 0;
                 l.next_realization += 1;
                 if self.keep_traces {
                     l.traces
@@ -880,6 +888,25 @@ impl Ledger {
         self.realizations_received
     }
 
+    /// Realizations done, counting each one in progress by the part of its bins it has sent
+    /// (a tapping replica at tap 40 of 400 counts 0.1): what a progress bar shows.
+    pub fn realizations_done(&self) -> f64 {
+        let partial: f64 = self
+            .leases
+            .values()
+            .map(|l| {
+                let point = self.units[l.unit as usize].point as usize;
+                let bins = self.shapes[point].first().copied().unwrap_or(0);
+                if bins == 0 {
+                    0.0
+                } else {
+                    (f64::from(l.bins_seen) / bins as f64).min(1.0)
+                }
+            })
+            .sum();
+        self.realizations_received as f64 + partial
+    }
+
     /// Ensemble sums of point `p`, observable `o`.
     pub fn ensemble(&self, p: usize, o: usize) -> &BinSums {
         &self.ensemble[p][o]
@@ -942,6 +969,23 @@ mod tests {
             Some(Event::Committed(c)) => Some(c),
             _ => None,
         }
+    }
+
+    #[test]
+    fn a_realization_in_progress_counts_by_the_part_of_its_bins_sent() {
+        // one unit of 2 realizations of 4 bins
+        let mut l = Ledger::new(plan_units(&[2], 2), vec![vec![4]], false);
+        let (lease, _) = l.lease(0).unwrap();
+        assert_eq!(l.realizations_done(), 0.0);
+        l.on_batch(&values(lease, 0, &[1])).unwrap();
+        assert_eq!(l.realizations_done(), 0.25);
+        let mut more = values(lease, 0, &[2, 3]);
+        more.first_bin = 1;
+        l.on_batch(&more).unwrap();
+        assert_eq!(l.realizations_done(), 0.75);
+        // the whole realization: one done, the next at 0
+        l.on_batch(&done(lease, 0, &[1, 2, 3])).unwrap();
+        assert_eq!(l.realizations_done(), 1.0);
     }
 
     #[test]

@@ -119,8 +119,9 @@ impl ResultSink for NullSink {
 
 /// Progress of a run, for a bar or a log line.
 pub trait Progress {
-    /// `done` of `total` realizations are in.
-    fn update(&mut self, done: u64, total: u64);
+    /// `done` of `total` realizations are in (fractional: a realization in progress counts by
+    /// the part of it done).
+    fn update(&mut self, done: f64, total: u64);
     /// The run ended.
     fn finish(&mut self);
 }
@@ -129,7 +130,7 @@ pub trait Progress {
 pub struct NoProgress;
 
 impl Progress for NoProgress {
-    fn update(&mut self, _: u64, _: u64) {}
+    fn update(&mut self, _: f64, _: u64) {}
     fn finish(&mut self) {}
 }
 
@@ -725,7 +726,7 @@ pub fn run(
             spawn(hub, &mut core)?;
         }
         if last_report.elapsed() > Duration::from_millis(100) {
-            progress.update(core.ledger.realizations_received(), total);
+            progress.update(core.ledger.realizations_done(), total);
             last_report = Instant::now();
         }
         if n > 0 {
@@ -738,7 +739,7 @@ pub fn run(
             idle_wait = (idle_wait * 2).min(IDLE_MAX);
         }
     }
-    progress.update(total, total);
+    progress.update(total as f64, total);
     progress.finish();
     let timing = Timing {
         wall: started.elapsed(),
