@@ -145,3 +145,23 @@ def test_cli_json_and_table(runs, inspected, tmp_path):
     bad = subprocess.run([sys.executable, "-m", "granular", str(tmp_path / "notes.txt")],
                          check=False, capture_output=True, text=True)
     assert bad.returncode == 2 and "not an MCAP file" in bad.stderr
+
+
+def test_files_describe_themselves(runs):
+    """Units and long names per observable, bin edges, plain parameters, an ISO start time
+    (issue 30, item 2): in the file, readable without this package's knowledge."""
+    r = granular.open(runs["fractional"])
+    df = r.ensemble("density")
+    assert df.attrs["units"] == "1" and "density" in df.attrs["long_name"]
+    params = r.metadata["parameters"]
+    labels = list(r.points["label"])
+    assert [params[f"p{i}/label"] for i in range(len(labels))] == labels
+    assert float(params["p0/fractional.omega"]) == r.config["plan"]["points"][0]["model"]["fractional"]["omega"]
+    assert r.meta["started_utc"].endswith("Z") and r.meta["started_utc"][4] == "-"
+    import json
+    described = json.loads(r._scan.metadata["observables"]["p0/density"])
+    edges, centres = described["edges"], described["axis"]
+    assert len(edges) == len(centres) + 1
+    assert all(a < c < b for a, c, b in zip(edges, centres, edges[1:]))
+    t = granular.open(runs["tapping"])
+    assert t.ensemble("height").attrs["units"] == "W"

@@ -103,9 +103,34 @@ pub fn utc_stamp(unix_secs: u64) -> String {
     )
 }
 
+/// UTC time of `unix_ns` nanoseconds since the epoch in ISO 8601 with milliseconds,
+/// `YYYY-mm-ddTHH:MM:SS.sssZ`.
+pub fn utc_iso(unix_ns: u64) -> String {
+    let s = utc_stamp(unix_ns / 1_000_000_000);
+    format!(
+        "{}-{}-{}T{}:{}:{}.{:03}Z",
+        &s[0..4],
+        &s[4..6],
+        &s[6..8],
+        &s[9..11],
+        &s[11..13],
+        &s[13..15],
+        unix_ns / 1_000_000 % 1000
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn iso_times_have_dashes_colons_and_milliseconds() {
+        assert_eq!(utc_iso(0), "1970-01-01T00:00:00.000Z");
+        assert_eq!(
+            utc_iso((1_796_083_200 + 3661) * 1_000_000_000 + 250_000_000),
+            "2026-12-01T01:01:01.250Z"
+        );
+    }
 
     #[test]
     fn utc_stamp_matches_known_dates() {

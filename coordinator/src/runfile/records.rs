@@ -12,6 +12,9 @@ use serde_json::Value;
 
 /// Name of the metadata record that describes the run.
 pub const RUN_METADATA: &str = "run";
+/// Name of the metadata record that lists each point's parameters as plain fields
+/// ([`crate::runfile::writer::parameter_fields`]).
+pub const PARAMETERS_METADATA: &str = "parameters";
 /// Name of the metadata record that describes each point's observables
 /// ([`crate::runfile::writer::RunWriter::write_observables`]).
 pub const OBSERVABLES_METADATA: &str = "observables";
@@ -161,6 +164,10 @@ impl RunMeta {
         m.insert("protocol_version".into(), self.protocol_version.to_string());
         m.insert("run_id".into(), self.run_id.clone());
         m.insert("started".into(), self.started.clone());
+        // the same instant for people and tools that read dates (not read back: `started` is)
+        if let Ok(ns) = self.started.parse::<u64>() {
+            m.insert("started_utc".into(), crate::domain::input::utc_iso(ns));
+        }
         m.insert("command_line".into(), self.command_line.clone());
         if let Some(rev) = &self.source_revision {
             m.insert("source_revision".into(), rev.clone());

@@ -39,6 +39,9 @@ pub struct RunWriter {
     trace_channels: HashMap<u32, TraceChannel>,
     ensemble_channels: HashMap<(u32, String, String, String), u16>,
     record_channels: HashMap<String, u16>,
+    /// Per (point, observable): its unit and long name ([`Self::write_observables`]), put on
+    /// its ensemble channel and on the point's step channel.
+    attributes: HashMap<(u32, String), (String, String)>,
     /// Channels of one fixed topic each (`/sums`, `/unit_sums`, `/checkpoint`,
     /// `/unit_progress`), by topic, created on first use.
     fixed_channels: HashMap<&'static str, u16>,
@@ -104,6 +107,7 @@ impl RunWriter {
             trace_channels: HashMap::new(),
             ensemble_channels: HashMap::new(),
             record_channels: HashMap::new(),
+            attributes: HashMap::new(),
             fixed_channels: HashMap::new(),
             sequences: HashMap::new(),
         })
@@ -269,6 +273,12 @@ impl RunWriter {
                 md.insert("label".to_string(), label.to_string());
                 md.insert("observable".to_string(), observable.to_string());
                 md.insert("axis_name".to_string(), axis_name.to_string());
+                if let Some((unit, long_name)) =
+                    self.attributes.get(&(point, observable.to_string()))
+                {
+                    md.insert("units".to_string(), unit.clone());
+                    md.insert("long_name".to_string(), long_name.clone());
+                }
                 let topic = format!("/ensemble/p{point}/{observable}");
                 let id = self
                     .writer
@@ -317,6 +327,25 @@ impl RunWriter {
                 md.insert("point".to_string(), point.to_string());
                 md.insert("label".to_string(), label.to_string());
                 md.insert("record_kind".to_string(), kind.to_string());
+                // a step record's fields: their units and long names, as JSON objects
+                let mut units = serde_json::Map::new();
+                let mut long_names = serde_json::Map::new();
+                for ((p, name), (unit, long_name)) in &self.attributes {
+                    if *p == point && kind == "step" {
+                        units.insert(name.clone(), unit.clone().into());
+                        long_names.insert(name.clone(), long_name.clone().into());
+                    }
+                }
+                if !units.is_empty() {
+                    md.insert(
+                        "units".to_string(),
+                        serde_json::Value::Object(units).to_string(),
+                    );
+                    md.insert(
+                        "long_names".to_string(),
+                        serde_json::Value::Object(long_names).to_string(),
+                    );
+                }
                 let id = self
                     .writer
                     .add_channel(schema_id, &topic, "json", &md)
@@ -481,7 +510,7 @@ impl RunWriter {
     }
 
     /// Writes the [`OBSERVABLES_METADATA`] record of `plan` and flushes: per
-    /// `p<point>/<observable>`, `{axis, axis_name, index, offset, quantum}` as JSON (`index`: the observable's place in
+    /// `p<point>/<observable>`, `{axis, axis_name, edges, index, long_name, offset, quantum, units}` as JSON (`index`: its place in
     /// the model's list, which indexes the sums of `/unit_sums`), from which a
     /// reader turns exact sums into physical curves (the committed units' curves of a run not
     /// finished, `crate::runfile::view`), as the coordinator does.
@@ -489,17 +518,30 @@ impl RunWriter {
         let mut fields = BTreeMap::new();
         for (p, point) in plan.points.iter().enumerate() {
             for (index, o) in worker::models::observables(point).into_iter().enumerate() {
+                let finite = |v: &[f64]| {
+                    v.iter()
+                        .map(|&x| crate::runfile::records::finite(x))
+                        .collect::<Vec<_>>()
+                };
                 let v = serde_json::json!({
-                    "axis": o.axis.iter().map(|&x| crate::runfile::records::finite(x)).collect::<Vec<_>>(),
+                    "axis": finite(&o.axis),
                     "axis_name": o.axis_name,
+                    "edges": finite(&o.edges),
                     "index": index,
+                    "long_name": o.long_name,
                     "offset": o.offset,
                     "quantum": o.quantum,
+                    "units": o.unit,
                 });
+                self.attributes.insert(
+                    (p as u32, o.name.to_string()),
+                    (o.unit.to_string(), o.long_name.to_string()),
+                );
                 fields.insert(format!("p{p}/{}", o.name), v.to_string());
             }
         }
-        self.write_metadata(OBSERVABLES_METADATA, fields)
+        self.write_metadata(OBSERVABLES_METADATA, fields)?;
+        self.write_metadata(PARAMETERS_METADATA, parameter_fields(plan))
     }
 
     /// Writes a metadata record (e.g. `timing`, `fits`) and flushes. The name `run` is
@@ -543,4 +585,37 @@ impl RunWriter {
             .map_err(|e| io_err(e.into_error()))?;
         file.sync_all().map_err(io_err)
     }
+}
+
+/// The [`PARAMETERS_METADATA`] record of `plan`: per point its label, realizations and every
+/// model parameter as a plain field, `p<point>/<dotted path>` = the value (strings as they
+/// are, numbers and booleans as JSON prints them, `null` for none), so that a tool reads a
+/// sweep's parameters without parsing the `config` JSON.
+pub fn parameter_fields(plan: &worker::models::Plan) -> BTreeMap<String, String> {
+    fn flatten(prefix: &str, v: &serde_json::Value, out: &mut BTreeMap<String, String>) {
+        match v {
+            serde_json::Value::Object(m) => {
+                for (k, x) in m {
+                    flatten(&format!("{prefix}.{k}"), x, out);
+                }
+            }
+            serde_json::Value::String(s) => {
+                out.insert(prefix.to_string(), s.clone());
+            }
+            x => {
+                out.insert(prefix.to_string(), x.to_string());
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    for (p, point) in plan.points.iter().enumerate() {
+        out.insert(format!("p{p}/label"), point.label.clone());
+        out.insert(format!("p{p}/realizations"), point.realizations.to_string());
+        if let Ok(serde_json::Value::Object(m)) = serde_json::to_value(&point.model) {
+            for (model, params) in m {
+                flatten(&format!("p{p}/{model}"), &params, &mut out);
+            }
+        }
+    }
+    out
 }

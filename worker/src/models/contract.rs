@@ -26,6 +26,12 @@ pub struct Observable {
     /// Whether the observable relaxes in time (or taps) towards a steady state, so that
     /// `granular fit` fits the relaxation laws to it.
     pub relaxes: bool,
+    /// Its unit (UDUNITS-style, as CF's `units`: `1` for a fraction, else the thing counted).
+    pub unit: &'static str,
+    /// What it is, in a few words (CF's `long_name`).
+    pub long_name: &'static str,
+    /// The bin edges of a time-binned axis (`axis` holds their geometric centres), or empty.
+    pub edges: Vec<f64>,
 }
 
 impl Observable {

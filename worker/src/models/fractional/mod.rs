@@ -208,6 +208,9 @@ pub fn observables(p: &FractionalParams, bins: &LogBins) -> Vec<Observable> {
         quantum,
         offset: p.ratio,
         relaxes: true,
+        unit: "1",
+        long_name: "density rho(t) of the layer (a layer of down objects has 1)",
+        edges: bins.edges(),
     }]
 }
 

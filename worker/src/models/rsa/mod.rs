@@ -316,6 +316,9 @@ pub fn observables(p: &RsaParams, bins: &LogBins) -> Vec<Observable> {
             quantum: 2.0 / l,
             offset: 0.0,
             relaxes: true,
+            unit: "1",
+            long_name: "coverage theta(t) = 2 dimers / L",
+            edges: bins.edges(),
         },
         Observable {
             name: "t_theta",
@@ -324,6 +327,9 @@ pub fn observables(p: &RsaParams, bins: &LogBins) -> Vec<Observable> {
             quantum: 1.0 / l,
             offset: 0.0,
             relaxes: false,
+            unit: "attempts per site",
+            long_name: "first-passage time t_theta of the coverage level theta",
+            edges: Vec::new(),
         },
     ]
 }

@@ -179,6 +179,34 @@ impl TapObservable {
         TapObservable::Lifted,
     ];
 
+    /// Its unit (see [`Observable::unit`]): lengths in box widths W (= 1).
+    pub fn unit(self) -> &'static str {
+        match self {
+            TapObservable::Density | TapObservable::GlobalDensity => "1",
+            TapObservable::Height => "W",
+            TapObservable::Coordination => "contacts per disk",
+            TapObservable::Collisions => "collisions",
+            TapObservable::Lifted => "lifts",
+            _ => "disks",
+        }
+    }
+
+    /// What it is (see [`Observable::long_name`]).
+    pub fn long_name(self) -> &'static str {
+        match self {
+            TapObservable::Density => "bulk packing density (Voronoi cells away from walls)",
+            TapObservable::GlobalDensity => "packing density N pi d^2/4 / (W h)",
+            TapObservable::Height => "mean height h of the free surface",
+            TapObservable::Coordination => "mean coordination number <N_c>",
+            TapObservable::Collisions => "collisions of the tap's settle",
+            TapObservable::StoppedBySpeed => "disks stopped by the speed criterion",
+            TapObservable::StoppedByRate => "disks stopped by the collision-rate criterion",
+            TapObservable::StoppedByLift => "disks stopped because lifting failed",
+            TapObservable::StoppedByCap => "disks stopped by the collision cap",
+            TapObservable::Lifted => "lifts performed in the settle",
+        }
+    }
+
     /// Channel name.
     pub fn name(self) -> &'static str {
         match self {
@@ -414,6 +442,9 @@ impl Model for Tapping {
                 },
                 offset: 0.0,
                 relaxes: matches!(o, TapObservable::Density | TapObservable::GlobalDensity),
+                unit: o.unit(),
+                long_name: o.long_name(),
+                edges: Vec::new(),
             })
             .collect();
         v.extend(CONNECTIVITY.iter().map(|name| Observable {
@@ -423,6 +454,9 @@ impl Model for Tapping {
             quantum: 1.0 / n,
             offset: 0.0,
             relaxes: false,
+            unit: "1",
+            long_name: "fraction of disks with this many contacts (the last class: or more)",
+            edges: Vec::new(),
         }));
         if p.diagnostics {
             v.extend(DIAGNOSTICS.iter().map(|name| Observable {
@@ -432,6 +466,13 @@ impl Model for Tapping {
                 quantum: 1.0,
                 offset: 0.0,
                 relaxes: false,
+                unit: if name.starts_with("collisions") {
+                    "collisions"
+                } else {
+                    "disks"
+                },
+                long_name: "diagnostic counter of the tap's settle (docs/tapping.md)",
+                edges: Vec::new(),
             }));
         }
         v
