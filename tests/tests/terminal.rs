@@ -182,7 +182,7 @@ fn watch_counts_replicas_in_progress_by_their_checkpoints() {
     assert_eq!(v["done"], 0, "no replica is committed yet: {v}");
     let partial = v["in_progress"].as_f64().unwrap();
     // at least 4 checkpoints of 5 taps of two 300-tap replicas
-    assert!(partial >= 10.0 / 300.0 && partial < 2.0, "{v}");
+    assert!((10.0 / 300.0..2.0).contains(&partial), "{v}");
     let text = ok(&dir, &["watch", "p.mcap", "--once"]);
     assert!(text.contains("worth in progress"), "{text}");
 }
