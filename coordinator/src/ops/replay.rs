@@ -192,14 +192,15 @@ pub fn replay(
         .get(point as usize)
         .ok_or_else(|| {
             InputError(format!(
-                "--point {point} does not exist (the run has points 0..{})",
-                view.plan.points.len()
+                "--point {point} does not exist (the run has points 0 to {})",
+                view.plan.points.len().saturating_sub(1)
             ))
         })?
         .realizations;
     if realization >= realizations {
         return Err(InputError(format!(
-            "--realization {realization} does not exist (point {point} has 0..{realizations})"
+            "--realization {realization} does not exist (point {point} has realizations 0 to {})",
+            realizations.saturating_sub(1)
         ))
         .into());
     }
