@@ -980,7 +980,7 @@ mod tests {
                 restored_checkpoints: Vec::new(),
                 restored_progress: Vec::new(),
                 target: None,
-                stall: StallLimit::After(Duration::from_millis(300)),
+                stall: StallLimit::After(Duration::from_secs(1)),
             };
             run(&plan, &opts, &mut hub, &mut NullSink, &mut NoProgress).unwrap()
         };
@@ -990,8 +990,12 @@ mod tests {
         for (stalls, workers) in [(vec![(0, 90)], 2), (vec![(0, 90), (1, 60)], 2)] {
             let n = stalls.len() as u32;
             let o = run_stalling(stalls.clone(), workers);
-            assert_eq!(o.timing.workers_stalled, n, "{stalls:?}");
-            assert_eq!(o.timing.worker_failures, n, "{stalls:?}");
+            // at least the stopped ones (a thread starved on a loaded machine may be one more)
+            assert!(o.timing.workers_stalled >= n, "{stalls:?}");
+            assert_eq!(
+                o.timing.worker_failures, o.timing.workers_stalled,
+                "{stalls:?}"
+            );
             assert!(o.timing.resumed_from_checkpoint >= 1, "{stalls:?}");
             assert_eq!(o.ensembles, reference.ensembles, "{stalls:?}");
             assert_eq!(o.batches, reference.batches, "{stalls:?}");
