@@ -304,8 +304,9 @@ pub struct CommonArgs {
 /// The help of `--stall-timeout` (`run` and `resume`).
 const STALL_HELP: &str = "Kill and replace a worker that holds work and sends nothing (no \
 sample, checkpoint or request) for this long; its unit continues from its last checkpoint on \
-another worker, and the results are those of an uninterrupted run. `auto`: max(120 s, 20 × the \
-longest silence seen so far in the run), doubled after each stall; `off`: wait forever.";
+another worker, and the results are those of an uninterrupted run. `auto`: once the run has a \
+pace (a worker's first sample after a silence), max(120 s, 20 × the longest silence before a \
+sample seen so far), doubled after each stall; `off`: wait forever.";
 
 /// `granular merge`.
 #[derive(Debug, Args)]

@@ -439,7 +439,7 @@ impl Handler for Core<'_> {
         self.batches += 1;
         self.values += u64::from(b.len);
         if let Some(w) = self.ledger.worker_of(b.lease) {
-            self.watchdog.heard(w, start);
+            self.watchdog.sampled(w, start);
         }
         let now = unix_ns();
         let _ = self

@@ -24,7 +24,9 @@ pub const PAUSE: Duration = Duration::from_secs(2);
 pub enum StallLimit {
     /// max([`AUTO_FLOOR`], [`AUTO_FACTOR`] × the longest silence of a working worker seen so
     /// far in this run), doubled after each stall, so that work slower than the guess is
-    /// retried with more patience rather than lost again.
+    /// retried with more patience rather than lost again. Off until the run has a pace: until
+    /// a worker has sent a sample after a silence (a model that sends a realization's samples
+    /// at its end, as RSA does, is not judged before its first realization is in).
     #[default]
     Auto,
     /// After this long, whatever the pace.
@@ -82,8 +84,10 @@ pub struct Watchdog {
     limit: StallLimit,
     /// Stalls found so far (each doubles an automatic limit).
     stalls: u32,
-    /// The longest silence between two messages of a worker that owed one.
+    /// The longest silence before a sample of a worker that owed one.
     longest: Duration,
+    /// Whether `longest` measures the run's pace (a sample has ended a silence).
+    paced: bool,
     /// Workers that owe a message: when each was last heard from (or started).
     owing: HashMap<u32, Instant>,
     last_turn: Option<Instant>,
@@ -96,6 +100,7 @@ impl Watchdog {
             limit,
             stalls: 0,
             longest: Duration::ZERO,
+            paced: false,
             owing: HashMap::new(),
             last_turn: None,
         }
@@ -106,11 +111,20 @@ impl Watchdog {
         self.owing.insert(worker, now);
     }
 
-    /// Worker `worker` sent something (a sample batch of a unit it holds, a hello, a
-    /// checkpoint request): it is working, and still owes the rest.
-    pub fn heard(&mut self, worker: u32, now: Instant) {
+    /// Worker `worker` sent a sample batch of a unit it holds: it is working, and still owes
+    /// the rest. The silence it ends measures the run's pace.
+    pub fn sampled(&mut self, worker: u32, now: Instant) {
         if let Some(before) = self.owing.insert(worker, now) {
             self.longest = self.longest.max(now.saturating_duration_since(before));
+            self.paced = true;
+        }
+    }
+
+    /// Worker `worker` sent a request (its hello, a checkpoint's piece): alive, and still
+    /// owing what it owed.
+    pub fn heard(&mut self, worker: u32, now: Instant) {
+        if let Some(t) = self.owing.get_mut(&worker) {
+            *t = now;
         }
     }
 
@@ -130,6 +144,7 @@ impl Watchdog {
         match self.limit {
             StallLimit::Off => None,
             StallLimit::After(d) => Some(d),
+            StallLimit::Auto if !self.paced => None,
             StallLimit::Auto => {
                 let pace = self.longest.saturating_mul(AUTO_FACTOR).max(AUTO_FLOOR);
                 Some(pace.saturating_mul(1u32 << self.stalls.min(16)))
@@ -189,7 +204,7 @@ mod tests {
         w.started(0, t0);
         w.started(1, t0);
         w.leased(0, t0);
-        w.heard(0, t0 + S);
+        w.sampled(0, t0 + S);
         // worker 1 said hello, then waits for a unit it was not given
         w.heard(1, t0 + S);
         w.released(1);
@@ -213,11 +228,18 @@ mod tests {
     fn the_automatic_limit_follows_the_runs_pace_and_doubles_after_a_stall() {
         let t0 = Instant::now();
         let mut w = Watchdog::new(StallLimit::Auto);
-        assert_eq!(w.limit(), Some(AUTO_FLOOR));
+        // no pace yet (a hello is no sample): no limit, however long a worker is silent
+        w.started(4, t0);
+        w.heard(4, t0 + S);
+        assert_eq!(w.limit(), None);
+        assert!(w.turn(t0 + 10_000 * S).is_empty());
+        // silences of 1 s, then 10 s before samples: the limit is 20 × 10 s
+        let mut w = Watchdog::new(StallLimit::Auto);
         w.started(3, t0);
-        // silences of 1 s, then 10 s: the limit is 20 × 10 s
-        w.heard(3, t0 + S);
-        w.heard(3, t0 + 11 * S);
+        w.sampled(3, t0);
+        w.sampled(3, t0 + S);
+        assert_eq!(w.limit(), Some(AUTO_FLOOR));
+        w.sampled(3, t0 + 11 * S);
         assert_eq!(w.limit(), Some(AUTO_FLOOR.max(200 * S)));
         assert!(w.turn(t0 + 211 * S).is_empty());
         let s = w.turn(t0 + 212 * S);
