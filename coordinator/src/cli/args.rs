@@ -305,7 +305,7 @@ pub struct CommonArgs {
 const STALL_HELP: &str = "Kill and replace a worker that holds work and sends nothing (no \
 sample, checkpoint or request) for this long; its unit continues from its last checkpoint on \
 another worker, and the results are those of an uninterrupted run. `auto`: once the run has a \
-pace (a worker's first sample after a silence), max(120 s, 20 × the longest silence before a \
+pace (a worker's first sample after a silence), max(600 s, 20 × the longest silence before a \
 sample seen so far), doubled after each stall; `off`: wait forever.";
 
 /// `granular merge`.

@@ -421,11 +421,6 @@ impl Ledger {
         self.leases.get(&lease).map(|l| l.worker)
     }
 
-    /// Whether `worker` holds a lease.
-    pub fn holds(&self, worker: u32) -> bool {
-        self.held.get(&worker).is_some_and(|&n| n > 0)
-    }
-
     /// Drops every lease of `worker` (it died): its units go back to the front of the queue.
     /// Returns how many units were returned.
     pub fn worker_lost(&mut self, worker: u32) -> usize {

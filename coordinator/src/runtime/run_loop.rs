@@ -400,8 +400,10 @@ impl Handler for Core<'_> {
                 Some(resp)
             }
             _ => {
+                // a worker asks for work only once it has sent everything of its units: while
+                // it asks (and while its request is held), it owes nothing
+                self.watchdog.released(r.worker);
                 if self.error.is_some() || self.ledger.is_complete() {
-                    self.watchdog.released(r.worker);
                     return Some(Box::new(WorkResponse::of_kind(response_kind::DONE)));
                 }
                 match self.ledger.lease(r.worker) {
@@ -422,13 +424,7 @@ impl Handler for Core<'_> {
                     }
                     // every unit is leased, or this worker's samples are behind: answer
                     // once a unit is committed or returned
-                    None => {
-                        if !self.ledger.holds(r.worker) {
-                            // it waits for work and owes nothing
-                            self.watchdog.released(r.worker);
-                        }
-                        None
-                    }
+                    None => None,
                 }
             }
         }

@@ -11,8 +11,9 @@
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
-/// The shortest automatic stall limit.
-pub const AUTO_FLOOR: Duration = Duration::from_secs(120);
+/// The shortest automatic stall limit: long enough that a worker starved of CPU on an
+/// oversubscribed machine (256 workers on 2 cores) is not taken for a stopped one.
+pub const AUTO_FLOOR: Duration = Duration::from_secs(600);
 /// The automatic limit is this many times the longest silence seen so far in the run.
 pub const AUTO_FACTOR: u32 = 20;
 /// A turn of the run loop this much later than the one before means the coordinator itself
@@ -233,18 +234,18 @@ mod tests {
         w.heard(4, t0 + S);
         assert_eq!(w.limit(), None);
         assert!(w.turn(t0 + 10_000 * S).is_empty());
-        // silences of 1 s, then 10 s before samples: the limit is 20 × 10 s
+        // silences of 1 s, then 40 s before samples: the limit is 20 × 40 s
         let mut w = Watchdog::new(StallLimit::Auto);
         w.started(3, t0);
         w.sampled(3, t0);
         w.sampled(3, t0 + S);
         assert_eq!(w.limit(), Some(AUTO_FLOOR));
-        w.sampled(3, t0 + 11 * S);
-        assert_eq!(w.limit(), Some(AUTO_FLOOR.max(200 * S)));
-        assert!(w.turn(t0 + 211 * S).is_empty());
-        let s = w.turn(t0 + 212 * S);
+        w.sampled(3, t0 + 41 * S);
+        assert_eq!(w.limit(), Some(AUTO_FLOOR.max(800 * S)));
+        assert!(w.turn(t0 + 841 * S).is_empty());
+        let s = w.turn(t0 + 842 * S);
         assert_eq!(s.len(), 1);
-        assert_eq!(w.limit(), Some(400 * S));
+        assert_eq!(w.limit(), Some(1600 * S));
         // a fixed limit does not double
         let mut f = Watchdog::new(StallLimit::After(S));
         f.started(0, t0);
