@@ -437,15 +437,7 @@ pub fn write_results(
     for (p, point) in plan.points.iter().enumerate() {
         for (o, obs) in models::observables(point).iter().enumerate() {
             let rows = report::rows(obs, &ensembles[p][o]);
-            let mrows: Vec<EnsembleRow> = rows
-                .iter()
-                .map(|r| EnsembleRow {
-                    axis: r.axis,
-                    mean: r.mean,
-                    sem: r.sem,
-                    n: r.n,
-                })
-                .collect();
+            let mrows: Vec<EnsembleRow> = rows.iter().copied().map(EnsembleRow::from).collect();
             writer.write_ensemble(p as u32, &point.label, obs.name, obs.axis_name, &mrows)?;
             writer.write_sums(&SumsRecord {
                 point: p as u32,

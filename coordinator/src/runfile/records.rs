@@ -301,6 +301,17 @@ pub struct EnsembleRow {
     pub n: u64,
 }
 
+impl From<crate::domain::curve::Row> for EnsembleRow {
+    fn from(r: crate::domain::curve::Row) -> Self {
+        EnsembleRow {
+            axis: r.axis,
+            mean: r.mean,
+            sem: r.sem,
+            n: r.n,
+        }
+    }
+}
+
 /// All bins of one observable at one point, as read back.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EnsembleSeries {

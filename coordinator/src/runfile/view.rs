@@ -174,12 +174,7 @@ fn committed_curves(file: &RunFile, plan: &Plan) -> Vec<EnsembleSeries> {
             }
             let rows = crate::domain::curve::rows(obs, &sums[p][o])
                 .into_iter()
-                .map(|r| EnsembleRow {
-                    axis: r.axis,
-                    mean: r.mean,
-                    sem: r.sem,
-                    n: r.n,
-                })
+                .map(EnsembleRow::from)
                 .collect();
             ensembles.push(EnsembleSeries {
                 point: p as u32,
