@@ -415,21 +415,36 @@ impl WorkerLink for IpcLink {
     }
 
     fn send(&mut self, batch: &SampleBatch) -> Result<(), WorkerError> {
-        if !parent_alive(self.coordinator_pid) {
-            return Err(WorkerError::CoordinatorGone);
-        }
-        let sample = self
-            .publisher
-            .loan_uninit()
-            .map_err(|e| WorkerError::Transport(format!("{e:?}")))?;
-        let sample = sample.write_payload(*batch);
-        sample.send().map_err(|_| {
+        let gone_or = |e: WorkerError| {
             if parent_alive(self.coordinator_pid) {
-                WorkerError::Transport("sample not delivered".into())
+                e
             } else {
                 WorkerError::CoordinatorGone
             }
-        })?;
-        Ok(())
+        };
+        let mut nap = REPLY_NAP_MIN;
+        loop {
+            if !parent_alive(self.coordinator_pid) {
+                return Err(WorkerError::CoordinatorGone);
+            }
+            let sample = self
+                .publisher
+                .loan_uninit()
+                .map_err(|e| WorkerError::Transport(format!("{e:?}")))?;
+            let recipients = sample
+                .write_payload(*batch)
+                .send()
+                .map_err(|_| gone_or(WorkerError::Transport("sample not delivered".into())))?;
+            // iceoryx2 reports a sample it dropped as sent to nobody: when this worker's queue
+            // is full before the coordinator's subscriber has attached to it (a starved
+            // coordinator among hundreds of new workers), it drops the sample rather than
+            // block. Sending it again once the subscriber is there loses nothing and keeps
+            // the order; the coordinator counts each batch once.
+            if recipients > 0 {
+                return Ok(());
+            }
+            std::thread::sleep(nap);
+            nap = (nap * 2).min(REPLY_NAP_MAX);
+        }
     }
 }
