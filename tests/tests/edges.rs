@@ -518,9 +518,9 @@ fn fit_refuses_a_window_beyond_the_data_and_a_single_realization() {
 
 #[test]
 fn a_batch_error_whose_batch_fits_all_sit_on_a_bound_is_undetermined() {
-    // seed 3 (portable powers, the default; the v1 seed key these replicas were found with):
-    // of the 8 replicas' batch fits of global_density, the 6 that converge all hold alpha at
-    // its bound 1 (their spread, 0, is no error bar)
+    // seed 3 (portable powers, the default; the v1 seed key and the engine's rules these
+    // replicas were found with): of the 8 replicas' batch fits of global_density, the 6 that
+    // converge all hold alpha at its bound 1 (their spread, 0, is no error bar)
     let dir = test_dir("edge-fit-bound");
     ok(
         &dir,
@@ -537,6 +537,8 @@ fn a_batch_error_whose_batch_fits_all_sit_on_a_bound_is_undetermined() {
             "3",
             "--stream",
             "v1",
+            "--rules",
+            "engine",
             "--workers",
             "2",
             "--out",

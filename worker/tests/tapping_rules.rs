@@ -268,7 +268,10 @@ fn presets_set_every_rule_and_the_engine_preset_is_the_default() {
         ]
     );
     rules::apply_preset(&mut p, Preset::Program);
-    assert_eq!(rules::label(&p), "rules=program");
+    // labels name the rules relative to the preset of runs that name none (program)
+    assert_eq!(rules::label(&p), "");
+    rules::apply_preset(&mut p, Preset::Text);
+    assert_eq!(rules::label(&p), "rules=text");
     rules::apply_preset(&mut p, Preset::Engine);
     assert_eq!(p, params(&[]));
     // the engine's rules give the very trajectory of the default parameters

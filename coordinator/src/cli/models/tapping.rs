@@ -135,7 +135,8 @@ pub struct TappingArgs {
     #[arg(long, value_enum)]
     pub powers: Option<PowersArg>,
     /// The rules where the engine, the thesis's program and its text differ, all at once:
-    /// engine, program or text [default: engine].
+    /// engine, program or text [default: program, the thesis's program and the preset of the
+    /// table-4.2 runs].
     #[arg(long, value_parser = preset)]
     pub rules: Option<Preset>,
     /// One rule NAME=VALUE, over --rules (repeatable); the rules and their values (the first
@@ -343,9 +344,7 @@ impl ModelSettings for TappingArgs {
                 PowersArg::Libm => Powers::Libm,
             };
         }
-        if let Some(p) = a.rules {
-            rules::apply_preset(&mut disks, p);
-        }
+        rules::apply_preset(&mut disks, a.rules.unwrap_or(rules::RUN_DEFAULT));
         for (name, value) in &a.rule {
             rules::set_rule(&mut disks, name, value)
                 .map_err(|e| InputError(format!("--rule {e}")))?;

@@ -300,6 +300,12 @@ pub fn rule(name: &str) -> Option<&'static Rule> {
     RULES.iter().find(|r| r.name == name)
 }
 
+/// The preset a run uses when it names none (`granular run tapping` without `--rules`, a config
+/// file without `rules`): the thesis's program, the preset the table-4.2 rerun used
+/// (docs/tapping.md#conventions-and-rules). [`crate::models::tapping::TapParameters`]'s own
+/// constructors keep the engine's rules, which the engine's tests and golden digests pin.
+pub const RUN_DEFAULT: Preset = Preset::Program;
+
 /// Sets every rule to `preset`'s value.
 pub fn apply_preset(p: &mut dyn RuleSlots, preset: Preset) {
     let i = preset as usize;
@@ -344,15 +350,16 @@ pub fn preset_of(p: &dyn RuleSlots) -> Option<Preset> {
     })
 }
 
-/// A short description for labels: empty for the engine's rules, `rules=program` for a
-/// preset, else the rules that differ from the engine's (`lift_off=stopped,momentum=zeroed`).
+/// A short description for labels, relative to the preset of runs that name none
+/// ([`RUN_DEFAULT`]): empty for its rules, `rules=engine` for another preset, else the rules
+/// that differ from the default preset's (`lift-off=stopped,momentum=zeroed`).
 pub fn label(p: &dyn RuleSlots) -> String {
     match preset_of(p) {
-        Some(Preset::Engine) => String::new(),
+        Some(preset) if preset == RUN_DEFAULT => String::new(),
         Some(preset) => format!("rules={}", preset.name()),
         None => RULES
             .iter()
-            .filter(|r| (r.get)(p) != r.presets[0])
+            .filter(|r| (r.get)(p) != r.presets[RUN_DEFAULT as usize])
             .map(|r| format!("{}={}", r.name.replace('_', "-"), (r.get)(p)))
             .collect::<Vec<_>>()
             .join(","),
@@ -368,7 +375,7 @@ mod tests {
     fn presets_round_trip_and_engine_is_the_default() {
         let mut p = TapParameters::type_a();
         assert_eq!(preset_of(&p), Some(Preset::Engine));
-        assert_eq!(label(&p), "");
+        assert_eq!(label(&p), "rules=engine");
         for name in Preset::NAMES {
             let preset = Preset::parse(name).unwrap();
             apply_preset(&mut p, preset);
@@ -376,6 +383,8 @@ mod tests {
         }
         apply_preset(&mut p, Preset::Engine);
         assert_eq!(p, TapParameters::type_a());
+        apply_preset(&mut p, RUN_DEFAULT);
+        assert_eq!(label(&p), "");
         set_rule(&mut p, "lift-off", "stopped").unwrap();
         assert_eq!(label(&p), "lift-off=stopped");
         assert!(set_rule(&mut p, "lift-off", "never").is_err());
