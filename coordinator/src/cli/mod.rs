@@ -19,7 +19,6 @@ use crate::cli::args::ReplayArgs;
 use crate::cli::args::RunArgs;
 use crate::domain::input::InputError;
 use crate::ops::run::RunSettings;
-use serde::Serialize;
 use std::io::IsTerminal;
 use std::process::ExitCode;
 
@@ -281,7 +280,7 @@ fn cmd_inspect(args: InspectArgs) -> Result<ExitCode, AppError> {
     crate::ops::inspect::select(&mut view, args.point, args.observable.as_deref())?;
     let format = match (args.json, args.format) {
         (true, Some(f)) if f != InspectFormat::Json => {
-            return Err(crate::domain::input::InputError(
+            return Err(InputError(
                 "--json and --format table/csv ask for different outputs: give one".into(),
             )
             .into());
@@ -346,72 +345,21 @@ fn cmd_replay(args: ReplayArgs) -> Result<ExitCode, AppError> {
 }
 
 fn cmd_ml(args: MlArgs) -> Result<ExitCode, AppError> {
-    let alpha = args.alpha.value;
-    let alpha_min = worker::numerics::mittag_leffler::ALPHA_MIN;
-    if !(alpha >= alpha_min && alpha <= 1.0) {
-        return Err(InputError(format!(
-            "--alpha {} is outside the domain [{alpha_min}, 1] where E_α(−x) is computed to \
-             1e-14 relative",
-            args.alpha.text
-        ))
-        .into());
-    }
-    if let Some(x) = args.x.iter().find(|x| x.value < 0.0) {
-        return Err(InputError(format!(
-            "--x {} is negative (allowed: x ≥ 0; prints E_α(−x))",
-            x.text
-        ))
-        .into());
-    }
-    let values: Vec<(f64, f64)> = args
-        .x
-        .iter()
-        .map(|x| {
-            (
-                x.value,
-                worker::numerics::mittag_leffler::ml_neg(alpha, x.value),
-            )
-        })
-        .collect();
+    let xs: Vec<(f64, &str)> = args.x.iter().map(|x| (x.value, x.text.as_str())).collect();
+    let doc = crate::ops::ml::evaluate((args.alpha.value, &args.alpha.text), &xs)?;
     if args.json {
-        let doc = MlDocument {
-            alpha,
-            values: values
-                .iter()
-                .map(|&(x, value)| MlValue { value, x })
-                .collect(),
-        };
         emit(format_args!("{}\n", serde_json::to_string(&doc)?))?;
     } else {
         emit(format_args!(
             "{:>24} {:>24}\n",
             "x",
-            format!("E_{alpha}(-x)")
+            format!("E_{}(-x)", doc.alpha)
         ))?;
-        for (x, e) in values {
-            emit(format_args!("{x:>24.16e} {e:>24.16e}\n"))?;
+        for v in &doc.values {
+            emit(format_args!("{:>24.16e} {:>24.16e}\n", v.x, v.value))?;
         }
     }
     Ok(ExitCode::SUCCESS)
-}
-
-/// `granular ml --json`: E_α(−x) at each requested x. Fields in alphabetical order (the
-/// document's order since it was first printed).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct MlDocument {
-    /// α ∈ [`worker::numerics::mittag_leffler::ALPHA_MIN`], 1].
-    pub alpha: f64,
-    /// One entry per `--x`, in the order given.
-    pub values: Vec<MlValue>,
-}
-
-/// One value of an [`MlDocument`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct MlValue {
-    /// E_α(−x), to 1e-14 relative.
-    pub value: f64,
-    /// x ≥ 0.
-    pub x: f64,
 }
 
 fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {

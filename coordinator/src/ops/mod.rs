@@ -7,6 +7,7 @@
 //! - [`inspect`]: `granular inspect` — what a run file holds;
 //! - [`replay`]: `granular replay` — one realization re-run from its seed;
 //! - [`fit`]: `granular fit` — relaxation laws fitted to a run's ensembles;
+//! - [`ml`]: `granular ml` — the Mittag-Leffler function at given points;
 //! - [`analyze`]: `granular analyze` — structure of disk packings;
 //! - [`report`]: `granular report` — the thesis's figures and tables of a run;
 //! - [`watch`]: `granular watch` — a run followed while it is written;
@@ -19,6 +20,7 @@ pub mod error;
 pub mod fit;
 pub mod inspect;
 pub mod merge;
+pub mod ml;
 pub mod replay;
 pub mod report;
 pub mod resume;
