@@ -118,6 +118,17 @@ def main():
         )
     if not any(os.path.exists(os.path.join(d, f"{c}.fit.json")) for c in ORDER):
         print("\n(no finished case yet)")
+    # the thesis's procedure emulated (table_4_2_subsets.py), when it has been run
+    subsets = os.path.join(d, "subsets.md")
+    if os.path.exists(subsets):
+        body = open(subsets, encoding="utf-8").read().split("\n", 1)[1].strip()
+        print("\n## Fits of 8-replica subsets (the thesis's procedure)\n")
+        print(body)
+        if os.path.exists(os.path.join(d, "tau_alpha_xi.svg")):
+            print(
+                "\n![τ_r(ξ) and α(ξ): 8-replica fits, our 95 % intervals, the thesis's points]"
+                "(tau_alpha_xi.svg)"
+            )
     # the findings, written by hand as the cases come in
     findings = os.path.join(d, "findings.md")
     if os.path.exists(findings):
