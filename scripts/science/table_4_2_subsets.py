@@ -127,21 +127,23 @@ def stored(d):
     return out
 
 
-def undetermined_cases(d):
-    """Cases whose committed fit of all replicas leaves τ_r undetermined in the window."""
+def full_fit(d, case):
+    """{name: parameter} of the committed fit of all replicas (`granular fit --json`, the ML
+    law on `global_density`), or {} when the case has none."""
     import json
 
-    out = set()
-    for case in ORDER:
-        path = os.path.join(d, f"{case}.fit.json")
-        if not os.path.exists(path):
-            continue
-        for c in json.load(open(path, encoding="utf-8")):
-            if c["observable"] == "global_density":
-                for q in c["fits"][0]["intervals"]["params"]:
-                    if q["name"] == "tau" and q["status"] == "undetermined":
-                        out.add(case)
-    return out
+    path = os.path.join(d, f"{case}.fit.json")
+    if not os.path.exists(path):
+        return {}
+    for c in json.load(open(path, encoding="utf-8")):
+        if c["observable"] == "global_density":
+            return {q["name"]: q for q in c["fits"][0]["intervals"]["params"]}
+    return {}
+
+
+def undetermined_cases(d):
+    """Cases whose committed fit of all replicas leaves τ_r undetermined in the window."""
+    return {c for c in ORDER if full_fit(d, c).get("tau", {}).get("status") == "undetermined"}
 
 
 def fisher(ps):
@@ -241,19 +243,11 @@ def write_table(d, table):
 
 
 def ours(d, case, par):
-    """(value, 95 % low, high) of our fit of all replicas (`granular fit --json`), if determined."""
-    import json
-
-    path = os.path.join(d, f"{case}.fit.json")
-    if not os.path.exists(path):
+    """(value, 95 % low, high) of our fit of all replicas, if determined."""
+    q = full_fit(d, case).get(par)
+    if q is None or q["status"] == "undetermined":
         return None
-    for c in json.load(open(path, encoding="utf-8")):
-        if c["observable"] != "global_density":
-            continue
-        for q in c["fits"][0]["intervals"]["params"]:
-            if q["name"] == par and q["status"] != "undetermined":
-                return (q["value"], *q["interval_95"])
-    return None
+    return (q["value"], *q["interval_95"])
 
 
 def write_figure(d, table):

@@ -415,13 +415,6 @@ impl WorkerLink for IpcLink {
     }
 
     fn send(&mut self, batch: &SampleBatch) -> Result<(), WorkerError> {
-        let gone_or = |e: WorkerError| {
-            if parent_alive(self.coordinator_pid) {
-                e
-            } else {
-                WorkerError::CoordinatorGone
-            }
-        };
         let mut nap = REPLY_NAP_MIN;
         loop {
             if !parent_alive(self.coordinator_pid) {
@@ -431,10 +424,13 @@ impl WorkerLink for IpcLink {
                 .publisher
                 .loan_uninit()
                 .map_err(|e| WorkerError::Transport(format!("{e:?}")))?;
-            let recipients = sample
-                .write_payload(*batch)
-                .send()
-                .map_err(|_| gone_or(WorkerError::Transport("sample not delivered".into())))?;
+            let recipients = sample.write_payload(*batch).send().map_err(|_| {
+                if parent_alive(self.coordinator_pid) {
+                    WorkerError::Transport("sample not delivered".into())
+                } else {
+                    WorkerError::CoordinatorGone
+                }
+            })?;
             // iceoryx2 reports a sample it dropped as sent to nobody: when this worker's queue
             // is full before the coordinator's subscriber has attached to it (a starved
             // coordinator among hundreds of new workers), it drops the sample rather than
