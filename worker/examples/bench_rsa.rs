@@ -6,9 +6,14 @@
 //! second (on-CPU time of the thread, and wall) of both and their ratio.
 //!
 //! `bench_rsa ensemble PROTOCOL L T_MAX LATTICES THREADS [THETA_START [ALGORITHM
-//! [CONVENTION]]]`: runs LATTICES lattices (default `fast`, θ_start 0.87, `thesis`) on THREADS
+//! [CONVENTION [STREAM]]]]`: runs LATTICES lattices (default `fast`, θ_start 0.87, `thesis`,
+//! stream version 2) on THREADS
 //! threads and prints the wall time, the on-CPU time per lattice, the 100-lattice estimate on 2
 //! cores, and the mean final coverage.
+//!
+//! `bench_rsa versions CONVENTION P L T0 N REPS [ONLY]`: brings a lattice to T0 as `ratio`
+//! does, then runs N attempts of `fast` from that state REPS times in each stream version
+//! (alternating; ONLY = 1 or 2 runs one), and prints events, CPU and ns per event of each.
 //!
 //! `bench_rsa curve PROTOCOL ALGORITHM L T_MAX LATTICES [CONVENTION]`: mean coverage at 12
 //! log-spaced times (exploration; default `thesis`).
@@ -16,7 +21,9 @@
 use proto::LogBins;
 use std::time::Instant;
 use worker::models::rsa::RsaParams;
-use worker::models::rsa::{self, Convention, Fast, Literal, Protocol, Recorder, Schedule};
+use worker::models::rsa::{
+    self, Convention, Fast, Literal, Protocol, Recorder, Schedule, Stream2, StreamVersion,
+};
 
 fn arg<T: std::str::FromStr>(args: &[String], i: usize, what: &str) -> T {
     args.get(i)
@@ -99,6 +106,76 @@ fn ratio(args: &[String]) {
     );
 }
 
+/// `versions`: the fast loop's two stream versions from the same state, alternated rep by rep.
+fn versions(args: &[String]) {
+    let convention: Convention = arg(args, 2, "CONVENTION");
+    let p: f64 = arg(args, 3, "P");
+    let l: u64 = arg(args, 4, "L");
+    let t0: f64 = arg(args, 5, "T0");
+    let span: u64 = arg(args, 6, "N");
+    let reps: u64 = arg(args, 7, "REPS");
+    // an optional 8th argument runs one version only (profiling)
+    let only: Option<usize> = args.get(8).map(|s| s.parse::<usize>().expect("1 or 2") - 1);
+    let schedule = Schedule::new(Protocol::Constant { p }, l, 0.0);
+    let mut rng = proto::seed::realization_rng(2026, 1, 0);
+    let mut prep = Fast::new(l as usize, convention, schedule.clone());
+    let start = (t0 * l as f64) as u64;
+    prep.advance(&mut rng, start, &mut Recorder::none());
+    let sites = prep.lattice().sites().to_vec();
+    let theta0 = 2.0 * prep.dimer_count() as f64 / l as f64;
+    println!(
+        "{convention}, L = {l}, P_des = {p}, from t = {t0} (θ = {theta0:.5}), {span:e} attempts per rep, {reps} reps each"
+    );
+    // (events, CPU s, Σθ_end) per version
+    let mut totals = [(0u64, 0.0f64, 0.0f64, 0u64); 2];
+    for rep in 0..reps {
+        for (v, total) in totals.iter_mut().enumerate() {
+            if only.is_some_and(|o| o != v) {
+                continue;
+            }
+            let mut fast = Fast::from_sites(&sites, convention, start, schedule.clone());
+            let mut base = proto::seed::realization_rng(2026, 2, rep);
+            let (_, cpu) = if v == 0 {
+                let t = timed(|| fast.advance(&mut base, start + span, &mut Recorder::none()));
+                total.3 += base.get_word_pos() as u64;
+                t
+            } else {
+                let mut s2 = Stream2::new(&base);
+                let t = timed(|| fast.advance(&mut s2, start + span, &mut Recorder::none()));
+                total.3 += s2.words() as u64;
+                t
+            };
+            total.0 += fast.events();
+            total.1 += cpu;
+            total.2 += 2.0 * fast.dimer_count() as f64 / l as f64;
+        }
+    }
+    for (v, (events, cpu, theta, words)) in totals.iter().enumerate() {
+        if *events == 0 {
+            continue;
+        }
+        println!(
+            "stream {}: {events} events, {cpu:.3} s CPU, {:.1} ns per event, mean θ end {:.5}{}",
+            v + 1,
+            cpu / *events as f64 * 1e9,
+            theta / reps as f64,
+            if *words > 0 {
+                format!(
+                    ", {:.2} 32-bit words per event",
+                    *words as f64 / *events as f64
+                )
+            } else {
+                String::new()
+            }
+        );
+    }
+    let per = |v: usize| totals[v].1 / totals[v].0 as f64;
+    if only.is_some() {
+        return;
+    }
+    println!("ns per event, stream 1 / stream 2: {:.2}", per(0) / per(1));
+}
+
 fn params(protocol: &str, algorithm: &str, l: u64, convention: Convention) -> RsaParams {
     RsaParams {
         lattice: l,
@@ -106,6 +183,7 @@ fn params(protocol: &str, algorithm: &str, l: u64, convention: Convention) -> Rs
         algorithm: algorithm.parse().expect("a valid algorithm"),
         theta_start: 0.80,
         convention,
+        stream: StreamVersion::default(),
     }
 }
 
@@ -126,6 +204,10 @@ fn ensemble(args: &[String]) {
     let algorithm: String = args.get(8).cloned().unwrap_or_else(|| "fast".into());
     let mut p = params(&protocol, &algorithm, l, convention_at(args, 9));
     p.theta_start = theta_start;
+    if let Some(v) = args.get(10) {
+        p.stream = StreamVersion::try_from(v.parse::<u8>().expect("a stream version"))
+            .expect("stream version 1 or 2");
+    }
     rsa::validate(&p).expect("valid parameters");
     let bins = LogBins {
         t_min: 1e-2,
@@ -220,8 +302,11 @@ fn main() {
         Some("ratio") => ratio(&args),
         Some("ensemble") => ensemble(&args),
         Some("curve") => curve(&args),
+        Some("versions") => versions(&args),
         _ => {
-            eprintln!("usage: bench_rsa ratio|ensemble|curve ... (see the source's header)");
+            eprintln!(
+                "usage: bench_rsa ratio|ensemble|curve|versions ... (see the source's header)"
+            );
             std::process::exit(2);
         }
     }

@@ -12,7 +12,7 @@
 
 use proto::LogBins;
 use worker::models::fractional::{Estimator, FractionalParams, StreamVersion, Switch};
-use worker::models::rsa::{Convention, RsaParams};
+use worker::models::rsa::{Convention, RsaParams, StreamVersion as RsaStream};
 use worker::models::tapping::model::{TapStream, TappingParams};
 use worker::models::tapping::{Powers, TapParameters};
 use worker::models::{ModelSpec, Plan, PointSpec};
@@ -37,16 +37,21 @@ fn points() -> Vec<PointSpec> {
     };
     let frac = |gamma, estimator, switch| frac_in(gamma, estimator, switch, StreamVersion::V1);
     let frac2 = |gamma, estimator, switch| frac_in(gamma, estimator, switch, StreamVersion::V2);
-    let rsa_in = |protocol: &str, algorithm: &str, convention: Convention| {
+    let rsa_v = |protocol: &str, algorithm: &str, convention, stream| {
         ModelSpec::Rsa(RsaParams {
             lattice: 2000,
             protocol: protocol.parse().expect("valid protocol"),
             algorithm: algorithm.parse().expect("valid algorithm"),
             theta_start: 0.87,
             convention,
+            stream,
         })
     };
+    let rsa_in = |protocol: &str, algorithm: &str, convention: Convention| {
+        rsa_v(protocol, algorithm, convention, RsaStream::V1)
+    };
     let rsa = |protocol: &str, algorithm: &str| rsa_in(protocol, algorithm, Convention::Text);
+    let rsa2 = |protocol: &str, convention| rsa_v(protocol, "fast", convention, RsaStream::V2);
     let sw = Switch {
         gamma_from: 1.5,
         gamma_to: 3.0 / 7.0,
@@ -130,6 +135,31 @@ fn points() -> Vec<PointSpec> {
         ),
         ("t2-a150", tapping_with(Powers::Portable), None),
         ("t3-a150", tapping_in(Powers::Portable, TapStream::V2), None),
+        (
+            "r2-thesis-const",
+            rsa2("const:0.01", Convention::Thesis),
+            bins(0.01, 200.0, 30),
+        ),
+        (
+            "r2-text-const",
+            rsa2("const:0.01", Convention::Text),
+            bins(0.01, 200.0, 30),
+        ),
+        (
+            "r2-thesis-step",
+            rsa2("step:0.05..0.01/0.005@10", Convention::Thesis),
+            bins(0.01, 300.0, 30),
+        ),
+        (
+            "r2-thesis-linear",
+            rsa2("linear:0.05..0.01@12+100", Convention::Thesis),
+            bins(0.01, 300.0, 30),
+        ),
+        (
+            "r2-thesis-density",
+            rsa2("density", Convention::Thesis),
+            bins(0.01, 300.0, 30),
+        ),
     ];
     specs
         .into_iter()
@@ -219,6 +249,31 @@ const GOLDEN: &[(&str, u64, [u64; 3])] = &[
         "t3-a150",
         0x4bafb5a1eea1622d,
         [0x5e89dd481c21cd42, 0x1ee122036b299fa5, 0xba52dedb7de30ad5],
+    ),
+    (
+        "r2-thesis-const",
+        0xcc94b3d48ad5df0f,
+        [0xa5507dff852bc3a3, 0x48c0aeeaccaa12e7, 0x650eb65e2ab7276b],
+    ),
+    (
+        "r2-text-const",
+        0x4f7bffd84addea1b,
+        [0x3ba26942c642b480, 0x0e3a20612f6ac9c2, 0x26eb75fd932ca8d9],
+    ),
+    (
+        "r2-thesis-step",
+        0xc88e39b90e29138a,
+        [0x00e7fc7e505db9d4, 0xf7404204942b8f67, 0xba29f75a78091a45],
+    ),
+    (
+        "r2-thesis-linear",
+        0x0b7af830de34d4ab,
+        [0xfd409ba124e7e8a6, 0xe850b7cad462b361, 0x5ce29c2b1ac9b1e6],
+    ),
+    (
+        "r2-thesis-density",
+        0xb30d798ab9563700,
+        [0xdc8e50f6273569e2, 0x1f67f51f851ca40a, 0xc757e280502df7e7],
     ),
 ];
 

@@ -7,7 +7,7 @@
 use proto::LogBins;
 use proto::wire::ABSENT;
 use worker::models::rsa::{self, Protocol, Series, parse_protocol};
-use worker::models::rsa::{Algorithm, Convention, ProtocolSpec, RsaParams};
+use worker::models::rsa::{Algorithm, Convention, ProtocolSpec, RsaParams, StreamVersion};
 use worker::models::{SeriesVec, run_realization};
 
 const SEED: u64 = 20_261_213;
@@ -29,6 +29,7 @@ fn params_in(
         algorithm: algorithm.parse().expect("a valid algorithm"),
         theta_start,
         convention,
+        stream: StreamVersion::default(),
     }
 }
 
@@ -340,6 +341,53 @@ fn same_seed_same_series() {
             assert_eq!(a.0[1].1.len(), rsa::LEVELS);
         }
     }
+}
+
+#[test]
+fn the_stream_version_is_a_parameter_of_fast_only_and_old_plans_read_as_version_1() {
+    let key = |p: &RsaParams| worker::models::ModelSpec::Rsa(p.clone()).key();
+    for convention in Convention::ALL {
+        let v2 = params_in(convention, 1000, "const:0.01", "fast", 0.87);
+        assert_eq!(v2.stream, StreamVersion::V2, "version 2 is the default");
+        let v1 = RsaParams {
+            stream: StreamVersion::V1,
+            ..v2.clone()
+        };
+        assert_ne!(
+            key(&v1),
+            key(&v2),
+            "{convention}: the version must change fast's seeds"
+        );
+        // `literal` has one stream: the field changes neither its seeds nor its samples
+        let lit = |stream| RsaParams {
+            algorithm: Algorithm::Literal,
+            stream,
+            ..v2.clone()
+        };
+        assert_eq!(key(&lit(StreamVersion::V1)), key(&lit(StreamVersion::V2)));
+        let bins = LogBins {
+            t_min: 0.1,
+            t_max: 5.0,
+            count: 6,
+        };
+        let run = |p: &RsaParams| {
+            let mut rng = proto::seed::realization_rng(SEED, 77, 0);
+            rsa::simulate(p, &bins, &mut rng).expect("valid parameters")
+        };
+        assert_eq!(run(&lit(StreamVersion::V1)), run(&lit(StreamVersion::V2)));
+        assert_ne!(
+            run(&v1),
+            run(&v2),
+            "{convention}: the versions draw different words"
+        );
+        // a point written before versions existed has no `stream` field: it is version 1
+        let mut old = serde_json::to_value(&v1).unwrap();
+        old.as_object_mut().unwrap().remove("stream");
+        let read: RsaParams = serde_json::from_value(old).unwrap();
+        assert_eq!(read, v1);
+        assert_eq!(key(&read), key(&v1));
+    }
+    assert!(serde_json::from_value::<StreamVersion>(serde_json::json!(3)).is_err());
 }
 
 #[test]
@@ -660,7 +708,7 @@ fn exact_dimer_distribution(
     out
 }
 
-/// Both algorithms of `convention` against the exact chain on a 5-site ring, with large,
+/// Both algorithms of `convention` (`fast` in both stream versions) against the exact chain on a 5-site ring, with large,
 /// time- and state-dependent P_des, so that adsorb-then-desorb steps, thinning, the θ_start
 /// latch and the steps timed from it all matter; the dimer count (0, 1 or 2) is the whole
 /// state up to rotation (and, for `thesis`, the origins, which do not change the law). χ² with
@@ -678,21 +726,29 @@ fn follows_the_exact_chain(convention: Convention, key: u64) {
     for (case, (protocol_s, theta_start)) in cases.into_iter().enumerate() {
         let protocol = parse_protocol(protocol_s).unwrap();
         let exact = exact_dimer_distribution(convention, l, protocol, theta_start, &checkpoints);
-        for alg in ["literal", "fast"] {
+        for alg in ["literal", "fast (stream 1)", "fast (stream 2)"] {
             let mut counts = vec![vec![0u64; l / 2 + 1]; checkpoints.len()];
             for r in 0..runs {
                 let mut rng = proto::seed::realization_rng(SEED, key + case as u64, r);
+                let mut stream2 = rsa::Stream2::new(&rng);
                 let schedule = rsa::Schedule::new(protocol, l as u64, theta_start);
                 let mut rec = rsa::Recorder::none();
                 let mut lit = rsa::Literal::new(l, convention, schedule.clone());
                 let mut fast = rsa::Fast::new(l, convention, schedule);
                 for (c, &n) in checkpoints.iter().enumerate() {
-                    let d = if alg == "literal" {
-                        lit.advance(&mut rng, n, &mut rec);
-                        lit.dimer_count()
-                    } else {
-                        fast.advance(&mut rng, n, &mut rec);
-                        fast.dimer_count()
+                    let d = match alg {
+                        "literal" => {
+                            lit.advance(&mut rng, n, &mut rec);
+                            lit.dimer_count()
+                        }
+                        "fast (stream 1)" => {
+                            fast.advance(&mut rng, n, &mut rec);
+                            fast.dimer_count()
+                        }
+                        _ => {
+                            fast.advance(&mut stream2, n, &mut rec);
+                            fast.dimer_count()
+                        }
                     };
                     counts[c][d as usize] += 1;
                 }

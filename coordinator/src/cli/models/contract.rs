@@ -78,3 +78,12 @@ pub fn positive(field: &str, n: Number) -> Result<Number, InputError> {
         ))
     }
 }
+
+/// A model's random-stream version from its number (`--stream`).
+pub fn stream_version<V: TryFrom<u8, Error = String>>(s: &str) -> Result<V, String> {
+    let n: u8 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a stream version (allowed: 1, 2)"))?;
+    V::try_from(n)
+}

@@ -1,7 +1,7 @@
 //! `granular run fractional`: flags, the `[fractional]` table, and the sweep of γ (and
 //! switch) points. Defaults reproduce the thesis's figure 8.2.2.
 
-use super::contract::{FileNumber, ModelSettings, positive, validated};
+use super::contract::{FileNumber, ModelSettings, positive, stream_version, validated};
 use crate::domain::input::InputError;
 use crate::domain::input::err;
 use crate::domain::number::Number;
@@ -73,17 +73,8 @@ pub struct FractionalArgs {
     /// Version of the realizations' random streams: 2 (ChaCha8, two words per step: the
     /// default run in 0.57× the time of version 1) or 1 (ChaCha20, three words per step: every
     /// run before version 2, to repeat one) [default: 2].
-    #[arg(long, value_parser = stream_version)]
+    #[arg(long, value_parser = stream_version::<StreamVersion>)]
     pub stream: Option<StreamVersion>,
-}
-
-/// A stream version from its number.
-fn stream_version(s: &str) -> Result<StreamVersion, String> {
-    let n: u8 = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("`{s}` is not a stream version (allowed: 1, 2)"))?;
-    StreamVersion::try_from(n)
 }
 
 /// The `[fractional]` table of a config file (the flags' names with `_` for `-`).

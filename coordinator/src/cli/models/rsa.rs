@@ -1,7 +1,7 @@
 //! `granular run rsa`: flags, the `[rsa]` table, and the sweep of protocol points. Defaults
 //! reproduce the thesis's chapter-9 ensembles.
 
-use super::contract::{FileNumber, ModelSettings, positive};
+use super::contract::{FileNumber, ModelSettings, positive, stream_version};
 use crate::domain::input::InputError;
 use crate::domain::input::err;
 use crate::domain::number::Number;
@@ -12,7 +12,7 @@ use crate::domain::number::unit_interval_number;
 use clap::{Args, ValueEnum};
 use proto::LogBins;
 use serde::Deserialize;
-use worker::models::rsa::{Algorithm, Convention, RsaParams};
+use worker::models::rsa::{Algorithm, Convention, RsaParams, StreamVersion};
 use worker::models::{ModelSpec, PointSpec};
 
 /// Thesis defaults that are not model parameters: the ensemble and its bins.
@@ -75,6 +75,11 @@ pub struct RsaArgs {
     /// Rules of the elementary step [default: thesis].
     #[arg(long, value_enum)]
     pub convention: Option<ConventionArg>,
+    /// Version of the fast algorithm's random stream: 2 (ChaCha8, no logarithm per event:
+    /// the default) or 1 (ChaCha20: every run before version 2, to repeat one); `literal` has
+    /// one stream [default: 2].
+    #[arg(long, value_parser = stream_version::<StreamVersion>)]
+    pub stream: Option<StreamVersion>,
 }
 
 /// The `[rsa]` table of a config file (the flags' names with `_` for `-`).
@@ -90,6 +95,7 @@ pub struct FileRsa {
     t_max: Option<FileNumber>,
     algorithm: Option<AlgorithmArg>,
     convention: Option<ConventionArg>,
+    stream: Option<StreamVersion>,
 }
 
 impl ModelSettings for RsaArgs {
@@ -107,6 +113,7 @@ impl ModelSettings for RsaArgs {
             t_max: num(f.t_max, "rsa.t_max")?,
             algorithm: f.algorithm,
             convention: f.convention,
+            stream: f.stream,
         })
     }
 
@@ -126,6 +133,7 @@ impl ModelSettings for RsaArgs {
             t_max: cli.t_max.or(file.t_max),
             algorithm: cli.algorithm.or(file.algorithm),
             convention: cli.convention.or(file.convention),
+            stream: cli.stream.or(file.stream),
         }
     }
 
@@ -175,6 +183,7 @@ impl ModelSettings for RsaArgs {
                 algorithm,
                 theta_start,
                 convention,
+                stream: a.stream.unwrap_or(d.stream),
             };
             let bins = LogBins {
                 t_min: t_min.value,

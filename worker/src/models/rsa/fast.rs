@@ -29,8 +29,7 @@ use super::convention::Convention;
 use super::lattice::{IndexedLattice, Site};
 use super::protocol::Schedule;
 use super::recorder::Recorder;
-use crate::uniform::{half_open01, open01};
-use rand_chacha::ChaCha20Rng;
+use super::stream::Draws;
 
 /// A lattice advanced event by event.
 #[derive(Debug, Clone)]
@@ -40,10 +39,10 @@ pub struct Fast {
     schedule: Schedule,
     /// Events (steps that changed the state, plus rejected candidates) so far.
     events: u64,
-    /// Memo of ln(1 − A/L) by A (NaN: not yet computed).
-    ln_no_adsorption: Vec<f64>,
-    /// Memo of ln(1 − c·D·p̄/L) by D, with the p̄ it holds for (NaN: none).
-    ln_no_desorption: Vec<(f64, f64)>,
+    /// Memo of a = A/L and ln(1 − a) by A (NaN: not yet computed).
+    adsorption: Vec<(f64, f64)>,
+    /// Memo of b̄ = c·D·p̄/L and ln(1 − b̄) by D, with the p̄ they hold for (NaN: none).
+    desorption: Vec<(f64, f64, f64)>,
 }
 
 impl Fast {
@@ -60,8 +59,8 @@ impl Fast {
             attempts,
             schedule,
             events: 0,
-            ln_no_adsorption: vec![f64::NAN; l + 1],
-            ln_no_desorption: vec![(f64::NAN, 0.0); l / 2 + 1],
+            adsorption: vec![(0.0, f64::NAN); l + 1],
+            desorption: vec![(f64::NAN, 0.0, 0.0); l / 2 + 1],
         }
     }
 
@@ -98,85 +97,98 @@ impl Fast {
     }
 
     /// Advances until `until` attempts have been made, reporting to `rec`.
-    pub fn advance(&mut self, rng: &mut ChaCha20Rng, until: u64, rec: &mut Recorder) {
+    pub fn advance<R: Draws>(&mut self, rng: &mut R, until: u64, rec: &mut Recorder) {
         let l = self.lattice.sites().len() as u64;
         let lf = l as f64;
         let c = self.lattice.convention().sites_per_dimer();
-        while self.attempts < until {
+        let constant = self.schedule.constant_p_des();
+        let mut attempts = self.attempts;
+        while attempts < until {
             // window: steps attempts+1 ..= window_end, state fixed
-            let window_end = if self.schedule.depends_on_time() {
-                until.min(self.attempts + l)
+            let time_dependent = constant.is_none() && self.schedule.depends_on_time();
+            let window_end = if time_dependent {
+                until.min(attempts + l)
             } else {
                 until
             };
             let e = self.lattice.adsorbing_count();
             let d = self.lattice.dimer_count();
-            let p_bar = self.schedule.p_des_bound(self.attempts, window_end - 1, d);
-            let a = e as f64 / lf;
-            let b = (c * d) as f64 * p_bar / lf;
-            // ln q̄ = ln(1 − a) + ln(1 − b̄), accurate when q̄ is close to 1; both terms are
-            // memoised (a deterministic function of A, resp. of D and p̄)
-            let ln_a = match self.ln_no_adsorption[e as usize] {
-                v if v.is_nan() => {
-                    let v = (-a).ln_1p();
-                    self.ln_no_adsorption[e as usize] = v;
-                    v
-                }
-                v => v,
+            let p_bar = match constant {
+                Some(p) => p,
+                None => self.schedule.p_des_bound(attempts, window_end - 1, d),
             };
-            let ln_b = match self.ln_no_desorption[d as usize] {
-                (p, v) if p == p_bar => v,
+            // a, b̄ and ln q̄ = ln(1 − a) + ln(1 − b̄), accurate when q̄ is close to 1; the
+            // terms are memoised (deterministic functions of A, resp. of D and p̄)
+            let (a, ln_a) = match self.adsorption[e as usize] {
+                (_, v) if v.is_nan() => {
+                    let a = e as f64 / lf;
+                    let memo = (a, (-a).ln_1p());
+                    self.adsorption[e as usize] = memo;
+                    memo
+                }
+                memo => memo,
+            };
+            let (b, ln_b) = match self.desorption[d as usize] {
+                (p, b, v) if p == p_bar => (b, v),
                 _ => {
+                    let b = (c * d) as f64 * p_bar / lf;
                     let v = (-b).ln_1p();
-                    self.ln_no_desorption[d as usize] = (p_bar, v);
-                    v
+                    self.desorption[d as usize] = (p_bar, b, v);
+                    (b, v)
                 }
             };
             let ln_q = ln_a + ln_b;
+            let remaining = window_end - attempts;
+            // no step of the window can change the state (ln q̄ = 0), or none does
             if ln_q == 0.0 {
-                // no step of the window can change the state
-                self.attempts = window_end;
+                attempts = window_end;
                 continue;
             }
-            let remaining = window_end - self.attempts;
-            let k_minus_1 = open01(rng).ln() / ln_q; // ≥ 0; +inf impossible (u < 1)
-            if k_minus_1 >= remaining as f64 {
-                self.attempts = window_end;
+            let k_minus_1 = rng.steps_before(ln_q); // ≥ 0
+            // (remaining ≤ 4·10^18 < 2^63: signed conversions, which x86 does in one
+            // instruction, give the same values as unsigned ones)
+            if k_minus_1 >= remaining as i64 as f64 {
+                attempts = window_end;
                 continue;
             }
-            let k = k_minus_1 as u64 + 1;
+            let k = k_minus_1 as i64 as u64 + 1;
             if k > remaining {
-                self.attempts = window_end;
+                attempts = window_end;
                 continue;
             }
-            let n = self.attempts + k; // the candidate step
+            let n = attempts + k; // the candidate step
+            attempts = n;
             self.events += 1;
-            let p_n = self.schedule.p_des(n - 1, d);
+            // (a protocol that does not depend on the clock has P_des = p̄ at every step)
+            let p_n = if time_dependent {
+                self.schedule.p_des(n - 1, d)
+            } else {
+                p_bar
+            };
             // candidate probability 1 − q̄ = a + (1 − a)·b̄, split by kind
             let r = a + (1.0 - a) * b;
-            if half_open01(rng) * r < a {
+            if rng.chance(a, r) {
                 rec.before_step(n, d);
                 self.lattice.adsorb_random(rng);
                 // the same step's desorption attempt, on D + 1 dimers
                 let d1 = d + 1;
-                if half_open01(rng) * lf < (c * d1) as f64 * p_n {
+                if rng.chance((c * d1) as f64 * p_n, lf) {
                     self.lattice.desorb_random(rng);
                 }
             } else {
                 // desorption candidate: thinning against p̄
-                if p_n < p_bar && half_open01(rng) * p_bar >= p_n {
-                    self.attempts = n;
+                if p_n < p_bar && !rng.chance(p_n, p_bar) {
                     continue;
                 }
                 rec.before_step(n, d);
                 self.lattice.desorb_random(rng);
             }
-            self.attempts = n;
             let d_after = self.lattice.dimer_count();
             if d_after != d {
                 rec.after_step(n, d_after);
                 self.schedule.observe(n, d_after);
             }
         }
+        self.attempts = attempts;
     }
 }

@@ -1,6 +1,6 @@
 //! The periodic lattice of dimers: site occupancy, and for the rejection-free algorithm the
 //! indexable sets of the places where an adsorption attempt can succeed and of the dimers
-//! (vector + position map: O(1) insert, remove and uniform sampling).
+//! (lists + one position map: O(1) insert, remove and uniform sampling).
 //!
 //! Pair `j` is the bond between sites `j` and `j + 1 (mod L)`; a dimer is named by its pair.
 //! Where an attempt can succeed depends on the [`Convention`]: `text` needs an empty pair (the
@@ -8,8 +8,7 @@
 //! such *open* sites).
 
 use super::convention::Convention;
-use crate::uniform::below;
-use rand_chacha::ChaCha20Rng;
+use super::stream::Draws;
 
 /// Occupancy of one site.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -25,78 +24,44 @@ pub enum Site {
 
 const NONE: u32 = u32::MAX;
 
-/// A set of pair indices `0..L` with O(1) insert, remove and uniform sampling.
-#[derive(Debug, Clone)]
-pub struct IndexSet {
-    items: Vec<u32>,
-    position: Vec<u32>,
+/// Adds `j` to `list` (it is in no list).
+#[inline]
+fn push(list: &mut Vec<u32>, position: &mut [u32], j: u32) {
+    debug_assert_eq!(position[j as usize], NONE);
+    position[j as usize] = list.len() as u32;
+    list.push(j);
 }
 
-impl IndexSet {
-    /// An empty set over `0..n`.
-    pub fn new(n: usize) -> Self {
-        Self {
-            items: Vec::with_capacity(n),
-            position: vec![NONE; n],
-        }
+/// Removes `j`, a member of `list`, by moving the last member into its place.
+#[inline]
+fn swap_remove(list: &mut Vec<u32>, position: &mut [u32], j: u32) {
+    let at = position[j as usize];
+    debug_assert!(at != NONE && list[at as usize] == j);
+    let last = list.pop().expect("a member exists");
+    if last != j {
+        list[at as usize] = last;
+        position[last as usize] = at;
     }
-
-    /// Number of members.
-    #[inline]
-    pub fn len(&self) -> usize {
-        self.items.len()
-    }
-
-    /// Whether the set is empty.
-    #[inline]
-    pub fn is_empty(&self) -> bool {
-        self.items.is_empty()
-    }
-
-    /// Whether `j` is a member.
-    #[inline]
-    pub fn contains(&self, j: u32) -> bool {
-        self.position[j as usize] != NONE
-    }
-
-    /// Adds `j` (not a member).
-    #[inline]
-    pub fn insert(&mut self, j: u32) {
-        debug_assert!(!self.contains(j));
-        self.position[j as usize] = self.items.len() as u32;
-        self.items.push(j);
-    }
-
-    /// Removes `j` if it is a member.
-    #[inline]
-    pub fn remove(&mut self, j: u32) {
-        let at = self.position[j as usize];
-        if at == NONE {
-            return;
-        }
-        let last = self.items.pop().expect("a member exists");
-        if last != j {
-            self.items[at as usize] = last;
-            self.position[last as usize] = at;
-        }
-        self.position[j as usize] = NONE;
-    }
-
-    /// A member drawn uniformly (the set is not empty).
-    #[inline]
-    pub fn sample(&self, rng: &mut ChaCha20Rng) -> u32 {
-        self.items[below(rng, self.items.len() as u64) as usize]
-    }
+    position[j as usize] = NONE;
 }
 
 /// The lattice with its adsorption places and dimers indexed, for the rejection-free algorithm.
+///
+/// Both sets are lists with O(1) insert, swap-remove and uniform sampling. They share one
+/// position array: an adsorption place is an empty site (`text`: the left site of an empty
+/// pair), a dimer is named by its left site, so no site is in both, and the site's occupancy
+/// says which list its position is in. (The lists' orders, hence the streams of every stream
+/// version, are those of two separate sets: keep the order of the operations on each list.)
 #[derive(Debug, Clone)]
 pub struct IndexedLattice {
     sites: Vec<Site>,
     convention: Convention,
+    /// Where site j stands in `adsorbing` (j empty) or in `dimers` (j a dimer's left site);
+    /// `NONE` if in neither.
+    position: Vec<u32>,
     /// `text`: the empty pairs; `thesis`: the open sites (empty, with an empty neighbour).
-    adsorbing: IndexSet,
-    dimers: IndexSet,
+    adsorbing: Vec<u32>,
+    dimers: Vec<u32>,
 }
 
 impl IndexedLattice {
@@ -111,15 +76,16 @@ impl IndexedLattice {
         let mut lattice = Self {
             sites: sites.to_vec(),
             convention,
-            adsorbing: IndexSet::new(l),
-            dimers: IndexSet::new(l),
+            position: vec![NONE; l],
+            adsorbing: Vec::with_capacity(l),
+            dimers: Vec::with_capacity(l / 2 + 1),
         };
         for j in 0..l as u32 {
             if lattice.can_adsorb(j) {
-                lattice.adsorbing.insert(j);
+                push(&mut lattice.adsorbing, &mut lattice.position, j);
             }
             if sites[j as usize] == Site::Left {
-                lattice.dimers.insert(j);
+                push(&mut lattice.dimers, &mut lattice.position, j);
             }
         }
         lattice
@@ -183,12 +149,33 @@ impl IndexedLattice {
         }
     }
 
-    /// Brings `j`'s membership of the adsorption set up to date.
+    /// Whether the empty site `j` is in the adsorption set.
     #[inline]
+    fn listed(&self, j: u32) -> bool {
+        debug_assert!(self.is_free(j));
+        self.position[j as usize] != NONE
+    }
+
+    #[inline]
+    fn add_place(&mut self, j: u32) {
+        push(&mut self.adsorbing, &mut self.position, j);
+    }
+
+    #[inline]
+    fn remove_place(&mut self, j: u32) {
+        swap_remove(&mut self.adsorbing, &mut self.position, j);
+    }
+
+    /// Brings the membership of site `j` (`thesis`) up to date.
+    #[inline(always)]
     fn refresh(&mut self, j: u32) {
-        match (self.can_adsorb(j), self.adsorbing.contains(j)) {
-            (true, false) => self.adsorbing.insert(j),
-            (false, true) => self.adsorbing.remove(j),
+        if !self.is_free(j) {
+            return; // an occupied site is in no adsorption set
+        }
+        let open = self.is_free(self.prev(j)) || self.is_free(self.next(j));
+        match (open, self.listed(j)) {
+            (true, false) => self.add_place(j),
+            (false, true) => self.remove_place(j),
             _ => {}
         }
     }
@@ -197,61 +184,67 @@ impl IndexedLattice {
     /// one): on a uniform empty pair (`text`); for `thesis`, at a uniform open site i, towards
     /// its empty neighbour, or, if both are empty, towards either with probability 1/2.
     #[inline]
-    pub fn adsorb_random(&mut self, rng: &mut ChaCha20Rng) {
+    pub fn adsorb_random<R: Draws>(&mut self, rng: &mut R) {
         let j = match self.convention {
-            Convention::Text => self.adsorbing.sample(rng),
+            Convention::Text => {
+                let j = self.adsorbing[rng.index(self.adsorbing.len())];
+                let (before, k) = (self.prev(j), self.next(j));
+                // (this order fixes the list's layout, hence the `text` streams: keep it)
+                if self.is_free(before) && self.listed(before) {
+                    self.remove_place(before);
+                }
+                self.remove_place(j);
+                if self.listed(k) {
+                    self.remove_place(k);
+                }
+                j
+            }
             Convention::Thesis => {
-                let i = self.adsorbing.sample(rng);
+                let i = self.adsorbing[rng.index(self.adsorbing.len())];
                 let (before, after) = (self.prev(i), self.next(i));
                 let right = match (self.is_free(before), self.is_free(after)) {
-                    (true, true) => below(rng, 2) == 0,
+                    (true, true) => rng.coin(),
                     (left_empty, _) => !left_empty,
                 };
-                if right { i } else { before }
+                let (j, k) = if right { (i, after) } else { (before, i) };
+                // both are open: each is empty with the other empty beside it
+                self.remove_place(j);
+                self.remove_place(k);
+                j
             }
         };
         let k = self.next(j);
         self.sites[j as usize] = Site::Left;
         self.sites[k as usize] = Site::Right;
-        self.dimers.insert(j);
-        match self.convention {
-            Convention::Text => {
-                // (this order fixes the set's layout, hence the `text` streams: keep it)
-                self.adsorbing.remove(self.prev(j));
-                self.adsorbing.remove(j);
-                self.adsorbing.remove(k);
-            }
-            Convention::Thesis => {
-                self.adsorbing.remove(j);
-                self.adsorbing.remove(k);
-                self.refresh(self.prev(j));
-                self.refresh(self.next(k));
-            }
+        push(&mut self.dimers, &mut self.position, j);
+        if self.convention == Convention::Thesis {
+            self.refresh(self.prev(j));
+            self.refresh(self.next(k));
         }
     }
 
     /// Removes a uniformly drawn dimer (there is one).
     #[inline]
-    pub fn desorb_random(&mut self, rng: &mut ChaCha20Rng) {
-        let j = self.dimers.sample(rng);
+    pub fn desorb_random<R: Draws>(&mut self, rng: &mut R) {
+        let j = self.dimers[rng.index(self.dimers.len())];
         let k = self.next(j);
         self.sites[j as usize] = Site::Empty;
         self.sites[k as usize] = Site::Empty;
-        self.dimers.remove(j);
+        swap_remove(&mut self.dimers, &mut self.position, j);
         let (before, after) = (self.prev(j), self.next(k));
         match self.convention {
             Convention::Text => {
-                self.adsorbing.insert(j);
+                self.add_place(j);
                 if self.is_free(before) {
-                    self.adsorbing.insert(before);
+                    self.add_place(before);
                 }
                 if self.is_free(after) {
-                    self.adsorbing.insert(k);
+                    self.add_place(k);
                 }
             }
             Convention::Thesis => {
-                self.adsorbing.insert(j);
-                self.adsorbing.insert(k);
+                self.add_place(j);
+                self.add_place(k);
                 self.refresh(before);
                 self.refresh(after);
             }
@@ -263,10 +256,20 @@ impl IndexedLattice {
         let rebuilt = Self::from_sites(&self.sites, self.convention);
         let l = self.sites.len() as u32;
         for j in 0..l {
-            if rebuilt.adsorbing.contains(j) != self.adsorbing.contains(j) {
+            let at = self.position[j as usize];
+            let listed = |list: &[u32]| at != NONE && list.get(at as usize) == Some(&j);
+            let (place, dimer) = match self.sites[j as usize] {
+                Site::Empty => (listed(&self.adsorbing), false),
+                Site::Left => (false, listed(&self.dimers)),
+                Site::Right => (false, false),
+            };
+            if self.sites[j as usize] == Site::Right && at != NONE {
+                return Err(format!("site {j} (right of a dimer) has a position"));
+            }
+            if rebuilt.can_adsorb(j) != place {
                 return Err(format!("adsorption place {j} misindexed"));
             }
-            if rebuilt.dimers.contains(j) != self.dimers.contains(j) {
+            if (self.sites[j as usize] == Site::Left) != dimer {
                 return Err(format!("dimer {j} misindexed"));
             }
         }
@@ -274,6 +277,11 @@ impl IndexedLattice {
             (self.sites[j as usize] == Site::Left)
                 == (self.sites[self.next(j) as usize] == Site::Right)
         });
+        if rebuilt.adsorbing.len() != self.adsorbing.len()
+            || rebuilt.dimers.len() != self.dimers.len()
+        {
+            return Err("a list holds a member twice or a stranger".into());
+        }
         if !pairs_ok
             || rebuilt.dimers.len() * 2 != self.sites.iter().filter(|&&s| s != Site::Empty).count()
         {

@@ -37,12 +37,14 @@ pub mod lattice;
 pub mod literal;
 pub mod protocol;
 mod recorder;
+pub mod stream;
 
 pub use convention::Convention;
 pub use fast::Fast;
 pub use literal::Literal;
 pub use protocol::{Protocol, Schedule, parse_protocol};
 pub use recorder::{LEVELS, Recorder, Series, level, level_dimers};
+pub use stream::{Draws, Stream2, StreamVersion};
 
 use super::contract::{
     Footprint, Model, ModelError, Observable, Progress, SampleSink, WholeRealization,
@@ -73,6 +75,11 @@ pub struct RsaParams {
     /// before the field existed reads as `text`, the only rules there were then.
     #[serde(default = "Convention::before_conventions")]
     pub convention: Convention,
+    /// The version of the `fast` algorithm's random stream ([`stream`]). Default 2; a plan
+    /// written before versions existed reads as 1, the only stream there was then. `literal`
+    /// has one stream and ignores it.
+    #[serde(default = "StreamVersion::before_versions")]
+    pub stream: StreamVersion,
 }
 
 impl Default for RsaParams {
@@ -83,6 +90,7 @@ impl Default for RsaParams {
             algorithm: Algorithm::Fast,
             theta_start: 0.88,
             convention: Convention::Thesis,
+            stream: StreamVersion::default(),
         }
     }
 }
@@ -90,7 +98,9 @@ impl Default for RsaParams {
 impl RsaParams {
     /// The bytes the seed derivation hashes: the postcard encoding of the fields, except that
     /// the `text` convention leaves its field out, so a `text` point keeps the seeds (and the
-    /// sample digests) it had before conventions existed.
+    /// sample digests) it had before conventions existed, and the stream version is hashed
+    /// only where it matters and differs from 1 (`fast`, version 2), so every point that
+    /// existed before versions keeps its seeds.
     pub fn seed_bytes(&self) -> Vec<u8> {
         let legacy = (
             self.lattice,
@@ -102,7 +112,19 @@ impl RsaParams {
         if self.convention != Convention::Text {
             bytes.extend(postcard::to_allocvec(&self.convention).expect("a name serialises"));
         }
+        if self.effective_stream() != StreamVersion::V1 {
+            bytes.extend(postcard::to_allocvec(&self.stream).expect("a number serialises"));
+        }
         bytes
+    }
+
+    /// The stream version the point's lattices draw from: `stream` for `fast`, 1 for
+    /// `literal` (which has one stream).
+    pub fn effective_stream(&self) -> StreamVersion {
+        match self.algorithm {
+            Algorithm::Fast => self.stream,
+            Algorithm::Literal => StreamVersion::V1,
+        }
     }
 }
 
@@ -354,7 +376,10 @@ pub fn simulate(
         }
         Algorithm::Fast => {
             let mut lattice = Fast::new(l, p.convention, schedule);
-            lattice.advance(rng, until, &mut rec);
+            match p.stream {
+                StreamVersion::V1 => lattice.advance(rng, until, &mut rec),
+                StreamVersion::V2 => lattice.advance(&mut Stream2::new(rng), until, &mut rec),
+            }
             lattice.dimer_count()
         }
     };
@@ -443,6 +468,7 @@ mod tests {
             algorithm: algorithm.parse().unwrap(),
             theta_start: 0.86,
             convention: Convention::Thesis,
+            stream: StreamVersion::default(),
         }
     }
 

@@ -348,6 +348,15 @@ impl Schedule {
         }
     }
 
+    /// P_des if it is one constant for the whole run.
+    #[inline]
+    pub fn constant_p_des(&self) -> Option<f64> {
+        match self.protocol {
+            Protocol::Constant { p } => Some(p),
+            _ => None,
+        }
+    }
+
     /// Whether P_des can change while the state stays fixed.
     #[inline]
     pub fn depends_on_time(&self) -> bool {
