@@ -25,6 +25,7 @@ use crate::runfile::view::RunView;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use worker::numerics::batches::{BatchErrors, Row, batch_errors, batch_groups};
 use worker::numerics::fit::{FitOptions, FitResult, Law, fit};
 use worker::numerics::intervals::{Group, Intervals, jackknife};
 
@@ -46,26 +47,6 @@ pub struct CurveFits {
     /// batches (`worker::numerics::intervals`), when the file holds batch means and the full
     /// fit succeeded. These are the uncertainties to quote.
     pub intervals: Vec<Option<Intervals>>,
-}
-
-/// The fits of one law to the 16 stored batch curves.
-pub struct BatchErrors {
-    /// Batch standard error sd/√n per parameter over the n fitted batches; `None` when fewer
-    /// than 4 were fitted.
-    pub stderr: Option<Vec<f64>>,
-    /// Batch covariance of the parameters, the sample covariance over the n fitted batches
-    /// divided by n (its diagonal is `stderr`²; rows of fixed parameters are zero); `None` when
-    /// fewer than 4 were fitted. With it a set of reference values can be tested jointly,
-    /// correlations included.
-    pub covariance: Option<[[f64; 4]; 4]>,
-    /// Per parameter: whether the converged batch fits all hold it on a bound (or agree on
-    /// it exactly), so that their spread says nothing: its batch standard error is then
-    /// undetermined (NaN in `stderr`), not 0.
-    pub at_bound: [bool; 4],
-    /// Batches whose fit converged.
-    pub fitted: usize,
-    /// Batches whose fit failed or did not converge (not in the standard error).
-    pub failed: usize,
 }
 
 /// The batch mean curves of one series from the file's `batch_means` metadata.
@@ -248,89 +229,21 @@ pub fn fit_series(
         .map(|(law, options)| (*law, fit(*law, &curve, options).map_err(|e| e.to_string())))
         .collect();
     let batches = batch_curves(view, e.point, &e.observable);
+    let rows: Vec<Row> = keep
+        .iter()
+        .map(|&(bin, r)| Row {
+            bin,
+            t: r.axis,
+            sem: r.sem,
+            n: r.n,
+        })
+        .collect();
     let batch_errors = fits
         .iter()
         .zip(laws)
         .map(|((law, full), (_, options))| {
             let (full, batches) = (full.as_ref().ok()?, batches.as_ref()?);
-            // batches without data (fewer realizations than batches, as a tapping
-            // run of 4 replicas) are no fits at all: neither fitted nor failed
-            let batches: Vec<&Vec<f64>> = batches
-                .iter()
-                .filter(|b| b.iter().any(|y| y.is_finite()))
-                .collect();
-            let k = batches.len() as f64;
-            let mut values: Vec<[f64; 4]> = Vec::new();
-            let mut on_bound = [0usize; 4];
-            let mut failed = 0;
-            for b in &batches {
-                let (mut bt, mut by, mut bs) = (Vec::new(), Vec::new(), Vec::new());
-                for &(i, r) in &keep {
-                    if b.get(i).is_some_and(|y| y.is_finite()) {
-                        bt.push(r.axis);
-                        by.push(b[i]);
-                        bs.push(r.sem * k.sqrt());
-                    }
-                }
-                let c = worker::numerics::fit::Curve {
-                    t: &bt,
-                    y: &by,
-                    sigma: &bs,
-                };
-                let o = FitOptions {
-                    start: Some(full.values()),
-                    ..options.clone()
-                };
-                match fit(*law, &c, &o) {
-                    Ok(f) if f.converged => {
-                        for (j, p) in f.params.iter().enumerate() {
-                            on_bound[j] += usize::from(p.at_bound.is_some());
-                        }
-                        values.push(f.values());
-                    }
-                    _ => failed += 1,
-                }
-            }
-            let n = values.len() as f64;
-            let covariance = (values.len() >= 4).then(|| {
-                let mean: [f64; 4] =
-                    std::array::from_fn(|j| values.iter().map(|v| v[j]).sum::<f64>() / n);
-                std::array::from_fn(|j| {
-                    std::array::from_fn(|k| {
-                        if full.params[j].fixed || full.params[k].fixed {
-                            return 0.0; // the same value in every batch
-                        }
-                        values
-                            .iter()
-                            .map(|v| (v[j] - mean[j]) * (v[k] - mean[k]))
-                            .sum::<f64>()
-                            / ((n - 1.0) * n)
-                    })
-                })
-            });
-            let at_bound: [bool; 4] = std::array::from_fn(|j| {
-                !full.params[j].fixed
-                    && !values.is_empty()
-                    && (on_bound[j] == values.len() || values.iter().all(|v| v[j] == values[0][j]))
-            });
-            let stderr = covariance.map(|c: [[f64; 4]; 4]| {
-                (0..4)
-                    .map(|j| {
-                        if full.params[j].fixed || at_bound[j] {
-                            f64::NAN
-                        } else {
-                            c[j][j].sqrt()
-                        }
-                    })
-                    .collect()
-            });
-            Some(BatchErrors {
-                stderr,
-                covariance,
-                at_bound,
-                fitted: values.len(),
-                failed,
-            })
+            Some(batch_errors(*law, &rows, batches, options, full))
         })
         .collect();
     let intervals = fits
@@ -338,29 +251,7 @@ pub fn fit_series(
         .zip(laws)
         .map(|((law, full), (_, options))| {
             let (full, batches) = (full.as_ref().ok()?, batches.as_ref()?);
-            // realization r is in batch r mod B: the batch's count in a bin of n realizations
-            let b = batches.len() as u64;
-            let counts: Vec<Vec<f64>> = (0..b)
-                .map(|g| {
-                    keep.iter()
-                        .map(|(_, r)| {
-                            if r.n > g {
-                                ((r.n - g).div_ceil(b)) as f64
-                            } else {
-                                0.0
-                            }
-                        })
-                        .collect()
-                })
-                .collect();
-            let means: Vec<Vec<f64>> = batches
-                .iter()
-                .map(|c| {
-                    keep.iter()
-                        .map(|&(i, _)| c.get(i).copied().unwrap_or(f64::NAN))
-                        .collect()
-                })
-                .collect();
+            let (means, counts) = batch_groups(&rows, batches);
             let groups: Vec<Group> = means
                 .iter()
                 .zip(&counts)

@@ -2,6 +2,7 @@
 //! waiting times, weighted nonlinear least-squares fits, and the intervals of fitted
 //! parameters that hold for ensemble curves.
 
+pub mod batches;
 pub mod elementary;
 pub mod fit;
 pub mod intervals;
