@@ -430,8 +430,18 @@ fn fractional_units_continue_from_their_progress_after_coordinator_kills() {
     let reference = inspect(&dir, "whole.mcap");
     for (k, records) in [2usize, 9, 30].into_iter().enumerate() {
         let file = format!("killed{k}.mcap");
+        // …and while a unit is in progress (its progress is in the file, its commit is
+        // not), so that on a loaded machine the kill does not land between units
+        let in_progress = |f: &coordinator::runfile::reader::RunFile| {
+            f.unit_progress.iter().any(|p| {
+                !f.units.iter().any(|u| {
+                    u.point == p.point && u.first_realization == p.first_realization
+                })
+            })
+        };
         assert!(
-            kill_when(&dir, &args, &file, |f| f.unit_progress.len() >= records),
+            kill_when(&dir, &args, &file, |f| f.unit_progress.len() >= records
+                && in_progress(f)),
             "kill {k}: the run ended before {records} progress records"
         );
         ok(&dir, &["resume", &file, "--quiet"]);
