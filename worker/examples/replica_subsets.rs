@@ -14,7 +14,13 @@
 //! ```
 //!
 //! `--size 0` fits the whole ensemble once (with `--weights sem` it must reproduce
-//! `granular fit RUN --from 10` on the run the CSV came from). Subsets are drawn without
+//! `granular fit RUN --from 10` on the run the CSV came from).
+//!
+//! `--prefixes K1,K2,… [--taps T1,T2,…]` instead fits, for each K and T, the first K replicas
+//! (the prefix a `--target-fit` run accepts, in realization order) over taps `--from`…T, with
+//! the jackknife intervals `granular fit` and `--target-fit` compute (groups: replica r in
+//! batch r mod 16), and writes `replicas,taps,replica_taps,name,value,lo68,hi68,status` per
+//! parameter: what a precision costs (`scripts/science/precision_cost.py`). Subsets are drawn without
 //! replacement, each independently, from a ChaCha8 stream of `--seed`. The curve's time of
 //! row `tap` k is k (row 0 is the packing before the first tap), as in the run files; `--weights sem`
 //! weights each tap by the subset's standard error of the mean (taps where it is 0 are left
@@ -24,8 +30,110 @@ use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
 use std::io::{BufRead, Write};
 use worker::numerics::fit::{Curve, FitOptions, Law, fit};
+use worker::numerics::intervals::{Group, jackknife};
+
+/// The run file's batches: replica r is in batch r mod 16.
+const BATCHES: usize = 16;
+
+/// `--prefixes`: the jackknife intervals of the first K replicas over taps `from`…T.
+fn prefixes(args: &Args, series: &[Vec<f64>], out: &mut impl Write) -> Result<(), String> {
+    let taps_run = series.iter().map(Vec::len).min().unwrap_or(0);
+    let ends = if args.taps.is_empty() {
+        vec![taps_run - 1]
+    } else {
+        args.taps.clone()
+    };
+    let _ = writeln!(
+        out,
+        "replicas,taps,replica_taps,name,value,lo68,hi68,status"
+    );
+    for &k in &args.prefixes {
+        if k < 2 || k > series.len() {
+            return Err(format!(
+                "--prefixes {k}: between 2 and {} replicas",
+                series.len()
+            ));
+        }
+        for &end in &ends {
+            if end >= taps_run {
+                return Err(format!("--taps {end}: the run has taps 0…{}", taps_run - 1));
+            }
+            let rows: Vec<usize> = (0..=end).collect();
+            let stats = |members: &[usize], tap: usize| {
+                let n = members.len() as f64;
+                let mean = members.iter().map(|&r| series[r][tap]).sum::<f64>() / n;
+                let var = members
+                    .iter()
+                    .map(|&r| (series[r][tap] - mean).powi(2))
+                    .sum::<f64>()
+                    / (n - 1.0);
+                (mean, (var / n).sqrt())
+            };
+            let all: Vec<usize> = (0..k).collect();
+            let kept: Vec<usize> = rows
+                .iter()
+                .copied()
+                .filter(|&tap| stats(&all, tap).1 > 0.0)
+                .collect();
+            let t: Vec<f64> = kept.iter().map(|&tap| tap as f64).collect();
+            let (y, sigma): (Vec<f64>, Vec<f64>) = kept.iter().map(|&tap| stats(&all, tap)).unzip();
+            let curve = Curve {
+                t: &t,
+                y: &y,
+                sigma: &sigma,
+            };
+            let options = FitOptions {
+                from: args.from,
+                to: end as f64,
+                ..FitOptions::default()
+            };
+            let groups: Vec<(Vec<f64>, Vec<f64>)> = (0..BATCHES.min(k))
+                .map(|g| {
+                    let members: Vec<usize> = (g..k).step_by(BATCHES).collect();
+                    let n = members.len() as f64;
+                    kept.iter()
+                        .map(|&tap| {
+                            let m = members.iter().map(|&r| series[r][tap]).sum::<f64>() / n;
+                            (m, n)
+                        })
+                        .unzip()
+                })
+                .collect();
+            let groups: Vec<Group> = groups
+                .iter()
+                .map(|(m, c)| Group { mean: m, count: c })
+                .collect();
+            let cost = k * end;
+            match fit(Law::MittagLeffler, &curve, &options) {
+                Ok(full) => {
+                    let iv = jackknife(Law::MittagLeffler, &curve, &groups, &options, &full);
+                    for p in &iv.params {
+                        let _ = writeln!(
+                            out,
+                            "{k},{end},{cost},{},{},{},{},{}",
+                            p.name,
+                            p.value,
+                            p.interval_68[0],
+                            p.interval_68[1],
+                            p.status.word()
+                        );
+                    }
+                }
+                Err(e) => {
+                    for name in Law::MittagLeffler.param_names() {
+                        let _ = writeln!(out, "{k},{end},{cost},{name},nan,nan,nan,undetermined");
+                    }
+                    eprintln!("prefix {k}, taps {end}: {e}");
+                }
+            }
+        }
+    }
+    Ok(())
+}
 
 struct Args {
+    prefixes: Vec<usize>,
+    taps: Vec<usize>,
     size: usize,
     count: usize,
     seed: u64,
@@ -36,6 +144,8 @@ struct Args {
 
 fn parse() -> Result<Args, String> {
     let mut a = Args {
+        prefixes: Vec::new(),
+        taps: Vec::new(),
         size: 8,
         count: 400,
         seed: 1,
@@ -52,6 +162,17 @@ fn parse() -> Result<Args, String> {
             "--seed" => a.seed = v()?.parse().map_err(|e| format!("--seed: {e}"))?,
             "--from" => a.from = v()?.parse().map_err(|e| format!("--from: {e}"))?,
             "--observable" => a.observable = v()?,
+            "--prefixes" | "--taps" => {
+                let list = v()?
+                    .split(',')
+                    .map(|x| x.trim().parse::<usize>().map_err(|e| format!("{k}: {e}")))
+                    .collect::<Result<Vec<_>, _>>()?;
+                if k == "--prefixes" {
+                    a.prefixes = list;
+                } else {
+                    a.taps = list;
+                }
+            }
             "--weights" => {
                 a.equal_weights = match v()?.as_str() {
                     "sem" => false,
@@ -127,6 +248,15 @@ fn main() -> std::process::ExitCode {
             return std::process::ExitCode::from(2);
         }
     };
+    if !args.prefixes.is_empty() {
+        return match prefixes(&args, &series, &mut std::io::stdout().lock()) {
+            Ok(()) => std::process::ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("replica_subsets: {e}");
+                std::process::ExitCode::from(2)
+            }
+        };
+    }
     let n = series.len();
     let taps = series.iter().map(Vec::len).min().unwrap_or(0);
     if args.size > n || n == 0 {

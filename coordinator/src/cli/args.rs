@@ -292,8 +292,17 @@ pub struct CommonArgs {
     /// whatever the workers]. Not with --shard.
     #[arg(long, global = true, value_name = "S", value_parser = positive_number, allow_hyphen_values = true)]
     pub target_sem: Option<Number>,
-    /// The observable of --target-sem [default: the model's first relaxing one: `density`
-    /// (fractional, tapping), `coverage` (rsa)].
+    /// Stop at a target precision of the fitted relaxation law: per point, add units in
+    /// realization order until the Mittag-Leffler law fitted to the target observable's
+    /// ensemble has every named parameter determined (not undetermined, not on a bound) with
+    /// a 68 % jackknife interval no wider than asked, e.g. `tau=10%,alpha=0.02` (half-widths, `%`:
+    /// of the estimate; names rho_inf, delta_rho, tau, alpha; optional window `from=T`,
+    /// `to=T`). As --target-sem: the realizations are a cap, the result depends only on the
+    /// seed, the target, the cap and the unit size. Not with --target-sem or --shard.
+    #[arg(long, global = true, value_name = "SPEC", allow_hyphen_values = true)]
+    pub target_fit: Option<String>,
+    /// The observable of --target-sem or --target-fit [default: the model's first relaxing
+    /// one: `density` (fractional, tapping), `coverage` (rsa)].
     #[arg(long, global = true, value_name = "NAME")]
     pub target_observable: Option<String>,
     /// The stall limit (its help is [`STALL_HELP`]).

@@ -26,6 +26,7 @@ struct FileConfig {
     traces: Option<bool>,
     checkpoint_every: Option<u64>,
     target_sem: Option<FileNumber>,
+    target_fit: Option<String>,
     target_observable: Option<String>,
     #[serde(flatten)]
     tables: BTreeMap<String, toml::Value>,
@@ -42,7 +43,7 @@ fn read_file(path: &Path) -> Result<FileConfig, InputError> {
         .find(|k| !COMMAND_NAMES.contains(&k.as_str()))
     {
         return err(format!(
-            "--config {}: unknown field `{k}` (allowed: model, seed, workers, unit_size, out, force, traces, checkpoint_every, target_sem, target_observable, and a table per model: {})",
+            "--config {}: unknown field `{k}` (allowed: model, seed, workers, unit_size, out, force, traces, checkpoint_every, target_sem, target_fit, target_observable, and a table per model: {})",
             path.display(),
             COMMAND_NAMES.join(", ")
         ));
@@ -73,6 +74,7 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
         shard,
         checkpoint_every,
         target_sem,
+        target_fit,
         target_observable,
         stall_timeout,
         timing: _,
@@ -85,15 +87,23 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
     }
     .map(|s| crate::domain::target::check_sem("target_sem", s))
     .transpose()?;
+    let target_fit = target_fit
+        .or(file.target_fit.clone())
+        .map(|spec| crate::domain::target::parse_fit_target(&spec))
+        .transpose()?;
     let target_observable = target_observable.or(file.target_observable.clone());
-    if target_sem.is_some() && shard.is_some() {
+    if target_sem.is_some() && target_fit.is_some() {
+        return err("--target-sem and --target-fit are two stopping rules: give one");
+    }
+    let targeted = target_sem.is_some() || target_fit.is_some();
+    if targeted && shard.is_some() {
         return err(
-            "--target-sem with --shard is refused: where a point stops depends on all its \
-             units in order, which no shard holds; run the target run whole",
+            "--target-sem or --target-fit with --shard is refused: where a point stops \
+             depends on all its units in order, which no shard holds; run the target run whole",
         );
     }
-    if target_sem.is_none() && target_observable.is_some() {
-        return err("--target-observable needs --target-sem S");
+    if !targeted && target_observable.is_some() {
+        return err("--target-observable needs --target-sem S or --target-fit SPEC");
     }
     let checkpoint_every = checkpoint_every.or(file.checkpoint_every);
     let seed = seed.or(file.seed).unwrap_or(1);
@@ -164,9 +174,10 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
         points,
         traces,
     };
-    let target = match target_sem {
-        None => None,
-        Some(sem) => Some(target_of(&plan, sem, target_observable)?),
+    let target = if targeted {
+        Some(target_of(&plan, target_sem, target_fit, target_observable)?)
+    } else {
+        None
     };
     let plan_bytes = plan.to_bytes().len();
     if plan_bytes > proto::wire::PLAN_CAPACITY {
@@ -223,14 +234,15 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
 /// every point has (default: the first point's first relaxing observable).
 fn target_of(
     plan: &Plan,
-    sem: f64,
+    sem: Option<f64>,
+    fit: Option<crate::domain::target::FitTarget>,
     observable: Option<String>,
 ) -> Result<crate::domain::target::TargetSem, InputError> {
     let first = worker::models::observables(&plan.points[0]);
     let name = match observable {
         Some(n) => n,
         None => crate::runtime::target::default_observable(&first)
-            .ok_or_else(|| InputError("the model has no observable for --target-sem".into()))?
+            .ok_or_else(|| InputError("the model has no observable for a target".into()))?
             .to_string(),
     };
     for p in &plan.points {
@@ -243,8 +255,21 @@ fn target_of(
             ));
         }
     }
+    if fit.is_some() {
+        for p in &plan.points {
+            let obs = worker::models::observables(p);
+            if obs.iter().any(|o| o.name == name && !o.relaxes) {
+                return err(format!(
+                    "--target-fit: {name} of point {} is not a relaxation curve (a law cannot be \
+                     fitted to it); name one with --target-observable",
+                    p.label
+                ));
+            }
+        }
+    }
     Ok(crate::domain::target::TargetSem {
         sem,
         observable: name,
+        fit,
     })
 }

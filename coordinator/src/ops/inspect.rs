@@ -198,8 +198,8 @@ pub fn describe(view: &RunView, path: &std::path::Path) -> String {
         && let Some(t) = c.target
     {
         s.push_str(&format!(
-            "\ntarget: largest sem of {} ≤ {:e} (the run has not ended: no stop recorded)\n",
-            t.observable, t.sem
+            "\ntarget: {} (the run has not ended: no stop recorded)\n",
+            t.describe()
         ));
     }
     if let Some(t) = view.file.metadata.get("timing") {

@@ -478,21 +478,51 @@ pub fn write_results(
 pub fn target_summary(records: &[crate::runfile::records::TargetRecord]) -> String {
     let mut s = String::new();
     if let Some(t) = records.first() {
-        s.push_str(&format!(
-            "\ntarget: largest sem of {} over its bins ≤ {:e}\n",
-            t.observable, t.target_sem
-        ));
+        match (&t.fit, t.target_sem) {
+            (Some(_), _) => s.push_str(&format!(
+                "\ntarget: Mittag-Leffler fit of {} (68 % half-widths)\n",
+                t.observable
+            )),
+            (None, sem) => s.push_str(&format!(
+                "\ntarget: largest sem of {} over its bins ≤ {}\n",
+                t.observable,
+                sem.map_or_else(|| "?".into(), |v| format!("{v:e}"))
+            )),
+        }
     }
     for t in records {
+        let reached = match &t.fit {
+            Some(params) => params
+                .iter()
+                .map(|p| {
+                    format!(
+                        "{} {} ({}, ±{} of ±{}{})",
+                        p.name,
+                        p.value
+                            .map_or_else(|| "?".to_string(), |v| format!("{v:.5}")),
+                        p.status,
+                        p.half_width
+                            .map_or_else(|| "?".to_string(), |v| format!("{v:.4}")),
+                        p.allowed
+                            .map_or_else(|| "?".to_string(), |v| format!("{v:.4}")),
+                        if p.met { ", met" } else { "" }
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join("; "),
+            None => format!(
+                "sem {}",
+                t.sem
+                    .map_or_else(|| "unknown".to_string(), |v| format!("{v:.4e}"))
+            ),
+        };
         s.push_str(&format!(
-            "  point {}: {} — {} of {} realizations ({} units), sem {} {}\n",
+            "  point {}: {} — {} of {} realizations ({} units), {reached} {}\n",
             t.point,
             t.label,
             t.realizations,
             t.cap,
             t.units,
-            t.sem
-                .map_or_else(|| "unknown".to_string(), |v| format!("{v:.4e}")),
             if t.reached {
                 "— target reached"
             } else {

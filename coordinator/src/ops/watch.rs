@@ -569,10 +569,7 @@ pub fn describe(d: &WatchDocument) -> String {
         eta_text(d.eta_s)
     ));
     if let Some(t) = &d.target {
-        s.push_str(&format!(
-            "target: largest sem of {} ≤ {:e} at every point\n",
-            t.observable, t.sem
-        ));
+        s.push_str(&format!("target: {} at every point\n", t.describe()));
     }
     for e in &d.worker_events {
         let what = match e.event {

@@ -59,14 +59,15 @@ pub struct UnitSumsRecord {
     pub sums: Vec<Vec<Option<crate::domain::accumulate::BinSums>>>,
 }
 
-/// Topic of the stopping record of a `--target-sem` run ([`TargetRecord`]).
+/// Topic of the stopping record of a `--target-sem` or `--target-fit` run ([`TargetRecord`]).
 pub const TARGET_TOPIC: &str = "/target";
 
-/// Where and why one point of a `--target-sem` run stopped, as logged on [`TARGET_TOPIC`] at
-/// the end of the run (one message per point). Its units are the point's first `units`
-/// units, `realizations` realizations from realization 0 (of its shard block): the smallest
-/// such prefix whose largest standard error over the bins of `observable` is ≤ `target_sem`,
-/// or the whole cap when none is.
+/// Where and why one point of a `--target-sem` or `--target-fit` run stopped, as logged on
+/// [`TARGET_TOPIC`] at the end of the run (one message per point). Its units are the point's
+/// first `units` units, `realizations` realizations from realization 0 (of its shard block):
+/// the smallest such prefix whose ensemble of `observable` meets the target — its largest
+/// standard error over the bins ≤ `target_sem`, or every parameter of `fit` met — or the
+/// whole cap when none does.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[schemars(title = "granular target stop")]
 pub struct TargetRecord {
@@ -76,8 +77,9 @@ pub struct TargetRecord {
     pub label: String,
     /// The observable the target applies to.
     pub observable: String,
-    /// The target: the largest standard error allowed over the observable's bins.
-    pub target_sem: f64,
+    /// The target of `--target-sem`: the largest standard error allowed over the
+    /// observable's bins (`null` for a fit target).
+    pub target_sem: Option<f64>,
     /// Realizations the point could have used (`--realizations`, `--lattices`, `--replicas`).
     pub cap: u64,
     /// Realizations in its ensemble (the committed prefix it stopped at).
@@ -87,8 +89,30 @@ pub struct TargetRecord {
     /// The largest standard error over the observable's bins that the ensemble reached
     /// (`null` when some bin has fewer than two values).
     pub sem: Option<f64>,
-    /// Whether `sem` ≤ `target_sem` (false: the cap was reached first).
+    /// Whether the target was met (`sem` ≤ `target_sem`, or every parameter of `fit` met;
+    /// false: the cap was reached first).
     pub reached: bool,
+    /// For a `--target-fit` run, its parameters where the point stopped (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fit: Option<Vec<ParamStop>>,
+}
+
+/// One parameter of a `--target-fit` run's fit where its point stopped.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ParamStop {
+    /// The parameter (a name of the Mittag-Leffler law: rho_inf, delta_rho, tau, alpha).
+    pub name: String,
+    /// Its estimate on the stopping prefix (`null` when the curve could not be fitted).
+    pub value: Option<f64>,
+    /// Its status: `determined`, `at bound` or `undetermined`.
+    pub status: String,
+    /// The half-width of its 68 % interval (`null` when unknown).
+    pub half_width: Option<f64>,
+    /// The largest half-width the target allows at this estimate (`null` for a relative
+    /// target without an estimate).
+    pub allowed: Option<f64>,
+    /// Whether it meets the target (determined and no wider than allowed).
+    pub met: bool,
 }
 
 /// Topic of the events of the run's workers ([`WorkerEvent`]).

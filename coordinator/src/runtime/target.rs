@@ -1,6 +1,8 @@
-//! The stopping rule of a `--target-sem` run: per point, units are accepted in realization
-//! order, and the point stops at the first prefix of accepted units whose largest standard
-//! error over the bins of the target observable is ≤ the target (or at its cap).
+//! The stopping rule of a `--target-sem` or `--target-fit` run: per point, units are accepted
+//! in realization order, and the point stops at the first prefix of accepted units whose
+//! ensemble of the target observable meets the target (or at its cap): its largest standard
+//! error over the bins ≤ the target, or the intervals of the Mittag-Leffler law fitted to it
+//! ([`fit_state`]) as narrow as the target asks.
 //!
 //! Workers finish units in any order. A unit that commits ahead of the point's next unit in
 //! order is held here, not merged, until every unit before it is accepted; each accepted unit
@@ -15,11 +17,13 @@
 //! its exact sums (at most `min(unit size, 16)` accumulators per observable).
 
 use crate::domain::accumulate::BinSums;
-use crate::domain::target::TargetSem;
-use crate::runfile::records::TargetRecord;
+use crate::domain::target::{FitTarget, TargetSem};
+use crate::runfile::records::{ParamStop, TargetRecord};
 use crate::runtime::ledger::{Committed, Ledger, LedgerError, Unit};
 use std::collections::BTreeMap;
 use worker::models::{Observable, Plan};
+use worker::numerics::fit::{Curve, FitOptions, Law, fit};
+use worker::numerics::intervals::{Group, Status, jackknife};
 
 /// Why a target could not be applied to a plan.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -56,6 +60,99 @@ pub fn max_sem(obs: &Observable, sums: &BinSums) -> Option<f64> {
     max
 }
 
+/// A fit target on an ensemble: the Mittag-Leffler law fitted to the ensemble curve of `obs`
+/// (bins with a finite, positive standard error, inside the target's window), and the
+/// jackknife over the batches `batches` (their exact counts per bin); per parameter named by
+/// the target its estimate, status and 68 % half-width, and whether it meets the target
+/// (determined — an estimate on a bound has a one-sided interval, no two-sided precision —
+/// and no wider than allowed). Nothing is met while the
+/// curve cannot be fitted (too few bins or realizations): every parameter then reads
+/// undetermined.
+pub fn fit_state(
+    obs: &Observable,
+    sums: &BinSums,
+    batches: &[BinSums],
+    target: &FitTarget,
+) -> Vec<ParamStop> {
+    let q = obs.quantum.abs();
+    let rows: Vec<usize> = (0..sums.len())
+        .filter(|&b| {
+            let s = sums.stats(b);
+            let t = obs.axis.get(b).copied().unwrap_or(f64::NAN);
+            s.sem.is_finite() && s.sem > 0.0 && s.mean.is_finite() && t > 0.0
+        })
+        .collect();
+    let t: Vec<f64> = rows.iter().map(|&b| obs.axis[b]).collect();
+    let y: Vec<f64> = rows
+        .iter()
+        .map(|&b| obs.value(sums.stats(b).mean))
+        .collect();
+    let sigma: Vec<f64> = rows.iter().map(|&b| sums.stats(b).sem * q).collect();
+    let curve = Curve {
+        t: &t,
+        y: &y,
+        sigma: &sigma,
+    };
+    let defaults = FitOptions::default();
+    let options = FitOptions {
+        from: target.from.unwrap_or(defaults.from),
+        to: target.to.unwrap_or(defaults.to),
+        ..defaults
+    };
+    let law = Law::MittagLeffler;
+    let intervals = fit(law, &curve, &options).ok().map(|full| {
+        let (means, counts): (Vec<Vec<f64>>, Vec<Vec<f64>>) = batches
+            .iter()
+            .map(|g| {
+                rows.iter()
+                    .map(|&b| {
+                        let s = g.stats(b);
+                        (obs.value(s.mean), s.n as f64)
+                    })
+                    .unzip()
+            })
+            .unzip();
+        let groups: Vec<Group> = means
+            .iter()
+            .zip(&counts)
+            .map(|(m, c)| Group { mean: m, count: c })
+            .collect();
+        jackknife(law, &curve, &groups, &options, &full)
+    });
+    target
+        .params
+        .iter()
+        .map(|want| {
+            let got = intervals
+                .as_ref()
+                .and_then(|i| i.params.iter().find(|p| p.name == want.name));
+            match got {
+                Some(p) => {
+                    let half_width = (p.interval_68[1] - p.interval_68[0]) / 2.0;
+                    // a one-sided interval (at bound) is no two-sided precision
+                    let settled = p.status == Status::Determined;
+                    ParamStop {
+                        name: want.name.clone(),
+                        value: Some(p.value),
+                        status: p.status.word().to_string(),
+                        half_width: (settled && half_width.is_finite()).then_some(half_width),
+                        allowed: Some(want.allowed(p.value)),
+                        met: settled && half_width <= want.allowed(p.value),
+                    }
+                }
+                None => ParamStop {
+                    name: want.name.clone(),
+                    value: None,
+                    status: Status::Undetermined.word().to_string(),
+                    half_width: None,
+                    allowed: (!want.relative).then_some(want.half_width),
+                    met: false,
+                },
+            }
+        })
+        .collect()
+}
+
 /// The default target observable of a point: its model's first relaxing observable (the
 /// first one when none relaxes).
 pub fn default_observable(observables: &[Observable]) -> Option<&'static str> {
@@ -84,6 +181,8 @@ struct PointStop {
     units: u64,
     realizations: u64,
     sem: Option<f64>,
+    /// A fit target's parameters at the last evaluation.
+    fit: Vec<ParamStop>,
     stopped: bool,
     reached: bool,
 }
@@ -126,6 +225,7 @@ impl Stopper {
                 units: 0,
                 realizations: 0,
                 sem: None,
+                fit: Vec::new(),
                 stopped: start >= end,
                 reached: false,
             });
@@ -195,8 +295,17 @@ impl Stopper {
         p.next += realizations;
         p.units += 1;
         p.realizations += realizations;
-        p.sem = max_sem(&p.observable, ledger.ensemble(point as usize, p.index));
-        p.reached = p.sem.is_some_and(|s| s <= target.sem);
+        let ensemble = ledger.ensemble(point as usize, p.index);
+        p.sem = max_sem(&p.observable, ensemble);
+        p.reached = match (&target.fit, target.sem) {
+            (Some(fit), _) => {
+                let batches = &ledger.batches()[point as usize][p.index];
+                p.fit = fit_state(&p.observable, ensemble, batches, fit);
+                p.fit.iter().all(|q| q.met)
+            }
+            (None, Some(sem)) => p.sem.is_some_and(|s| s <= sem),
+            (None, None) => false,
+        };
         if p.reached || p.next >= p.end {
             p.stopped = true;
             let dropped = ledger.drop_from(point, p.next);
@@ -206,6 +315,7 @@ impl Stopper {
                 sem = p.sem,
                 reached = p.reached,
                 dropped,
+                fit = ?p.fit,
                 "target run: point stopped"
             );
         }
@@ -226,6 +336,7 @@ impl Stopper {
                 units: p.units,
                 sem: p.sem,
                 reached: p.reached,
+                fit: self.target.fit.as_ref().map(|_| p.fit.clone()),
             })
             .collect()
     }

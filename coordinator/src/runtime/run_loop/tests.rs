@@ -78,7 +78,8 @@ fn target_run(
         restored_checkpoints: Vec::new(),
         restored_progress: Vec::new(),
         target: Some(crate::domain::target::TargetSem {
-            sem: 0.025,
+            sem: Some(0.025),
+            fit: None,
             observable: "density".into(),
         }),
         stall: StallLimit::Off,
