@@ -12,14 +12,16 @@ whether our θ-dependence is the window: P_des ≥ 0.001 may not be "sufficientl
 levels near jamming. This script extends the sweep down to P_des = 10⁻⁴, where the fast
 algorithm is cheap, and measures the local exponent.
 
-Fixed before the runs: `thesis` convention, L = 2·10⁴ sites (t_θ is a mean first passage; a
-lattice of 2·10⁴ sites differs from 10⁵ by far less than the ensemble error), 20 lattices per
-P_des, seed 3; P_des = 1, 1.5, 2, 3, 5, 7 ·10⁻⁴, 1, 1.5, 2, 3, 5, 7 ·10⁻³ to t = 10⁶ and 0.01,
+Fixed before the runs: `thesis` convention, L = 2·10⁴ sites (assumed, to keep the sweep cheap,
+to differ little from 10⁵; the check below measures it), 20 lattices per P_des, seed 3; P_des = 1, 1.5, 2, 3, 5, 7 ·10⁻⁴, 1, 1.5, 2, 3, 5, 7 ·10⁻³ to t = 10⁶ and 0.01,
 0.015, 0.02 to t = 10⁵; the levels θ = 0.880 … 0.975 of the report. Per level, γ is the
 weighted least-squares slope of ln t_θ on ln P_des (the report's `power_law`, weights
 σ(ln t) = sem/t) over windows of three consecutive P_des (the local exponent at their middle
 one), and over the report's own window (0.001 … half the grid P_min) for comparison. A level
-enters a window only if every lattice reached it at every P_des of the window.
+enters a window only if every lattice reached it at every P_des of the window. (Added after
+the first look, as a check and not an estimate: the same fit over each level's window of
+figures/rsa/summary.txt, beside the value printed there; and P_des = 0.001 … 0.01 rerun at
+L = 10⁵, 20 lattices, to separate the lattice size from the grid.)
 
 Writes figures/rsa/gamma_windows.md (the tables) and gamma_windows.svg/.png (local γ against
 P_des, a line per level), and the run files to WORK (default target/rsa_gamma). `--reuse`
@@ -28,6 +30,7 @@ skips the runs if the files are there.
 
 import math
 import os
+import re
 import subprocess
 import sys
 
@@ -45,12 +48,12 @@ def fmt_p(p):
     return f"{p:g}"
 
 
-def run(binary, work, name, ps, t_max, reuse):
+def run(binary, work, name, ps, t_max, reuse, lattice=20000):
     path = os.path.join(work, name + ".mcap")
     if reuse and os.path.exists(path):
         return path
-    args = [binary, "run", "rsa", "--convention", "thesis", "--lattice", "20000", "--lattices",
-            "20", "--t-min", "0.1", "--t-max", f"{t_max:g}", "--bins", "60",
+    args = [binary, "run", "rsa", "--convention", "thesis", "--lattice", str(lattice),
+            "--lattices", "20", "--t-min", "0.1", "--t-max", f"{t_max:g}", "--bins", "60",
             "--theta-start", "0.87", "--seed", "3", "--workers", "2", "--quiet", "--force",
             "--out", path]
     for p in ps:
@@ -105,6 +108,11 @@ def main():
     data = t_theta(paths)
     ps = sorted(data)
     lattices = 20
+    # added after the first look (the L = 2·10⁴ fits came out above summary.txt's on the same
+    # windows): the P_des of 0.001 … 0.01 again at L = 10⁵ (20 lattices, t = 10⁵), to tell
+    # the lattice size from the grid
+    check_ps = [p for p in SMALL + LARGE if 1e-3 <= p <= 0.01]
+    check = t_theta([run(binary, work, "check_l1e5", check_ps, 1e5, reuse, lattice=100000)])
 
     def reached(p, th):
         v = data[p].get(th)
@@ -128,16 +136,41 @@ def main():
         if len(win) >= 3:
             report[th] = power_law([(p, data[p][th][0], data[p][th][1]) for p in win]) + (win[-1],)
 
+    # added after the first look, as a consistency check (not an estimate): this sweep's γ
+    # over each level's window of figures/rsa/summary.txt (L = 10⁵, 100 lattices, P_des grid
+    # 0.001, 0.0015, …, 0.0095, 0.01, 0.015, 0.02), beside the value printed there
+    summary = {}
+    pat = re.compile(r"γ, θ = ([0-9.]+) \(P_des ([0-9.]+)–([0-9.]+), \d+ values\): ([0-9.]+) ± ([0-9.]+)")
+    with open(os.path.join(OUT, "summary.txt")) as f:
+        for line in f:
+            if line.startswith("## ") and "text convention" in line:
+                break  # the thesis convention's sections come first
+            m = pat.search(line)
+            if m:
+                th, lo, hi, g, e = m.groups()
+                summary[round(float(th), 3)] = (float(lo), float(hi), float(g), float(e))
+    same_window = {}
+    for th, (lo, hi, _, _) in summary.items():
+        win = [p for p in ps if lo - 1e-12 <= p <= hi + 1e-12 and reached(p, th)]
+        if len(win) >= 3:
+            same_window[th] = power_law([(p, data[p][th][0], data[p][th][1]) for p in win])
+
+    def fixed_window(d, th):
+        pts = [(p, d[p][th][0], d[p][th][1]) for p in check_ps
+               if th in d.get(p, {}) and d[p][th][2] == lattices and d[p][th][0] > 0]
+        return power_law(pts) if len(pts) == len(check_ps) else None
+
     lines = [
         "# γ of t_θ ∝ P_des^(−γ) against the window of P_des (issue 29, item 6)",
         "",
         "From `scripts/science/rsa_gamma_windows.py` (its docstring fixes the design): `thesis` "
-        "convention, L = 2·10⁴, 20 lattices per P_des, P_des = 10⁻⁴ … 0.02. Local γ: the slope "
+        "convention, L = 2·10⁴, 20 lattices per P_des (the last two columns were added after the "
+        "first look, as checks), P_des = 10⁻⁴ … 0.02. Local γ: the slope "
         "over three consecutive P_des, at the middle one; report window: P_des = 0.001 … half the "
         "level's grid P_min, as in figures/rsa/summary.txt.",
         "",
-        "| θ | γ, report window (P_des range, χ²/dof) | local γ at the smallest P_des | local γ at P_des = 0.001 | local γ at 0.003 |",
-        "|---|---|---|---|---|",
+        "| θ | γ, report window (P_des range, χ²/dof) | local γ at the smallest P_des | local γ at P_des = 0.001 | local γ at 0.003 | γ over summary.txt's window: here / there | γ over P_des = 0.001–0.01: L = 2·10⁴ / 10⁵ |",
+        "|---|---|---|---|---|---|---|",
     ]
 
     def at(th, p):
@@ -151,7 +184,12 @@ def main():
         rep_s = (f"{rep[0]:.3f} ± {rep[1]:.3f} (0.001–{rep[3]:g}, {rep[2]:.1f})" if rep else "—")
         first = local.get(th, [None])[0]
         first_s = f"{first[1]:.3f} ± {first[2]:.3f} (P_des = {first[0]:g})" if first else "—"
-        lines.append(f"| {th:.3f} | {rep_s} | {first_s} | {at(th, 1e-3)} | {at(th, 3e-3)} |")
+        sw, sm = same_window.get(th), summary.get(th)
+        sw_s = (f"{sw[0]:.3f} ± {sw[1]:.3f} / {sm[2]:.3f} ± {sm[3]:.3f} ({sm[0]:g}–{sm[1]:g})"
+                if sw and sm else "—")
+        a2, a5 = fixed_window(data, th), fixed_window(check, th)
+        l_s = (f"{a2[0]:.3f} ± {a2[1]:.3f} / {a5[0]:.3f} ± {a5[1]:.3f}" if a2 and a5 else "—")
+        lines.append(f"| {th:.3f} | {rep_s} | {first_s} | {at(th, 1e-3)} | {at(th, 3e-3)} | {sw_s} | {l_s} |")
     smallest = [local[th][0] for th in LEVELS if th in local and local[th][0][0] <= 2e-4]
     if smallest:
         gs = [g for _, g, _ in smallest]

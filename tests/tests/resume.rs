@@ -434,9 +434,9 @@ fn fractional_units_continue_from_their_progress_after_coordinator_kills() {
         // not), so that on a loaded machine the kill does not land between units
         let in_progress = |f: &coordinator::runfile::reader::RunFile| {
             f.unit_progress.iter().any(|p| {
-                !f.units.iter().any(|u| {
-                    u.point == p.point && u.first_realization == p.first_realization
-                })
+                !f.units
+                    .iter()
+                    .any(|u| u.point == p.point && u.first_realization == p.first_realization)
             })
         };
         assert!(
