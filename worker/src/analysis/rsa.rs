@@ -508,6 +508,109 @@ pub fn fit_p_min(points: &[(f64, f64)]) -> Option<ExponentialFit> {
     })
 }
 
+/// The profile of the P_min fit along λ: for each λ the best (P_1, P_2) (linear least
+/// squares) and its sum of squares; Δχ² = (SSE(λ) − SSE_min)/s² with s² = SSE_min/(n − 3) the
+/// residual variance of the best fit (the points carry no errors of their own). The 68 % and
+/// 95 % intervals of λ are where Δχ² ≤ 1 and ≤ 4, scanned over λ ∈ [10⁻², 10⁴] on a log grid
+/// of 3000 steps (0.46 % each) plus the best fit, and P_1's and P_2's are their ranges there. An interval that reaches an end of the scan leaves λ
+/// (and P_2) **undetermined**: the data do not bound it — then the naive ± of
+/// [`ExponentialFit::stderr`] says nothing (docs/analyses.md#fit-uncertainties-and-statuses).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PMinProfile {
+    /// λ's 68 % and 95 % intervals.
+    pub lambda: [[f64; 2]; 2],
+    /// P_2's range over them.
+    pub p2: [[f64; 2]; 2],
+    /// P_1's range over them.
+    pub p1: [[f64; 2]; 2],
+    /// Whether the 95 % interval of λ lies inside the scan (λ determined).
+    pub determined: bool,
+}
+
+/// The scan of [`PMinProfile`]: per node (λ, P_1, P_2, SSE).
+fn p_min_scan(points: &[(f64, f64)]) -> Vec<(f64, f64, f64, f64)> {
+    let c = points.iter().map(|q| q.0).sum::<f64>() / points.len() as f64;
+    (0..=3000)
+        .filter_map(|k| {
+            let lambda = 1e-2 * (1e6f64).powf(f64::from(k) / 3000.0);
+            let (mut n, mut se, mut see, mut sy, mut sey) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for &(th, p) in points {
+                let e = (-lambda * (th - c)).exp();
+                n += 1.0;
+                se += e;
+                see += e * e;
+                sy += p;
+                sey += e * p;
+            }
+            let det = n * see - se * se;
+            if !(det > 1e-300 * n * see) {
+                return None;
+            }
+            let b = (n * sey - se * sy) / det;
+            let a = (sy - b * se) / n;
+            let sse: f64 = points
+                .iter()
+                .map(|&(th, p)| (p - a - b * (-lambda * (th - c)).exp()).powi(2))
+                .sum();
+            let p2 = b * (lambda * c).exp();
+            (p2.is_finite() && sse.is_finite()).then_some((lambda, a, p2, sse))
+        })
+        .collect()
+}
+
+/// The profile intervals of the P_min fit `fit` of `points` (see [`PMinProfile`]).
+pub fn p_min_profile(points: &[(f64, f64)], fit: &ExponentialFit) -> Option<PMinProfile> {
+    let n = points.len();
+    if n < 4 {
+        return None;
+    }
+    let sse_min = fit.rms * fit.rms * n as f64;
+    let s2 = sse_min / (n - 3) as f64;
+    if !(s2 > 0.0) {
+        return None;
+    }
+    let mut scan = p_min_scan(points);
+    let (first, last) = (scan.first()?.0, scan.last()?.0);
+    // the best fit itself, so that an interval narrower than the grid's step is not empty
+    scan.push((fit.params[2], fit.params[0], fit.params[1], sse_min));
+    let range = |level: f64| -> Option<([f64; 2], [f64; 2], [f64; 2])> {
+        let inside: Vec<&(f64, f64, f64, f64)> = scan
+            .iter()
+            .filter(|q| (q.3 - sse_min) / s2 <= level)
+            .collect();
+        let fold = |f: &dyn Fn(&(f64, f64, f64, f64)) -> f64| {
+            inside
+                .iter()
+                .fold([f64::INFINITY, f64::NEG_INFINITY], |r, q| {
+                    [r[0].min(f(q)), r[1].max(f(q))]
+                })
+        };
+        (!inside.is_empty()).then(|| (fold(&|q| q.0), fold(&|q| q.1), fold(&|q| q.2)))
+    };
+    let (l68, a68, b68) = range(1.0)?;
+    let (l95, a95, b95) = range(4.0)?;
+    Some(PMinProfile {
+        lambda: [l68, l95],
+        p2: [b68, b95],
+        p1: [a68, a95],
+        determined: l95[0] > first && l95[1] < last,
+    })
+}
+
+/// Δχ² of the triple `params` (P_1, P_2, λ) against the best fit `fit` of `points`, in units
+/// of the best fit's residual variance (as [`PMinProfile`]); to compare with the χ² law of 3
+/// degrees of freedom (3.53 at 68 %, 8.02 at 95 %).
+pub fn p_min_delta_chi2(points: &[(f64, f64)], fit: &ExponentialFit, params: [f64; 3]) -> f64 {
+    let n = points.len() as f64;
+    let sse_min = fit.rms * fit.rms * n;
+    let s2 = sse_min / (n - 3.0);
+    let sse: f64 = points
+        .iter()
+        .map(|&(th, p)| (p - params[0] - params[1] * (-params[2] * th).exp()).powi(2))
+        .sum();
+    (sse - sse_min) / s2
+}
+
 /// The falling branch of P_min(θ) (levels by increasing θ): from its largest value up, the part
 /// an exponential P_1 + P_2·exp(−λθ) with P_2, λ > 0 can describe. Just above jamming all
 /// θ(t) curves pass near one point (thesis: t ≈ 12, θ ≈ 0.878), t_θ hardly depends on P_des
@@ -605,6 +708,49 @@ mod tests {
         assert!(r.late().is_some_and(|l| !l.settled()));
         assert!(r.equilibrium().is_none());
         assert!(a.equilibrium().is_some_and(|e| !e.exact && e.theta == 0.90));
+    }
+
+    #[test]
+    fn the_p_min_profile_bounds_a_well_curved_fit_and_not_a_flat_one() {
+        // a clearly curved exponential with noise: λ is bounded, the truth inside 95 %
+        let truth = [0.002, 40.0, 6.0];
+        let noise = [
+            1.0, -0.7, 0.3, -1.2, 0.8, 0.1, -0.4, 0.9, -0.6, 0.2, -1.0, 0.5,
+        ];
+        let curved: Vec<(f64, f64)> = (0..12)
+            .map(|k| {
+                let th = 0.60 + 0.05 * k as f64;
+                (
+                    th,
+                    truth[0] + truth[1] * (-truth[2] * th).exp() + 2e-4 * noise[k],
+                )
+            })
+            .collect();
+        let f = fit_p_min(&curved).expect("a fit");
+        let prof = p_min_profile(&curved, &f).expect("a profile");
+        assert!(prof.determined, "{prof:?}");
+        assert!(
+            prof.lambda[1][0] <= 6.0 && 6.0 <= prof.lambda[1][1],
+            "{prof:?}"
+        );
+        assert!(prof.lambda[0][0] <= f.params[2] && f.params[2] <= prof.lambda[0][1]);
+        assert!(p_min_delta_chi2(&curved, &f, f.params).abs() < 1e-6);
+        assert!(p_min_delta_chi2(&curved, &f, truth) < 8.02);
+        // the same law over a window 0.05 wide with noise of 2 % of its values: the
+        // curvature is below the noise, λ is not bounded
+        let flat: Vec<(f64, f64)> = (0..12)
+            .map(|k| {
+                let th = 0.90 + 0.005 * k as f64;
+                (
+                    th,
+                    truth[0] + truth[1] * (-truth[2] * th).exp() + 3e-3 * noise[k],
+                )
+            })
+            .collect();
+        if let Some(f) = fit_p_min(&flat) {
+            let prof = p_min_profile(&flat, &f).expect("a profile");
+            assert!(!prof.determined, "{prof:?}");
+        }
     }
 
     #[test]

@@ -35,7 +35,7 @@ use super::thesis_reference as thesis;
 use plot::{Chart, Color, Dash, LegendPos, PALETTE, Scale, Series};
 use worker::analysis::rsa::{
     ExponentialFit, RsaPoint, constants, crossings, falling_branch, fit_p_min, levels, longest_at,
-    p_at_equilibrium, p_min_levels, power_law,
+    p_at_equilibrium, p_min_delta_chi2, p_min_levels, p_min_profile, power_law,
 };
 use worker::models::ModelSpec;
 use worker::models::rsa::protocol::Protocol;
@@ -595,13 +595,43 @@ fn convention_sections(c: Convention, pts: &[&RsaPoint]) -> Vec<Section> {
                     branch[0].0,
                     branch[branch.len() - 1].0
                 );
+                // intervals from the profile along λ, not the naive ± of a fit whose
+                // parameters trade off (docs/rsa.md#analyses)
+                let profile = p_min_profile(branch, &f);
+                let thesis_dchi2 = p_min_delta_chi2(branch, &f, [t1, t2, t3]);
                 for (k, (name, r)) in [("P_1", t1), ("P_2", t2), ("λ", t3)].iter().enumerate() {
+                    let this = match &profile {
+                        Some(p) => {
+                            let iv = [p.p1, p.p2, p.lambda][k];
+                            let word = if p.determined {
+                                "determined"
+                            } else {
+                                "UNDETERMINED: λ's 95 % profile interval reaches the end of \
+                                 the scan 1e-2…1e4"
+                            };
+                            format!(
+                                "{:.4} [{:.4}, {:.4}] (68 %), [{:.4}, {:.4}] (95 %), profile; {word}",
+                                f.params[k], iv[0][0], iv[0][1], iv[1][0], iv[1][1]
+                            )
+                        }
+                        None => format!("{:.4} (no profile)", f.params[k]),
+                    };
                     s.compare(
                         format!("{name} of P_min = P_1 + P_2·exp(−λθ), {over}"),
-                        pm(f.params[k], f.stderr[k]),
-                        format!("thesis: {r} ({})", z(f.params[k], f.stderr[k], *r)),
+                        this,
+                        format!("thesis: {r}"),
                     );
                 }
+                s.notes.push(format!(
+                    "The thesis's (P_1, P_2, λ) on the same levels: Δχ² = {thesis_dchi2:.2} \
+                     against the best fit, in units of its residual variance (χ² of 3 degrees \
+                     of freedom: 3.53 at 68 %, 8.02 at 95 %), {}.",
+                    if thesis_dchi2 <= 8.02 {
+                        "inside the 95 % region: consistent with this run"
+                    } else {
+                        "outside the 95 % region"
+                    }
+                ));
                 s.notes.push(format!(
                     "The fit runs over the falling branch of the refined P_min(θ) ({over}, from \
                      its largest value up); its rms residual is {:.2e}; the thesis's fit misses \
