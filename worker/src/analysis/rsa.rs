@@ -248,6 +248,43 @@ pub struct PowerLaw {
     pub chi2_per_dof: f64,
 }
 
+impl PowerLaw {
+    /// The standard error of γ to quote: the weights' one scaled by √(χ²/dof) when the points
+    /// scatter about the line more than their errors allow (χ²/dof > 1: the power law does not
+    /// hold over the window, or the errors are too small), never below it.
+    pub fn exponent_se_scaled(&self) -> f64 {
+        let birge = if self.chi2_per_dof.is_finite() {
+            self.chi2_per_dof.max(1.0).sqrt()
+        } else {
+            1.0
+        };
+        self.exponent_se * birge
+    }
+}
+
+/// The weighted mean of values with standard errors, and its standard error scaled by
+/// √(χ²/dof) of the values about it when they disagree (χ²/dof > 1), with that χ²/dof.
+pub fn weighted_mean(values: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
+    if values.is_empty() || values.iter().any(|v| !(v.1 > 0.0)) {
+        return None;
+    }
+    let w: f64 = values.iter().map(|v| v.1.powi(-2)).sum();
+    let mean = values.iter().map(|v| v.0 * v.1.powi(-2)).sum::<f64>() / w;
+    let dof = values.len().saturating_sub(1);
+    let chi2: f64 = values.iter().map(|v| ((v.0 - mean) / v.1).powi(2)).sum();
+    let chi2_per_dof = if dof == 0 {
+        f64::NAN
+    } else {
+        chi2 / dof as f64
+    };
+    let scale = if chi2_per_dof.is_finite() {
+        chi2_per_dof.max(1.0).sqrt()
+    } else {
+        1.0
+    };
+    Some((mean, w.powf(-0.5) * scale, chi2_per_dof))
+}
+
 /// Weighted least squares of ln t on ln p, σ(ln t) = sem/t; None with fewer than 2 points or
 /// a non-positive value.
 pub fn power_law(points: &[(f64, f64, f64)]) -> Option<PowerLaw> {
@@ -751,6 +788,27 @@ mod tests {
             let prof = p_min_profile(&flat, &f).expect("a profile");
             assert!(!prof.determined, "{prof:?}");
         }
+    }
+
+    #[test]
+    fn scattered_points_and_disagreeing_levels_widen_their_errors() {
+        // points off a power law: χ²/dof > 1 widens the exponent's error by √(χ²/dof)
+        let pts: Vec<(f64, f64, f64)> =
+            [(1e-3, 1000.0), (2e-3, 560.0), (4e-3, 230.0), (8e-3, 140.0)]
+                .iter()
+                .map(|&(p, t)| (p, t, 0.01 * t))
+                .collect();
+        let f = power_law(&pts).unwrap();
+        assert!(f.chi2_per_dof > 1.0);
+        let want = f.exponent_se * f.chi2_per_dof.sqrt();
+        assert!((f.exponent_se_scaled() - want).abs() < 1e-15 * want);
+        // consistent values keep their error; inconsistent ones widen it
+        let (m, e, c) = weighted_mean(&[(1.0, 0.1), (1.05, 0.1)]).unwrap();
+        assert!((m - 1.025).abs() < 1e-12 && c < 1.0);
+        assert!((e - 0.1 / 2f64.sqrt()).abs() < 1e-12);
+        let (_, e, c) = weighted_mean(&[(0.55, 0.01), (0.90, 0.01)]).unwrap();
+        assert!(c > 100.0);
+        assert!((e - 0.01 / 2f64.sqrt() * c.sqrt()).abs() < 1e-12);
     }
 
     #[test]

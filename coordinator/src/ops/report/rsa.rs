@@ -35,7 +35,7 @@ use super::thesis_reference as thesis;
 use plot::{Chart, Color, Dash, LegendPos, PALETTE, Scale, Series};
 use worker::analysis::rsa::{
     ExponentialFit, RsaPoint, constants, crossings, falling_branch, fit_p_min, levels, longest_at,
-    p_at_equilibrium, p_min_delta_chi2, p_min_levels, p_min_profile, power_law,
+    p_at_equilibrium, p_min_delta_chi2, p_min_levels, p_min_profile, power_law, weighted_mean,
 };
 use worker::models::ModelSpec;
 use worker::models::rsa::protocol::Protocol;
@@ -444,13 +444,18 @@ fn convention_sections(c: Convention, pts: &[&RsaPoint]) -> Vec<Section> {
             s.compare(
                 format!("γ, θ = {th:.3} (P_des {lo}–{hi}, {} values)", pts.len()),
                 format!(
-                    "{} (χ²/dof {:.2})",
-                    pm(fit.exponent, fit.exponent_se),
-                    fit.chi2_per_dof
+                    "{} (χ²/dof {:.2}{})",
+                    pm(fit.exponent, fit.exponent_se_scaled()),
+                    fit.chi2_per_dof,
+                    if fit.chi2_per_dof > 1.0 {
+                        ": ± scaled by √(χ²/dof), the power law does not hold within the errors"
+                    } else {
+                        ""
+                    }
                 ),
                 format!(
                     "thesis: {g} ± {ge} ({})",
-                    z(fit.exponent, fit.exponent_se.hypot(ge), g)
+                    z(fit.exponent, fit.exponent_se_scaled().hypot(ge), g)
                 ),
             );
         }
@@ -461,12 +466,12 @@ fn convention_sections(c: Convention, pts: &[&RsaPoint]) -> Vec<Section> {
                     .into(),
             );
         } else {
-            let w: f64 = fits.iter().map(|f| f.2.exponent_se.powi(-2)).sum();
-            let mean = fits
+            let levels: Vec<(f64, f64)> = fits
                 .iter()
-                .map(|f| f.2.exponent * f.2.exponent_se.powi(-2))
-                .sum::<f64>()
-                / w;
+                .map(|f| (f.2.exponent, f.2.exponent_se_scaled()))
+                .collect();
+            let (mean, mean_se, levels_chi2) =
+                weighted_mean(&levels).unwrap_or((f64::NAN, f64::NAN, f64::NAN));
             let (lo, hi) = fits
                 .iter()
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |a, f| {
@@ -485,18 +490,22 @@ fn convention_sections(c: Convention, pts: &[&RsaPoint]) -> Vec<Section> {
                     fits[fits.len() - 1].0
                 ),
                 format!(
-                    "{} (levels range {lo:.3}–{hi:.3}, median {:.3})",
-                    pm(mean, w.powf(-0.5)),
+                    "{} (levels range {lo:.3}–{hi:.3}, median {:.3}{})",
+                    pm(mean, mean_se),
                     {
                         let mut g: Vec<f64> = fits.iter().map(|f| f.2.exponent).collect();
                         g.sort_by(f64::total_cmp);
                         0.5 * (g[(g.len() - 1) / 2] + g[g.len() / 2])
+                    },
+                    if levels_chi2 > 1.0 {
+                        format!(
+                            "; the levels disagree, χ²/dof {levels_chi2:.1}: no single γ, ± scaled"
+                        )
+                    } else {
+                        String::new()
                     }
                 ),
-                format!(
-                    "thesis: {g} ± {ge} ({})",
-                    z(mean, w.powf(-0.5).hypot(ge), g)
-                ),
+                format!("thesis: {g} ± {ge} ({})", z(mean, mean_se.hypot(ge), g)),
             );
         }
         for (k, (th, pts, fit)) in spread(&fits.iter().collect::<Vec<_>>(), 4)
