@@ -446,35 +446,44 @@ impl ExponentialFit {
     }
 }
 
+/// For a fixed λ, the linear least squares of P = a + b·exp(−λ(θ − c)) over `points`:
+/// (a, b, sum of squares); None when the two columns are degenerate.
+fn linear_at(points: &[(f64, f64)], c: f64, lambda: f64) -> Option<(f64, f64, f64)> {
+    let (mut n, mut se, mut see, mut sy, mut sey) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for &(th, p) in points {
+        let e = (-lambda * (th - c)).exp();
+        n += 1.0;
+        se += e;
+        see += e * e;
+        sy += p;
+        sey += e * p;
+    }
+    let det = n * see - se * se;
+    if !(det > 1e-300 * n * see) {
+        return None;
+    }
+    let b = (n * sey - se * sy) / det;
+    let a = (sy - b * se) / n;
+    let sse = points
+        .iter()
+        .map(|&(th, p)| (p - a - b * (-lambda * (th - c)).exp()).powi(2))
+        .sum();
+    Some((a, b, sse))
+}
+
+/// The mean θ of `points`, about which λ's exponential is taken (it stays O(1)).
+fn centre(points: &[(f64, f64)]) -> f64 {
+    points.iter().map(|q| q.0).sum::<f64>() / points.len() as f64
+}
+
 /// Least squares of P_min = P_1 + P_2·exp(−λθ) over (θ, P) pairs (see the module doc).
 pub fn fit_p_min(points: &[(f64, f64)]) -> Option<ExponentialFit> {
     if points.len() < 4 || points.iter().any(|q| !(q.0.is_finite() && q.1.is_finite())) {
         return None;
     }
     // Centre θ so that exp(−λ(θ − θ̄)) stays O(1); P_2 is mapped back at the end.
-    let c = points.iter().map(|q| q.0).sum::<f64>() / points.len() as f64;
-    let linear = |lambda: f64| -> Option<(f64, f64, f64)> {
-        let (mut n, mut se, mut see, mut sy, mut sey) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for &(th, p) in points {
-            let e = (-lambda * (th - c)).exp();
-            n += 1.0;
-            se += e;
-            see += e * e;
-            sy += p;
-            sey += e * p;
-        }
-        let det = n * see - se * se;
-        if !(det > 1e-300 * n * see) {
-            return None;
-        }
-        let b = (n * sey - se * sy) / det;
-        let a = (sy - b * se) / n;
-        let sse = points
-            .iter()
-            .map(|&(th, p)| (p - a - b * (-lambda * (th - c)).exp()).powi(2))
-            .sum();
-        Some((a, b, sse))
-    };
+    let c = centre(points);
+    let linear = |lambda: f64| linear_at(points, c, lambda);
     let sse = |ln_l: f64| linear(ln_l.exp()).map_or(f64::INFINITY, |v| v.2);
     // Coarse grid over λ ∈ [1e-2, 1e4], then golden section around the best node.
     let grid: Vec<f64> = (0..=120)
@@ -566,29 +575,11 @@ pub struct PMinProfile {
 
 /// The scan of [`PMinProfile`]: per node (λ, P_1, P_2, SSE).
 fn p_min_scan(points: &[(f64, f64)]) -> Vec<(f64, f64, f64, f64)> {
-    let c = points.iter().map(|q| q.0).sum::<f64>() / points.len() as f64;
+    let c = centre(points);
     (0..=3000)
         .filter_map(|k| {
             let lambda = 1e-2 * (1e6f64).powf(f64::from(k) / 3000.0);
-            let (mut n, mut se, mut see, mut sy, mut sey) = (0.0, 0.0, 0.0, 0.0, 0.0);
-            for &(th, p) in points {
-                let e = (-lambda * (th - c)).exp();
-                n += 1.0;
-                se += e;
-                see += e * e;
-                sy += p;
-                sey += e * p;
-            }
-            let det = n * see - se * se;
-            if !(det > 1e-300 * n * see) {
-                return None;
-            }
-            let b = (n * sey - se * sy) / det;
-            let a = (sy - b * se) / n;
-            let sse: f64 = points
-                .iter()
-                .map(|&(th, p)| (p - a - b * (-lambda * (th - c)).exp()).powi(2))
-                .sum();
+            let (a, b, sse) = linear_at(points, c, lambda)?;
             let p2 = b * (lambda * c).exp();
             (p2.is_finite() && sse.is_finite()).then_some((lambda, a, p2, sse))
         })

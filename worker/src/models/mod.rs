@@ -16,6 +16,7 @@
 pub mod contract;
 pub mod fractional;
 pub mod rsa;
+pub mod stream_version;
 pub mod tapping;
 
 pub use contract::{

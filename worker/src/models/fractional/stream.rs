@@ -20,54 +20,8 @@ use crate::numerics::waiting_time::BATCH;
 use crate::uniform::{half_open01, half_open01_from, open01_from};
 use rand_chacha::rand_core::{Rng, SeedableRng};
 use rand_chacha::{ChaCha8Rng, ChaCha20Rng};
-use serde::{Deserialize, Serialize};
 
-/// The version of a realization's random stream (module documentation). Serialised as its
-/// number; a plan written before versions existed reads as 1.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
-#[serde(into = "u8", try_from = "u8")]
-pub enum StreamVersion {
-    /// ChaCha20, three words per step.
-    V1,
-    /// ChaCha8, two words per step (x refined from further words when needed).
-    #[default]
-    V2,
-}
-
-impl StreamVersion {
-    /// The version of a plan written before versions existed.
-    pub fn before_versions() -> Self {
-        StreamVersion::V1
-    }
-
-    /// Its number.
-    pub fn number(self) -> u8 {
-        match self {
-            StreamVersion::V1 => 1,
-            StreamVersion::V2 => 2,
-        }
-    }
-}
-
-impl From<StreamVersion> for u8 {
-    fn from(v: StreamVersion) -> u8 {
-        v.number()
-    }
-}
-
-impl TryFrom<u8> for StreamVersion {
-    type Error = String;
-    fn try_from(n: u8) -> Result<Self, String> {
-        match n {
-            1 => Ok(StreamVersion::V1),
-            2 => Ok(StreamVersion::V2),
-            _ => Err(format!(
-                "stream version {n}: expected 1 (ChaCha20, every run before version 2) or 2 \
-                 (ChaCha8, the default)"
-            )),
-        }
-    }
-}
+pub use crate::models::stream_version::StreamVersion;
 
 /// How a stream version lays out the draws of a step.
 pub(super) trait StepStream {

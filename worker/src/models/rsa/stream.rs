@@ -20,54 +20,8 @@ use crate::uniform::{below, half_open01, open01};
 use rand_chacha::rand_core::{Rng, SeedableRng};
 use rand_chacha::{ChaCha8Rng, ChaCha20Rng};
 use rand_distr::{Distribution, Exp1};
-use serde::{Deserialize, Serialize};
 
-/// The version of a lattice's random stream under `fast` (module documentation). Serialised as
-/// its number; a plan written before versions existed reads as 1.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
-#[serde(into = "u8", try_from = "u8")]
-pub enum StreamVersion {
-    /// ChaCha20, a logarithm per event, 64-bit index draws.
-    V1,
-    /// ChaCha8, ziggurat exponentials, 32-bit index draws.
-    #[default]
-    V2,
-}
-
-impl StreamVersion {
-    /// The version of a plan written before versions existed.
-    pub fn before_versions() -> Self {
-        StreamVersion::V1
-    }
-
-    /// Its number.
-    pub fn number(self) -> u8 {
-        match self {
-            StreamVersion::V1 => 1,
-            StreamVersion::V2 => 2,
-        }
-    }
-}
-
-impl From<StreamVersion> for u8 {
-    fn from(v: StreamVersion) -> u8 {
-        v.number()
-    }
-}
-
-impl TryFrom<u8> for StreamVersion {
-    type Error = String;
-    fn try_from(n: u8) -> Result<Self, String> {
-        match n {
-            1 => Ok(StreamVersion::V1),
-            2 => Ok(StreamVersion::V2),
-            _ => Err(format!(
-                "rsa stream version {n}: expected 1 (ChaCha20, every run before version 2) or 2 \
-                 (ChaCha8, the default)"
-            )),
-        }
-    }
-}
+pub use crate::models::stream_version::StreamVersion;
 
 /// The draws the rejection-free algorithm makes, in a stream version's words.
 pub trait Draws {
@@ -212,13 +166,5 @@ mod tests {
         for _ in 0..1000 {
             assert!(s.index(u32::MAX as usize) < u32::MAX as usize);
         }
-    }
-
-    #[test]
-    fn versions_read_and_reject_their_numbers() {
-        assert_eq!(StreamVersion::try_from(1), Ok(StreamVersion::V1));
-        assert_eq!(StreamVersion::try_from(2), Ok(StreamVersion::V2));
-        assert!(StreamVersion::try_from(3).is_err());
-        assert_eq!(StreamVersion::default().number(), 2);
     }
 }
