@@ -403,11 +403,29 @@ impl IpcHub {
         })
     }
 
-    /// Waits for the start-up clean-up of stale nodes and returns what it did (None if it
-    /// was already collected, or panicked). A coordinator must not exit half-way through it,
-    /// or it would leave remnants of the nodes it was removing: dropping the hub waits too.
+    /// Waits for the start-up clean-up of stale nodes, at most [`CLEANING_WAIT`], and returns
+    /// what it did (None if it was already collected, panicked or is still running). A
+    /// coordinator should not exit half-way through it, or it would leave remnants of the nodes
+    /// it was removing, so dropping the hub waits too; but not for ever: iceoryx2 0.10 waits
+    /// without a bound for a shared-memory segment that a process killed while creating it
+    /// left uninitialised (seen once in `tests/tests/scale.rs::workers_killed_during_start_up_do_not_slow_later_runs`:
+    /// the run done, its coordinator waiting in the clean-up's join). Then the clean-up is left
+    /// to end with the process; the next run's clean-up takes up what it left.
     pub fn finish_cleaning(&mut self) -> Option<StaleNodes> {
-        self.cleaner.take()?.join().ok()
+        let cleaner = self.cleaner.take()?;
+        let start = std::time::Instant::now();
+        while !cleaner.is_finished() {
+            if start.elapsed() >= CLEANING_WAIT {
+                tracing::warn!(
+                    waited_s = start.elapsed().as_secs_f64(),
+                    "the clean-up of stale iceoryx2 nodes has not finished (a segment left \
+                     half-created by a killed process?); leaving it to the next run"
+                );
+                return None;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+        cleaner.join().ok()
     }
 
     /// Process ids of the running workers.
@@ -534,6 +552,9 @@ impl Hub for IpcHub {
         }
     }
 }
+
+/// How long a finishing coordinator waits for its clean-up of stale nodes.
+pub const CLEANING_WAIT: std::time::Duration = std::time::Duration::from_secs(10);
 
 impl Drop for IpcHub {
     fn drop(&mut self) {
