@@ -52,7 +52,24 @@ fn timed(f: impl FnOnce()) -> (f64, f64) {
     (wall, cpu)
 }
 
-fn ratio(args: &[String]) {
+/// The state `ratio` and `versions` time from: arguments 2–7 (CONVENTION P L T0 N REPS), and a
+/// lattice brought to T0 by `fast` (stream 1) from a fixed seed, with that stream's generator.
+struct Prepared {
+    convention: Convention,
+    p: f64,
+    l: u64,
+    t0: f64,
+    span: u64,
+    reps: u64,
+    schedule: Schedule,
+    start: u64,
+    sites: Vec<rsa::lattice::Site>,
+    theta: f64,
+    wall: f64,
+    rng: rand_chacha::ChaCha20Rng,
+}
+
+fn prepare(args: &[String]) -> Prepared {
     let convention: Convention = arg(args, 2, "CONVENTION");
     let p: f64 = arg(args, 3, "P");
     let l: u64 = arg(args, 4, "L");
@@ -64,11 +81,40 @@ fn ratio(args: &[String]) {
     let mut prep = Fast::new(l as usize, convention, schedule.clone());
     let start = (t0 * l as f64) as u64;
     let (wall, _) = timed(|| prep.advance(&mut rng, start, &mut Recorder::none()));
-    let theta = 2.0 * prep.dimer_count() as f64 / l as f64;
+    Prepared {
+        convention,
+        p,
+        l,
+        t0,
+        span,
+        reps,
+        schedule,
+        start,
+        sites: prep.lattice().sites().to_vec(),
+        theta: 2.0 * prep.dimer_count() as f64 / l as f64,
+        wall,
+        rng,
+    }
+}
+
+fn ratio(args: &[String]) {
+    let Prepared {
+        convention,
+        p,
+        l,
+        t0,
+        span,
+        reps,
+        schedule,
+        start,
+        sites,
+        theta,
+        wall,
+        mut rng,
+    } = prepare(args);
     println!(
         "prepared {convention}, L = {l}, P_des = {p}, t = {t0}: θ = {theta:.5} (fast, {wall:.1} s)"
     );
-    let sites = prep.lattice().sites().to_vec();
 
     let mut lit = Literal::from_sites(sites.clone(), convention, start, schedule.clone());
     let (w_lit, c_lit) = timed(|| lit.advance(&mut rng, start + span, &mut Recorder::none()));
@@ -108,21 +154,21 @@ fn ratio(args: &[String]) {
 
 /// `versions`: the fast loop's two stream versions from the same state, alternated rep by rep.
 fn versions(args: &[String]) {
-    let convention: Convention = arg(args, 2, "CONVENTION");
-    let p: f64 = arg(args, 3, "P");
-    let l: u64 = arg(args, 4, "L");
-    let t0: f64 = arg(args, 5, "T0");
-    let span: u64 = arg(args, 6, "N");
-    let reps: u64 = arg(args, 7, "REPS");
+    let Prepared {
+        convention,
+        p,
+        l,
+        t0,
+        span,
+        reps,
+        schedule,
+        start,
+        sites,
+        theta: theta0,
+        ..
+    } = prepare(args);
     // an optional 8th argument runs one version only (profiling)
     let only: Option<usize> = args.get(8).map(|s| s.parse::<usize>().expect("1 or 2") - 1);
-    let schedule = Schedule::new(Protocol::Constant { p }, l, 0.0);
-    let mut rng = proto::seed::realization_rng(2026, 1, 0);
-    let mut prep = Fast::new(l as usize, convention, schedule.clone());
-    let start = (t0 * l as f64) as u64;
-    prep.advance(&mut rng, start, &mut Recorder::none());
-    let sites = prep.lattice().sites().to_vec();
-    let theta0 = 2.0 * prep.dimer_count() as f64 / l as f64;
     println!(
         "{convention}, L = {l}, P_des = {p}, from t = {t0} (θ = {theta0:.5}), {span:e} attempts per rep, {reps} reps each"
     );
