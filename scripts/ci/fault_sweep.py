@@ -372,6 +372,30 @@ def kill_coordinator_case(sweep, model, frac, k):
     return (f"kill -9 {model} coordinator at {frac:.0%} of its run", "resume bit-identical", check)
 
 
+def kill_at_creation_case(sweep, model):
+    """A kill the moment the run file appears: the file must already read as a run file."""
+    def check():
+        ref = reference(sweep, model)
+        d = sweep.dir(f"killcreate-{model}")
+        f = d / "k.mcap"
+        for x in d.glob("k.mcap*"):
+            x.unlink()
+        child = sweep.start([*RUNS[model], "--out", "k.mcap"], cwd=d)
+        while child.poll() is None and not f.exists():
+            time.sleep(0.0002)
+        child.kill()
+        child.wait()
+        if not f.exists():
+            return False, "the run ended without its file"
+        size = f.stat().st_size
+        p = sweep.run(["resume", "k.mcap", "--quiet"], cwd=d)
+        if p.returncode != 0:
+            return False, f"resume exit {p.returncode}: {p.stderr.decode()[:80]!r}"
+        ok, why = same_run(sweep, ref, f)
+        return ok, f"killed as the file appeared ({size} bytes), resumed: {why}"
+    return (f"kill -9 {model} coordinator as its file appears", "resume bit-identical", check)
+
+
 def kill_resume_case(sweep, model, delay, k):
     def check():
         ref = reference(sweep, model)
@@ -538,6 +562,8 @@ def fault_cases(sweep, quick):
             out.append(signal_case(sweep, m, sig, rng.uniform(0.1, 0.7), k))
     for k in range(n_stall):
         out.append(kill_worker_case(sweep, "tapping", 0.3 + 0.2 * k, k, signal.SIGSTOP, stall=True))
+    for m in models:
+        out.append(kill_at_creation_case(sweep, m))
     out.append(live_merge_case(sweep))
     out.append(stale_lock_case(sweep))
     for w in ([64] if quick else [1, 64, 256]):

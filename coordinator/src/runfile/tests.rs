@@ -250,6 +250,33 @@ fn refuses_to_overwrite() {
 }
 
 #[test]
+fn a_run_file_appears_only_with_its_run_record_and_a_leftover_staging_file_is_replaced() {
+    let path = temp_path("staged");
+    let staging = staging_path(&path);
+    // What a kill between creating and flushing used to leave: a file without its run record.
+    std::fs::write(&staging, b"\x89MCAP0\r\n").unwrap();
+    let w = RunWriter::create(&path, &meta()).unwrap();
+    assert!(
+        !staging.exists(),
+        "the staging name is gone once the file has its name"
+    );
+    // Read while the writer is still open, as a kill at this point would leave it.
+    let f = read_run(&path).unwrap();
+    assert_eq!(f.meta, meta());
+    assert!(!f.complete);
+    drop(w);
+    // Refused creation leaves neither the staging name nor a changed file.
+    let before = std::fs::read(&path).unwrap();
+    assert!(matches!(
+        RunWriter::create(&path, &meta()),
+        Err(McapLogError::Exists(_))
+    ));
+    assert!(!staging.exists());
+    assert_eq!(std::fs::read(&path).unwrap(), before);
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
 fn rejects_bad_arguments_and_non_runs() {
     let path = temp_path("bad");
     let mut w = RunWriter::create(&path, &meta()).unwrap();

@@ -6,7 +6,7 @@ use super::records::*;
 use super::schema::message_schema;
 use std::{
     collections::{BTreeMap, HashMap},
-    fs::{File, OpenOptions},
+    fs::File,
     io::{self, BufWriter},
     path::{Path, PathBuf},
 };
@@ -49,21 +49,13 @@ pub struct RunWriter {
 }
 
 impl RunWriter {
-    /// Creates the run file at `path` (failing with [`McapLogError::Exists`] if it exists) and
-    /// writes the `run` metadata record, flushed so the file is readable from now on.
-    pub fn create(path: &Path, run: &RunMeta) -> Result<RunWriter, McapLogError> {
-        let file = match OpenOptions::new().write(true).create_new(true).open(path) {
-            Ok(f) => f,
-            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
-                return Err(McapLogError::Exists(path.to_owned()));
-            }
-            Err(source) => {
-                return Err(McapLogError::Io {
-                    path: path.to_owned(),
-                    source,
-                });
-            }
-        };
+    /// Writes the header, the schemas, the units channel and the `run` record into `file`
+    /// and flushes them; returns the writer, the units channel and the trace schema.
+    fn start(
+        path: &Path,
+        file: File,
+        run: &RunMeta,
+    ) -> Result<(Writer<BufWriter<File>>, u16, u16), McapLogError> {
         let mcap_err = |source: mcap::McapError| McapLogError::Mcap {
             path: path.to_owned(),
             source,
@@ -98,6 +90,38 @@ impl RunWriter {
             })
             .map_err(mcap_err)?;
         writer.flush().map_err(mcap_err)?;
+        Ok((writer, units_channel, trace_schema))
+    }
+
+    /// Creates the run file at `path` (failing with [`McapLogError::Exists`] if it exists) and
+    /// writes the `run` metadata record, flushed so the file is readable from now on.
+    ///
+    /// The file appears whole or not at all: the header, schemas and `run` record are written
+    /// and flushed under a staging name beside it ([`staging_path`]), which is then linked to
+    /// `path` (refusing, as `create_new` would, if `path` exists meanwhile). A kill at any
+    /// moment leaves either no `path` or a `path` that reads as a run file; a staging file
+    /// left by a kill is overwritten by the next create.
+    pub fn create(path: &Path, run: &RunMeta) -> Result<RunWriter, McapLogError> {
+        let io_err = |source: io::Error| McapLogError::Io {
+            path: path.to_owned(),
+            source,
+        };
+        if path.symlink_metadata().is_ok() {
+            return Err(McapLogError::Exists(path.to_owned()));
+        }
+        let staging = staging_path(path);
+        let file = File::create(&staging).map_err(io_err)?;
+        let started = Self::start(path, file, run).and_then(|(writer, units, trace)| {
+            publish(&staging, path)?;
+            Ok((writer, units, trace))
+        });
+        let (writer, units_channel, trace_schema) = match started {
+            Ok(w) => w,
+            Err(e) => {
+                let _ = std::fs::remove_file(&staging);
+                return Err(e);
+            }
+        };
         Ok(RunWriter {
             path: path.to_owned(),
             writer,
@@ -618,4 +642,33 @@ pub fn parameter_fields(plan: &worker::models::Plan) -> BTreeMap<String, String>
         }
     }
     out
+}
+
+/// The name a run file is written under until its `run` record is flushed: `path` with
+/// `.creating` appended, in the same directory (so that linking it to `path` is one step of
+/// the same file system).
+pub fn staging_path(path: &Path) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".creating");
+    PathBuf::from(name)
+}
+
+/// Gives the flushed staging file its final name: a hard link, which fails if `path` exists,
+/// then the staging name is removed. Where the file system has no hard links, a rename (the
+/// caller holds the run's lock, so no other granular process creates `path` meanwhile).
+fn publish(staging: &Path, path: &Path) -> Result<(), McapLogError> {
+    let io_err = |source: io::Error| McapLogError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    match std::fs::hard_link(staging, path) {
+        Ok(()) => std::fs::remove_file(staging).map_err(io_err),
+        Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
+            Err(McapLogError::Exists(path.to_owned()))
+        }
+        Err(_) if path.symlink_metadata().is_err() => {
+            std::fs::rename(staging, path).map_err(io_err)
+        }
+        Err(_) => Err(McapLogError::Exists(path.to_owned())),
+    }
 }
