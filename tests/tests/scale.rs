@@ -182,7 +182,6 @@ fn sixty_four_workers_stay_within_the_memory_bound_and_die_with_their_coordinato
 /// before their monitor existed, which iceoryx2 itself never lists — must be gone after the
 /// next run, and neither that run's start nor later runs may be slower than on a clean machine.
 #[test]
-#[ignore = "iceoryx2 0.10 can wait without a bound on a segment a worker killed during start-up left half-created, so some stale nodes survive (2 of 4 fresh-clone CI runs on 2026-12-24); the bounded wait of IpcHub::finish_cleaning keeps the coordinator from hanging; see the session-14 note"]
 fn workers_killed_during_start_up_do_not_slow_later_runs() {
     let _serial = serial();
     let dir = test_dir("scale-stale");
@@ -320,6 +319,93 @@ fn workers_killed_during_start_up_do_not_slow_later_runs() {
         later <= 1.5 * clean + 0.1,
         "later runs took {later:.3} s, clean ones {clean:.3} s"
     );
+}
+
+/// The iceoryx2 connection segments (`*.connection` in the shared-memory directory).
+fn connection_segments() -> std::collections::BTreeSet<PathBuf> {
+    std::fs::read_dir("/dev/shm")
+        .map(|rd| {
+            rd.flatten()
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|x| x == "connection"))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// A process killed between creating a shared-memory segment and giving it its size leaves
+/// a segment of size zero; iceoryx2 0.10, removing a dead node's ports, opens each of their
+/// connections and retries such a segment without end. Here a run is killed with its workers
+/// connected, one of its connections is cut to size zero as such a kill leaves it, and the
+/// next run must remove that segment and every stale node, and end well within the 10 s the
+/// coordinator grants its clean-up (before `remove_half_created_segments` it waited those
+/// 10 s, warned, and left the nodes).
+#[test]
+fn half_created_segment_does_not_hold_up_the_clean_up() {
+    let _serial = serial();
+    let dir = test_dir("scale-half-created");
+    let before = connection_segments();
+    let mut child = command(
+        &dir,
+        &[
+            "run",
+            "fractional",
+            "--realizations",
+            "4000",
+            "--workers",
+            "4",
+            "--out",
+            "crash.mcap",
+            "--force",
+            "--quiet",
+        ],
+    )
+    .stdout(Stdio::null())
+    .stderr(Stdio::null())
+    .spawn()
+    .expect("granular starts");
+    let coordinator = child.id();
+    wait_for_children(coordinator, 4, Duration::from_secs(30));
+    // every worker connected: the run has committed a unit
+    let file = dir.join("crash.mcap");
+    let start = Instant::now();
+    while (!file.exists() || committed(&file) == 0) && start.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let victims = children(coordinator);
+    kill9(coordinator);
+    for &p in &victims {
+        kill9(p);
+    }
+    let _ = child.wait();
+    wait_until_gone(&victims, Duration::from_secs(10));
+    let made: Vec<PathBuf> = connection_segments().difference(&before).cloned().collect();
+    assert!(
+        !made.is_empty(),
+        "the killed run left no connection segment"
+    );
+    let cut = &made[0];
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(cut)
+        .and_then(|f| f.set_len(0))
+        .expect("a connection segment of the killed run can be cut to size zero");
+    assert!(!node_entries(&dir).is_empty(), "the kill left no node");
+    // a segment of size zero this young could be in creation: the clean-up waits until 2 s
+    std::thread::sleep(Duration::from_millis(2500));
+
+    let start = Instant::now();
+    run_ok(&dir, &small_fractional(&["--out", "next.mcap", "--quiet"]));
+    let wall = start.elapsed().as_secs_f64();
+    assert!(!cut.exists(), "the half-created segment {cut:?} survived");
+    let left = node_entries(&dir);
+    assert!(
+        left.is_empty(),
+        "{} stale node entries survived, e.g. {:?}",
+        left.len(),
+        &left[..left.len().min(5)]
+    );
+    assert!(wall < 8.0, "the run after the kill took {wall:.1} s");
 }
 
 #[test]

@@ -185,18 +185,64 @@ pub struct StaleNodes {
     /// Nodes left alone: alive, of another user (`Inaccessible`), in an `Undefined` state, or
     /// unfinished but younger than [`UNFINISHED_NODE_AGE`] (possibly being created now).
     pub kept: usize,
+    /// Shared-memory segments left half-created, removed first
+    /// ([`remove_half_created_segments`]).
+    pub segments_removed: usize,
 }
 
 impl StaleNodes {
     /// Nodes removed in all.
     pub fn removed(&self) -> usize {
-        self.dead_removed + self.unfinished_removed
+        self.dead_removed + self.unfinished_removed + self.segments_removed
     }
 }
 
 fn os_path(p: &iceoryx2::prelude::Path) -> std::path::PathBuf {
     use std::os::unix::ffi::OsStrExt;
     std::ffi::OsStr::from_bytes(p.as_bytes()).into()
+}
+
+/// Removes the shared-memory segments of iceoryx2 (names beginning with the config's prefix)
+/// that a process killed while creating them left half-made: of size zero, unchanged for
+/// [`UNFINISHED_NODE_AGE`]. Returns how many it removed.
+///
+/// iceoryx2 creates a segment with `shm_open` and gives it its size (never zero, which it
+/// refuses) at once with `ftruncate`, so a segment still of size zero that long after its
+/// creation belongs to a dead creator. Such a segment must go before the dead nodes are
+/// removed: iceoryx2 0.10 opens every connection of a dead node's ports to remove the port
+/// from it, and its open (`dynamic_storage::posix_shared_memory`, `open_impl`) retries a
+/// segment whose mapping has size zero without its time-out, i.e. for ever. (Before this
+/// removal, that wait held `scale.rs::workers_killed_during_start_up_do_not_slow_later_runs`
+/// and every later run's clean-up; `half_created_segment_does_not_hold_up_the_clean_up` in
+/// the same file plants such a segment.)
+pub fn remove_half_created_segments(config: &Config) -> usize {
+    let dir = os_path(&iceoryx2_bb_posix::config::SHARED_MEMORY_DIRECTORY);
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        return 0;
+    };
+    let prefix = config.global.prefix.as_bytes();
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        if !entry.file_name().as_encoded_bytes().starts_with(prefix) {
+            continue;
+        }
+        let Ok(meta) = entry.metadata() else {
+            continue;
+        };
+        let settled = meta
+            .modified()
+            .ok()
+            .and_then(|m| m.elapsed().ok())
+            .is_some_and(|age| age >= UNFINISHED_NODE_AGE);
+        if meta.is_file() && meta.len() == 0 && settled {
+            match std::fs::remove_file(entry.path()) {
+                Ok(()) => removed += 1,
+                Err(e) => tracing::debug!(error = %e, path = ?entry.path(),
+                    "cannot remove a half-created iceoryx2 segment"),
+            }
+        }
+    }
+    removed
 }
 
 /// Removes the iceoryx2 resources of crashed processes, once per run (workers do not scan, see
@@ -210,10 +256,16 @@ fn os_path(p: &iceoryx2::prelude::Path) -> std::path::PathBuf {
 ///    nodes iceoryx2 reports as already cleaned up (a process killed during a clean-up leaves
 ///    such remnants).
 ///
+/// Before both, [`remove_half_created_segments`] removes segments that would make iceoryx2's
+/// removal of a dead node wait for ever.
+///
 /// `Alive`, `Inaccessible` (another user's) and `Undefined` nodes are never touched.
 pub fn clean_stale_nodes(config: &Config) -> StaleNodes {
     use iceoryx2_bb_posix::clock::{ClockType, Time};
-    let mut report = StaleNodes::default();
+    let mut report = StaleNodes {
+        segments_removed: remove_half_created_segments(config),
+        ..StaleNodes::default()
+    };
     let mut listed = std::collections::HashSet::new();
     // A node unlisted by a scan that began more than UNFINISHED_NODE_AGE after the node's
     // creation was incomplete when probed, that long after it began: its creator is dead.
@@ -341,6 +393,7 @@ impl IpcHub {
                     tracing::info!(
                         dead = stale.dead_removed,
                         unfinished = stale.unfinished_removed,
+                        segments = stale.segments_removed,
                         failed = stale.dead_failed,
                         ms = started.elapsed().as_millis() as u64,
                         "removed stale iceoryx2 nodes of crashed processes"
@@ -406,11 +459,11 @@ impl IpcHub {
     /// Waits for the start-up clean-up of stale nodes, at most [`CLEANING_WAIT`], and returns
     /// what it did (None if it was already collected, panicked or is still running). A
     /// coordinator should not exit half-way through it, or it would leave remnants of the nodes
-    /// it was removing, so dropping the hub waits too; but not for ever: iceoryx2 0.10 waits
-    /// without a bound for a shared-memory segment that a process killed while creating it
-    /// left uninitialised (seen once in `tests/tests/scale.rs::workers_killed_during_start_up_do_not_slow_later_runs`:
-    /// the run done, its coordinator waiting in the clean-up's join). Then the clean-up is left
-    /// to end with the process; the next run's clean-up takes up what it left.
+    /// it was removing, so dropping the hub waits too; but not for ever. The one unbounded
+    /// wait of iceoryx2 0.10 known here (a segment left of size zero by a killed creator) is
+    /// removed before the clean-up begins ([`remove_half_created_segments`]); should another
+    /// such wait appear, the clean-up is left to end with the process, with a warning, and the
+    /// next run's clean-up takes up what it left.
     pub fn finish_cleaning(&mut self) -> Option<StaleNodes> {
         let cleaner = self.cleaner.take()?;
         let start = std::time::Instant::now();
