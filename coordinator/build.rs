@@ -21,6 +21,7 @@ fn main() {
         "src",
         "../worker/src",
         "../proto/src",
+        "../runfile/src",
         "../plot/src",
     ] {
         println!("cargo:rerun-if-changed={path}");

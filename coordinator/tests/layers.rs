@@ -1,5 +1,5 @@
 //! The workspace's module structure, checked from its source. In every crate (proto, worker,
-//! plot, coordinator) no two modules use each other, directly or around a loop, and neither do
+//! runfile, plot, coordinator) no two modules use each other, directly or around a loop, and neither do
 //! its top-level folders. In the coordinator, a module may use modules of its own layer or of
 //! the layers below, never of a layer above. The layers, top to bottom
 //! (docs/architecture.md#the-coordinators-layers):
@@ -8,8 +8,9 @@
 //! | --- | --- |
 //! | 3 | `cli/` |
 //! | 2 | `ops/` |
-//! | 1 | `runtime/`, `runfile/` |
-//! | 0 | `domain/` |
+//! | 1 | `runtime/` |
+//!
+//! (The run file and its domain types are the `runfile` crate below the coordinator.)
 //!
 //! A module's uses are read from its text: every `crate::…`, `super::…` and `self::…` path,
 //! and every path through a child module it declares (`mod engine;` then `engine::Engine`), in
@@ -22,13 +23,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-const LAYERS: &[(&str, u8)] = &[
-    ("cli", 3),
-    ("ops", 2),
-    ("runtime", 1),
-    ("runfile", 1),
-    ("domain", 0),
-];
+const LAYERS: &[(&str, u8)] = &[("cli", 3), ("ops", 2), ("runtime", 1)];
 
 /// A source file and its module path (`ops/report/mod.rs` → `["ops", "report"]`).
 struct Module {
@@ -394,7 +389,7 @@ fn edges_within(g: &Graph, comp: &[String]) -> String {
 fn no_modules_use_each_other_in_a_cycle() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut found = Vec::new();
-    for krate in ["proto", "worker", "plot", "coordinator"] {
+    for krate in ["proto", "worker", "runfile", "plot", "coordinator"] {
         let g = graph(&root.join(krate).join("src"));
         for c in cycles(&g) {
             found.push(format!(
@@ -407,13 +402,13 @@ fn no_modules_use_each_other_in_a_cycle() {
     assert!(found.is_empty(), "import cycles:\n  {}", found.join("\n  "));
 }
 
-/// The folders of one crate (`runtime/`, `runfile/`, …) do not use each other in a cycle
+/// The folders of one crate (`runtime/`, `ops/`, …) do not use each other in a cycle
 /// either: the file graph folded onto its top-level folders has no cycle.
 #[test]
 fn no_folders_use_each_other_in_a_cycle() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut found = Vec::new();
-    for krate in ["proto", "worker", "plot", "coordinator"] {
+    for krate in ["proto", "worker", "runfile", "plot", "coordinator"] {
         let g = folders(&graph(&root.join(krate).join("src")));
         for c in cycles(&g) {
             found.push(format!(
@@ -461,33 +456,33 @@ fn folders(g: &Graph) -> Graph {
 fn the_check_finds_planted_violations() {
     let dir = std::env::temp_dir().join(format!("granular-layers-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    for d in ["cli", "ops", "domain"] {
+    for d in ["cli", "ops", "runtime"] {
         std::fs::create_dir_all(dir.join(d)).unwrap();
     }
     let write = |f: &str, s: &str| std::fs::write(dir.join(f), s).unwrap();
-    write("lib.rs", "pub mod cli;\npub mod ops;\npub mod domain;\n");
+    write("lib.rs", "pub mod cli;\npub mod ops;\npub mod runtime;\n");
     write("cli/mod.rs", "pub mod args;\nuse crate::ops::run::go;\n");
     write("cli/args.rs", "pub struct A;\n");
     write("ops/mod.rs", "pub mod run;\npub mod fit;\n");
     // upward, inside a nested group; the comment and the test module must not count
     write(
         "ops/run.rs",
-        "use crate::{domain::n::N, cli::{args::A}};\n// crate::cli::x\npub fn go() {}\n\
+        "use crate::{runtime::n::N, cli::{args::A}};\n// crate::cli::x\npub fn go() {}\n\
          #[cfg(test)]\nmod tests { use crate::cli::args::A; }\n",
     );
     // a cycle within a layer, one side through super::
     write("ops/fit.rs", "use super::run::go;\n");
-    write("domain/mod.rs", "pub mod n;\n");
+    write("runtime/mod.rs", "pub mod n;\n");
     write(
-        "domain/n.rs",
+        "runtime/n.rs",
         "pub struct N;\nfn f() { let _ = crate::ops::fit::x; }\n",
     );
     let g = graph(&dir);
     assert_eq!(
         upward(&g),
         [
-            "domain/n.rs (layer 0) uses ops/fit.rs (layer 2)",
-            "ops/run.rs (layer 2) uses cli/args.rs (layer 3)"
+            "ops/run.rs (layer 2) uses cli/args.rs (layer 3)",
+            "runtime/n.rs (layer 1) uses ops/fit.rs (layer 2)"
         ]
     );
     std::fs::write(dir.join("ops/run.rs"), "use crate::ops::fit::y;\n").unwrap();

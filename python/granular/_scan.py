@@ -1,6 +1,6 @@
 """One linear pass over a run file with the official reader, ``mcap.stream_reader``.
 
-The layout (written by ``coordinator/src/runfile/writer.rs``): a metadata record ``run``
+The layout (written by ``runfile/src/writer.rs``): a metadata record ``run``
 (``config`` as a JSON string, ``master_seed``, ``program_version``, ...), then chunks of JSON
 messages on ``/units``, ``/unit_sums``, ``/ensemble/p<point>/<observable>`` (one message per
 bin), ``/<model>/p<point>/step`` and ``/snapshot`` (channel metadata ``record_kind``),

@@ -26,7 +26,7 @@ def _num(x):
 def _lock_holder(path):
     """The pid of the process holding the run file's lock (``RUN.mcap.lock``; 0 if it has not
     written its pid yet), or None if nobody does: decided by the lock itself, as the binary
-    does (``coordinator/src/runfile/lock.rs``) — a shared lock tried and dropped at once."""
+    does (``runfile/src/lock.rs``) — a shared lock tried and dropped at once."""
     try:
         import fcntl
     except ImportError:  # no flock (Windows): a lock cannot be asked
@@ -47,7 +47,7 @@ def _lock_holder(path):
 
 def _stats(n, s, ss):
     """(mean, sem) in quanta of a bin's exact sums — n values, Σq = s, Σq² = ss — with the
-    binary's floating-point steps (``coordinator/src/domain/accumulate.rs``), so the floats
+    binary's floating-point steps (``runfile/src/domain/accumulate.rs``), so the floats
     are the same bit for bit."""
     if n == 0:
         return math.nan, math.nan
@@ -149,7 +149,7 @@ class Run:
         a run, resume or merge holds its lock: it is being written) or ``"interrupted"`` (not
         finished and nothing writes it: stopped or killed; ``granular resume`` continues it):
         what ``granular inspect --json`` says in ``state``, by the same rule
-        (``coordinator/src/runfile/state.rs``)."""
+        (``runfile/src/state.rs``)."""
         if self.finished:
             return "finished"
         return "running" if self.holder is not None else "interrupted"
@@ -270,7 +270,7 @@ class Run:
         """The curves of the committed units of a run not finished: per point and observable
         the sum of their exact sums (``/unit_sums`` of units also in ``/units``), turned into
         physical values with the ``observables`` metadata record, as the binary does
-        (``coordinator/src/runfile/view.rs``). Empty for a file without that record (older
+        (``runfile/src/view.rs``). Empty for a file without that record (older
         versions) or without committed units."""
         described = self._scan.metadata.get("observables")
         if not described:

@@ -3,13 +3,13 @@
 //! code 2; cross-field checks happen in [`crate::cli::settings`].
 
 use crate::cli::models::ModelCommand;
-use crate::domain::fixed::{FixedParam, parse_fix};
-use crate::domain::number::{Number, finite_number, positive_number, positive_u32, positive_u64};
-use crate::domain::shard::{Shard, shard_arg};
 use crate::ops::analyze::AnalyzeOptions;
 use crate::ops::report::ReportOptions;
 use crate::runtime::watchdog::StallLimit;
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use runfile::domain::fixed::{FixedParam, parse_fix};
+use runfile::domain::number::{Number, finite_number, positive_number, positive_u32, positive_u64};
+use runfile::domain::shard::{Shard, shard_arg};
 use std::path::PathBuf;
 use worker::numerics::fit::Law;
 
@@ -466,8 +466,8 @@ pub struct FitArgs {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::domain::number::unit_interval_number;
     use clap::CommandFactory;
+    use runfile::domain::number::unit_interval_number;
 
     #[test]
     fn cli_is_consistent() {

@@ -3,12 +3,12 @@
 //! matches on the variants; nothing is downcast). It is the CLI's alone: each operation
 //! returns its own typed error, and this maps them to exit codes.
 
-use crate::domain::input::InputError;
 use crate::ops::analyze::AnalyzeError;
 use crate::ops::error::OpError;
 use crate::ops::merge::MergeError;
 use crate::ops::report::ReportError;
-use crate::runfile::error::McapLogError;
+use runfile::domain::input::InputError;
+use runfile::error::McapLogError;
 use std::path::PathBuf;
 
 /// Exit code of a usage or input error.
@@ -34,7 +34,7 @@ pub enum AppError {
     Log(#[from] McapLogError),
     /// Opening a run file failed (bad input when the file does not exist).
     #[error(transparent)]
-    View(#[from] crate::runfile::view::ViewError),
+    View(#[from] runfile::view::ViewError),
     /// `granular analyze` failed (bad input when [`AnalyzeError::is_input`]).
     #[error(transparent)]
     Analyze(#[from] AnalyzeError),

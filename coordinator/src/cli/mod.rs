@@ -17,8 +17,8 @@ use crate::cli::args::MergeArgs;
 use crate::cli::args::MlArgs;
 use crate::cli::args::ReplayArgs;
 use crate::cli::args::RunArgs;
-use crate::domain::input::InputError;
 use crate::ops::run::RunSettings;
+use runfile::domain::input::InputError;
 use std::io::IsTerminal;
 use std::process::ExitCode;
 
@@ -276,7 +276,7 @@ fn cmd_resume(args: crate::cli::args::ResumeArgs) -> Result<ExitCode, AppError> 
 
 fn cmd_inspect(args: InspectArgs) -> Result<ExitCode, AppError> {
     use crate::cli::args::InspectFormat;
-    let mut view = crate::runfile::view::RunView::open(&args.run)?;
+    let mut view = runfile::view::RunView::open(&args.run)?;
     crate::ops::inspect::select(&mut view, args.point, args.observable.as_deref())?;
     let format = match (args.json, args.format) {
         (true, Some(f)) if f != InspectFormat::Json => {
@@ -300,7 +300,7 @@ fn cmd_inspect(args: InspectArgs) -> Result<ExitCode, AppError> {
 }
 
 fn cmd_replay(args: ReplayArgs) -> Result<ExitCode, AppError> {
-    let view = crate::runfile::view::RunView::open(&args.run)?;
+    let view = runfile::view::RunView::open(&args.run)?;
     let replay = crate::ops::replay::replay(
         &view,
         args.point,
@@ -367,7 +367,7 @@ fn cmd_fit(args: FitArgs) -> Result<ExitCode, AppError> {
     let to = args.to.map(|t| t.value).unwrap_or(f64::INFINITY);
     let laws = args.law.laws();
     let options = crate::ops::fit::law_options(&laws, (from, to), &args.fix)?;
-    let view = crate::runfile::view::RunView::open(&args.run)?;
+    let view = runfile::view::RunView::open(&args.run)?;
     crate::ops::fit::check_fittable(&view, &args.run, (from, to))?;
     let laws: Vec<_> = laws.into_iter().zip(options).collect();
     let results = crate::ops::fit::fit_run(&view, &laws);

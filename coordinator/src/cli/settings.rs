@@ -7,8 +7,8 @@ use crate::cli::args::RunArgs;
 use crate::cli::models::COMMAND_NAMES;
 use crate::cli::models::ModelCommand;
 use crate::cli::models::contract::FileNumber;
-use crate::domain::input::{InputError, check_output, err, utc_stamp};
 use crate::ops::run::RunSettings;
+use runfile::domain::input::{InputError, check_output, err, utc_stamp};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -85,11 +85,11 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
         (None, Some(f)) => Some(f.parse("target_sem")?.value),
         (None, None) => None,
     }
-    .map(|s| crate::domain::target::check_sem("target_sem", s))
+    .map(|s| runfile::domain::target::check_sem("target_sem", s))
     .transpose()?;
     let target_fit = target_fit
         .or(file.target_fit.clone())
-        .map(|spec| crate::domain::target::parse_fit_target(&spec))
+        .map(|spec| runfile::domain::target::parse_fit_target(&spec))
         .transpose()?;
     let target_observable = target_observable.or(file.target_observable.clone());
     if target_sem.is_some() && target_fit.is_some() {
@@ -235,9 +235,9 @@ pub fn resolve(args: RunArgs) -> Result<RunSettings, InputError> {
 fn target_of(
     plan: &Plan,
     sem: Option<f64>,
-    fit: Option<crate::domain::target::FitTarget>,
+    fit: Option<runfile::domain::target::FitTarget>,
     observable: Option<String>,
-) -> Result<crate::domain::target::TargetSem, InputError> {
+) -> Result<runfile::domain::target::TargetSem, InputError> {
     let first = worker::models::observables(&plan.points[0]);
     let name = match observable {
         Some(n) => n,
@@ -267,7 +267,7 @@ fn target_of(
             }
         }
     }
-    Ok(crate::domain::target::TargetSem {
+    Ok(runfile::domain::target::TargetSem {
         sem,
         observable: name,
         fit,

@@ -12,9 +12,9 @@
 //! class, thesis fig. 5.4.1), `shape_factor.svg/.png` (P(ζ)), `free_volume.svg/.png` (P(v))
 //! and `distributions.csv`.
 
-use crate::domain::input::InputError;
-use crate::domain::number::Number;
 use plot::{Chart, Circle, Polygon, Series, TessellationMap};
+use runfile::domain::input::InputError;
+use runfile::domain::number::Number;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -173,9 +173,7 @@ fn csv_snapshots(path: &Path, container: Option<Container>) -> Result<Vec<Snapsh
 
 /// Every packing snapshot a run file holds, with its point index, as disks in the run's box
 /// (in file order). Errors name a snapshot record that does not decode.
-pub fn run_snapshots(
-    file: &crate::runfile::reader::RunFile,
-) -> Result<Vec<(u32, Snapshot)>, String> {
+pub fn run_snapshots(file: &runfile::reader::RunFile) -> Result<Vec<(u32, Snapshot)>, String> {
     let mut all = Vec::new();
     for r in file.records.iter().filter(|r| r.kind == "snapshot") {
         let s: worker::models::tapping::model::Snapshot =
@@ -212,7 +210,7 @@ fn mcap_snapshots(
     tap: Option<u64>,
     replica: Option<u64>,
 ) -> Result<(Vec<Snapshot>, Option<String>), AnalyzeError> {
-    let file = crate::runfile::reader::read_run(path)
+    let file = runfile::reader::read_run(path)
         .map_err(|e| input_err(format!("{}: {e}", path.display())))?;
     let mut all: Vec<Snapshot> = run_snapshots(&file)
         .map_err(|e| input_err(format!("{}: {e}", path.display())))?
@@ -220,7 +218,7 @@ fn mcap_snapshots(
         .map(|(_, s)| s)
         .collect();
     // the points with snapshots, and their labels: a run of several is never pooled
-    let labels: Vec<(u32, String)> = crate::runfile::config::StoredConfig::read(&file.meta.config)
+    let labels: Vec<(u32, String)> = runfile::config::StoredConfig::read(&file.meta.config)
         .map(|c| {
             c.plan
                 .points
@@ -344,7 +342,7 @@ const OUTPUT_FILES: [&str; 7] = [
 
 fn check_out(args: &AnalyzeOptions) -> Result<(), AnalyzeError> {
     let Some(dir) = &args.out else { return Ok(()) };
-    crate::domain::input::check_output_dir(dir)?;
+    runfile::domain::input::check_output_dir(dir)?;
     if !args.force
         && let Some(f) = OUTPUT_FILES
             .iter()

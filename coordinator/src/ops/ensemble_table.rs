@@ -1,7 +1,7 @@
 //! Terminal reports: ensemble tables and the timing summary. Physical values come from the
 //! exact sums through the observable's quantum and offset.
 
-pub use crate::domain::curve::{Row, rows};
+pub use runfile::domain::curve::{Row, rows};
 
 /// About `k` bin indices spread evenly over `0..len` (always including the last).
 pub fn sample_indices(len: usize, k: usize) -> Vec<usize> {

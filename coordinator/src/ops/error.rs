@@ -1,9 +1,9 @@
 //! The error of the run, resume, inspect and replay operations.
 
-use crate::domain::input::InputError;
-use crate::runfile::error::McapLogError;
 use crate::runtime::run_loop::RunError;
 use crate::runtime::transport::TransportError;
+use runfile::domain::input::InputError;
+use runfile::error::McapLogError;
 use std::path::PathBuf;
 use worker::models::ModelError;
 
@@ -96,13 +96,13 @@ pub enum OpError {
     },
     /// Opening a run file failed.
     #[error(transparent)]
-    View(#[from] crate::runfile::view::ViewError),
+    View(#[from] runfile::view::ViewError),
     /// The model failed while replaying.
     #[error(transparent)]
     Model(#[from] ModelError),
     /// The run file's lock is held by another process (exit 2) or could not be taken.
     #[error(transparent)]
-    Lock(#[from] crate::runfile::lock::LockError),
+    Lock(#[from] runfile::lock::LockError),
     /// The file a resume was to finish changed under it (replaced or written by another
     /// program); the resumed run was left beside it.
     #[error(
@@ -133,7 +133,7 @@ impl OpError {
         match self {
             OpError::Input(_) => true,
             OpError::View(e) => e.is_input(),
-            OpError::Lock(e) => matches!(e, crate::runfile::lock::LockError::Held { .. }),
+            OpError::Lock(e) => matches!(e, runfile::lock::LockError::Held { .. }),
             _ => false,
         }
     }

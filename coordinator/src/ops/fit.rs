@@ -19,9 +19,9 @@
 //! `worker::numerics::fit`). A parameter held on a bound is printed as such, without a
 //! covariance standard error.
 
-use crate::domain::fixed::FixedParam;
-use crate::domain::input::InputError;
-use crate::runfile::view::RunView;
+use runfile::domain::fixed::FixedParam;
+use runfile::domain::input::InputError;
+use runfile::view::RunView;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -142,11 +142,11 @@ pub fn check_fittable(
             "{} is {} and holds no committed unit yet: nothing to fit{}",
             path.display(),
             match view.state {
-                crate::runfile::state::RunState::Running => "a running run",
+                runfile::state::RunState::Running => "a running run",
                 _ => "an interrupted run",
             },
             match view.state {
-                crate::runfile::state::RunState::Running => String::new(),
+                runfile::state::RunState::Running => String::new(),
                 _ => format!(" (`granular resume {}` continues it)", path.display()),
             }
         )));
@@ -206,7 +206,7 @@ pub fn fit_run(view: &RunView, laws: &[(Law, FitOptions)]) -> Vec<CurveFits> {
 /// standard errors.
 pub fn fit_series(
     view: &RunView,
-    e: &crate::runfile::records::EnsembleSeries,
+    e: &runfile::records::EnsembleSeries,
     laws: &[(Law, FitOptions)],
 ) -> CurveFits {
     // the rows fitted, with their bin index (the batch curves are indexed by bin)
@@ -298,7 +298,7 @@ pub struct CurveDocument<'a> {
     /// The observable's name.
     pub observable: &'a str,
     /// Whether the curve is that of the committed units of a run not finished (running or
-    /// interrupted, [`crate::runfile::state`]).
+    /// interrupted, [`runfile::state`]).
     pub partial: bool,
     /// The point index.
     pub point: u32,

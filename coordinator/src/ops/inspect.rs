@@ -2,12 +2,12 @@
 
 use crate::ops::ensemble_table as report;
 use crate::ops::run::BATCH_MEANS;
-use crate::runfile::reader::SeriesDocument;
-use crate::runfile::view::RunView;
+use runfile::reader::SeriesDocument;
+use runfile::view::RunView;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// `granular inspect --json`: the [`crate::runfile::reader::RunDocument`] of the Python
+/// `granular inspect --json`: the [`runfile::reader::RunDocument`] of the Python
 /// package's `python -m granular --json` plus completeness, unit count and metadata. Fields in alphabetical order (the
 /// document's order since it was first printed; the scripts read it by name).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -26,11 +26,11 @@ pub struct InspectDocument {
     /// The ensemble series, sorted by (point, observable): a finished run's, else its
     /// committed units' (`partial`).
     pub points: Vec<SeriesDocument>,
-    /// `running`, `interrupted` or `finished` ([`crate::runfile::state`]).
-    pub state: crate::runfile::state::RunState,
+    /// `running`, `interrupted` or `finished` ([`runfile::state`]).
+    pub state: runfile::state::RunState,
     /// Where each point of a `--target-sem` run stopped (`/target`); absent for other runs.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub target: Option<Vec<crate::runfile::records::TargetRecord>>,
+    pub target: Option<Vec<runfile::records::TargetRecord>>,
     /// Units committed.
     pub units: usize,
 }
@@ -47,9 +47,7 @@ pub fn document(view: &RunView) -> InspectDocument {
             .metadata
             .iter()
             .filter(|(k, _)| {
-                *k != "run"
-                    && *k != BATCH_MEANS
-                    && *k != crate::runfile::records::OBSERVABLES_METADATA
+                *k != "run" && *k != BATCH_MEANS && *k != runfile::records::OBSERVABLES_METADATA
             })
             .map(|(k, v)| (k.clone(), v.clone()))
             .collect(),
@@ -67,8 +65,8 @@ pub fn select(
     view: &mut RunView,
     point: Option<u32>,
     observable: Option<&str>,
-) -> Result<(), crate::domain::input::InputError> {
-    use crate::domain::input::InputError;
+) -> Result<(), runfile::domain::input::InputError> {
+    use runfile::domain::input::InputError;
     let points = view.plan.points.len();
     if let Some(p) = point
         && p as usize >= points
@@ -194,7 +192,7 @@ pub fn describe(view: &RunView, path: &std::path::Path) -> String {
     }
     if !view.file.target.is_empty() {
         s.push_str(&crate::ops::run::target_summary(&view.file.target));
-    } else if let Ok(c) = crate::runfile::config::StoredConfig::read(&view.file.meta.config)
+    } else if let Ok(c) = runfile::config::StoredConfig::read(&view.file.meta.config)
         && let Some(t) = c.target
     {
         s.push_str(&format!(
@@ -215,7 +213,7 @@ pub fn describe(view: &RunView, path: &std::path::Path) -> String {
 mod tests {
     use super::*;
     use crate::ops::replay::Replay;
-    use crate::runfile::reader::SeriesDocument;
+    use runfile::reader::SeriesDocument;
 
     fn keys(v: &serde_json::Value) -> Vec<&str> {
         v.as_object()
@@ -246,7 +244,7 @@ mod tests {
             metadata: BTreeMap::from([("timing".to_string(), BTreeMap::new())]),
             partial: true,
             points: vec![series],
-            state: crate::runfile::state::RunState::Interrupted,
+            state: runfile::state::RunState::Interrupted,
             target: None,
             units: 2,
         };

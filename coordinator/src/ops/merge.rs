@@ -13,18 +13,18 @@
 //! Memory: one shard file at a time plus the summed accumulators; files with step records or
 //! traces are read a second time to copy them.
 
-use crate::domain::accumulate::BinSums;
-use crate::domain::input::InputError;
-use crate::domain::input::check_output;
-use crate::domain::shard::Shard;
-use crate::runfile::config::StoredConfig;
-use crate::runfile::error::McapLogError;
-use crate::runfile::reader::read_run;
-use crate::runfile::records::RunMeta;
-use crate::runfile::records::UnitRecord;
-use crate::runfile::writer::RunWriter;
 use crate::runtime::ledger::BATCHES;
 use crate::runtime::ledger::shard_block;
+use runfile::config::StoredConfig;
+use runfile::domain::accumulate::BinSums;
+use runfile::domain::input::InputError;
+use runfile::domain::input::check_output;
+use runfile::domain::shard::Shard;
+use runfile::error::McapLogError;
+use runfile::reader::read_run;
+use runfile::records::RunMeta;
+use runfile::records::UnitRecord;
+use runfile::writer::RunWriter;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use worker::models::{self, Plan};
@@ -142,8 +142,8 @@ pub fn merge(
     check_output(out, force)?;
     // the output's lock, as a run holds it: a live run or resume of `out` is refused, and
     // neither can start on it while the merge writes
-    let _lock = crate::runfile::lock::RunLock::acquire(out).map_err(|e| match e {
-        e @ crate::runfile::lock::LockError::Held { .. } => {
+    let _lock = runfile::lock::RunLock::acquire(out).map_err(|e| match e {
+        e @ runfile::lock::LockError::Held { .. } => {
             MergeError::Invalid(format!("--out: {e}; a merge never replaces a file in use"))
         }
         e => MergeError::Invalid(e.to_string()),
@@ -355,7 +355,7 @@ fn write_merged(
         run_id: format!("merge-{}-{:x}", std::process::id(), proto::wire::unix_ns()),
         started: rmeta.started.clone(),
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
-        source_revision: Some(crate::runfile::records::SOURCE_REVISION.to_string()),
+        source_revision: Some(super::SOURCE_REVISION.to_string()),
     };
     let mut writer = RunWriter::create(out, &meta)?;
     writer.write_observables(plan)?;

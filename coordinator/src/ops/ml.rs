@@ -1,7 +1,7 @@
 //! `granular ml`: the Mittag-Leffler function E_α(−x) at given points, from the science
 //! library's evaluator (`worker::numerics::mittag_leffler`, docs/analyses.md#the-mittag-leffler-function).
 
-use crate::domain::input::InputError;
+use runfile::domain::input::InputError;
 use serde::Serialize;
 use worker::numerics::mittag_leffler::{ALPHA_MIN, ml_neg};
 

@@ -26,3 +26,8 @@ pub mod report;
 pub mod resume;
 pub mod run;
 pub mod watch;
+
+/// The source revision of this build (`git describe --always --dirty` at build time, from
+/// `coordinator/build.rs`), which `run` and `merge` store in a file's `run` metadata
+/// (`runfile::records::RunMeta::source_revision`).
+pub const SOURCE_REVISION: &str = env!("GRANULAR_REVISION");

@@ -1,9 +1,9 @@
 //! `granular replay`: re-runs one realization from its seed and checks it against the file.
 
-use crate::domain::input::InputError;
 use crate::ops::error::OpError;
-use crate::runfile::records::finite;
-use crate::runfile::view::RunView;
+use runfile::domain::input::InputError;
+use runfile::records::finite;
+use runfile::view::RunView;
 use serde::Serialize;
 use worker::models::{self, SeriesVec};
 

@@ -1,17 +1,17 @@
 //! `granular resume`: continues a run whose coordinator was killed.
 
-use crate::domain::input::InputError;
 use crate::ops::error::{OpError, io_err};
 use crate::ops::run::RunSettings;
 use crate::ops::run::{Executed, Restart, drive, run_id};
-use crate::runfile::config::StoredConfig;
-use crate::runfile::lock::RunLock;
-use crate::runfile::reader::{RunFile, read_run};
-use crate::runfile::records::CheckpointRecord;
-use crate::runfile::records::RunMeta;
-use crate::runfile::records::UnitProgress;
-use crate::runfile::writer::RunWriter;
 use crate::runtime::run_loop::Progress;
+use runfile::config::StoredConfig;
+use runfile::domain::input::InputError;
+use runfile::lock::RunLock;
+use runfile::reader::{RunFile, read_run};
+use runfile::records::CheckpointRecord;
+use runfile::records::RunMeta;
+use runfile::records::UnitProgress;
+use runfile::writer::RunWriter;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -44,7 +44,7 @@ pub fn resume(
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    crate::domain::input::check_writable(
+    runfile::domain::input::check_writable(
         &dir,
         &format!(
             "resume {} (it writes {}.resuming beside it)",
@@ -57,7 +57,7 @@ pub fn resume(
     let tmp = PathBuf::from(format!("{}.resuming", path.display()));
     let mut file = read_run(path).map_err(|e| InputError(format!("{}: {e}", path.display())))?;
     check_version(path, &file.meta)?;
-    if crate::runfile::state::finished(&file) {
+    if runfile::state::finished(&file) {
         return Err(InputError(format!(
             "{} is a finished run: nothing to resume",
             path.display()

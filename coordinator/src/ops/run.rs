@@ -1,31 +1,31 @@
 //! `granular run`: a run end to end — the MCAP log as the run's result sink, the iceoryx2
 //! hub, the terminal summary.
 
-use crate::domain::accumulate::BinSums;
-use crate::domain::input::InputError;
 use crate::ops::ensemble_table as report;
 use crate::ops::error::{OpError, io_err};
-use crate::runfile::config::StoredConfig;
-use crate::runfile::error::McapLogError;
-use crate::runfile::lock::RunLock;
-use crate::runfile::records::CheckpointRecord;
-use crate::runfile::records::EnsembleRow;
-use crate::runfile::records::PointRecord;
-use crate::runfile::records::RunMeta;
-use crate::runfile::records::SnapshotRecord;
-use crate::runfile::records::StepRecord;
-use crate::runfile::records::SumsRecord;
-use crate::runfile::records::UnitProgress;
-use crate::runfile::records::UnitRecord;
-use crate::runfile::records::UnitSumsRecord;
-use crate::runfile::records::finite;
-use crate::runfile::writer::RunWriter;
 use crate::runtime::ledger::Committed;
 use crate::runtime::run_loop::Progress;
 use crate::runtime::run_loop::ResultSink;
 use crate::runtime::run_loop::RunOptions;
 use crate::runtime::run_loop::SinkError;
 use crate::runtime::transport::IpcHub;
+use runfile::config::StoredConfig;
+use runfile::domain::accumulate::BinSums;
+use runfile::domain::input::InputError;
+use runfile::error::McapLogError;
+use runfile::lock::RunLock;
+use runfile::records::CheckpointRecord;
+use runfile::records::EnsembleRow;
+use runfile::records::PointRecord;
+use runfile::records::RunMeta;
+use runfile::records::SnapshotRecord;
+use runfile::records::StepRecord;
+use runfile::records::SumsRecord;
+use runfile::records::UnitProgress;
+use runfile::records::UnitRecord;
+use runfile::records::UnitSumsRecord;
+use runfile::records::finite;
+use runfile::writer::RunWriter;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -50,10 +50,10 @@ pub struct RunSettings {
     /// No progress bar.
     pub quiet: bool,
     /// Run only this shard of the run's realizations.
-    pub shard: Option<crate::domain::shard::Shard>,
+    pub shard: Option<runfile::domain::shard::Shard>,
     /// Stop each point at this standard error (`--target-sem`); the points' realizations
     /// are then caps.
-    pub target: Option<crate::domain::target::TargetSem>,
+    pub target: Option<runfile::domain::target::TargetSem>,
     /// When a silent worker that holds work is killed and replaced (`--stall-timeout`; not
     /// stored: it does not change the results).
     pub stall: crate::runtime::watchdog::StallLimit,
@@ -145,7 +145,7 @@ impl ResultSink for McapSink {
         Ok(())
     }
 
-    fn worker_event(&mut self, e: &crate::runfile::records::WorkerEvent) -> Result<(), SinkError> {
+    fn worker_event(&mut self, e: &runfile::records::WorkerEvent) -> Result<(), SinkError> {
         let t = self.started.elapsed().as_nanos() as u64;
         self.writer.write_worker_event(e, t)?;
         Ok(())
@@ -228,7 +228,7 @@ pub struct RunDone {
     /// Realizations in the file, all points (for a `--target-sem` run, those it kept).
     pub realizations: u64,
     /// The run file's state: `finished`.
-    pub state: crate::runfile::state::RunState,
+    pub state: runfile::state::RunState,
     /// The timing report (the file's `timing` metadata), by field.
     pub timing: BTreeMap<String, String>,
     /// Wall time of the run loop, seconds.
@@ -279,7 +279,7 @@ pub fn execute(
         run_id: id.clone(),
         started: proto::wire::unix_ns().to_string(),
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
-        source_revision: Some(crate::runfile::records::SOURCE_REVISION.to_string()),
+        source_revision: Some(super::SOURCE_REVISION.to_string()),
     };
     // the services first: a run that cannot start leaves no file
     let hub = services(&id, worker_exe, settings.workers)?;
@@ -301,7 +301,7 @@ pub(crate) fn services(id: &str, worker_exe: PathBuf, workers: u32) -> Result<Ip
     );
     std::fs::create_dir_all(&root)
         .map_err(|e| InputError(format!("{what}: cannot create it ({e})")))?;
-    crate::domain::input::check_writable(&root, &what)?;
+    runfile::domain::input::check_writable(&root, &what)?;
     IpcHub::create(id, worker_exe, workers as usize * 2 + 2).map_err(|e| match e {
         crate::runtime::transport::TransportError::Ipc(cause) => InputError(format!(
             "{what}: iceoryx2 cannot create the run's services ({cause})"
@@ -413,7 +413,7 @@ pub(crate) fn drive(
         file: settings.out.clone(),
         points: settings.plan.points.len(),
         realizations,
-        state: crate::runfile::state::RunState::Finished,
+        state: runfile::state::RunState::Finished,
         timing: timing.iter().cloned().collect(),
         wall_s: outcome.timing.wall.as_secs_f64(),
     };
@@ -425,7 +425,7 @@ pub(crate) fn drive(
 }
 
 /// Writes a finished run's results from its exact sums: per point and observable the
-/// ensemble table, the exact sums ([`crate::runfile::records::SumsRecord`]) and the batch means.
+/// ensemble table, the exact sums ([`runfile::records::SumsRecord`]) and the batch means.
 /// Returns the terminal summary (ten sampled bins per curve).
 pub fn write_results(
     writer: &mut RunWriter,
@@ -475,7 +475,7 @@ pub fn write_results(
 }
 
 /// Where the points of a `--target-sem` run stopped, for the terminal (`run`, `inspect`).
-pub fn target_summary(records: &[crate::runfile::records::TargetRecord]) -> String {
+pub fn target_summary(records: &[runfile::records::TargetRecord]) -> String {
     let mut s = String::new();
     if let Some(t) = records.first() {
         match (&t.fit, t.target_sem) {

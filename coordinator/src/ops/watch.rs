@@ -6,21 +6,21 @@
 //! ensembles (what `inspect` prints). With an HTML directory, the report's figures of that
 //! partial run ([`crate::ops::report`]) and an `index.html` that reloads itself.
 //!
-//! Watching never takes the run's lock ([`crate::runfile::lock`]): it reads the holder's pid
+//! Watching never takes the run's lock ([`runfile::lock`]): it reads the holder's pid
 //! from the lock file, which tells a live run (its holder alive) from a killed one (the file
 //! unfinished, its holder gone). While a `resume` runs, its `RUN.mcap.resuming` is followed.
 
-use crate::domain::input::InputError;
-use crate::domain::target::TargetSem;
 use crate::ops::ensemble_table as table;
 use crate::ops::report::ReportError;
-use crate::runfile::config::StoredConfig;
-use crate::runfile::error::McapLogError;
-use crate::runfile::lock::live_holder;
-use crate::runfile::reader::{RunFile, read_run};
-use crate::runfile::records::{EnsembleRow, TargetRecord, WorkerEvent, WorkerEventKind, finite};
-use crate::runfile::view::RunView;
 use crate::runtime::ledger::shard_block;
+use runfile::config::StoredConfig;
+use runfile::domain::input::InputError;
+use runfile::domain::target::TargetSem;
+use runfile::error::McapLogError;
+use runfile::lock::live_holder;
+use runfile::reader::{RunFile, read_run};
+use runfile::records::{EnsembleRow, TargetRecord, WorkerEvent, WorkerEventKind, finite};
+use runfile::view::RunView;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -80,7 +80,7 @@ impl WatchError {
     }
 }
 
-pub use crate::runfile::state::RunState;
+pub use runfile::state::RunState;
 
 /// One look at a run: `granular watch --json` prints one per line. Fields in alphabetical
 /// order.
@@ -106,7 +106,7 @@ pub struct WatchDocument {
     pub rate: Option<f64>,
     /// The file read (the run file, or the `.resuming` file of a resume in progress).
     pub source: String,
-    /// Running, interrupted or finished ([`crate::runfile::state`]).
+    /// Running, interrupted or finished ([`runfile::state`]).
     pub state: RunState,
     /// The target of a `--target-sem` run.
     pub target: Option<TargetSem>,
@@ -448,7 +448,7 @@ fn committed_per_point(file: &RunFile, points: usize) -> Vec<u64> {
         return units_per_point(file, points);
     }
     let mut done = vec![0u64; points];
-    for s in crate::runfile::state::committed_units(file) {
+    for s in runfile::state::committed_units(file) {
         if let Some(d) = done.get_mut(s.point as usize) {
             *d += s.realizations;
         }

@@ -12,7 +12,7 @@
 //! fits `MemTotal` but not the memory available now (`MemAvailable`) is only warned about (the
 //! other processes may end). Without `/proc/meminfo` nothing is checked.
 
-use crate::domain::input::InputError;
+use runfile::domain::input::InputError;
 use worker::models::Plan;
 
 /// Coordinator bytes per bin of an observable (measured: 5.2 kB per bin, fractional at 4·10⁶

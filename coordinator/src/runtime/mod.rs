@@ -1,5 +1,5 @@
 //! The runtime of a run: the plan of work units and the ledger that commits them (into the
-//! exact accumulators of [`crate::domain::accumulate`]), the transports to the workers, and the
+//! exact accumulators of [`runfile::domain::accumulate`]), the transports to the workers, and the
 //! run loop.
 //!
 //! - [`ledger`]: work units, leases, checkpoints and the exact commit of samples;

@@ -16,10 +16,10 @@
 //! Memory: the held units are those committed ahead of the slowest unit in order, each with
 //! its exact sums (at most `min(unit size, 16)` accumulators per observable).
 
-use crate::domain::accumulate::BinSums;
-use crate::domain::target::{FitTarget, TargetSem};
-use crate::runfile::records::{ParamStop, TargetRecord};
 use crate::runtime::ledger::{Committed, Ledger, LedgerError, Unit};
+use runfile::domain::accumulate::BinSums;
+use runfile::domain::target::{FitTarget, TargetSem};
+use runfile::records::{ParamStop, TargetRecord};
 use std::collections::BTreeMap;
 use worker::models::{Observable, Plan};
 use worker::numerics::fit::{Curve, FitOptions, Law, fit};

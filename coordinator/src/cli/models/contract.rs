@@ -2,8 +2,8 @@
 //! flags and config table implement, and the values and checks they share. Each model's
 //! settings module uses this contract; `models/mod.rs` registers them and is used by none.
 
-use crate::domain::input::{InputError, err};
-use crate::domain::number::{Number, finite_number};
+use runfile::domain::input::{InputError, err};
+use runfile::domain::number::{Number, finite_number};
 use serde::Deserialize;
 use worker::models::PointSpec;
 

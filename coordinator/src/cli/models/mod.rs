@@ -7,9 +7,9 @@ pub mod fractional;
 pub mod rsa;
 pub mod tapping;
 
-use crate::domain::input::InputError;
 use clap::Subcommand;
 use contract::ModelSettings;
+use runfile::domain::input::InputError;
 use worker::models::PointSpec;
 
 macro_rules! commands {

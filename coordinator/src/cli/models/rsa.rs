@@ -2,15 +2,15 @@
 //! reproduce the thesis's chapter-9 ensembles.
 
 use super::contract::{FileNumber, ModelSettings, positive, stream_version};
-use crate::domain::input::InputError;
-use crate::domain::input::err;
-use crate::domain::number::Number;
-use crate::domain::number::positive_number;
-use crate::domain::number::positive_u32;
-use crate::domain::number::positive_u64;
-use crate::domain::number::unit_interval_number;
 use clap::{Args, ValueEnum};
 use proto::LogBins;
+use runfile::domain::input::InputError;
+use runfile::domain::input::err;
+use runfile::domain::number::Number;
+use runfile::domain::number::positive_number;
+use runfile::domain::number::positive_u32;
+use runfile::domain::number::positive_u64;
+use runfile::domain::number::unit_interval_number;
 use serde::Deserialize;
 use worker::models::rsa::{Algorithm, Convention, RsaParams, StreamVersion};
 use worker::models::{ModelSpec, PointSpec};

@@ -3,13 +3,13 @@
 //! taps. Intensities are given in percent of the height, as in the thesis.
 
 use super::contract::{FileNumber, ModelSettings};
-use crate::domain::input::InputError;
-use crate::domain::input::err;
-use crate::domain::number::Number;
-use crate::domain::number::finite_number;
-use crate::domain::number::positive_number;
-use crate::domain::number::positive_u64;
 use clap::{Args, ValueEnum};
+use runfile::domain::input::InputError;
+use runfile::domain::input::err;
+use runfile::domain::number::Number;
+use runfile::domain::number::finite_number;
+use runfile::domain::number::positive_number;
+use runfile::domain::number::positive_u64;
 use serde::Deserialize;
 use worker::models::tapping::model::{TapStream, TappingParams, XiSwitch};
 use worker::models::tapping::rules::{self, Preset};

@@ -15,9 +15,9 @@ mod rsa_p_min;
 pub mod tapping;
 pub mod thesis_reference;
 
-use crate::domain::input::InputError;
 use plot::PlotError;
 use proto::model::Plan;
+use runfile::domain::input::InputError;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use worker::models::ModelSpec;
@@ -75,7 +75,7 @@ pub fn open_run(path: &Path) -> Result<RunData, InputError> {
     if !path.is_file() {
         return Err(input_err(format!("{}: no such file", path.display())));
     }
-    if let Some(pid) = crate::runfile::lock::live_holder(path) {
+    if let Some(pid) = runfile::lock::live_holder(path) {
         return Err(input_err(format!(
             "{} is in use by process {pid} (a run, resume or merge writing it): report it once \
              it ends, or follow it with `granular watch {} --html DIR`",
@@ -83,9 +83,9 @@ pub fn open_run(path: &Path) -> Result<RunData, InputError> {
             path.display()
         )));
     }
-    let file = crate::runfile::reader::read_run(path)
+    let file = runfile::reader::read_run(path)
         .map_err(|e| input_err(format!("{}: not a granular run file: {e}", path.display())))?;
-    let plan: Plan<ModelSpec> = crate::runfile::config::StoredConfig::read(&file.meta.config)
+    let plan: Plan<ModelSpec> = runfile::config::StoredConfig::read(&file.meta.config)
         .map_err(|e| {
             input_err(format!(
                 "{}: the run config holds no plan of a known model: {e}",
@@ -313,7 +313,7 @@ pub fn report(args: &ReportOptions) -> Result<Written, ReportError> {
     // a missing --out directory is created, but only once the runs have been read and the
     // report built (bad input writes nothing); a file there is refused
     if args.out.exists() {
-        crate::domain::input::check_output_dir(&args.out)?;
+        runfile::domain::input::check_output_dir(&args.out)?;
     }
     let name = |p: &PathBuf| {
         p.file_name()
@@ -349,7 +349,7 @@ pub fn report(args: &ReportOptions) -> Result<Written, ReportError> {
             ))
         })?;
     }
-    crate::domain::input::check_writable(&args.out, &format!("--out {}", args.out.display()))?;
+    runfile::domain::input::check_writable(&args.out, &format!("--out {}", args.out.display()))?;
     report.write(&args.out)?;
     Ok(Written {
         figures: report.sections.iter().map(|s| s.figures.len()).sum(),

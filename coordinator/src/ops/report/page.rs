@@ -2,8 +2,8 @@
 //! comparisons with the thesis, the run as read, ensemble curves and their thinning, the
 //! Mittag-Leffler fit as `granular fit` makes it, and `value ± error` text.
 
-use crate::runfile::records::EnsembleSeries;
 use plot::{Chart, PlotError, TessellationMap};
+use runfile::records::EnsembleSeries;
 use std::path::Path;
 
 /// A drawable figure.
@@ -92,7 +92,7 @@ impl Section {
 }
 
 /// The run as read for a report: the file and its plan (the view `inspect` and `fit` use).
-pub type RunData = crate::runfile::view::RunView;
+pub type RunData = runfile::view::RunView;
 
 /// A Mittag-Leffler fit of a report, made by `granular fit`'s code ([`crate::ops::fit`]), with
 /// the standard errors to quote.

@@ -9,11 +9,11 @@ use super::thesis_reference as thesis;
 
 /// The global density observable (the thesis's definition).
 const GLOBAL: &str = "global_density";
-use crate::domain::input::InputError;
 use crate::ops::analyze::Snapshot;
 use crate::ops::analyze::run_snapshots;
 use crate::ops::analyze::tessellation_map;
 use plot::{Chart, Color, Dash, LegendPos, PALETTE, Scale, Series};
+use runfile::domain::input::InputError;
 use std::collections::BTreeMap;
 use worker::models::ModelSpec;
 use worker::models::tapping::model::TappingParams;

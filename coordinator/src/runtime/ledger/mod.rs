@@ -20,10 +20,10 @@
 //! the full ensemble plus all [`BATCHES`] batches whatever its size, and a worker could hold as
 //! many leases as its unread samples spanned: with 64 workers on 2 cores, ~10⁴ leases, 1–2 GB.)
 
-use crate::domain::accumulate::BinSums;
-use crate::runfile::records::{Blob, CheckpointRecord, UnitProgress};
 use proto::digest::Digest;
 use proto::wire::{SampleBatch, batch_kind};
+use runfile::domain::accumulate::BinSums;
+use runfile::records::{Blob, CheckpointRecord, UnitProgress};
 use std::collections::{HashMap, VecDeque};
 use worker::models::{SampleSink, SeriesVec};
 

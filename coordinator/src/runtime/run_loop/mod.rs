@@ -6,11 +6,6 @@
 //! (see [`crate::runtime::ledger::MAX_LEASES_PER_WORKER`]). More workers than units would only idle, so
 //! at most one per unit is started; `--workers` itself is bounded by [`max_workers`].
 
-use crate::domain::accumulate::BinSums;
-use crate::runfile::error::McapLogError;
-use crate::runfile::records::CheckpointRecord;
-use crate::runfile::records::UnitProgress;
-use crate::runfile::records::{WorkerEvent, WorkerEventKind};
 use crate::runtime::ledger::Committed;
 use crate::runtime::ledger::Event;
 use crate::runtime::ledger::Ledger;
@@ -23,6 +18,11 @@ use crate::runtime::transport::TransportError;
 use crate::runtime::watchdog::{Stall, StallLimit, Watchdog};
 use hdrhistogram::Histogram;
 use proto::wire::{SampleBatch, WorkRequest, WorkResponse, request_kind, response_kind, unix_ns};
+use runfile::domain::accumulate::BinSums;
+use runfile::error::McapLogError;
+use runfile::records::CheckpointRecord;
+use runfile::records::UnitProgress;
+use runfile::records::{WorkerEvent, WorkerEventKind};
 use std::time::{Duration, Instant};
 use worker::models::Plan;
 
@@ -158,7 +158,7 @@ pub struct RunOptions {
     pub restored_progress: Vec<UnitProgress>,
     /// Stop each point at a target standard error ([`crate::runtime::target`]); `None`
     /// runs every realization.
-    pub target: Option<crate::domain::target::TargetSem>,
+    pub target: Option<runfile::domain::target::TargetSem>,
     /// When a silent worker that holds work is killed and replaced ([`crate::runtime::watchdog`]).
     pub stall: StallLimit,
 }
@@ -343,7 +343,7 @@ pub struct RunOutcome {
     /// Timing report.
     pub timing: Timing,
     /// Where each point stopped, for a run with a target standard error (else empty).
-    pub target: Vec<crate::runfile::records::TargetRecord>,
+    pub target: Vec<runfile::records::TargetRecord>,
 }
 
 struct Core<'a> {

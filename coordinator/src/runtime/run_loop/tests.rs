@@ -66,7 +66,7 @@ fn ensembles_are_bit_identical_for_any_worker_count_unit_size_and_faults() {
 fn target_run(
     workers: u32,
     faults: Vec<(u32, u64)>,
-) -> (RunOutcome, Vec<crate::runfile::records::TargetRecord>) {
+) -> (RunOutcome, Vec<runfile::records::TargetRecord>) {
     let mut hub = InProcHub::with_faults(faults);
     let opts = RunOptions {
         workers,
@@ -77,7 +77,7 @@ fn target_run(
         restored: Vec::new(),
         restored_checkpoints: Vec::new(),
         restored_progress: Vec::new(),
-        target: Some(crate::domain::target::TargetSem {
+        target: Some(runfile::domain::target::TargetSem {
             sem: Some(0.025),
             fit: None,
             observable: "density".into(),

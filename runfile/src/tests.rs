@@ -463,13 +463,13 @@ fn every_channel(path: &Path) {
     )
     .unwrap();
     w.write_unit(&unit(0), 6).unwrap();
-    let blob = crate::runfile::records::Blob {
+    let blob = crate::records::Blob {
         realization: 4,
         step: 2,
         bytes: vec![0, 255, 16],
     };
     w.write_checkpoint(
-        &crate::runfile::records::CheckpointRecord {
+        &crate::records::CheckpointRecord {
             point: 1,
             realization: 4,
             from_step: 0,
@@ -483,7 +483,7 @@ fn every_channel(path: &Path) {
     )
     .unwrap();
     w.write_unit_progress(
-        &crate::runfile::records::UnitProgress {
+        &crate::records::UnitProgress {
             point: 0,
             first_realization: 0,
             realizations: 10,
@@ -498,9 +498,9 @@ fn every_channel(path: &Path) {
     )
     .unwrap();
     w.write_worker_event(
-        &crate::runfile::records::WorkerEvent {
+        &crate::records::WorkerEvent {
             worker: 1,
-            event: crate::runfile::records::WorkerEventKind::Stalled,
+            event: crate::records::WorkerEventKind::Stalled,
             silent_s: Some(2.5),
             limit_s: Some(2.0),
             units_returned: 1,

@@ -13,10 +13,10 @@ use serde_json::Value;
 /// Name of the metadata record that describes the run.
 pub const RUN_METADATA: &str = "run";
 /// Name of the metadata record that lists each point's parameters as plain fields
-/// ([`crate::runfile::writer::parameter_fields`]).
+/// ([`crate::writer::parameter_fields`]).
 pub const PARAMETERS_METADATA: &str = "parameters";
 /// Name of the metadata record that describes each point's observables
-/// ([`crate::runfile::writer::RunWriter::write_observables`]).
+/// ([`crate::writer::RunWriter::write_observables`]).
 pub const OBSERVABLES_METADATA: &str = "observables";
 /// Topic of the exact sums ([`SumsRecord`]).
 pub const SUMS_TOPIC: &str = "/sums";
@@ -38,10 +38,10 @@ pub struct SumsRecord {
 /// Topic of the per-unit exact sums ([`UnitSumsRecord`]).
 pub const UNIT_SUMS_TOPIC: &str = "/unit_sums";
 
-/// Topic of the checkpoints of realizations in progress ([`crate::runfile::records::CheckpointRecord`]).
+/// Topic of the checkpoints of realizations in progress ([`crate::records::CheckpointRecord`]).
 pub const CHECKPOINT_TOPIC: &str = "/checkpoint";
 
-/// Topic of the progress of units not yet committed ([`crate::runfile::records::UnitProgress`]).
+/// Topic of the progress of units not yet committed ([`crate::records::UnitProgress`]).
 pub const UNIT_PROGRESS_TOPIC: &str = "/unit_progress";
 
 /// The exact sums of one committed unit, as logged on [`UNIT_SUMS_TOPIC`].
@@ -175,9 +175,6 @@ pub struct RunMeta {
     /// `None` in files written before it was recorded.
     pub source_revision: Option<String>,
 }
-
-/// The source revision of this build (see [`RunMeta::source_revision`]).
-pub const SOURCE_REVISION: &str = env!("GRANULAR_REVISION");
 
 impl RunMeta {
     pub(crate) fn to_fields(&self) -> Result<BTreeMap<String, String>, McapLogError> {

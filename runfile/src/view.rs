@@ -1,13 +1,13 @@
 //! A run file read back with the plan it was run with, and its state: what `inspect`,
 //! `replay`, `fit`, `report` and `watch` read. A run not finished (running or interrupted,
-//! [`crate::runfile::state`]) is shown with the curves of its committed units, marked partial.
+//! [`crate::state`]) is shown with the curves of its committed units, marked partial.
 
+use crate::config::StoredConfig;
 use crate::domain::accumulate::BinSums;
-use crate::runfile::config::StoredConfig;
-use crate::runfile::error::McapLogError;
-use crate::runfile::reader::{RunFile, read_run};
-use crate::runfile::records::{EnsembleRow, EnsembleSeries};
-use crate::runfile::state::{RunState, committed_units};
+use crate::error::McapLogError;
+use crate::reader::{RunFile, read_run};
+use crate::records::{EnsembleRow, EnsembleSeries};
+use crate::state::{RunState, committed_units};
 use std::path::{Path, PathBuf};
 use worker::models::Plan;
 
@@ -68,7 +68,7 @@ impl RunView {
             path: path.to_owned(),
             source,
         })?;
-        let holder = crate::runfile::lock::live_holder(path);
+        let holder = crate::lock::live_holder(path);
         let plan = StoredConfig::read(&file.meta.config)
             .map_err(|source| ViewError::Config {
                 path: path.to_owned(),
@@ -150,7 +150,7 @@ fn committed_curves(file: &RunFile, plan: &Plan) -> Vec<EnsembleSeries> {
                 .collect()
         })
         .collect();
-    let shape_fits = |u: &crate::runfile::records::UnitSumsRecord| {
+    let shape_fits = |u: &crate::records::UnitSumsRecord| {
         sums.get(u.point as usize).is_some_and(|s| {
             s.len() == u.sums.len()
                 && s.iter()

@@ -490,10 +490,10 @@ impl RunWriter {
     /// Logs a checkpoint on [`CHECKPOINT_TOPIC`] and flushes, so that it survives a kill.
     pub fn write_checkpoint(
         &mut self,
-        c: &crate::runfile::records::CheckpointRecord,
+        c: &crate::records::CheckpointRecord,
         log_time_ns: u64,
     ) -> Result<(), McapLogError> {
-        let id = self.fixed_channel::<crate::runfile::records::CheckpointRecord>(
+        let id = self.fixed_channel::<crate::records::CheckpointRecord>(
             CHECKPOINT_TOPIC,
             "granular.Checkpoint",
         )?;
@@ -506,10 +506,10 @@ impl RunWriter {
     /// kill.
     pub fn write_unit_progress(
         &mut self,
-        u: &crate::runfile::records::UnitProgress,
+        u: &crate::records::UnitProgress,
         log_time_ns: u64,
     ) -> Result<(), McapLogError> {
-        let id = self.fixed_channel::<crate::runfile::records::UnitProgress>(
+        let id = self.fixed_channel::<crate::records::UnitProgress>(
             UNIT_PROGRESS_TOPIC,
             "granular.UnitProgress",
         )?;
@@ -521,13 +521,11 @@ impl RunWriter {
     /// Logs a worker's stall or death on [`WORKERS_TOPIC`] and flushes (`watch` shows it).
     pub fn write_worker_event(
         &mut self,
-        e: &crate::runfile::records::WorkerEvent,
+        e: &crate::records::WorkerEvent,
         log_time_ns: u64,
     ) -> Result<(), McapLogError> {
-        let id = self.fixed_channel::<crate::runfile::records::WorkerEvent>(
-            WORKERS_TOPIC,
-            "granular.WorkerEvent",
-        )?;
+        let id = self
+            .fixed_channel::<crate::records::WorkerEvent>(WORKERS_TOPIC, "granular.WorkerEvent")?;
         let data = serde_json::to_vec(e)?;
         self.write_json(id, log_time_ns, &data)?;
         self.flush()
@@ -537,14 +535,14 @@ impl RunWriter {
     /// `p<point>/<observable>`, `{axis, axis_name, edges, index, long_name, offset, quantum, units}` as JSON (`index`: its place in
     /// the model's list, which indexes the sums of `/unit_sums`), from which a
     /// reader turns exact sums into physical curves (the committed units' curves of a run not
-    /// finished, `crate::runfile::view`), as the coordinator does.
+    /// finished, `crate::view`), as the coordinator does.
     pub fn write_observables(&mut self, plan: &worker::models::Plan) -> Result<(), McapLogError> {
         let mut fields = BTreeMap::new();
         for (p, point) in plan.points.iter().enumerate() {
             for (index, o) in worker::models::observables(point).into_iter().enumerate() {
                 let finite = |v: &[f64]| {
                     v.iter()
-                        .map(|&x| crate::runfile::records::finite(x))
+                        .map(|&x| crate::records::finite(x))
                         .collect::<Vec<_>>()
                 };
                 let v = serde_json::json!({

@@ -39,9 +39,9 @@ pub struct RunFile {
     /// The committed units' exact sums, in file order.
     pub unit_sums: Vec<UnitSumsRecord>,
     /// Checkpoints of realizations in progress, in file order.
-    pub checkpoints: Vec<crate::runfile::records::CheckpointRecord>,
+    pub checkpoints: Vec<crate::records::CheckpointRecord>,
     /// Progress of units not yet committed, in file order.
-    pub unit_progress: Vec<crate::runfile::records::UnitProgress>,
+    pub unit_progress: Vec<crate::records::UnitProgress>,
     /// Workers that stalled or died, in file order.
     pub worker_events: Vec<WorkerEvent>,
     /// Where each point of a `--target-sem` run stopped (empty for other runs, and for a
@@ -137,8 +137,8 @@ struct Scan {
     records: Vec<RecordMessage>,
     sums: Vec<SumsRecord>,
     unit_sums: Vec<UnitSumsRecord>,
-    checkpoints: Vec<crate::runfile::records::CheckpointRecord>,
-    unit_progress: Vec<crate::runfile::records::UnitProgress>,
+    checkpoints: Vec<crate::records::CheckpointRecord>,
+    unit_progress: Vec<crate::records::UnitProgress>,
     worker_events: Vec<WorkerEvent>,
     target: Vec<TargetRecord>,
     data_end: bool,

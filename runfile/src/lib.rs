@@ -1,5 +1,13 @@
-//! The MCAP run log: one file per run segment, written while the run goes and readable even
-//! when the run was killed half way.
+//! The granular run file: one MCAP file per run segment, written while the run goes and
+//! readable even when the run was killed half way. A crate of its own so that any program can
+//! write and read run files (and the exact sums they store) without the coordinator's command
+//! line and iceoryx2 runtime; the coordinator writes them, `inspect`, `fit`, `report` and
+//! `merge` read them (docs/file-format.md).
+//!
+//! Below the file's modules, [`domain`] holds the types every layer of the coordinator uses:
+//! checked numbers, shards, fixed fit parameters and fit targets, input errors, and the exact
+//! accumulators of binned samples ([`domain::accumulate::BinSums`], which the runtime fills and
+//! the file stores).
 //!
 //! # Layout
 //!
@@ -24,9 +32,9 @@
 //! | `/sums` | (point, observable), at the end | [`SumsRecord`]: the exact integer sums of the ensemble and of its 16 batches (`n`, `sum`, `sum_sq` per bin, JSON integers of any size) | message index |
 //! | `/unit_sums` | committed unit, just before its `/units` record | [`UnitSumsRecord`]: the unit's exact sums per observable and batch | ns since run start |
 //!
-//! | `/checkpoint` | checkpoint of a realization in progress (flushed at once) | [`crate::runfile::records::CheckpointRecord`]: the realization's samples and blobs since its previous checkpoint, and the model state (hex) | ns since run start |
+//! | `/checkpoint` | checkpoint of a realization in progress (flushed at once) | [`crate::records::CheckpointRecord`]: the realization's samples and blobs since its previous checkpoint, and the model state (hex) | ns since run start |
 //!
-//! | `/unit_progress` | every K completed realizations of a unit not yet committed (`--checkpoint-every K`; flushed) | [`crate::runfile::records::UnitProgress`]: the unit's exact sums, digests, traces and blobs so far | ns since run start |
+//! | `/unit_progress` | every K completed realizations of a unit not yet committed (`--checkpoint-every K`; flushed) | [`crate::records::UnitProgress`]: the unit's exact sums, digests, traces and blobs so far | ns since run start |
 //!
 //! | `/target` | point of a `--target-sem` run, at the end | [`TargetRecord`]: where and why the point stopped (realizations and units of its prefix, the cap, the target and the standard error reached) | message index |
 //!
@@ -78,7 +86,10 @@
 //! - [`lock`]: [`lock::RunLock`], the exclusive lock of a run file held while it is run or resumed;
 //! - [`state`]: [`state::RunState`], running, interrupted, finished or damaged, for every reader.
 
+#![deny(missing_docs)]
+
 pub mod config;
+pub mod domain;
 pub mod error;
 pub mod lock;
 pub mod reader;
