@@ -17,7 +17,7 @@ use crate::cli::args::MergeArgs;
 use crate::cli::args::MlArgs;
 use crate::cli::args::ReplayArgs;
 use crate::cli::args::RunArgs;
-use crate::ops::run::RunSettings;
+use crate::ops::execution::RunSettings;
 use runfile::domain::input::InputError;
 use std::io::IsTerminal;
 use std::process::ExitCode;
@@ -240,9 +240,9 @@ fn cmd_run(args: RunArgs) -> Result<ExitCode, AppError> {
 }
 
 /// What `run` and `resume` print: the tables (and with `--timing` the timing report), then
-/// the file's path as the last line; or with `--json` one [`crate::ops::run::RunDone`].
+/// the file's path as the last line; or with `--json` one [`crate::ops::execution::RunDone`].
 fn emit_run(
-    outcome: &crate::ops::run::Executed,
+    outcome: &crate::ops::execution::Executed,
     path: &std::path::Path,
     timing: bool,
     json: bool,

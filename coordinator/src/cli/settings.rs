@@ -7,7 +7,7 @@ use crate::cli::args::RunArgs;
 use crate::cli::models::COMMAND_NAMES;
 use crate::cli::models::ModelCommand;
 use crate::cli::models::contract::FileNumber;
-use crate::ops::run::RunSettings;
+use crate::ops::execution::RunSettings;
 use runfile::domain::input::{InputError, check_output, err, utc_stamp};
 use serde::Deserialize;
 use std::collections::BTreeMap;

@@ -54,7 +54,7 @@ fn batch_curves(view: &RunView, point: u32, observable: &str) -> Option<Vec<Vec<
     let text = view
         .file
         .metadata
-        .get(crate::ops::run::BATCH_MEANS)?
+        .get(crate::ops::execution::BATCH_MEANS)?
         .get(&format!("p{point}/{observable}"))?;
     let v: Vec<Vec<Option<f64>>> = serde_json::from_str(text).ok()?;
     Some(

@@ -1,7 +1,7 @@
 //! `granular inspect`: what a run file holds, as a table or a JSON document.
 
 use crate::ops::ensemble_table as report;
-use crate::ops::run::BATCH_MEANS;
+use crate::ops::execution::BATCH_MEANS;
 use runfile::reader::SeriesDocument;
 use runfile::view::RunView;
 use serde::Serialize;
@@ -191,7 +191,7 @@ pub fn describe(view: &RunView, path: &std::path::Path) -> String {
         s.push_str(&report::table(&e.axis_name, &rows, None, None));
     }
     if !view.file.target.is_empty() {
-        s.push_str(&crate::ops::run::target_summary(&view.file.target));
+        s.push_str(&crate::ops::execution::target_summary(&view.file.target));
     } else if let Ok(c) = runfile::config::StoredConfig::read(&view.file.meta.config)
         && let Some(t) = c.target
     {

@@ -379,7 +379,7 @@ fn write_merged(
         .iter()
         .map(|p| p.iter().map(|(_, b)| b.clone()).collect())
         .collect();
-    let summary = crate::ops::run::write_results(&mut writer, plan, &ensembles, &batches)?;
+    let summary = crate::ops::execution::write_results(&mut writer, plan, &ensembles, &batches)?;
     let list = |v: &[Shard]| {
         v.iter()
             .map(|s| format!("{}/{}", s.index, s.count))

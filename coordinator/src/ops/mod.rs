@@ -11,12 +11,15 @@
 //! - [`analyze`]: `granular analyze` — structure of disk packings;
 //! - [`report`]: `granular report` — the thesis's figures and tables of a run;
 //! - [`watch`]: `granular watch` — a run followed while it is written;
+//! - [`execution`]: what `run`, `resume` and `merge` share: settings, services, the drive of
+//!   the run loop into the file, the results written at its end;
 //! - [`ensemble_table`]: the ensemble table that `run` and `inspect` print;
 //! - [`error`]: [`error::OpError`], the error of run, resume, inspect and replay.
 
 pub mod analyze;
 pub mod ensemble_table;
 pub mod error;
+pub mod execution;
 pub mod fit;
 pub mod inspect;
 pub mod merge;

@@ -1,8 +1,8 @@
 //! `granular resume`: continues a run whose coordinator was killed.
 
 use crate::ops::error::{OpError, io_err};
-use crate::ops::run::RunSettings;
-use crate::ops::run::{Executed, Restart, drive, run_id};
+use crate::ops::execution::RunSettings;
+use crate::ops::execution::{Executed, Restart, drive, run_id};
 use crate::runtime::run_loop::Progress;
 use runfile::config::StoredConfig;
 use runfile::domain::input::InputError;
@@ -105,7 +105,7 @@ pub fn resume(
         stall,
     };
     let id = run_id();
-    let hub = crate::ops::run::services(&id, worker_exe, settings.workers)?;
+    let hub = crate::ops::execution::services(&id, worker_exe, settings.workers)?;
     let mut writer = RunWriter::create(&tmp, &file.meta)?;
     writer.write_observables(&settings.plan)?;
     let mut restored = Vec::new();
