@@ -17,12 +17,6 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 use util::*;
 
-fn with_out<'a>(args: &[&'a str], out: &'a str) -> Vec<&'a str> {
-    let mut v = args.to_vec();
-    v.extend(["--out", out]);
-    v
-}
-
 /// Waits until `path` holds `units` committed units (panics if `child` ends first).
 fn wait_units(child: &mut Child, path: &Path, units: usize) {
     let t0 = Instant::now();
@@ -35,10 +29,6 @@ fn wait_units(child: &mut Child, path: &Path, units: usize) {
         assert!(t0.elapsed() < Duration::from_secs(120), "no progress");
         std::thread::sleep(Duration::from_millis(5));
     }
-}
-
-fn stderr(o: &std::process::Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 #[test]

@@ -9,16 +9,6 @@ use std::path::Path;
 use std::process::Command;
 use util::*;
 
-fn with_out<'a>(args: &[&'a str], out: &'a str) -> Vec<&'a str> {
-    let mut v = args.to_vec();
-    v.extend(["--out", out]);
-    v
-}
-
-fn stderr(o: &std::process::Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
 #[test]
 fn messages_say_what_happened_and_what_to_do() {
     let dir = test_dir("edge-messages");

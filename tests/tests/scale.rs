@@ -217,35 +217,9 @@ fn workers_killed_during_start_up_do_not_slow_later_runs() {
 
     let w = WORKERS.to_string();
     for delay_ms in [0u64, 150, 400] {
-        let mut child = command(
-            &dir,
-            &[
-                "run",
-                "fractional",
-                "--realizations",
-                "2000",
-                "--workers",
-                &w,
-                "--out",
-                "crash.mcap",
-                "--force",
-                "--quiet",
-            ],
-        )
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("granular starts");
-        wait_for_children(child.id(), 8, Duration::from_secs(30));
-        std::thread::sleep(Duration::from_millis(delay_ms));
-        let mut victims = children(child.id());
-        kill9(child.id());
-        for &p in &victims {
-            kill9(p);
-        }
-        let _ = child.wait();
-        victims.extend(children(child.id()));
-        wait_until_gone(&victims, Duration::from_secs(10));
+        crash_run(&dir, "2000", &w, 8, || {
+            std::thread::sleep(Duration::from_millis(delay_ms))
+        });
     }
     let stale = node_entries(&dir);
     assert!(
@@ -321,6 +295,41 @@ fn workers_killed_during_start_up_do_not_slow_later_runs() {
     );
 }
 
+/// Starts `granular run fractional` on `workers` workers writing `crash.mcap` in `dir`
+/// (output discarded), waits until `started` of its workers run, calls `ready`, then kills the
+/// coordinator and its workers with SIGKILL and waits until they are gone.
+fn crash_run(dir: &Path, realizations: &str, workers: &str, started: usize, ready: impl FnOnce()) {
+    let mut child = command(
+        dir,
+        &[
+            "run",
+            "fractional",
+            "--realizations",
+            realizations,
+            "--workers",
+            workers,
+            "--out",
+            "crash.mcap",
+            "--force",
+            "--quiet",
+        ],
+    )
+    .stdout(Stdio::null())
+    .stderr(Stdio::null())
+    .spawn()
+    .expect("granular starts");
+    wait_for_children(child.id(), started, Duration::from_secs(30));
+    ready();
+    let mut victims = children(child.id());
+    kill9(child.id());
+    for &p in &victims {
+        kill9(p);
+    }
+    let _ = child.wait();
+    victims.extend(children(child.id()));
+    wait_until_gone(&victims, Duration::from_secs(10));
+}
+
 /// The iceoryx2 connection segments (`*.connection` in the shared-memory directory).
 fn connection_segments() -> std::collections::BTreeSet<PathBuf> {
     std::fs::read_dir("/dev/shm")
@@ -345,40 +354,15 @@ fn half_created_segment_does_not_hold_up_the_clean_up() {
     let _serial = serial();
     let dir = test_dir("scale-half-created");
     let before = connection_segments();
-    let mut child = command(
-        &dir,
-        &[
-            "run",
-            "fractional",
-            "--realizations",
-            "4000",
-            "--workers",
-            "4",
-            "--out",
-            "crash.mcap",
-            "--force",
-            "--quiet",
-        ],
-    )
-    .stdout(Stdio::null())
-    .stderr(Stdio::null())
-    .spawn()
-    .expect("granular starts");
-    let coordinator = child.id();
-    wait_for_children(coordinator, 4, Duration::from_secs(30));
-    // every worker connected: the run has committed a unit
-    let file = dir.join("crash.mcap");
-    let start = Instant::now();
-    while (!file.exists() || committed(&file) == 0) && start.elapsed() < Duration::from_secs(30) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let victims = children(coordinator);
-    kill9(coordinator);
-    for &p in &victims {
-        kill9(p);
-    }
-    let _ = child.wait();
-    wait_until_gone(&victims, Duration::from_secs(10));
+    // killed once every worker is connected: the run has committed a unit
+    crash_run(&dir, "4000", "4", 4, || {
+        let file = dir.join("crash.mcap");
+        let start = Instant::now();
+        while (!file.exists() || committed(&file) == 0) && start.elapsed() < Duration::from_secs(30)
+        {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    });
     let made: Vec<PathBuf> = connection_segments().difference(&before).cloned().collect();
     assert!(
         !made.is_empty(),

@@ -365,3 +365,15 @@ window.addEventListener('load', async () => {
     );
     std::fs::remove_file(dir.join("probe.html")).unwrap();
 }
+
+/// `args` followed by `--out out`.
+pub fn with_out<'a>(args: &[&'a str], out: &'a str) -> Vec<&'a str> {
+    let mut v = args.to_vec();
+    v.extend(["--out", out]);
+    v
+}
+
+/// A process's standard error, as text.
+pub fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
