@@ -368,7 +368,7 @@ fn main() -> Res<()> {
     }
 
     let named: Vec<(String, &RunData)> = runs.iter().map(|(n, r)| (n.clone(), r)).collect();
-    let mut report = build_pooled(&named)?;
+    let mut report = build_pooled(&named, coordinator::cli::models::REPORTS)?;
     report.title = "Reversible dimer RSA: thesis ch. 9 reproduced".into();
     report.provenance.insert(
         0,

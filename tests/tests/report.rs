@@ -328,7 +328,17 @@ fn rsa_runs_of_both_conventions_pool_into_one_report() {
     std::fs::create_dir(dir.join("mixed")).unwrap();
     let o = run(&dir, &["report", "a.mcap", "f.mcap", "--out", "mixed"]);
     assert_eq!(o.status.code(), Some(2), "{o:?}");
-    assert!(String::from_utf8_lossy(&o.stderr).contains("only rsa runs are pooled"));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("f.mcap: a fractional run among rsa runs"), "{e}");
+    assert_eq!(std::fs::read_dir(dir.join("mixed")).unwrap().count(), 0);
+    // runs of a model whose figures are per run are not pooled either
+    let o = run(&dir, &["report", "f.mcap", "f.mcap", "--out", "mixed"]);
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("fractional runs are not pooled") && e.contains("rsa runs are"),
+        "{e}"
+    );
     assert_eq!(std::fs::read_dir(dir.join("mixed")).unwrap().count(), 0);
 }
 

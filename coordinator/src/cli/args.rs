@@ -109,6 +109,7 @@ impl WatchArgs {
             run: self.run.clone(),
             html: self.html.clone(),
             every: self.every.value,
+            reports: crate::cli::models::REPORTS,
         }
     }
 }
@@ -196,6 +197,7 @@ impl ReportArgs {
             runs: self.runs.clone(),
             out: self.out.clone(),
             force: self.force,
+            reports: crate::cli::models::REPORTS,
         }
     }
 }

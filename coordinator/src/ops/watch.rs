@@ -35,6 +35,8 @@ pub struct WatchOptions {
     pub html: Option<PathBuf>,
     /// Seconds between looks (the page reloads at this interval).
     pub every: f64,
+    /// The models' reports, whose figures the page shows (`cli::models::REPORTS`).
+    pub reports: &'static [crate::ops::report::ModelReport],
 }
 
 /// Why a look failed.
@@ -222,7 +224,7 @@ impl Watcher {
         let state = view.state;
         let document = self.document(&view, &stored, state, holder, &source);
         if let Some(dir) = &self.options.html {
-            write_page(&view, dir, &source, state, self.options.every)?;
+            write_page(&view, dir, &source, state, &self.options)?;
         }
         Ok(Look {
             document,
@@ -473,8 +475,9 @@ fn write_page(
     dir: &Path,
     source: &Path,
     state: RunState,
-    every: f64,
+    options: &WatchOptions,
 ) -> Result<(), WatchError> {
+    let every = options.every;
     let name = source
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -501,7 +504,7 @@ fn write_page(
              <p>{status}; no unit committed yet.</p>\n</body>\n</html>\n"
         )
     } else {
-        let mut report = crate::ops::report::build(view, &name)?;
+        let mut report = crate::ops::report::build(view, &name, options.reports)?;
         report.title = format!("granular watch: {name} ({status})");
         // each figure written beside, then renamed over the old one: a page loading while
         // the next look writes sees whole files

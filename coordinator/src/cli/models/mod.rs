@@ -1,19 +1,22 @@
-//! The models' settings: for each registered model (`worker::models::ModelSpec`), its
-//! command-line flags and `[model]` table of a config file, resolved into the run's parameter
-//! points. A model's settings are one module here and one line in [`commands!`] below.
+//! The coordinator's registry of models: for each model of the worker's registry
+//! (`worker::models::ModelSpec`), its command-line flags and `[model]` table of a config file
+//! (one module here), resolved into the run's parameter points, and its report (one module in
+//! `ops/report/`), which `report` and `watch` learn from [`REPORTS`]. A model is one line in
+//! [`commands!`] below; nothing else in the coordinator names it.
 
 pub mod contract;
 pub mod fractional;
 pub mod rsa;
 pub mod tapping;
 
+use crate::ops::report::ModelReport;
 use clap::Subcommand;
 use contract::ModelSettings;
 use runfile::domain::input::InputError;
 use worker::models::PointSpec;
 
 macro_rules! commands {
-    ($($(#[$doc:meta])* $variant:ident => $name:literal : $args:ty),+ $(,)?) => {
+    ($($(#[$doc:meta])* $variant:ident => $name:literal : $args:ty, $report:path),+ $(,)?) => {
         /// The models (`granular run <model>`).
         #[derive(Debug, Subcommand, Clone)]
         pub enum ModelCommand {
@@ -22,6 +25,9 @@ macro_rules! commands {
 
         /// Names of the models that have settings, in registry order.
         pub const COMMAND_NAMES: &[&str] = &[$($name),+];
+
+        /// The models' reports, in registry order (given to `report` and `watch`).
+        pub const REPORTS: &[ModelReport] = &[$($report),+];
 
         impl ModelCommand {
             /// The model's name.
@@ -51,11 +57,11 @@ macro_rules! commands {
 
 commands! {
     /// Fractional two-state model with Mittag-Leffler waiting times (thesis ch. 8).
-    Fractional => "fractional": fractional::FractionalArgs,
+    Fractional => "fractional": fractional::FractionalArgs, crate::ops::report::fractional::REPORT,
     /// Reversible random sequential adsorption of dimers on a 1D lattice (thesis ch. 9).
-    Rsa => "rsa": rsa::RsaArgs,
+    Rsa => "rsa": rsa::RsaArgs, crate::ops::report::rsa::REPORT,
     /// Event-driven MD of frictional inelastic disks under gravity, tapped (thesis ch. 2–6).
-    Tapping => "tapping": tapping::TappingArgs,
+    Tapping => "tapping": tapping::TappingArgs, crate::ops::report::tapping::REPORT,
 }
 
 fn resolve<S: ModelSettings>(
@@ -79,5 +85,11 @@ mod tests {
     #[test]
     fn every_registered_model_has_settings() {
         assert_eq!(COMMAND_NAMES, worker::models::MODEL_NAMES);
+    }
+
+    #[test]
+    fn every_model_line_names_that_models_report() {
+        let names: Vec<&str> = REPORTS.iter().map(|r| r.model).collect();
+        assert_eq!(names, COMMAND_NAMES);
     }
 }

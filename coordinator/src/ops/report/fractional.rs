@@ -4,7 +4,7 @@
 //! holds both at the same γ (its bias, in standard errors), and the memory-effect curves of
 //! intensity switches (figs. 8.3.1, 8.3.2) beside the exact laws of the two intensities.
 
-use super::page::{RunData, Section, curve, ml_fit, pm, thin};
+use super::page::{ModelReport, RunData, Section, curve, ml_fit, pm, thin};
 use super::thesis_reference as thesis;
 use plot::{Chart, Color, Dash, LegendPos, PALETTE, Scale, Series};
 use worker::models::ModelSpec;
@@ -36,6 +36,13 @@ fn gamma_text(g: f64) -> String {
         })
         .map_or_else(|| format!("{g:.4}"), str::to_string)
 }
+
+/// The fractional report: one run's sections (several runs are not pooled).
+pub const REPORT: ModelReport = ModelReport {
+    model: "fractional",
+    sections: |run| Ok(sections(run)),
+    pooled: None,
+};
 
 /// The report's fractional sections.
 pub fn sections(run: &RunData) -> Vec<Section> {

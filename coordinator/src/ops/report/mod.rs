@@ -23,7 +23,8 @@ use std::path::{Path, PathBuf};
 use worker::models::ModelSpec;
 
 pub use page::{
-    Comparison, Drawing, Figure, MlFit, RunData, Section, curve, ml_fit, pm, thin, thin_log,
+    Comparison, Drawing, Figure, MlFit, ModelReport, PooledFn, RunData, Section, SectionsFn, curve,
+    ml_fit, pm, report_of, thin, thin_log,
 };
 
 /// What `granular report` reads and where it writes it (the CLI's `ReportArgs`).
@@ -36,6 +37,8 @@ pub struct ReportOptions {
     pub out: PathBuf,
     /// Overwrite files already in `out`.
     pub force: bool,
+    /// The models' reports (the coordinator's registry, `cli::models::REPORTS`).
+    pub reports: &'static [ModelReport],
 }
 
 /// Why `granular report` failed.
@@ -110,17 +113,14 @@ pub fn open_run(path: &Path) -> Result<RunData, InputError> {
     Ok(run)
 }
 
-/// Builds the report of a run (nothing is written).
-pub fn build(run: &RunData, name: &str) -> Result<Report, InputError> {
+/// Builds the report of a run (nothing is written), with the sections `reports` gives its
+/// model.
+pub fn build(run: &RunData, name: &str, reports: &[ModelReport]) -> Result<Report, InputError> {
     let model = run.plan.points[0].model.name();
     if run.plan.points.iter().any(|p| p.model.name() != model) {
         return Err(input_err("the run mixes models; a report shows one model"));
     }
-    let sections = match &run.plan.points[0].model {
-        ModelSpec::Fractional(_) => fractional::sections(run),
-        ModelSpec::Rsa(_) => rsa::sections(run),
-        ModelSpec::Tapping(_) => tapping::sections(run)?,
-    };
+    let sections = (report_of(reports, model)?.sections)(run)?;
     let m = &run.file.meta;
     let mut provenance = vec![
         format!("run file: {name}"),
@@ -151,45 +151,41 @@ pub fn build(run: &RunData, name: &str) -> Result<Report, InputError> {
     })
 }
 
-/// Builds the report of several rsa runs pooled (nothing is written): the RSA sections of all
-/// their points, and each run's provenance. Runs of another model are refused: their figures
-/// are per run.
-pub fn build_pooled(runs: &[(String, &RunData)]) -> Result<Report, InputError> {
-    let mut points = Vec::new();
-    let mut provenance = Vec::new();
+/// Builds the report of several runs of one model pooled (nothing is written), for a model
+/// whose report pools runs ([`ModelReport::pooled`]; rsa); runs of several models, or of a
+/// model whose figures are per run, are refused.
+pub fn build_pooled(
+    runs: &[(String, &RunData)],
+    reports: &[ModelReport],
+) -> Result<Report, InputError> {
+    let Some((_, first)) = runs.first() else {
+        return Err(input_err("no run to report"));
+    };
+    let model = first.plan.points[0].model.name();
     for (name, run) in runs {
-        if let Some(p) = run
-            .plan
-            .points
-            .iter()
-            .find(|p| !matches!(p.model, ModelSpec::Rsa(_)))
-        {
+        if let Some(p) = run.plan.points.iter().find(|p| p.model.name() != model) {
             return Err(input_err(format!(
-                "{name}: a {} run; only rsa runs are pooled into one report (give one run file)",
+                "{name}: a {} run among {model} runs; runs of one model are pooled",
                 p.model.name()
             )));
         }
-        let m = &run.file.meta;
-        let pts = rsa::points_of(run);
-        provenance.push(format!(
-            "{name}: {} points, {} lattices each, master seed {}, run {} started {}{}",
-            pts.len(),
-            pts.iter().map(|p| p.lattices).min().unwrap_or_default(),
-            m.master_seed,
-            m.run_id,
-            m.started,
-            if run.partial() {
-                " (interrupted: its committed units only, partial)"
-            } else {
-                ""
-            }
-        ));
-        points.extend(pts);
     }
+    let Some(pooled) = report_of(reports, model)?.pooled else {
+        let can: Vec<&str> = reports
+            .iter()
+            .filter(|r| r.pooled.is_some())
+            .map(|r| r.model)
+            .collect();
+        return Err(input_err(format!(
+            "{model} runs are not pooled into one report (give one run file; {} runs are)",
+            can.join(", ")
+        )));
+    };
+    let (provenance, sections) = pooled(runs)?;
     Ok(Report {
-        title: format!("granular report: {} rsa runs pooled", runs.len()),
+        title: format!("granular report: {} {model} runs pooled", runs.len()),
         provenance,
-        sections: rsa::sections_of(&points),
+        sections,
     })
 }
 
@@ -321,11 +317,11 @@ pub fn report(args: &ReportOptions) -> Result<Written, ReportError> {
             .unwrap_or_default()
     };
     let report = match &runs[..] {
-        [run] => build(run, &name(&args.runs[0]))?,
+        [run] => build(run, &name(&args.runs[0]), args.reports)?,
         _ => {
             let named: Vec<(String, &RunData)> =
                 args.runs.iter().map(name).zip(runs.iter()).collect();
-            build_pooled(&named)?
+            build_pooled(&named, args.reports)?
         }
     };
     if !args.force

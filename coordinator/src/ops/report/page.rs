@@ -3,8 +3,44 @@
 //! Mittag-Leffler fit as `granular fit` makes it, and `value ± error` text.
 
 use plot::{Chart, PlotError, TessellationMap};
+use runfile::domain::input::InputError;
 use runfile::records::EnsembleSeries;
 use std::path::Path;
+
+/// The sections of one run of a model.
+pub type SectionsFn = fn(&RunData) -> Result<Vec<Section>, InputError>;
+
+/// The provenance lines and the sections of several runs of one model pooled into one report
+/// (the runs named as the user gave them).
+pub type PooledFn = fn(&[(String, &RunData)]) -> Result<(Vec<String>, Vec<Section>), InputError>;
+
+/// A model's report, as the coordinator's registry of models gives it
+/// (`cli/models/mod.rs`, from each model's `ModelSettings::REPORT`): `report` and `watch`
+/// learn the models' figures from it, so no operation names a model.
+#[derive(Debug, Clone, Copy)]
+pub struct ModelReport {
+    /// The model's name, as the worker's registry spells it (`ModelSpec::name`).
+    pub model: &'static str,
+    /// The sections of one run.
+    pub sections: SectionsFn,
+    /// The sections of several runs pooled, for a model whose figures compare runs (rsa:
+    /// chapter 9's sweeps need runs of different lengths); `None` refuses several runs.
+    pub pooled: Option<PooledFn>,
+}
+
+/// The report of `model` among `reports`, or an error naming the models that have one.
+pub fn report_of<'a>(
+    reports: &'a [ModelReport],
+    model: &str,
+) -> Result<&'a ModelReport, InputError> {
+    reports.iter().find(|r| r.model == model).ok_or_else(|| {
+        let names: Vec<&str> = reports.iter().map(|r| r.model).collect();
+        InputError(format!(
+            "no report for a {model} run (reports exist for {})",
+            names.join(", ")
+        ))
+    })
+}
 
 /// A drawable figure.
 pub enum Drawing {

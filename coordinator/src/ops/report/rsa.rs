@@ -30,7 +30,7 @@
 //! the others reach θ only by finite-size fluctuations, with a t_θ that grows without bound
 //! with L.
 
-use super::page::{RunData, Section, curve, pm};
+use super::page::{ModelReport, RunData, Section, curve, pm};
 use super::thesis_reference as thesis;
 use plot::{Chart, Color, Dash, LegendPos, PALETTE, Scale, Series};
 use worker::analysis::rsa::{
@@ -90,6 +90,42 @@ fn z(value: f64, stderr: f64, reference: f64) -> String {
     } else {
         "z –".into()
     }
+}
+
+/// The rsa report: one run's sections, or several runs pooled (chapter 9's sweeps need runs
+/// of different lengths).
+pub const REPORT: ModelReport = ModelReport {
+    model: "rsa",
+    sections: |run| Ok(sections(run)),
+    pooled: Some(pooled),
+};
+
+/// The provenance lines and sections of several rsa runs pooled: every point of every run,
+/// and one line per run.
+pub fn pooled(
+    runs: &[(String, &RunData)],
+) -> Result<(Vec<String>, Vec<Section>), runfile::domain::input::InputError> {
+    let mut points = Vec::new();
+    let mut provenance = Vec::new();
+    for (name, run) in runs {
+        let m = &run.file.meta;
+        let pts = points_of(run);
+        provenance.push(format!(
+            "{name}: {} points, {} lattices each, master seed {}, run {} started {}{}",
+            pts.len(),
+            pts.iter().map(|p| p.lattices).min().unwrap_or_default(),
+            m.master_seed,
+            m.run_id,
+            m.started,
+            if run.partial() {
+                " (interrupted: its committed units only, partial)"
+            } else {
+                ""
+            }
+        ));
+        points.extend(pts);
+    }
+    Ok((provenance, sections_of(&points)))
 }
 
 /// The report's RSA sections of one run.

@@ -4,7 +4,7 @@
 //! taps (pooled over replicas; ch. 5), ⟨N_c⟩ and N_c^(p) against taps, and the switch runs (ch. 6)
 //! beside the constant-intensity points they start and end at.
 
-use super::page::{Drawing, Figure, RunData, Section, curve, ml_fit, pm, thin_log};
+use super::page::{Drawing, Figure, ModelReport, RunData, Section, curve, ml_fit, pm, thin_log};
 use super::thesis_reference as thesis;
 
 /// The global density observable (the thesis's definition).
@@ -47,6 +47,13 @@ fn is_type_a(p: &TappingParams) -> Option<bool> {
         None
     }
 }
+
+/// The tapping report: one run's sections (several runs are not pooled).
+pub const REPORT: ModelReport = ModelReport {
+    model: "tapping",
+    sections,
+    pooled: None,
+};
 
 /// The report's tapping sections.
 pub fn sections(run: &RunData) -> Result<Vec<Section>, InputError> {
