@@ -6,5 +6,6 @@ pub mod batches;
 pub mod elementary;
 pub mod fit;
 pub mod intervals;
+pub(crate) mod linalg;
 pub mod mittag_leffler;
 pub mod waiting_time;

@@ -31,6 +31,11 @@
 //! with L.
 
 use crate::models::rsa::{Convention, LEVELS, equilibrium_coverage, level};
+use crate::numerics::linalg::{spd_inverse, spd_solve};
+
+/// The smallest pivot of a normal-equations matrix scaled to unit diagonal below which it
+/// counts as singular.
+const SINGULAR_PIVOT: f64 = 1e-14;
 
 /// One protocol's curves.
 #[derive(Debug, Clone, PartialEq)]
@@ -390,7 +395,7 @@ pub fn parabola_vertex(points: &[(f64, f64, f64)]) -> Option<f64> {
             }
         }
     }
-    let c = solve3(m, r)?;
+    let c = spd_solve(&m, &r, SINGULAR_PIVOT)?;
     if !(c[2] > 0.0) {
         return None;
     }
@@ -400,32 +405,6 @@ pub fn parabola_vertex(points: &[(f64, f64, f64)]) -> Option<f64> {
             (a.0.min(q.0.ln()), a.1.max(q.0.ln()))
         });
     Some((-c[1] / (2.0 * c[2])).clamp(lo, hi).exp())
-}
-
-/// Solves m·x = r (Gaussian elimination, partial pivoting); None when singular.
-fn solve3(mut m: [[f64; 3]; 3], mut r: [f64; 3]) -> Option<[f64; 3]> {
-    let scale = m.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
-    for c in 0..3 {
-        let piv = (c..3).max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs()))?;
-        if !(m[piv][c].abs() > 1e-14 * scale) {
-            return None;
-        }
-        m.swap(c, piv);
-        r.swap(c, piv);
-        for row in c + 1..3 {
-            let f = m[row][c] / m[c][c];
-            for k in c..3 {
-                m[row][k] -= f * m[c][k];
-            }
-            r[row] -= f * r[c];
-        }
-    }
-    let mut x = [0.0; 3];
-    for c in (0..3).rev() {
-        let s: f64 = (c + 1..3).map(|k| m[c][k] * x[k]).sum();
-        x[c] = (r[c] - s) / m[c][c];
-    }
-    Some(x)
 }
 
 /// The fit P_min = P_1 + P_2·exp(−λθ).
@@ -539,14 +518,10 @@ pub fn fit_p_min(points: &[(f64, f64)]) -> Option<ExponentialFit> {
         }
     }
     let s2 = cur / (points.len() - 3) as f64;
-    let mut stderr = [f64::NAN; 3];
-    for k in 0..3 {
-        let mut e = [0.0; 3];
-        e[k] = 1.0;
-        if let Some(col) = solve3(jtj, e) {
-            stderr[k] = (s2 * col[k]).max(0.0).sqrt();
-        }
-    }
+    let stderr = match spd_inverse(&jtj, SINGULAR_PIVOT) {
+        Some(inv) => std::array::from_fn(|k| (s2 * inv[k][k]).max(0.0).sqrt()),
+        None => [f64::NAN; 3],
+    };
     Some(ExponentialFit {
         params,
         stderr,

@@ -12,8 +12,10 @@
 //! make the Gauss–Newton model wrong near the bound, where the map's curvature dominates, and
 //! the iteration would creep instead of converging.
 
-use super::linalg::K;
 use serde::Serialize;
+
+/// Number of parameters of every law.
+pub(crate) const K: usize = 4;
 
 /// A relaxation law ρ(t).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]

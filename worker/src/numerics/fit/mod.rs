@@ -53,13 +53,12 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 mod law;
-mod linalg;
 mod solver;
 
+use crate::numerics::linalg::spd_inverse;
 use crate::numerics::mittag_leffler::ml_neg;
 pub use law::Law;
-use law::{ALPHA_MIN, ML_ALPHA_MAX, Model};
-use linalg::{K, spd_inverse};
+use law::{ALPHA_MIN, K, ML_ALPHA_MAX, Model};
 use serde::Serialize;
 use solver::{
     Iteration, Lm, Points, levenberg_marquardt, normal_equations, solver_bounds, start_values,

@@ -3,8 +3,10 @@
 //! here knows the public types of the fit; the caller hands it the points and the options it
 //! needs ([`Iteration`]).
 
-use super::law::{ALPHA_MIN, Law, Model};
-use super::linalg::{K, Mat, spd_solve};
+use super::law::{ALPHA_MIN, K, Law, Model};
+use crate::numerics::linalg::spd_solve;
+
+type Mat = crate::numerics::linalg::Mat<K>;
 
 /// What the iteration takes from the fit's options.
 pub(super) struct Iteration {
