@@ -11,6 +11,7 @@
 pub mod fractional;
 pub mod page;
 pub mod rsa;
+mod rsa_conventions;
 mod rsa_p_min;
 pub mod tapping;
 pub mod thesis_reference;

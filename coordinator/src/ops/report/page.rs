@@ -269,3 +269,27 @@ pub fn pm(value: f64, stderr: f64) -> String {
     let digits = (1 - stderr.log10().floor() as i32).clamp(0, 12) as usize;
     format!("{value:.digits$} ± {stderr:.digits$}")
 }
+
+/// At most `n` items of `v`, evenly spread, the first and the last kept.
+pub fn spread<T: Copy>(v: &[T], n: usize) -> Vec<T> {
+    if v.len() <= n {
+        return v.to_vec();
+    }
+    if n < 2 {
+        return v.iter().copied().take(n).collect();
+    }
+    (0..n).map(|k| v[k * (v.len() - 1) / (n - 1)]).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spread_keeps_the_ends_and_at_most_n() {
+        let v: Vec<u32> = (0..19).collect();
+        assert_eq!(spread(&v, 4), vec![0, 6, 12, 18]);
+        assert_eq!(spread(&v[..3], 7), vec![0, 1, 2]);
+        assert_eq!(spread(&v, 1), vec![0]);
+    }
+}
