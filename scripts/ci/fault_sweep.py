@@ -346,15 +346,29 @@ def reference(sweep, model):
     return ref
 
 
+def fresh_run(sweep, model, name):
+    """The case's directory (`name`), cleared of an earlier `k.mcap`, and a started run of
+    `model` writing `k.mcap` there: (directory, file, process)."""
+    d = sweep.dir(name)
+    f = d / "k.mcap"
+    for x in d.glob("k.mcap*"):
+        x.unlink()
+    return d, f, sweep.start([*RUNS[model], "--out", "k.mcap"], cwd=d)
+
+
+def resumed(sweep, ref, d, f):
+    """Resumes `d/k.mcap` and compares it with the uninterrupted run `ref`: (ok, why)."""
+    p = sweep.run(["resume", "k.mcap", "--quiet"], cwd=d)
+    if p.returncode != 0:
+        return False, f"resume exit {p.returncode}: {p.stderr.decode()[:80]!r}"
+    return same_run(sweep, ref, f)
+
+
 def kill_coordinator_case(sweep, model, frac, k):
     def check():
         ref = reference(sweep, model)
         delay = frac * WALL[model]
-        d = sweep.dir(f"killc-{model}-{k}")
-        f = d / "k.mcap"
-        for x in d.glob("k.mcap*"):
-            x.unlink()
-        child = sweep.start([*RUNS[model], "--out", "k.mcap"], cwd=d)
+        d, f, child = fresh_run(sweep, model, f"killc-{model}-{k}")
         time.sleep(delay)
         child.kill()
         child.wait()
@@ -364,10 +378,7 @@ def kill_coordinator_case(sweep, model, frac, k):
         if state == "finished":
             ok, why = same_run(sweep, ref, f)
             return ok, f"finished before the kill; {why}"
-        p = sweep.run(["resume", "k.mcap", "--quiet"], cwd=d)
-        if p.returncode != 0:
-            return False, f"resume exit {p.returncode}: {p.stderr.decode()[:80]!r}"
-        ok, why = same_run(sweep, ref, f)
+        ok, why = resumed(sweep, ref, d, f)
         return ok, f"killed at {delay:.2f} s ({state}), resumed: {why}"
     return (f"kill -9 {model} coordinator at {frac:.0%} of its run", "resume bit-identical", check)
 
@@ -376,11 +387,7 @@ def kill_at_creation_case(sweep, model):
     """A kill the moment the run file appears: the file must already read as a run file."""
     def check():
         ref = reference(sweep, model)
-        d = sweep.dir(f"killcreate-{model}")
-        f = d / "k.mcap"
-        for x in d.glob("k.mcap*"):
-            x.unlink()
-        child = sweep.start([*RUNS[model], "--out", "k.mcap"], cwd=d)
+        d, f, child = fresh_run(sweep, model, f"killcreate-{model}")
         while child.poll() is None and not f.exists():
             time.sleep(0.0002)
         child.kill()
@@ -388,10 +395,7 @@ def kill_at_creation_case(sweep, model):
         if not f.exists():
             return False, "the run ended without its file"
         size = f.stat().st_size
-        p = sweep.run(["resume", "k.mcap", "--quiet"], cwd=d)
-        if p.returncode != 0:
-            return False, f"resume exit {p.returncode}: {p.stderr.decode()[:80]!r}"
-        ok, why = same_run(sweep, ref, f)
+        ok, why = resumed(sweep, ref, d, f)
         return ok, f"killed as the file appeared ({size} bytes), resumed: {why}"
     return (f"kill -9 {model} coordinator as its file appears", "resume bit-identical", check)
 
@@ -399,11 +403,7 @@ def kill_at_creation_case(sweep, model):
 def kill_resume_case(sweep, model, delay, k):
     def check():
         ref = reference(sweep, model)
-        d = sweep.dir(f"killr-{model}-{k}")
-        f = d / "k.mcap"
-        for x in d.glob("k.mcap*"):
-            x.unlink()
-        child = sweep.start([*RUNS[model], "--out", "k.mcap"], cwd=d)
+        d, f, child = fresh_run(sweep, model, f"killr-{model}-{k}")
         wait_until(lambda: f.exists() and committed(sweep, f) >= 1, 30)
         child.kill()
         child.wait()
