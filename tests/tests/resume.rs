@@ -431,12 +431,23 @@ fn fractional_units_continue_from_their_progress_after_coordinator_kills() {
     for (k, records) in [2usize, 9, 30].into_iter().enumerate() {
         let file = format!("killed{k}.mcap");
         // …and while a unit is in progress (its progress is in the file, its commit is
-        // not), so that on a loaded machine the kill does not land between units
+        // not) and at most half done, so that the unit cannot commit between this read and
+        // the kill, even on a loaded machine (a unit near its end did, once: kept 6 units,
+        // continued none)
         let in_progress = |f: &coordinator::runfile::reader::RunFile| {
             f.unit_progress.iter().any(|p| {
-                !f.units
+                let committed = f
+                    .units
                     .iter()
-                    .any(|u| u.point == p.point && u.first_realization == p.first_realization)
+                    .any(|u| u.point == p.point && u.first_realization == p.first_realization);
+                let done = f
+                    .unit_progress
+                    .iter()
+                    .filter(|q| q.point == p.point && q.first_realization == p.first_realization)
+                    .map(|q| q.next_realization - q.first_realization)
+                    .max()
+                    .unwrap_or(0);
+                !committed && 2 * done <= p.realizations
             })
         };
         assert!(
