@@ -26,7 +26,7 @@
 //! window's end is exact), and at the end of the run.
 
 use super::convention::Convention;
-use super::lattice::{IndexedLattice, Site};
+use super::lattice::{IndexedLattice, Site, get, set};
 use super::protocol::Schedule;
 use super::recorder::Recorder;
 use super::stream::Draws;
@@ -96,11 +96,39 @@ impl Fast {
         &self.lattice
     }
 
+    /// b̄ = c·D·p̄/L and ln(1 − b̄), memoised for D at p̄.
+    #[cold]
+    fn memo_desorption(&mut self, d: u64, p_bar: f64, c: u64, lf: f64) -> (f64, f64) {
+        let b = (c * d) as f64 * p_bar / lf;
+        let v = (-b).ln_1p();
+        self.desorption[d as usize] = (p_bar, b, v);
+        (b, v)
+    }
+
     /// Advances until `until` attempts have been made, reporting to `rec`.
     pub fn advance<R: Draws>(&mut self, rng: &mut R, until: u64, rec: &mut Recorder) {
+        // the loop compiled for each convention (the lattice's updates differ)
+        match self.lattice.convention() {
+            Convention::Thesis => self.advance_as::<true, R>(rng, until, rec),
+            Convention::Text => self.advance_as::<false, R>(rng, until, rec),
+        }
+    }
+
+    /// [`Self::advance`] on a lattice of the convention `THESIS` says (`IndexedLattice::adsorb`).
+    fn advance_as<const THESIS: bool, R: Draws>(
+        &mut self,
+        rng: &mut R,
+        until: u64,
+        rec: &mut Recorder,
+    ) {
         let l = self.lattice.sites().len() as u64;
         let lf = l as f64;
-        let c = self.lattice.convention().sites_per_dimer();
+        let c = if THESIS {
+            Convention::Thesis
+        } else {
+            Convention::Text
+        }
+        .sites_per_dimer();
         let constant = self.schedule.constant_p_des();
         let mut attempts = self.attempts;
         while attempts < until {
@@ -119,23 +147,26 @@ impl Fast {
             };
             // a, b̄ and ln q̄ = ln(1 − a) + ln(1 − b̄), accurate when q̄ is close to 1; the
             // terms are memoised (deterministic functions of A, resp. of D and p̄)
-            let (a, ln_a) = match self.adsorption[e as usize] {
+            // (A ≤ L and D ≤ ⌊L/2⌋ index the memos, of L + 1 and ⌊L/2⌋ + 1 entries)
+            let (a, ln_a) = match get(&self.adsorption, e as usize) {
                 (_, v) if v.is_nan() => {
                     let a = e as f64 / lf;
                     let memo = (a, (-a).ln_1p());
-                    self.adsorption[e as usize] = memo;
+                    set(&mut self.adsorption, e as usize, memo);
                     memo
                 }
                 memo => memo,
             };
-            let (b, ln_b) = match self.desorption[d as usize] {
-                (p, b, v) if p == p_bar => (b, v),
-                _ => {
-                    let b = (c * d) as f64 * p_bar / lf;
-                    let v = (-b).ln_1p();
-                    self.desorption[d as usize] = (p_bar, b, v);
-                    (b, v)
-                }
+            let (b, ln_b) = match constant {
+                // one P_des for the whole run: the memo is keyed by D alone
+                Some(_) => match get(&self.desorption, d as usize) {
+                    (p, _, _) if p.is_nan() => self.memo_desorption(d, p_bar, c, lf),
+                    (_, b, v) => (b, v),
+                },
+                None => match get(&self.desorption, d as usize) {
+                    (p, b, v) if p == p_bar => (b, v),
+                    _ => self.memo_desorption(d, p_bar, c, lf),
+                },
             };
             let ln_q = ln_a + ln_b;
             let remaining = window_end - attempts;
@@ -146,12 +177,17 @@ impl Fast {
             }
             let k_minus_1 = rng.steps_before(ln_q); // ≥ 0
             // (remaining ≤ 4·10^18 < 2^63: signed conversions, which x86 does in one
-            // instruction, give the same values as unsigned ones)
-            if k_minus_1 >= remaining as i64 as f64 {
+            // instruction, give the same values as unsigned ones; the negated comparison also
+            // sends a NaN, which no draw gives, to the window's end)
+            if !(k_minus_1 < remaining as i64 as f64) {
                 attempts = window_end;
                 continue;
             }
-            let k = k_minus_1 as i64 as u64 + 1;
+            #[allow(unsafe_code)]
+            // SAFETY: 0 ≤ k_minus_1 < remaining < 2^63 here (finite, in i64's range), so the
+            // conversion is exact and the saturating `as` (several instructions per event)
+            // would give the same value.
+            let k = unsafe { k_minus_1.to_int_unchecked::<i64>() } as u64 + 1;
             if k > remaining {
                 attempts = window_end;
                 continue;
@@ -169,11 +205,11 @@ impl Fast {
             let r = a + (1.0 - a) * b;
             if rng.chance(a, r) {
                 rec.before_step(n, d);
-                self.lattice.adsorb_random(rng);
+                self.lattice.adsorb::<THESIS, R>(rng);
                 // the same step's desorption attempt, on D + 1 dimers
                 let d1 = d + 1;
                 if rng.chance((c * d1) as f64 * p_n, lf) {
-                    self.lattice.desorb_random(rng);
+                    self.lattice.desorb::<THESIS, R>(rng);
                 }
             } else {
                 // desorption candidate: thinning against p̄
@@ -181,12 +217,15 @@ impl Fast {
                     continue;
                 }
                 rec.before_step(n, d);
-                self.lattice.desorb_random(rng);
+                self.lattice.desorb::<THESIS, R>(rng);
             }
             let d_after = self.lattice.dimer_count();
             if d_after != d {
                 rec.after_step(n, d_after);
-                self.schedule.observe(n, d_after);
+                // (a constant P_des has no use for the passage of θ_start)
+                if constant.is_none() {
+                    self.schedule.observe(n, d_after);
+                }
             }
         }
         self.attempts = attempts;

@@ -24,25 +24,97 @@ pub enum Site {
 
 const NONE: u32 = u32::MAX;
 
-/// Adds `j` to `list` (it is in no list).
-#[inline]
-fn push(list: &mut Vec<u32>, position: &mut [u32], j: u32) {
-    debug_assert_eq!(position[j as usize], NONE);
-    position[j as usize] = list.len() as u32;
-    list.push(j);
+// The indexes are read and written at every event, and their indices are always in range by
+// construction: every site number is < L (list members are sites; `prev`/`next` wrap into
+// 0..L), a list's length never exceeds its capacity (L places, ⌊L/2⌋ dimers), and a position is
+// a list index below its length. The bounds checks the compiler cannot remove cost about a
+// tenth of an event (issue 32), so the two accessors below skip them in release builds. Debug
+// builds and this crate's unit tests (also when compiled with `--release`, as CI does) check
+// every index, and `IndexedLattice::check` rebuilds the indexes from the occupancy; the unit
+// tests `indexes_stay_consistent_*` drive both conventions under every protocol through it.
+
+/// `slice[i]`, with `i` in range (module comment above).
+#[inline(always)]
+pub(super) fn get<T: Copy>(slice: &[T], i: usize) -> T {
+    if cfg!(any(test, debug_assertions)) {
+        assert!(i < slice.len(), "index {i} of {}", slice.len());
+    }
+    #[allow(unsafe_code)]
+    // SAFETY: i < slice.len() by the indexes' invariants (module comment above).
+    unsafe {
+        *slice.get_unchecked(i)
+    }
 }
 
-/// Removes `j`, a member of `list`, by moving the last member into its place.
-#[inline]
-fn swap_remove(list: &mut Vec<u32>, position: &mut [u32], j: u32) {
-    let at = position[j as usize];
-    debug_assert!(at != NONE && list[at as usize] == j);
-    let last = list.pop().expect("a member exists");
-    if last != j {
-        list[at as usize] = last;
-        position[last as usize] = at;
+/// `slice[i] = value`, with `i` in range (module comment above).
+#[inline(always)]
+pub(super) fn set<T>(slice: &mut [T], i: usize, value: T) {
+    if cfg!(any(test, debug_assertions)) {
+        assert!(i < slice.len(), "index {i} of {}", slice.len());
     }
-    position[j as usize] = NONE;
+    #[allow(unsafe_code)]
+    // SAFETY: i < slice.len() by the indexes' invariants (module comment above).
+    unsafe {
+        *slice.get_unchecked_mut(i) = value;
+    }
+}
+
+/// A set of sites as a list of fixed capacity: O(1) insert, swap-remove and uniform pick.
+#[derive(Debug, Clone)]
+struct List {
+    items: Box<[u32]>,
+    len: usize,
+}
+
+impl List {
+    fn with_capacity(capacity: usize) -> Self {
+        Self {
+            items: vec![0; capacity].into_boxed_slice(),
+            len: 0,
+        }
+    }
+
+    #[inline(always)]
+    fn len(&self) -> usize {
+        self.len
+    }
+
+    /// The member at `at` < len.
+    #[inline(always)]
+    fn at(&self, at: usize) -> u32 {
+        debug_assert!(at < self.len);
+        get(&self.items, at)
+    }
+
+    fn members(&self) -> &[u32] {
+        &self.items[..self.len]
+    }
+
+    /// Adds `j` (in no list) to the list.
+    #[inline(always)]
+    fn push(&mut self, position: &mut [u32], j: u32) {
+        debug_assert_eq!(get(position, j as usize), NONE);
+        if cfg!(any(test, debug_assertions)) {
+            assert!(self.len < self.items.len(), "a list beyond its capacity");
+        }
+        set(position, j as usize, self.len as u32);
+        set(&mut self.items, self.len, j);
+        self.len += 1;
+    }
+
+    /// Removes `j`, a member, by moving the last member into its place.
+    #[inline(always)]
+    fn swap_remove(&mut self, position: &mut [u32], j: u32) {
+        let at = get(position, j as usize);
+        debug_assert!(at != NONE && self.at(at as usize) == j);
+        self.len -= 1;
+        let last = get(&self.items, self.len);
+        if last != j {
+            set(&mut self.items, at as usize, last);
+            set(position, last as usize, at);
+        }
+        set(position, j as usize, NONE);
+    }
 }
 
 /// The lattice with its adsorption places and dimers indexed, for the rejection-free algorithm.
@@ -55,13 +127,15 @@ fn swap_remove(list: &mut Vec<u32>, position: &mut [u32], j: u32) {
 #[derive(Debug, Clone)]
 pub struct IndexedLattice {
     sites: Vec<Site>,
+    /// The last site, L − 1.
+    last: u32,
     convention: Convention,
     /// Where site j stands in `adsorbing` (j empty) or in `dimers` (j a dimer's left site);
     /// `NONE` if in neither.
     position: Vec<u32>,
     /// `text`: the empty pairs; `thesis`: the open sites (empty, with an empty neighbour).
-    adsorbing: Vec<u32>,
-    dimers: Vec<u32>,
+    adsorbing: List,
+    dimers: List,
 }
 
 impl IndexedLattice {
@@ -75,17 +149,18 @@ impl IndexedLattice {
         let l = sites.len();
         let mut lattice = Self {
             sites: sites.to_vec(),
+            last: l as u32 - 1,
             convention,
             position: vec![NONE; l],
-            adsorbing: Vec::with_capacity(l),
-            dimers: Vec::with_capacity(l / 2 + 1),
+            adsorbing: List::with_capacity(l),
+            dimers: List::with_capacity(l / 2),
         };
         for j in 0..l as u32 {
             if lattice.can_adsorb(j) {
-                push(&mut lattice.adsorbing, &mut lattice.position, j);
+                lattice.adsorbing.push(&mut lattice.position, j);
             }
             if sites[j as usize] == Site::Left {
-                push(&mut lattice.dimers, &mut lattice.position, j);
+                lattice.dimers.push(&mut lattice.position, j);
             }
         }
         lattice
@@ -116,25 +191,17 @@ impl IndexedLattice {
 
     #[inline]
     fn next(&self, j: u32) -> u32 {
-        if j as usize + 1 == self.sites.len() {
-            0
-        } else {
-            j + 1
-        }
+        if j == self.last { 0 } else { j + 1 }
     }
 
     #[inline]
     fn prev(&self, j: u32) -> u32 {
-        if j == 0 {
-            self.sites.len() as u32 - 1
-        } else {
-            j - 1
-        }
+        if j == 0 { self.last } else { j - 1 }
     }
 
     #[inline]
     fn is_free(&self, j: u32) -> bool {
-        self.sites[j as usize] == Site::Empty
+        get(&self.sites, j as usize) == Site::Empty
     }
 
     /// Whether `j` belongs to the adsorption set: pair j empty (`text`), or site j open
@@ -153,17 +220,17 @@ impl IndexedLattice {
     #[inline]
     fn listed(&self, j: u32) -> bool {
         debug_assert!(self.is_free(j));
-        self.position[j as usize] != NONE
+        get(&self.position, j as usize) != NONE
     }
 
     #[inline]
     fn add_place(&mut self, j: u32) {
-        push(&mut self.adsorbing, &mut self.position, j);
+        self.adsorbing.push(&mut self.position, j);
     }
 
     #[inline]
     fn remove_place(&mut self, j: u32) {
-        swap_remove(&mut self.adsorbing, &mut self.position, j);
+        self.adsorbing.swap_remove(&mut self.position, j);
     }
 
     /// Brings the membership of site `j` (`thesis`) up to date.
@@ -185,9 +252,20 @@ impl IndexedLattice {
     /// its empty neighbour, or, if both are empty, towards either with probability 1/2.
     #[inline]
     pub fn adsorb_random<R: Draws>(&mut self, rng: &mut R) {
-        let j = match self.convention {
-            Convention::Text => {
-                let j = self.adsorbing[rng.index(self.adsorbing.len())];
+        match self.convention {
+            Convention::Thesis => self.adsorb::<true, R>(rng),
+            Convention::Text => self.adsorb::<false, R>(rng),
+        }
+    }
+
+    /// [`Self::adsorb_random`] for a lattice of the convention `THESIS` says (`thesis` if
+    /// true, `text` if false), so that the event loop can be compiled for each.
+    #[inline(always)]
+    pub fn adsorb<const THESIS: bool, R: Draws>(&mut self, rng: &mut R) {
+        debug_assert_eq!(THESIS, self.convention == Convention::Thesis);
+        let j = match THESIS {
+            false => {
+                let j = self.adsorbing.at(rng.index(self.adsorbing.len()));
                 let (before, k) = (self.prev(j), self.next(j));
                 // (this order fixes the list's layout, hence the `text` streams: keep it)
                 if self.is_free(before) && self.listed(before) {
@@ -199,8 +277,8 @@ impl IndexedLattice {
                 }
                 j
             }
-            Convention::Thesis => {
-                let i = self.adsorbing[rng.index(self.adsorbing.len())];
+            true => {
+                let i = self.adsorbing.at(rng.index(self.adsorbing.len()));
                 let (before, after) = (self.prev(i), self.next(i));
                 let right = match (self.is_free(before), self.is_free(after)) {
                     (true, true) => rng.coin(),
@@ -214,10 +292,10 @@ impl IndexedLattice {
             }
         };
         let k = self.next(j);
-        self.sites[j as usize] = Site::Left;
-        self.sites[k as usize] = Site::Right;
-        push(&mut self.dimers, &mut self.position, j);
-        if self.convention == Convention::Thesis {
+        set(&mut self.sites, j as usize, Site::Left);
+        set(&mut self.sites, k as usize, Site::Right);
+        self.dimers.push(&mut self.position, j);
+        if THESIS {
             self.refresh(self.prev(j));
             self.refresh(self.next(k));
         }
@@ -226,14 +304,24 @@ impl IndexedLattice {
     /// Removes a uniformly drawn dimer (there is one).
     #[inline]
     pub fn desorb_random<R: Draws>(&mut self, rng: &mut R) {
-        let j = self.dimers[rng.index(self.dimers.len())];
-        let k = self.next(j);
-        self.sites[j as usize] = Site::Empty;
-        self.sites[k as usize] = Site::Empty;
-        swap_remove(&mut self.dimers, &mut self.position, j);
-        let (before, after) = (self.prev(j), self.next(k));
         match self.convention {
-            Convention::Text => {
+            Convention::Thesis => self.desorb::<true, R>(rng),
+            Convention::Text => self.desorb::<false, R>(rng),
+        }
+    }
+
+    /// [`Self::desorb_random`] for the convention `THESIS` says (as [`Self::adsorb`]).
+    #[inline(always)]
+    pub fn desorb<const THESIS: bool, R: Draws>(&mut self, rng: &mut R) {
+        debug_assert_eq!(THESIS, self.convention == Convention::Thesis);
+        let j = self.dimers.at(rng.index(self.dimers.len()));
+        let k = self.next(j);
+        set(&mut self.sites, j as usize, Site::Empty);
+        set(&mut self.sites, k as usize, Site::Empty);
+        self.dimers.swap_remove(&mut self.position, j);
+        let (before, after) = (self.prev(j), self.next(k));
+        match THESIS {
+            false => {
                 self.add_place(j);
                 if self.is_free(before) {
                     self.add_place(before);
@@ -242,7 +330,7 @@ impl IndexedLattice {
                     self.add_place(k);
                 }
             }
-            Convention::Thesis => {
+            true => {
                 self.add_place(j);
                 self.add_place(k);
                 self.refresh(before);
@@ -257,7 +345,7 @@ impl IndexedLattice {
         let l = self.sites.len() as u32;
         for j in 0..l {
             let at = self.position[j as usize];
-            let listed = |list: &[u32]| at != NONE && list.get(at as usize) == Some(&j);
+            let listed = |list: &List| at != NONE && list.members().get(at as usize) == Some(&j);
             let (place, dimer) = match self.sites[j as usize] {
                 Site::Empty => (listed(&self.adsorbing), false),
                 Site::Left => (false, listed(&self.dimers)),

@@ -499,6 +499,40 @@ mod tests {
     }
 
     #[test]
+    fn indexes_stay_consistent_under_every_protocol() {
+        // both conventions and stream versions, every protocol, from empty through jamming to
+        // late times: the lattice's unchecked indexing checks every index here (unit tests)
+        for convention in Convention::ALL {
+            for text in [
+                "const:0.05",
+                "step:0.21..0.01/0.05@0.5",
+                "linear:0.3..0.01@1+3",
+                "density",
+            ] {
+                let l = 601usize;
+                let protocol = parse_protocol(text).unwrap();
+                for version in [StreamVersion::V1, StreamVersion::V2] {
+                    let mut rng = proto::seed::realization_rng(11, l as u64, 0);
+                    let mut s2 = Stream2::new(&rng);
+                    let mut f = Fast::new(l, convention, Schedule::new(protocol, l as u64, 0.8));
+                    let mut rec = Recorder::none();
+                    for chunk in 1..=60u64 {
+                        let until = chunk * chunk * l as u64 / 4;
+                        match version {
+                            StreamVersion::V1 => f.advance(&mut rng, until, &mut rec),
+                            StreamVersion::V2 => f.advance(&mut s2, until, &mut rec),
+                        }
+                        f.lattice()
+                            .check()
+                            .unwrap_or_else(|e| panic!("{convention}, {text}: {e}"));
+                    }
+                    assert!(f.events() > 2_000, "{convention}, {text}: {}", f.events());
+                }
+            }
+        }
+    }
+
+    #[test]
     fn literal_and_fast_share_states() {
         // sites 2, 3 empty, 6 empty between two dimers
         let sites = [
