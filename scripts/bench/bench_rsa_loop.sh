@@ -10,7 +10,11 @@
 #    stream 2 existed), alternated ROUNDS times; user+sys CPU seconds from /usr/bin/time and
 #    the ratio BASE/this per round.
 #
-# Usage: scripts/bench/bench_rsa_loop.sh [BASE [ROUNDS [T_MAX]]]
+# 3. With INSTRUCTIONS=1 (needs valgrind): instructions per event of stream 2 at P_des = 0.01
+#    from the state of part 1 (callgrind's count of a run with 4 reps minus one with none, over
+#    the events of the 4 reps), a figure that does not depend on the machine's load.
+#
+# Usage: [INSTRUCTIONS=1] scripts/bench/bench_rsa_loop.sh [BASE [ROUNDS [T_MAX]]]
 #   BASE default 1d88727 (the last commit before stream 2), ROUNDS 5, T_MAX 30000.
 # BASE is built in target/bench-base (a git worktree, removed at the end).
 set -euo pipefail
@@ -46,3 +50,12 @@ for r in $(seq 1 "$rounds"); do
     s2=$(cpu "$new" ensemble const:0.01 100000 "$t_max" 1 1 0.88 fast thesis 2)
     echo "| $r | $b | $s1 | $s2 | $(awk -v a="$b" -v c="$s2" 'BEGIN { printf "%.2f", a / c }') |"
 done
+
+if [ "${INSTRUCTIONS:-0}" = 1 ]; then
+    echo "## instructions per event (stream 2, thesis, L = 1e5, P_des = 0.01, from t = 10000; callgrind)"
+    count() { valgrind --tool=callgrind --callgrind-out-file=/dev/null "$@" 2>&1 | awk '/Collected/ {print $4}'; }
+    zero=$(count "$new" versions thesis 0.01 100000 10000 40000000 0 2)
+    four=$(count "$new" versions thesis 0.01 100000 10000 40000000 4 2)
+    events=$("$new" versions thesis 0.01 100000 10000 40000000 4 2 | awk '/stream 2/ {print $3}')
+    awk -v a="$zero" -v b="$four" -v e="$events" 'BEGIN { printf "%.1f instructions per event (%d events)\n", (b - a) / e, e }'
+fi

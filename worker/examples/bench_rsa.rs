@@ -2,8 +2,9 @@
 //!
 //! `bench_rsa ratio CONVENTION P L T0 N REPS`: brings a lattice of L sites to time T0 under
 //! `const:P` in CONVENTION (`thesis`, `text`) with the fast algorithm, then from that same
-//! state times N attempts of `literal` once and of `fast` REPS times, and prints attempts per
-//! second (on-CPU time of the thread, and wall) of both and their ratio.
+//! state times N attempts of `literal` once and of `fast` (stream version 2) REPS times, and
+//! prints attempts per second (on-CPU time of the thread, and wall) of both and their ratio,
+//! `fast`'s events and the ns per event and per attempt of each.
 //!
 //! `bench_rsa ensemble PROTOCOL L T_MAX LATTICES THREADS [THETA_START [ALGORITHM
 //! [CONVENTION [STREAM]]]]`: runs LATTICES lattices (default `fast`, θ_start 0.87, `thesis`,
@@ -17,6 +18,15 @@
 //!
 //! `bench_rsa curve PROTOCOL ALGORITHM L T_MAX LATTICES [CONVENTION]`: mean coverage at 12
 //! log-spaced times (exploration; default `thesis`).
+//!
+//! `bench_rsa accuracy ALGORITHM CONVENTION P L T LATTICES [STREAM]`: LATTICES lattices from
+//! empty to T under `const:P` (`fast` in stream version STREAM, default 2); per lattice the
+//! mean coverage of 100 samples evenly spaced in (T/2, T]. Prints one CSV row (no header;
+//! `accuracy-header` prints it): the algorithm, convention, P, L, T, lattices, attempts, events
+//! (`fast`: candidate steps; `literal`: every attempt is one), on-CPU seconds, ns per attempt,
+//! ns per event, the mean over lattices of the late-time coverage and its standard error, the
+//! exact equilibrium coverage (`text`; empty for `thesis`, which has none) and the deviation
+//! from it in standard errors.
 
 use proto::LogBins;
 use std::time::Instant;
@@ -123,9 +133,11 @@ fn ratio(args: &[String]) {
     let mut events = 0;
     let mut theta_fast = 0.0;
     let (w_fast, c_fast) = timed(|| {
-        for _ in 0..reps {
+        for rep in 0..reps {
+            // the default stream version (2)
+            let mut s2 = Stream2::new(&proto::seed::realization_rng(2026, 3, rep));
             let mut fast = Fast::from_sites(&sites, convention, start, schedule.clone());
-            fast.advance(&mut rng, start + span, &mut Recorder::none());
+            fast.advance(&mut s2, start + span, &mut Recorder::none());
             events += fast.events();
             theta_fast += 2.0 * fast.dimer_count() as f64 / l as f64 / reps as f64;
         }
@@ -137,12 +149,15 @@ fn ratio(args: &[String]) {
         t0 + span_t
     );
     println!(
-        "literal: 1 × span, {w_lit:.2} s wall, {c_lit:.2} s CPU: {:.3e} attempts/CPU-s (θ end {theta_lit:.5})",
-        span as f64 / c_lit
+        "literal: 1 × span, {w_lit:.2} s wall, {c_lit:.2} s CPU: {:.3e} attempts/CPU-s, {:.1} ns per attempt (every attempt is an event; θ end {theta_lit:.5})",
+        span as f64 / c_lit,
+        c_lit / span as f64 * 1e9
     );
     println!(
-        "fast:    {reps} × span, {w_fast:.2} s wall, {c_fast:.2} s CPU: {:.3e} attempts/CPU-s (mean θ end {theta_fast:.5}, {:.0} attempts per event)",
+        "fast:    {reps} × span, {w_fast:.2} s wall, {c_fast:.2} s CPU: {:.3e} attempts/CPU-s, {events} events, {:.1} ns per event, {:.2} ns per attempt (mean θ end {theta_fast:.5}, {:.0} attempts per event)",
         n_fast / c_fast,
+        c_fast / events.max(1) as f64 * 1e9,
+        c_fast / n_fast * 1e9,
         n_fast / events.max(1) as f64
     );
     println!(
@@ -342,16 +357,93 @@ fn curve(args: &[String]) {
     println!("{:.1} s", clock.elapsed().as_secs_f64());
 }
 
+/// The columns of `accuracy`'s rows.
+const ACCURACY_HEADER: &str = "algorithm,convention,p_des,lattice,t,lattices,attempts,events,cpu_s,ns_per_attempt,ns_per_event,theta,theta_se,theta_eq,z";
+
+fn accuracy(args: &[String]) {
+    let algorithm: String = arg(args, 2, "ALGORITHM");
+    let convention: Convention = arg(args, 3, "CONVENTION");
+    let p: f64 = arg(args, 4, "P");
+    let l: u64 = arg(args, 5, "L");
+    let t: f64 = arg(args, 6, "T");
+    let lattices: u64 = arg(args, 7, "LATTICES");
+    let version: u8 = args
+        .get(8)
+        .map_or(2, |s| s.parse().expect("a stream version"));
+    let end = (t * l as f64) as u64;
+    let samples = 100u64;
+    let at = |k: u64| end / 2 + (end - end / 2) * k / samples;
+    let schedule = || Schedule::new(Protocol::Constant { p }, l, 0.0);
+    let mut late = Vec::new();
+    let (mut events, mut cpu) = (0u64, 0.0);
+    for r in 0..lattices {
+        let mut rng = proto::seed::realization_rng(2027, 5, r);
+        let mut theta = 0.0;
+        let mut rec = Recorder::none();
+        let (_, c) = match algorithm.as_str() {
+            "literal" => {
+                let mut lattice = Literal::new(l as usize, convention, schedule());
+                let c = timed(|| {
+                    for k in 1..=samples {
+                        lattice.advance(&mut rng, at(k), &mut rec);
+                        theta += lattice.dimer_count() as f64;
+                    }
+                });
+                events += end;
+                c
+            }
+            "fast" => {
+                let mut lattice = Fast::new(l as usize, convention, schedule());
+                let mut s2 = Stream2::new(&rng);
+                let c = timed(|| {
+                    for k in 1..=samples {
+                        if version == 1 {
+                            lattice.advance(&mut rng, at(k), &mut rec);
+                        } else {
+                            lattice.advance(&mut s2, at(k), &mut rec);
+                        }
+                        theta += lattice.dimer_count() as f64;
+                    }
+                });
+                events += lattice.events();
+                c
+            }
+            other => panic!("algorithm {other}: literal or fast"),
+        };
+        cpu += c;
+        late.push(2.0 * theta / samples as f64 / l as f64);
+    }
+    let n = late.len() as f64;
+    let mean = late.iter().sum::<f64>() / n;
+    let se = (late.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+    let attempts = end * lattices;
+    let exact = rsa::equilibrium_coverage(convention, p);
+    let name = if algorithm == "fast" {
+        format!("fast (stream {version})")
+    } else {
+        algorithm.clone()
+    };
+    println!(
+        "{name},{convention},{p},{l},{t},{lattices},{attempts},{events},{cpu:.3},{:.3},{:.2},{mean:.6},{se:.6},{},{}",
+        cpu / attempts as f64 * 1e9,
+        cpu / events as f64 * 1e9,
+        exact.map_or(String::new(), |e| format!("{e:.6}")),
+        exact.map_or(String::new(), |e| format!("{:.2}", (mean - e) / se)),
+    );
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     match args.get(1).map(String::as_str) {
+        Some("accuracy") => accuracy(&args),
+        Some("accuracy-header") => println!("{ACCURACY_HEADER}"),
         Some("ratio") => ratio(&args),
         Some("ensemble") => ensemble(&args),
         Some("curve") => curve(&args),
         Some("versions") => versions(&args),
         _ => {
             eprintln!(
-                "usage: bench_rsa ratio|ensemble|curve|versions ... (see the source's header)"
+                "usage: bench_rsa ratio|ensemble|curve|versions|accuracy ... (see the source's header)"
             );
             std::process::exit(2);
         }
