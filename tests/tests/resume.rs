@@ -429,7 +429,6 @@ fn fractional_units_continue_from_their_progress_after_coordinator_kills() {
     ok(&dir, &whole);
     let reference = inspect(&dir, "whole.mcap");
     for (k, records) in [2usize, 9, 30].into_iter().enumerate() {
-        let file = format!("killed{k}.mcap");
         // …and while a unit is in progress (its progress is in the file, its commit is
         // not) and at most half done, so that the unit cannot commit between this read and
         // the kill, even on a loaded machine (a unit near its end did, once: kept 6 units,
@@ -450,11 +449,17 @@ fn fractional_units_continue_from_their_progress_after_coordinator_kills() {
                 !committed && 2 * done <= p.realizations
             })
         };
-        assert!(
-            kill_when(&dir, &args, &file, |f| f.unit_progress.len() >= records
-                && in_progress(f)),
-            "kill {k}: the run ended before {records} progress records"
-        );
+        // a unit is at most half done for a few tens of milliseconds, which the polling can
+        // miss on a loaded machine (the run then ends first): up to five fresh runs
+        let ready = |f: &coordinator::runfile::reader::RunFile| {
+            f.unit_progress.len() >= records && in_progress(f)
+        };
+        let file = (0..5)
+            .map(|attempt| format!("killed{k}-{attempt}.mcap"))
+            .find(|file| kill_when(&dir, &args, file, ready))
+            .unwrap_or_else(|| {
+                panic!("kill {k}: five runs ended before {records} progress records")
+            });
         ok(&dir, &["resume", &file, "--quiet"]);
         let r = inspect(&dir, &file);
         assert_ne!(
