@@ -123,12 +123,7 @@ impl Fast {
     ) {
         let l = self.lattice.sites().len() as u64;
         let lf = l as f64;
-        let c = if THESIS {
-            Convention::Thesis
-        } else {
-            Convention::Text
-        }
-        .sites_per_dimer();
+        let c = self.lattice.convention().sites_per_dimer();
         let constant = self.schedule.constant_p_des();
         let mut attempts = self.attempts;
         while attempts < until {

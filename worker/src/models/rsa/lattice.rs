@@ -250,16 +250,8 @@ impl IndexedLattice {
     /// Places a dimer where a uniformly drawn successful adsorption attempt puts it (there is
     /// one): on a uniform empty pair (`text`); for `thesis`, at a uniform open site i, towards
     /// its empty neighbour, or, if both are empty, towards either with probability 1/2.
-    #[inline]
-    pub fn adsorb_random<R: Draws>(&mut self, rng: &mut R) {
-        match self.convention {
-            Convention::Thesis => self.adsorb::<true, R>(rng),
-            Convention::Text => self.adsorb::<false, R>(rng),
-        }
-    }
-
-    /// [`Self::adsorb_random`] for a lattice of the convention `THESIS` says (`thesis` if
-    /// true, `text` if false), so that the event loop can be compiled for each.
+    /// `THESIS` is the lattice's convention (`thesis` if true, `text` if false), a parameter so
+    /// that the event loop is compiled for each.
     #[inline(always)]
     pub fn adsorb<const THESIS: bool, R: Draws>(&mut self, rng: &mut R) {
         debug_assert_eq!(THESIS, self.convention == Convention::Thesis);
@@ -301,16 +293,7 @@ impl IndexedLattice {
         }
     }
 
-    /// Removes a uniformly drawn dimer (there is one).
-    #[inline]
-    pub fn desorb_random<R: Draws>(&mut self, rng: &mut R) {
-        match self.convention {
-            Convention::Thesis => self.desorb::<true, R>(rng),
-            Convention::Text => self.desorb::<false, R>(rng),
-        }
-    }
-
-    /// [`Self::desorb_random`] for the convention `THESIS` says (as [`Self::adsorb`]).
+    /// Removes a uniformly drawn dimer (there is one); `THESIS` as in [`Self::adsorb`].
     #[inline(always)]
     pub fn desorb<const THESIS: bool, R: Draws>(&mut self, rng: &mut R) {
         debug_assert_eq!(THESIS, self.convention == Convention::Thesis);
